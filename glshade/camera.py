@@ -1,0 +1,125 @@
+"""Camera matrices and automatic framing (SPEC §4).
+
+Matrices here are standard column-vector 4x4 float64 (``clip = P @ V @ [p, 1]``); pyrr
+builds them in its row-vector convention, so they are transposed on the way in, and the
+upload writes ``M.T`` bytes, which is the column-major layout GLSL expects.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from pyrr import matrix44
+
+from .scene import Camera
+
+#: Auto-framing margin: the bounding sphere fills this share of the shorter image side.
+FRAME_FILL = 0.9
+
+
+@dataclass(frozen=True)
+class Frame:
+    """A resolved camera: everything the renderer and the numpy reference need."""
+
+    camera: Camera
+    view: np.ndarray  # (4, 4) float64
+    projection: np.ndarray  # (4, 4) float64
+    near: float
+    far: float
+
+    @property
+    def eye(self) -> np.ndarray:
+        return np.asarray(self.camera.eye, dtype=np.float64)
+
+    @property
+    def forward(self) -> np.ndarray:
+        """Unit viewing direction (eye towards target)."""
+        f = np.subtract(self.camera.target, self.camera.eye)
+        return f / np.linalg.norm(f)
+
+    @property
+    def view_projection(self) -> np.ndarray:
+        return self.projection @ self.view
+
+
+def bounding_sphere(
+    bounds: np.ndarray, points: np.ndarray | None = None
+) -> tuple[np.ndarray, float]:
+    """Centre of an axis-aligned box (2, 3) and the radius around it: the farthest of
+    ``points`` (n, 3) when given, else the box's half diagonal."""
+    centre = 0.5 * (bounds[0] + bounds[1])
+    if points is not None and len(points):
+        d = points - centre
+        radius = float(np.sqrt(np.einsum("ij,ij->i", d, d).max()))
+    else:
+        radius = 0.5 * float(np.linalg.norm(bounds[1] - bounds[0]))
+    return centre, radius if radius > 0 else max(1.0, float(np.abs(centre).max()) * 1e-6)
+
+
+def auto_camera(
+    bounds: np.ndarray, aspect: float, fov: float = 40.0, points: np.ndarray | None = None
+) -> Camera:
+    """A perspective camera on the +z axis that frames the scene, y up."""
+    centre, radius = bounding_sphere(bounds, points)
+    half = math.radians(fov) / 2
+    half_h = math.atan(math.tan(half) * min(aspect, 1.0))
+    distance = radius / math.sin(min(half, half_h)) / FRAME_FILL
+    eye = centre + np.array([0.0, 0.0, distance])
+    return Camera("perspective", tuple(eye), tuple(centre), (0.0, 1.0, 0.0), fov=fov)
+
+
+def near_far(
+    camera: Camera, bounds: np.ndarray, points: np.ndarray | None = None
+) -> tuple[float, float]:
+    """Clip planes that contain the scene: given ones, else from its bounding sphere."""
+    centre, radius = bounding_sphere(bounds, points)
+    eye = np.asarray(camera.eye)
+    fwd = np.subtract(camera.target, eye)
+    fwd /= np.linalg.norm(fwd)
+    depth = float(np.dot(centre - eye, fwd))
+    r = 1.01 * radius
+    if camera.orthographic:
+        near, far = depth - r, depth + r
+    else:
+        far = max(depth + r, 1e-3 * r)
+        near = max(depth - r, 1e-4 * far)
+    return (
+        camera.near if camera.near is not None else near,
+        camera.far if camera.far is not None else far,
+    )
+
+
+def resolve(
+    camera: Camera | None,
+    bounds: np.ndarray,
+    size: tuple[int, int],
+    points: np.ndarray | None = None,
+) -> Frame:
+    """The camera's matrices for an image of ``size`` = (width, height); ``points`` (the
+    used vertices) tighten the bounding sphere used for framing and clip planes."""
+    aspect = size[0] / size[1]
+    cam = camera if camera is not None else auto_camera(bounds, aspect, points=points)
+    near, far = near_far(cam, bounds, points)
+    view = np.asarray(
+        matrix44.create_look_at(np.array(cam.eye), np.array(cam.target), np.array(cam.up)),
+        dtype=np.float64,
+    ).T
+    if cam.orthographic:
+        h = cam.height / 2
+        proj = matrix44.create_orthogonal_projection(-h * aspect, h * aspect, -h, h, near, far)
+    else:
+        proj = matrix44.create_perspective_projection(cam.fov, aspect, near, far)
+    return Frame(cam, view, np.asarray(proj, dtype=np.float64).T, float(near), float(far))
+
+
+def project(frame: Frame, points: np.ndarray, size: tuple[int, int]) -> np.ndarray:
+    """Window coordinates of world points (..., 3): x right, y *down* (row 0 on top), in
+    pixels, plus the clip w, as (..., 3) float64 ``(x, y, w)``."""
+    p = np.concatenate([points, np.ones(points.shape[:-1] + (1,))], axis=-1)
+    clip = p @ frame.view_projection.T
+    w = clip[..., 3]
+    x = (clip[..., 0] / w * 0.5 + 0.5) * size[0]
+    y = (0.5 - clip[..., 1] / w * 0.5) * size[1]
+    return np.stack([x, y, w], axis=-1)

@@ -1,0 +1,198 @@
+"""Bi-quadratic control values per triangle and light (SPEC §2-§3): keypoints -> controls.
+
+Sample order everywhere: corners c0, c1, c2, then mid-edge c3 (P1P2), c4 (P2P0), c5 (P0P1).
+Control order: C200, C020, C002, C011, C101, C110 — the paper's Equation 1
+
+    B(b) = C200 b0^2 + C020 b1^2 + C002 b2^2 + C011 b1 b2 + C101 b2 b0 + C110 b0 b1
+
+whose Bernstein control points are the corner values and half the edge coefficients.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .scene import Light, Material
+
+#: |L + V| below this means H is undefined and the specular sample is 0 (SPEC §3).
+HALF_EPS = 1e-12
+#: A point light closer than this to a keypoint gives L = 0 there (no light), never NaN.
+POINT_EPS = 1e-12
+#: Highlight culling: a light's specular term may be skipped on a triangle when it cannot
+#: move an 8-bit pixel by this much (SPEC §3).
+CULL_THRESHOLD = 0.5 / 255.0
+
+
+def control_values(samples: np.ndarray) -> np.ndarray:
+    """Control values of Equation 1 from six samples.
+
+    Parameters
+    ----------
+    samples : (..., 6) float
+        c0, c1, c2 (corners), c3, c4, c5 (midpoints of P1P2, P2P0, P0P1).
+
+    Returns
+    -------
+    (..., 6) float
+        C200, C020, C002, C011, C101, C110; ``C011 = 4 c3 - C020 - C002`` and so on.
+    """
+    c = np.asarray(samples)
+    corners = c[..., :3]
+    # opposite corner pairs of edges (1,2), (2,0), (0,1)
+    pair = corners[..., [1, 2, 0]] + corners[..., [2, 0, 1]]
+    return np.concatenate([corners, 4.0 * c[..., 3:] - pair], axis=-1)
+
+
+def basis(b: np.ndarray) -> np.ndarray:
+    """(..., 6) monomials b0^2, b1^2, b2^2, b1 b2, b2 b0, b0 b1 of barycentrics (..., 3)."""
+    b = np.asarray(b)
+    return np.concatenate([b * b, b[..., [1, 2, 0]] * b[..., [2, 0, 1]]], axis=-1)
+
+
+def evaluate(controls: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """B(b) of Equation 1: controls (..., 6) with barycentrics (..., 3) -> (...)."""
+    return np.einsum("...k,...k->...", controls, basis(b))
+
+
+def evaluate_vectors(controls: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Equation 1 on vector samples: controls (..., 6, 3), barycentrics (..., 3) -> (..., 3)."""
+    return np.einsum("...kc,...k->...c", controls, basis(b))
+
+
+def bernstein_points(controls: np.ndarray) -> np.ndarray:
+    """(..., 6) Bernstein control points: the corners and half the edge coefficients.
+
+    min <= B <= max of these over the whole triangle (convex hull property).
+    """
+    c = np.asarray(controls)
+    return np.concatenate([c[..., :3], 0.5 * c[..., 3:]], axis=-1)
+
+
+@dataclass(frozen=True)
+class View:
+    """Where the eye is, in the (recentred) world frame the setup works in.
+
+    ``direction`` is the unit vector towards the eye for an orthographic camera; ``eye`` the
+    eye position for a perspective one (then V = normalize(eye - p)).
+    """
+
+    eye: np.ndarray
+    direction: np.ndarray
+    finite: bool
+
+
+def _normalize(v: np.ndarray, eps: float) -> np.ndarray:
+    length = np.sqrt(np.einsum("...k,...k->...", v, v))
+    ok = length > eps
+    return np.where(ok[..., None], v / np.where(ok, length, 1.0)[..., None], 0.0)
+
+
+def to_light(light: Light, points: np.ndarray | None, offset: np.ndarray) -> np.ndarray:
+    """Unit L (towards the light) for a light, at points (..., 3) or as a constant (3,).
+
+    ``offset`` is subtracted from a point light's position (the setup's recentring).
+    """
+    if light.type == "directional":
+        return light.to_light
+    pos = np.asarray(light.position, dtype=np.float64) - offset
+    return _normalize(pos - points, POINT_EPS * max(1.0, float(np.abs(pos).max())))
+
+
+def to_eye(view: View, points: np.ndarray) -> np.ndarray:
+    """Unit V at points (..., 3), or the constant (3,) of an orthographic view."""
+    if not view.finite:
+        return view.direction
+    return _normalize(view.eye - points, POINT_EPS * max(1.0, float(np.abs(view.eye).max())))
+
+
+def half_vector(L: np.ndarray, V: np.ndarray) -> np.ndarray:
+    """normalize(L + V), 0 where |L + V| ~ 0 (then the specular sample is 0)."""
+    return _normalize(L + V, HALF_EPS)
+
+
+def needs_points(lights: tuple[Light, ...], view: View, specular: bool) -> bool:
+    """Whether any L or V varies over the surface (point lights, or a perspective eye with
+    specular); with directional lights and an orthographic camera nothing per-keypoint is
+    computed at all."""
+    return any(li.type == "point" for li in lights) or (specular and view.finite)
+
+
+def keypoint_cosines(
+    normals: np.ndarray,
+    positions: np.ndarray | None,
+    lights: tuple[Light, ...],
+    view: View,
+    specular: bool,
+    offset: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """The six diffuse (nk.Lk) and specular (nk.Hk) samples per triangle and light.
+
+    Parameters
+    ----------
+    normals : (m, 6, 3) float64
+        Keypoint normals.
+    positions : (m, 6, 3) float64 or None
+        Keypoint positions; only needed when :func:`needs_points` says so.
+    lights, view, specular, offset
+        The scene's lights, the eye, whether specular samples are wanted, and the recentring
+        offset subtracted from point-light positions.
+
+    Returns
+    -------
+    diffuse : (m, n_lights, 6) float64
+    specular : (m, n_lights, 6) float64 or None
+    """
+    m = normals.shape[0]
+    diffuse = np.empty((m, len(lights), 6))
+    spec = np.empty((m, len(lights), 6)) if specular else None
+    V = to_eye(view, positions) if specular and view.finite else view.direction
+    for i, light in enumerate(lights):  # a handful of lights, never triangles
+        L = to_light(light, positions, offset)
+        if L.ndim == 1:
+            diffuse[:, i] = normals @ L
+        else:
+            diffuse[:, i] = np.einsum("mkc,mkc->mk", normals, L)
+        if spec is not None:
+            H = half_vector(L, V)
+            spec[:, i] = normals @ H if H.ndim == 1 else np.einsum("mkc,mkc->mk", normals, H)
+    return diffuse, spec
+
+
+def cull_flags(
+    diffuse_controls: np.ndarray,
+    specular_controls: np.ndarray | None,
+    lights: tuple[Light, ...],
+    material: Material,
+    highlight: bool = True,
+    diffuse: bool = True,
+) -> np.ndarray:
+    """Per-triangle culling bits: bit 2i = light i's diffuse (and specular) work skipped,
+    bit 2i+1 = light i's specular work skipped.
+
+    Diffuse culling is exact: all diffuse Bernstein points <= 0 bound B_d <= 0, so d = 0 and
+    the (d > 0) factor zeroes the highlight too. Highlight culling skips the specular term
+    when ``ks max(Il Cs) max(P, 0)^n < 0.5/255`` for every specular Bernstein point P.
+
+    Parameters
+    ----------
+    diffuse_controls : (m, n_lights, 6) float64
+    specular_controls : (m, n_lights, 6) float64 or None
+
+    Returns
+    -------
+    (m,) uint32
+    """
+    m, n = diffuse_controls.shape[:2]
+    flags = np.zeros(m, dtype=np.uint32)
+    for i, light in enumerate(lights):
+        if diffuse:
+            dark = bernstein_points(diffuse_controls[:, i]).max(axis=1) <= 0.0
+            flags |= dark.astype(np.uint32) << np.uint32(2 * i)
+        if highlight and specular_controls is not None:
+            peak = np.clip(bernstein_points(specular_controls[:, i]).max(axis=1), 0.0, 1.0)
+            scale = material.specular * float(np.max(light.radiance * material.specular_color))
+            culled = scale * peak**material.shininess < CULL_THRESHOLD
+            flags |= culled.astype(np.uint32) << np.uint32(2 * i + 1)
+    return flags

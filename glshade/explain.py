@@ -1,0 +1,38 @@
+"""Text for ``glshade render --explain``: what a render compiled in and what it skipped."""
+
+from __future__ import annotations
+
+
+def explain_text(info: dict) -> str:
+    lines = [
+        f"backend {info['backend']} ({info['renderer']}), method {info['method']}, "
+        f"{info['size'][0]}x{info['size'][1]}, samples {info['samples']}"
+    ]
+    for d in info["draws"]:
+        lines.append(f"mesh {d['mesh']}: {d['triangles']} triangles")
+        lines.append("  compiled in: " + "; ".join(d["effects"]))
+        defs = " ".join(k if v is True else f"{k}={v}" for k, v in sorted(d["defines"].items()))
+        lines.append(f"  defines: {defs}")
+        layout = d["bytes_per_triangle"]
+        total = sum(layout.values())
+        lines.append(
+            "  upload: "
+            + ", ".join(f"{k} {v} B" for k, v in layout.items())
+            + f" = {total} B per triangle"
+        )
+        stats = d.get("culled_triangles") or {}
+        for key, label in (("diffuse_culled", "diffuse"), ("highlight_culled", "highlight")):
+            if key in stats:
+                shares = ", ".join(f"light {i}: {100 * s:.1f}%" for i, s in enumerate(stats[key]))
+                lines.append(f"  triangles culled ({label}): {shares}")
+    px = info.get("pixels")
+    if px:
+        lines.append(f"shaded pixels: {px['covered']}")
+        for key, label in (("diffuse_culled", "diffuse"), ("highlight_culled", "highlight")):
+            if px[key]:
+                shares = ", ".join(f"light {i}: {100 * s:.1f}%" for i, s in enumerate(px[key]))
+                lines.append(f"  pixels culled ({label}): {shares}")
+    lines.append(
+        f"setup {1000 * info['setup_seconds']:.2f} ms, total {1000 * info['total_seconds']:.2f} ms"
+    )
+    return "\n".join(lines)

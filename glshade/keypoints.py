@@ -1,0 +1,146 @@
+"""The six keypoint normals of each triangle (SPEC §1): normals -> keypoints.
+
+Vertices n0, n1, n2 and edge midpoints n3 (edge P1P2), n4 (P2P0), n5 (P0P1), the midpoint
+normal chosen by the paper's arch/serpentine test. The quadratic (serpentine) rule is our
+own construction — the normal at t = 1/2 of the cubic Hermite edge curve whose end tangents
+are the edge projected into each end's tangent plane — because Lee and Jen's own formula is
+not in the seed paper. All float64, vectorized over (..., 3) arrays.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import SceneError
+
+#: |x| < ZERO_EPS * |E| counts as 0 in the arch test (SPEC §1).
+ZERO_EPS = 1e-9
+#: Below this length a sum of unit normals or a projected normal has cancelled out.
+CANCEL_EPS = 1e-9
+#: Edge index pairs (i, j) of the midpoints n3, n4, n5.
+EDGES = np.array([[1, 2], [2, 0], [0, 1]])
+
+
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    return np.einsum("...k,...k->...", a, b)
+
+
+def _normalize(v: np.ndarray, eps: float) -> tuple[np.ndarray, np.ndarray]:
+    length = np.sqrt(_dot(v, v))
+    ok = length > eps
+    return np.where(ok[..., None], v / np.where(ok, length, 1.0)[..., None], 0.0), ok
+
+
+def arch_test(ni: np.ndarray, nj: np.ndarray, edge: np.ndarray) -> np.ndarray:
+    """The paper's arch test for edges from Pi to Pj.
+
+    Parameters
+    ----------
+    ni, nj : (..., 3) float64
+        Unit normals at the two ends.
+    edge : (..., 3) float64
+        ``E = Pj - Pi``.
+
+    Returns
+    -------
+    (...,) bool
+        True for arch-type edges (linear midpoint rule), False for serpentine. The answer
+        is the same for the edge taken from either end.
+    """
+    tol = ZERO_EPS * np.sqrt(_dot(edge, edge))
+    a = _dot(ni, edge)
+    b = -_dot(nj, edge)
+    a = np.where(np.abs(a) < tol, 0.0, a)
+    b = np.where(np.abs(b) < tol, 0.0, b)
+    return ((a >= 0) & (b >= 0)) | ((a <= 0) & (b <= 0))
+
+
+def linear_midpoint(ni: np.ndarray, nj: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``normalize(ni + nj)`` and where it is defined; (..., 3), (...,)."""
+    return _normalize(ni + nj, CANCEL_EPS)
+
+
+def hermite_midpoint(
+    ni: np.ndarray, nj: np.ndarray, edge: np.ndarray
+) -> tuple[np.ndarray, np.ndarray]:
+    """Normal at t = 1/2 of the Hermite edge curve (SPEC §1 serpentine rule).
+
+    ``Ti = E - (E.ni) ni``, ``Tj = E - (E.nj) nj``, ``D = 1.5 E - 0.25 (Ti + Tj)``,
+    ``s = ni + nj``, ``m = normalize(s - (s.D^) D^)``.
+
+    Returns
+    -------
+    m : (..., 3) float64
+    ok : (...,) bool
+        False where E = 0, |s| ~ 0, |D| ~ 0 or the projection cancels; callers fall back.
+    """
+    ti = edge - _dot(edge, ni)[..., None] * ni
+    tj = edge - _dot(edge, nj)[..., None] * nj
+    d = 1.5 * edge - 0.25 * (ti + tj)
+    elen = np.sqrt(_dot(edge, edge))
+    d_hat, d_ok = _normalize(d, 0.0)
+    d_ok &= np.sqrt(_dot(d, d)) > CANCEL_EPS * elen
+    s = ni + nj
+    s_ok = np.sqrt(_dot(s, s)) > CANCEL_EPS
+    m, m_ok = _normalize(s - _dot(s, d_hat)[..., None] * d_hat, CANCEL_EPS)
+    return m, m_ok & d_ok & s_ok & (elen > 0)
+
+
+def midpoint_normals(
+    triangles: np.ndarray,
+    normals: np.ndarray,
+    face: np.ndarray,
+    mode: str = "adaptive",
+) -> tuple[np.ndarray, np.ndarray]:
+    """Edge-midpoint normals n3, n4, n5.
+
+    Parameters
+    ----------
+    triangles : (m, 3, 3) float64
+    normals : (m, 3, 3) float64
+        Unit corner normals.
+    face : (m, 3) float64
+        Unit face normals, the last fallback.
+    mode : {"adaptive", "linear", "quadratic"}
+
+    Returns
+    -------
+    mid : (m, 3, 3) float64
+        Unit normals at the midpoints of edges (P1, P2), (P2, P0), (P0, P1).
+    serpentine : (m, 3) bool
+        Which edges the quadratic rule was asked for (all False for ``linear``).
+    """
+    if mode not in ("adaptive", "linear", "quadratic"):
+        raise SceneError(
+            f"midpoints = {mode!r} is not allowed; use one of: adaptive, linear, quadratic"
+        )
+    i, j = EDGES[:, 0], EDGES[:, 1]
+    ni, nj = normals[:, i], normals[:, j]
+    edge = triangles[:, j] - triangles[:, i]
+    lin, lin_ok = linear_midpoint(ni, nj)
+    if mode == "linear":
+        serp = np.zeros(lin_ok.shape, dtype=bool)
+    elif mode == "quadratic":
+        serp = np.ones(lin_ok.shape, dtype=bool)
+    else:
+        serp = ~arch_test(ni, nj, edge)
+    fallback = np.where(lin_ok[..., None], lin, face[:, None, :])
+    if serp.any():
+        quad, quad_ok = hermite_midpoint(ni, nj, edge)
+        use = serp & quad_ok
+        return np.where(use[..., None], quad, fallback), serp
+    return fallback, serp
+
+
+def keypoint_normals(
+    triangles: np.ndarray, normals: np.ndarray, face: np.ndarray, mode: str = "adaptive"
+) -> np.ndarray:
+    """(m, 6, 3) float64 unit normals n0..n5 at the six keypoints."""
+    mid, _ = midpoint_normals(triangles, normals, face, mode)
+    return np.concatenate([normals, mid], axis=1)
+
+
+def keypoint_positions(triangles: np.ndarray) -> np.ndarray:
+    """(m, 6, 3) float64 P0, P1, P2 and the midpoints of (P1,P2), (P2,P0), (P0,P1)."""
+    mid = 0.5 * (triangles[:, EDGES[:, 0]] + triangles[:, EDGES[:, 1]])
+    return np.concatenate([triangles, mid], axis=1)

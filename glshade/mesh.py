@@ -1,0 +1,71 @@
+"""The triangle mesh type every other module takes: plain float64 / int64 arrays."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import MeshError
+
+
+@dataclass(frozen=True, eq=False)
+class Mesh:
+    """An indexed triangle mesh.
+
+    Attributes
+    ----------
+    vertices : (n, 3) float64
+    faces : (m, 3) int64, indices into ``vertices``
+    name : str
+        What the mesh is called in messages and reports.
+    analytic : dict
+        For analytic builtins, what the exact surface is (``{"kind": "sphere", ...}``); the
+        ``reference`` method shades with it. Empty for meshes read from files.
+    """
+
+    vertices: np.ndarray
+    faces: np.ndarray
+    name: str = "mesh"
+    analytic: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        v = np.asarray(self.vertices, dtype=np.float64)
+        f = np.asarray(self.faces)
+        if v.ndim != 2 or v.shape[1] != 3:
+            raise MeshError(f"{self.name}: vertices must have shape (n, 3), got {v.shape}")
+        if f.size == 0:
+            raise MeshError(f"{self.name}: the mesh has no faces; nothing to render")
+        if f.ndim != 2 or f.shape[1] != 3:
+            raise MeshError(f"{self.name}: faces must have shape (m, 3), got {f.shape}")
+        if not np.issubdtype(f.dtype, np.integer):
+            if not np.all(np.isfinite(f)) or np.any(f != np.round(f)):
+                raise MeshError(f"{self.name}: face indices must be integers")
+        f = f.astype(np.int64)
+        bad_v = ~np.isfinite(v).all(axis=1)
+        if bad_v.any():
+            i = int(np.flatnonzero(bad_v)[0])
+            raise MeshError(
+                f"{self.name}: vertex {i} is not finite ({v[i].tolist()}); "
+                f"{int(bad_v.sum())} vertices have NaN or Inf coordinates"
+            )
+        bad_f = (f < 0) | (f >= len(v))
+        if bad_f.any():
+            i = int(np.flatnonzero(bad_f.any(axis=1))[0])
+            raise MeshError(
+                f"{self.name}: face {i} has index out of range ({f[i].tolist()}); "
+                f"valid indices are 0..{len(v) - 1}"
+            )
+        object.__setattr__(self, "vertices", v)
+        object.__setattr__(self, "faces", f)
+
+    @property
+    def triangles(self) -> np.ndarray:
+        """(m, 3, 3) float64 corner positions."""
+        return self.vertices[self.faces]
+
+    @property
+    def bounds(self) -> np.ndarray:
+        """(2, 3) float64 min and max corner of the used vertices."""
+        used = self.vertices[np.unique(self.faces)]
+        return np.stack([used.min(axis=0), used.max(axis=0)])

@@ -1,0 +1,19 @@
+"""Meshes: the builtin shapes, mesh files, and the hard-case catalogue (:mod:`.hard`)."""
+
+from . import hard
+from .builtins import BUILTINS, builtin, builtin_parameters, icosphere, sphere, torus, wave, zigzag
+from .io import SUPPORTED_EXTENSIONS, load_mesh
+
+__all__ = [
+    "BUILTINS",
+    "SUPPORTED_EXTENSIONS",
+    "builtin",
+    "builtin_parameters",
+    "hard",
+    "icosphere",
+    "load_mesh",
+    "sphere",
+    "torus",
+    "wave",
+    "zigzag",
+]

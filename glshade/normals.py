@@ -1,0 +1,139 @@
+"""Face and vertex normals (SPEC §1, first bullet): mesh -> normals.
+
+Pure numpy on float64 arrays. Degenerate faces are handled with a same-shape validity mask,
+vertex sums are scattered with ``np.bincount``; nothing loops over faces or vertices.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .errors import SceneError
+
+#: A face is degenerate (zero area) when |cross| <= AREA_EPS * (sum of squared edge lengths).
+#: Relative, so it means the same at 1e-6 and at 1e6 scale; a sliver of aspect 1e6 has
+#: |cross| / sum(e^2) ~ 3e-7 and stays valid.
+AREA_EPS = 1e-14
+#: A vertex normal sum shorter than NORMAL_EPS x (sum of weights) has cancelled out (a
+#: two-sided sheet, a knife edge): the corner falls back to its face normal.
+NORMAL_EPS = 1e-9
+#: The normal given to a corner of a degenerate face whose vertex has no usable face either.
+FALLBACK_NORMAL = np.array([0.0, 0.0, 1.0])
+
+
+def face_normals(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Unit face normals, areas and a validity mask.
+
+    Parameters
+    ----------
+    triangles : (m, 3, 3) float64
+        Corner positions.
+
+    Returns
+    -------
+    normals : (m, 3) float64
+        Unit normal ``(P1 - P0) x (P2 - P0)`` normalized; zero where the face is degenerate.
+    areas : (m,) float64
+        Triangle areas (0 where degenerate).
+    valid : (m,) bool
+        False for zero-area faces (see :data:`AREA_EPS`).
+    """
+    e1 = triangles[:, 1] - triangles[:, 0]
+    e2 = triangles[:, 2] - triangles[:, 0]
+    e3 = triangles[:, 2] - triangles[:, 1]
+    cross = np.cross(e1, e2)
+    length = np.sqrt(np.einsum("ij,ij->i", cross, cross))
+    scale = (
+        np.einsum("ij,ij->i", e1, e1)
+        + np.einsum("ij,ij->i", e2, e2)
+        + np.einsum("ij,ij->i", e3, e3)
+    )
+    valid = (length > AREA_EPS * scale) & np.isfinite(length)
+    safe = np.where(valid, length, 1.0)
+    normals = np.where(valid[:, None], cross / safe[:, None], 0.0)
+    return normals, np.where(valid, 0.5 * length, 0.0), valid
+
+
+def weld(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Faces re-indexed so that vertices at the same position share one index.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64
+    faces : (m, 3) int64
+
+    Returns
+    -------
+    (m, 3) int64
+        Indices into the unique positions (exact equality; OBJ/glTF seams duplicate a
+        vertex with bit-identical coordinates, so no tolerance is needed or wanted).
+    """
+    v = np.ascontiguousarray(vertices, dtype=np.float64) + 0.0  # -0.0 -> +0.0
+    rows = v.view(np.dtype((np.void, v.dtype.itemsize * 3))).ravel()
+    _, inverse = np.unique(rows, return_inverse=True)
+    return inverse.reshape(-1)[faces]
+
+
+def corner_angles(triangles: np.ndarray) -> np.ndarray:
+    """(m, 3) float64 interior angle at each corner (0 for degenerate corners)."""
+    a = np.roll(triangles, -1, axis=1) - triangles
+    b = np.roll(triangles, 1, axis=1) - triangles
+    cos = np.einsum("ijk,ijk->ij", a, b)
+    sin = np.linalg.norm(np.cross(a, b), axis=2)
+    return np.arctan2(sin, cos)
+
+
+def corner_normals(
+    vertices: np.ndarray, faces: np.ndarray, mode: str = "mean"
+) -> tuple[np.ndarray, np.ndarray]:
+    """Unit vertex normals at every face corner, and the face normals.
+
+    The vertex normal is the normalized weighted mean of the unit normals of the valid
+    faces around the (welded) vertex: weights 1 (``mean``, the paper's rule), area
+    (``area``) or corner angle (``angle``). A corner whose vertex has no usable face, or
+    whose sum cancels out, takes its own face's normal; a degenerate face's normal is
+    that of its first corner with a usable vertex normal, else :data:`FALLBACK_NORMAL`.
+    Never NaN.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64
+    faces : (m, 3) int64
+    mode : {"mean", "area", "angle"}
+
+    Returns
+    -------
+    normals : (m, 3, 3) float64
+        ``normals[f, k]`` is the unit normal at corner k of face f.
+    face : (m, 3) float64
+        Unit face normals, with degenerate faces given the fallback described above.
+    """
+    if mode not in ("mean", "area", "angle"):
+        raise SceneError(f"normals = {mode!r} is not allowed; use one of: mean, area, angle")
+    triangles = vertices[faces]
+    fn, area, valid = face_normals(triangles)
+    if mode == "mean":
+        w = np.broadcast_to(valid[:, None].astype(np.float64), faces.shape)
+    elif mode == "area":
+        w = np.broadcast_to(area[:, None], faces.shape)
+    else:
+        w = np.where(valid[:, None], corner_angles(triangles), 0.0)
+    welded = weld(vertices, faces).ravel()
+    n_unique = int(welded.max()) + 1
+    weighted = (w[:, :, None] * fn[:, None, :]).reshape(-1, 3)
+    sums = np.stack(
+        [np.bincount(welded, weighted[:, k], minlength=n_unique) for k in range(3)], axis=1
+    )
+    wsum = np.bincount(welded, np.ravel(w), minlength=n_unique)
+    length = np.linalg.norm(sums, axis=1)
+    ok = length > NORMAL_EPS * np.maximum(wsum, np.finfo(float).tiny)
+    vn = np.where(ok[:, None], sums / np.where(ok, length, 1.0)[:, None], 0.0)
+    corner = vn[welded].reshape(faces.shape + (3,))
+    corner_ok = ok[welded].reshape(faces.shape)
+    # Degenerate faces: borrow the first usable corner normal, else the fallback.
+    first = np.argmax(corner_ok, axis=1)
+    borrowed = corner[np.arange(len(faces)), first]
+    borrowed = np.where(corner_ok.any(axis=1)[:, None], borrowed, FALLBACK_NORMAL)
+    face = np.where(valid[:, None], fn, borrowed)
+    corner = np.where(corner_ok[:, :, None], corner, face[:, None, :])
+    return corner, face

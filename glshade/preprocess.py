@@ -1,0 +1,107 @@
+"""GLSL preprocessing: includes, variant defines and stage selection, as plain strings.
+
+One ``.glsl`` file per program holds every stage behind ``#if defined VERTEX_SHADER`` /
+``#elif defined FRAGMENT_SHADER`` (the moderngl-window layout). For a stage this module
+
+1. resolves ``#include "name.glsl"`` lines recursively, refusing cycles, and brackets each
+   included text with ``#line 1 <n>`` / ``#line <k> <parent>`` so compiler errors point at
+   the right file (source-string number) and line;
+2. keeps ``#version`` as line 1 and inserts the stage define and the variant defines right
+   after it, followed by ``#line 2 0`` so line numbers match the file on disk.
+
+Defines are written as ``#define NAME VALUE`` lines; nothing is substituted by text
+replacement.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Callable, Mapping
+
+from .errors import RenderError
+
+STAGES = ("VERTEX_SHADER", "FRAGMENT_SHADER")
+_INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"\s*$')
+_VERSION = re.compile(r"^\s*#\s*version\s+\d+")
+_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+
+
+class ShaderSourceError(RenderError):
+    """A shader file is malformed: missing #version, include cycle, unknown include."""
+
+
+def format_defines(defines: Mapping[str, object]) -> list[str]:
+    """``#define`` lines for a variant, sorted by name so the text is canonical.
+
+    Values: ``True`` or ``None`` define the bare name, ``False`` leaves it out, ints and
+    floats are written as GLSL literals.
+    """
+    lines = []
+    for name in sorted(defines):
+        value = defines[name]
+        if not _NAME.match(name):
+            raise ShaderSourceError(f"bad define name {name!r}")
+        if value is False:
+            continue
+        if value is True or value is None:
+            lines.append(f"#define {name}")
+        elif isinstance(value, int):
+            lines.append(f"#define {name} {value}")
+        elif isinstance(value, float):
+            lines.append(f"#define {name} {value!r}")
+        else:
+            raise ShaderSourceError(f"define {name} = {value!r}: use bool, int or float")
+    return lines
+
+
+def resolve_includes(
+    name: str, read: Callable[[str], str], _stack: tuple[str, ...] = (), _ids: dict | None = None
+) -> str:
+    """Source of ``name`` with every ``#include`` expanded.
+
+    ``read(name)`` returns a file's text (raise KeyError/FileNotFoundError when missing).
+    Each file gets a source-string number in order of first inclusion (the main file 0);
+    ``#line`` directives use it.
+    """
+    ids = {} if _ids is None else _ids
+    if name in _stack:
+        chain = " -> ".join((*_stack, name))
+        raise ShaderSourceError(f"include cycle: {chain}")
+    ids.setdefault(name, len(ids))
+    try:
+        text = read(name)
+    except (KeyError, FileNotFoundError, OSError) as exc:
+        where = f" (included from {_stack[-1]})" if _stack else ""
+        raise ShaderSourceError(f"shader file {name!r} not found{where}") from exc
+    out = []
+    for number, line in enumerate(text.splitlines(), start=1):
+        m = _INCLUDE.match(line)
+        if m:
+            child = m.group(1)
+            body = resolve_includes(child, read, (*_stack, name), ids)
+            out.append(f"#line 1 {ids[child]}")
+            out.append(body)
+            out.append(f"#line {number + 1} {ids[name]}")
+        else:
+            out.append(line)
+    return "\n".join(out)
+
+
+def stage_source(
+    name: str, stage: str, defines: Mapping[str, object], read: Callable[[str], str]
+) -> str:
+    """The full source of one stage of program ``name`` for a variant.
+
+    Line 1 is the file's ``#version``; then ``#define <stage>``, the variant defines, and
+    ``#line 2 0``.
+    """
+    if stage not in STAGES:
+        raise ShaderSourceError(f"unknown stage {stage!r}; use one of {STAGES}")
+    text = resolve_includes(name, read)
+    first, _, rest = text.partition("\n")
+    if not _VERSION.match(first):
+        raise ShaderSourceError(f"{name}: line 1 must be the #version directive, got {first!r}")
+    if stage in defines:
+        raise ShaderSourceError(f"define {stage} is reserved for stage selection")
+    head = [first.strip(), f"#define {stage}", *format_defines(defines), "#line 2 0"]
+    return "\n".join(head) + "\n" + rest + "\n"

@@ -1,0 +1,292 @@
+"""What to render: materials, lights, camera, settings and meshes (SPEC §3-§5).
+
+These dataclasses are the one description of a scene that the TOML reader
+(:mod:`glshade.scenefile`), the CLI and the Python API all build. Each validates its own
+values on construction and raises :class:`~glshade.errors.SceneError` naming the field,
+the value and what is allowed.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from .errors import SceneError
+from .mesh import Mesh
+
+#: The shading methods of SPEC §3, plus ``reference`` (exact analytic normals, for the bench).
+METHODS = ("flat", "gouraud", "phong", "lee-jen", "walia-singh")
+REFERENCE = "reference"
+ALL_METHODS = (*METHODS, REFERENCE)
+NORMAL_MODES = ("mean", "area", "angle")
+MIDPOINT_MODES = ("adaptive", "linear", "quadratic")
+LIGHT_TYPES = ("directional", "point")
+PROJECTIONS = ("perspective", "orthographic")
+BARYCENTRICS = ("perspective", "screen")
+CULL_MODES = ("none", "back")
+
+
+def _choice(where: str, value: object, allowed: Sequence[str]) -> str:
+    if not isinstance(value, str) or value not in allowed:
+        raise SceneError(f"{where} = {value!r} is not allowed; use one of: {', '.join(allowed)}")
+    return value
+
+
+def _number(
+    where: str,
+    value: object,
+    lo: float | None = None,
+    hi: float | None = None,
+    lo_open: bool = False,
+) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise SceneError(f"{where} = {value!r} must be a number")
+    x = float(value)
+    if not math.isfinite(x):
+        raise SceneError(f"{where} = {value!r} must be finite")
+    if lo is not None and (x <= lo if lo_open else x < lo):
+        raise SceneError(f"{where} = {value!r} must be {'>' if lo_open else '>='} {lo:g}")
+    if hi is not None and x > hi:
+        raise SceneError(f"{where} = {value!r} must be <= {hi:g}")
+    return x
+
+
+def _vector(
+    where: str, value: object, n: int, lo: float | None = None, hi: float | None = None
+) -> tuple[float, ...]:
+    if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, np.ndarray)):
+        raise SceneError(f"{where} = {value!r} must be a list of {n} numbers")
+    if len(value) != n:
+        raise SceneError(f"{where} = {list(value)!r} must have {n} numbers, not {len(value)}")
+    return tuple(_number(f"{where}[{i}]", x, lo, hi) for i, x in enumerate(value))
+
+
+@dataclass(frozen=True)
+class Material:
+    """Phong material: ``I = Cm ka + sum Il (kd Cm d + ks Cs s)``."""
+
+    color: tuple[float, float, float] = (0.8, 0.8, 0.8)
+    ambient: float = 0.1
+    diffuse: float = 0.7
+    specular: float = 0.5
+    shininess: float = 40.0
+    specular_color: tuple[float, float, float] = (1.0, 1.0, 1.0)
+
+    def __post_init__(self) -> None:
+        s = object.__setattr__
+        s(self, "color", _vector("material.color", self.color, 3, 0.0))
+        s(self, "ambient", _number("material.ambient", self.ambient, 0.0))
+        s(self, "diffuse", _number("material.diffuse", self.diffuse, 0.0))
+        s(self, "specular", _number("material.specular", self.specular, 0.0))
+        s(self, "shininess", _number("material.shininess", self.shininess, 0.0, 1e6, lo_open=True))
+        s(self, "specular_color", _vector("material.specular_color", self.specular_color, 3, 0.0))
+
+    @property
+    def has_specular(self) -> bool:
+        """Whether this material can show a highlight at all (ks > 0 and Cs not black)."""
+        return self.specular > 0.0 and max(self.specular_color) > 0.0
+
+
+@dataclass(frozen=True)
+class Light:
+    """A directional light (``direction`` = where the light travels) or a point light."""
+
+    type: str = "directional"
+    direction: tuple[float, float, float] = (-1.0, -1.0, -1.0)
+    position: tuple[float, float, float] = (0.0, 0.0, 5.0)
+    color: tuple[float, float, float] = (1.0, 1.0, 1.0)
+    intensity: float = 1.0
+
+    def __post_init__(self) -> None:
+        s = object.__setattr__
+        s(self, "type", _choice("light.type", self.type, LIGHT_TYPES))
+        s(self, "direction", _vector("light.direction", self.direction, 3))
+        s(self, "position", _vector("light.position", self.position, 3))
+        s(self, "color", _vector("light.color", self.color, 3, 0.0))
+        s(self, "intensity", _number("light.intensity", self.intensity, 0.0))
+        if self.type == "directional":
+            norm = math.sqrt(sum(x * x for x in self.direction))
+            if not norm > 0.0 or not math.isfinite(norm):
+                raise SceneError(
+                    f"light.direction = {list(self.direction)!r} has zero length; "
+                    "give the direction the light travels, e.g. [-1, -1, -1]"
+                )
+
+    @property
+    def radiance(self) -> np.ndarray:
+        """(3,) float64: colour x intensity (Il of SPEC §3)."""
+        return np.asarray(self.color, dtype=np.float64) * self.intensity
+
+    @property
+    def to_light(self) -> np.ndarray:
+        """(3,) float64 unit L of a directional light (surface towards the light)."""
+        d = np.asarray(self.direction, dtype=np.float64)
+        return -d / np.linalg.norm(d)
+
+
+@dataclass(frozen=True)
+class Camera:
+    """A look-at camera; ``fov`` (degrees, vertical) or ``height`` (world units)."""
+
+    projection: str = "perspective"
+    eye: tuple[float, float, float] = (0.0, 0.0, 4.0)
+    target: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    up: tuple[float, float, float] = (0.0, 1.0, 0.0)
+    fov: float = 40.0
+    height: float = 2.5
+    near: float | None = None
+    far: float | None = None
+
+    def __post_init__(self) -> None:
+        s = object.__setattr__
+        s(self, "projection", _choice("camera.projection", self.projection, PROJECTIONS))
+        s(self, "eye", _vector("camera.eye", self.eye, 3))
+        s(self, "target", _vector("camera.target", self.target, 3))
+        s(self, "up", _vector("camera.up", self.up, 3))
+        s(self, "fov", _number("camera.fov", self.fov, 0.0, 179.0, lo_open=True))
+        s(self, "height", _number("camera.height", self.height, 0.0, lo_open=True))
+        if self.near is not None:
+            s(self, "near", _number("camera.near", self.near, 0.0, lo_open=True))
+        if self.far is not None:
+            s(self, "far", _number("camera.far", self.far, 0.0, lo_open=True))
+        if self.near is not None and self.far is not None and not self.far > self.near:
+            raise SceneError(f"camera.far = {self.far} must be greater than near = {self.near}")
+        fwd = np.subtract(self.target, self.eye)
+        if not np.linalg.norm(fwd) > 0.0:
+            raise SceneError(
+                f"camera.eye = {list(self.eye)} equals camera.target; "
+                "the camera needs a direction to look in"
+            )
+        if not np.linalg.norm(np.cross(fwd, self.up)) > 1e-12 * np.linalg.norm(fwd):
+            raise SceneError(
+                f"camera.up = {list(self.up)} is parallel to the view direction "
+                f"{fwd.tolist()}; choose an up vector across it"
+            )
+
+    @property
+    def orthographic(self) -> bool:
+        return self.projection == "orthographic"
+
+
+@dataclass(frozen=True)
+class RenderSettings:
+    """The ``[render]`` table, plus the switches of the optional stages (SPEC §3)."""
+
+    method: str = "walia-singh"
+    size: tuple[int, int] = (512, 512)
+    samples: int = 4
+    background: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
+    barycentrics: str = "perspective"
+    cull: str = "none"
+    highlight_culling: bool = True
+    diffuse_culling: bool = True
+    specular_lut: bool = False
+    lut_size: int = 4096
+
+    def __post_init__(self) -> None:
+        s = object.__setattr__
+        s(self, "method", _choice("render.method", self.method, ALL_METHODS))
+        size = self.size
+        if (
+            isinstance(size, (str, bytes))
+            or not isinstance(size, (Sequence, np.ndarray))
+            or len(size) != 2
+        ):
+            raise SceneError(f"render.size = {size!r} must be [width, height]")
+        for i, x in enumerate(size):
+            if isinstance(x, bool) or not isinstance(x, (int, np.integer)) or x < 1:
+                raise SceneError(f"render.size[{i}] = {x!r} must be a whole number >= 1")
+        s(self, "size", (int(size[0]), int(size[1])))
+        if (
+            isinstance(self.samples, bool)
+            or not isinstance(self.samples, (int, np.integer))
+            or self.samples < 0
+        ):
+            raise SceneError(
+                f"render.samples = {self.samples!r} must be a whole number >= 0 "
+                "(0 = no MSAA, shade at pixel centres)"
+            )
+        s(self, "samples", int(self.samples))
+        s(self, "background", _vector("render.background", self.background, 4))
+        s(self, "barycentrics", _choice("render.barycentrics", self.barycentrics, BARYCENTRICS))
+        s(self, "cull", _choice("render.cull", self.cull, CULL_MODES))
+        for name in ("highlight_culling", "diffuse_culling", "specular_lut"):
+            if not isinstance(getattr(self, name), bool):
+                raise SceneError(f"render.{name} = {getattr(self, name)!r} must be true or false")
+        if (
+            isinstance(self.lut_size, bool)
+            or not isinstance(self.lut_size, (int, np.integer))
+            or not 2 <= self.lut_size <= 16384
+        ):
+            raise SceneError(
+                f"render.lut_size = {self.lut_size!r} must be a whole number from 2 to 16384"
+            )
+
+
+@dataclass(frozen=True, eq=False)
+class SceneMesh:
+    """One mesh in a scene, with how its normals are built and its material."""
+
+    mesh: Mesh
+    normals: str = "mean"
+    midpoints: str = "adaptive"
+    material: Material = field(default_factory=Material)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.mesh, Mesh):
+            raise SceneError(f"meshes: expected a glshade.Mesh, got {type(self.mesh).__name__}")
+        object.__setattr__(self, "normals", _choice("meshes.normals", self.normals, NORMAL_MODES))
+        object.__setattr__(
+            self, "midpoints", _choice("meshes.midpoints", self.midpoints, MIDPOINT_MODES)
+        )
+        if not isinstance(self.material, Material):
+            raise SceneError("meshes.material must be a glshade.Material")
+
+
+@dataclass(frozen=True, eq=False)
+class Scene:
+    """Everything one render needs. ``camera=None`` frames the scene bounds automatically."""
+
+    meshes: tuple[SceneMesh, ...]
+    lights: tuple[Light, ...] = (Light(),)
+    camera: Camera | None = None
+    render: RenderSettings = field(default_factory=RenderSettings)
+
+    def __post_init__(self) -> None:
+        meshes = tuple(self.meshes)
+        if not meshes:
+            raise SceneError("meshes: the scene has no mesh; add a [[meshes]] table")
+        meshes = tuple(m if isinstance(m, SceneMesh) else SceneMesh(m) for m in meshes)
+        object.__setattr__(self, "meshes", meshes)
+        lights = tuple(self.lights)
+        for light in lights:
+            if not isinstance(light, Light):
+                raise SceneError(f"lights: expected glshade.Light, got {type(light).__name__}")
+        object.__setattr__(self, "lights", lights)
+        if self.camera is not None and not isinstance(self.camera, Camera):
+            raise SceneError("camera must be a glshade.Camera or None")
+        if not isinstance(self.render, RenderSettings):
+            raise SceneError("render must be glshade.RenderSettings")
+
+    def with_render(self, **changes: object) -> Scene:
+        """A copy with some render settings changed, e.g. ``scene.with_render(method="phong")``."""
+        return replace(self, render=replace(self.render, **changes))
+
+    @property
+    def points(self) -> np.ndarray:
+        """(n, 3) float64 every vertex a face uses, of all meshes."""
+        return np.concatenate([m.mesh.vertices[np.unique(m.mesh.faces)] for m in self.meshes])
+
+    @property
+    def bounds(self) -> np.ndarray:
+        """(2, 3) float64 bounds of all meshes."""
+        b = np.stack([m.mesh.bounds for m in self.meshes])
+        return np.stack([b[:, 0].min(axis=0), b[:, 1].max(axis=0)])
+
+
+def from_mesh(mesh: Mesh, **render: object) -> Scene:
+    """A scene of one mesh, the default material and light, auto-framed."""
+    return Scene(meshes=(SceneMesh(mesh),), render=RenderSettings(**render))

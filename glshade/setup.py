@@ -1,0 +1,270 @@
+"""Per-mesh setup in numpy: scene -> geometry -> variant -> per-triangle data.
+
+Everything here is float64 until :func:`pack` casts to float32. It decides what the scene
+needs (issue "simulate only the effects a scene calls for"): a matte material gets no
+specular samples, directional lights with an orthographic camera get no per-keypoint L or
+V, and the variant's defines name exactly the shader paths compiled in.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import controls, keypoints, normals
+from .camera import Frame
+from .errors import RenderError
+from .scene import REFERENCE, Light, Material, RenderSettings, SceneMesh
+
+#: Most lights a render takes (two culling bits each in one uint32).
+MAX_LIGHTS = 16
+
+
+@dataclass(frozen=True, eq=False)
+class Geometry:
+    """A mesh after the normal setup, in the recentred frame.
+
+    Attributes
+    ----------
+    triangles : (m, 3, 3) float64
+        Corner positions minus ``offset``.
+    normals : (m, 3, 3) float64
+        Unit vertex normals at the corners.
+    face : (m, 3) float64
+        Unit face normals.
+    keypoints : (m, 6, 3) float64 or None
+        n0..n5 (only computed for ``lee-jen`` and ``walia-singh``).
+    serpentine : (m, 3) bool or None
+        Edges where the quadratic midpoint rule was asked for.
+    """
+
+    triangles: np.ndarray
+    normals: np.ndarray
+    face: np.ndarray
+    keypoints: np.ndarray | None
+    serpentine: np.ndarray | None
+
+    @property
+    def count(self) -> int:
+        return len(self.triangles)
+
+
+def geometry(item: SceneMesh, offset: np.ndarray, with_keypoints: bool) -> Geometry:
+    """Normals (and the six keypoint normals when asked) of one scene mesh."""
+    mesh = item.mesh
+    tri = mesh.vertices[mesh.faces] - offset
+    corner, face = normals.corner_normals(mesh.vertices, mesh.faces, item.normals)
+    if not with_keypoints:
+        return Geometry(tri, corner, face, None, None)
+    mid, serp = keypoints.midpoint_normals(tri, corner, face, item.midpoints)
+    return Geometry(tri, corner, face, np.concatenate([corner, mid], axis=1), serp)
+
+
+def ordered_lights(lights: tuple[Light, ...]) -> tuple[Light, ...]:
+    """Directional lights first, then point lights (the shader's order)."""
+    return tuple(li for li in lights if li.type == "directional") + tuple(
+        li for li in lights if li.type == "point"
+    )
+
+
+@dataclass(frozen=True)
+class Variant:
+    """Which shader paths one draw compiles in; ``defines`` is the program cache key."""
+
+    method: str
+    n_dir: int
+    n_point: int
+    specular: bool
+    finite_viewer: bool
+    screen: bool
+    lut: bool
+    highlight_cull: bool
+    diffuse_cull: bool
+    tri_floats: int
+    texture: bool = False
+    texture_width: int = 4096
+    reference: str | None = None
+    unnormalized: bool = False
+
+    @property
+    def tri_vec4s(self) -> int:
+        return -(-self.tri_floats // 4)
+
+    @property
+    def uses_flags(self) -> bool:
+        return self.highlight_cull or self.diffuse_cull
+
+    @property
+    def defines(self) -> dict[str, object]:
+        name = {
+            "flat": "FLAT",
+            "gouraud": "GOURAUD",
+            "phong": "PHONG",
+            "lee-jen": "LEEJEN",
+            "walia-singh": "WALIA",
+            REFERENCE: "REFERENCE",
+        }[self.method]
+        d: dict[str, object] = {
+            f"METHOD_{name}": True,
+            "N_DIR": self.n_dir,
+            "N_POINT": self.n_point,
+        }
+        flags = {
+            "SPECULAR": self.specular,
+            "FINITE_VIEWER": self.finite_viewer,
+            "SCREEN_BARY": self.screen,
+            "SPECULAR_LUT": self.lut and self.specular,
+            "HIGHLIGHT_CULL": self.highlight_cull,
+            "DIFFUSE_CULL": self.diffuse_cull,
+            "TRI_TEXTURE": self.texture,
+            "LEEJEN_UNNORMALIZED": self.unnormalized,
+        }
+        d.update({k: True for k, v in flags.items() if v})
+        if self.tri_floats:
+            d["TRI_VEC4S"] = self.tri_vec4s
+        if self.texture:
+            d["TRI_TEX_WIDTH"] = self.texture_width
+        if self.method == "walia-singh":
+            d["WALIA_STRIDE"] = 12 if self.specular else 6
+        if self.reference:
+            d[f"REF_{self.reference.upper()}"] = True
+        return d
+
+    @property
+    def effects(self) -> list[str]:
+        """Human-readable list of what is compiled in (for ``--explain``)."""
+        out = [
+            f"method {self.method}",
+            f"{self.n_dir} directional + {self.n_point} point light(s)",
+            "specular" if self.specular else "no specular (matte)",
+            "perspective viewer (per-pixel/per-keypoint V)"
+            if self.finite_viewer
+            else "orthographic viewer (constant V)",
+            "screen-space barycentrics" if self.screen else "perspective-correct barycentrics",
+        ]
+        if self.lut and self.specular:
+            out.append("specular lookup table")
+        if self.highlight_cull:
+            out.append("highlight culling")
+        if self.diffuse_cull:
+            out.append("diffuse culling")
+        if self.texture:
+            out.append("per-triangle data in a texture (attribute limits exceeded)")
+        return out
+
+
+def tri_floats(method: str, n_lights: int, specular: bool) -> int:
+    """Per-triangle float count of a method (0: nothing per triangle)."""
+    if method == "flat":
+        return 6
+    if method == "lee-jen":
+        return 18
+    if method == "walia-singh":
+        return n_lights * (12 if specular else 6)
+    return 0
+
+
+def choose_variant(
+    settings: RenderSettings,
+    lights: tuple[Light, ...],
+    material: Material,
+    frame: Frame,
+    limits: dict,
+    reference: str | None = None,
+    unnormalized: bool = False,
+) -> Variant:
+    """The variant one mesh's draw needs, given the context's limits."""
+    if len(lights) > MAX_LIGHTS:
+        raise RenderError(f"{len(lights)} lights given; glshade takes at most {MAX_LIGHTS}")
+    method = settings.method
+    specular = material.has_specular and bool(lights)
+    walia = method == "walia-singh"
+    n_dir = sum(li.type == "directional" for li in lights)
+    floats = tri_floats(method, len(lights), specular)
+    highlight = walia and specular and settings.highlight_culling
+    diffuse = walia and bool(lights) and settings.diffuse_culling
+    # attributes: position, barycentrics, optional normal/flags, then per-triangle vec4s
+    fixed = 2 + (method in ("phong", "gouraud")) + (highlight or diffuse)
+    vec4s = -(-floats // 4)
+    # fragment inputs: bary 3 + position 3 + flags 1 + per-triangle 4 per vec4
+    fragment = 3 + 3 + 1 + 4 * vec4s
+    texture = bool(floats) and (
+        fixed + vec4s > limits.get("max_vertex_attribs", 16)
+        or fragment > limits.get("max_fragment_input_components", 128)
+    )
+    return Variant(
+        method=method,
+        n_dir=n_dir,
+        n_point=len(lights) - n_dir,
+        specular=specular,
+        finite_viewer=not frame.camera.orthographic,
+        screen=settings.barycentrics == "screen",
+        lut=settings.specular_lut,
+        highlight_cull=highlight,
+        diffuse_cull=diffuse,
+        tri_floats=floats,
+        texture=texture,
+        reference=reference,
+        unnormalized=unnormalized,
+    )
+
+
+def view_of(frame: Frame, offset: np.ndarray) -> controls.View:
+    """The eye in the recentred frame."""
+    return controls.View(frame.eye - offset, -frame.forward, not frame.camera.orthographic)
+
+
+@dataclass
+class Shading:
+    """What one draw uploads besides positions: per-triangle data and culling flags."""
+
+    tri: np.ndarray | None  # (m, tri_floats) float64
+    flags: np.ndarray | None  # (m,) uint32
+    stats: dict = field(default_factory=dict)
+
+
+def shading(
+    variant: Variant,
+    geom: Geometry,
+    lights: tuple[Light, ...],
+    material: Material,
+    frame: Frame,
+    offset: np.ndarray,
+) -> Shading:
+    """Per-triangle data of a draw: the relight step (recomputed when lights move).
+
+    ``flat``: face normal and centroid; ``lee-jen``: the six control *vectors* of
+    Equation 1 applied to the keypoint normals; ``walia-singh``: per light the six diffuse
+    and (when specular) six specular control values, plus culling flags.
+    """
+    m = geom.count
+    if variant.method == "flat":
+        centroid = geom.triangles.mean(axis=1)
+        return Shading(np.concatenate([geom.face, centroid], axis=1), None)
+    if variant.method == "lee-jen":
+        ctrl = controls.control_values(np.moveaxis(geom.keypoints, 1, 2))  # (m, 3, 6)
+        return Shading(np.moveaxis(ctrl, 1, 2).reshape(m, 18), None)
+    if variant.method != "walia-singh":
+        return Shading(None, None)
+    view = view_of(frame, offset)
+    positions = None
+    if controls.needs_points(lights, view, variant.specular):
+        positions = keypoints.keypoint_positions(geom.triangles)
+    diff, spec = controls.keypoint_cosines(
+        geom.keypoints, positions, lights, view, variant.specular, offset
+    )
+    cd = controls.control_values(diff)
+    cs = None if spec is None else controls.control_values(spec)
+    parts = [cd] if cs is None else [cd, cs]
+    tri = np.concatenate(parts, axis=2).reshape(m, -1)
+    flags = None
+    stats: dict = {}
+    if variant.uses_flags:
+        flags = controls.cull_flags(
+            cd, cs, lights, material, variant.highlight_cull, variant.diffuse_cull
+        )
+        bits = np.arange(len(lights), dtype=np.uint32)
+        stats["diffuse_culled"] = ((flags[:, None] >> (2 * bits)) & 1).mean(axis=0).tolist()
+        stats["highlight_culled"] = ((flags[:, None] >> (2 * bits + 1)) & 1).mean(axis=0).tolist()
+    return Shading(tri, flags, stats)

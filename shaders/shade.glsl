@@ -1,0 +1,248 @@
+#version 330 core
+// glshade's one shading program. Variant defines (inserted after #version by
+// glshade/preprocess.py) choose the method and the effects compiled in:
+//   METHOD_FLAT | METHOD_GOURAUD | METHOD_PHONG | METHOD_LEEJEN | METHOD_WALIA | METHOD_REFERENCE
+//   N_DIR, N_POINT     number of directional / point lights
+//   SPECULAR           any specular term at all (ks > 0)
+//   FINITE_VIEWER      perspective camera: V = normalize(eye - p)
+//   SCREEN_BARY        noperspective barycentrics (the paper's screen-space areas)
+//   SPECULAR_LUT       x^n from a 1D table instead of pow
+//   HIGHLIGHT_CULL, DIFFUSE_CULL   per-triangle culling flags (walia-singh)
+//   TRI_VEC4S          per-triangle data size in vec4 (flat attributes)
+//   TRI_TEXTURE        per-triangle data read with texelFetch at gl_PrimitiveID instead
+//   WALIA_STRIDE       per-light floats of walia-singh data (6 matte, 12 with specular)
+//   LEEJEN_UNNORMALIZED  lee-jen without the final normalization (for tests)
+//   REF_SPHERE | REF_TORUS | REF_WAVE   the analytic surface of the reference method
+
+#if defined(METHOD_PHONG) || defined(METHOD_LEEJEN) || defined(METHOD_REFERENCE)
+#define NORMAL_PER_PIXEL
+#endif
+#if defined(METHOD_FLAT) || defined(METHOD_GOURAUD) || defined(NORMAL_PER_PIXEL)
+#define SHADE_NORMAL
+#if defined(SPECULAR)
+#define NEEDS_EYE
+#endif
+#endif
+#if defined(NORMAL_PER_PIXEL) && (N_POINT > 0 || (defined(SPECULAR) && defined(FINITE_VIEWER)))
+#define NEEDS_POSITION
+#endif
+#if defined(METHOD_REFERENCE)
+#define NEEDS_POSITION
+#endif
+#if defined(HIGHLIGHT_CULL) || defined(DIFFUSE_CULL)
+#define USE_FLAGS
+#endif
+#ifndef TRI_VEC4S
+#define TRI_VEC4S 0
+#endif
+#ifdef SCREEN_BARY
+#define BARY_INTERP noperspective
+#else
+#define BARY_INTERP smooth
+#endif
+
+#include "lighting.glsl"
+#include "biquad.glsl"
+
+#if defined VERTEX_SHADER
+
+uniform mat4 u_mvp;
+in vec3 in_position;
+in vec3 in_bary;
+BARY_INTERP out vec3 v_bary;
+#if defined(METHOD_PHONG) || defined(METHOD_GOURAUD)
+in vec3 in_normal;
+#endif
+#ifdef METHOD_PHONG
+BARY_INTERP out vec3 v_normal;
+#endif
+#ifdef METHOD_GOURAUD
+BARY_INTERP out vec3 v_color;
+#endif
+#ifdef NEEDS_POSITION
+BARY_INTERP out vec3 v_position;
+#endif
+#if TRI_VEC4S > 0 && !defined(TRI_TEXTURE)
+in vec4 in_tri[TRI_VEC4S];
+flat out vec4 v_tri[TRI_VEC4S];
+#endif
+#if defined(USE_FLAGS) && !defined(TRI_TEXTURE)
+in uint in_flags;
+flat out uint v_flags;
+#endif
+
+void main() {
+    gl_Position = u_mvp * vec4(in_position, 1.0);
+    v_bary = in_bary;
+#ifdef METHOD_PHONG
+    v_normal = in_normal;
+#endif
+#ifdef METHOD_GOURAUD
+    v_color = shade_normal(in_normal, in_position);
+#endif
+#ifdef NEEDS_POSITION
+    v_position = in_position;
+#endif
+#if TRI_VEC4S > 0 && !defined(TRI_TEXTURE)
+    for (int k = 0; k < TRI_VEC4S; ++k) v_tri[k] = in_tri[k];
+#endif
+#if defined(USE_FLAGS) && !defined(TRI_TEXTURE)
+    v_flags = in_flags;
+#endif
+}
+
+#elif defined FRAGMENT_SHADER
+
+BARY_INTERP in vec3 v_bary;
+#ifdef METHOD_PHONG
+BARY_INTERP in vec3 v_normal;
+#endif
+#ifdef METHOD_GOURAUD
+BARY_INTERP in vec3 v_color;
+#endif
+#ifdef NEEDS_POSITION
+BARY_INTERP in vec3 v_position;
+#endif
+#ifdef OUTPUT_FLAGS
+out uvec2 f_flags;  // (culling flags, 1) per pixel, for --explain
+#else
+out vec4 f_color;
+#endif
+
+#if TRI_VEC4S > 0
+#ifdef TRI_TEXTURE
+// Per-triangle data that outgrew the attribute limits: TRI_VEC4S texels per triangle in a
+// 2D RGBA32F texture of width TRI_TEX_WIDTH, addressed by gl_PrimitiveID.
+uniform sampler2D u_tri;
+vec4 tri_vec4(int k) {
+    int i = gl_PrimitiveID * TRI_VEC4S + k;
+    return texelFetch(u_tri, ivec2(i % TRI_TEX_WIDTH, i / TRI_TEX_WIDTH), 0);
+}
+#else
+flat in vec4 v_tri[TRI_VEC4S];
+vec4 tri_vec4(int k) { return v_tri[k]; }
+#endif
+float tri_float(int k) { return tri_vec4(k >> 2)[k & 3]; }
+vec3 tri_vec3(int k) { return vec3(tri_float(k), tri_float(k + 1), tri_float(k + 2)); }
+#endif
+
+#ifdef USE_FLAGS
+#ifdef TRI_TEXTURE
+uniform usampler2D u_flags;
+uint tri_flags() {
+    int i = gl_PrimitiveID;
+    return texelFetch(u_flags, ivec2(i % TRI_TEX_WIDTH, i / TRI_TEX_WIDTH), 0).r;
+}
+#else
+flat in uint v_flags;
+uint tri_flags() { return v_flags; }
+#endif
+#endif
+
+#ifdef METHOD_REFERENCE
+uniform vec3 u_offset;  // the setup's recentring: world = position + offset
+uniform vec4 u_ref;     // sphere: centre, radius; torus: centre, major; wave: a, k
+uniform vec4 u_ref2;    // torus: axis, minor
+vec3 exact_normal(vec3 p) {
+    vec3 q = p + u_offset;
+#if defined(REF_SPHERE)
+    return safe_normalize(q - u_ref.xyz);
+#elif defined(REF_TORUS)
+    vec3 r = q - u_ref.xyz;
+    vec3 axis = u_ref2.xyz;
+    vec3 core = safe_normalize(r - dot(r, axis) * axis) * u_ref.w;
+    return safe_normalize(r - core);
+#elif defined(REF_WAVE)
+    float a = u_ref.x, k = u_ref.y;
+    vec2 g = a * k * vec2(cos(k * q.x) * sin(k * q.y), sin(k * q.x) * cos(k * q.y));
+    return normalize(vec3(-g, 1.0));
+#else
+#error "METHOD_REFERENCE needs REF_SPHERE, REF_TORUS or REF_WAVE"
+#endif
+}
+#endif
+
+#ifdef METHOD_WALIA
+#ifndef WALIA_STRIDE
+#error "METHOD_WALIA needs WALIA_STRIDE"
+#endif
+// Bi-quadratic interpolation of intensity: B_d and B_s from per-triangle control values.
+vec3 shade_walia(vec3 b) {
+    vec3 sq, mix;
+    biquad_basis(b, sq, mix);
+    vec3 I = u_color * u_ambient;
+#if N_LIGHTS > 0
+#ifdef USE_FLAGS
+    uint flags = tri_flags();
+#endif
+    for (int i = 0; i < N_LIGHTS; ++i) {
+        int base = i * WALIA_STRIDE;
+#ifdef DIFFUSE_CULL
+        if (((flags >> uint(2 * i)) & 1u) != 0u) continue;
+#endif
+        float d = clamp(biquad(tri_vec3(base), tri_vec3(base + 3), sq, mix), 0.0, 1.0);
+        vec3 c = u_diffuse * d * u_color;
+#ifdef SPECULAR
+#ifdef HIGHLIGHT_CULL
+        bool culled = ((flags >> uint(2 * i + 1)) & 1u) != 0u;
+#else
+        bool culled = false;
+#endif
+        if (d > 0.0 && !culled) {
+            float s = clamp(biquad(tri_vec3(base + 6), tri_vec3(base + 9), sq, mix), 0.0, 1.0);
+            c += u_specular * spec_pow(s) * u_specular_color;
+        }
+#endif
+        I += u_light_radiance[i] * c;
+    }
+#endif
+    return I;
+}
+#endif
+
+void main() {
+    vec3 b = v_bary;
+#ifdef OUTPUT_FLAGS
+#ifdef USE_FLAGS
+    f_flags = uvec2(tri_flags(), 1u);
+#else
+    f_flags = uvec2(0u, 1u);
+#endif
+    return;
+#endif
+#if defined(METHOD_FLAT)
+    // face normal (tri 0..2) and centroid (tri 3..5)
+    vec3 I = shade_normal(tri_vec3(0), tri_vec3(3));
+#elif defined(METHOD_GOURAUD)
+    vec3 I = v_color;
+#elif defined(METHOD_WALIA)
+    vec3 I = shade_walia(b);
+#else
+#ifdef NEEDS_POSITION
+    vec3 p = v_position;
+#else
+    vec3 p = vec3(0.0);
+#endif
+#if defined(METHOD_PHONG)
+    vec3 N = normalize(v_normal);
+#elif defined(METHOD_LEEJEN)
+    vec3 sq, mix;
+    biquad_basis(b, sq, mix);
+    vec3 N = tri_vec3(0) * sq.x + tri_vec3(3) * sq.y + tri_vec3(6) * sq.z
+           + tri_vec3(9) * mix.x + tri_vec3(12) * mix.y + tri_vec3(15) * mix.z;
+#ifndef LEEJEN_UNNORMALIZED
+    N = safe_normalize(N);
+#endif
+#elif defined(METHOD_REFERENCE)
+    vec3 N = exact_normal(p);
+#else
+#error "no METHOD_* defined"
+#endif
+    vec3 I = shade_normal(N, p);
+#endif
+#ifndef OUTPUT_FLAGS
+    f_color = vec4(I, 1.0);
+#endif
+}
+
+#endif
