@@ -1,0 +1,332 @@
+"""sRGB encoding, atomic image writes, heatmaps and grids (glshade.image)."""
+
+from __future__ import annotations
+
+import io
+import os
+
+import numpy as np
+import pytest
+from PIL import Image
+
+import glshade.image as gi
+from glshade.errors import GlshadeError, SceneError
+from glshade.image import (
+    COLORMAPS,
+    colorbar,
+    grid,
+    heatmap,
+    linear_to_srgb,
+    png_bytes,
+    save_image,
+    save_npy,
+    save_png,
+    srgb_to_linear,
+    to_uint8,
+)
+
+
+def _random_rgba(h=7, w=5, seed=0):
+    rng = np.random.default_rng(seed)
+    return rng.uniform(-0.1, 1.1, size=(h, w, 4)).astype(np.float32)
+
+
+# --- the sRGB curve ---------------------------------------------------------------------
+
+
+def test_srgb_known_points():
+    assert linear_to_srgb(0.5) == pytest.approx(0.735357, abs=1e-6)
+    assert linear_to_srgb(0.0031308) == pytest.approx(0.04045, abs=1e-6)
+    assert srgb_to_linear(0.04045) == pytest.approx(0.0031308, abs=1e-7)
+    assert srgb_to_linear(0.735357) == pytest.approx(0.5, abs=1e-6)
+    assert linear_to_srgb(0.0) == 0.0 and linear_to_srgb(1.0) == pytest.approx(1.0, abs=1e-15)
+    assert linear_to_srgb(0.001) == pytest.approx(0.01292, abs=1e-12)  # the linear segment
+    assert linear_to_srgb(0.2) == pytest.approx(1.055 * 0.2 ** (1 / 2.4) - 0.055, abs=1e-15)
+
+
+def test_srgb_is_continuous_at_the_boundary():
+    below = np.nextafter(0.0031308, 0.0)
+    above = np.nextafter(0.0031308, 1.0)
+    assert abs(linear_to_srgb(above) - linear_to_srgb(below)) < 1e-7
+
+
+def test_srgb_round_trip():
+    x = np.linspace(0.0, 1.0, 10001)
+    assert np.max(np.abs(srgb_to_linear(linear_to_srgb(x)) - x)) < 1e-6
+    assert np.max(np.abs(linear_to_srgb(srgb_to_linear(x)) - x)) < 1e-6
+
+
+def test_srgb_keeps_float32_and_shape():
+    x = np.full((2, 3, 4), 0.5, dtype=np.float32)
+    y = linear_to_srgb(x)
+    assert y.dtype == np.float32 and y.shape == (2, 3, 4)
+    assert srgb_to_linear(np.array([0, 1])).dtype == np.float64
+
+
+# --- 8-bit ------------------------------------------------------------------------------
+
+
+def test_to_uint8_linear_half_is_128():
+    img = np.full((1, 1, 4), 0.5)
+    assert to_uint8(img, "linear").tolist() == [[[128, 128, 128, 128]]]
+
+
+def test_to_uint8_srgb_encodes_colour_not_alpha():
+    img = np.full((1, 1, 4), 0.5)
+    # floor(0.735357 * 255 + 0.5) = floor(188.02) = 188; alpha stays linear: 128.
+    assert to_uint8(img).tolist() == [[[188, 188, 188, 128]]]
+
+
+def test_to_uint8_rounds_half_up_and_clips():
+    k = np.arange(255)
+    row = np.stack([(k + 0.5) / 255] * 4, axis=-1)[None]
+    assert np.array_equal(to_uint8(row, "linear")[0, :, 0], k + 1)
+    img = np.array([[[-1.0, 2.0, np.nan, np.inf]]])
+    assert to_uint8(img, "linear").tolist() == [[[0, 255, 0, 255]]]
+
+
+def test_to_uint8_rejects_bad_input():
+    with pytest.raises(SceneError, match="encoding = 'gamma'"):
+        to_uint8(np.zeros((2, 2, 4)), "gamma")
+    with pytest.raises(SceneError, match=r"shape \(h, w\)"):
+        to_uint8(np.zeros((2, 2, 5)))
+    with pytest.raises(SceneError, match="numeric"):
+        to_uint8(np.array([["a"]]))
+
+
+# --- writing ----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("encoding", ["srgb", "linear"])
+def test_png_reads_back_as_to_uint8(tmp_path, encoding):
+    img = _random_rgba()
+    path = save_png(tmp_path / "a.png", img, encoding)
+    with Image.open(path) as im:
+        assert im.mode == "RGBA"
+        back = np.asarray(im)
+    assert back.shape == (7, 5, 4)
+    assert np.array_equal(back, to_uint8(img, encoding))
+
+
+def test_png_rgb_and_grey(tmp_path):
+    rgb = _random_rgba()[..., :3]
+    with Image.open(save_png(tmp_path / "rgb.png", rgb)) as im:
+        assert im.mode == "RGB" and np.array_equal(np.asarray(im), to_uint8(rgb))
+    grey = _random_rgba()[..., 0]
+    with Image.open(save_png(tmp_path / "g.png", grey)) as im:
+        assert im.mode == "L" and np.array_equal(np.asarray(im), to_uint8(grey)[..., 0])
+
+
+def test_png_bytes_decode_to_to_uint8():
+    img = _random_rgba(seed=3)
+    data = png_bytes(img)
+    assert data[:8] == b"\x89PNG\r\n\x1a\n"
+    with Image.open(io.BytesIO(data)) as im:
+        assert np.array_equal(np.asarray(im), to_uint8(img))
+
+
+def test_save_image_by_extension(tmp_path):
+    img = _random_rgba(seed=1)
+    save_image(tmp_path / "a.npy", img)
+    back = np.load(tmp_path / "a.npy")
+    assert back.dtype == np.float32 and np.array_equal(back, img)
+    save_image(tmp_path / "b.PNG", img, "linear")
+    with Image.open(tmp_path / "b.PNG") as im:
+        assert np.array_equal(np.asarray(im), to_uint8(img, "linear"))
+    with pytest.raises(SceneError, match=r"extension '\.jpg'; use one of: \.png, \.npy"):
+        save_image(tmp_path / "c.jpg", img)
+    assert sorted(os.listdir(tmp_path)) == ["a.npy", "b.PNG"]
+
+
+def test_save_creates_missing_parents(tmp_path):
+    path = tmp_path / "x" / "y" / "a.png"
+    save_png(path, _random_rgba())
+    assert path.is_file()
+
+
+def test_unwritable_destination_is_a_glshade_error(tmp_path):
+    (tmp_path / "file").write_text("not a directory")
+    with pytest.raises(GlshadeError, match="file") as info:
+        save_png(tmp_path / "file" / "a.png", _random_rgba())
+    assert str(tmp_path / "file") in str(info.value)
+    (tmp_path / "dir.png").mkdir()
+    with pytest.raises(GlshadeError, match="cannot write"):
+        save_png(tmp_path / "dir.png", _random_rgba())
+    assert sorted(os.listdir(tmp_path)) == ["dir.png", "file"]
+    assert os.listdir(tmp_path / "dir.png") == []
+
+
+def test_failed_write_leaves_nothing_and_keeps_the_old_file(tmp_path, monkeypatch):
+    target = tmp_path / "a.png"
+    target.write_bytes(b"old")
+
+    def broken_save(self, fp, *args, **kwargs):
+        fp.write(b"\x89PNG partial")
+        raise RuntimeError("disk on fire")
+
+    monkeypatch.setattr(Image.Image, "save", broken_save)
+    with pytest.raises(RuntimeError, match="disk on fire"):
+        save_png(target, _random_rgba())
+    with pytest.raises(RuntimeError, match="disk on fire"):
+        save_png(tmp_path / "new.png", _random_rgba())
+    assert os.listdir(tmp_path) == ["a.png"]
+    assert target.read_bytes() == b"old"
+
+
+def test_failed_replace_removes_the_temporary(tmp_path, monkeypatch):
+    def broken_replace(src, dst):
+        raise PermissionError(13, "Permission denied")
+
+    monkeypatch.setattr(gi.os, "replace", broken_replace)
+    with pytest.raises(GlshadeError, match="cannot write .*a.npy: Permission denied"):
+        save_npy(tmp_path / "a.npy", np.zeros(3))
+    assert os.listdir(tmp_path) == []
+
+
+def test_object_array_is_refused_before_writing(tmp_path):
+    with pytest.raises(SceneError, match="dtype object"):
+        save_npy(tmp_path / "a.npy", np.array([None, 1], dtype=object))
+    assert os.listdir(tmp_path) == []
+
+
+def test_written_file_is_not_private(tmp_path):
+    path = save_npy(tmp_path / "a.npy", np.zeros(2))
+    umask = os.umask(0)
+    os.umask(umask)
+    assert path.stat().st_mode & 0o777 == 0o666 & ~umask
+
+
+# --- heatmaps ---------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("cmap", sorted(COLORMAPS))
+def test_heatmap_ends_are_the_first_and_last_colours(cmap):
+    keys = COLORMAPS[cmap]
+    zero = heatmap(np.zeros((2, 3)), vmax=2.0, cmap=cmap)
+    top = heatmap(np.full((2, 3), 2.0), vmax=2.0, cmap=cmap)
+    assert zero.dtype == np.float32 and zero.shape == (2, 3, 4)
+    assert np.allclose(zero[..., :3], srgb_to_linear(keys[0]), atol=1e-7)
+    assert np.allclose(top[..., :3], srgb_to_linear(keys[-1]), atol=1e-7)
+    assert np.all(zero[..., 3] == 1.0)
+    # Saved as sRGB, they are the colormap's published colours.
+    assert np.array_equal(to_uint8(top)[0, 0, :3], np.floor(keys[-1] * 255 + 0.5))
+
+
+def test_heatmap_uses_abs_clips_and_interpolates_keys():
+    keys = COLORMAPS["inferno"]
+    v = np.array([[-1.0, 5.0, 1.0 / 15.0, 0.5 / 15.0]])
+    out = heatmap(v, vmax=1.0)
+    assert np.allclose(out[0, 0, :3], srgb_to_linear(keys[-1]), atol=1e-7)
+    assert np.allclose(out[0, 1, :3], srgb_to_linear(keys[-1]), atol=1e-7)
+    assert np.allclose(out[0, 2, :3], srgb_to_linear(keys[1]), atol=1e-6)
+    assert np.allclose(out[0, 3, :3], srgb_to_linear((keys[0] + keys[1]) / 2), atol=1e-6)
+
+
+def test_heatmap_default_vmax_is_the_largest_valid_value():
+    v = np.array([[0.0, 3.0, 100.0]])
+    mask = np.array([[True, True, False]])
+    out = heatmap(v, mask=mask)
+    assert np.allclose(out[0, 1, :3], srgb_to_linear(COLORMAPS["inferno"][-1]), atol=1e-7)
+    assert out[0, 2].tolist() == [0.0, 0.0, 0.0, 0.0]
+
+
+def test_heatmap_background_for_nan_mask_and_masked_arrays():
+    v = np.ma.masked_array([[1.0, np.nan, 0.5, 0.2]], mask=[[False, False, True, False]])
+    grey = (0.2, 0.2, 0.2, 1.0)
+    out = heatmap(v, vmax=1.0, mask=np.array([[True, True, True, False]]), background=grey)
+    assert np.allclose(out[0, 1:], grey)
+    assert out[0, 0, 3] == 1.0 and not np.allclose(out[0, 0], grey)
+    assert np.all(np.isfinite(heatmap(np.full((2, 2), np.nan))))
+
+
+def test_heatmap_rejects_bad_arguments():
+    with pytest.raises(SceneError, match="vmax = 0"):
+        heatmap(np.zeros((2, 2)), vmax=0)
+    with pytest.raises(SceneError, match="cmap = 'jet'"):
+        heatmap(np.zeros((2, 2)), cmap="jet")
+    with pytest.raises(SceneError, match="mask has shape"):
+        heatmap(np.zeros((2, 2)), mask=np.ones((3, 2), bool))
+
+
+def test_colorbar_top_is_vmax():
+    bar = colorbar(16, 4)
+    assert bar.shape == (16, 4, 4) and bar.dtype == np.float32
+    assert np.allclose(bar[0, :, :3], srgb_to_linear(COLORMAPS["inferno"][-1]), atol=1e-7)
+    assert np.allclose(bar[-1, :, :3], srgb_to_linear(COLORMAPS["inferno"][0]), atol=1e-7)
+
+
+# --- grids ------------------------------------------------------------------------------
+
+
+def _tiles(n, h=10, w=12):
+    return [
+        np.concatenate([np.full((h, w, 3), (i + 1) / (n + 1)), np.ones((h, w, 1))], -1)
+        for i in range(n)
+    ]
+
+
+def test_grid_layout_and_tile_placement():
+    tiles = _tiles(5)
+    out = grid(tiles, [f"t{i}" for i in range(5)], ncols=3, padding=4, label_height=18)
+    # W = 4 + 3 * (12 + 4) = 52, H = 4 + 2 * (18 + 10 + 4) = 68
+    assert out.shape == (68, 52, 4) and out.dtype == np.float32
+    for i, tile in enumerate(tiles):
+        r, c = divmod(i, 3)
+        x0, y0 = 4 + c * 16, 4 + r * 32 + 18
+        assert np.allclose(out[y0 : y0 + 10, x0 : x0 + 12], tile, atol=1e-6)
+    # The empty sixth cell and the gaps are the background, exactly as it encodes.
+    bg8 = to_uint8(np.array([[[0.12, 0.12, 0.12, 1.0]]]))[0, 0]
+    enc = to_uint8(out)
+    assert np.all(enc[4 + 32 + 18 :, 4 + 2 * 16 :] == bg8)
+    assert np.all(enc[:4] == bg8) and np.all(enc[:, :4] == bg8)
+
+
+def test_grid_without_labels_and_default_single_row():
+    out = grid(_tiles(3), padding=2)
+    assert out.shape == (2 + 10 + 2, 2 + 3 * (12 + 2), 4)
+
+
+def test_labels_change_pixels_only_in_the_label_band():
+    tiles = _tiles(2, w=60)
+    blank = to_uint8(grid(tiles, ["", ""], ncols=2))
+    named = to_uint8(grid(tiles, ["phong", "lee-jen"], ncols=2))
+    diff = np.any(blank != named, axis=-1)
+    band = np.zeros_like(diff)
+    band[4 : 4 + 18] = True
+    assert diff[band].sum() > 20
+    assert not diff[~band].any()
+    # The text is white: each band has pixels far brighter than the background (97).
+    for x0 in (4, 4 + 64):
+        assert named[4 : 4 + 18, x0 : x0 + 60, :3].min(axis=-1).max() >= 200
+
+
+def test_grid_composites_alpha_over_the_background():
+    tile = np.zeros((10, 12, 4))
+    tile[:, :6] = (1.0, 0.0, 0.0, 0.0)  # transparent: background shows
+    tile[:, 6:] = (1.0, 0.0, 0.0, 0.5)  # half: straight-alpha mix in linear light
+    out = grid([tile], background=(0.2, 0.2, 0.2, 1.0), padding=4)
+    bg = srgb_to_linear(to_uint8(np.array([[[0.2, 0.2, 0.2, 1.0]]]))[0, 0, :3] / 255.0)
+    assert np.allclose(out[4:14, 4:10, :3], bg, atol=1e-6)
+    assert np.allclose(out[4:14, 10:16, :3], 0.5 * np.array([1.0, 0, 0]) + 0.5 * bg, atol=1e-6)
+    assert np.allclose(out[..., 3], 1.0)
+
+
+def test_grid_row_titles_add_a_column():
+    tiles = _tiles(4)
+    plain = grid(tiles, ["a", "b", "c", "d"], ncols=2)
+    titled = grid(tiles, ["a", "b", "c", "d"], ncols=2, row_titles=["flat", "walia-singh"])
+    assert titled.shape[0] == plain.shape[0] and titled.shape[1] > plain.shape[1]
+    extra = titled.shape[1] - plain.shape[1]
+    assert np.array_equal(titled[:, extra:], plain)
+    assert to_uint8(titled)[:, :extra, :3].min(axis=-1).max() >= 200
+
+
+def test_grid_rejects_mismatched_input():
+    with pytest.raises(SceneError, match="grid image 1 has shape"):
+        grid([np.zeros((4, 4, 4)), np.zeros((5, 4, 4))])
+    with pytest.raises(SceneError, match="2 images but 1 labels"):
+        grid(_tiles(2), ["a"])
+    with pytest.raises(SceneError, match="ncols = 0"):
+        grid(_tiles(2), ncols=0)
+    with pytest.raises(SceneError, match="at least one"):
+        grid([])
