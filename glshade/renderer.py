@@ -82,12 +82,9 @@ class RenderResult:
 
 def _set(prog, name: str, value) -> None:
     """Write a uniform if the program kept it (the compiler drops unused ones)."""
-    u = prog.get(name, None) if hasattr(prog, "get") else None
+    u = prog.get(name, None)
     if u is None:
-        try:
-            u = prog[name]
-        except KeyError:
-            return
+        return
     if isinstance(value, np.ndarray):
         u.write(np.ascontiguousarray(value, dtype=np.float32).tobytes())
     else:
@@ -105,6 +102,16 @@ def _attributes(prog, parts: list[tuple[str, str, int]]) -> tuple[str, list[str]
         else:
             fmt.append(f"{nbytes}x")
     return " ".join(fmt), names
+
+
+def _content(prog, buffers) -> list:
+    """vertex_array content for a program over (vbo, parts) buffers."""
+    content = []
+    for vbo, parts in buffers:
+        fmt, names = _attributes(prog, parts)
+        if names:
+            content.append((vbo, fmt, *names))
+    return content
 
 
 class Renderer:
@@ -216,7 +223,7 @@ class Renderer:
     def render(
         self, scene: Scene, *, explain: bool = False, unnormalized_lee_jen: bool = False
     ) -> RenderResult:
-        """Render a scene.
+        """Render a scene: :meth:`prepare`, :meth:`draw`, :meth:`read`, release.
 
         Parameters
         ----------
@@ -228,6 +235,23 @@ class Renderer:
             ``lee-jen`` without its final normalization (tests: it then equals
             ``walia-singh`` for directional lights and an orthographic camera).
         """
+        t0 = time.perf_counter()
+        prepared = self.prepare(scene, unnormalized_lee_jen=unnormalized_lee_jen)
+        try:
+            self.draw(prepared)
+            result = self.read(prepared)
+            if explain:
+                result.info["pixels"] = self._explain_pass(prepared)
+        finally:
+            prepared.release()
+        result.info["total_seconds"] = time.perf_counter() - t0
+        return result
+
+    def prepare(self, scene: Scene, *, unnormalized_lee_jen: bool = False) -> Prepared:
+        """Numpy setup, programs and uploads of a scene, ready to :meth:`draw` many times.
+
+        The caller releases the result (``with renderer.prepare(scene) as p: ...``).
+        """
         if self.ctx is None:
             raise RenderError("this Renderer was released")
         self.check(scene)
@@ -235,41 +259,83 @@ class Renderer:
         settings = scene.render
         size = settings.size
         bounds = scene.bounds
-        points = scene.points
         offset, _ = camera_mod.bounding_sphere(bounds)
-        frame = camera_mod.resolve(scene.camera, bounds, size, points)
+        frame = camera_mod.resolve(scene.camera, bounds, size, scene.points)
         # recentre: positions go up as (p - offset), so the matrix takes T(offset)
         translate = np.eye(4)
         translate[:3, 3] = offset
         mvp = frame.view_projection @ translate
         lights = setup.ordered_lights(scene.lights)
-        draws = []
-        for item in scene.meshes:
-            reference = None
-            if settings.method == REFERENCE:
-                reference = self._reference_kind(item.mesh)
-            variant = setup.choose_variant(
-                settings, lights, item.material, frame, self.limits, reference, unnormalized_lee_jen
-            )
-            geom = setup.geometry(item, offset, settings.method in ("lee-jen", "walia-singh"))
-            shade = setup.shading(variant, geom, lights, item.material, frame, offset)
-            draws.append((item, variant, geom, shade))
-        t_setup = time.perf_counter() - t0
+        prepared = Prepared(scene, frame, offset, mvp, lights, [], 0.0)
+        try:
+            for item in scene.meshes:
+                reference = None
+                if settings.method == REFERENCE:
+                    reference = self._reference_kind(item.mesh)
+                variant = setup.choose_variant(
+                    settings,
+                    lights,
+                    item.material,
+                    frame,
+                    self.limits,
+                    reference,
+                    unnormalized_lee_jen,
+                )
+                geom = setup.geometry(item, offset, settings.method in ("lee-jen", "walia-singh"))
+                shade = setup.shading(variant, geom, lights, item.material, frame, offset)
+                prepared.draws.append(self._upload(item, variant, geom, shade, prepared))
+        except BaseException:
+            prepared.release()
+            raise
+        prepared.setup_seconds = time.perf_counter() - t0
+        return prepared
 
-        draw_fbo, resolve_fbo = self._targets(size, settings.samples)
+    def relight(self, prepared: Prepared, lights) -> None:
+        """New light directions/positions/colours for a prepared scene: control values
+        recomputed and re-uploaded, geometry untouched. The number and types of lights
+        must stay the same (else :meth:`prepare` again)."""
+        lights = setup.ordered_lights(tuple(lights))
+        old = prepared.lights
+        if [li.type for li in lights] != [li.type for li in old]:
+            raise RenderError(
+                "relight keeps the number and types of lights; prepare the "
+                "scene again to change them"
+            )
+        prepared.lights = lights
+        for d in prepared.draws:
+            d.shade = setup.shading(
+                d.variant, d.geom, lights, d.item.material, prepared.frame, prepared.offset
+            )
+            if d.shading_vbo is not None:
+                d.shading_vbo.write(self._shading_bytes(d.variant, d.geom.count, d.shade))
+            elif d.variant.texture:
+                for obj in d.textures:
+                    obj.release()
+                d.textures = self._tri_textures(d.prog, d.variant, d.shade)[0]
+
+    def draw(self, prepared: Prepared, frames: int = 1, finish: bool = True) -> None:
+        """Clear and draw the prepared scene ``frames`` times into the render target."""
+        settings = prepared.scene.render
+        draw_fbo, resolve_fbo = self._targets(settings.size, settings.samples)
         ctx = self.ctx
         draw_fbo.use()
-        ctx.viewport = (0, 0, *size)
-        bg = settings.background
-        draw_fbo.clear(*bg, depth=1.0)
+        ctx.viewport = (0, 0, *settings.size)
         self._state(settings.cull)
-        info_draws = []
-        for item, variant, geom, shade in draws:
-            info_draws.append(
-                self._draw(item, variant, geom, shade, lights, frame, offset, mvp, settings)
-            )
+        for _ in range(frames):
+            draw_fbo.clear(*settings.background, depth=1.0)
+            for d in prepared.draws:
+                self._bind(d, prepared)
+                d.vao.render(vertices=3 * d.geom.count)
         if draw_fbo is not resolve_fbo:
             ctx.copy_framebuffer(resolve_fbo, draw_fbo)
+        if finish:
+            ctx.finish()
+
+    def read(self, prepared: Prepared) -> RenderResult:
+        """The last :meth:`draw` as a :class:`RenderResult`."""
+        settings = prepared.scene.render
+        size = settings.size
+        _, resolve_fbo = self._targets(size, settings.samples)
         color = np.frombuffer(resolve_fbo.read(components=4, dtype="f4"), dtype=np.float32)
         color = color.reshape(size[1], size[0], 4)[::-1].copy()
         raw = resolve_fbo.read(components=1, attachment=-1, dtype="f4")
@@ -281,13 +347,10 @@ class Renderer:
             "method": settings.method,
             "size": list(size),
             "samples": settings.samples,
-            "draws": info_draws,
-            "setup_seconds": t_setup,
-            "total_seconds": time.perf_counter() - t0,
+            "draws": [d.describe() for d in prepared.draws],
+            "setup_seconds": prepared.setup_seconds,
         }
-        if explain:
-            info["pixels"] = self._explain_pass(draws, lights, frame, offset, mvp, settings)
-        return RenderResult(color, depth, frame, info)
+        return RenderResult(color, depth, prepared.frame, info)
 
     def _state(self, cull: str) -> None:
         ctx = self.ctx
@@ -310,9 +373,14 @@ class Renderer:
             )
         return kind
 
-    def _uniforms(self, prog, item, variant, lights, frame, offset, mvp) -> None:
+    def _bind(self, d: Draw, prepared: Prepared, extra: dict | None = None) -> None:
+        """Uniforms and textures of one draw (cheap: set before each frame's draw)."""
+        prog = d.prog if extra is None else self.programs.get(PROGRAM, {**d.defines, **extra})
+        item, variant, lights = d.item, d.variant, prepared.lights
+        offset = prepared.offset
+        frame = prepared.frame
         mat = item.material
-        _set(prog, "u_mvp", mvp.T)
+        _set(prog, "u_mvp", prepared.mvp.T)
         _set(prog, "u_color", tuple(mat.color))
         _set(prog, "u_ambient", mat.ambient)
         _set(prog, "u_diffuse", mat.diffuse)
@@ -328,8 +396,18 @@ class Renderer:
             _set(prog, "u_specular_color", tuple(mat.specular_color))
             _set(prog, "u_specular", mat.specular)
             _set(prog, "u_shininess", mat.shininess)
+            if variant.lut:
+                self._lut(mat.shininess, prepared.scene.render.lut_size).use(0)
+                _set(prog, "u_lut", 0)
+                _set(prog, "u_lut_size", float(prepared.scene.render.lut_size))
         _set(prog, "u_eye", tuple(frame.eye - offset))
         _set(prog, "u_view_dir", tuple(-frame.forward))
+        if variant.texture:
+            d.textures[0].use(1)
+            _set(prog, "u_tri", 1)
+            if len(d.textures) > 1:
+                d.textures[1].use(2)
+                _set(prog, "u_flags", 2)
         if variant.reference:
             a = item.mesh.analytic
             _set(prog, "u_offset", tuple(offset))
@@ -342,9 +420,30 @@ class Renderer:
             else:
                 _set(prog, "u_ref", (a["amplitude"], a["frequency"], 0.0, 0.0))
 
-    def _buffers(self, prog, variant, geom, shade):
-        """VBOs/textures of one draw; returns (vao content, objects to release, bytes/tri)."""
+    @staticmethod
+    def _shading_dtype(variant: setup.Variant) -> list:
+        sd = []
+        if variant.tri_vec4s:
+            sd.append(("t", "f4", 4 * variant.tri_vec4s))
+        if variant.uses_flags:
+            sd.append(("f", "u4"))
+        return sd
+
+    def _shading_bytes(self, variant: setup.Variant, m: int, shade: setup.Shading) -> bytes:
+        """Per-triangle data replicated on the three corners (flat attributes)."""
+        sv = np.zeros((m, 3), dtype=self._shading_dtype(variant))
+        if variant.tri_vec4s:
+            tri = np.zeros((m, 4 * variant.tri_vec4s), dtype=np.float32)
+            tri[:, : shade.tri.shape[1]] = shade.tri
+            sv["t"] = tri[:, None, :]
+        if variant.uses_flags:
+            sv["f"] = shade.flags[:, None]
+        return sv.tobytes()
+
+    def _upload(self, item, variant, geom, shade, prepared: Prepared) -> Draw:
+        """Program, VBOs (or textures) and VAO of one mesh's draw."""
         ctx = self.ctx
+        prog = self.programs.get(PROGRAM, variant.defines)
         m = geom.count
         with_normal = variant.method in ("phong", "gouraud")
         dtype = [("p", "f4", 3), ("b", "u1", 4)] + ([("n", "f4", 3)] if with_normal else [])
@@ -355,40 +454,26 @@ class Renderer:
         if with_normal:
             gv["n"] = geom.normals
             parts.append(("in_normal", "3f", 12))
-        fmt, names = _attributes(prog, parts)
-        geo_vbo = ctx.buffer(gv.tobytes())
-        content = [(geo_vbo, fmt, *names)] if names else []
-        objects = [geo_vbo]
-        layout = {"geometry": 3 * gv.dtype.itemsize}
-        n4 = variant.tri_vec4s
+        d = Draw(item, variant, geom, shade, prog, variant.defines)
+        d.geometry_vbo = ctx.buffer(gv.tobytes())
+        d.layout["geometry"] = 3 * gv.dtype.itemsize
+        d.buffers = [(d.geometry_vbo, parts)]
         if variant.texture:
-            tex_objs, nbytes = self._tri_textures(prog, variant, shade)
-            objects += tex_objs
-            layout["texture"] = nbytes
-        elif n4 or variant.uses_flags:
-            sd = []
-            if n4:
-                sd.append(("t", "f4", 4 * n4))
-            if variant.uses_flags:
-                sd.append(("f", "u4"))
-            sv = np.zeros((m, 3), dtype=sd)
-            if n4:
-                tri = np.zeros((m, 4 * n4), dtype=np.float32)
-                tri[:, : shade.tri.shape[1]] = shade.tri
-                sv["t"] = tri[:, None, :]
+            d.textures, d.layout["texture"] = self._tri_textures(prog, variant, shade)
+        elif variant.tri_vec4s or variant.uses_flags:
+            n4 = variant.tri_vec4s
             sparts = [("in_tri", f"{4 * n4}f", 16 * n4)] if n4 else []
             if variant.uses_flags:
-                sv["f"] = shade.flags[:, None]
                 sparts.append(("in_flags", "u", 4))
-            sfmt, snames = _attributes(prog, sparts)
-            vbo = ctx.buffer(sv.tobytes())
-            objects.append(vbo)
-            if snames:
-                content.append((vbo, sfmt, *snames))
-            layout["shading"] = 3 * sv.dtype.itemsize
-        return content, objects, layout
+            d.shading_vbo = ctx.buffer(self._shading_bytes(variant, m, shade))
+            d.layout["shading"] = 3 * np.dtype(self._shading_dtype(variant)).itemsize
+            d.buffers.append((d.shading_vbo, sparts))
+        d.vao = ctx.vertex_array(prog, _content(prog, d.buffers))
+        return d
 
     def _tri_textures(self, prog, variant, shade):
+        """Per-triangle data as RGBA32F texels (and flags as R32UI) when it outgrows the
+        vertex attributes; returns (textures, bytes per triangle)."""
         ctx = self.ctx
         w = variant.texture_width
         m = len(shade.tri)
@@ -402,8 +487,6 @@ class Renderer:
         tex = ctx.texture((w, rows), 4, data.tobytes(), dtype="f4")
         tex.filter = (ctx.NEAREST, ctx.NEAREST)
         objs = [tex]
-        tex.use(1)
-        _set(prog, "u_tri", 1)
         nbytes = 16 * n4
         if variant.uses_flags:
             frows = max(1, -(-m // w))
@@ -411,67 +494,32 @@ class Renderer:
             fdata[:m] = shade.flags
             ftex = ctx.texture((w, frows), 1, fdata.tobytes(), dtype="u4")
             ftex.filter = (ctx.NEAREST, ctx.NEAREST)
-            ftex.use(2)
-            _set(prog, "u_flags", 2)
             objs.append(ftex)
             nbytes += 4
         return objs, nbytes
 
-    def _draw(
-        self, item, variant, geom, shade, lights, frame, offset, mvp, settings, extra_defines=None
-    ) -> dict:
-        defines = dict(variant.defines)
-        if extra_defines:
-            defines.update(extra_defines)
-        prog = self.programs.get(PROGRAM, defines)
-        self._uniforms(prog, item, variant, lights, frame, offset, mvp)
-        if variant.lut and variant.specular:
-            self._lut(item.material.shininess, settings.lut_size).use(0)
-            _set(prog, "u_lut", 0)
-            _set(prog, "u_lut_size", float(settings.lut_size))
-        content, objects, layout = self._buffers(prog, variant, geom, shade)
-        try:
-            vao = self.ctx.vertex_array(prog, content)
-            try:
-                vao.render(vertices=3 * geom.count)
-            finally:
-                vao.release()
-        finally:
-            for obj in objects:
-                obj.release()
-        return {
-            "mesh": item.mesh.name,
-            "triangles": geom.count,
-            "effects": variant.effects,
-            "defines": defines,
-            "bytes_per_triangle": layout,
-            "culled_triangles": shade.stats,
-        }
-
-    def _explain_pass(self, draws, lights, frame, offset, mvp, settings) -> dict:
+    def _explain_pass(self, prepared: Prepared) -> dict:
         """Per-pixel culling shares: redraw writing each triangle's flags (samples 0)."""
         ctx = self.ctx
+        settings = prepared.scene.render
         size = settings.size
         tex = ctx.renderbuffer(size, 2, dtype="u4")
         depth = ctx.depth_renderbuffer(size)
         fbo = ctx.framebuffer([tex], depth)
+        extra = {"OUTPUT_FLAGS": True}
         try:
             fbo.use()
+            ctx.viewport = (0, 0, *size)
             fbo.clear(0, 0, 0, 0, depth=1.0)
             self._state(settings.cull)
-            for item, variant, geom, shade in draws:
-                self._draw(
-                    item,
-                    variant,
-                    geom,
-                    shade,
-                    lights,
-                    frame,
-                    offset,
-                    mvp,
-                    settings,
-                    {"OUTPUT_FLAGS": True},
-                )
+            for d in prepared.draws:
+                prog = self.programs.get(PROGRAM, {**d.defines, **extra})
+                self._bind(d, prepared, extra)
+                vao = ctx.vertex_array(prog, _content(prog, d.buffers))
+                try:
+                    vao.render(vertices=3 * d.geom.count)
+                finally:
+                    vao.release()
             raw = np.frombuffer(fbo.read(components=2, dtype="u4"), dtype=np.uint32)
         finally:
             fbo.release()
@@ -482,11 +530,73 @@ class Renderer:
         flags = raw[covered, 0]
         n = int(covered.sum())
         out = {"covered": n, "diffuse_culled": [], "highlight_culled": []}
-        for i in range(len(lights)):
+        for i in range(len(prepared.lights)):
             for key, bit in (("diffuse_culled", 2 * i), ("highlight_culled", 2 * i + 1)):
                 share = float(((flags >> np.uint32(bit)) & 1).mean()) if n else 0.0
                 out[key].append(share)
         return out
+
+
+@dataclass(eq=False)
+class Draw:
+    """One mesh's draw: its variant, numpy setup and GL objects."""
+
+    item: object
+    variant: setup.Variant
+    geom: setup.Geometry
+    shade: setup.Shading
+    prog: object
+    defines: dict
+    geometry_vbo: object = None
+    shading_vbo: object = None
+    textures: list = field(default_factory=list)
+    vao: object = None
+    buffers: list = field(default_factory=list)  # (vbo, [(name, fmt, bytes)])
+    layout: dict = field(default_factory=dict)
+
+    def describe(self) -> dict:
+        return {
+            "mesh": self.item.mesh.name,
+            "triangles": self.geom.count,
+            "effects": self.variant.effects,
+            "defines": self.defines,
+            "bytes_per_triangle": dict(self.layout),
+            "culled_triangles": self.shade.stats,
+        }
+
+    def release(self) -> None:
+        for obj in (self.vao, self.geometry_vbo, self.shading_vbo, *self.textures):
+            if obj is not None:
+                obj.release()
+        self.vao = self.geometry_vbo = self.shading_vbo = None
+        self.textures = []
+
+
+@dataclass(eq=False)
+class Prepared:
+    """A scene set up and uploaded: draw it, relight it, read it, release it."""
+
+    scene: Scene
+    frame: camera_mod.Frame
+    offset: np.ndarray
+    mvp: np.ndarray
+    lights: tuple
+    draws: list
+    setup_seconds: float
+
+    @property
+    def triangles(self) -> int:
+        return sum(d.geom.count for d in self.draws)
+
+    def release(self) -> None:
+        for d in self.draws:
+            d.release()
+
+    def __enter__(self) -> Prepared:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.release()
 
 
 _default: Renderer | None = None
