@@ -221,7 +221,12 @@ class Renderer:
 
     # -- rendering -------------------------------------------------------------------------
     def render(
-        self, scene: Scene, *, explain: bool = False, unnormalized_lee_jen: bool = False
+        self,
+        scene: Scene,
+        *,
+        explain: bool = False,
+        unnormalized_lee_jen: bool = False,
+        variant_overrides: dict | None = None,
     ) -> RenderResult:
         """Render a scene: :meth:`prepare`, :meth:`draw`, :meth:`read`, release.
 
@@ -234,9 +239,14 @@ class Renderer:
         unnormalized_lee_jen : bool
             ``lee-jen`` without its final normalization (tests: it then equals
             ``walia-singh`` for directional lights and an orthographic camera).
+        variant_overrides : dict, optional
+            Force fields of :class:`~glshade.setup.Variant` (e.g. ``{"specular": True}``
+            to compile the specular path into a matte scene); for tests and the bench.
         """
         t0 = time.perf_counter()
-        prepared = self.prepare(scene, unnormalized_lee_jen=unnormalized_lee_jen)
+        prepared = self.prepare(
+            scene, unnormalized_lee_jen=unnormalized_lee_jen, variant_overrides=variant_overrides
+        )
         try:
             self.draw(prepared)
             result = self.read(prepared)
@@ -247,7 +257,13 @@ class Renderer:
         result.info["total_seconds"] = time.perf_counter() - t0
         return result
 
-    def prepare(self, scene: Scene, *, unnormalized_lee_jen: bool = False) -> Prepared:
+    def prepare(
+        self,
+        scene: Scene,
+        *,
+        unnormalized_lee_jen: bool = False,
+        variant_overrides: dict | None = None,
+    ) -> Prepared:
         """Numpy setup, programs and uploads of a scene, ready to :meth:`draw` many times.
 
         The caller releases the result (``with renderer.prepare(scene) as p: ...``).
