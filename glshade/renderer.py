@@ -296,6 +296,7 @@ class Renderer:
                     self.limits,
                     reference,
                     unnormalized_lee_jen,
+                    variant_overrides,
                 )
                 geom = setup.geometry(item, offset, settings.method in ("lee-jen", "walia-singh"))
                 shade = setup.shading(variant, geom, lights, item.material, frame, offset)

@@ -173,40 +173,57 @@ def choose_variant(
     limits: dict,
     reference: str | None = None,
     unnormalized: bool = False,
+    overrides: dict | None = None,
 ) -> Variant:
-    """The variant one mesh's draw needs, given the context's limits."""
+    """The variant one mesh's draw needs, given the context's limits.
+
+    ``overrides`` forces fields (``specular``, ``highlight_cull``, ``diffuse_cull``,
+    ``lut``, ``screen``, ``finite_viewer``, ``texture``) before the per-triangle size and
+    the attribute-or-texture choice are derived from them.
+    """
     if len(lights) > MAX_LIGHTS:
         raise RenderError(f"{len(lights)} lights given; glshade takes at most {MAX_LIGHTS}")
     method = settings.method
-    specular = material.has_specular and bool(lights)
     walia = method == "walia-singh"
+    specular = material.has_specular and bool(lights)
+    f = {
+        "specular": specular,
+        "finite_viewer": not frame.camera.orthographic,
+        "screen": settings.barycentrics == "screen",
+        "lut": settings.specular_lut,
+        "highlight_cull": walia and specular and settings.highlight_culling,
+        "diffuse_cull": walia and bool(lights) and settings.diffuse_culling,
+    }
+    overrides = dict(overrides or {})
+    texture = overrides.pop("texture", None)
+    unknown = set(overrides) - set(f)
+    if unknown:
+        raise RenderError(f"unknown variant override(s) {sorted(unknown)}; allowed: {sorted(f)}")
+    f.update(overrides)
+    f["highlight_cull"] = f["highlight_cull"] and f["specular"] and walia
+    f["diffuse_cull"] = f["diffuse_cull"] and walia and bool(lights)
     n_dir = sum(li.type == "directional" for li in lights)
-    floats = tri_floats(method, len(lights), specular)
-    highlight = walia and specular and settings.highlight_culling
-    diffuse = walia and bool(lights) and settings.diffuse_culling
+    floats = tri_floats(method, len(lights), f["specular"])
+    uses_flags = f["highlight_cull"] or f["diffuse_cull"]
     # attributes: position, barycentrics, optional normal/flags, then per-triangle vec4s
-    fixed = 2 + (method in ("phong", "gouraud")) + (highlight or diffuse)
+    fixed = 2 + (method in ("phong", "gouraud")) + uses_flags
     vec4s = -(-floats // 4)
     # fragment inputs: bary 3 + position 3 + flags 1 + per-triangle 4 per vec4
     fragment = 3 + 3 + 1 + 4 * vec4s
-    texture = bool(floats) and (
-        fixed + vec4s > limits.get("max_vertex_attribs", 16)
-        or fragment > limits.get("max_fragment_input_components", 128)
-    )
+    if texture is None:
+        texture = bool(floats) and (
+            fixed + vec4s > limits.get("max_vertex_attribs", 16)
+            or fragment > limits.get("max_fragment_input_components", 128)
+        )
     return Variant(
         method=method,
         n_dir=n_dir,
         n_point=len(lights) - n_dir,
-        specular=specular,
-        finite_viewer=not frame.camera.orthographic,
-        screen=settings.barycentrics == "screen",
-        lut=settings.specular_lut,
-        highlight_cull=highlight,
-        diffuse_cull=diffuse,
         tri_floats=floats,
-        texture=texture,
+        texture=bool(texture) and bool(floats),
         reference=reference,
         unnormalized=unnormalized,
+        **f,
     )
 
 
