@@ -105,3 +105,85 @@ def stage_source(
         raise ShaderSourceError(f"define {stage} is reserved for stage selection")
     head = [first.strip(), f"#define {stage}", *format_defines(defines), "#line 2 0"]
     return "\n".join(head) + "\n" + rest + "\n"
+
+
+_DIRECTIVE = re.compile(r"^\s*#\s*(\w+)\s*(.*?)\s*$")
+_TOKEN = re.compile(r"defined\s*\(\s*(\w+)\s*\)|defined\s+(\w+)|&&|\|\||!=|==|<=|>=|[<>!()+\-*]|\d+"
+                    r"|\w+")
+
+
+def _evaluate(expr: str, macros: dict[str, str]) -> bool:
+    """Value of a ``#if``/``#elif`` expression (defined(), integers, ! && || comparisons)."""
+    out = []
+    for m in _TOKEN.finditer(expr):
+        tok = m.group(0)
+        name = m.group(1) or m.group(2)
+        if name:
+            out.append("1" if name in macros else "0")
+        elif tok == "&&":
+            out.append(" and ")
+        elif tok == "||":
+            out.append(" or ")
+        elif tok == "!":
+            out.append(" not ")
+        elif tok.isdigit() or tok in "()<>+-*" or tok in ("==", "!=", "<=", ">="):
+            out.append(tok)
+        else:  # a macro name: its value, recursively; undefined names are 0
+            value = macros.get(tok, "0") or "1"
+            out.append(f"({int(_evaluate(value, macros)) if not value.isdigit() else value})")
+    try:
+        return bool(eval("".join(out), {"__builtins__": {}}, {}))  # noqa: S307 - tokens only
+    except SyntaxError as exc:
+        raise ShaderSourceError(f"cannot evaluate #if {expr!r}") from exc
+
+
+def specialize(source: str) -> str:
+    """The source a compiler sees after conditionals: inactive ``#if`` blocks removed.
+
+    Handles ``#if/#ifdef/#ifndef/#elif/#else/#endif`` and object-like ``#define``/``#undef``
+    — what glshade's shaders use — so tests and ``glshade render --dump-shaders`` can show
+    exactly which paths a variant compiles. ``#version``, ``#line`` and ``#define`` lines of
+    active blocks are kept; the output still compiles.
+    """
+    macros: dict[str, str] = {}
+    stack: list[list[bool]] = []  # [this branch active, some branch taken, parent active]
+    active = True
+    out = []
+    for line in source.splitlines():
+        m = _DIRECTIVE.match(line)
+        if not m:
+            if active:
+                out.append(line)
+            continue
+        word, rest = m.group(1), m.group(2)
+        if word in ("if", "ifdef", "ifndef"):
+            if word == "if":
+                cond = active and _evaluate(rest, macros)
+            else:
+                cond = active and ((rest.split()[0] in macros) == (word == "ifdef"))
+            stack.append([cond, cond, active])
+            active = cond
+        elif word == "elif":
+            top = stack[-1]
+            cond = top[2] and not top[1] and _evaluate(rest, macros)
+            top[0] = cond
+            top[1] = top[1] or cond
+            active = cond
+        elif word == "else":
+            top = stack[-1]
+            top[0] = top[2] and not top[1]
+            top[1] = True
+            active = top[0]
+        elif word == "endif":
+            stack.pop()
+            active = stack[-1][0] if stack else True
+        elif active:
+            if word == "define":
+                name, _, value = rest.partition(" ")
+                macros[name] = value.strip()
+            elif word == "undef":
+                macros.pop(rest.strip(), None)
+            out.append(line)
+    if stack:
+        raise ShaderSourceError("unterminated #if block")
+    return "\n".join(out) + "\n"

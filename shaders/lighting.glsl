@@ -17,11 +17,14 @@ uniform float u_diffuse;
 #if N_LIGHTS > 0
 uniform vec3 u_light_radiance[N_LIGHTS];
 #endif
+#ifdef SHADE_NORMAL
+// walia-singh takes its L and H from the per-triangle control values instead
 #if N_DIR > 0
 uniform vec3 u_light_dir[N_DIR];
 #endif
 #if N_POINT > 0
 uniform vec3 u_light_pos[N_POINT];
+#endif
 #endif
 
 #ifdef SPECULAR
@@ -69,7 +72,7 @@ vec3 to_eye(vec3 p) {
 }
 #endif
 
-#if N_LIGHTS > 0
+#if N_LIGHTS > 0 && defined(SHADE_NORMAL)
 vec3 to_light(int i, vec3 p) {
 #if N_POINT > 0
 #if N_DIR > 0

@@ -1,0 +1,378 @@
+"""The ``glshade`` command line: render, compare, demo, info, bench, batch.
+
+Errors a user can cause (a :class:`~glshade.errors.GlshadeError`) print one line to stderr
+and exit with status 2; argparse's own usage errors do the same.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from dataclasses import replace
+from pathlib import Path
+
+from . import __version__
+from .errors import GlshadeError, SceneError
+from .scene import ALL_METHODS, BARYCENTRICS, CULL_MODES, Light, Scene, SceneMesh
+
+OUTPUT_EXTENSIONS = (".png", ".npy")
+
+
+def parse_size(text: str) -> tuple[int, int]:
+    """``WxH`` (or a single N for N x N) -> (width, height)."""
+    parts = text.lower().split("x")
+    try:
+        if len(parts) == 1:
+            n = int(parts[0])
+            return (n, n)
+        if len(parts) == 2:
+            return (int(parts[0]), int(parts[1]))
+    except ValueError:
+        pass
+    raise argparse.ArgumentTypeError(f"size {text!r} must be WxH, e.g. 512x512")
+
+
+def parse_light(text: str) -> Light:
+    """``directional:X,Y,Z[:INTENSITY]`` (direction the light travels) or
+    ``point:X,Y,Z[:INTENSITY]`` (position)."""
+    parts = text.split(":")
+    kind = parts[0].strip().lower()
+    kind = {"dir": "directional", "d": "directional", "p": "point"}.get(kind, kind)
+    if kind not in ("directional", "point") or len(parts) not in (2, 3):
+        raise argparse.ArgumentTypeError(
+            f"light {text!r}: use directional:X,Y,Z[:INTENSITY] or point:X,Y,Z[:INTENSITY]"
+        )
+    try:
+        xyz = tuple(float(v) for v in parts[1].split(","))
+        intensity = float(parts[2]) if len(parts) == 3 else 1.0
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"light {text!r}: numbers expected ({exc})") from None
+    if len(xyz) != 3:
+        raise argparse.ArgumentTypeError(f"light {text!r}: give three coordinates X,Y,Z")
+    try:
+        if kind == "directional":
+            return Light("directional", direction=xyz, intensity=intensity)
+        return Light("point", position=xyz, intensity=intensity)
+    except SceneError as exc:
+        raise argparse.ArgumentTypeError(f"light {text!r}: {exc}") from None
+
+
+def parse_param(text: str) -> tuple[str, object]:
+    """``key=value`` for builtin mesh parameters; the value is an int, float or string."""
+    key, sep, value = text.partition("=")
+    if not sep or not key:
+        raise argparse.ArgumentTypeError(f"parameter {text!r} must be key=value, e.g. level=3")
+    for cast in (int, float):
+        try:
+            return key, cast(value)
+        except ValueError:
+            pass
+    return key, value
+
+
+def _scene_arguments(p: argparse.ArgumentParser, methods_flag: bool = True) -> None:
+    p.add_argument(
+        "scene", nargs="?", help="scene file (TOML, see the README); or use --mesh / --builtin"
+    )
+    src = p.add_mutually_exclusive_group()
+    src.add_argument(
+        "--mesh",
+        metavar="FILE",
+        help="a mesh file trimesh reads (obj, ply, stl, off, glb, gltf); auto-framed",
+    )
+    src.add_argument(
+        "--builtin", metavar="NAME", help="a builtin mesh: zigzag, sphere, icosphere, torus, wave"
+    )
+    p.add_argument(
+        "--param",
+        action="append",
+        type=parse_param,
+        default=[],
+        metavar="K=V",
+        help="builtin parameter, e.g. --param segments=17 (repeatable)",
+    )
+    if methods_flag:
+        p.add_argument(
+            "--method",
+            choices=ALL_METHODS,
+            help="shading method (default: the scene's, else walia-singh)",
+        )
+    p.add_argument("--size", type=parse_size, metavar="WxH", help="image size")
+    p.add_argument("--samples", type=int, metavar="N", help="MSAA samples, 0 = off")
+    p.add_argument(
+        "--light",
+        action="append",
+        type=parse_light,
+        metavar="SPEC",
+        help="replace the lights: directional:X,Y,Z[:I] or point:X,Y,Z[:I] (repeatable)",
+    )
+    p.add_argument("--barycentrics", choices=BARYCENTRICS)
+    p.add_argument("--cull", choices=CULL_MODES)
+    p.add_argument("--lut", action="store_true", help="specular x^n from a lookup table")
+    p.add_argument(
+        "--no-culling",
+        action="store_true",
+        help="disable highlight and diffuse culling (walia-singh)",
+    )
+    p.add_argument("--backend", choices=("auto", "egl", "osmesa"), default="auto")
+
+
+def build_scene(args: argparse.Namespace) -> Scene:
+    """The scene the command line describes: a file, a mesh or a builtin, then overrides."""
+    from .meshes import builtin, load_mesh
+    from .scenefile import load_scene
+
+    given = [x for x in (args.scene, args.mesh, args.builtin) if x]
+    if len(given) != 1:
+        raise SceneError("give exactly one of: a scene file, --mesh FILE or --builtin NAME")
+    if args.param and not args.builtin:
+        raise SceneError("--param only applies to --builtin meshes")
+    if args.scene:
+        if Path(args.scene).suffix.lower() != ".toml":
+            raise SceneError(
+                f"{args.scene}: a scene file ends in .toml; for a mesh file use --mesh"
+            )
+        scene = load_scene(args.scene)
+    else:
+        mesh = load_mesh(args.mesh) if args.mesh else builtin(args.builtin, **dict(args.param))
+        scene = Scene(meshes=(SceneMesh(mesh),))
+    changes = {}
+    for key in ("size", "samples", "barycentrics", "cull"):
+        value = getattr(args, key, None)
+        if value is not None:
+            changes[key] = value
+    if getattr(args, "method", None):
+        changes["method"] = args.method
+    if args.lut:
+        changes["specular_lut"] = True
+    if args.no_culling:
+        changes["highlight_culling"] = False
+        changes["diffuse_culling"] = False
+    if changes:
+        scene = replace(scene, render=replace(scene.render, **changes))
+    if args.light:
+        scene = replace(scene, lights=tuple(args.light))
+    return scene
+
+
+def _check_output(path: str, allowed=OUTPUT_EXTENSIONS) -> Path:
+    out = Path(path)
+    if out.suffix.lower() not in allowed:
+        raise SceneError(f"-o {path}: the output must end in {' or '.join(allowed)}")
+    return out
+
+
+def cmd_render(args: argparse.Namespace) -> int:
+    from .renderer import Renderer
+
+    out = _check_output(args.output)
+    scene = build_scene(args)
+    with Renderer(args.backend) as r:
+        result = r.render(scene, explain=args.explain)
+    result.save(out, encoding="linear" if args.linear else "srgb")
+    if args.dump_shaders:
+        for path in dump_shaders(result.info, Path(args.dump_shaders)):
+            print(f"wrote {path}", file=sys.stderr)
+    if args.explain:
+        print(result.explain())
+    print(
+        f"wrote {out} ({scene.render.size[0]}x{scene.render.size[1]}, "
+        f"{scene.render.method}, {r.backend})",
+        file=sys.stderr,
+    )
+    return 0
+
+
+def dump_shaders(info: dict, folder: Path) -> list[Path]:
+    """Write each draw's specialized vertex and fragment source (inactive #if blocks
+    removed) into ``folder``; returns the paths."""
+    from .preprocess import specialize
+    from .renderer import PROGRAM
+    from .shaders import program_sources
+
+    folder.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for i, d in enumerate(info["draws"]):
+        for stage, text in program_sources(PROGRAM, d["defines"]).items():
+            path = folder / f"draw{i}-{stage.split('_')[0]}.glsl"
+            path.write_text(specialize(text))
+            paths.append(path)
+    return paths
+
+
+def cmd_compare(args: argparse.Namespace) -> int:
+    from .compare import compare
+    from .renderer import Renderer
+
+    out = _check_output(args.output, (".png",))
+    scene = build_scene(args)
+    methods = [m.strip() for m in args.methods.split(",")] if args.methods else None
+    with Renderer(args.backend) as r:
+        res = compare(
+            scene,
+            methods=methods,
+            against=args.against,
+            renderer=r,
+            vmax=None if args.vmax is None else args.vmax / 255.0,
+        )
+    res.save(out)
+    for m, s in res.stats.items():
+        print(
+            f"{m:12s} vs {res.against}: RMSE {255 * s['rmse']:7.3f}/255  "
+            f"max {255 * s['max']:7.2f}/255"
+        )
+    print(f"wrote {out}", file=sys.stderr)
+    return 0
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    from .context import create_context
+
+    gl = create_context(args.backend)
+    try:
+        info = gl.info
+    finally:
+        gl.release()
+    if args.json:
+        print(json.dumps(info, indent=2))
+    else:
+        for key, value in info.items():
+            print(f"{key:32s} {value}")
+    return 0
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    from .demo import run_demo
+    from .renderer import Renderer
+
+    with Renderer(args.backend) as r:
+        paths = run_demo(
+            Path(args.output), r, size=args.size, samples=args.samples, progress=not args.quiet
+        )
+    for p in paths:
+        print(p)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="glshade",
+        description="Headless OpenGL shading: bi-quadratic intensity (Walia-Singh), "
+        "Lee-Jen, Phong, Gouraud and flat, measured side by side.",
+    )
+    parser.add_argument("--version", action="version", version=f"glshade {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+
+    p = sub.add_parser(
+        "render",
+        help="render a scene file, a mesh file or a builtin",
+        description="Render to PNG (8-bit sRGB, or --linear) or .npy (float32 linear RGBA).",
+    )
+    _scene_arguments(p)
+    p.add_argument("-o", "--output", required=True, metavar="OUT.png|OUT.npy")
+    p.add_argument("--linear", action="store_true", help="PNG without sRGB encoding")
+    p.add_argument(
+        "--explain",
+        action="store_true",
+        help="print the effects compiled in, the upload layout and the culled shares",
+    )
+    p.add_argument(
+        "--dump-shaders",
+        metavar="DIR",
+        help="write the specialized GLSL of each draw (only the paths this scene compiles)",
+    )
+    p.set_defaults(func=cmd_render)
+
+    p = sub.add_parser(
+        "compare",
+        help="methods side by side with |difference| heat maps",
+        description="One scene in every method, labelled, with a row of "
+        "|difference| heat maps against --against.",
+    )
+    _scene_arguments(p, methods_flag=False)
+    p.add_argument(
+        "--methods",
+        metavar="A,B,...",
+        help="methods to show (default: all; plus reference for analytic builtins)",
+    )
+    p.add_argument(
+        "--against",
+        choices=ALL_METHODS,
+        help="method the heat maps compare with (default: reference where available, else lee-jen)",
+    )
+    p.add_argument(
+        "--vmax",
+        type=float,
+        metavar="STEPS",
+        help="heat-map scale in 8-bit "
+        "steps (default: the largest difference shown); larger values clip",
+    )
+    p.add_argument("-o", "--output", required=True, metavar="GRID.png")
+    p.set_defaults(func=cmd_compare)
+
+    p = sub.add_parser(
+        "demo",
+        help="the paper's Figures 3 and 4 (and the hard-case gallery) as comparison grids",
+        description="Render the built-in scenes: figure3.png (zigzag, 8 "
+        "triangles), figure4.png (sphere, 136 triangles), hard-cases.png.",
+    )
+    p.add_argument(
+        "-o", "--output", default="demo", metavar="DIR", help="output directory (default: demo)"
+    )
+    p.add_argument(
+        "--size",
+        type=parse_size,
+        default=(256, 256),
+        metavar="WxH",
+        help="tile size (default 256x256)",
+    )
+    p.add_argument("--samples", type=int, default=4, help="MSAA samples (default 4)")
+    p.add_argument("--backend", choices=("auto", "egl", "osmesa"), default="auto")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_demo)
+
+    p = sub.add_parser("info", help="the GL backend, renderer, version and limits")
+    p.add_argument("--backend", choices=("auto", "egl", "osmesa"), default="auto")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_info)
+
+    try:  # TEMPORARY until bench/batch land
+        from . import batch, bench
+    except ImportError:
+        return parser
+
+    p = sub.add_parser(
+        "bench",
+        help="error against the exact reference beside render cost",
+        description="Measure every method's error and time side by side.",
+    )
+    bench.configure_parser(p)
+    p.set_defaults(func=bench.run)
+
+    p = sub.add_parser(
+        "batch",
+        help="render many meshes, scenes or views (local pool or Dask)",
+        description="Batch rendering with a manifest; resumable.",
+    )
+    batch.configure_parser(p)
+    p.set_defaults(func=batch.run)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args) or 0)
+    except GlshadeError as exc:
+        print(f"glshade: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("glshade: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
