@@ -55,8 +55,8 @@ def compare(
     ----------
     methods : methods to show (default: the five of SPEC §3, plus ``reference`` when the
         scene's meshes are analytic builtins).
-    against : the method the heat maps compare with (default ``reference`` where
-        available, else ``lee-jen``).
+    against : the method the heat maps compare with (default ``reference`` for analytic
+        builtins, shown or not, else ``lee-jen``).
     renderer : a :class:`~glshade.renderer.Renderer` (default: the process-wide one).
     vmax : heat-map scale in linear intensity (default: the largest difference shown).
     """
@@ -70,7 +70,7 @@ def compare(
         if m not in ALL_METHODS:
             raise SceneError(f"method {m!r} is not allowed; use one of: {', '.join(ALL_METHODS)}")
     if against is None:
-        against = REFERENCE if REFERENCE in methods else "lee-jen"
+        against = REFERENCE if analytic else "lee-jen"
     if against not in ALL_METHODS:
         raise SceneError(
             f"--against {against!r} is not a method; use one of: " + ", ".join(ALL_METHODS)

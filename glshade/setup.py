@@ -282,6 +282,9 @@ def shading(
             cd, cs, lights, material, variant.highlight_cull, variant.diffuse_cull
         )
         bits = np.arange(len(lights), dtype=np.uint32)
-        stats["diffuse_culled"] = ((flags[:, None] >> (2 * bits)) & 1).mean(axis=0).tolist()
-        stats["highlight_culled"] = ((flags[:, None] >> (2 * bits + 1)) & 1).mean(axis=0).tolist()
+        if variant.diffuse_cull:
+            stats["diffuse_culled"] = ((flags[:, None] >> (2 * bits)) & 1).mean(axis=0).tolist()
+        if variant.highlight_cull:
+            share = ((flags[:, None] >> (2 * bits + 1)) & 1).mean(axis=0)
+            stats["highlight_culled"] = share.tolist()
     return Shading(tri, flags, stats)

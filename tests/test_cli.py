@@ -1,0 +1,189 @@
+"""The command line: outputs, and every bad input giving one clear line and exit 2."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from PIL import Image
+
+from glshade import Mesh, MeshError, RenderSettings, Scene, SceneMesh, builtin
+from glshade.cli import main
+from glshade.image import to_uint8
+
+EXAMPLES = __import__("pathlib").Path(__file__).resolve().parent.parent / "examples"
+
+
+def run_cli(*args):
+    """The installed entry point as a user runs it: (exit code, stdout, stderr)."""
+    p = subprocess.run(
+        [sys.executable, "-m", "glshade", *map(str, args)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    return p.returncode, p.stdout, p.stderr
+
+
+def test_render_npy_equals_the_api_and_png_is_its_srgb_encoding(glshade_gl, tmp_path):
+    npy, png = tmp_path / "s.npy", tmp_path / "s.png"
+    args = [
+        "render",
+        "--builtin",
+        "sphere",
+        "--size",
+        "48x32",
+        "--samples",
+        "0",
+        "--method",
+        "phong",
+        "--light",
+        "directional:-1,-1,-1:0.8",
+    ]
+    assert main([*args, "-o", str(npy)]) == 0
+    assert main([*args, "-o", str(png)]) == 0
+    arr = np.load(npy)
+    from glshade import Light
+
+    scene = Scene(
+        (SceneMesh(builtin("sphere")),),
+        (Light(direction=(-1, -1, -1), intensity=0.8),),
+        render=RenderSettings(method="phong", size=(48, 32), samples=0),
+    )
+    assert np.abs(arr - glshade_gl.render(scene).color).max() < 1e-6
+    img = np.asarray(Image.open(png))
+    assert img.shape == (32, 48, 4)
+    assert np.array_equal(img, to_uint8(arr, "srgb"))
+
+
+def test_render_a_scene_file_with_overrides_and_explain(glshade_gl, tmp_path, capsys):
+    scene = tmp_path / "s.toml"
+    (tmp_path / "bunny.obj").write_bytes((EXAMPLES / "bunny.obj").read_bytes())
+    scene.write_text(
+        '[render]\nmethod = "lee-jen"\nsize = [40, 30]\n[[meshes]]\nfile = "bunny.obj"\n'
+    )
+    out = tmp_path / "b.png"
+    assert main(["render", str(scene), "--method", "walia-singh", "--explain", "-o", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "method walia-singh" in text and "3674 triangles" in text
+    assert Image.open(out).size == (40, 30)
+
+
+def test_compare_writes_a_grid_and_prints_errors(glshade_gl, tmp_path, capsys):
+    out = tmp_path / "grid.png"
+    assert (
+        main(
+            [
+                "compare",
+                "--builtin",
+                "sphere",
+                "--size",
+                "64x64",
+                "--methods",
+                "phong,walia-singh",
+                "-o",
+                str(out),
+            ]
+        )
+        == 0
+    )
+    text = capsys.readouterr().out
+    assert "walia-singh  vs reference" in text and "phong" in text
+    w, h = Image.open(out).size
+    assert w > 2 * 64 and h > 2 * 64
+
+
+def test_info_prints_backend_renderer_and_limits(capsys):
+    assert main(["info", "--json"]) == 0
+    import json
+
+    info = json.loads(capsys.readouterr().out)
+    assert info["backend"] in ("egl", "osmesa")
+    assert info["max_size"] >= 1024 and info["max_samples"] >= 0 and info["renderer"]
+
+
+def _write(tmp_path, name, text):
+    p = tmp_path / name
+    p.write_bytes(text if isinstance(text, bytes) else text.encode())
+    return p
+
+
+BAD_INPUTS = {
+    "missing file": (lambda t: ["--mesh", t / "nope.obj"], "no such file"),
+    "unreadable mesh": (
+        lambda t: ["--mesh", _write(t, "bad.ply", b"\x00\xff garbage" * 9)],
+        "bad.ply",
+    ),
+    "empty mesh": (lambda t: ["--mesh", _write(t, "empty.obj", "# nothing\n")], "no"),
+    "nan vertex": (
+        lambda t: ["--mesh", _write(t, "nan.obj", "v 0 0 0\nv 1 0 0\nv nan 1 0\nf 1 2 3\n")],
+        "vertex 2",
+    ),
+    "index out of range": (
+        lambda t: ["--mesh", _write(t, "idx.obj", "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n")],
+        "9",
+    ),
+    "unknown builtin": (lambda t: ["--builtin", "cube"], "cube"),
+    "size 0": (lambda t: ["--builtin", "sphere", "--size", "0x10"], "size[0] = 0"),
+    "size beyond the GL limit": (
+        lambda t: ["--builtin", "sphere", "--size", "99999x8"],
+        "exceeds this GL's limit",
+    ),
+    "unknown scene key": (
+        lambda t: [
+            _write(t, "s.toml", '[render]\nmethd = "phong"\n[[meshes]]\nbuiltin = "sphere"\n')
+        ],
+        "'methd'",
+    ),
+    "wrong type in scene": (
+        lambda t: [
+            _write(t, "s.toml", '[render]\nsamples = "four"\n[[meshes]]\nbuiltin = "sphere"\n')
+        ],
+        "samples",
+    ),
+    "zero light direction": (
+        lambda t: ["--builtin", "sphere", "--light", "directional:0,0,0"],
+        "zero length",
+    ),
+    "bad output extension": (lambda t: ["--builtin", "sphere", "-o", t / "x.jpg"], ".png"),
+}
+
+
+@pytest.mark.parametrize("case", list(BAD_INPUTS))
+def test_bad_input_gives_one_clear_line_exit_2_and_no_output(tmp_path, capsys, case):
+    make, needle = BAD_INPUTS[case]
+    args = [str(a) for a in make(tmp_path)]
+    out = tmp_path / "out.png"
+    if "-o" not in args:
+        args += ["-o", str(out)]
+    try:
+        code = main(["render", *args])
+    except SystemExit as exc:  # argparse's own errors (a bad --light) exit 2 as well
+        code = exc.code
+    assert code == 2
+    err = capsys.readouterr().err
+    assert needle in err, err
+    assert "Traceback" not in err
+    assert not out.exists()
+
+
+def test_unknown_method_through_the_real_command(tmp_path):
+    code, _, err = run_cli(
+        "render", "--builtin", "sphere", "--method", "gooch", "-o", tmp_path / "x.png"
+    )
+    assert code == 2 and "invalid choice: 'gooch'" in err and "Traceback" not in err
+
+
+def test_a_user_error_is_one_line_without_traceback(tmp_path):
+    code, _, err = run_cli("render", "--mesh", tmp_path / "missing.stl", "-o", tmp_path / "x.png")
+    assert code == 2
+    assert err.strip().count("\n") == 0 and err.startswith("glshade: error:")
+
+
+def test_api_errors_are_glshade_errors():
+    with pytest.raises(MeshError, match="vertex 1"):
+        Mesh(np.array([[0, 0, 0], [np.inf, 0, 0], [0, 1, 0]]), np.array([[0, 1, 2]]))
+    with pytest.raises(MeshError, match="out of range"):
+        Mesh(np.zeros((3, 3)), np.array([[0, 1, 3]]))
+    with pytest.raises(MeshError, match="no faces"):
+        Mesh(np.zeros((3, 3)), np.zeros((0, 3), int))
