@@ -1,34 +1,30 @@
 """Where the GLSL files live, and the cache of compiled programs.
 
 The shaders are the top-level ``shaders/`` folder of the source tree, installed into the
-wheel as the package ``glshade.shaders``. Programs are cached per context by
+wheel as ``glshade/glsl/``. Programs are cached per context by
 (program name, sorted defines).
 """
 
 from __future__ import annotations
 
 from functools import cache
-from importlib import resources
 from pathlib import Path
 
 from .errors import RenderError
 from .preprocess import stage_source
 
 _SOURCE_TREE = Path(__file__).resolve().parent.parent / "shaders"
+_INSTALLED = Path(__file__).resolve().parent / "glsl"
 
 
 @cache
 def read_shader(name: str) -> str:
     """Text of ``shaders/<name>`` from the source tree or the installed package."""
-    if (_SOURCE_TREE / "shade.glsl").is_file():
-        path = _SOURCE_TREE / name
-        if not path.is_file():
-            raise FileNotFoundError(name)
-        return path.read_text()
-    try:
-        return resources.files("glshade.shaders").joinpath(name).read_text()
-    except (ModuleNotFoundError, FileNotFoundError) as exc:
-        raise FileNotFoundError(name) from exc
+    folder = _SOURCE_TREE if (_SOURCE_TREE / "shade.glsl").is_file() else _INSTALLED
+    path = folder / name
+    if not path.is_file():
+        raise FileNotFoundError(name)
+    return path.read_text()
 
 
 def program_sources(name: str, defines: dict) -> dict[str, str]:
