@@ -29,7 +29,7 @@ def explain_text(info: dict) -> str:
     if px:
         lines.append(f"shaded pixels: {px['covered']}")
         for key, label in (("diffuse_culled", "diffuse"), ("highlight_culled", "highlight")):
-            if px[key]:
+            if px.get(key):
                 shares = ", ".join(f"light {i}: {100 * s:.1f}%" for i, s in enumerate(px[key]))
                 lines.append(f"  pixels culled ({label}): {shares}")
     lines.append(

@@ -151,6 +151,7 @@ class Renderer:
         """Free every GL object this renderer made (and the context if it owns it)."""
         if self.ctx is None:
             return
+        self._use()
         self.programs.release()
         for tex in self._luts.values():
             tex.release()
@@ -163,6 +164,12 @@ class Renderer:
     @property
     def backend(self) -> str:
         return self.gl.backend
+
+    def _use(self) -> None:
+        """Make this renderer's context current on the calling thread: a second Renderer
+        made in the same thread takes the thread over, and GL calls (and releases) would
+        otherwise go to its context."""
+        self.ctx.__enter__()
 
     # -- checks ----------------------------------------------------------------------------
     def check(self, scene: Scene) -> None:
@@ -183,6 +190,10 @@ class Renderer:
     # -- targets ---------------------------------------------------------------------------
     def _release_target(self) -> None:
         if self._target is not None:
+            # Bind the default framebuffer first: moderngl re-binds the last used
+            # framebuffer after creating one, and re-binding a deleted name is
+            # GL_INVALID_OPERATION (every render that changed size or samples left it).
+            self.ctx.detect_framebuffer(0).use()
             for obj in self._target:
                 obj.release()
         self._target = None
@@ -270,6 +281,7 @@ class Renderer:
         """
         if self.ctx is None:
             raise RenderError("this Renderer was released")
+        self._use()
         self.check(scene)
         t0 = time.perf_counter()
         settings = scene.render
@@ -311,6 +323,7 @@ class Renderer:
         """New light directions/positions/colours for a prepared scene: control values
         recomputed and re-uploaded, geometry untouched. The number and types of lights
         must stay the same (else :meth:`prepare` again)."""
+        self._use()
         lights = setup.ordered_lights(tuple(lights))
         old = prepared.lights
         if [li.type for li in lights] != [li.type for li in old]:
@@ -332,6 +345,7 @@ class Renderer:
 
     def draw(self, prepared: Prepared, frames: int = 1, finish: bool = True) -> None:
         """Clear and draw the prepared scene ``frames`` times into the render target."""
+        self._use()
         settings = prepared.scene.render
         draw_fbo, resolve_fbo = self._targets(settings.size, settings.samples)
         ctx = self.ctx
@@ -350,6 +364,7 @@ class Renderer:
 
     def read(self, prepared: Prepared) -> RenderResult:
         """The last :meth:`draw` as a :class:`RenderResult`."""
+        self._use()
         settings = prepared.scene.render
         size = settings.size
         _, resolve_fbo = self._targets(size, settings.samples)
@@ -448,14 +463,19 @@ class Renderer:
 
     def _shading_bytes(self, variant: setup.Variant, m: int, shade: setup.Shading) -> bytes:
         """Per-triangle data replicated on the three corners (flat attributes)."""
-        sv = np.zeros((m, 3), dtype=self._shading_dtype(variant))
-        if variant.tri_vec4s:
-            tri = np.zeros((m, 4 * variant.tri_vec4s), dtype=np.float32)
-            tri[:, : shade.tri.shape[1]] = shade.tri
-            sv["t"] = tri[:, None, :]
+        # one 4-byte word per float (and one for the flags): the same bytes as the
+        # structured dtype of _shading_dtype, built as one row per triangle and replicated
+        # on the corners by tobytes itself (no strided field copies, no extra buffer)
+        n = 4 * variant.tri_vec4s
+        words = n + bool(variant.uses_flags)
+        row = np.empty((m, words), dtype=np.float32)
+        if n:
+            k = shade.tri.shape[1]
+            row[:, :k] = shade.tri
+            row[:, k:n] = 0.0
         if variant.uses_flags:
-            sv["f"] = shade.flags[:, None]
-        return sv.tobytes()
+            row.view(np.uint32)[:, n] = shade.flags
+        return np.broadcast_to(row[:, None, :], (m, 3, words)).tobytes()
 
     def _upload(self, item, variant, geom, shade, prepared: Prepared) -> Draw:
         """Program, VBOs (or textures) and VAO of one mesh's draw."""
@@ -546,11 +566,16 @@ class Renderer:
         covered = raw[:, 1] > 0
         flags = raw[covered, 0]
         n = int(covered.sum())
-        out = {"covered": n, "diffuse_culled": [], "highlight_culled": []}
-        for i in range(len(prepared.lights)):
-            for key, bit in (("diffuse_culled", 2 * i), ("highlight_culled", 2 * i + 1)):
-                share = float(((flags >> np.uint32(bit)) & 1).mean()) if n else 0.0
-                out[key].append(share)
+        out: dict = {"covered": n}
+        kinds = [
+            ("diffuse_culled", 0, any(d.variant.diffuse_cull for d in prepared.draws)),
+            ("highlight_culled", 1, any(d.variant.highlight_cull for d in prepared.draws)),
+        ]
+        for key, bit, compiled in kinds:
+            if compiled:  # only report the culling some draw compiled in
+                bits = 2 * np.arange(len(prepared.lights), dtype=np.uint32) + np.uint32(bit)
+                shares = ((flags[:, None] >> bits) & 1).mean(axis=0) if n else 0.0 * bits
+                out[key] = [float(x) for x in shares]
         return out
 
 
