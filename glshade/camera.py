@@ -79,7 +79,8 @@ def near_far(
     fwd = np.subtract(camera.target, eye)
     fwd /= np.linalg.norm(fwd)
     depth = float(np.dot(centre - eye, fwd))
-    r = 1.01 * radius
+    # a scene far smaller than its distance (a point, a 1e-58 speck) still needs near < far
+    r = max(1.01 * radius, 1e-6 * abs(depth))
     if camera.orthographic:
         near, far = depth - r, depth + r
     else:

@@ -338,10 +338,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_info)
 
-    try:  # TEMPORARY until bench/batch land
-        from . import batch, bench
-    except ImportError:
-        return parser
+    from . import batch, bench
 
     p = sub.add_parser(
         "bench",

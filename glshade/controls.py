@@ -20,8 +20,9 @@ from .scene import Light, Material
 HALF_EPS = 1e-12
 #: A point light closer than this to a keypoint gives L = 0 there (no light), never NaN.
 POINT_EPS = 1e-12
-#: Highlight culling: a light's specular term may be skipped on a triangle when it cannot
-#: move an 8-bit pixel by this much (SPEC §3).
+#: Highlight culling: the specular terms skipped on a triangle may move an 8-bit pixel by
+#: less than this in total (SPEC §3), so with n lights each light gets CULL_THRESHOLD / n
+#: (a per-light budget alone let two equal lights move a pixel by 0.7/255).
 CULL_THRESHOLD = 0.5 / 255.0
 
 
@@ -39,10 +40,12 @@ def control_values(samples: np.ndarray) -> np.ndarray:
         C200, C020, C002, C011, C101, C110; ``C011 = 4 c3 - C020 - C002`` and so on.
     """
     c = np.asarray(samples)
-    corners = c[..., :3]
-    # opposite corner pairs of edges (1,2), (2,0), (0,1)
-    pair = corners[..., [1, 2, 0]] + corners[..., [2, 0, 1]]
-    return np.concatenate([corners, 4.0 * c[..., 3:] - pair], axis=-1)
+    out = np.empty(c.shape, dtype=np.result_type(c.dtype, 4.0))
+    out[..., :3] = c[..., :3]
+    # edges (1,2), (2,0), (0,1): 4 c_mid minus the two corners at its ends
+    for e, (i, j) in enumerate(((1, 2), (2, 0), (0, 1))):
+        np.subtract(4.0 * c[..., 3 + e], c[..., i] + c[..., j], out=out[..., 3 + e])
+    return out
 
 
 def basis(b: np.ndarray) -> np.ndarray:
@@ -68,6 +71,14 @@ def bernstein_points(controls: np.ndarray) -> np.ndarray:
     """
     c = np.asarray(controls)
     return np.concatenate([c[..., :3], 0.5 * c[..., 3:]], axis=-1)
+
+
+def _bernstein_max(controls: np.ndarray) -> np.ndarray:
+    """``bernstein_points(controls).max(axis=-1)`` without building the points (exact: the
+    halving commutes with the maximum)."""
+    corners = np.maximum(np.maximum(controls[..., 0], controls[..., 1]), controls[..., 2])
+    edges = np.maximum(np.maximum(controls[..., 3], controls[..., 4]), controls[..., 5])
+    return np.maximum(corners, 0.5 * edges)
 
 
 @dataclass(frozen=True)
@@ -173,7 +184,8 @@ def cull_flags(
 
     Diffuse culling is exact: all diffuse Bernstein points <= 0 bound B_d <= 0, so d = 0 and
     the (d > 0) factor zeroes the highlight too. Highlight culling skips the specular term
-    when ``ks max(Il Cs) max(P, 0)^n < 0.5/255`` for every specular Bernstein point P.
+    when ``ks max(Il Cs) max(P, 0)^n < 0.5/255 / n_lights`` for every specular Bernstein
+    point P, so that all culled lights together move a pixel by less than 0.5/255.
 
     Parameters
     ----------
@@ -188,11 +200,11 @@ def cull_flags(
     flags = np.zeros(m, dtype=np.uint32)
     for i, light in enumerate(lights):
         if diffuse:
-            dark = bernstein_points(diffuse_controls[:, i]).max(axis=1) <= 0.0
+            dark = _bernstein_max(diffuse_controls[:, i]) <= 0.0
             flags |= dark.astype(np.uint32) << np.uint32(2 * i)
         if highlight and specular_controls is not None:
-            peak = np.clip(bernstein_points(specular_controls[:, i]).max(axis=1), 0.0, 1.0)
+            peak = np.clip(_bernstein_max(specular_controls[:, i]), 0.0, 1.0)
             scale = material.specular * float(np.max(light.radiance * material.specular_color))
-            culled = scale * peak**material.shininess < CULL_THRESHOLD
+            culled = scale * peak**material.shininess < CULL_THRESHOLD / n
             flags |= culled.astype(np.uint32) << np.uint32(2 * i + 1)
     return flags

@@ -210,7 +210,8 @@ def _shade(item, t, idx, b, lights: tuple[Light, ...], eye, vdir, finite, settin
             if settings.highlight_culling:
                 peak = np.clip(controls.bernstein_points(cs).max(axis=1), 0.0, 1.0)
                 scale = mat.specular * float(np.max(light.radiance * Cs))
-                s = np.where((scale * peak**mat.shininess < controls.CULL_THRESHOLD)[idx], 0.0, s)
+                budget = controls.CULL_THRESHOLD / len(lights)  # as controls.cull_flags
+                s = np.where((scale * peak**mat.shininess < budget)[idx], 0.0, s)
             c = c + mat.specular * np.where(d > 0, s, 0.0)[:, None] * Cs
         if settings.diffuse_culling:
             c = np.where(dark[idx][:, None], 0.0, c)

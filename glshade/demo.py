@@ -84,11 +84,8 @@ def run_demo(
             written.append(res.save(out / name))
             bar.update(label=name)
         if gallery:
-            try:
-                from .gallery import render_gallery
-            except ImportError:  # the gallery module is optional in a partial checkout
-                render_gallery = None
-            if render_gallery is not None:
-                written.append(render_gallery(renderer, out / "hard-cases.png"))
+            from .gallery import render_gallery
+
+            written.append(render_gallery(renderer, out / "hard-cases.png"))
             bar.update(label="hard-cases.png")
     return [Path(p) for p in written]

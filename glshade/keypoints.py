@@ -115,8 +115,8 @@ def midpoint_normals(
             f"midpoints = {mode!r} is not allowed; use one of: adaptive, linear, quadratic"
         )
     i, j = EDGES[:, 0], EDGES[:, 1]
-    ni, nj = normals[:, i], normals[:, j]
-    edge = triangles[:, j] - triangles[:, i]
+    ni, nj = np.take(normals, i, axis=1), np.take(normals, j, axis=1)
+    edge = np.take(triangles, j, axis=1) - np.take(triangles, i, axis=1)
     lin, lin_ok = linear_midpoint(ni, nj)
     if mode == "linear":
         serp = np.zeros(lin_ok.shape, dtype=bool)
@@ -124,11 +124,17 @@ def midpoint_normals(
         serp = np.ones(lin_ok.shape, dtype=bool)
     else:
         serp = ~arch_test(ni, nj, edge)
-    fallback = np.where(lin_ok[..., None], lin, face[:, None, :])
-    if serp.any():
+    if bool(lin_ok.all()):
+        fallback = lin
+    else:
+        fallback = np.where(lin_ok[..., None], lin, face[:, None, :])
+    if mode == "quadratic":
         quad, quad_ok = hermite_midpoint(ni, nj, edge)
-        use = serp & quad_ok
-        return np.where(use[..., None], quad, fallback), serp
+        return np.where(quad_ok[..., None], quad, fallback), serp
+    if serp.any():
+        # only the serpentine edges (few on most meshes) need the Hermite rule
+        quad, quad_ok = hermite_midpoint(ni[serp], nj[serp], edge[serp])
+        fallback[serp] = np.where(quad_ok[:, None], quad, fallback[serp])  # a fresh array
     return fallback, serp
 
 

@@ -74,6 +74,33 @@ def weld(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return inverse.reshape(-1)[faces]
 
 
+def _position_groups(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """Faces re-indexed so that vertices at the same position share one index, like
+    :func:`weld` but faster (the labels differ; only the grouping is the same).
+
+    Positions are hashed to one uint64 each and sorted: when every hash is distinct, so are
+    the positions and ``faces`` is returned as is; otherwise the hash groups are checked
+    against the exact coordinates and, on a (never seen) collision, :func:`weld` decides.
+    """
+    v = np.ascontiguousarray(vertices, dtype=np.float64) + 0.0  # -0.0 -> +0.0
+    bits = v.view(np.uint64)
+    h = bits[:, 0] * np.uint64(0x9E3779B97F4A7C15)
+    h ^= h >> np.uint64(29)
+    h ^= bits[:, 1]
+    h *= np.uint64(0xC2B2AE3D27D4EB4F)
+    h ^= h >> np.uint64(31)
+    h ^= bits[:, 2]
+    h *= np.uint64(0x165667B19E3779F9)
+    h ^= h >> np.uint64(32)
+    s = np.sort(h)
+    if len(s) < 2 or bool((s[1:] != s[:-1]).all()):
+        return faces
+    _, first, inverse = np.unique(h, return_index=True, return_inverse=True)
+    if not np.array_equal(v[first[inverse]], v):
+        return weld(vertices, faces)
+    return inverse.reshape(-1)[faces]
+
+
 def corner_angles(triangles: np.ndarray) -> np.ndarray:
     """(m, 3) float64 interior angle at each corner (0 for degenerate corners)."""
     a = np.roll(triangles, -1, axis=1) - triangles
@@ -118,18 +145,21 @@ def corner_normals(
         w = np.broadcast_to(area[:, None], faces.shape)
     else:
         w = np.where(valid[:, None], corner_angles(triangles), 0.0)
-    welded = weld(vertices, faces).ravel()
+    welded = _position_groups(vertices, faces).ravel()
     n_unique = int(welded.max()) + 1
-    weighted = (w[:, :, None] * fn[:, None, :]).reshape(-1, 3)
+    # per component: the weights times that component of the face normal, per corner
     sums = np.stack(
-        [np.bincount(welded, weighted[:, k], minlength=n_unique) for k in range(3)], axis=1
+        [np.bincount(welded, (w * fn[:, k, None]).ravel(), minlength=n_unique) for k in range(3)],
+        axis=1,
     )
     wsum = np.bincount(welded, np.ravel(w), minlength=n_unique)
     length = np.linalg.norm(sums, axis=1)
     ok = length > NORMAL_EPS * np.maximum(wsum, np.finfo(float).tiny)
     vn = np.where(ok[:, None], sums / np.where(ok, length, 1.0)[:, None], 0.0)
-    corner = vn[welded].reshape(faces.shape + (3,))
+    corner = np.take(vn, welded, axis=0).reshape(faces.shape + (3,))
     corner_ok = ok[welded].reshape(faces.shape)
+    if bool(valid.all()) and bool(corner_ok.all()):
+        return corner, fn  # no degenerate face, no cancelled vertex: nothing to borrow
     # Degenerate faces: borrow the first usable corner normal, else the fallback.
     first = np.argmax(corner_ok, axis=1)
     borrowed = corner[np.arange(len(faces)), first]

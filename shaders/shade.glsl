@@ -177,22 +177,30 @@ vec3 shade_walia(vec3 b) {
 #endif
     for (int i = 0; i < N_LIGHTS; ++i) {
         int base = i * WALIA_STRIDE;
+        // a branch, not `continue`: Mesa keeps a loop with `continue` rolled, and its
+        // per-triangle inputs are then addressed indirectly per pixel (2x slower)
 #ifdef DIFFUSE_CULL
-        if (((flags >> uint(2 * i)) & 1u) != 0u) continue;
+        bool dark = ((flags >> uint(2 * i)) & 1u) != 0u;
+#else
+        const bool dark = false;
 #endif
-        float d = clamp(biquad(tri_vec3(base), tri_vec3(base + 3), sq, mix), 0.0, 1.0);
-        vec3 c = u_diffuse * d * u_color;
+        vec3 c = vec3(0.0);
+        if (!dark) {
+            float d = clamp(biquad(tri_vec3(base), tri_vec3(base + 3), sq, mix), 0.0, 1.0);
+            c = u_diffuse * d * u_color;
 #ifdef SPECULAR
 #ifdef HIGHLIGHT_CULL
-        bool culled = ((flags >> uint(2 * i + 1)) & 1u) != 0u;
+            bool culled = ((flags >> uint(2 * i + 1)) & 1u) != 0u;
 #else
-        bool culled = false;
+            const bool culled = false;
 #endif
-        if (d > 0.0 && !culled) {
-            float s = clamp(biquad(tri_vec3(base + 6), tri_vec3(base + 9), sq, mix), 0.0, 1.0);
-            c += u_specular * spec_pow(s) * u_specular_color;
+            if (d > 0.0 && !culled) {
+                float s = clamp(biquad(tri_vec3(base + 6), tri_vec3(base + 9), sq, mix), 0.0,
+                                1.0);
+                c += u_specular * spec_pow(s) * u_specular_color;
+            }
+#endif
         }
-#endif
         I += u_light_radiance[i] * c;
     }
 #endif

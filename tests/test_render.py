@@ -266,3 +266,25 @@ def test_one_context_serves_many_renders_without_growing_its_caches():
         assert r.ctx.error == "GL_NO_ERROR"
     finally:
         r.release()
+
+
+@pytest.mark.parametrize("method", ["phong", "walia-singh"])
+def test_specular_lut_matches_pow_within_the_interpolation_bound(glshade_gl, method):
+    shininess, ks, n_lut = 24.0, 0.5, 4096
+    mesh = builtin("sphere")
+    scene = Scene(
+        (SceneMesh(mesh, material=Material(specular=ks, shininess=shininess)),),
+        (Light(direction=(-1, -1, -1.5)),),
+        ORTHO,
+        RenderSettings(method=method, size=(96, 96), samples=0, lut_size=n_lut),
+    )
+    with_pow = glshade_gl.render(scene)
+    with_lut = glshade_gl.render(scene.with_render(specular_lut=True))
+    assert "SPECULAR_LUT" in with_lut.info["draws"][0]["defines"]
+    # linear interpolation of x^n on a grid of step h errs by at most h^2/8 max|f''|; GPUs
+    # may filter with 8-bit weights, which errs by at most (one step of f) / 256
+    h = 1.0 / (n_lut - 1)
+    bound = ks * max(h * h / 8 * shininess * (shininess - 1), shininess * h / 256) + 1e-6
+    diff = np.abs(with_pow.color - with_lut.color).max()
+    assert diff <= bound
+    assert with_pow.color[..., :3].max() > 0.9  # there is a highlight to compare

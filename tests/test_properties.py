@@ -1,0 +1,659 @@
+"""Invariants of the shading, property-tested with hypothesis over random meshes, lights,
+materials and cameras (issue 4; the culling invariant of issue 5).
+
+- no NaN or Inf in any setup array or rendered pixel, for every method;
+- every covered pixel within the lighting model's bounds
+  ``Cm ka <= I <= Cm ka + sum_l Il (kd Cm + ks Cs)`` (samples = 0, so no edge blending);
+- the arch test and the midpoint normal do not depend on which end an edge is taken from,
+  and the bi-quadratic function is continuous across every shared edge (float64 setup);
+- translating, uniformly scaling and rotating the whole scene changes no pixel by more
+  than 1e-4 (more only where a steep highlight magnifies float32 rounding; see
+  :func:`transform_tolerance`), also at a 1e6 offset;
+- the same input gives bit-identical output;
+- highlight and diffuse culling change no pixel by 0.5/255 or more.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
+from hypothesis.extra.numpy import arrays
+
+from glshade import builtin, controls, cpu, keypoints, load_mesh, setup
+from glshade import camera as camera_mod
+from glshade.errors import GlshadeError
+from glshade.mesh import Mesh
+from glshade.normals import weld
+from glshade.scene import METHODS, Camera, Light, Material, RenderSettings, Scene, SceneMesh
+from glshade.scenefile import parse_scene
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+SIZE = (24, 24)
+HALF_STEP = 0.5 / 255.0
+
+
+def gl_settings(max_examples: int) -> settings:
+    """Few examples (each renders), no deadline (llvmpipe compiles on first use)."""
+    return settings(
+        max_examples=max_examples,
+        deadline=None,
+        suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
+    )
+
+
+# --- strategies ----------------------------------------------------------------------------
+
+unit_floats = st.floats(-1.0, 1.0, allow_nan=False, width=64)
+
+
+@st.composite
+def heightfields(draw, max_cells: int = 5) -> Mesh:
+    """A jittered (nx x ny)-cell grid z = f(x, y) in [-1, 1]^2, random diagonals."""
+    nx, ny = draw(st.integers(1, max_cells)), draw(st.integers(1, max_cells))
+    shape = (ny + 1, nx + 1)
+    y, x = np.meshgrid(np.linspace(-1, 1, ny + 1), np.linspace(-1, 1, nx + 1), indexing="ij")
+    jitter = draw(arrays(np.float64, shape + (2,), elements=st.floats(-0.3, 0.3)))
+    x = x + jitter[..., 0] / nx
+    y = y + jitter[..., 1] / ny
+    z = draw(arrays(np.float64, shape, elements=st.floats(-0.6, 0.6)))
+    v = np.stack([x, y, z], axis=-1).reshape(-1, 3)
+    i, j = np.meshgrid(np.arange(ny), np.arange(nx), indexing="ij")
+    a = (i * (nx + 1) + j).ravel()
+    b, c, d = a + 1, a + nx + 1, a + nx + 2
+    flip = draw(arrays(bool, a.shape))
+    t1 = np.where(flip[:, None], np.stack([a, b, c], 1), np.stack([a, b, d], 1))
+    t2 = np.where(flip[:, None], np.stack([b, d, c], 1), np.stack([a, d, c], 1))
+    return Mesh(v, np.concatenate([t1, t2]), name="heightfield")
+
+
+@st.composite
+def soups(draw) -> Mesh:
+    """A few random vertices and faces on them: degenerate, repeated, non-manifold,
+    inconsistently wound faces all allowed."""
+    n = draw(st.integers(3, 8))
+    v = draw(arrays(np.float64, (n, 3), elements=unit_floats))
+    m = draw(st.integers(1, 10))
+    f = draw(arrays(np.int64, (m, 3), elements=st.integers(0, n - 1)))
+    return Mesh(v, f, name="soup")
+
+
+@st.composite
+def generic_heightfields(draw) -> Mesh:
+    """A heightfield with generic (seeded random) heights: no exactly flat patches, so no
+    exact ties of the terminator (see :func:`terminator_margin`)."""
+    nx, ny = draw(st.integers(1, 5)), draw(st.integers(1, 5))
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    y, x = np.meshgrid(np.linspace(-1, 1, ny + 1), np.linspace(-1, 1, nx + 1), indexing="ij")
+    x = x + rng.uniform(-0.3, 0.3, x.shape) / nx
+    y = y + rng.uniform(-0.3, 0.3, y.shape) / ny
+    z = rng.uniform(-0.6, 0.6, x.shape)
+    v = np.stack([x, y, z], axis=-1).reshape(-1, 3)
+    i, j = np.meshgrid(np.arange(ny), np.arange(nx), indexing="ij")
+    a = (i * (nx + 1) + j).ravel()
+    b, c, d = a + 1, a + nx + 1, a + nx + 2
+    return Mesh(v, np.concatenate([np.stack([a, b, d], 1), np.stack([a, d, c], 1)]))
+
+
+meshes = st.one_of(heightfields(), soups())
+colors = st.tuples(*[st.floats(0.0, 1.0)] * 3)
+directions = st.tuples(*[unit_floats] * 3).filter(lambda d: np.linalg.norm(d) > 1e-3)
+directional = st.builds(
+    Light, st.just("directional"), direction=directions, color=colors,
+    intensity=st.floats(0.0, 2.0),
+)  # fmt: skip
+point = st.builds(
+    Light, st.just("point"), position=st.tuples(*[st.floats(-3.0, 3.0)] * 3), color=colors,
+    intensity=st.floats(0.0, 2.0),
+)  # fmt: skip
+lights = st.lists(st.one_of(directional, point), min_size=0, max_size=3).map(tuple)
+shininess = st.one_of(st.sampled_from([1.0, 5.0, 40.0, 1000.0, 10000.0]), st.floats(0.5, 1e4))
+materials = st.builds(
+    Material, color=colors, ambient=st.floats(0.0, 1.0), diffuse=st.floats(0.0, 1.0),
+    specular=st.floats(0.0, 1.0), shininess=shininess, specular_color=colors,
+)  # fmt: skip
+cameras = st.one_of(
+    st.none(),
+    st.builds(
+        Camera, st.just("orthographic"), eye=st.just((0.2, -0.3, 5.0)), target=st.just((0, 0, 0)),
+        height=st.floats(1.0, 4.0),
+    ),
+    st.builds(
+        Camera, st.just("perspective"), eye=st.tuples(unit_floats, unit_floats,
+        st.floats(2.0, 5.0)), target=st.just((0, 0, 0)), fov=st.floats(20.0, 90.0),
+    ),
+)  # fmt: skip
+
+
+@st.composite
+def scenes(draw, mesh_strategy=meshes, method=None) -> Scene:
+    bary = draw(st.sampled_from(["perspective", "screen"]))
+    render = RenderSettings(method=method or "walia-singh", size=SIZE, samples=0, barycentrics=bary)
+    mesh = draw(mesh_strategy)
+    # screen barycentrics only with the auto-framed camera, which clips no triangle (gouraud
+    # would hit the Mesa bug of
+    # test_screen_barycentrics_on_triangles_clipped_by_the_frustum)
+    camera = None if bary == "screen" else draw(cameras)
+    return Scene((SceneMesh(mesh, material=draw(materials)),), draw(lights), camera, render)
+
+
+# --- helpers -------------------------------------------------------------------------------
+
+
+def lighting_bounds(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
+    """Per-channel bounds of I (SPEC §3) for a one-mesh scene."""
+    mat = scene.meshes[0].material
+    cm, cs = np.asarray(mat.color), np.asarray(mat.specular_color)
+    lo = cm * mat.ambient
+    hi = lo + sum((li.radiance * (mat.diffuse * cm + mat.specular * cs) for li in scene.lights),
+                  np.zeros(3))  # fmt: skip
+    return lo, hi
+
+
+def setup_arrays(scene: Scene) -> list[np.ndarray]:
+    """Every numpy array the renderer's setup makes for the scene's first mesh."""
+    item = scene.meshes[0]
+    offset, _ = camera_mod.bounding_sphere(scene.bounds)
+    frame = camera_mod.resolve(scene.camera, scene.bounds, scene.render.size, scene.points)
+    ordered = setup.ordered_lights(scene.lights)
+    variant = setup.choose_variant(scene.render, ordered, item.material, frame, {})
+    geom = setup.geometry(item, offset, scene.render.method in ("lee-jen", "walia-singh"))
+    shade = setup.shading(variant, geom, ordered, item.material, frame, offset)
+    out = [geom.triangles, geom.normals, geom.face, frame.view, frame.projection]
+    out += [a for a in (geom.keypoints, shade.tri) if a is not None]
+    return out
+
+
+def shared_edges(faces: np.ndarray, vertices: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Pairs of (face, corner i, corner j) that share a welded edge.
+
+    Returns fa, ia, ja, fb, ib, jb (k,) int arrays with vertex(fa, ia) == vertex(fb, ib)
+    and vertex(fa, ja) == vertex(fb, jb), fa != fb; edges of zero length are left out
+    (there is no "along the edge" to compare).
+    """
+    w = weld(vertices, faces)
+    e = keypoints.EDGES  # edge k of a face joins corners e[k, 0] and e[k, 1]
+    f = np.repeat(np.arange(len(faces)), 3)
+    ci, cj = np.tile(e[:, 0], len(faces)), np.tile(e[:, 1], len(faces))
+    vi, vj = w[f, ci], w[f, cj]
+    keep = vi != vj
+    f, ci, cj, vi, vj = f[keep], ci[keep], cj[keep], vi[keep], vj[keep]
+    swap = vi > vj
+    ci, cj = np.where(swap, cj, ci), np.where(swap, ci, cj)  # ci at the smaller vertex id
+    key = np.minimum(vi, vj) * (w.max() + 1) + np.maximum(vi, vj)
+    order = np.argsort(key, kind="stable")
+    key, f, ci, cj = key[order], f[order], ci[order], cj[order]
+    same = np.flatnonzero((key[1:] == key[:-1]) & (f[1:] != f[:-1]))
+    return f[same], ci[same], cj[same], f[same + 1], ci[same + 1], cj[same + 1]
+
+
+def edge_jump(ctrl: np.ndarray, edges: tuple[np.ndarray, ...]) -> float:
+    """Largest |B_a - B_b| along the shared edges, at 9 points each, for controls
+    ``ctrl`` (m, ..., 6) (any trailing light axes are compared too)."""
+    fa, ia, ja, fb, ib, jb = edges
+    if len(fa) == 0:
+        return 0.0
+    t = np.linspace(0.0, 1.0, 9)
+    k = len(fa)
+
+    def bary(i, j):
+        b = np.zeros((k, len(t), 3))
+        b[np.arange(k), :, i] = 1.0 - t
+        b[np.arange(k), :, j] += t
+        return b
+
+    ca = np.moveaxis(ctrl[fa], -1, 1)[:, None]  # (k, 1, 6, ...)
+    cb = np.moveaxis(ctrl[fb], -1, 1)[:, None]
+    ba = controls.basis(bary(ia, ja))  # (k, 9, 6)
+    bb = controls.basis(bary(ib, jb))
+    shape = (k, len(t), 6) + (1,) * (ctrl.ndim - 2)
+    va = (ca * ba.reshape(shape)).sum(axis=2)
+    vb = (cb * bb.reshape(shape)).sum(axis=2)
+    return float(np.abs(va - vb).max())
+
+
+def agreeing_edges(edges, corner: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The shared edges whose two ends have the same corner normal in both faces (not a
+    corner that fell back to its own face normal, where B is discontinuous by design)."""
+    fa, ia, ja, fb, ib, jb = edges
+    ok = np.all(corner[fa, ia] == corner[fb, ib], axis=1) & np.all(
+        corner[fa, ja] == corner[fb, jb], axis=1
+    )
+    return tuple(a[ok] for a in edges)
+
+
+def continuity(scene: Scene) -> dict[str, float]:
+    """Jumps of the walia-singh diffuse and specular functions and of the lee-jen normal
+    across the shared edges of the scene's mesh (float64 setup)."""
+    item = scene.meshes[0]
+    mesh = item.mesh
+    offset, _ = camera_mod.bounding_sphere(scene.bounds)
+    frame = camera_mod.resolve(scene.camera, scene.bounds, scene.render.size, scene.points)
+    ordered = setup.ordered_lights(scene.lights)
+    geom = setup.geometry(item, offset, True)
+    edges = agreeing_edges(shared_edges(mesh.faces, mesh.vertices), geom.normals)
+    out = {"edges": float(len(edges[0]))}
+    # the midpoint normal of a shared edge is the same in both faces
+    mids = geom.keypoints[:, 3:]  # n3 (edge 1-2), n4 (2-0), n5 (0-1)
+    edge_of = {(1, 2): 0, (2, 1): 0, (2, 0): 1, (0, 2): 1, (0, 1): 2, (1, 0): 2}
+    fa, ia, ja, fb, ib, jb = edges
+    ka = np.array([edge_of[p] for p in zip(ia.tolist(), ja.tolist(), strict=True)], int)
+    kb = np.array([edge_of[p] for p in zip(ib.tolist(), jb.tolist(), strict=True)], int)
+    out["midpoint"] = float(np.abs(mids[fa, ka] - mids[fb, kb]).max()) if len(fa) else 0.0
+    lee = setup.choose_variant(RenderSettings(method="lee-jen"), ordered, item.material, frame, {})
+    vec = setup.shading(lee, geom, ordered, item.material, frame, offset).tri
+    out["lee-jen"] = edge_jump(vec.reshape(-1, 6, 3).transpose(0, 2, 1), edges)
+    if ordered:
+        walia = setup.choose_variant(
+            RenderSettings(method="walia-singh"),
+            ordered,
+            item.material,
+            frame,
+            {},
+            overrides={"specular": True},
+        )
+        tri = setup.shading(walia, geom, ordered, item.material, frame, offset).tri
+        per = tri.reshape(len(tri), len(ordered), 12)
+        out["diffuse"] = edge_jump(per[..., :6], edges)
+        out["specular"] = edge_jump(per[..., 6:], edges)
+    return out
+
+
+# --- finite and bounded ---------------------------------------------------------------------
+
+
+@gl_settings(30)
+@given(scene=scenes())
+def test_random_scenes_are_finite_and_bounded_for_every_method(glshade_gl, scene):
+    lo, hi = lighting_bounds(scene)
+    slack = 1e-6 * (1.0 + hi)  # float32 rounding
+    for method in METHODS:
+        s = scene.with_render(method=method)
+        for a in setup_arrays(s):
+            assert np.isfinite(a).all()
+            assert np.isfinite(a.astype(np.float32)).all()
+        result = glshade_gl.render(s)
+        color, covered = result.color, result.mask
+        assert np.isfinite(color).all() and np.isfinite(result.depth).all()
+        np.testing.assert_array_equal(color[~covered], 0.0)  # the background
+        assert (color[covered, 3] == 1.0).all()
+        rgb = color[covered, :3].astype(np.float64)
+        assert (rgb >= lo - slack).all(), (method, rgb.min(axis=0), lo)
+        assert (rgb <= hi + slack).all(), (method, rgb.max(axis=0), hi)
+
+
+MESA_NOPERSPECTIVE_CLIP = pytest.mark.xfail(
+    strict=True,
+    reason="Mesa llvmpipe (22.3.6, LLVM 15) returns NaN for a fragment shader whose only "
+    "varying is noperspective on triangles clipped by the frustum's side planes: gouraud "
+    "with render.barycentrics = 'screen' gives NaN pixels. Shader workaround: interpolate "
+    "c*w and w with smooth and divide per fragment (noperspective c = smooth(c w)/smooth(w)).",
+)
+
+
+@pytest.mark.parametrize(
+    "method", [pytest.param("gouraud", marks=MESA_NOPERSPECTIVE_CLIP), "phong", "lee-jen",
+               "walia-singh", "flat"],
+)  # fmt: skip
+def test_screen_barycentrics_on_triangles_clipped_by_the_frustum(glshade_gl, method):
+    """A square larger than the view (every pixel covered, its triangles clipped)."""
+    v = np.array([[-1, -1, 0.25], [1, -1, 0], [-1, 1, 0], [1, 1, 0]], dtype=np.float64)
+    mesh = Mesh(v, np.array([[0, 1, 3], [0, 3, 2]]))
+    scene = Scene(
+        (SceneMesh(mesh),),
+        (Light(),),
+        Camera(eye=(0.0, 0.0, 2.0), fov=20.0),
+        RenderSettings(method=method, size=SIZE, samples=0, barycentrics="screen"),
+    )
+    result = glshade_gl.render(scene)
+    assert result.mask.all()
+    assert np.isfinite(result.color).all()
+
+
+# --- edges: the same from either end, continuous across ------------------------------------
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+vectors = arrays(np.float64, (3,), elements=unit_floats).filter(lambda v: np.linalg.norm(v) > 1e-6)
+
+
+@settings(max_examples=300, deadline=None)
+@given(ni=vectors, nj=vectors, edge=vectors, tilt=st.sampled_from([0.0, 1e-12, 1e-9, 1e-6, 1.0]))
+def test_arch_test_and_midpoint_normal_are_the_same_from_either_end(ni, nj, edge, tilt):
+    """From Pi to Pj or from Pj to Pi (E -> -E, ends swapped): the same type, the same
+    midpoint normal. ``tilt`` puts ni nearly in the plane normal to E, where the
+    |x| < 1e-9 |E| tolerance decides."""
+    ni, nj = _unit(ni), _unit(nj)
+    if tilt < 1.0:
+        e = _unit(edge)
+        ni = _unit(ni - (ni @ e) * e + tilt * e)
+    a = keypoints.arch_test(ni, nj, edge)
+    b = keypoints.arch_test(nj, ni, -edge)
+    assert a == b
+    m1, ok1 = keypoints.hermite_midpoint(ni, nj, edge)
+    m2, ok2 = keypoints.hermite_midpoint(nj, ni, -edge)
+    assert ok1 == ok2
+    np.testing.assert_array_equal(m1, m2)
+    tri = np.array([[[0.0, 0.0, 0.0], edge, [0.3, -0.7, 0.2]]])
+    n = np.stack([ni, nj, _unit(np.array([0.1, 0.2, 1.0]))])[None]
+    face = np.array([[0.0, 0.0, 1.0]])
+    # the same triangle with its corners in the opposite order: edge 0-1 becomes 1-0
+    rev = tri[:, [1, 0, 2]]
+    nrev = n[:, [1, 0, 2]]
+    for mode in ("adaptive", "linear", "quadratic"):
+        mid, _ = keypoints.midpoint_normals(tri, n, face, mode)
+        mid_r, _ = keypoints.midpoint_normals(rev, nrev, face, mode)
+        np.testing.assert_array_equal(mid[0, 2], mid_r[0, 2])  # n5 is edge (P0, P1)
+        assert np.isfinite(mid).all()
+
+
+@settings(max_examples=60, deadline=None)
+@given(scene=scenes(mesh_strategy=st.one_of(heightfields(max_cells=6), soups())))
+def test_biquadratic_is_continuous_across_shared_edges(scene):
+    jumps = continuity(scene)
+    for key in ("midpoint", "lee-jen", "diffuse", "specular"):
+        assert jumps.get(key, 0.0) <= 1e-6, (key, jumps)
+
+
+def _bunny() -> Mesh:
+    return load_mesh(EXAMPLES / "bunny.obj")
+
+
+BUILTIN_MESHES = {
+    "sphere": lambda: builtin("sphere"),
+    "torus": lambda: builtin("torus"),
+    "wave": lambda: builtin("wave"),
+    "icosphere": lambda: builtin("icosphere"),
+    "zigzag": lambda: builtin("zigzag"),
+    "bunny": _bunny,
+}
+
+
+@pytest.mark.parametrize("name", list(BUILTIN_MESHES))
+def test_biquadratic_is_continuous_across_the_builtins_edges(name):
+    mesh = BUILTIN_MESHES[name]()
+    scene = Scene(
+        (SceneMesh(mesh),),
+        (Light(direction=(-1, -1, -1)), Light("point", position=(0.5, 2.0, 2.0))),
+        None,
+        RenderSettings(size=SIZE),
+    )
+    jumps = continuity(scene)
+    # every interior edge of these meshes is shared and keeps its vertex normals
+    n_edges = len(shared_edges(mesh.faces, mesh.vertices)[0])
+    assert jumps["edges"] == n_edges > 0
+    for key in ("midpoint", "lee-jen", "diffuse", "specular"):
+        assert jumps[key] <= 1e-6, (key, jumps)
+
+
+# --- transforming the whole scene ----------------------------------------------------------
+
+
+def rotation(q: np.ndarray) -> np.ndarray:
+    """(3, 3) rotation of the (not necessarily unit) quaternion q = (w, x, y, z)."""
+    w, x, y, z = q / np.linalg.norm(q)
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+            [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+            [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def transformed(scene: Scene, R: np.ndarray, s: float, t: np.ndarray) -> Scene:
+    """The scene under p -> s R p + t: mesh, point lights, camera; directions rotate."""
+
+    def f(p):
+        return tuple(s * (R @ np.asarray(p, dtype=np.float64)) + t)
+
+    items = tuple(
+        dataclasses.replace(m, mesh=Mesh(s * (m.mesh.vertices @ R.T) + t, m.mesh.faces))
+        for m in scene.meshes
+    )
+    lights_ = tuple(
+        dataclasses.replace(
+            li, direction=tuple(R @ np.asarray(li.direction)), position=f(li.position)
+        )
+        for li in scene.lights
+    )
+    c = scene.camera
+    cam = dataclasses.replace(
+        c, eye=f(c.eye), target=f(c.target), up=tuple(R @ np.asarray(c.up)), height=c.height * s
+    )
+    return dataclasses.replace(scene, meshes=items, lights=lights_, camera=cam)
+
+
+def terminator_margin(scene: Scene) -> float:
+    """Smallest |n.L| over the keypoint, corner and face normals and the lights.
+
+    The lighting model gates the highlight with (d > 0) (SPEC §3), so at N.L = 0 exactly
+    (a light in the plane of a flat face) the specular term jumps from 0 to (N.H)^n: a
+    rotated copy of such a scene computes N.L = +-1e-17 and may land on either side. That
+    tie is the model's, not the renderer's; the tests compare scenes away from it (the
+    grazing-light hard case pins the exact tie to the ambient colour).
+    """
+    item = scene.meshes[0]
+    offset = np.zeros(3)
+    geom = setup.geometry(item, offset, True)
+    pos = keypoints.keypoint_positions(geom.triangles)
+    normals = [(geom.keypoints, pos), (geom.face[:, None], geom.triangles.mean(axis=1)[:, None])]
+    margin = np.inf
+    for n, p in normals:
+        for light in scene.lights:
+            L = controls.to_light(light, p, offset)
+            margin = min(margin, float(np.abs(np.einsum("...k,...k->...", n, L)).min()))
+    return margin
+
+
+def transform_tolerance(scene: Scene) -> float:
+    """1e-4, widened where a steep highlight magnifies float32 rounding.
+
+    A transformed scene reaches the GPU as different float32 numbers (positions, normals,
+    control values each rounded once, relative 2^-24 = 6e-8), and ``s^n`` multiplies an
+    error in ``s`` by ``n``: the specular term of a light can move by up to about
+    ``ks max(Il Cs) n`` times that rounding. Measured on llvmpipe the worst case is
+    ~2e-6 per unit of ``ks max(Il Cs) n`` (walia-singh, whose six sampled cosines carry
+    the rounding of the four-times-amplified edge coefficients); we allow 1e-5.
+    """
+    mat = scene.meshes[0].material
+    steep = sum(
+        mat.specular * float(np.max(li.radiance * mat.specular_color)) * mat.shininess
+        for li in scene.lights
+    )
+    return max(1e-4, 1e-5 * steep)
+
+
+@gl_settings(15)
+@given(
+    mesh=generic_heightfields(),
+    material=materials,
+    lights_=st.lists(st.one_of(directional, point), min_size=1, max_size=2).map(tuple),
+    projection=st.sampled_from(["perspective", "orthographic"]),
+    q=arrays(np.float64, (4,), elements=unit_floats).filter(lambda q: np.linalg.norm(q) > 0.1),
+    log_scale=st.floats(-4.0, 4.0),
+    shift=st.tuples(*[st.floats(-10.0, 10.0)] * 3),
+    far=st.booleans(),
+)
+def test_transforming_the_whole_scene_changes_no_pixel(
+    glshade_gl, mesh, material, lights_, projection, q, log_scale, shift, far
+):
+    """p -> s R p + t, with t up to 10 or at a 1e6 offset: the renderer recentres on the
+    bounds in float64 before the float32 upload, so nothing is lost. Pixels whose centre
+    lies within 1e-2 px of an edge in either scene may flip coverage (llvmpipe snaps
+    vertices to 1/256 px) and are not compared."""
+    camera = Camera(projection, eye=(0.3, -0.5, 4.0), target=(0.0, 0.0, 0.0), height=3.0)
+    probe = Scene((SceneMesh(mesh, material=material),), lights_, camera)
+    assume(terminator_margin(probe) > 1e-6)
+    t = np.asarray(shift) + (1e6 * np.array([1.0, -1.0, 0.5]) if far else 0.0)
+    # At a 1e6 offset every coordinate carries ~1e-10 of rounding: edges shorter than ~0.1
+    # then shift n.E/|E| by more than the arch test's 1e-9 tolerance (ZERO_EPS) and may
+    # switch an edge of a boundary corner (n = its face normal, n.E = 0) between the linear
+    # and the quadratic midpoint rule. Far scenes are therefore not shrunk.
+    R, s = rotation(q), float(np.exp2(abs(log_scale) if far else log_scale))
+    for method in METHODS:
+        base = Scene(
+            (SceneMesh(mesh, material=material),),
+            lights_,
+            camera,
+            RenderSettings(method=method, size=(32, 32), samples=0),
+        )
+        moved = transformed(base, R, s, t)
+        a, b = glshade_gl.render(base), glshade_gl.render(moved)
+        sure = (
+            ~cpu.render(base, edge_tol=1e-2).ambiguous & ~cpu.render(moved, edge_tol=1e-2).ambiguous
+        )
+        np.testing.assert_array_equal(a.mask[sure], b.mask[sure])
+        both = sure & a.mask & b.mask
+        assume(both.any())
+        err = float(np.abs(a.color - b.color)[both].max())
+        assert err <= transform_tolerance(base), (method, err)
+
+
+# --- bit-identical repeats ------------------------------------------------------------------
+
+
+@gl_settings(10)
+@given(scene=scenes())
+def test_the_same_input_gives_bit_identical_output(glshade_gl, scene):
+    for method in METHODS:
+        s = scene.with_render(method=method)
+        first = glshade_gl.render(s)
+        again = glshade_gl.render(s)
+        np.testing.assert_array_equal(first.color, again.color)
+        np.testing.assert_array_equal(first.depth, again.depth)
+        with glshade_gl.prepare(s) as p:  # prepare once, draw twice
+            glshade_gl.draw(p, frames=2)
+            np.testing.assert_array_equal(glshade_gl.read(p).color, first.color)
+        for x, y in zip(setup_arrays(s), setup_arrays(s), strict=True):
+            np.testing.assert_array_equal(x, y)
+
+
+# --- culling --------------------------------------------------------------------------------
+
+
+def culling_error(renderer, scene: Scene) -> float:
+    """Largest per-channel change culling makes (walia-singh, all culling on vs off)."""
+    on = scene.with_render(method="walia-singh", highlight_culling=True, diffuse_culling=True)
+    off = on.with_render(highlight_culling=False, diffuse_culling=False)
+    return float(np.abs(renderer.render(on).color - renderer.render(off).color).max())
+
+
+many_lights = st.lists(st.one_of(directional, point), min_size=1, max_size=4).map(tuple)
+
+
+@gl_settings(40)
+@given(scene=scenes(), lights_=many_lights, repeat=st.booleans())
+def test_culling_changes_no_pixel_by_half_a_step(glshade_gl, scene, lights_, repeat):
+    """Highlight and diffuse culling together, on random scenes with up to 4 (or 8, the
+    same lights twice: the worst case for a per-light budget) point and directional
+    lights."""
+    scene = dataclasses.replace(scene, lights=lights_ * (2 if repeat else 1))
+    assert culling_error(glshade_gl, scene) < HALF_STEP
+
+
+BUILTIN_LIGHTS = {
+    "one": (Light(direction=(-1, -1, -1)),),
+    "mixed": (
+        Light(direction=(-1, -1, -1)),
+        Light(direction=(1, -0.2, -0.5), intensity=0.7),
+        Light("point", position=(0.5, 2, 2), intensity=0.8),
+    ),
+    "same-twice": (Light(direction=(-0.78, -0.26, 0.01)),) * 2,
+    "points": (Light("point", position=(2, 2, 2)), Light("point", position=(-2, 0, 3))),
+}
+
+
+@pytest.mark.parametrize("lights_name", list(BUILTIN_LIGHTS))
+@pytest.mark.parametrize("name", list(BUILTIN_MESHES))
+def test_culling_changes_no_builtin_pixel_by_half_a_step(glshade_gl, name, lights_name):
+    mesh = BUILTIN_MESHES[name]()
+    worst = 0.0
+    for shininess in (1.0, 40.0, 10000.0):
+        material = Material(shininess=shininess, specular=1.0)
+        scene = Scene(
+            (SceneMesh(mesh, material=material),),
+            BUILTIN_LIGHTS[lights_name],
+            None,
+            RenderSettings(size=(64, 64), samples=0),
+        )
+        worst = max(worst, culling_error(glshade_gl, scene))
+    assert worst < HALF_STEP
+
+
+# --- the scene parser through to a render ----------------------------------------------------
+
+_numbers = st.one_of(st.integers(-2, 3), st.floats(allow_nan=True, allow_infinity=True))
+_vec = st.lists(_numbers, min_size=2, max_size=4)
+_value = st.one_of(_numbers, _vec, st.booleans(), st.text(max_size=4), st.none())
+fuzz_scenes = st.fixed_dictionaries(
+    {
+        "render": st.fixed_dictionaries(
+            {"size": st.one_of(st.just([16, 16]), _vec, _value)},
+            optional={
+                "method": st.one_of(st.sampled_from([*METHODS, "reference"]), _value),
+                "samples": st.one_of(st.sampled_from([0, 2, 4, 64]), _value),
+                "background": st.one_of(_vec, _value),
+                "barycentrics": st.one_of(st.sampled_from(["perspective", "screen"]), _value),
+                "cull": st.one_of(st.sampled_from(["none", "back"]), _value),
+                "specular_lut": st.one_of(st.booleans(), _value),
+            },
+        ),
+        "meshes": st.lists(
+            st.fixed_dictionaries(
+                {"builtin": st.sampled_from(["zigzag", "sphere", "wave", "icosphere", "cube"])},
+                optional={
+                    "resolution": st.one_of(st.integers(-1, 6), _value),
+                    "segments": st.one_of(st.integers(2, 8), _value),
+                    "amplitude": _value,
+                    "level": st.one_of(st.integers(0, 1), _value),
+                    "normals": st.one_of(st.sampled_from(["mean", "area", "angle"]), _value),
+                    "midpoints": st.one_of(st.sampled_from(["adaptive", "quadratic"]), _value),
+                    "material": st.dictionaries(
+                        st.sampled_from(["color", "ambient", "specular", "shininess", "bad"]),
+                        st.one_of(_vec, _value, st.floats(0, 1e4)),
+                        max_size=3,
+                    ),
+                },
+            ),
+            min_size=0,
+            max_size=2,
+        ),
+    },
+    optional={
+        "lights": st.lists(
+            st.dictionaries(
+                st.sampled_from(["type", "direction", "position", "color", "intensity"]),
+                st.one_of(st.sampled_from(["point", "directional"]), _vec, _value),
+                max_size=4,
+            ),
+            max_size=3,
+        ),
+        "camera": st.dictionaries(
+            st.sampled_from(["projection", "eye", "target", "up", "fov", "height", "near"]),
+            st.one_of(st.sampled_from(["orthographic", "perspective"]), _vec, _value),
+            max_size=4,
+        ),
+    },
+)
+
+
+@gl_settings(50)
+@given(data=fuzz_scenes)
+def test_fuzzed_scene_files_render_or_raise_a_glshade_error(glshade_gl, tmp_path, data):
+    """Any scene dict: a finite 16x16-ish image or a GlshadeError, never a traceback."""
+    try:
+        scene = parse_scene(data, tmp_path, source="fuzz.toml")
+        scene = scene.with_render(size=tuple(min(s, 32) for s in scene.render.size))
+        result = glshade_gl.render(scene)
+    except GlshadeError as e:
+        assert str(e)
+    else:
+        assert np.isfinite(result.color).all()
