@@ -5,7 +5,7 @@
 //   N_DIR, N_POINT     number of directional / point lights
 //   SPECULAR           any specular term at all (ks > 0)
 //   FINITE_VIEWER      perspective camera: V = normalize(eye - p)
-//   SCREEN_BARY        noperspective barycentrics (the paper's screen-space areas)
+//   SCREEN_BARY        screen-space barycentrics (the paper's screen-space areas)
 //   SPECULAR_LUT       x^n from a 1D table instead of pow
 //   HIGHLIGHT_CULL, DIFFUSE_CULL   per-triangle culling flags (walia-singh)
 //   TRI_VEC4S          per-triangle data size in vec4 (flat attributes)
@@ -35,10 +35,17 @@
 #ifndef TRI_VEC4S
 #define TRI_VEC4S 0
 #endif
+// Screen-space (SCREEN_BARY) interpolation is done as smooth(a w) / smooth(w) rather than
+// GLSL noperspective: perspective-correct interpolation is unchanged by clipping, so this
+// gives the screen-linear value over the *original* triangle even where the frustum clips
+// it (noperspective values at clip-generated vertices are not, and Mesa llvmpipe 22.3
+// returns NaN for a shader whose only varyings are noperspective on clipped triangles).
 #ifdef SCREEN_BARY
-#define BARY_INTERP noperspective
+#define SCREEN_W(w) (w)
+#define BARY_T vec4
 #else
-#define BARY_INTERP smooth
+#define SCREEN_W(w) 1.0
+#define BARY_T vec3
 #endif
 
 #include "lighting.glsl"
@@ -49,18 +56,18 @@
 uniform mat4 u_mvp;
 in vec3 in_position;
 in vec3 in_bary;
-BARY_INTERP out vec3 v_bary;
+smooth out BARY_T v_bary;  // b * W and (screen) W = clip w
 #if defined(METHOD_PHONG) || defined(METHOD_GOURAUD)
 in vec3 in_normal;
 #endif
 #ifdef METHOD_PHONG
-BARY_INTERP out vec3 v_normal;
+smooth out vec3 v_normal;
 #endif
 #ifdef METHOD_GOURAUD
-BARY_INTERP out vec3 v_color;
+smooth out vec3 v_color;
 #endif
 #ifdef NEEDS_POSITION
-BARY_INTERP out vec3 v_position;
+smooth out vec3 v_position;
 #endif
 #if TRI_VEC4S > 0 && !defined(TRI_TEXTURE)
 in vec4 in_tri[TRI_VEC4S];
@@ -73,15 +80,20 @@ flat out uint v_flags;
 
 void main() {
     gl_Position = u_mvp * vec4(in_position, 1.0);
+    float W = SCREEN_W(gl_Position.w);
+#ifdef SCREEN_BARY
+    v_bary = vec4(in_bary, 1.0) * W;
+#else
     v_bary = in_bary;
+#endif
 #ifdef METHOD_PHONG
-    v_normal = in_normal;
+    v_normal = in_normal * W;
 #endif
 #ifdef METHOD_GOURAUD
-    v_color = shade_normal(in_normal, in_position);
+    v_color = shade_normal(in_normal, in_position) * W;
 #endif
 #ifdef NEEDS_POSITION
-    v_position = in_position;
+    v_position = in_position * W;
 #endif
 #if TRI_VEC4S > 0 && !defined(TRI_TEXTURE)
     for (int k = 0; k < TRI_VEC4S; ++k) v_tri[k] = in_tri[k];
@@ -93,15 +105,15 @@ void main() {
 
 #elif defined FRAGMENT_SHADER
 
-BARY_INTERP in vec3 v_bary;
+smooth in BARY_T v_bary;
 #ifdef METHOD_PHONG
-BARY_INTERP in vec3 v_normal;
+smooth in vec3 v_normal;
 #endif
 #ifdef METHOD_GOURAUD
-BARY_INTERP in vec3 v_color;
+smooth in vec3 v_color;
 #endif
 #ifdef NEEDS_POSITION
-BARY_INTERP in vec3 v_position;
+smooth in vec3 v_position;
 #endif
 #ifdef OUTPUT_FLAGS
 out uvec2 f_flags;  // (culling flags, 1) per pixel, for --explain
@@ -209,7 +221,12 @@ vec3 shade_walia(vec3 b) {
 #endif
 
 void main() {
-    vec3 b = v_bary;
+#ifdef SCREEN_BARY
+    float inv_w = 1.0 / v_bary.w;
+#else
+    const float inv_w = 1.0;
+#endif
+    vec3 b = v_bary.xyz * inv_w;
 #ifdef OUTPUT_FLAGS
 #ifdef USE_FLAGS
     f_flags = uvec2(tri_flags(), 1u);
@@ -222,12 +239,12 @@ void main() {
     // face normal (tri 0..2) and centroid (tri 3..5)
     vec3 I = shade_normal(tri_vec3(0), tri_vec3(3));
 #elif defined(METHOD_GOURAUD)
-    vec3 I = v_color;
+    vec3 I = v_color * inv_w;
 #elif defined(METHOD_WALIA)
     vec3 I = shade_walia(b);
 #else
 #ifdef NEEDS_POSITION
-    vec3 p = v_position;
+    vec3 p = v_position * inv_w;
 #else
     vec3 p = vec3(0.0);
 #endif

@@ -286,21 +286,11 @@ def test_random_scenes_are_finite_and_bounded_for_every_method(glshade_gl, scene
         assert (rgb <= hi + slack).all(), (method, rgb.max(axis=0), hi)
 
 
-MESA_NOPERSPECTIVE_CLIP = pytest.mark.xfail(
-    strict=True,
-    reason="Mesa llvmpipe (22.3.6, LLVM 15) returns NaN for a fragment shader whose only "
-    "varying is noperspective on triangles clipped by the frustum's side planes: gouraud "
-    "with render.barycentrics = 'screen' gives NaN pixels. Shader workaround: interpolate "
-    "c*w and w with smooth and divide per fragment (noperspective c = smooth(c w)/smooth(w)).",
-)
-
-
-@pytest.mark.parametrize(
-    "method", [pytest.param("gouraud", marks=MESA_NOPERSPECTIVE_CLIP), "phong", "lee-jen",
-               "walia-singh", "flat"],
-)  # fmt: skip
+@pytest.mark.parametrize("method", ["gouraud", "phong", "lee-jen", "walia-singh", "flat"])
 def test_screen_barycentrics_on_triangles_clipped_by_the_frustum(glshade_gl, method):
-    """A square larger than the view (every pixel covered, its triangles clipped)."""
+    """A square larger than the view (every pixel covered, its triangles clipped). Mesa
+    llvmpipe 22.3 returns NaN for a shader whose only varyings are noperspective on such
+    triangles; gouraud's screen-linear colour avoids it (smooth(c w) / smooth(w))."""
     v = np.array([[-1, -1, 0.25], [1, -1, 0], [-1, 1, 0], [1, 1, 0]], dtype=np.float64)
     mesh = Mesh(v, np.array([[0, 1, 3], [0, 3, 2]]))
     scene = Scene(
@@ -312,6 +302,9 @@ def test_screen_barycentrics_on_triangles_clipped_by_the_frustum(glshade_gl, met
     result = glshade_gl.render(scene)
     assert result.mask.all()
     assert np.isfinite(result.color).all()
+    oracle = cpu.render(scene)
+    ok = oracle.covered & ~oracle.ambiguous
+    assert np.abs(result.color - oracle.color)[ok].max() < 1e-4
 
 
 # --- edges: the same from either end, continuous across ------------------------------------
