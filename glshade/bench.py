@@ -615,16 +615,16 @@ class Bench:
             gv["b"] = _BARY
             if method in ("phong", "gouraud"):
                 gv["n"] = geom.normals
-            data = gv.tobytes()
+            nbytes = len(gv.tobytes())
             if shade.tri is not None or shade.flags is not None:
-                data += Renderer._shading_bytes(self.r, variant, geom.count, shade)
-            return geom, len(data)
+                nbytes += Renderer._shading_array(self.r, variant, geom.count, shade).nbytes
+            return geom, nbytes
 
         def numpy_relight(geom):
             lit = _turned(lights)
             shade = setup.shading(variant, geom, lit, item.material, frame, offset)
             if shade.tri is not None or shade.flags is not None:
-                Renderer._shading_bytes(self.r, variant, geom.count, shade)
+                Renderer._shading_array(self.r, variant, geom.count, shade)
 
         geom, nbytes = numpy_setup()  # warm-up (first touch of the memory)
         m = geom.count

@@ -130,45 +130,58 @@ def needs_points(lights: tuple[Light, ...], view: View, specular: bool) -> bool:
     return any(li.type == "point" for li in lights) or (specular and view.finite)
 
 
-def keypoint_cosines(
+def light_controls(
     normals: np.ndarray,
+    control_vectors: np.ndarray,
     positions: np.ndarray | None,
     lights: tuple[Light, ...],
     view: View,
     specular: bool,
     offset: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray | None]:
-    """The six diffuse (nk.Lk) and specular (nk.Hk) samples per triangle and light.
+    """Equation 1's control values of the diffuse (nk.Lk) and specular (nk.Hk) samples,
+    per triangle and light.
+
+    Equation 1 is linear in the samples, so where L (or H) is the same at every keypoint —
+    a directional light, and for H also an orthographic camera — the control values are
+    ``control_vectors @ L``, with the control *vectors* of the keypoint normals computed
+    once per mesh; only point lights and perspective highlights sample per keypoint.
 
     Parameters
     ----------
     normals : (m, 6, 3) float64
-        Keypoint normals.
+        Keypoint normals n0..n5.
+    control_vectors : (m, 6, 3) float64
+        :func:`control_values` applied to those normals (component by component).
     positions : (m, 6, 3) float64 or None
         Keypoint positions; only needed when :func:`needs_points` says so.
     lights, view, specular, offset
-        The scene's lights, the eye, whether specular samples are wanted, and the recentring
+        The scene's lights, the eye, whether specular values are wanted, and the recentring
         offset subtracted from point-light positions.
 
     Returns
     -------
     diffuse : (m, n_lights, 6) float64
     specular : (m, n_lights, 6) float64 or None
+        Views into one (m, n_lights, 12) array, [diffuse, specular] per light: the
+        per-triangle layout the shader reads (``base`` is its ``.base``).
     """
     m = normals.shape[0]
-    diffuse = np.empty((m, len(lights), 6))
-    spec = np.empty((m, len(lights), 6)) if specular else None
+    out = np.empty((m, len(lights), 12 if specular else 6))
+    flat_vectors = control_vectors.reshape(-1, 3)  # one gemv per light, not m x 6 dots
     V = to_eye(view, positions) if specular and view.finite else view.direction
+
+    def controls_of(direction: np.ndarray) -> np.ndarray:
+        if direction.ndim == 1:
+            return (flat_vectors @ direction).reshape(m, 6)
+        return control_values(np.einsum("mkc,mkc->mk", normals, direction))
+
     for i, light in enumerate(lights):  # a handful of lights, never triangles
         L = to_light(light, positions, offset)
-        if L.ndim == 1:
-            diffuse[:, i] = normals @ L
-        else:
-            diffuse[:, i] = np.einsum("mkc,mkc->mk", normals, L)
-        if spec is not None:
-            H = half_vector(L, V)
-            spec[:, i] = normals @ H if H.ndim == 1 else np.einsum("mkc,mkc->mk", normals, H)
-    return diffuse, spec
+        out[:, i, :6] = controls_of(L)
+        if specular:
+            out[:, i, 6:] = controls_of(half_vector(L, V))
+    return out[:, :, :6], (out[:, :, 6:] if specular else None)
 
 
 def cull_flags(

@@ -337,7 +337,7 @@ class Renderer:
                 d.variant, d.geom, lights, d.item.material, prepared.frame, prepared.offset
             )
             if d.shading_vbo is not None:
-                d.shading_vbo.write(self._shading_bytes(d.variant, d.geom.count, d.shade))
+                d.shading_vbo.write(self._shading_array(d.variant, d.geom.count, d.shade))
             elif d.variant.texture:
                 for obj in d.textures:
                     obj.release()
@@ -461,21 +461,20 @@ class Renderer:
             sd.append(("f", "u4"))
         return sd
 
-    def _shading_bytes(self, variant: setup.Variant, m: int, shade: setup.Shading) -> bytes:
-        """Per-triangle data replicated on the three corners (flat attributes)."""
-        # one 4-byte word per float (and one for the flags): the same bytes as the
-        # structured dtype of _shading_dtype, built as one row per triangle and replicated
-        # on the corners by tobytes itself (no strided field copies, no extra buffer)
+    def _shading_array(self, variant: setup.Variant, m: int, shade: setup.Shading) -> np.ndarray:
+        """(m, 3, words) per-triangle data replicated on the three corners (flat
+        attributes): one 4-byte word per float, then the flags word — the layout of
+        :meth:`_shading_dtype`, written in place and uploaded without a bytes copy."""
         n = 4 * variant.tri_vec4s
         words = n + bool(variant.uses_flags)
-        row = np.empty((m, words), dtype=np.float32)
+        out = np.empty((m, 3, words), dtype=np.float32)
         if n:
             k = shade.tri.shape[1]
-            row[:, :k] = shade.tri
-            row[:, k:n] = 0.0
+            out[:, :, :k] = shade.tri[:, None, :]
+            out[:, :, k:n] = 0.0
         if variant.uses_flags:
-            row.view(np.uint32)[:, n] = shade.flags
-        return np.broadcast_to(row[:, None, :], (m, 3, words)).tobytes()
+            out.view(np.uint32)[:, :, n] = shade.flags[:, None]
+        return out
 
     def _upload(self, item, variant, geom, shade, prepared: Prepared) -> Draw:
         """Program, VBOs (or textures) and VAO of one mesh's draw."""
@@ -502,7 +501,7 @@ class Renderer:
             sparts = [("in_tri", f"{4 * n4}f", 16 * n4)] if n4 else []
             if variant.uses_flags:
                 sparts.append(("in_flags", "u", 4))
-            d.shading_vbo = ctx.buffer(self._shading_bytes(variant, m, shade))
+            d.shading_vbo = ctx.buffer(self._shading_array(variant, m, shade))
             d.layout["shading"] = 3 * np.dtype(self._shading_dtype(variant)).itemsize
             d.buffers.append((d.shading_vbo, sparts))
         d.vao = ctx.vertex_array(prog, _content(prog, d.buffers))

@@ -35,6 +35,10 @@ class Geometry:
         Unit face normals.
     keypoints : (m, 6, 3) float64 or None
         n0..n5 (only computed for ``lee-jen`` and ``walia-singh``).
+    control_vectors : (m, 6, 3) float64 or None
+        Equation 1's control values of those normals, component by component: lee-jen's
+        per-triangle data, and walia-singh's controls are ``control_vectors @ L`` wherever
+        L is constant.
     serpentine : (m, 3) bool or None
         Edges where the quadratic midpoint rule was asked for.
     """
@@ -44,6 +48,7 @@ class Geometry:
     face: np.ndarray
     keypoints: np.ndarray | None
     serpentine: np.ndarray | None
+    control_vectors: np.ndarray | None = None
 
     @property
     def count(self) -> int:
@@ -58,7 +63,9 @@ def geometry(item: SceneMesh, offset: np.ndarray, with_keypoints: bool) -> Geome
     if not with_keypoints:
         return Geometry(tri, corner, face, None, None)
     mid, serp = keypoints.midpoint_normals(tri, corner, face, item.midpoints)
-    return Geometry(tri, corner, face, np.concatenate([corner, mid], axis=1), serp)
+    kn = np.concatenate([corner, mid], axis=1)
+    cv = np.ascontiguousarray(np.moveaxis(controls.control_values(np.moveaxis(kn, 1, 2)), 1, 2))
+    return Geometry(tri, corner, face, kn, serp, cv)
 
 
 def ordered_lights(lights: tuple[Light, ...]) -> tuple[Light, ...]:
@@ -260,21 +267,17 @@ def shading(
         centroid = geom.triangles.mean(axis=1)
         return Shading(np.concatenate([geom.face, centroid], axis=1), None)
     if variant.method == "lee-jen":
-        ctrl = controls.control_values(np.moveaxis(geom.keypoints, 1, 2))  # (m, 3, 6)
-        return Shading(np.moveaxis(ctrl, 1, 2).reshape(m, 18), None)
+        return Shading(geom.control_vectors.reshape(m, 18), None)
     if variant.method != "walia-singh":
         return Shading(None, None)
     view = view_of(frame, offset)
     positions = None
     if controls.needs_points(lights, view, variant.specular):
         positions = keypoints.keypoint_positions(geom.triangles)
-    diff, spec = controls.keypoint_cosines(
-        geom.keypoints, positions, lights, view, variant.specular, offset
+    cd, cs = controls.light_controls(
+        geom.keypoints, geom.control_vectors, positions, lights, view, variant.specular, offset
     )
-    cd = controls.control_values(diff)
-    cs = None if spec is None else controls.control_values(spec)
-    parts = [cd] if cs is None else [cd, cs]
-    tri = np.concatenate(parts, axis=2).reshape(m, -1)
+    tri = cd.base.reshape(m, -1)  # [diffuse, specular] per light, already interleaved
     flags = None
     stats: dict = {}
     if variant.uses_flags:
