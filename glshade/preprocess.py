@@ -108,8 +108,10 @@ def stage_source(
 
 
 _DIRECTIVE = re.compile(r"^\s*#\s*(\w+)\s*(.*?)\s*$")
-_TOKEN = re.compile(r"defined\s*\(\s*(\w+)\s*\)|defined\s+(\w+)|&&|\|\||!=|==|<=|>=|[<>!()+\-*]|\d+"
-                    r"|\w+")
+_TOKEN = re.compile(
+    r"defined\s*\(\s*(\w+)\s*\)|defined\s+(\w+)|&&|\|\||!=|==|<=|>=|[<>!()+\-*]|\d+"
+    r"|\w+"
+)
 
 
 def _evaluate(expr: str, macros: dict[str, str]) -> bool:
