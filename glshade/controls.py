@@ -26,25 +26,33 @@ POINT_EPS = 1e-12
 CULL_THRESHOLD = 0.5 / 255.0
 
 
-def control_values(samples: np.ndarray) -> np.ndarray:
+def control_values(samples: np.ndarray, axis: int = -1) -> np.ndarray:
     """Control values of Equation 1 from six samples.
 
     Parameters
     ----------
-    samples : (..., 6) float
-        c0, c1, c2 (corners), c3, c4, c5 (midpoints of P1P2, P2P0, P0P1).
+    samples : (..., 6, ...) float
+        c0, c1, c2 (corners), c3, c4, c5 (midpoints of P1P2, P2P0, P0P1) along ``axis``
+        (the last by default; ``axis=1`` of an (m, 6, 3) stack of keypoint normals gives
+        the control *vectors* without a transpose).
 
     Returns
     -------
-    (..., 6) float
-        C200, C020, C002, C011, C101, C110; ``C011 = 4 c3 - C020 - C002`` and so on.
+    same shape as ``samples``
+        C200, C020, C002, C011, C101, C110 along ``axis``; ``C011 = 4 c3 - C020 - C002``
+        and so on.
     """
     c = np.asarray(samples)
     out = np.empty(c.shape, dtype=np.result_type(c.dtype, 4.0))
-    out[..., :3] = c[..., :3]
+    lead = (slice(None),) * (axis % c.ndim)
+
+    def at(a: np.ndarray, k: int, n: int = 1) -> np.ndarray:  # a view, also for 1-D input
+        return a[(*lead, slice(k, k + n))]
+
+    at(out, 0, 3)[...] = at(c, 0, 3)
     # edges (1,2), (2,0), (0,1): 4 c_mid minus the two corners at its ends
     for e, (i, j) in enumerate(((1, 2), (2, 0), (0, 1))):
-        np.subtract(4.0 * c[..., 3 + e], c[..., i] + c[..., j], out=out[..., 3 + e])
+        np.subtract(4.0 * at(c, 3 + e), at(c, i) + at(c, j), out=at(out, 3 + e))
     return out
 
 

@@ -28,7 +28,8 @@ def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def _normalize(v: np.ndarray, eps: float) -> tuple[np.ndarray, np.ndarray]:
     length = np.sqrt(_dot(v, v))
     ok = length > eps
-    return np.where(ok[..., None], v / np.where(ok, length, 1.0)[..., None], 0.0), ok
+    inv = np.divide(1.0, length, out=np.zeros_like(length), where=ok)
+    return v * inv[..., None], ok
 
 
 def arch_test(ni: np.ndarray, nj: np.ndarray, edge: np.ndarray) -> np.ndarray:
@@ -114,9 +115,9 @@ def midpoint_normals(
         raise SceneError(
             f"midpoints = {mode!r} is not allowed; use one of: adaptive, linear, quadratic"
         )
-    i, j = EDGES[:, 0], EDGES[:, 1]
-    ni, nj = np.take(normals, i, axis=1), np.take(normals, j, axis=1)
-    edge = np.take(triangles, j, axis=1) - np.take(triangles, i, axis=1)
+    # corners (1, 2, 0) and (2, 0, 1): the ends of edges P1P2, P2P0, P0P1, by slicing
+    ni, nj = np.roll(normals, -1, axis=1), np.roll(normals, 1, axis=1)
+    edge = np.roll(triangles, 1, axis=1) - np.roll(triangles, -1, axis=1)
     lin, lin_ok = linear_midpoint(ni, nj)
     if mode == "linear":
         serp = np.zeros(lin_ok.shape, dtype=bool)
@@ -148,5 +149,5 @@ def keypoint_normals(
 
 def keypoint_positions(triangles: np.ndarray) -> np.ndarray:
     """(m, 6, 3) float64 P0, P1, P2 and the midpoints of (P1,P2), (P2,P0), (P0,P1)."""
-    mid = 0.5 * (triangles[:, EDGES[:, 0]] + triangles[:, EDGES[:, 1]])
+    mid = 0.5 * (np.roll(triangles, -1, axis=1) + np.roll(triangles, 1, axis=1))
     return np.concatenate([triangles, mid], axis=1)

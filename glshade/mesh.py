@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -62,10 +63,28 @@ class Mesh:
     @property
     def triangles(self) -> np.ndarray:
         """(m, 3, 3) float64 corner positions."""
-        return self.vertices[self.faces]
+        return gather_rows(self.vertices, self.faces)
+
+    @cached_property
+    def used_vertices(self) -> np.ndarray:
+        """(k, 3) float64 the vertices some face uses (computed once)."""
+        used = np.zeros(len(self.vertices), dtype=bool)
+        used[self.faces.ravel()] = True
+        return self.vertices[used]
 
     @property
     def bounds(self) -> np.ndarray:
         """(2, 3) float64 min and max corner of the used vertices."""
-        used = self.vertices[np.unique(self.faces)]
+        used = self.used_vertices
         return np.stack([used.min(axis=0), used.max(axis=0)])
+
+
+def gather_rows(rows: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """``rows[index]`` for a C-contiguous (n, k) array, gathered as whole k-item records
+    (several times faster than numpy's per-element fancy indexing of 2-D rows)."""
+    rows = np.ascontiguousarray(rows)
+    record = np.dtype((np.void, rows.dtype.itemsize * rows.shape[1]))
+    # flat views on both sides: numpy refuses the dtype change on some 2-D layouts (a
+    # fancy-indexed result follows the index array's memory order)
+    out = rows.reshape(-1).view(record)[np.ravel(index)]
+    return out.view(rows.dtype).reshape(np.shape(index) + rows.shape[1:])

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from .errors import SceneError
+from .mesh import gather_rows
 
 #: A face is degenerate (zero area) when |cross| <= AREA_EPS * (sum of squared edge lengths).
 #: Relative, so it means the same at 1e-6 and at 1e6 scale; a sliver of aspect 1e6 has
@@ -137,7 +138,7 @@ def corner_normals(
     """
     if mode not in ("mean", "area", "angle"):
         raise SceneError(f"normals = {mode!r} is not allowed; use one of: mean, area, angle")
-    triangles = vertices[faces]
+    triangles = gather_rows(vertices, faces)
     fn, area, valid = face_normals(triangles)
     if mode == "mean":
         w = np.broadcast_to(valid[:, None].astype(np.float64), faces.shape)
@@ -156,7 +157,7 @@ def corner_normals(
     length = np.linalg.norm(sums, axis=1)
     ok = length > NORMAL_EPS * np.maximum(wsum, np.finfo(float).tiny)
     vn = np.where(ok[:, None], sums / np.where(ok, length, 1.0)[:, None], 0.0)
-    corner = np.take(vn, welded, axis=0).reshape(faces.shape + (3,))
+    corner = gather_rows(vn, welded).reshape(faces.shape + (3,))
     corner_ok = ok[welded].reshape(faces.shape)
     if bool(valid.all()) and bool(corner_ok.all()):
         return corner, fn  # no degenerate face, no cancelled vertex: nothing to borrow

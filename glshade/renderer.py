@@ -467,14 +467,14 @@ class Renderer:
         :meth:`_shading_dtype`, written in place and uploaded without a bytes copy."""
         n = 4 * variant.tri_vec4s
         words = n + bool(variant.uses_flags)
-        out = np.empty((m, 3, words), dtype=np.float32)
+        row = np.empty((m, words), dtype=np.float32)
         if n:
             k = shade.tri.shape[1]
-            out[:, :, :k] = shade.tri[:, None, :]
-            out[:, :, k:n] = 0.0
+            row[:, :k] = shade.tri
+            row[:, k:n] = 0.0
         if variant.uses_flags:
-            out.view(np.uint32)[:, :, n] = shade.flags[:, None]
-        return out
+            row.view(np.uint32)[:, n] = shade.flags
+        return np.repeat(row, 3, axis=0).reshape(m, 3, words)
 
     def _upload(self, item, variant, geom, shade, prepared: Prepared) -> Draw:
         """Program, VBOs (or textures) and VAO of one mesh's draw."""

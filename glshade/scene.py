@@ -278,7 +278,7 @@ class Scene:
     @property
     def points(self) -> np.ndarray:
         """(n, 3) float64 every vertex a face uses, of all meshes."""
-        return np.concatenate([m.mesh.vertices[np.unique(m.mesh.faces)] for m in self.meshes])
+        return np.concatenate([m.mesh.used_vertices for m in self.meshes])
 
     @property
     def bounds(self) -> np.ndarray:

@@ -58,14 +58,13 @@ class Geometry:
 def geometry(item: SceneMesh, offset: np.ndarray, with_keypoints: bool) -> Geometry:
     """Normals (and the six keypoint normals when asked) of one scene mesh."""
     mesh = item.mesh
-    tri = mesh.vertices[mesh.faces] - offset
+    tri = mesh.triangles - offset
     corner, face = normals.corner_normals(mesh.vertices, mesh.faces, item.normals)
     if not with_keypoints:
         return Geometry(tri, corner, face, None, None)
     mid, serp = keypoints.midpoint_normals(tri, corner, face, item.midpoints)
     kn = np.concatenate([corner, mid], axis=1)
-    cv = np.ascontiguousarray(np.moveaxis(controls.control_values(np.moveaxis(kn, 1, 2)), 1, 2))
-    return Geometry(tri, corner, face, kn, serp, cv)
+    return Geometry(tri, corner, face, kn, serp, controls.control_values(kn, axis=1))
 
 
 def ordered_lights(lights: tuple[Light, ...]) -> tuple[Light, ...]:
