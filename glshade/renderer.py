@@ -294,7 +294,7 @@ class Renderer:
         translate[:3, 3] = offset
         mvp = frame.view_projection @ translate
         lights = setup.ordered_lights(scene.lights)
-        prepared = Prepared(scene, frame, offset, mvp, lights, [], 0.0)
+        prepared = Prepared(scene, frame, offset, mvp, lights, [], 0.0, self.ctx)
         try:
             for item in scene.meshes:
                 reference = None
@@ -491,20 +491,24 @@ class Renderer:
             gv["n"] = geom.normals
             parts.append(("in_normal", "3f", 12))
         d = Draw(item, variant, geom, shade, prog, variant.defines)
-        d.geometry_vbo = ctx.buffer(gv.tobytes())
-        d.layout["geometry"] = 3 * gv.dtype.itemsize
-        d.buffers = [(d.geometry_vbo, parts)]
-        if variant.texture:
-            d.textures, d.layout["texture"] = self._tri_textures(prog, variant, shade)
-        elif variant.tri_vec4s or variant.uses_flags:
-            n4 = variant.tri_vec4s
-            sparts = [("in_tri", f"{4 * n4}f", 16 * n4)] if n4 else []
-            if variant.uses_flags:
-                sparts.append(("in_flags", "u", 4))
-            d.shading_vbo = ctx.buffer(self._shading_array(variant, m, shade))
-            d.layout["shading"] = 3 * np.dtype(self._shading_dtype(variant)).itemsize
-            d.buffers.append((d.shading_vbo, sparts))
-        d.vao = ctx.vertex_array(prog, _content(prog, d.buffers))
+        try:
+            d.geometry_vbo = ctx.buffer(gv.tobytes())
+            d.layout["geometry"] = 3 * gv.dtype.itemsize
+            d.buffers = [(d.geometry_vbo, parts)]
+            if variant.texture:
+                d.textures, d.layout["texture"] = self._tri_textures(prog, variant, shade)
+            elif variant.tri_vec4s or variant.uses_flags:
+                n4 = variant.tri_vec4s
+                sparts = [("in_tri", f"{4 * n4}f", 16 * n4)] if n4 else []
+                if variant.uses_flags:
+                    sparts.append(("in_flags", "u", 4))
+                d.shading_vbo = ctx.buffer(self._shading_array(variant, m, shade))
+                d.layout["shading"] = 3 * np.dtype(self._shading_dtype(variant)).itemsize
+                d.buffers.append((d.shading_vbo, sparts))
+            d.vao = ctx.vertex_array(prog, _content(prog, d.buffers))
+        except BaseException:  # nothing made so far outlives a failed upload
+            d.release()
+            raise
         return d
 
     def _tri_textures(self, prog, variant, shade):
@@ -624,14 +628,18 @@ class Prepared:
     lights: tuple
     draws: list
     setup_seconds: float
+    ctx: object = None  # the moderngl context the draws live in
 
     @property
     def triangles(self) -> int:
         return sum(d.geom.count for d in self.draws)
 
     def release(self) -> None:
+        if self.ctx is not None and self.draws:
+            self.ctx.__enter__()  # another Renderer may have taken the thread since
         for d in self.draws:
             d.release()
+        self.draws = []
 
     def __enter__(self) -> Prepared:
         return self

@@ -89,6 +89,7 @@ class Variant:
     diffuse_cull: bool
     tri_floats: int
     texture: bool = False
+    vertex_fetch: bool = False
     texture_width: int = 4096
     reference: str | None = None
     unnormalized: bool = False
@@ -124,6 +125,7 @@ class Variant:
             "HIGHLIGHT_CULL": self.highlight_cull,
             "DIFFUSE_CULL": self.diffuse_cull,
             "TRI_TEXTURE": self.texture,
+            "TRI_VERTEX_FETCH": self.texture and self.vertex_fetch,
             "LEEJEN_UNNORMALIZED": self.unnormalized,
         }
         d.update({k: True for k, v in flags.items() if v})
@@ -155,8 +157,15 @@ class Variant:
             out.append("highlight culling")
         if self.diffuse_cull:
             out.append("diffuse culling")
-        if self.texture:
-            out.append("per-triangle data in a texture (attribute limits exceeded)")
+        if self.texture and self.vertex_fetch:
+            out.append(
+                "per-triangle data in a texture, fetched per vertex (too many for the attributes)"
+            )
+        elif self.texture:
+            out.append(
+                "per-triangle data in a texture, fetched per pixel (too many for the attributes "
+                "and the varyings)"
+            )
         return out
 
 
@@ -202,6 +211,7 @@ def choose_variant(
     }
     overrides = dict(overrides or {})
     texture = overrides.pop("texture", None)
+    vertex_fetch = overrides.pop("vertex_fetch", None)
     unknown = set(overrides) - set(f)
     if unknown:
         raise RenderError(f"unknown variant override(s) {sorted(unknown)}; allowed: {sorted(f)}")
@@ -214,19 +224,20 @@ def choose_variant(
     # attributes: position, barycentrics, optional normal/flags, then per-triangle vec4s
     fixed = 2 + (method in ("phong", "gouraud")) + uses_flags
     vec4s = -(-floats // 4)
-    # fragment inputs: bary 3 + position 3 + flags 1 + per-triangle 4 per vec4
-    fragment = 3 + 3 + 1 + 4 * vec4s
+    # fragment inputs, a vec4 slot each: barycentrics, position, flags, per-triangle data
+    fragment = 4 * (3 + vec4s)
+    fits_varyings = fragment <= limits.get("max_fragment_input_components", 128)
     if texture is None:
-        texture = bool(floats) and (
-            fixed + vec4s > limits.get("max_vertex_attribs", 16)
-            or fragment > limits.get("max_fragment_input_components", 128)
-        )
+        texture = bool(floats) and fixed + vec4s > limits.get("max_vertex_attribs", 16)
+    if vertex_fetch is None:  # from the texture once per vertex, then flat like attributes
+        vertex_fetch = fits_varyings
     return Variant(
         method=method,
         n_dir=n_dir,
         n_point=len(lights) - n_dir,
         tri_floats=floats,
         texture=bool(texture) and bool(floats),
+        vertex_fetch=bool(vertex_fetch),
         reference=reference,
         unnormalized=unnormalized,
         **f,

@@ -9,7 +9,9 @@
 //   SPECULAR_LUT       x^n from a 1D table instead of pow
 //   HIGHLIGHT_CULL, DIFFUSE_CULL   per-triangle culling flags (walia-singh)
 //   TRI_VEC4S          per-triangle data size in vec4 (flat attributes)
-//   TRI_TEXTURE        per-triangle data read with texelFetch at gl_PrimitiveID instead
+//   TRI_TEXTURE        per-triangle data in a texture (the attributes are too few) ...
+//   TRI_VERTEX_FETCH   ... fetched per vertex and passed flat (it fits the varyings);
+//                      without it, fetched per pixel at gl_PrimitiveID
 //   WALIA_STRIDE       per-light floats of walia-singh data (6 matte, 12 with specular)
 //   LEEJEN_UNNORMALIZED  lee-jen without the final normalization (for tests)
 //   REF_SPHERE | REF_TORUS | REF_WAVE   the analytic surface of the reference method
@@ -71,11 +73,27 @@ smooth out vec3 v_position;
 #endif
 #if TRI_VEC4S > 0 && !defined(TRI_TEXTURE)
 in vec4 in_tri[TRI_VEC4S];
-flat out vec4 v_tri[TRI_VEC4S];
 #endif
 #if defined(USE_FLAGS) && !defined(TRI_TEXTURE)
 in uint in_flags;
+#endif
+#if defined(TRI_TEXTURE) && defined(TRI_VERTEX_FETCH)
+// texel i of a 2D texture used as a buffer of TRI_TEX_WIDTH texels per row
+#define TEXEL(i) ivec2((i) % TRI_TEX_WIDTH, (i) / TRI_TEX_WIDTH)
+#if TRI_VEC4S > 0
+uniform sampler2D u_tri;
+#endif
+#ifdef USE_FLAGS
+uniform usampler2D u_flags;
+#endif
+#endif
+#if !defined(TRI_TEXTURE) || defined(TRI_VERTEX_FETCH)
+#if TRI_VEC4S > 0
+flat out vec4 v_tri[TRI_VEC4S];
+#endif
+#ifdef USE_FLAGS
 flat out uint v_flags;
+#endif
 #endif
 
 void main() {
@@ -95,11 +113,21 @@ void main() {
 #ifdef NEEDS_POSITION
     v_position = in_position * W;
 #endif
-#if TRI_VEC4S > 0 && !defined(TRI_TEXTURE)
+#if defined(TRI_TEXTURE) && defined(TRI_VERTEX_FETCH)
+    int tri = gl_VertexID / 3;  // a non-indexed triangle list: three vertices a triangle
+#if TRI_VEC4S > 0
+    for (int k = 0; k < TRI_VEC4S; ++k) v_tri[k] = texelFetch(u_tri, TEXEL(tri * TRI_VEC4S + k), 0);
+#endif
+#ifdef USE_FLAGS
+    v_flags = texelFetch(u_flags, TEXEL(tri), 0).r;
+#endif
+#elif !defined(TRI_TEXTURE)
+#if TRI_VEC4S > 0
     for (int k = 0; k < TRI_VEC4S; ++k) v_tri[k] = in_tri[k];
 #endif
-#if defined(USE_FLAGS) && !defined(TRI_TEXTURE)
+#ifdef USE_FLAGS
     v_flags = in_flags;
+#endif
 #endif
 }
 
@@ -122,9 +150,9 @@ out vec4 f_color;
 #endif
 
 #if TRI_VEC4S > 0
-#ifdef TRI_TEXTURE
-// Per-triangle data that outgrew the attribute limits: TRI_VEC4S texels per triangle in a
-// 2D RGBA32F texture of width TRI_TEX_WIDTH, addressed by gl_PrimitiveID.
+#if defined(TRI_TEXTURE) && !defined(TRI_VERTEX_FETCH)
+// Per-triangle data that outgrew the attribute limits and the varyings: TRI_VEC4S texels
+// per triangle in a 2D RGBA32F texture of width TRI_TEX_WIDTH, addressed by gl_PrimitiveID.
 uniform sampler2D u_tri;
 vec4 tri_vec4(int k) {
     int i = gl_PrimitiveID * TRI_VEC4S + k;
@@ -139,7 +167,7 @@ vec3 tri_vec3(int k) { return vec3(tri_float(k), tri_float(k + 1), tri_float(k +
 #endif
 
 #ifdef USE_FLAGS
-#ifdef TRI_TEXTURE
+#if defined(TRI_TEXTURE) && !defined(TRI_VERTEX_FETCH)
 uniform usampler2D u_flags;
 uint tri_flags() {
     int i = gl_PrimitiveID;
@@ -179,42 +207,92 @@ vec3 exact_normal(vec3 p) {
 #error "METHOD_WALIA needs WALIA_STRIDE"
 #endif
 // Bi-quadratic interpolation of intensity: B_d and B_s from per-triangle control values.
+// One light's term. It is called once per light with a constant i (below), so that the
+// compiler inlines it with constant indices: a loop over the lights stays rolled in Mesa
+// beyond a few iterations (or with `continue`), and its per-triangle inputs are then
+// addressed indirectly per pixel (2x to 5x slower on llvmpipe).
+#if N_LIGHTS > 0
+void walia_light(const int i, uint flags, vec3 sq, vec3 mix, inout vec3 I) {
+    int base = i * WALIA_STRIDE;
+#ifdef DIFFUSE_CULL
+    if (((flags >> uint(2 * i)) & 1u) != 0u) return;  // all diffuse Bernstein points <= 0
+#endif
+    float d = clamp(biquad(tri_vec3(base), tri_vec3(base + 3), sq, mix), 0.0, 1.0);
+    vec3 c = u_diffuse * d * u_color;
+#ifdef SPECULAR
+#ifdef HIGHLIGHT_CULL
+    bool culled = ((flags >> uint(2 * i + 1)) & 1u) != 0u;
+#else
+    const bool culled = false;
+#endif
+    if (d > 0.0 && !culled) {
+        float s = clamp(biquad(tri_vec3(base + 6), tri_vec3(base + 9), sq, mix), 0.0, 1.0);
+        c += u_specular * spec_pow(s) * u_specular_color;
+    }
+#endif
+    I += u_light_radiance[i] * c;
+}
+#endif
+
 vec3 shade_walia(vec3 b) {
     vec3 sq, mix;
     biquad_basis(b, sq, mix);
     vec3 I = u_color * u_ambient;
-#if N_LIGHTS > 0
 #ifdef USE_FLAGS
     uint flags = tri_flags();
-#endif
-    for (int i = 0; i < N_LIGHTS; ++i) {
-        int base = i * WALIA_STRIDE;
-        // a branch, not `continue`: Mesa keeps a loop with `continue` rolled, and its
-        // per-triangle inputs are then addressed indirectly per pixel (2x slower)
-#ifdef DIFFUSE_CULL
-        bool dark = ((flags >> uint(2 * i)) & 1u) != 0u;
 #else
-        const bool dark = false;
+    const uint flags = 0u;
 #endif
-        vec3 c = vec3(0.0);
-        if (!dark) {
-            float d = clamp(biquad(tri_vec3(base), tri_vec3(base + 3), sq, mix), 0.0, 1.0);
-            c = u_diffuse * d * u_color;
-#ifdef SPECULAR
-#ifdef HIGHLIGHT_CULL
-            bool culled = ((flags >> uint(2 * i + 1)) & 1u) != 0u;
-#else
-            const bool culled = false;
+#if N_LIGHTS > 0
+    walia_light(0, flags, sq, mix, I);
 #endif
-            if (d > 0.0 && !culled) {
-                float s = clamp(biquad(tri_vec3(base + 6), tri_vec3(base + 9), sq, mix), 0.0,
-                                1.0);
-                c += u_specular * spec_pow(s) * u_specular_color;
-            }
+#if N_LIGHTS > 1
+    walia_light(1, flags, sq, mix, I);
 #endif
-        }
-        I += u_light_radiance[i] * c;
-    }
+#if N_LIGHTS > 2
+    walia_light(2, flags, sq, mix, I);
+#endif
+#if N_LIGHTS > 3
+    walia_light(3, flags, sq, mix, I);
+#endif
+#if N_LIGHTS > 4
+    walia_light(4, flags, sq, mix, I);
+#endif
+#if N_LIGHTS > 5
+    walia_light(5, flags, sq, mix, I);
+#endif
+#if N_LIGHTS > 6
+    walia_light(6, flags, sq, mix, I);
+#endif
+#if N_LIGHTS > 7
+    walia_light(7, flags, sq, mix, I);
+#endif
+#if N_LIGHTS > 8
+    walia_light(8, flags, sq, mix, I);
+#endif
+#if N_LIGHTS > 9
+    walia_light(9, flags, sq, mix, I);
+#endif
+#if N_LIGHTS > 10
+    walia_light(10, flags, sq, mix, I);
+#endif
+#if N_LIGHTS > 11
+    walia_light(11, flags, sq, mix, I);
+#endif
+#if N_LIGHTS > 12
+    walia_light(12, flags, sq, mix, I);
+#endif
+#if N_LIGHTS > 13
+    walia_light(13, flags, sq, mix, I);
+#endif
+#if N_LIGHTS > 14
+    walia_light(14, flags, sq, mix, I);
+#endif
+#if N_LIGHTS > 15
+    walia_light(15, flags, sq, mix, I);
+#endif
+#if N_LIGHTS > 16
+#error "at most 16 lights (two culling bits each in one uint)"
 #endif
     return I;
 }

@@ -233,13 +233,24 @@ def test_auto_framing_fits_the_mesh(glshade_gl):
     assert np.ptp(xy, axis=0).max() > 0.5 * 60
 
 
-def test_many_lights_use_the_texture_path_and_still_match_numpy(glshade_gl):
+@pytest.mark.parametrize(
+    ("n_lights", "overrides", "vertex_fetch"),
+    [(7, None, True), (7, {"vertex_fetch": False}, False), (12, None, False)],
+)
+def test_many_lights_use_the_texture_paths_and_still_match_numpy(
+    glshade_gl, n_lights, overrides, vertex_fetch
+):
+    """7 lights x 12 floats outgrow the 16 attributes but fit the varyings (fetched per
+    vertex); 12 lights outgrow both (fetched per pixel at gl_PrimitiveID)."""
     lights = tuple(
-        Light(direction=(np.cos(a), np.sin(a), -1.5), intensity=0.3) for a in np.linspace(0, 5, 7)
+        Light(direction=(np.cos(a), np.sin(a), -1.5), intensity=0.3)
+        for a in np.linspace(0, 5, n_lights)
     )
     scene = _scene(builtin("icosphere", level=1), "walia-singh", lights=lights)
-    res = glshade_gl.render(scene)
-    assert res.info["draws"][0]["defines"].get("TRI_TEXTURE")
+    res = glshade_gl.render(scene, variant_overrides=overrides)
+    defines = res.info["draws"][0]["defines"]
+    assert defines.get("TRI_TEXTURE")
+    assert bool(defines.get("TRI_VERTEX_FETCH")) == vertex_fetch
     assert _compare(res, cpu.render(scene)) < 1e-4
 
 
