@@ -1053,6 +1053,9 @@ def write_plots(results: dict, out: Path) -> list[Path]:
                 y = [max(r["err_rmse"], floor) for r in got]
                 ax.plot(x, y, "o-", ms=3, lw=1.3, color=_COLORS[m], label=m)
             ax.set_xscale("log")
+            if kind == "error-time":  # a decade or less: plain numbers, no crowded 3x10^1
+                ax.xaxis.set_major_formatter(matplotlib.ticker.ScalarFormatter())
+                ax.xaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
             ax.set_xlabel(xlabel)
             ax.set_ylabel("RMSE vs reference (linear)")
             ax.set_title(f"{surface}: error vs {'time' if kind == 'error-time' else 'triangles'}")
