@@ -117,10 +117,12 @@ def resolve(
 
 def project(frame: Frame, points: np.ndarray, size: tuple[int, int]) -> np.ndarray:
     """Window coordinates of world points (..., 3): x right, y *down* (row 0 on top), in
-    pixels, plus the clip w, as (..., 3) float64 ``(x, y, w)``."""
+    pixels, plus the clip w, as (..., 3) float64 ``(x, y, w)``. Points on the eye plane
+    (w = 0) project to inf/nan; callers check w > 0."""
     p = np.concatenate([points, np.ones(points.shape[:-1] + (1,))], axis=-1)
     clip = p @ frame.view_projection.T
     w = clip[..., 3]
-    x = (clip[..., 0] / w * 0.5 + 0.5) * size[0]
-    y = (0.5 - clip[..., 1] / w * 0.5) * size[1]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        x = (clip[..., 0] / w * 0.5 + 0.5) * size[0]
+        y = (0.5 - clip[..., 1] / w * 0.5) * size[1]
     return np.stack([x, y, w], axis=-1)

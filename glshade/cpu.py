@@ -83,7 +83,8 @@ def rasterize(
     # window depth via clip z / w
     p = np.concatenate([triangles, np.ones(triangles.shape[:2] + (1,))], axis=-1)
     clip = p @ frame.view_projection.T
-    zndc = clip[..., 2] / clip[..., 3]
+    with np.errstate(divide="ignore", invalid="ignore"):  # eye-plane corners: w = 0
+        zndc = clip[..., 2] / clip[..., 3]
     ys, xs = np.mgrid[0:h, 0:w]
     px = (xs + 0.5).ravel()
     py = (ys + 0.5).ravel()
@@ -122,8 +123,9 @@ def rasterize(
         tri = np.where(closer, start + k, tri)
         lam_k = lam[k, np.arange(len(px))]
         if not screen:
-            lw = lam_k / cw[k]
-            lam_k = lw / lw.sum(axis=-1, keepdims=True)
+            with np.errstate(divide="ignore", invalid="ignore"):  # only where not inside
+                lw = lam_k / cw[k]
+                lam_k = lw / lw.sum(axis=-1, keepdims=True)
         bary = np.where(closer[:, None], lam_k, bary)
         amb |= near_edge.any(axis=0)
     return tri.reshape(h, w), bary.reshape(h, w, 3), amb.reshape(h, w)

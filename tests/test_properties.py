@@ -326,7 +326,9 @@ def test_arch_test_and_midpoint_normal_are_the_same_from_either_end(ni, nj, edge
     ni, nj = _unit(ni), _unit(nj)
     if tilt < 1.0:
         e = _unit(edge)
-        ni = _unit(ni - (ni @ e) * e + tilt * e)
+        tilted = ni - (ni @ e) * e + tilt * e
+        assume(np.linalg.norm(tilted) > 1e-6)  # ni along E with no tilt: nothing to test
+        ni = _unit(tilted)
     a = keypoints.arch_test(ni, nj, edge)
     b = keypoints.arch_test(nj, ni, -edge)
     assert a == b

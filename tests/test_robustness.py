@@ -356,7 +356,7 @@ def test_bad_mesh_arrays_name_the_first_bad_item(vertices, faces, fragment):
     ],
 )
 def test_bad_scene_values_name_the_key(make, fragment):
-    with pytest.raises(SceneError, match="") as info:
+    with pytest.raises(SceneError) as info:
         make()
     assert fragment in str(info.value)
 
