@@ -592,7 +592,7 @@ class Bench:
 
         from . import camera as camera_mod
         from . import setup
-        from .renderer import _BARY, Renderer
+        from .renderer import Renderer
 
         s = self.cfg.setup_segments
         mesh = _mesh("sphere", s) if s != 1000 else _mesh_million()
@@ -607,15 +607,8 @@ class Bench:
         def numpy_setup():
             geom = setup.geometry(item, offset, keyp)
             shade = setup.shading(variant, geom, lights, item.material, frame, offset)
-            dtype = [("p", "f4", 3), ("b", "u1", 4)]
-            if method in ("phong", "gouraud"):
-                dtype.append(("n", "f4", 3))
-            gv = np.empty((geom.count, 3), dtype=dtype)
-            gv["p"] = geom.triangles
-            gv["b"] = _BARY
-            if method in ("phong", "gouraud"):
-                gv["n"] = geom.normals
-            nbytes = len(gv.tobytes())
+            gv, _ = Renderer._geometry_array(variant, geom)
+            nbytes = gv.nbytes
             if shade.tri is not None or shade.flags is not None:
                 nbytes += Renderer._shading_array(self.r, variant, geom.count, shade).nbytes
             return geom, nbytes
@@ -1009,6 +1002,16 @@ _COLORS = {
 }
 
 
+def _method_lines(ax, rows: list[dict], order: str, xkey: str) -> None:
+    """One frame-time curve per method over ``rows``, sorted by ``order``."""
+    for m in BENCH_METHODS:
+        got = sorted((r for r in rows if r["method"] == m), key=lambda r: r[order])
+        if got:
+            x = [r[xkey] for r in got]
+            y = [r["frame_ms"] for r in got]
+            ax.plot(x, y, "o-", ms=3, color=_COLORS[m], label=m)
+
+
 def write_plots(results: dict, out: Path) -> list[Path]:
     """The bench plots (needs matplotlib: ``pip install glshade[bench]``) and heat maps."""
     try:
@@ -1070,17 +1073,7 @@ def write_plots(results: dict, out: Path) -> list[Path]:
     lt = results.get("lights") or []
     if lt:
         fig, ax = plt.subplots(figsize=(5.2, 3.9))
-        for m in BENCH_METHODS:
-            got = sorted((r for r in lt if r["method"] == m), key=lambda r: r["lights"])
-            if got:
-                ax.plot(
-                    [r["lights"] for r in got],
-                    [r["frame_ms"] for r in got],
-                    "o-",
-                    ms=3,
-                    color=_COLORS[m],
-                    label=m,
-                )
+        _method_lines(ax, lt, "lights", "lights")
         ax.set_xscale("log", base=2)
         ax.set_xticks([r["lights"] for r in lt if r["method"] == "phong"])
         ax.get_xaxis().set_major_formatter(matplotlib.ticker.ScalarFormatter())
@@ -1097,17 +1090,7 @@ def write_plots(results: dict, out: Path) -> list[Path]:
     rs = results.get("resolution") or []
     if rs:
         fig, ax = plt.subplots(figsize=(5.2, 3.9))
-        for m in BENCH_METHODS:
-            got = sorted((r for r in rs if r["method"] == m), key=lambda r: r["size"])
-            if got:
-                ax.plot(
-                    [r["covered_pixels"] for r in got],
-                    [r["frame_ms"] for r in got],
-                    "o-",
-                    ms=3,
-                    color=_COLORS[m],
-                    label=m,
-                )
+        _method_lines(ax, rs, "size", "covered_pixels")
         ax.set_xscale("log")
         ax.set_yscale("log")
         ax.set_xlabel("covered pixels")

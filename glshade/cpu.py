@@ -35,6 +35,16 @@ class CpuImage:
     bary: np.ndarray
 
 
+def _to_light(light: Light, points: np.ndarray) -> np.ndarray:
+    """Unit L at points (..., 3): constant for a directional light, 0 exactly at a point
+    light's position."""
+    if light.type == "directional":
+        return np.broadcast_to(light.to_light, points.shape)
+    L = np.asarray(light.position) - points
+    ln = np.linalg.norm(L, axis=-1, keepdims=True)
+    return np.where(ln > 0, L / np.where(ln > 0, ln, 1), 0.0)
+
+
 def _lighting(N, p, lights, material: Material, view_eye, view_dir, finite):
     """I of SPEC §3 for normals N (..., 3) at points p (..., 3)."""
     Cm = np.asarray(material.color)
@@ -46,12 +56,7 @@ def _lighting(N, p, lights, material: Material, view_eye, view_dir, finite):
     else:
         V = np.broadcast_to(view_dir, N.shape)
     for light in lights:
-        if light.type == "directional":
-            L = np.broadcast_to(light.to_light, N.shape)
-        else:
-            L = np.asarray(light.position) - p
-            ln = np.linalg.norm(L, axis=-1, keepdims=True)
-            L = np.where(ln > 0, L / np.where(ln > 0, ln, 1), 0.0)
+        L = _to_light(light, p)
         d = np.clip(np.einsum("...k,...k->...", N, L), 0.0, 1.0)
         c = material.diffuse * d[..., None] * Cm
         if material.has_specular:
@@ -193,12 +198,7 @@ def _shade(item, t, idx, b, lights: tuple[Light, ...], eye, vdir, finite, settin
     if finite:
         V = V / np.linalg.norm(V, axis=-1, keepdims=True)
     for light in lights:
-        if light.type == "directional":
-            L = np.broadcast_to(light.to_light, kp.shape)
-        else:
-            L = np.asarray(light.position) - kp
-            ln = np.linalg.norm(L, axis=-1, keepdims=True)
-            L = np.where(ln > 0, L / np.where(ln > 0, ln, 1), 0.0)
+        L = _to_light(light, kp)
         cd = controls.control_values(np.einsum("mkc,mkc->mk", kn, L))
         d = np.clip(controls.evaluate(cd[idx], b), 0.0, 1.0)
         dark = controls.bernstein_points(cd).max(axis=1) <= 0.0

@@ -476,20 +476,27 @@ class Renderer:
             row.view(np.uint32)[:, n] = shade.flags
         return np.repeat(row, 3, axis=0).reshape(m, 3, words)
 
-    def _upload(self, item, variant, geom, shade, prepared: Prepared) -> Draw:
-        """Program, VBOs (or textures) and VAO of one mesh's draw."""
-        ctx = self.ctx
-        prog = self.programs.get(PROGRAM, variant.defines)
-        m = geom.count
+    @staticmethod
+    def _geometry_array(variant: setup.Variant, geom: setup.Geometry) -> tuple[np.ndarray, list]:
+        """(m, 3) per-corner records — position, barycentric corner, and the vertex normal for
+        phong/gouraud — and their attribute parts [(name, format, bytes)]."""
         with_normal = variant.method in ("phong", "gouraud")
         dtype = [("p", "f4", 3), ("b", "u1", 4)] + ([("n", "f4", 3)] if with_normal else [])
-        gv = np.empty((m, 3), dtype=dtype)
+        gv = np.empty((geom.count, 3), dtype=dtype)
         gv["p"] = geom.triangles
         gv["b"] = _BARY
         parts = [("in_position", "3f", 12), ("in_bary", "3f1 x", 4)]
         if with_normal:
             gv["n"] = geom.normals
             parts.append(("in_normal", "3f", 12))
+        return gv, parts
+
+    def _upload(self, item, variant, geom, shade, prepared: Prepared) -> Draw:
+        """Program, VBOs (or textures) and VAO of one mesh's draw."""
+        ctx = self.ctx
+        prog = self.programs.get(PROGRAM, variant.defines)
+        m = geom.count
+        gv, parts = self._geometry_array(variant, geom)
         d = Draw(item, variant, geom, shade, prog, variant.defines)
         try:
             d.geometry_vbo = ctx.buffer(gv.tobytes())
