@@ -9,7 +9,7 @@ the last render target are cached).
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -17,7 +17,7 @@ from . import camera as camera_mod
 from . import setup
 from .context import GLContext, create_context
 from .errors import RenderError
-from .scene import REFERENCE, Light, Scene
+from .scene import REFERENCE, Scene
 from .shaders import ProgramCache
 
 PROGRAM = "shade.glsl"
@@ -675,8 +675,3 @@ def default_renderer(backend: str = "auto") -> Renderer:
 def render(scene: Scene, backend: str = "auto", **kwargs) -> RenderResult:
     """Render with the process-wide :func:`default_renderer`."""
     return default_renderer(backend).render(scene, **kwargs)
-
-
-def relit(scene: Scene, lights: list[Light] | tuple[Light, ...]) -> Scene:
-    """The same scene under other lights."""
-    return replace(scene, lights=tuple(lights))
