@@ -300,7 +300,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--against",
         choices=ALL_METHODS,
-        help="method the heat maps compare with (default: reference where available, else lee-jen)",
+        help="method the heat maps compare with "
+        "(default: reference for analytic builtins, else lee-jen)",
     )
     p.add_argument(
         "--vmax",
