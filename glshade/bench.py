@@ -582,44 +582,58 @@ class Bench:
     def sweep_setup(self) -> list[dict]:
         """Numpy setup and relight throughput (and peak traced memory) on a big sphere."""
         rows = []
-        for m in ("phong", "lee-jen", "walia-singh"):
-            rows.append(self._setup_row(m))
+        for m, cam in (
+            ("phong", "sphere"),
+            ("lee-jen", "sphere"),
+            ("walia-singh", "sphere"),
+            ("walia-singh", "sphere-ortho"),
+        ):
+            rows.append(self._setup_row(m, cam))
             self.bar.update(label=f"setup {m}")
         return rows
 
-    def _setup_row(self, method: str) -> dict:
+    def _setup_row(self, method: str, cam: str = "sphere") -> dict:
         import tracemalloc
 
         from . import camera as camera_mod
-        from . import setup
-        from .renderer import Renderer
+        from . import parallel, setup
+        from .renderer import Renderer, _Staging
 
         s = self.cfg.setup_segments
         mesh = _mesh("sphere", s) if s != 1000 else _mesh_million()
-        scene = scene_for(mesh, method, 64, self.cams["sphere"], _lights(1))
+        scene = scene_for(mesh, method, 64, self.cams[cam], _lights(1))
         item = scene.meshes[0]
         offset, _ = camera_mod.bounding_sphere(scene.bounds)
         frame = camera_mod.resolve(scene.camera, scene.bounds, (64, 64), scene.points)
         lights = setup.ordered_lights(scene.lights)
         variant = setup.choose_variant(scene.render, lights, item.material, frame, self.r.limits)
         keyp = method in ("lee-jen", "walia-singh")
+        relights = method == "walia-singh"  # the others' per-triangle data ignore the lights
 
         def numpy_setup():
+            """Everything prepare does before the GL calls: normals, keypoints, per-triangle
+            data written into the float32 upload arrays, per-corner geometry records."""
             geom = setup.geometry(item, offset, keyp)
-            shade = setup.shading(variant, geom, lights, item.material, frame, offset)
+            staging = _Staging.of(variant, geom.count)
+            cache: dict = {}
+            views = staging.views
+            setup.shading(
+                variant, geom, lights, item.material, frame, offset, out=views, cache=cache
+            )
             gv, _ = Renderer._geometry_array(variant, geom)
-            nbytes = gv.nbytes
-            if shade.tri is not None or shade.flags is not None:
-                nbytes += Renderer._shading_array(self.r, variant, geom.count, shade).nbytes
-            return geom, nbytes
+            nbytes = gv.nbytes + sum(
+                a.nbytes
+                for a in (staging.records, staging.texels, staging.flag_texels)
+                if a is not None
+            )
+            return geom, staging, cache, nbytes
 
-        def numpy_relight(geom):
-            lit = _turned(lights)
-            shade = setup.shading(variant, geom, lit, item.material, frame, offset)
-            if shade.tri is not None or shade.flags is not None:
-                Renderer._shading_array(self.r, variant, geom.count, shade)
+        def numpy_relight(geom, staging, cache, lit):
+            setup.shading(
+                variant, geom, lit, item.material, frame, offset, out=staging.views, cache=cache
+            )
 
-        geom, nbytes = numpy_setup()  # warm-up (first touch of the memory)
+        geom, staging, cache, nbytes = numpy_setup()  # warm-up (first touch of the memory)
         m = geom.count
         ts = []
         for _ in range(self.cfg.setup_repeats):
@@ -627,11 +641,13 @@ class Bench:
             numpy_setup()
             ts.append(time.perf_counter() - t)
         rs = []
-        for _ in range(self.cfg.relight_repeats):
-            t = time.perf_counter()
-            numpy_relight(geom)
-            rs.append(time.perf_counter() - t)
-        del geom
+        if relights:
+            for k in range(self.cfg.relight_repeats):
+                lit = _turned(lights) if k % 2 == 0 else lights
+                t = time.perf_counter()
+                numpy_relight(geom, staging, cache, lit)
+                rs.append(time.perf_counter() - t)
+        del geom, staging, cache
         tracemalloc.start()
         try:
             numpy_setup()
@@ -646,15 +662,17 @@ class Bench:
                 self.r, p, tuple(scene.lights), _turned(scene.lights), self.cfg.relight_repeats
             )
         setup_s = statistics.median(ts)
-        relight_s = statistics.median(rs)
+        relight_s = statistics.median(rs) if rs else None
         return {
             "method": method,
+            "camera": "orthographic" if self.cams[cam].projection == "orthographic" else "perspective",
             "triangles": m,
-            "relight_applies": method in ("lee-jen", "walia-singh"),
+            "threads": parallel.threads(),
+            "relight_applies": relights,
             "numpy_setup_s": setup_s,
             "setup_tri_per_s": m / setup_s,
             "numpy_relight_s": relight_s,
-            "relight_tri_per_s": m / relight_s,
+            "relight_tri_per_s": m / relight_s if relight_s else None,
             "peak_bytes": peak,
             "peak_bytes_per_tri": peak / m,
             "upload_bytes_per_tri": nbytes / m,
@@ -932,17 +950,17 @@ def summary_markdown(results: dict) -> str:
     if su:
         lines += ["", "## Numpy setup throughput and memory", ""]
         lines += [
-            "| method | triangles | setup M tri/s | relight M tri/s | peak B/tri | upload B/tri "
-            "| prepare (with GL upload) M tri/s | relight (with upload) M tri/s |",
-            "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+            "| method | camera | triangles | setup M tri/s | relight M tri/s | peak B/tri "
+            "| upload B/tri | prepare (with GL upload) M tri/s | relight (with upload) M tri/s |",
+            "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
         ]
         for r in su:
             applies = r.get("relight_applies", True)
-            rel = f"{r['relight_tri_per_s'] / 1e6:.2f}" if applies else "— (nothing per triangle)"
-            grel = f"{r['gl_relight_tri_per_s'] / 1e6:.2f}" if applies else "—"
+            rel = f"{r['relight_tri_per_s'] / 1e6:.2f}" if applies else "— (uniforms only)"
+            grel = f"{r['gl_relight_tri_per_s'] / 1e6:.2f}"
             lines.append(
-                f"| {r['method']} | {r['triangles']} | {r['setup_tri_per_s'] / 1e6:.2f} | "
-                f"{rel} | {r['peak_bytes_per_tri']:.0f} | "
+                f"| {r['method']} | {r.get('camera', 'perspective')} | {r['triangles']} | "
+                f"{r['setup_tri_per_s'] / 1e6:.2f} | {rel} | {r['peak_bytes_per_tri']:.0f} | "
                 f"{r['upload_bytes_per_tri']:.0f} | {r['prepare_tri_per_s'] / 1e6:.2f} | "
                 f"{grel} |"
             )

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import keypoints
 from .scene import Light, Material
 
 #: |L + V| below this means H is undefined and the specular sample is 0 (SPEC §3).
@@ -26,7 +27,9 @@ POINT_EPS = 1e-12
 CULL_THRESHOLD = 0.5 / 255.0
 
 
-def control_values(samples: np.ndarray, axis: int = -1) -> np.ndarray:
+def control_values(
+    samples: np.ndarray, axis: int = -1, out: np.ndarray | None = None
+) -> np.ndarray:
     """Control values of Equation 1 from six samples.
 
     Parameters
@@ -35,6 +38,8 @@ def control_values(samples: np.ndarray, axis: int = -1) -> np.ndarray:
         c0, c1, c2 (corners), c3, c4, c5 (midpoints of P1P2, P2P0, P0P1) along ``axis``
         (the last by default; ``axis=1`` of an (m, 6, 3) stack of keypoint normals gives
         the control *vectors* without a transpose).
+    out : array of the same shape, optional
+        Where to write the result (not ``samples`` itself).
 
     Returns
     -------
@@ -43,7 +48,8 @@ def control_values(samples: np.ndarray, axis: int = -1) -> np.ndarray:
         and so on.
     """
     c = np.asarray(samples)
-    out = np.empty(c.shape, dtype=np.result_type(c.dtype, 4.0))
+    if out is None:
+        out = np.empty(c.shape, dtype=np.result_type(c.dtype, 4.0))
     lead = (slice(None),) * (axis % c.ndim)
 
     def at(a: np.ndarray, k: int, n: int = 1) -> np.ndarray:  # a view, also for 1-D input
@@ -84,9 +90,13 @@ def bernstein_points(controls: np.ndarray) -> np.ndarray:
 def _bernstein_max(controls: np.ndarray) -> np.ndarray:
     """``bernstein_points(controls).max(axis=-1)`` without building the points (exact: the
     halving commutes with the maximum)."""
-    corners = np.maximum(np.maximum(controls[..., 0], controls[..., 1]), controls[..., 2])
-    edges = np.maximum(np.maximum(controls[..., 3], controls[..., 4]), controls[..., 5])
-    return np.maximum(corners, 0.5 * edges)
+    c = controls
+    top = np.maximum(c[..., 0], c[..., 1])
+    np.maximum(top, c[..., 2], out=top)
+    edges = np.maximum(c[..., 3], c[..., 4])
+    np.maximum(edges, c[..., 5], out=edges)
+    edges *= 0.5
+    return np.maximum(top, edges, out=top)
 
 
 @dataclass(frozen=True)
@@ -138,58 +148,178 @@ def needs_points(lights: tuple[Light, ...], view: View, specular: bool) -> bool:
     return any(li.type == "point" for li in lights) or (specular and view.finite)
 
 
-def light_controls(
+#: Where 1 + |V|^2 + 2 L.V = |L + V|^2 falls below this, the specular sample of a perspective
+#: eye is recomputed from H itself: the short form's rounding (about 1e-16 / |L + V|^2,
+#: relative) would otherwise matter as L + V cancels.
+SHORT_FORM_EPS = 1e-8
+
+
+@dataclass(frozen=True)
+class EyeTerms:
+    """What a perspective eye contributes at the six keypoints of each triangle, computed
+    once per eye and reused by every relight: ``nv = nk . Vk``, ``inv = 1 / |eye - pk|``
+    (0 where the eye is at the keypoint, then V = 0) and ``one_vv = 1 + |Vk|^2``. All
+    (m, 6) float64."""
+
+    nv: np.ndarray
+    inv: np.ndarray
+    one_vv: np.ndarray  # 1 + |Vk|^2: 2, or 1 where V = 0
+
+
+def eye_terms(normals: np.ndarray, positions: np.ndarray, view: View) -> EyeTerms:
+    """:class:`EyeTerms` of keypoint normals and positions, both (m, 6, 3)."""
+    d = view.eye - positions
+    dist = np.sqrt(np.einsum("mkc,mkc->mk", d, d))
+    ok = dist > POINT_EPS * max(1.0, float(np.abs(view.eye).max()))
+    inv = np.divide(1.0, dist, out=np.zeros_like(dist), where=ok)
+    return EyeTerms(np.einsum("mkc,mkc->mk", normals, d) * inv, inv, 1.0 + ok)
+
+
+#: Equation 1 as a matrix: ``controls = EQUATION_1 @ samples`` (rows C200, C020, C002,
+#: C011, C101, C110; columns c0..c5).
+EQUATION_1 = np.array(
+    [
+        [1.0, 0.0, 0.0, 0.0, 0.0, 0.0],
+        [0.0, 1.0, 0.0, 0.0, 0.0, 0.0],
+        [0.0, 0.0, 1.0, 0.0, 0.0, 0.0],
+        [0.0, -1.0, -1.0, 4.0, 0.0, 0.0],
+        [-1.0, 0.0, -1.0, 0.0, 4.0, 0.0],
+        [-1.0, -1.0, 0.0, 0.0, 0.0, 4.0],
+    ]
+)
+#: The six keypoint positions from the three corners: ``pk = sum_j KEYPOINTS[j, k] Pj``.
+KEYPOINTS = np.array(
+    [
+        [1.0, 0.0, 0.0, 0.0, 0.5, 0.5],
+        [0.0, 1.0, 0.0, 0.5, 0.0, 0.5],
+        [0.0, 0.0, 1.0, 0.5, 0.5, 0.0],
+    ]
+)
+
+
+def _through(weights: np.ndarray, direction: np.ndarray) -> np.ndarray:
+    """(3 k, j) matrix taking k stacked 3-vectors, flattened, to ``sum_k weights[k, j]
+    (v_k . direction)``: one matrix product then dots every keypoint with ``direction``
+    and applies ``weights`` (Equation 1, or the keypoint positions) on the way."""
+    return np.kron(weights, np.asarray(direction, dtype=np.float64)[:, None])
+
+
+def _perspective_highlight(
+    triangles: np.ndarray,
     normals: np.ndarray,
-    control_vectors: np.ndarray,
-    positions: np.ndarray | None,
+    nl: np.ndarray,
+    L: np.ndarray,
+    view: View,
+    terms: EyeTerms,
+    out: np.ndarray,
+) -> None:
+    """nk . Hk (m, 6) into ``out`` for a directional L and a perspective eye, without
+    forming Hk: ``H = (L + V) / |L + V|`` with ``|L + V|^2 = 1 + |V|^2 + 2 L.V`` and
+    ``L.V = (eye.L - p.L) / |eye - p|``, so ``n.H = (n.L + n.V) / sqrt(1 + |V|^2 + 2 L.V)``.
+    Where that square falls below :data:`SHORT_FORM_EPS`, Hk itself is formed."""
+    m = len(triangles)
+    den2 = triangles.reshape(m, 9) @ _through(KEYPOINTS, -2.0 * L)  # -2 p.L
+    den2 += 2.0 * float(view.eye @ L)
+    den2 *= terms.inv  # 2 L.V
+    den2 += terms.one_vv
+    short = den2 > SHORT_FORM_EPS
+    with np.errstate(invalid="ignore", divide="ignore"):  # the short ones are redone below
+        np.sqrt(den2, out=den2)
+        np.add(nl, terms.nv, out=out)
+        out /= den2
+    if not short.all():  # L + V (nearly) cancels: H itself, or 0 where it is undefined
+        rows, cols = np.nonzero(~short)
+        p = keypoints.keypoint_positions(triangles[rows])[np.arange(len(rows)), cols]
+        V = (view.eye - p) * terms.inv[rows, cols, None]
+        H = half_vector(L, V)
+        out[rows, cols] = np.einsum("nc,nc->n", normals[rows, cols], H)
+
+
+def per_light_controls(
+    normals: np.ndarray,
+    triangles: np.ndarray,
     lights: tuple[Light, ...],
     view: View,
     specular: bool,
     offset: np.ndarray,
-) -> tuple[np.ndarray, np.ndarray | None]:
-    """Equation 1's control values of the diffuse (nk.Lk) and specular (nk.Hk) samples,
-    per triangle and light.
+    terms: EyeTerms | None = None,
+) -> list[tuple[np.ndarray, np.ndarray | None]]:
+    """Equation 1's control values of the diffuse (nk.Lk) and specular (nk.Hk) samples:
+    one (diffuse, specular) pair of contiguous (m, 6) float64 arrays per light (specular
+    None when not wanted).
 
-    Equation 1 is linear in the samples, so where L (or H) is the same at every keypoint —
-    a directional light, and for H also an orthographic camera — the control values are
-    ``control_vectors @ L``, with the control *vectors* of the keypoint normals computed
-    once per mesh; only point lights and perspective highlights sample per keypoint.
+    The samples come first and Equation 1 last, as a matrix product (``EQUATION_1``).
+    A directional light's nk.L is one matrix product of the flattened keypoint normals
+    (``normals.reshape(m, 18) @ kron(I6, L)``), and so is nk.H for an orthographic eye.
+    A perspective eye's nk.Hk follows from nk.L and the per-eye :class:`EyeTerms` without
+    forming Hk (:func:`_perspective_highlight`); only point lights take Lk (and Hk) at
+    every keypoint position. Contiguous blocks keep numpy's loops long: the (m, 6)
+    arithmetic here runs several times faster than on strided views.
 
     Parameters
     ----------
     normals : (m, 6, 3) float64
         Keypoint normals n0..n5.
-    control_vectors : (m, 6, 3) float64
-        :func:`control_values` applied to those normals (component by component).
-    positions : (m, 6, 3) float64 or None
-        Keypoint positions; only needed when :func:`needs_points` says so.
+    triangles : (m, 3, 3) float64
+        Corner positions (recentred), for the keypoint positions where L or V varies.
     lights, view, specular, offset
         The scene's lights, the eye, whether specular values are wanted, and the recentring
         offset subtracted from point-light positions.
-
-    Returns
-    -------
-    diffuse : (m, n_lights, 6) float64
-    specular : (m, n_lights, 6) float64 or None
-        Views into one (m, n_lights, 12) array, [diffuse, specular] per light: the
-        per-triangle layout the shader reads (``base`` is its ``.base``).
+    terms : EyeTerms, optional
+        The eye's terms for these triangles (perspective eye with specular); computed here
+        when not given.
     """
     m = normals.shape[0]
+    finite = specular and view.finite
+    positions = None
+    if any(li.type == "point" for li in lights) or (finite and terms is None):
+        positions = keypoints.keypoint_positions(triangles)
+    if finite and terms is None:
+        terms = eye_terms(normals, positions, view)
+    ident = np.eye(6)
+    flat = normals.reshape(m, 18)
+    eq = EQUATION_1.T
+    out = []
+    for light in lights:  # a handful of lights, never triangles
+        sh = None
+        if light.type == "directional":
+            L = light.to_light
+            nl = flat @ _through(ident, L)
+            if finite:
+                sh = np.empty((m, 6))
+                _perspective_highlight(triangles, normals, nl, L, view, terms, sh)
+            elif specular:
+                sh = flat @ _through(ident, half_vector(L, view.direction))
+        else:
+            L = to_light(light, positions, offset)
+            nl = np.einsum("mkc,mkc->mk", normals, L)
+            if specular:
+                H = half_vector(L, to_eye(view, positions))
+                sh = np.einsum("mkc,mkc->mk", normals, H)
+        out.append((nl @ eq, None if sh is None else sh @ eq))
+    return out
+
+
+def light_controls(
+    normals: np.ndarray,
+    triangles: np.ndarray,
+    lights: tuple[Light, ...],
+    view: View,
+    specular: bool,
+    offset: np.ndarray,
+    terms: EyeTerms | None = None,
+) -> np.ndarray:
+    """:func:`per_light_controls` as one (m, n_lights, 12) float64 array ([diffuse
+    C200..C110, specular C200..C110] per light, the per-triangle layout the shader reads),
+    or (m, n_lights, 6) without specular."""
+    m = normals.shape[0]
     out = np.empty((m, len(lights), 12 if specular else 6))
-    flat_vectors = control_vectors.reshape(-1, 3)  # one gemv per light, not m x 6 dots
-    V = to_eye(view, positions) if specular and view.finite else view.direction
-
-    def controls_of(direction: np.ndarray) -> np.ndarray:
-        if direction.ndim == 1:
-            return (flat_vectors @ direction).reshape(m, 6)
-        return control_values(np.einsum("mkc,mkc->mk", normals, direction))
-
-    for i, light in enumerate(lights):  # a handful of lights, never triangles
-        L = to_light(light, positions, offset)
-        out[:, i, :6] = controls_of(L)
-        if specular:
-            out[:, i, 6:] = controls_of(half_vector(L, V))
-    return out[:, :, :6], (out[:, :, 6:] if specular else None)
+    pairs = per_light_controls(normals, triangles, lights, view, specular, offset, terms)
+    for i, (cd, cs) in enumerate(pairs):
+        out[:, i, :6] = cd
+        if cs is not None:
+            out[:, i, 6:] = cs
+    return out
 
 
 def cull_flags(
@@ -220,12 +350,36 @@ def cull_flags(
     m, n = diffuse_controls.shape[:2]
     flags = np.zeros(m, dtype=np.uint32)
     for i, light in enumerate(lights):
-        if diffuse:
-            dark = _bernstein_max(diffuse_controls[:, i]) <= 0.0
-            flags |= dark.astype(np.uint32) << np.uint32(2 * i)
-        if highlight and specular_controls is not None:
-            peak = np.clip(_bernstein_max(specular_controls[:, i]), 0.0, 1.0)
-            scale = material.specular * float(np.max(light.radiance * material.specular_color))
-            culled = scale * peak**material.shininess < CULL_THRESHOLD / n
-            flags |= culled.astype(np.uint32) << np.uint32(2 * i + 1)
+        cs = None if specular_controls is None else specular_controls[:, i]
+        bits = light_cull_bits(diffuse_controls[:, i], cs, light, material, n, highlight, diffuse)
+        flags |= bits << np.uint32(2 * i)
     return flags
+
+
+def light_cull_bits(
+    cd: np.ndarray,
+    cs: np.ndarray | None,
+    light: Light,
+    material: Material,
+    n_lights: int,
+    highlight: bool = True,
+    diffuse: bool = True,
+) -> np.ndarray:
+    """One light's two culling bits (bit 0 diffuse, bit 1 highlight) from its (m, 6)
+    diffuse and specular control values, as (m,) uint32 (see :func:`cull_flags`).
+
+    The highlight test ``ks max(Il Cs) clip(P, 0, 1)^n < budget`` is evaluated as
+    ``P < (budget / (ks max(Il Cs)))^(1/n)`` (pow is monotone on [0, 1]; a root above 1
+    culls everything), which needs no per-triangle pow."""
+    bits = np.zeros(len(cd), dtype=np.uint32)
+    if diffuse:
+        bits |= (_bernstein_max(cd) <= 0.0).view(np.uint8)
+    if highlight and cs is not None:
+        scale = material.specular * float(np.max(light.radiance * material.specular_color))
+        budget = CULL_THRESHOLD / n_lights
+        if scale < budget:
+            bits |= np.uint32(2)
+        else:
+            root = (budget / scale) ** (1.0 / material.shininess)
+            bits |= (_bernstein_max(cs) < root).view(np.uint8).astype(np.uint32) << np.uint32(1)
+    return bits

@@ -9,6 +9,7 @@ from __future__ import annotations
 import numpy as np
 
 from .errors import SceneError
+from . import parallel
 from .mesh import gather_rows
 
 #: A face is degenerate (zero area) when |cross| <= AREA_EPS * (sum of squared edge lengths).
@@ -39,20 +40,32 @@ def face_normals(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndar
     valid : (m,) bool
         False for zero-area faces (see :data:`AREA_EPS`).
     """
-    e1 = triangles[:, 1] - triangles[:, 0]
-    e2 = triangles[:, 2] - triangles[:, 0]
-    e3 = triangles[:, 2] - triangles[:, 1]
-    cross = np.cross(e1, e2)
-    length = np.sqrt(np.einsum("ij,ij->i", cross, cross))
-    scale = (
-        np.einsum("ij,ij->i", e1, e1)
-        + np.einsum("ij,ij->i", e2, e2)
-        + np.einsum("ij,ij->i", e3, e3)
-    )
-    valid = (length > AREA_EPS * scale) & np.isfinite(length)
-    safe = np.where(valid, length, 1.0)
-    normals = np.where(valid[:, None], cross / safe[:, None], 0.0)
-    return normals, np.where(valid, 0.5 * length, 0.0), valid
+    triangles = np.asarray(triangles, dtype=np.float64)
+    m = len(triangles)
+    normals = np.empty((m, 3))
+    areas = np.empty(m)
+    valid = np.empty(m, dtype=bool)
+
+    def block(sl: slice) -> None:
+        t = triangles[sl]
+        e1 = t[:, 1] - t[:, 0]
+        e2 = t[:, 2] - t[:, 0]
+        e3 = t[:, 2] - t[:, 1]
+        cross = np.cross(e1, e2)
+        length = np.sqrt(np.einsum("ij,ij->i", cross, cross))
+        scale = (
+            np.einsum("ij,ij->i", e1, e1)
+            + np.einsum("ij,ij->i", e2, e2)
+            + np.einsum("ij,ij->i", e3, e3)
+        )
+        ok = (length > AREA_EPS * scale) & np.isfinite(length)
+        safe = np.where(ok, length, 1.0)
+        normals[sl] = np.where(ok[:, None], cross / safe[:, None], 0.0)
+        areas[sl] = np.where(ok, 0.5 * length, 0.0)
+        valid[sl] = ok
+
+    parallel.for_blocks(m, block)
+    return normals, areas, valid
 
 
 def weld(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
@@ -112,7 +125,10 @@ def corner_angles(triangles: np.ndarray) -> np.ndarray:
 
 
 def corner_normals(
-    vertices: np.ndarray, faces: np.ndarray, mode: str = "mean"
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    mode: str = "mean",
+    triangles: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Unit vertex normals at every face corner, and the face normals.
 
@@ -128,6 +144,9 @@ def corner_normals(
     vertices : (n, 3) float64
     faces : (m, 3) int64
     mode : {"mean", "area", "angle"}
+    triangles : (m, 3, 3) float64, optional
+        ``vertices[faces]``, possibly translated (the setup's recentred corners), when the
+        caller has it already; the face normals are computed from it.
 
     Returns
     -------
@@ -138,7 +157,8 @@ def corner_normals(
     """
     if mode not in ("mean", "area", "angle"):
         raise SceneError(f"normals = {mode!r} is not allowed; use one of: mean, area, angle")
-    triangles = gather_rows(vertices, faces)
+    if triangles is None:
+        triangles = gather_rows(vertices, faces)
     fn, area, valid = face_normals(triangles)
     if mode == "mean":
         w = np.broadcast_to(valid[:, None].astype(np.float64), faces.shape)
@@ -149,11 +169,22 @@ def corner_normals(
     welded = _position_groups(vertices, faces).ravel()
     n_unique = int(welded.max()) + 1
     # per component: the weights times that component of the face normal, per corner
+    unit = mode == "mean" and bool(valid.all())  # every weight 1: no products to form
     sums = np.stack(
-        [np.bincount(welded, (w * fn[:, k, None]).ravel(), minlength=n_unique) for k in range(3)],
+        [
+            np.bincount(
+                welded,
+                np.repeat(fn[:, k], 3) if unit else (w * fn[:, k, None]).ravel(),
+                minlength=n_unique,
+            )
+            for k in range(3)
+        ],
         axis=1,
     )
-    wsum = np.bincount(welded, np.ravel(w), minlength=n_unique)
+    if unit:
+        wsum = np.bincount(welded, minlength=n_unique).astype(np.float64)
+    else:
+        wsum = np.bincount(welded, np.ravel(w), minlength=n_unique)
     length = np.linalg.norm(sums, axis=1)
     ok = length > NORMAL_EPS * np.maximum(wsum, np.finfo(float).tiny)
     vn = np.where(ok[:, None], sums / np.where(ok, length, 1.0)[:, None], 0.0)

@@ -114,6 +114,10 @@ def _content(prog, buffers) -> list:
     return content
 
 
+#: GL_FIRST_VERTEX_CONVENTION (core since OpenGL 3.2)
+_FIRST_VERTEX_CONVENTION = 0x8E4D
+
+
 class Renderer:
     """A headless OpenGL context and everything cached on it.
 
@@ -311,8 +315,21 @@ class Renderer:
                     variant_overrides,
                 )
                 geom = setup.geometry(item, offset, settings.method in ("lee-jen", "walia-singh"))
-                shade = setup.shading(variant, geom, lights, item.material, frame, offset)
-                prepared.draws.append(self._upload(item, variant, geom, shade, prepared))
+                staging = _Staging.of(variant, geom.count)
+                cache: dict = {}
+                shade = setup.shading(
+                    variant,
+                    geom,
+                    lights,
+                    item.material,
+                    frame,
+                    offset,
+                    out=staging.views,
+                    cache=cache,
+                )
+                d = self._upload(item, variant, geom, shade, staging)
+                d.cache = cache
+                prepared.draws.append(d)
         except BaseException:
             prepared.release()
             raise
@@ -333,15 +350,19 @@ class Renderer:
             )
         prepared.lights = lights
         for d in prepared.draws:
+            if d.variant.method != "walia-singh":
+                continue  # nothing per triangle depends on the lights: uniforms only
             d.shade = setup.shading(
-                d.variant, d.geom, lights, d.item.material, prepared.frame, prepared.offset
+                d.variant,
+                d.geom,
+                lights,
+                d.item.material,
+                prepared.frame,
+                prepared.offset,
+                out=d.staging.views,
+                cache=d.cache,
             )
-            if d.shading_vbo is not None:
-                d.shading_vbo.write(self._shading_array(d.variant, d.geom.count, d.shade))
-            elif d.variant.texture:
-                for obj in d.textures:
-                    obj.release()
-                d.textures = self._tri_textures(d.prog, d.variant, d.shade)[0]
+            d.staging.write(d)
 
     def draw(self, prepared: Prepared, frames: int = 1, finish: bool = True) -> None:
         """Clear and draw the prepared scene ``frames`` times into the render target."""
@@ -388,6 +409,8 @@ class Renderer:
         ctx = self.ctx
         ctx.enable(ctx.DEPTH_TEST)
         ctx.disable(ctx.BLEND)
+        # flat per-triangle values come from each triangle's first vertex (see _Staging)
+        ctx.provoking_vertex = _FIRST_VERTEX_CONVENTION
         if cull == "back":
             ctx.enable(ctx.CULL_FACE)
             ctx.front_face = "ccw"
@@ -453,30 +476,6 @@ class Renderer:
                 _set(prog, "u_ref", (a["amplitude"], a["frequency"], 0.0, 0.0))
 
     @staticmethod
-    def _shading_dtype(variant: setup.Variant) -> list:
-        sd = []
-        if variant.tri_vec4s:
-            sd.append(("t", "f4", 4 * variant.tri_vec4s))
-        if variant.uses_flags:
-            sd.append(("f", "u4"))
-        return sd
-
-    def _shading_array(self, variant: setup.Variant, m: int, shade: setup.Shading) -> np.ndarray:
-        """(m, 3, words) per-triangle data replicated on the three corners (flat
-        attributes): one 4-byte word per float, then the flags word — the layout of
-        :meth:`_shading_dtype`, written in place and uploaded without a bytes copy."""
-        n = 4 * variant.tri_vec4s
-        words = n + bool(variant.uses_flags)
-        row = np.empty((m, words), dtype=np.float32)
-        if n:
-            k = shade.tri.shape[1]
-            row[:, :k] = shade.tri
-            row[:, k:n] = 0.0
-        if variant.uses_flags:
-            row.view(np.uint32)[:, n] = shade.flags
-        return np.repeat(row, 3, axis=0).reshape(m, 3, words)
-
-    @staticmethod
     def _geometry_array(variant: setup.Variant, geom: setup.Geometry) -> tuple[np.ndarray, list]:
         """(m, 3) per-corner records — position, barycentric corner, and the vertex normal for
         phong/gouraud — and their attribute parts [(name, format, bytes)]."""
@@ -491,59 +490,45 @@ class Renderer:
             parts.append(("in_normal", "3f", 12))
         return gv, parts
 
-    def _upload(self, item, variant, geom, shade, prepared: Prepared) -> Draw:
+    def _upload(self, item, variant, geom, shade, staging: _Staging) -> Draw:
         """Program, VBOs (or textures) and VAO of one mesh's draw."""
         ctx = self.ctx
         prog = self.programs.get(PROGRAM, variant.defines)
-        m = geom.count
         gv, parts = self._geometry_array(variant, geom)
-        d = Draw(item, variant, geom, shade, prog, variant.defines)
+        d = Draw(item, variant, geom, shade, prog, variant.defines, staging=staging)
         try:
-            d.geometry_vbo = ctx.buffer(gv.tobytes())
+            d.geometry_vbo = ctx.buffer(gv)
             d.layout["geometry"] = 3 * gv.dtype.itemsize
             d.buffers = [(d.geometry_vbo, parts)]
             if variant.texture:
-                d.textures, d.layout["texture"] = self._tri_textures(prog, variant, shade)
-            elif variant.tri_vec4s or variant.uses_flags:
-                n4 = variant.tri_vec4s
-                sparts = [("in_tri", f"{4 * n4}f", 16 * n4)] if n4 else []
-                if variant.uses_flags:
-                    sparts.append(("in_flags", "u", 4))
-                d.shading_vbo = ctx.buffer(self._shading_array(variant, m, shade))
-                d.layout["shading"] = 3 * np.dtype(self._shading_dtype(variant)).itemsize
-                d.buffers.append((d.shading_vbo, sparts))
-            d.vao = ctx.vertex_array(prog, _content(prog, d.buffers))
+                d.textures = staging.textures(ctx)
+                d.layout["texture"] = staging.bytes_per_triangle
+            elif staging.records is not None:
+                d.shading_vbo = ctx.buffer(staging.records)
+                d.layout["shading"] = staging.bytes_per_triangle
+            d.vao = self._vertex_array(prog, d)
         except BaseException:  # nothing made so far outlives a failed upload
             d.release()
             raise
         return d
 
-    def _tri_textures(self, prog, variant, shade):
-        """Per-triangle data as RGBA32F texels (and flags as R32UI) when it outgrows the
-        vertex attributes; returns (textures, bytes per triangle)."""
-        ctx = self.ctx
-        w = variant.texture_width
-        m = len(shade.tri)
-        n4 = variant.tri_vec4s
-        texels = m * n4
-        rows = max(1, -(-texels // w))
-        data = np.zeros((rows * w, 4), dtype=np.float32)
-        flat = np.zeros((m, 4 * n4), dtype=np.float32)
-        flat[:, : shade.tri.shape[1]] = shade.tri
-        data[:texels] = flat.reshape(-1, 4)
-        tex = ctx.texture((w, rows), 4, data.tobytes(), dtype="f4")
-        tex.filter = (ctx.NEAREST, ctx.NEAREST)
-        objs = [tex]
-        nbytes = 16 * n4
-        if variant.uses_flags:
-            frows = max(1, -(-m // w))
-            fdata = np.zeros(frows * w, dtype=np.uint32)
-            fdata[:m] = shade.flags
-            ftex = ctx.texture((w, frows), 1, fdata.tobytes(), dtype="u4")
-            ftex.filter = (ctx.NEAREST, ctx.NEAREST)
-            objs.append(ftex)
-            nbytes += 4
-        return objs, nbytes
+    def _vertex_array(self, prog, d: Draw):
+        """The VAO of a draw for ``prog``: per-corner geometry, and the per-triangle
+        records read at the first (provoking) vertex of each triangle (see
+        :class:`_Staging`)."""
+        vao = self.ctx.vertex_array(prog, _content(prog, d.buffers))
+        st = d.staging
+        if d.shading_vbo is None:
+            return vao
+        stride = st.vertex_stride
+        if st.vec4s and "in_tri" in prog:
+            loc = prog["in_tri"].location
+            for k in range(st.vec4s):
+                vao.bind(loc + k, "f", d.shading_vbo, "4f", offset=16 * k, stride=stride)
+        if st.flags_word is not None and "in_flags" in prog:
+            loc = prog["in_flags"].location
+            vao.bind(loc, "i", d.shading_vbo, "1u", offset=4 * st.flags_word, stride=stride)
+        return vao
 
     def _explain_pass(self, prepared: Prepared) -> dict:
         """Per-pixel culling shares: redraw writing each triangle's flags (samples 0)."""
@@ -562,7 +547,7 @@ class Renderer:
             for d in prepared.draws:
                 prog = self.programs.get(PROGRAM, {**d.defines, **extra})
                 self._bind(d, prepared, extra)
-                vao = ctx.vertex_array(prog, _content(prog, d.buffers))
+                vao = self._vertex_array(prog, d)
                 try:
                     vao.render(vertices=3 * d.geom.count)
                 finally:
@@ -590,6 +575,100 @@ class Renderer:
 
 
 @dataclass(eq=False)
+class _Staging:
+    """A draw's per-triangle upload arrays, written by :func:`setup.shading` in place and
+    rewritten by every relight.
+
+    Attributes take one *record* per triangle, not one per corner: triangle t's record
+    starts at byte ``t * R`` and the per-triangle attributes use a vertex stride of
+    ``R / 3``, so vertex ``3 t`` — the provoking vertex under the first-vertex convention,
+    the only one flat inputs are read from — lands on it. The other two vertices read
+    bytes of neighbouring records that no flat input ever uses. R is the data rounded up
+    to a multiple of 3 words, and a spare record at the end keeps the last vertices'
+    reads inside the buffer. This uploads a third of the per-corner copies, and a relight
+    writes the float32 values once, where they are computed.
+
+    The texture path (too many lights for the attributes) keeps ``vec4s`` RGBA32F texels
+    per triangle in rows of ``width`` texels, and the flags in an R32UI texture.
+    """
+
+    vec4s: int
+    floats: int
+    flags_word: int | None  # word of the flags in a record (attributes) or None
+    records: np.ndarray | None = None  # (m + 1, R / 4) float32 (attributes)
+    texels: np.ndarray | None = None  # (rows * width, 4) float32 (texture)
+    flag_texels: np.ndarray | None = None  # (rows * width,) uint32 (texture)
+    width: int = 0
+    m: int = 0
+
+    @classmethod
+    def of(cls, variant: setup.Variant, m: int) -> _Staging:
+        n4 = variant.tri_vec4s
+        st = cls(n4, variant.tri_floats, None, m=m, width=variant.texture_width)
+        if variant.texture:
+            w = variant.texture_width
+            st.texels = np.zeros((max(1, -(-m * n4 // w)) * w, 4), dtype=np.float32)
+            if variant.uses_flags:
+                st.flag_texels = np.zeros(max(1, -(-m // w)) * w, dtype=np.uint32)
+            return st
+        words = 4 * n4 + bool(variant.uses_flags)
+        if not words:
+            return st
+        if variant.uses_flags:
+            st.flags_word = 4 * n4
+        record = 3 * -(-words // 3)
+        st.records = np.zeros((m + 1, record), dtype=np.float32)
+        return st
+
+    @property
+    def views(self) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """(tri (m, floats) float32, flags (m,) uint32) views for :func:`setup.shading`."""
+        m, k = self.m, self.floats
+        if self.texels is not None:
+            tri = self.texels[: m * self.vec4s].reshape(m, 4 * self.vec4s)[:, :k]
+            flags = None if self.flag_texels is None else self.flag_texels[:m]
+            return (tri if k else None), flags
+        if self.records is None:
+            return None, None
+        tri = self.records[:m, :k] if k else None
+        flags = None
+        if self.flags_word is not None:
+            flags = self.records.view(np.uint32)[:m, self.flags_word]
+        return tri, flags
+
+    @property
+    def vertex_stride(self) -> int:
+        return self.records.shape[1] * 4 // 3
+
+    @property
+    def bytes_per_triangle(self) -> int:
+        if self.records is not None:
+            return self.records.shape[1] * 4
+        return 16 * self.vec4s + 4 * (self.flag_texels is not None)
+
+    def textures(self, ctx) -> list:
+        """RGBA32F (and R32UI flags) textures of the texture path."""
+        w = self.width
+        tex = ctx.texture((w, len(self.texels) // w), 4, self.texels, dtype="f4")
+        tex.filter = (ctx.NEAREST, ctx.NEAREST)
+        out = [tex]
+        if self.flag_texels is not None:
+            ftex = ctx.texture((w, len(self.flag_texels) // w), 1, self.flag_texels, dtype="u4")
+            ftex.filter = (ctx.NEAREST, ctx.NEAREST)
+            out.append(ftex)
+        return out
+
+    def write(self, d: Draw) -> None:
+        """Upload the arrays again after a relight rewrote them."""
+        if self.records is not None:
+            d.shading_vbo.write(self.records)
+        elif self.texels is not None:
+            d.textures[0].write(self.texels)
+            if self.flag_texels is not None:
+                d.textures[1].write(self.flag_texels)
+
+
+@dataclass(eq=False)
 class Draw:
     """One mesh's draw: its variant, numpy setup and GL objects."""
 
@@ -605,6 +684,8 @@ class Draw:
     vao: object = None
     buffers: list = field(default_factory=list)  # (vbo, [(name, fmt, bytes)])
     layout: dict = field(default_factory=dict)
+    staging: object = None  # the upload arrays the relights rewrite in place
+    cache: dict = field(default_factory=dict)  # what relights reuse (setup.shading)
 
     def describe(self) -> dict:
         return {

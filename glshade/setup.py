@@ -9,10 +9,11 @@ V, and the variant's defines name exactly the shader paths compiled in.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
-from . import controls, keypoints, normals
+from . import controls, keypoints, normals, parallel
 from .camera import Frame
 from .errors import RenderError
 from .scene import REFERENCE, Light, Material, RenderSettings, SceneMesh
@@ -35,12 +36,10 @@ class Geometry:
         Unit face normals.
     keypoints : (m, 6, 3) float64 or None
         n0..n5 (only computed for ``lee-jen`` and ``walia-singh``).
-    control_vectors : (m, 6, 3) float64 or None
-        Equation 1's control values of those normals, component by component: lee-jen's
-        per-triangle data, and walia-singh's controls are ``control_vectors @ L`` wherever
-        L is constant.
     serpentine : (m, 3) bool or None
         Edges where the quadratic midpoint rule was asked for.
+
+    ``normals`` is a view of ``keypoints[:, :3]`` when the keypoints are computed.
     """
 
     triangles: np.ndarray
@@ -48,23 +47,50 @@ class Geometry:
     face: np.ndarray
     keypoints: np.ndarray | None
     serpentine: np.ndarray | None
-    control_vectors: np.ndarray | None = None
 
     @property
     def count(self) -> int:
         return len(self.triangles)
 
+    @cached_property
+    def control_vectors(self) -> np.ndarray | None:
+        """(m, 6, 3) float64 Equation 1's control values of the keypoint normals, component
+        by component: lee-jen's per-triangle data (computed on first use)."""
+        if self.keypoints is None:
+            return None
+        kn = self.keypoints
+        out = np.empty_like(kn)
+
+        def block(sl: slice) -> None:
+            out[sl] = controls.control_values(kn[sl], axis=1)
+
+        parallel.for_blocks(len(kn), block)
+        return out
+
 
 def geometry(item: SceneMesh, offset: np.ndarray, with_keypoints: bool) -> Geometry:
-    """Normals (and the six keypoint normals when asked) of one scene mesh."""
+    """Normals (and the six keypoint normals when asked) of one scene mesh.
+
+    The per-triangle steps run block by block on the setup's threads
+    (:mod:`glshade.parallel`); the result is the same as one whole-array pass.
+    """
     mesh = item.mesh
-    tri = mesh.triangles - offset
-    corner, face = normals.corner_normals(mesh.vertices, mesh.faces, item.normals)
+    tri = mesh.triangles
+    tri -= offset
+    corner, face = normals.corner_normals(mesh.vertices, mesh.faces, item.normals, tri)
     if not with_keypoints:
         return Geometry(tri, corner, face, None, None)
-    mid, serp = keypoints.midpoint_normals(tri, corner, face, item.midpoints)
-    kn = np.concatenate([corner, mid], axis=1)
-    return Geometry(tri, corner, face, kn, serp, controls.control_values(kn, axis=1))
+    m = len(tri)
+    kn = np.empty((m, 6, 3))
+    serp = np.empty((m, 3), dtype=bool)
+
+    def block(sl: slice) -> None:
+        c = corner[sl]
+        kn[sl, :3] = c
+        kn[sl, 3:], serp[sl] = keypoints.midpoint_normals(tri[sl], c, face[sl], item.midpoints)
+
+    parallel.for_blocks(m, block)
+    return Geometry(tri, kn[:, :3], face, kn, serp)
 
 
 def ordered_lights(lights: tuple[Light, ...]) -> tuple[Light, ...]:
@@ -253,7 +279,7 @@ def view_of(frame: Frame, offset: np.ndarray) -> controls.View:
 class Shading:
     """What one draw uploads besides positions: per-triangle data and culling flags."""
 
-    tri: np.ndarray | None  # (m, tri_floats) float64
+    tri: np.ndarray | None  # (m, tri_floats) float64, or the float32 upload view it went to
     flags: np.ndarray | None  # (m,) uint32
     stats: dict = field(default_factory=dict)
 
@@ -265,39 +291,109 @@ def shading(
     material: Material,
     frame: Frame,
     offset: np.ndarray,
+    *,
+    out: tuple[np.ndarray | None, np.ndarray | None] | None = None,
+    cache: dict | None = None,
 ) -> Shading:
     """Per-triangle data of a draw: the relight step (recomputed when lights move).
 
     ``flat``: face normal and centroid; ``lee-jen``: the six control *vectors* of
     Equation 1 applied to the keypoint normals; ``walia-singh``: per light the six diffuse
     and (when specular) six specular control values, plus culling flags.
+
+    Parameters
+    ----------
+    out : (tri, flags), optional
+        Arrays to write into instead of new float64 / uint32 ones: ``tri`` (m, k >=
+        ``variant.tri_floats``), for instance float32 views into the upload buffer, and
+        ``flags`` (m,) uint32. Values are computed in float64 and cast on the write.
+    cache : dict, optional
+        Kept by the caller between calls on the same geometry and frame: what does not
+        depend on the lights (the perspective eye's per-keypoint terms) is computed once
+        and stored here, so a relight only does the per-light work.
     """
     m = geom.count
-    if variant.method == "flat":
-        centroid = geom.triangles.mean(axis=1)
-        return Shading(np.concatenate([geom.face, centroid], axis=1), None)
-    if variant.method == "lee-jen":
-        return Shading(geom.control_vectors.reshape(m, 18), None)
-    if variant.method != "walia-singh":
+    method = variant.method
+    floats = variant.tri_floats
+    tri_out, flags_out = out if out is not None else (None, None)
+    if floats and tri_out is None:
+        tri_out = np.empty((m, floats))
+    tri = tri_out[:, :floats] if floats else None
+    if method == "flat":
+        tri[:, :3] = geom.face
+        tri[:, 3:] = geom.triangles.mean(axis=1)
+        return Shading(tri, None)
+    if method == "lee-jen":
+        kn = geom.keypoints
+
+        def lee_jen(sl: slice) -> None:
+            tri[sl] = controls.control_values(kn[sl], axis=1).reshape(-1, 18)
+
+        parallel.for_blocks(m, lee_jen)
+        return Shading(tri, None)
+    if method != "walia-singh":
         return Shading(None, None)
+    if not lights:  # ambient only: nothing per triangle
+        return Shading(np.empty((m, 0)), None)
     view = view_of(frame, offset)
-    positions = None
-    if controls.needs_points(lights, view, variant.specular):
-        positions = keypoints.keypoint_positions(geom.triangles)
-    cd, cs = controls.light_controls(
-        geom.keypoints, geom.control_vectors, positions, lights, view, variant.specular, offset
-    )
-    tri = cd.base.reshape(m, -1)  # [diffuse, specular] per light, already interleaved
     flags = None
-    stats: dict = {}
     if variant.uses_flags:
-        flags = controls.cull_flags(
-            cd, cs, lights, material, variant.highlight_cull, variant.diffuse_cull
+        flags = flags_out if flags_out is not None else np.empty(m, dtype=np.uint32)
+    terms = None
+    if variant.specular and view.finite:
+        terms = _eye_terms(geom, view, cache)
+    n = len(lights)
+
+    def walia(sl: slice) -> None:
+        t = None
+        if terms is not None:
+            t = controls.EyeTerms(terms.nv[sl], terms.inv[sl], terms.one_vv[sl])
+        pairs = controls.per_light_controls(
+            geom.keypoints[sl], geom.triangles[sl], lights, view, variant.specular, offset, t
         )
-        bits = np.arange(len(lights), dtype=np.uint32)
+        stride = 12 if variant.specular else 6
+        for i, (cd, cs) in enumerate(pairs):
+            tri[sl, stride * i : stride * i + 6] = cd
+            if cs is not None:
+                tri[sl, stride * i + 6 : stride * i + 12] = cs
+            if flags is not None:
+                bits = controls.light_cull_bits(
+                    cd, cs, lights[i], material, n, variant.highlight_cull, variant.diffuse_cull
+                )
+                if i == 0:
+                    flags[sl] = bits
+                else:
+                    flags[sl] |= bits << np.uint32(2 * i)
+
+    parallel.for_blocks(m, walia)
+    stats: dict = {}
+    if flags is not None:
+        bits = np.arange(n, dtype=np.uint32)
         if variant.diffuse_cull:
             stats["diffuse_culled"] = ((flags[:, None] >> (2 * bits)) & 1).mean(axis=0).tolist()
         if variant.highlight_cull:
             share = ((flags[:, None] >> (2 * bits + 1)) & 1).mean(axis=0)
             stats["highlight_culled"] = share.tolist()
     return Shading(tri, flags, stats)
+
+
+def _eye_terms(geom: Geometry, view: controls.View, cache: dict | None) -> controls.EyeTerms:
+    """The perspective eye's per-keypoint terms of ``geom``: from ``cache`` when it holds
+    them for this eye, else computed block by block (and stored there)."""
+    key = ("eye-terms", tuple(view.eye.tolist()))
+    if cache is not None and key in cache:
+        return cache[key]
+    m = geom.count
+    nv, inv, one_vv = np.empty((m, 6)), np.empty((m, 6)), np.empty((m, 6))
+
+    def block(sl: slice) -> None:
+        kn = geom.keypoints[sl]
+        t = controls.eye_terms(kn, keypoints.keypoint_positions(geom.triangles[sl]), view)
+        nv[sl], inv[sl], one_vv[sl] = t.nv, t.inv, t.one_vv
+
+    parallel.for_blocks(m, block)
+    terms = controls.EyeTerms(nv, inv, one_vv)
+    if cache is not None:
+        cache.clear()  # one eye at a time
+        cache[key] = terms
+    return terms

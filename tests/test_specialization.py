@@ -50,9 +50,10 @@ def test_matte_walia_singh_stores_and_uploads_no_specular_controls(glshade_gl):
     matte = glshade_gl.render(_scene(MATTE)).info["draws"][0]
     shiny = glshade_gl.render(_scene(SHINY)).info["draws"][0]
     assert matte["defines"]["WALIA_STRIDE"] == 6 and shiny["defines"]["WALIA_STRIDE"] == 12
-    # per corner: 6 floats -> 2 vec4 + flags = 36 B vs 3 vec4 + flags = 52 B, x3 corners
-    assert matte["bytes_per_triangle"]["shading"] == 3 * (32 + 4)
-    assert shiny["bytes_per_triangle"]["shading"] == 3 * (48 + 4)
+    # one record per triangle, rounded up to 3 words: 6 floats -> 2 vec4 + flags = 9 words
+    # = 36 B; 12 floats -> 3 vec4 + flags = 13 words -> 15 words = 60 B
+    assert matte["bytes_per_triangle"]["shading"] == 36
+    assert shiny["bytes_per_triangle"]["shading"] == 60
 
 
 def test_matte_setup_computes_no_specular_samples():

@@ -1,0 +1,102 @@
+"""Chunked, threaded numpy over triangles: the setup's way to use every core and the cache.
+
+Numpy's ufuncs release the GIL, so a small thread pool running the same vectorized code on
+disjoint blocks of triangles scales with the cores. Blocks are small enough (a few MB of
+float64 temporaries) to stay in the CPU caches and to be recycled by the allocator, which
+avoids the page faults of fresh 100 MB temporaries that dominated the unchunked setup.
+Results are identical to one whole-array call: every operation is per triangle.
+
+``GLSHADE_THREADS`` sets the number of threads (default: the CPUs this process may use,
+at most 8; 1 runs everything in the calling thread).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import threading
+from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
+
+#: Triangles per block: (block, 6, 3) float64 is 0.8 MB, a handful of those fit in L2.
+BLOCK = 16384
+#: Below this many triangles the work runs in the calling thread, as one block.
+SERIAL_BELOW = 2 * BLOCK
+
+_lock = threading.Lock()
+_pool: ThreadPoolExecutor | None = None
+_pool_key: tuple[int, int] | None = None  # (pid, workers) it was made for
+_controller = None  # threadpoolctl's controller, False when it is not installed
+
+
+def threads() -> int:
+    """How many threads the setup uses (``GLSHADE_THREADS``, else the usable CPUs, <= 8)."""
+    env = os.environ.get("GLSHADE_THREADS", "").strip()
+    if env:
+        try:
+            return max(1, int(env))
+        except ValueError:
+            pass
+    try:
+        n = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):  # not Linux
+        n = os.cpu_count() or 1
+    return max(1, min(8, n))
+
+
+def _executor(n: int) -> ThreadPoolExecutor:
+    global _pool, _pool_key
+    key = (os.getpid(), n)
+    with _lock:
+        # a forked child inherits the object but not its threads: make a new one there
+        if _pool is None or _pool_key != key:
+            _pool = ThreadPoolExecutor(max_workers=n, thread_name_prefix="glshade-setup")
+            _pool_key = key
+        return _pool
+
+
+def _blas_serial():
+    """A context limiting BLAS to one thread (threadpoolctl), or nothing without it."""
+    global _controller
+    if _controller is None:
+        try:
+            from threadpoolctl import ThreadpoolController
+        except ImportError:  # optional: only the speed of the matrix products suffers
+            _controller = False
+        else:
+            _controller = ThreadpoolController()
+    if _controller is False:
+        return contextlib.nullcontext()
+    return _controller.limit(limits=1, user_api="blas")
+
+
+def blocks(n: int, block: int = BLOCK) -> list[slice]:
+    """Consecutive slices covering range(n), ``block`` long (the last may be shorter)."""
+    return [slice(s, min(s + block, n)) for s in range(0, n, block)]
+
+
+def for_blocks(n: int, fn: Callable[[slice], object], block: int = BLOCK) -> None:
+    """Call ``fn(slice)`` on every block of range(n), on the thread pool when it pays.
+
+    ``fn`` must only write its own slice of shared outputs. The first exception raised by
+    any block is re-raised here after all blocks have finished.
+    """
+    if n <= 0:
+        return
+    workers = threads()
+    if n < SERIAL_BELOW:
+        fn(slice(0, n))
+        return
+    if workers == 1:
+        for sl in blocks(n, block):
+            fn(sl)
+        return
+    with _blas_serial():  # the threads are the parallelism: BLAS threads would oversubscribe
+        futures = [_executor(workers).submit(fn, sl) for sl in blocks(n, block)]
+        error = None
+        for f in futures:
+            exc = f.exception()
+            if exc is not None and error is None:
+                error = exc
+    if error is not None:
+        raise error
