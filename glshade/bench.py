@@ -665,7 +665,7 @@ class Bench:
         relight_s = statistics.median(rs) if rs else None
         return {
             "method": method,
-            "camera": "orthographic" if self.cams[cam].projection == "orthographic" else "perspective",
+            "camera": self.cams[cam].projection,
             "triangles": m,
             "threads": parallel.threads(),
             "relight_applies": relights,

@@ -351,7 +351,15 @@ def cull_flags(
     flags = np.zeros(m, dtype=np.uint32)
     for i, light in enumerate(lights):
         cs = None if specular_controls is None else specular_controls[:, i]
-        bits = light_cull_bits(diffuse_controls[:, i], cs, light, material, n, highlight, diffuse)
+        bits = light_cull_bits(
+            diffuse_controls[:, i].T,
+            None if cs is None else cs.T,
+            light,
+            material,
+            n,
+            highlight,
+            diffuse,
+        )
         flags |= bits << np.uint32(2 * i)
     return flags
 
@@ -365,15 +373,15 @@ def light_cull_bits(
     highlight: bool = True,
     diffuse: bool = True,
 ) -> np.ndarray:
-    """One light's two culling bits (bit 0 diffuse, bit 1 highlight) from its (m, 6)
-    diffuse and specular control values, as (m,) uint32 (see :func:`cull_flags`).
+    """One light's two culling bits (bit 0 diffuse, bit 1 highlight) from its diffuse and
+    specular control values, keypoint-major (6, m), as (m,) uint32 (see :func:`cull_flags`).
 
     The highlight test ``ks max(Il Cs) clip(P, 0, 1)^n < budget`` is evaluated as
     ``P < (budget / (ks max(Il Cs)))^(1/n)`` (pow is monotone on [0, 1]; a root above 1
     culls everything), which needs no per-triangle pow."""
-    bits = np.zeros(len(cd), dtype=np.uint32)
+    bits = np.zeros(cd.shape[1], dtype=np.uint32)
     if diffuse:
-        bits |= (_bernstein_max(cd) <= 0.0).view(np.uint8)
+        bits |= (_bernstein_max_rows(cd) <= 0.0).view(np.uint8)
     if highlight and cs is not None:
         scale = material.specular * float(np.max(light.radiance * material.specular_color))
         budget = CULL_THRESHOLD / n_lights
@@ -381,5 +389,95 @@ def light_cull_bits(
             bits |= np.uint32(2)
         else:
             root = (budget / scale) ** (1.0 / material.shininess)
-            bits |= (_bernstein_max(cs) < root).view(np.uint8).astype(np.uint32) << np.uint32(1)
+            culled = (_bernstein_max_rows(cs) < root).view(np.uint8).astype(np.uint32)
+            bits |= culled << np.uint32(1)
     return bits
+
+
+def _bernstein_max_rows(c: np.ndarray) -> np.ndarray:
+    """:func:`_bernstein_max` of keypoint-major controls (6, m): rows, not columns."""
+    top = np.maximum(c[0], c[1])
+    np.maximum(top, c[2], out=top)
+    edges = np.maximum(c[3], c[4])
+    np.maximum(edges, c[5], out=edges)
+    edges *= 0.5
+    return np.maximum(top, edges, out=top)
+
+
+def equation_1_rows(samples: np.ndarray) -> np.ndarray:
+    """Equation 1 in place on keypoint-major samples (6, m): rows c0..c5 become C200..C110
+    (``C011 = 4 c3 - c1 - c2`` and so on); returns ``samples``."""
+    s = samples
+    s[3:] *= 4.0
+    for e, (i, j) in enumerate(((1, 2), (2, 0), (0, 1))):
+        s[3 + e] -= s[i]
+        s[3 + e] -= s[j]
+    return s
+
+
+def directional_controls(
+    normals: np.ndarray,
+    triangles: np.ndarray,
+    L: np.ndarray,
+    view: View,
+    specular: bool,
+    terms: EyeTerms | None = None,
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """A directional light's diffuse and specular control values, keypoint-major.
+
+    The relight kernel: every array is (6, m) with one row per keypoint, so each numpy
+    operation runs over m contiguous values (several times faster than over the (m, 6)
+    or (m, 6, 3) layouts, whose inner loops are 6 or 3 long).
+
+    Parameters
+    ----------
+    normals : (3, 6, m) float64
+        Keypoint normals, component-major (``keypoints.transpose(2, 1, 0)``).
+    triangles : (m, 9) float64
+        Corner positions, flattened (only read for a perspective eye).
+    L : (3,) float64
+        Unit direction towards the light.
+    view, specular
+        The eye, and whether specular values are wanted.
+    terms : EyeTerms, optional
+        The perspective eye's terms, keypoint-major (6, m) (required when the eye is
+        perspective and ``specular``).
+
+    Returns
+    -------
+    diffuse, specular : (6, m) float64, and (6, m) float64 or None
+        C200..C110 by rows.
+    """
+    nx, ny, nz = normals
+    nl = nx * L[0]
+    nl += ny * L[1]
+    nl += nz * L[2]
+    sh = None
+    if specular and not view.finite:
+        H = half_vector(L, view.direction)
+        sh = nx * H[0]
+        sh += ny * H[1]
+        sh += nz * H[2]
+    elif specular:
+        # n.H = (n.L + n.V) / sqrt(1 + |V|^2 + 2 L.V), L.V = (eye.L - p.L) / |eye - p|
+        den2 = _through(KEYPOINTS, -2.0 * L).T @ triangles.T  # -2 p.L, (6, m)
+        den2 += 2.0 * float(view.eye @ L)
+        den2 *= terms.inv
+        den2 += terms.one_vv
+        short = den2 > SHORT_FORM_EPS
+        with np.errstate(invalid="ignore", divide="ignore"):  # the short ones are redone
+            np.sqrt(den2, out=den2)
+            sh = np.add(nl, terms.nv)
+            sh /= den2
+        if not short.all():  # L + V (nearly) cancels: H itself, or 0 where undefined
+            ks, rows = np.nonzero(~short)
+            tri = triangles[rows].reshape(-1, 3, 3)
+            p = keypoints.keypoint_positions(tri)[np.arange(len(rows)), ks]
+            V = (view.eye - p) * terms.inv[ks, rows, None]
+            H = half_vector(L, V)
+            n = normals[:, ks, rows].T
+            sh[ks, rows] = np.einsum("nc,nc->n", n, H)
+    equation_1_rows(nl)
+    if sh is not None:
+        equation_1_rows(sh)
+    return nl, sh

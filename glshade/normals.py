@@ -8,8 +8,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import SceneError
 from . import parallel
+from .errors import SceneError
 from .mesh import gather_rows
 
 #: A face is degenerate (zero area) when |cross| <= AREA_EPS * (sum of squared edge lengths).

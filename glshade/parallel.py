@@ -18,8 +18,9 @@ import threading
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 
-#: Triangles per block: (block, 6, 3) float64 is 0.8 MB, a handful of those fit in L2.
-BLOCK = 16384
+#: Triangles per block. Measured on the 2-core bench machine: 32768 relit 1M triangles
+#: fastest (48 ms; 16384: 60 ms, 4096: 98 ms: the GIL hand-offs between small numpy calls).
+BLOCK = 32768
 #: Below this many triangles the work runs in the calling thread, as one block.
 SERIAL_BELOW = 2 * BLOCK
 
@@ -70,12 +71,13 @@ def _blas_serial():
     return _controller.limit(limits=1, user_api="blas")
 
 
-def blocks(n: int, block: int = BLOCK) -> list[slice]:
+def blocks(n: int, block: int | None = None) -> list[slice]:
     """Consecutive slices covering range(n), ``block`` long (the last may be shorter)."""
+    block = block or BLOCK
     return [slice(s, min(s + block, n)) for s in range(0, n, block)]
 
 
-def for_blocks(n: int, fn: Callable[[slice], object], block: int = BLOCK) -> None:
+def for_blocks(n: int, fn: Callable[[slice], object], block: int | None = None) -> None:
     """Call ``fn(slice)`` on every block of range(n), on the thread pool when it pays.
 
     ``fn`` must only write its own slice of shared outputs. The first exception raised by
@@ -83,6 +85,7 @@ def for_blocks(n: int, fn: Callable[[slice], object], block: int = BLOCK) -> Non
     """
     if n <= 0:
         return
+    block = block or BLOCK
     workers = threads()
     if n < SERIAL_BELOW:
         fn(slice(0, n))

@@ -339,26 +339,39 @@ def shading(
     flags = None
     if variant.uses_flags:
         flags = flags_out if flags_out is not None else np.empty(m, dtype=np.uint32)
+    major = _keypoint_major(geom, cache)
     terms = None
     if variant.specular and view.finite:
         terms = _eye_terms(geom, view, cache)
     n = len(lights)
+    points = [i for i, li in enumerate(lights) if li.type == "point"]
+    stride = 12 if variant.specular else 6
+    tri9 = geom.triangles.reshape(m, 9)
 
     def walia(sl: slice) -> None:
         t = None
         if terms is not None:
-            t = controls.EyeTerms(terms.nv[sl], terms.inv[sl], terms.one_vv[sl])
-        pairs = controls.per_light_controls(
-            geom.keypoints[sl], geom.triangles[sl], lights, view, variant.specular, offset, t
-        )
-        stride = 12 if variant.specular else 6
-        for i, (cd, cs) in enumerate(pairs):
-            tri[sl, stride * i : stride * i + 6] = cd
+            t = controls.EyeTerms(terms.nv[:, sl], terms.inv[:, sl], terms.one_vv[:, sl])
+        pairs: dict[int, tuple] = {}
+        if points:  # point lights: L (and H) at every keypoint position, (m, 6) layout
+            sub = tuple(lights[i] for i in points)
+            got = controls.per_light_controls(
+                geom.keypoints[sl], geom.triangles[sl], sub, view, variant.specular, offset
+            )
+            for i, (cd, cs) in zip(points, got, strict=True):
+                pairs[i] = (cd.T, None if cs is None else cs.T)
+        for i, light in enumerate(lights):
+            if light.type == "directional":
+                pairs[i] = controls.directional_controls(
+                    major[:, :, sl], tri9[sl], light.to_light, view, variant.specular, t
+                )
+            cd, cs = pairs[i]
+            tri[sl, stride * i : stride * i + 6] = cd.T
             if cs is not None:
-                tri[sl, stride * i + 6 : stride * i + 12] = cs
+                tri[sl, stride * i + 6 : stride * i + 12] = cs.T
             if flags is not None:
                 bits = controls.light_cull_bits(
-                    cd, cs, lights[i], material, n, variant.highlight_cull, variant.diffuse_cull
+                    cd, cs, light, material, n, variant.highlight_cull, variant.diffuse_cull
                 )
                 if i == 0:
                     flags[sl] = bits
@@ -377,23 +390,58 @@ def shading(
     return Shading(tri, flags, stats)
 
 
-def _eye_terms(geom: Geometry, view: controls.View, cache: dict | None) -> controls.EyeTerms:
-    """The perspective eye's per-keypoint terms of ``geom``: from ``cache`` when it holds
-    them for this eye, else computed block by block (and stored there)."""
-    key = ("eye-terms", tuple(view.eye.tolist()))
-    if cache is not None and key in cache:
-        return cache[key]
-    m = geom.count
-    nv, inv, one_vv = np.empty((m, 6)), np.empty((m, 6)), np.empty((m, 6))
+def _keypoint_major(geom: Geometry, cache: dict | None) -> np.ndarray:
+    """(3, 6, m) float64 keypoint normals component-major, for the relight kernel
+    (:func:`controls.directional_controls`); kept in ``cache``."""
+    if cache is not None and "keypoint-major" in cache:
+        return cache["keypoint-major"]
+    kn = geom.keypoints
+    out = np.empty((3, 6, geom.count))
 
     def block(sl: slice) -> None:
-        kn = geom.keypoints[sl]
-        t = controls.eye_terms(kn, keypoints.keypoint_positions(geom.triangles[sl]), view)
-        nv[sl], inv[sl], one_vv[sl] = t.nv, t.inv, t.one_vv
+        out[:, :, sl] = kn[sl].transpose(2, 1, 0)
+
+    parallel.for_blocks(geom.count, block)
+    if cache is not None:
+        cache["keypoint-major"] = out
+    return out
+
+
+def _eye_terms(geom: Geometry, view: controls.View, cache: dict | None) -> controls.EyeTerms:
+    """The perspective eye's per-keypoint terms of ``geom``, keypoint-major (6, m): from
+    ``cache`` when it holds them for this eye, else computed block by block (and stored
+    there, replacing another eye's)."""
+    key = tuple(view.eye.tolist())
+    if cache is not None and cache.get("eye") == key:
+        return cache["eye-terms"]
+    m = geom.count
+    nv, inv, one_vv = np.empty((6, m)), np.empty((6, m)), np.empty((6, m))
+    major = _keypoint_major(geom, cache)
+    eye = view.eye
+    eps = controls.POINT_EPS * max(1.0, float(np.abs(eye).max()))
+    corners = geom.triangles
+
+    def block(sl: slice) -> None:
+        # keypoint-major rows: eye - p per component, from the corners (Equation 1's order)
+        dist2 = None
+        dot = None
+        for c in range(3):
+            d = controls.KEYPOINTS.T @ corners[sl, :, c].T  # p_c at the six keypoints
+            np.subtract(eye[c], d, out=d)
+            nd = major[c, :, sl] * d
+            dot = nd if dot is None else np.add(dot, nd, out=dot)
+            d *= d
+            dist2 = d if dist2 is None else np.add(dist2, d, out=dist2)
+        dist = np.sqrt(dist2, out=dist2)
+        ok = dist > eps
+        r = inv[:, sl]
+        r[...] = 0.0
+        np.divide(1.0, dist, out=r, where=ok)
+        np.multiply(dot, r, out=nv[:, sl])
+        np.add(ok, 1.0, out=one_vv[:, sl])
 
     parallel.for_blocks(m, block)
     terms = controls.EyeTerms(nv, inv, one_vv)
     if cache is not None:
-        cache.clear()  # one eye at a time
-        cache[key] = terms
+        cache["eye"], cache["eye-terms"] = key, terms
     return terms

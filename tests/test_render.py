@@ -254,15 +254,26 @@ def test_many_lights_use_the_texture_paths_and_still_match_numpy(
     assert _compare(res, cpu.render(scene)) < 1e-4
 
 
-def test_relight_equals_a_fresh_render(glshade_gl):
-    scene = _scene(builtin("torus"), "walia-singh", size=(64, 64))
+@pytest.mark.parametrize(
+    "method, overrides",
+    [
+        ("walia-singh", None),
+        ("walia-singh", {"texture": True}),  # the texture path rewrites its texels
+        ("lee-jen", None),  # nothing per triangle depends on the lights: uniforms only
+        ("phong", None),
+    ],
+)
+def test_relight_equals_a_fresh_render(glshade_gl, method, overrides):
+    scene = _scene(builtin("torus"), method, size=(64, 64))
     moved = (Light(direction=(1, -0.5, -1)), LIGHTS[1])
-    with glshade_gl.prepare(scene) as p:
+    with glshade_gl.prepare(scene, variant_overrides=overrides) as p:
         glshade_gl.relight(p, moved)
         glshade_gl.draw(p)
         relit = glshade_gl.read(p).color
-    fresh = glshade_gl.render(Scene(scene.meshes, moved, scene.camera, scene.render)).color
+    again = Scene(scene.meshes, moved, scene.camera, scene.render)
+    fresh = glshade_gl.render(again, variant_overrides=overrides).color
     assert np.array_equal(relit, fresh)
+    assert not np.array_equal(relit, glshade_gl.render(scene, variant_overrides=overrides).color)
 
 
 def test_one_context_serves_many_renders_without_growing_its_caches():

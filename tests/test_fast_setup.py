@@ -1,0 +1,177 @@
+"""The fast setup and relight paths against the formulas written out plainly.
+
+setup.shading computes walia-singh's control values keypoint-major, with the perspective
+eye's terms cached and n.H from the short form (n.L + n.V) / sqrt(1 + |V|^2 + 2 L.V); these
+tests compare it with normalize(L + V) formed at every keypoint, and check that blocking,
+threads, caching and the upload layout change no value.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from glshade import controls, keypoints, parallel, setup
+from glshade.camera import bounding_sphere, resolve
+from glshade.meshes import builtin
+from glshade.scene import Camera, Light, Material, RenderSettings, Scene, SceneMesh
+
+
+def _scene(mesh, lights, camera, material=None):
+    settings = RenderSettings(method="walia-singh", size=(64, 64), samples=0)
+    item = SceneMesh(mesh, material=material or Material(shininess=30.0))
+    return Scene((item,), tuple(lights), camera, settings)
+
+
+def _shade(scene, cache=None, out=None):
+    item = scene.meshes[0]
+    offset, _ = bounding_sphere(scene.bounds)
+    frame = resolve(scene.camera, scene.bounds, scene.render.size, scene.points)
+    lights = setup.ordered_lights(scene.lights)
+    variant = setup.choose_variant(scene.render, lights, item.material, frame, {})
+    geom = setup.geometry(item, offset, True)
+    shade = setup.shading(variant, geom, lights, item.material, frame, offset, cache=cache, out=out)
+    return shade, geom, frame, offset, lights, variant
+
+
+def _plain(geom, frame, offset, lights):
+    """(m, n, 12) control values with L, V and H formed at every keypoint."""
+    kn = geom.keypoints
+    kp = keypoints.keypoint_positions(geom.triangles)
+    view = setup.view_of(frame, offset)
+    V = controls.to_eye(view, kp)
+    out = []
+    for light in lights:
+        L = controls.to_light(light, kp, offset)
+        L = np.broadcast_to(L, kp.shape)
+        H = controls.half_vector(L, V)
+        cd = controls.control_values(np.einsum("mkc,mkc->mk", kn, L))
+        cs = controls.control_values(np.einsum("mkc,mkc->mk", kn, H))
+        out.append(np.concatenate([cd, cs], axis=1))
+    return np.stack(out, axis=1)
+
+
+PERSPECTIVE = Camera("perspective", eye=(0.3, 0.4, 3.0), fov=45.0)
+ORTHO = Camera("orthographic", eye=(0.3, 0.4, 3.0), height=2.5)
+
+
+@pytest.mark.parametrize("camera", [PERSPECTIVE, ORTHO], ids=["perspective", "ortho"])
+@pytest.mark.parametrize(
+    "lights",
+    [
+        (Light(direction=(-1, -1, -1)),),
+        (Light(direction=(1, -0.2, -1)), Light(direction=(0, 1, 0.3), intensity=0.5)),
+        (Light(direction=(-1, -1, -1)), Light("point", position=(1.5, 0.5, 2.0))),
+    ],
+    ids=["one", "two", "with-point"],
+)
+@pytest.mark.parametrize("mesh", ["sphere", "wave", "torus"])
+def test_controls_equal_the_plain_formula(mesh, lights, camera):
+    m = builtin(mesh, **({"resolution": 24} if mesh == "wave" else {}))
+    shade, geom, frame, offset, lights, _ = _shade(_scene(m, lights, camera))
+    got = shade.tri.reshape(geom.count, len(lights), 12)
+    np.testing.assert_allclose(got, _plain(geom, frame, offset, lights), rtol=0, atol=1e-12)
+
+
+def test_light_opposite_the_eye_takes_the_exact_half_vector():
+    # L = -V exactly at one keypoint and within 1e-5 at its neighbours: the short form's
+    # square |L + V|^2 cancels there, and those samples must come from H itself
+    mesh = builtin("sphere", segments=12, rings=6)
+    eye = np.array([0.0, 0.0, 3.0])
+    scene = _scene(mesh, (Light(),), Camera("perspective", eye=tuple(eye), fov=40.0))
+    offset, _ = bounding_sphere(scene.bounds)
+    target = keypoints.keypoint_positions(mesh.triangles)[5, 4]
+    V = (eye - target) / np.linalg.norm(eye - target)
+    scene = _scene(mesh, (Light(direction=tuple(V)),), scene.camera)  # travels along V
+    shade, geom, frame, offset, lights, _ = _shade(scene)
+    assert np.isfinite(shade.tri).all()
+    got = shade.tri.reshape(geom.count, 1, 12)
+    np.testing.assert_allclose(got, _plain(geom, frame, offset, lights), rtol=0, atol=1e-9)
+
+
+def test_relight_from_the_cache_equals_a_fresh_setup():
+    mesh = builtin("torus")
+    a = (Light(direction=(-1, -1, -1)),)
+    b = (Light(direction=(1, -0.3, -1)),)
+    cache: dict = {}
+    _shade(_scene(mesh, a, PERSPECTIVE), cache=cache)
+    assert "eye-terms" in cache and "keypoint-major" in cache
+    shade_a, geom, frame, offset, lights, variant = _shade(_scene(mesh, a, PERSPECTIVE))
+    relit = setup.shading(variant, geom, b, Material(shininess=30.0), frame, offset, cache=cache)
+    fresh = _shade(_scene(mesh, b, PERSPECTIVE))[0]
+    np.testing.assert_array_equal(relit.tri, fresh.tri)
+    np.testing.assert_array_equal(relit.flags, fresh.flags)
+
+
+def test_float32_output_is_the_float64_result_cast():
+    mesh = builtin("sphere", segments=40, rings=20)
+    scene = _scene(mesh, (Light(),), PERSPECTIVE)
+    f64, geom = _shade(scene)[:2]
+    out = (np.zeros((geom.count, 15), np.float32), np.zeros(geom.count, np.uint32))
+    f32 = _shade(scene, out=out)[0]
+    np.testing.assert_array_equal(out[0][:, :12], f64.tri.astype(np.float32))
+    np.testing.assert_array_equal(out[0][:, 12:], 0.0)
+    np.testing.assert_array_equal(f32.flags, f64.flags)
+
+
+def test_threads_and_blocks_change_no_bit(monkeypatch):
+    # 20k triangles in 1000-triangle blocks on two threads, against one whole-array block
+    mesh = builtin("sphere", segments=100, rings=101)
+    scene = _scene(mesh, (Light(), Light("point", position=(2, 1, 2))), PERSPECTIVE)
+    monkeypatch.setattr(parallel, "BLOCK", 1000)
+    monkeypatch.setattr(parallel, "SERIAL_BELOW", 2000)
+    monkeypatch.setenv("GLSHADE_THREADS", "2")
+    threaded, geom_t = _shade(scene)[:2]
+    monkeypatch.setenv("GLSHADE_THREADS", "1")
+    monkeypatch.setattr(parallel, "SERIAL_BELOW", 10**9)  # one whole-array block
+    serial, geom_s = _shade(scene)[:2]
+    np.testing.assert_array_equal(geom_t.keypoints, geom_s.keypoints)
+    np.testing.assert_array_equal(threaded.tri, serial.tri)
+    np.testing.assert_array_equal(threaded.flags, serial.flags)
+
+
+def test_for_blocks_covers_the_range_once_and_reraises(monkeypatch):
+    monkeypatch.setenv("GLSHADE_THREADS", "2")
+    n = 5 * parallel.BLOCK + 7
+    seen = np.zeros(n, dtype=int)
+
+    def mark(sl):
+        seen[sl] += 1
+
+    parallel.for_blocks(n, mark)
+    assert (seen == 1).all()
+
+    def fail(sl):
+        if sl.start >= 2 * parallel.BLOCK:
+            raise ValueError("block failed")
+
+    with pytest.raises(ValueError, match="block failed"):
+        parallel.for_blocks(n, fail)
+    parallel.for_blocks(0, fail)  # nothing to do
+
+
+def test_threads_setting(monkeypatch):
+    monkeypatch.setenv("GLSHADE_THREADS", "3")
+    assert parallel.threads() == 3
+    monkeypatch.setenv("GLSHADE_THREADS", "0")
+    assert parallel.threads() == 1
+    monkeypatch.setenv("GLSHADE_THREADS", "many")
+    assert 1 <= parallel.threads() <= 8
+
+
+def test_highlight_root_test_equals_the_pow_test():
+    # P < (budget / scale)^(1/n)  <=>  scale * clip(P, 0, 1)^n < budget, away from the root
+    rng = np.random.default_rng(4)
+    cs = rng.uniform(-0.5, 1.5, size=(6, 20000))
+    mat = Material(specular=0.6, shininess=25.0)
+    light = Light(intensity=0.8)
+    cd = np.ones_like(cs)
+    bits = controls.light_cull_bits(cd, cs, light, mat, 2)
+    peak = np.clip(controls.bernstein_points(cs.T).max(axis=1), 0.0, 1.0)
+    scale = mat.specular * float(np.max(light.radiance * mat.specular_color))
+    budget = controls.CULL_THRESHOLD / 2
+    want = scale * peak**mat.shininess < budget
+    near = np.isclose(scale * peak**mat.shininess, budget, rtol=1e-9)
+    assert want.any() and (~want).any()
+    np.testing.assert_array_equal(((bits >> 1) & 1).astype(bool)[~near], want[~near])
+    assert not (bits & 1).any()  # all diffuse controls 1: nothing dark
