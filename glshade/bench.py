@@ -281,7 +281,7 @@ class Bench:
             "lights": len(c.lights),
             "options": len(self._option_pairs()),
             "resolution": len(c.resolutions),
-            "setup": 3,
+            "setup": 4,
             "highlights": len(self._highlight_cases()),
         }
         return 1 + sum(n[s] for s in sweeps)
@@ -957,7 +957,7 @@ def summary_markdown(results: dict) -> str:
         for r in su:
             applies = r.get("relight_applies", True)
             rel = f"{r['relight_tri_per_s'] / 1e6:.2f}" if applies else "— (uniforms only)"
-            grel = f"{r['gl_relight_tri_per_s'] / 1e6:.2f}"
+            grel = f"{r['gl_relight_tri_per_s'] / 1e6:.2f}" if applies else "— (uniforms only)"
             lines.append(
                 f"| {r['method']} | {r.get('camera', 'perspective')} | {r['triangles']} | "
                 f"{r['setup_tri_per_s'] / 1e6:.2f} | {rel} | {r['peak_bytes_per_tri']:.0f} | "
