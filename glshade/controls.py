@@ -87,18 +87,6 @@ def bernstein_points(controls: np.ndarray) -> np.ndarray:
     return np.concatenate([c[..., :3], 0.5 * c[..., 3:]], axis=-1)
 
 
-def _bernstein_max(controls: np.ndarray) -> np.ndarray:
-    """``bernstein_points(controls).max(axis=-1)`` without building the points (exact: the
-    halving commutes with the maximum)."""
-    c = controls
-    top = np.maximum(c[..., 0], c[..., 1])
-    np.maximum(top, c[..., 2], out=top)
-    edges = np.maximum(c[..., 3], c[..., 4])
-    np.maximum(edges, c[..., 5], out=edges)
-    edges *= 0.5
-    return np.maximum(top, edges, out=top)
-
-
 @dataclass(frozen=True)
 class View:
     """Where the eye is, in the (recentred) world frame the setup works in.
@@ -139,13 +127,6 @@ def to_eye(view: View, points: np.ndarray) -> np.ndarray:
 def half_vector(L: np.ndarray, V: np.ndarray) -> np.ndarray:
     """normalize(L + V), 0 where |L + V| ~ 0 (then the specular sample is 0)."""
     return _normalize(L + V, HALF_EPS)
-
-
-def needs_points(lights: tuple[Light, ...], view: View, specular: bool) -> bool:
-    """Whether any L or V varies over the surface (point lights, or a perspective eye with
-    specular); with directional lights and an orthographic camera nothing per-keypoint is
-    computed at all."""
-    return any(li.type == "point" for li in lights) or (specular and view.finite)
 
 
 #: Where 1 + |V|^2 + 2 L.V = |L + V|^2 falls below this, the specular sample of a perspective
@@ -204,37 +185,6 @@ def _through(weights: np.ndarray, direction: np.ndarray) -> np.ndarray:
     return np.kron(weights, np.asarray(direction, dtype=np.float64)[:, None])
 
 
-def _perspective_highlight(
-    triangles: np.ndarray,
-    normals: np.ndarray,
-    nl: np.ndarray,
-    L: np.ndarray,
-    view: View,
-    terms: EyeTerms,
-    out: np.ndarray,
-) -> None:
-    """nk . Hk (m, 6) into ``out`` for a directional L and a perspective eye, without
-    forming Hk: ``H = (L + V) / |L + V|`` with ``|L + V|^2 = 1 + |V|^2 + 2 L.V`` and
-    ``L.V = (eye.L - p.L) / |eye - p|``, so ``n.H = (n.L + n.V) / sqrt(1 + |V|^2 + 2 L.V)``.
-    Where that square falls below :data:`SHORT_FORM_EPS`, Hk itself is formed."""
-    m = len(triangles)
-    den2 = triangles.reshape(m, 9) @ _through(KEYPOINTS, -2.0 * L)  # -2 p.L
-    den2 += 2.0 * float(view.eye @ L)
-    den2 *= terms.inv  # 2 L.V
-    den2 += terms.one_vv
-    short = den2 > SHORT_FORM_EPS
-    with np.errstate(invalid="ignore", divide="ignore"):  # the short ones are redone below
-        np.sqrt(den2, out=den2)
-        np.add(nl, terms.nv, out=out)
-        out /= den2
-    if not short.all():  # L + V (nearly) cancels: H itself, or 0 where it is undefined
-        rows, cols = np.nonzero(~short)
-        p = keypoints.keypoint_positions(triangles[rows])[np.arange(len(rows)), cols]
-        V = (view.eye - p) * terms.inv[rows, cols, None]
-        H = half_vector(L, V)
-        out[rows, cols] = np.einsum("nc,nc->n", normals[rows, cols], H)
-
-
 def per_light_controls(
     normals: np.ndarray,
     triangles: np.ndarray,
@@ -248,13 +198,9 @@ def per_light_controls(
     one (diffuse, specular) pair of contiguous (m, 6) float64 arrays per light (specular
     None when not wanted).
 
-    The samples come first and Equation 1 last, as a matrix product (``EQUATION_1``).
-    A directional light's nk.L is one matrix product of the flattened keypoint normals
-    (``normals.reshape(m, 18) @ kron(I6, L)``), and so is nk.H for an orthographic eye.
-    A perspective eye's nk.Hk follows from nk.L and the per-eye :class:`EyeTerms` without
-    forming Hk (:func:`_perspective_highlight`); only point lights take Lk (and Hk) at
-    every keypoint position. Contiguous blocks keep numpy's loops long: the (m, 6)
-    arithmetic here runs several times faster than on strided views.
+    Directional lights go through the relight kernel :func:`directional_controls` (on
+    transposed views); point lights take Lk (and Hk) at every keypoint position, with
+    Equation 1 applied as a matrix product (``EQUATION_1``).
 
     Parameters
     ----------
@@ -276,49 +222,28 @@ def per_light_controls(
         positions = keypoints.keypoint_positions(triangles)
     if finite and terms is None:
         terms = eye_terms(normals, positions, view)
-    ident = np.eye(6)
-    flat = normals.reshape(m, 18)
     eq = EQUATION_1.T
     out = []
     for light in lights:  # a handful of lights, never triangles
+        if light.type == "directional":  # the relight kernel, keypoint-major
+            t = None if terms is None else EyeTerms(terms.nv.T, terms.inv.T, terms.one_vv.T)
+            cd, cs = directional_controls(
+                normals.transpose(2, 1, 0),
+                triangles.reshape(m, 9),
+                light.to_light,
+                view,
+                specular,
+                t,
+            )
+            out.append((cd.T, None if cs is None else cs.T))
+            continue
+        L = to_light(light, positions, offset)
+        nl = np.einsum("mkc,mkc->mk", normals, L)
         sh = None
-        if light.type == "directional":
-            L = light.to_light
-            nl = flat @ _through(ident, L)
-            if finite:
-                sh = np.empty((m, 6))
-                _perspective_highlight(triangles, normals, nl, L, view, terms, sh)
-            elif specular:
-                sh = flat @ _through(ident, half_vector(L, view.direction))
-        else:
-            L = to_light(light, positions, offset)
-            nl = np.einsum("mkc,mkc->mk", normals, L)
-            if specular:
-                H = half_vector(L, to_eye(view, positions))
-                sh = np.einsum("mkc,mkc->mk", normals, H)
+        if specular:
+            H = half_vector(L, to_eye(view, positions))
+            sh = np.einsum("mkc,mkc->mk", normals, H)
         out.append((nl @ eq, None if sh is None else sh @ eq))
-    return out
-
-
-def light_controls(
-    normals: np.ndarray,
-    triangles: np.ndarray,
-    lights: tuple[Light, ...],
-    view: View,
-    specular: bool,
-    offset: np.ndarray,
-    terms: EyeTerms | None = None,
-) -> np.ndarray:
-    """:func:`per_light_controls` as one (m, n_lights, 12) float64 array ([diffuse
-    C200..C110, specular C200..C110] per light, the per-triangle layout the shader reads),
-    or (m, n_lights, 6) without specular."""
-    m = normals.shape[0]
-    out = np.empty((m, len(lights), 12 if specular else 6))
-    pairs = per_light_controls(normals, triangles, lights, view, specular, offset, terms)
-    for i, (cd, cs) in enumerate(pairs):
-        out[:, i, :6] = cd
-        if cs is not None:
-            out[:, i, 6:] = cs
     return out
 
 
@@ -395,7 +320,8 @@ def light_cull_bits(
 
 
 def _bernstein_max_rows(c: np.ndarray) -> np.ndarray:
-    """:func:`_bernstein_max` of keypoint-major controls (6, m): rows, not columns."""
+    """``bernstein_points(c.T).max(axis=1)`` of keypoint-major controls (6, m), by rows
+    without building the points (exact: the halving commutes with the maximum)."""
     top = np.maximum(c[0], c[1])
     np.maximum(top, c[2], out=top)
     edges = np.maximum(c[3], c[4])
