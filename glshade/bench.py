@@ -68,8 +68,8 @@ FULL = Config(
     lights=(1, 2, 4, 8),
     resolutions=(128, 256, 512, 1024),
     setup_segments=1000,
-    setup_repeats=3,
-    relight_repeats=5,
+    setup_repeats=5,
+    relight_repeats=9,
 )
 QUICK = Config(
     size=128,
@@ -638,8 +638,9 @@ class Bench:
         ts = []
         for _ in range(self.cfg.setup_repeats):
             t = time.perf_counter()
-            numpy_setup()
+            got = numpy_setup()
             ts.append(time.perf_counter() - t)
+            del got  # freeing the result is not part of the setup: after the clock stops
         rs = []
         if relights:
             for k in range(self.cfg.relight_repeats):

@@ -137,23 +137,49 @@ SHORT_FORM_EPS = 1e-8
 
 @dataclass(frozen=True)
 class EyeTerms:
-    """What a perspective eye contributes at the six keypoints of each triangle, computed
-    once per eye and reused by every relight: ``nv = nk . Vk``, ``inv = 1 / |eye - pk|``
-    (0 where the eye is at the keypoint, then V = 0) and ``one_vv = 1 + |Vk|^2``. All
-    (m, 6) float64."""
+    """What a perspective eye contributes at the six keypoints of k triangles, computed
+    once per eye and reused by every relight, keypoint-major.
 
+    Attributes
+    ----------
+    V : (3, 6, k) float64
+        Unit ``Vk = normalize(eye - pk)`` component-major; 0 where the eye is at the keypoint.
+    nv : (6, k) float64
+        ``nk . Vk``.
+    at_eye : tuple of two index arrays, or None
+        ``(keypoint, triangle)`` where V = 0 (then |L + V|^2 = 1, not 2 + 2 L.V); None when
+        there is no such keypoint (always, but for an eye on the surface).
+    """
+
+    V: np.ndarray
     nv: np.ndarray
-    inv: np.ndarray
-    one_vv: np.ndarray  # 1 + |Vk|^2: 2, or 1 where V = 0
+    at_eye: tuple[np.ndarray, np.ndarray] | None = None
 
 
-def eye_terms(normals: np.ndarray, positions: np.ndarray, view: View) -> EyeTerms:
-    """:class:`EyeTerms` of keypoint normals and positions, both (m, 6, 3)."""
-    d = view.eye - positions
-    dist = np.sqrt(np.einsum("mkc,mkc->mk", d, d))
-    ok = dist > POINT_EPS * max(1.0, float(np.abs(view.eye).max()))
-    inv = np.divide(1.0, dist, out=np.zeros_like(dist), where=ok)
-    return EyeTerms(np.einsum("mkc,mkc->mk", normals, d) * inv, inv, 1.0 + ok)
+def eye_terms(normals: np.ndarray, corners: np.ndarray, view: View) -> EyeTerms:
+    """:class:`EyeTerms` of component-major keypoint normals (3, 6, k) and corner positions
+    (3, 3, k) (``[component, corner, triangle]``)."""
+    V = np.matmul(KEYPOINTS.T, corners)  # (3, 6, k) keypoint positions
+    np.subtract(view.eye[:, None, None], V, out=V)
+    dist = np.sqrt(_dot3(V, V))
+    eps = POINT_EPS * max(1.0, float(np.abs(view.eye).max()))
+    at_eye = None
+    if float(dist.min()) > eps:  # the eye is at no keypoint: one reduction, no mask
+        inv = np.divide(1.0, dist, out=dist)
+    else:
+        ok = dist > eps
+        inv = np.divide(1.0, dist, out=np.zeros_like(dist), where=ok)
+        at_eye = np.nonzero(~ok)
+    V *= inv
+    return EyeTerms(V, _dot3(normals, V), at_eye)
+
+
+def _dot3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Dot products of component-major vectors (3, ...) -> (...)."""
+    r = a[0] * b[0]
+    r += a[1] * b[1]
+    r += a[2] * b[2]
+    return r
 
 
 #: Equation 1 as a matrix: ``controls = EQUATION_1 @ samples`` (rows C200, C020, C002,
@@ -178,13 +204,6 @@ KEYPOINTS = np.array(
 )
 
 
-def _through(weights: np.ndarray, direction: np.ndarray) -> np.ndarray:
-    """(3 k, j) matrix taking k stacked 3-vectors, flattened, to ``sum_k weights[k, j]
-    (v_k . direction)``: one matrix product then dots every keypoint with ``direction``
-    and applies ``weights`` (Equation 1, or the keypoint positions) on the way."""
-    return np.kron(weights, np.asarray(direction, dtype=np.float64)[:, None])
-
-
 def per_light_controls(
     normals: np.ndarray,
     triangles: np.ndarray,
@@ -192,14 +211,13 @@ def per_light_controls(
     view: View,
     specular: bool,
     offset: np.ndarray,
-    terms: EyeTerms | None = None,
 ) -> list[tuple[np.ndarray, np.ndarray | None]]:
     """Equation 1's control values of the diffuse (nk.Lk) and specular (nk.Hk) samples:
-    one (diffuse, specular) pair of contiguous (m, 6) float64 arrays per light (specular
-    None when not wanted).
+    one (diffuse, specular) pair of (m, 6) float64 arrays per light (specular None when not
+    wanted).
 
     Directional lights go through the relight kernel :func:`directional_controls` (on
-    transposed views); point lights take Lk (and Hk) at every keypoint position, with
+    component-major copies); point lights take Lk (and Hk) at every keypoint position, with
     Equation 1 applied as a matrix product (``EQUATION_1``).
 
     Parameters
@@ -211,30 +229,20 @@ def per_light_controls(
     lights, view, specular, offset
         The scene's lights, the eye, whether specular values are wanted, and the recentring
         offset subtracted from point-light positions.
-    terms : EyeTerms, optional
-        The eye's terms for these triangles (perspective eye with specular); computed here
-        when not given.
     """
-    m = normals.shape[0]
-    finite = specular and view.finite
     positions = None
-    if any(li.type == "point" for li in lights) or (finite and terms is None):
+    if any(li.type == "point" for li in lights):
         positions = keypoints.keypoint_positions(triangles)
-    if finite and terms is None:
-        terms = eye_terms(normals, positions, view)
+    major = terms = None
+    if any(li.type == "directional" for li in lights):
+        major = np.ascontiguousarray(normals.transpose(2, 1, 0))
+        if specular and view.finite:
+            terms = eye_terms(major, triangles.transpose(2, 1, 0), view)
     eq = EQUATION_1.T
     out = []
     for light in lights:  # a handful of lights, never triangles
         if light.type == "directional":  # the relight kernel, keypoint-major
-            t = None if terms is None else EyeTerms(terms.nv.T, terms.inv.T, terms.one_vv.T)
-            cd, cs = directional_controls(
-                normals.transpose(2, 1, 0),
-                triangles.reshape(m, 9),
-                light.to_light,
-                view,
-                specular,
-                t,
-            )
+            cd, cs = directional_controls(major, light.to_light, view, specular, terms)
             out.append((cd.T, None if cs is None else cs.T))
             continue
         L = to_light(light, positions, offset)
@@ -299,35 +307,41 @@ def light_cull_bits(
     diffuse: bool = True,
 ) -> np.ndarray:
     """One light's two culling bits (bit 0 diffuse, bit 1 highlight) from its diffuse and
-    specular control values, keypoint-major (6, m), as (m,) uint32 (see :func:`cull_flags`).
+    specular control values, keypoint-major (6, m), as (m,) uint8 (see :func:`cull_flags`).
 
     The highlight test ``ks max(Il Cs) clip(P, 0, 1)^n < budget`` is evaluated as
     ``P < (budget / (ks max(Il Cs)))^(1/n)`` (pow is monotone on [0, 1]; a root above 1
     culls everything), which needs no per-triangle pow."""
-    bits = np.zeros(cd.shape[1], dtype=np.uint32)
+    m = cd.shape[1]
+    bits = np.zeros(m, dtype=np.uint8)
     if diffuse:
-        bits |= (_bernstein_max_rows(cd) <= 0.0).view(np.uint8)
+        bits |= _bernstein_below(cd, 0.0, strict=False).view(np.uint8)
     if highlight and cs is not None:
         scale = material.specular * float(np.max(light.radiance * material.specular_color))
         budget = CULL_THRESHOLD / n_lights
         if scale < budget:
-            bits |= np.uint32(2)
+            bits |= np.uint8(2)
         else:
             root = (budget / scale) ** (1.0 / material.shininess)
-            culled = (_bernstein_max_rows(cs) < root).view(np.uint8).astype(np.uint32)
-            bits |= culled << np.uint32(1)
+            culled = _bernstein_below(cs, root, strict=True).view(np.uint8)
+            culled <<= np.uint8(1)
+            bits |= culled
     return bits
 
 
-def _bernstein_max_rows(c: np.ndarray) -> np.ndarray:
-    """``bernstein_points(c.T).max(axis=1)`` of keypoint-major controls (6, m), by rows
-    without building the points (exact: the halving commutes with the maximum)."""
+def _bernstein_below(c: np.ndarray, bound: float, strict: bool) -> np.ndarray:
+    """(m,) bool: every Bernstein point of the keypoint-major controls (6, m) is below
+    ``bound`` (``<`` when ``strict``, else ``<=``), without building the points: the
+    corners against ``bound`` and the edge coefficients (twice the points) against
+    ``2 bound`` (exact: doubling is)."""
+    less = np.less if strict else np.less_equal
     top = np.maximum(c[0], c[1])
     np.maximum(top, c[2], out=top)
     edges = np.maximum(c[3], c[4])
     np.maximum(edges, c[5], out=edges)
-    edges *= 0.5
-    return np.maximum(top, edges, out=top)
+    below = less(top, bound)
+    below &= less(edges, 2.0 * bound)
+    return below
 
 
 def equation_1_rows(samples: np.ndarray) -> np.ndarray:
@@ -343,66 +357,72 @@ def equation_1_rows(samples: np.ndarray) -> np.ndarray:
 
 def directional_controls(
     normals: np.ndarray,
-    triangles: np.ndarray,
     L: np.ndarray,
     view: View,
     specular: bool,
     terms: EyeTerms | None = None,
+    out: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray | None]:
     """A directional light's diffuse and specular control values, keypoint-major.
 
-    The relight kernel: every array is (6, m) with one row per keypoint, so each numpy
-    operation runs over m contiguous values (several times faster than over the (m, 6)
-    or (m, 6, 3) layouts, whose inner loops are 6 or 3 long).
+    The relight kernel. Every dot product with a constant vector is one matrix product
+    over the component-major normals (3, 6k), and the rest runs on (6, k) rows, so each
+    numpy operation covers 6k contiguous values (several times faster than over the (k, 6)
+    or (k, 6, 3) layouts, whose inner loops are 6 or 3 long). A perspective eye's n.H is
+    the short form ``(n.L + n.V) / sqrt(2 + 2 L.V)`` (|L + V|^2 with |L| = |V| = 1), from
+    the cached :class:`EyeTerms`; where that square is below :data:`SHORT_FORM_EPS`, H is
+    formed itself.
 
     Parameters
     ----------
-    normals : (3, 6, m) float64
+    normals : (3, 6, k) float64
         Keypoint normals, component-major (``keypoints.transpose(2, 1, 0)``).
-    triangles : (m, 9) float64
-        Corner positions, flattened (only read for a perspective eye).
     L : (3,) float64
         Unit direction towards the light.
     view, specular
         The eye, and whether specular values are wanted.
     terms : EyeTerms, optional
-        The perspective eye's terms, keypoint-major (6, m) (required when the eye is
+        The perspective eye's terms for these triangles (required when the eye is
         perspective and ``specular``).
+    out : (12, k) or (6, k) float64, C-contiguous, optional
+        Where to write the diffuse rows 0-5 and the specular rows 6-11 (one array, which
+        the caller transposes into its upload record in one copy).
 
     Returns
     -------
-    diffuse, specular : (6, m) float64, and (6, m) float64 or None
-        C200..C110 by rows.
+    diffuse, specular : (6, k) float64, and (6, k) float64 or None
+        C200..C110 by rows (views of ``out`` when given).
     """
-    nx, ny, nz = normals
-    nl = nx * L[0]
-    nl += ny * L[1]
-    nl += nz * L[2]
+    k = normals.shape[2]
+    flat = normals.reshape(3, 6 * k)  # a view of contiguous blocks, else a copy
+    L = np.asarray(L, dtype=np.float64)
+    if out is None:
+        out = np.empty((12 if specular else 6, k))
+    rows = out.reshape(-1, 6 * k)  # one row of 6k values per light vector
     sh = None
     if specular and not view.finite:
-        H = half_vector(L, view.direction)
-        sh = nx * H[0]
-        sh += ny * H[1]
-        sh += nz * H[2]
-    elif specular:
-        # n.H = (n.L + n.V) / sqrt(1 + |V|^2 + 2 L.V), L.V = (eye.L - p.L) / |eye - p|
-        den2 = _through(KEYPOINTS, -2.0 * L).T @ triangles.T  # -2 p.L, (6, m)
-        den2 += 2.0 * float(view.eye @ L)
-        den2 *= terms.inv
-        den2 += terms.one_vv
-        short = den2 > SHORT_FORM_EPS
+        np.matmul(np.stack([L, half_vector(L, view.direction)]), flat, out=rows)
+    else:
+        np.matmul(L, flat, out=rows[0])
+    nl = out[:6]
+    if specular:
+        sh = out[6:]
+    if specular and view.finite:
+        den = ((2.0 * L) @ terms.V.reshape(3, 6 * k)).reshape(6, k)  # 2 L.V
+        den += 2.0
+        if terms.at_eye is not None:
+            den[terms.at_eye] = 1.0  # V = 0: |L + V|^2 = |L|^2
+        short = None
+        if float(den.min()) <= SHORT_FORM_EPS:  # one reduction instead of a mask, mostly
+            short = np.nonzero(~(den > SHORT_FORM_EPS))
         with np.errstate(invalid="ignore", divide="ignore"):  # the short ones are redone
-            np.sqrt(den2, out=den2)
-            sh = np.add(nl, terms.nv)
-            sh /= den2
-        if not short.all():  # L + V (nearly) cancels: H itself, or 0 where undefined
-            ks, rows = np.nonzero(~short)
-            tri = triangles[rows].reshape(-1, 3, 3)
-            p = keypoints.keypoint_positions(tri)[np.arange(len(rows)), ks]
-            V = (view.eye - p) * terms.inv[ks, rows, None]
-            H = half_vector(L, V)
-            n = normals[:, ks, rows].T
-            sh[ks, rows] = np.einsum("nc,nc->n", n, H)
+            np.sqrt(den, out=den)
+            np.add(nl, terms.nv, out=sh)
+            sh /= den
+        if short is not None:  # L + V (nearly) cancels: H itself, or 0 where undefined
+            ks, rows = short
+            H = half_vector(L, terms.V[:, ks, rows].T)
+            sh[ks, rows] = np.einsum("nc,nc->n", normals[:, ks, rows].T, H)
     equation_1_rows(nl)
     if sh is not None:
         equation_1_rows(sh)

@@ -110,33 +110,105 @@ def midpoint_normals(
         Unit normals at the midpoints of edges (P1, P2), (P2, P0), (P0, P1).
     serpentine : (m, 3) bool
         Which edges the quadratic rule was asked for (all False for ``linear``).
+
+    The work is done component-major by :func:`midpoint_rows`; this is its (m, 3, 3) face.
     """
+    _check_mode(mode)
+    m = len(triangles)
+    out = np.empty((3, 3, m))
+    serp = midpoint_rows(
+        np.ascontiguousarray(np.transpose(triangles, (2, 1, 0))),
+        np.ascontiguousarray(np.transpose(normals, (2, 1, 0))),
+        np.ascontiguousarray(np.transpose(face)),
+        mode,
+        out,
+    )
+    return out.transpose(2, 1, 0), serp.T
+
+
+def _check_mode(mode: str) -> None:
     if mode not in ("adaptive", "linear", "quadratic"):
         raise SceneError(
             f"midpoints = {mode!r} is not allowed; use one of: adaptive, linear, quadratic"
         )
-    # corners (1, 2, 0) and (2, 0, 1): the ends of edges P1P2, P2P0, P0P1, by slicing
-    ni, nj = np.roll(normals, -1, axis=1), np.roll(normals, 1, axis=1)
-    edge = np.roll(triangles, 1, axis=1) - np.roll(triangles, -1, axis=1)
-    lin, lin_ok = linear_midpoint(ni, nj)
-    if mode == "linear":
-        serp = np.zeros(lin_ok.shape, dtype=bool)
-    elif mode == "quadratic":
-        serp = np.ones(lin_ok.shape, dtype=bool)
-    else:
-        serp = ~arch_test(ni, nj, edge)
-    if bool(lin_ok.all()):
-        fallback = lin
-    else:
-        fallback = np.where(lin_ok[..., None], lin, face[:, None, :])
-    if mode == "quadratic":
-        quad, quad_ok = hermite_midpoint(ni, nj, edge)
-        return np.where(quad_ok[..., None], quad, fallback), serp
-    if serp.any():
-        # only the serpentine edges (few on most meshes) need the Hermite rule
-        quad, quad_ok = hermite_midpoint(ni[serp], nj[serp], edge[serp])
-        fallback[serp] = np.where(quad_ok[:, None], quad, fallback[serp])  # a fresh array
-    return fallback, serp
+
+
+def _dot_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Dot products of component-major vectors (3, ...) -> (...)."""
+    r = a[0] * b[0]
+    r += a[1] * b[1]
+    r += a[2] * b[2]
+    return r
+
+
+def arch_rows(ni: np.ndarray, nj: np.ndarray, edge: np.ndarray) -> np.ndarray:
+    """:func:`arch_test` on component-major rows (3, k) -> (k,) bool, without the
+    where()s: serpentine means both ``ni.E`` and ``nj.E`` at least ``tol`` on the same
+    side of 0 (the thresholded ``a = ni.E`` and ``b = -nj.E`` then have opposite signs)."""
+    tol = np.sqrt(_dot_rows(edge, edge))
+    tol *= ZERO_EPS
+    np.maximum(tol, np.finfo(float).smallest_subnormal, out=tol)  # |x| >= tol implies x != 0
+    a = _dot_rows(ni, edge)
+    c = _dot_rows(nj, edge)
+    lo = np.minimum(a, c)
+    np.maximum(a, c, out=a)
+    serp = lo >= tol
+    np.negative(tol, out=tol)
+    serp |= a <= tol
+    return ~serp
+
+
+def midpoint_rows(
+    corners: np.ndarray,
+    normals: np.ndarray,
+    face: np.ndarray,
+    mode: str,
+    out: np.ndarray,
+) -> np.ndarray:
+    """Edge-midpoint normals of k triangles, component-major: every operation runs over k
+    contiguous values (numpy is several times slower over the inner length-3 loops of
+    (k, 3, 3) arrays).
+
+    Parameters
+    ----------
+    corners, normals : (3, 3, k) float64
+        ``[component, corner, triangle]`` positions and unit corner normals.
+    face : (3, k) float64
+        Unit face normals, the last fallback.
+    mode : {"adaptive", "linear", "quadratic"}
+    out : (3, 3, k) float64
+        Receives ``[component, edge, triangle]`` for edges (P1, P2), (P2, P0), (P0, P1).
+
+    Returns
+    -------
+    (3, k) bool
+        Which edges the quadratic rule was asked for.
+    """
+    _check_mode(mode)
+    k = corners.shape[2]
+    serp = np.zeros((3, k), dtype=bool)
+    for e, (i, j) in enumerate(EDGES):  # three edges, not triangles
+        ni, nj = normals[:, i], normals[:, j]
+        mid = out[:, e]
+        np.add(ni, nj, out=mid)
+        length = np.sqrt(_dot_rows(mid, mid))
+        ok = length > CANCEL_EPS
+        inv = np.divide(1.0, length, out=np.zeros_like(length), where=ok)
+        mid *= inv
+        if not ok.all():
+            mid[:, ~ok] = face[:, ~ok]
+        if mode == "linear":
+            continue
+        edge = corners[:, j] - corners[:, i]
+        if mode == "quadratic":
+            serp[e] = True
+        else:
+            np.logical_not(arch_rows(ni, nj, edge), out=serp[e])
+        idx = np.flatnonzero(serp[e])
+        if len(idx):  # only the serpentine edges (few on most meshes) need the Hermite rule
+            quad, quad_ok = hermite_midpoint(ni[:, idx].T, nj[:, idx].T, edge[:, idx].T)
+            mid[:, idx] = np.where(quad_ok, quad.T, mid[:, idx])
+    return serp
 
 
 def keypoint_normals(

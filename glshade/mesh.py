@@ -79,12 +79,17 @@ class Mesh:
         return np.stack([used.min(axis=0), used.max(axis=0)])
 
 
-def gather_rows(rows: np.ndarray, index: np.ndarray) -> np.ndarray:
+def gather_rows(rows: np.ndarray, index: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
     """``rows[index]`` for a C-contiguous (n, k) array, gathered as whole k-item records
-    (several times faster than numpy's per-element fancy indexing of 2-D rows)."""
+    (several times faster than numpy's per-element fancy indexing of 2-D rows), into
+    ``out`` (C-contiguous, ``index.shape + (k,)``, the same dtype) when given."""
     rows = np.ascontiguousarray(rows)
     record = np.dtype((np.void, rows.dtype.itemsize * rows.shape[1]))
     # flat views on both sides: numpy refuses the dtype change on some 2-D layouts (a
     # fancy-indexed result follows the index array's memory order)
-    out = rows.reshape(-1).view(record)[np.ravel(index)]
-    return out.view(rows.dtype).reshape(np.shape(index) + rows.shape[1:])
+    src = rows.reshape(-1).view(record)
+    if out is None:
+        out = src[np.ravel(index)]
+        return out.view(rows.dtype).reshape(np.shape(index) + rows.shape[1:])
+    np.take(src, np.ravel(index), out=out.reshape(-1).view(record))
+    return out

@@ -6,6 +6,8 @@ vertex sums are scattered with ``np.bincount``; nothing loops over faces or vert
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from . import parallel
@@ -35,6 +37,7 @@ def face_normals(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndar
     -------
     normals : (m, 3) float64
         Unit normal ``(P1 - P0) x (P2 - P0)`` normalized; zero where the face is degenerate.
+        The transposed view of a C-contiguous (3, m) array (``normals.T`` is contiguous).
     areas : (m,) float64
         Triangle areas (0 where degenerate).
     valid : (m,) bool
@@ -42,30 +45,48 @@ def face_normals(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndar
     """
     triangles = np.asarray(triangles, dtype=np.float64)
     m = len(triangles)
-    normals = np.empty((m, 3))
+    rows = np.empty((3, m))  # component-major; the (m, 3) result is its transposed view
+    normals = rows.T
     areas = np.empty(m)
     valid = np.empty(m, dtype=bool)
 
     def block(sl: slice) -> None:
-        t = triangles[sl]
-        e1 = t[:, 1] - t[:, 0]
-        e2 = t[:, 2] - t[:, 0]
-        e3 = t[:, 2] - t[:, 1]
-        cross = np.cross(e1, e2)
-        length = np.sqrt(np.einsum("ij,ij->i", cross, cross))
-        scale = (
-            np.einsum("ij,ij->i", e1, e1)
-            + np.einsum("ij,ij->i", e2, e2)
-            + np.einsum("ij,ij->i", e3, e3)
-        )
-        ok = (length > AREA_EPS * scale) & np.isfinite(length)
-        safe = np.where(ok, length, 1.0)
-        normals[sl] = np.where(ok[:, None], cross / safe[:, None], 0.0)
-        areas[sl] = np.where(ok, 0.5 * length, 0.0)
+        # component-major rows [component, corner, triangle]: every operation runs over the
+        # block's triangles contiguously (the (k, 3) layout's length-3 inner loops are slow)
+        p = np.ascontiguousarray(triangles[sl].transpose(2, 1, 0))
+        e1 = p[:, 1] - p[:, 0]
+        e2 = p[:, 2] - p[:, 0]
+        e3 = p[:, 2] - p[:, 1]
+        cross = np.empty_like(e1)
+        for c in range(3):  # (e1 x e2)_c, as np.cross forms it
+            a, b = (c + 1) % 3, (c + 2) % 3
+            np.subtract(e1[a] * e2[b], e1[b] * e2[a], out=cross[c])
+        length = np.sqrt(_dot_rows(cross, cross))
+        scale = _dot_rows(e1, e1)
+        scale += _dot_rows(e2, e2)
+        scale += _dot_rows(e3, e3)
+        ok = length > AREA_EPS * scale
+        ok &= np.isfinite(length)
+        out = rows[:, sl]
+        if ok.all():
+            np.multiply(cross, 1.0 / length, out=out)
+            np.multiply(length, 0.5, out=areas[sl])
+        else:
+            safe = np.where(ok, length, 1.0)
+            out[...] = np.where(ok, cross / safe, 0.0)
+            areas[sl] = np.where(ok, 0.5 * length, 0.0)
         valid[sl] = ok
 
     parallel.for_blocks(m, block)
     return normals, areas, valid
+
+
+def _dot_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Dot products of component-major vectors (3, ...) -> (...)."""
+    r = a[0] * b[0]
+    r += a[1] * b[1]
+    r += a[2] * b[2]
+    return r
 
 
 def weld(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
@@ -124,11 +145,90 @@ def corner_angles(triangles: np.ndarray) -> np.ndarray:
     return np.arctan2(sin, cos)
 
 
+@dataclass(frozen=True)
+class VertexNormals:
+    """The vertex normals of a mesh before they are spread to the face corners.
+
+    Attributes
+    ----------
+    rows : (3, n) float64
+        Unit normal of every welded vertex, component-major (0 where the sum cancelled).
+    welded : (m, 3) int64
+        Each face corner's welded vertex (indices into ``rows``' columns).
+    face : (m, 3) float64
+        Unit face normals (0 for degenerate faces).
+    valid : (m,) bool
+        False for zero-area faces.
+    ok : (n,) bool
+        False where no usable face or a cancelled sum left the vertex without a normal.
+    """
+
+    rows: np.ndarray
+    welded: np.ndarray
+    face: np.ndarray
+    valid: np.ndarray
+    ok: np.ndarray
+
+    @property
+    def plain(self) -> bool:
+        """No degenerate face and no vertex without a normal: the corners take the vertex
+        normals as they are, with nothing to borrow (see :func:`corner_normals`)."""
+        return bool(self.valid.all()) and bool(self.ok.all())
+
+
+def vertex_normals(
+    vertices: np.ndarray,
+    faces: np.ndarray,
+    mode: str = "mean",
+    triangles: np.ndarray | None = None,
+) -> VertexNormals:
+    """The normalized weighted mean of the unit normals of the valid faces around each
+    (welded) vertex: weights 1 (``mean``, the paper's rule), area (``area``) or corner
+    angle (``angle``). See :func:`corner_normals` for the parameters."""
+    if mode not in ("mean", "area", "angle"):
+        raise SceneError(f"normals = {mode!r} is not allowed; use one of: mean, area, angle")
+    if triangles is None:
+        triangles = gather_rows(vertices, faces)
+    fn, area, valid = face_normals(triangles)
+    if mode == "mean":
+        w = np.broadcast_to(valid[:, None].astype(np.float64), faces.shape)
+    elif mode == "area":
+        w = np.broadcast_to(area[:, None], faces.shape)
+    else:
+        w = np.where(valid[:, None], corner_angles(triangles), 0.0)
+    welded = _position_groups(vertices, faces)
+    n_unique = int(welded.max()) + 1
+    unit = mode == "mean" and bool(valid.all())  # every weight 1: no products to form
+    # per component: the weights times that component of the face normal, summed at each
+    # welded vertex corner column by corner column (no (3m,) repeats of the face normals)
+    cols = [np.ascontiguousarray(welded[:, k]) for k in range(3)]
+    fnc = np.ascontiguousarray(fn.T)  # a view: face_normals keeps them component-major
+    wc = None if unit else np.ascontiguousarray(np.transpose(w))
+    sums = np.empty((3, n_unique))
+    for c in range(3):  # components and corners, never vertices
+        sums[c] = 0.0
+        for k in range(3):
+            weights = fnc[c] if unit else wc[k] * fnc[c]
+            sums[c] += np.bincount(cols[k], weights, minlength=n_unique)
+    if unit:
+        wsum = np.bincount(welded.ravel(), minlength=n_unique).astype(np.float64)
+    else:
+        wsum = np.bincount(welded.ravel(), np.ravel(w), minlength=n_unique)
+    length = np.sqrt(sums[0] * sums[0] + sums[1] * sums[1] + sums[2] * sums[2])
+    ok = length > NORMAL_EPS * np.maximum(wsum, np.finfo(float).tiny)
+    if ok.all():
+        sums *= 1.0 / length
+    else:
+        sums = np.where(ok, sums / np.where(ok, length, 1.0), 0.0)
+    return VertexNormals(sums, welded, fn, valid, ok)
+
+
 def corner_normals(
     vertices: np.ndarray,
     faces: np.ndarray,
     mode: str = "mean",
     triangles: np.ndarray | None = None,
+    vn: VertexNormals | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Unit vertex normals at every face corner, and the face normals.
 
@@ -147,6 +247,8 @@ def corner_normals(
     triangles : (m, 3, 3) float64, optional
         ``vertices[faces]``, possibly translated (the setup's recentred corners), when the
         caller has it already; the face normals are computed from it.
+    vn : VertexNormals, optional
+        :func:`vertex_normals` of the same arguments, when the caller has it already.
 
     Returns
     -------
@@ -155,43 +257,20 @@ def corner_normals(
     face : (m, 3) float64
         Unit face normals, with degenerate faces given the fallback described above.
     """
-    if mode not in ("mean", "area", "angle"):
-        raise SceneError(f"normals = {mode!r} is not allowed; use one of: mean, area, angle")
-    if triangles is None:
-        triangles = gather_rows(vertices, faces)
-    fn, area, valid = face_normals(triangles)
-    if mode == "mean":
-        w = np.broadcast_to(valid[:, None].astype(np.float64), faces.shape)
-    elif mode == "area":
-        w = np.broadcast_to(area[:, None], faces.shape)
-    else:
-        w = np.where(valid[:, None], corner_angles(triangles), 0.0)
-    welded = _position_groups(vertices, faces).ravel()
-    n_unique = int(welded.max()) + 1
-    # per component: the weights times that component of the face normal, per corner
-    unit = mode == "mean" and bool(valid.all())  # every weight 1: no products to form
-    sums = np.stack(
-        [
-            np.bincount(
-                welded,
-                np.repeat(fn[:, k], 3) if unit else (w * fn[:, k, None]).ravel(),
-                minlength=n_unique,
-            )
-            for k in range(3)
-        ],
-        axis=1,
-    )
-    if unit:
-        wsum = np.bincount(welded, minlength=n_unique).astype(np.float64)
-    else:
-        wsum = np.bincount(welded, np.ravel(w), minlength=n_unique)
-    length = np.linalg.norm(sums, axis=1)
-    ok = length > NORMAL_EPS * np.maximum(wsum, np.finfo(float).tiny)
-    vn = np.where(ok[:, None], sums / np.where(ok, length, 1.0)[:, None], 0.0)
-    corner = gather_rows(vn, welded).reshape(faces.shape + (3,))
-    corner_ok = ok[welded].reshape(faces.shape)
-    if bool(valid.all()) and bool(corner_ok.all()):
+    if vn is None:
+        vn = vertex_normals(vertices, faces, mode, triangles)
+    rows = np.ascontiguousarray(vn.rows.T)
+    welded = vn.welded.ravel()
+    corner = np.empty(faces.shape + (3,))
+
+    def gather(sl: slice) -> None:  # the corners' vertex normals, block by block
+        gather_rows(rows, welded[3 * sl.start : 3 * sl.stop], out=corner[sl])
+
+    parallel.for_blocks(len(faces), gather)
+    fn, valid, ok = vn.face, vn.valid, vn.ok
+    if vn.plain:
         return corner, fn  # no degenerate face, no cancelled vertex: nothing to borrow
+    corner_ok = ok[welded].reshape(faces.shape)
     # Degenerate faces: borrow the first usable corner normal, else the fallback.
     first = np.argmax(corner_ok, axis=1)
     borrowed = corner[np.arange(len(faces)), first]

@@ -21,7 +21,6 @@ from .scene import REFERENCE, Scene
 from .shaders import ProgramCache
 
 PROGRAM = "shade.glsl"
-_BARY = np.array([[255, 0, 0, 0], [0, 255, 0, 0], [0, 0, 255, 0]], dtype=np.uint8)
 _REFERENCE_KINDS = ("sphere", "torus", "wave")
 
 
@@ -477,18 +476,15 @@ class Renderer:
 
     @staticmethod
     def _geometry_array(variant: setup.Variant, geom: setup.Geometry) -> tuple[np.ndarray, list]:
-        """(m, 3) per-corner records — position, barycentric corner, and the vertex normal for
-        phong/gouraud — and their attribute parts [(name, format, bytes)]."""
-        with_normal = variant.method in ("phong", "gouraud")
-        dtype = [("p", "f4", 3), ("b", "u1", 4)] + ([("n", "f4", 3)] if with_normal else [])
-        gv = np.empty((geom.count, 3), dtype=dtype)
-        gv["p"] = geom.triangles
-        gv["b"] = _BARY
-        parts = [("in_position", "3f", 12), ("in_bary", "3f1 x", 4)]
-        if with_normal:
-            gv["n"] = geom.normals
-            parts.append(("in_normal", "3f", 12))
-        return gv, parts
+        """(m, 3, k) float32 per-corner records — the position, and the vertex normal for
+        phong/gouraud — and their attribute parts [(name, format, bytes)]. The barycentric
+        corner is not uploaded: the vertex shader takes it from ``gl_VertexID % 3``."""
+        if variant.method not in ("phong", "gouraud"):
+            return geom.triangles.astype(np.float32), [("in_position", "3f", 12)]
+        gv = np.empty((geom.count, 3, 6), dtype=np.float32)
+        gv[..., :3] = geom.triangles
+        gv[..., 3:] = geom.normals
+        return gv, [("in_position", "3f", 12), ("in_normal", "3f", 12)]
 
     def _upload(self, item, variant, geom, shade, staging: _Staging) -> Draw:
         """Program, VBOs (or textures) and VAO of one mesh's draw."""
@@ -498,7 +494,7 @@ class Renderer:
         d = Draw(item, variant, geom, shade, prog, variant.defines, staging=staging)
         try:
             d.geometry_vbo = ctx.buffer(gv)
-            d.layout["geometry"] = 3 * gv.dtype.itemsize
+            d.layout["geometry"] = gv.nbytes // max(1, geom.count)
             d.buffers = [(d.geometry_vbo, parts)]
             if variant.texture:
                 d.textures = staging.textures(ctx)

@@ -16,6 +16,7 @@ import numpy as np
 from . import controls, keypoints, normals, parallel
 from .camera import Frame
 from .errors import RenderError
+from .mesh import gather_rows
 from .scene import REFERENCE, Light, Material, RenderSettings, SceneMesh
 
 #: Most lights a render takes (two culling bits each in one uint32).
@@ -34,37 +35,51 @@ class Geometry:
         Unit vertex normals at the corners.
     face : (m, 3) float64
         Unit face normals.
-    keypoints : (m, 6, 3) float64 or None
-        n0..n5 (only computed for ``lee-jen`` and ``walia-singh``).
     serpentine : (m, 3) bool or None
-        Edges where the quadratic midpoint rule was asked for.
-
-    ``normals`` is a view of ``keypoints[:, :3]`` when the keypoints are computed.
+        Edges where the quadratic midpoint rule was asked for (with the keypoints).
+    blocks : dict or None
+        The six keypoint normals n0..n5 (only computed for ``lee-jen`` and
+        ``walia-singh``) as the setup keeps them: ``(start, stop)`` of each block of
+        triangles (:func:`glshade.parallel.blocks`) -> (3, 6, k) float64 component-major
+        ``[component, keypoint, triangle]``, the layout the relight kernel reads. See
+        :meth:`keypoint_block`, and :attr:`keypoints` for the (m, 6, 3) array.
     """
 
     triangles: np.ndarray
-    normals: np.ndarray
     face: np.ndarray
-    keypoints: np.ndarray | None
-    serpentine: np.ndarray | None
+    corner: np.ndarray | None = None  # (m, 3, 3) vertex normals, when computed that way
+    serpentine: np.ndarray | None = None
+    blocks: dict[tuple[int, int], np.ndarray] | None = None
 
     @property
     def count(self) -> int:
         return len(self.triangles)
 
     @cached_property
-    def control_vectors(self) -> np.ndarray | None:
-        """(m, 6, 3) float64 Equation 1's control values of the keypoint normals, component
-        by component: lee-jen's per-triangle data (computed on first use)."""
-        if self.keypoints is None:
+    def normals(self) -> np.ndarray:
+        """(m, 3, 3) float64 unit vertex normals at the corners (from :attr:`blocks` on
+        first use when the setup wrote them only there)."""
+        if self.corner is not None:
+            return self.corner
+        return self.keypoints[:, :3]
+
+    def keypoint_block(self, sl: slice) -> np.ndarray:
+        """(3, 6, k) keypoint normals of the triangles ``sl``, component-major (the stored
+        block when ``sl`` is one, else a copy)."""
+        got = self.blocks.get((sl.start, sl.stop))
+        if got is not None:
+            return got
+        return np.ascontiguousarray(self.keypoints[sl].transpose(2, 1, 0))
+
+    @cached_property
+    def keypoints(self) -> np.ndarray | None:
+        """(m, 6, 3) float64 keypoint normals n0..n5 (assembled from :attr:`blocks` on
+        first use), or None when they were not computed."""
+        if self.blocks is None:
             return None
-        kn = self.keypoints
-        out = np.empty_like(kn)
-
-        def block(sl: slice) -> None:
-            out[sl] = controls.control_values(kn[sl], axis=1)
-
-        parallel.for_blocks(len(kn), block)
+        out = np.empty((self.count, 6, 3))
+        for (start, stop), kn in self.blocks.items():
+            out[start:stop] = kn.transpose(2, 1, 0)
         return out
 
 
@@ -72,25 +87,51 @@ def geometry(item: SceneMesh, offset: np.ndarray, with_keypoints: bool) -> Geome
     """Normals (and the six keypoint normals when asked) of one scene mesh.
 
     The per-triangle steps run block by block on the setup's threads
-    (:mod:`glshade.parallel`); the result is the same as one whole-array pass.
+    (:mod:`glshade.parallel`); the result is the same as one whole-array pass. The keypoint
+    normals are computed and kept component-major, block by block (:attr:`Geometry.blocks`).
     """
     mesh = item.mesh
-    tri = mesh.triangles
-    tri -= offset
-    corner, face = normals.corner_normals(mesh.vertices, mesh.faces, item.normals, tri)
+    tri = np.empty((len(mesh.faces), 3, 3))
+    faces, vertices = mesh.faces, np.ascontiguousarray(mesh.vertices)
+
+    def corners(sl: slice) -> None:  # mesh.triangles - offset, block by block
+        gather_rows(vertices, faces[sl], out=tri[sl])
+        tri[sl] -= offset
+
+    parallel.for_blocks(len(tri), corners)
+    vn = normals.vertex_normals(mesh.vertices, faces, item.normals, tri)
+    if not with_keypoints or not vn.plain:
+        corner, face = normals.corner_normals(mesh.vertices, faces, item.normals, tri, vn)
+    else:  # the corner normals go straight into the keypoint blocks, component-major
+        corner, face = None, vn.face
     if not with_keypoints:
-        return Geometry(tri, corner, face, None, None)
+        return Geometry(tri, face, corner)
+    keypoints._check_mode(item.midpoints)
     m = len(tri)
-    kn = np.empty((m, 6, 3))
     serp = np.empty((m, 3), dtype=bool)
+    blocks: dict[tuple[int, int], np.ndarray] = {}
 
     def block(sl: slice) -> None:
-        c = corner[sl]
-        kn[sl, :3] = c
-        kn[sl, 3:], serp[sl] = keypoints.midpoint_normals(tri[sl], c, face[sl], item.midpoints)
+        kn = np.empty((3, 6, sl.stop - sl.start))
+        if corner is None:
+            for k in range(3):  # corners and components, never triangles
+                index = vn.welded[sl, k]
+                for c in range(3):
+                    np.take(vn.rows[c], index, out=kn[c, k])
+        else:
+            kn[:, :3] = corner[sl].transpose(2, 1, 0)
+        serp[sl].T[...] = keypoints.midpoint_rows(
+            _corner_rows(tri, sl), kn[:, :3], face[sl].T, item.midpoints, kn[:, 3:]
+        )
+        blocks[(sl.start, sl.stop)] = kn
 
     parallel.for_blocks(m, block)
-    return Geometry(tri, kn[:, :3], face, kn, serp)
+    return Geometry(tri, face, corner, serp, blocks)
+
+
+def _corner_rows(triangles: np.ndarray, sl: slice) -> np.ndarray:
+    """(3, 3, k) corner positions of the triangles ``sl``, ``[component, corner, triangle]``."""
+    return np.ascontiguousarray(triangles[sl].transpose(2, 1, 0))
 
 
 def ordered_lights(lights: tuple[Light, ...]) -> tuple[Light, ...]:
@@ -324,10 +365,11 @@ def shading(
         tri[:, 3:] = geom.triangles.mean(axis=1)
         return Shading(tri, None)
     if method == "lee-jen":
-        kn = geom.keypoints
 
         def lee_jen(sl: slice) -> None:
-            tri[sl] = controls.control_values(kn[sl], axis=1).reshape(-1, 18)
+            cv = controls.control_values(geom.keypoint_block(sl), axis=1)  # (3, 6, k)
+            for k in range(6):  # triangle-major (k, 18) rows: keypoint by keypoint
+                tri[sl, 3 * k : 3 * k + 3] = cv[:, k].T
 
         parallel.for_blocks(m, lee_jen)
         return Shading(tri, None)
@@ -339,109 +381,80 @@ def shading(
     flags = None
     if variant.uses_flags:
         flags = flags_out if flags_out is not None else np.empty(m, dtype=np.uint32)
-    major = _keypoint_major(geom, cache)
     terms = None
     if variant.specular and view.finite:
         terms = _eye_terms(geom, view, cache)
     n = len(lights)
     points = [i for i, li in enumerate(lights) if li.type == "point"]
     stride = 12 if variant.specular else 6
-    tri9 = geom.triangles.reshape(m, 9)
 
     def walia(sl: slice) -> None:
+        kn = geom.keypoint_block(sl)
         t = None
         if terms is not None:
-            t = controls.EyeTerms(terms.nv[:, sl], terms.inv[:, sl], terms.one_vv[:, sl])
+            t = terms.get((sl.start, sl.stop))
+            if t is None:  # first use of this eye: compute and keep (dict writes are atomic)
+                t = terms[(sl.start, sl.stop)] = controls.eye_terms(
+                    kn, _corner_rows(geom.triangles, sl), view
+                )
         pairs: dict[int, tuple] = {}
-        if points:  # point lights: L (and H) at every keypoint position, (m, 6) layout
+        if points:  # point lights: L (and H) at every keypoint position, (k, 6) layout
             sub = tuple(lights[i] for i in points)
             got = controls.per_light_controls(
-                geom.keypoints[sl], geom.triangles[sl], sub, view, variant.specular, offset
+                kn.transpose(2, 1, 0), geom.triangles[sl], sub, view, variant.specular, offset
             )
             for i, (cd, cs) in zip(points, got, strict=True):
                 pairs[i] = (cd.T, None if cs is None else cs.T)
+        rows = np.empty((stride, sl.stop - sl.start))  # one light's values, keypoint-major
         for i, light in enumerate(lights):
             if light.type == "directional":
                 pairs[i] = controls.directional_controls(
-                    major[:, :, sl], tri9[sl], light.to_light, view, variant.specular, t
+                    kn, light.to_light, view, variant.specular, t, out=rows
                 )
+            else:
+                rows[:6] = pairs[i][0]
+                if variant.specular:
+                    rows[6:] = pairs[i][1]
             cd, cs = pairs[i]
-            tri[sl, stride * i : stride * i + 6] = cd.T
-            if cs is not None:
-                tri[sl, stride * i + 6 : stride * i + 12] = cs.T
+            tri[sl, stride * i : stride * (i + 1)] = rows.T  # one transposing copy a light
             if flags is not None:
                 bits = controls.light_cull_bits(
                     cd, cs, light, material, n, variant.highlight_cull, variant.diffuse_cull
                 )
                 if i == 0:
-                    flags[sl] = bits
+                    flags[sl] = bits.astype(np.uint32)  # a contiguous cast, then the copy
                 else:
-                    flags[sl] |= bits << np.uint32(2 * i)
+                    flags[sl] |= bits.astype(np.uint32) << np.uint32(2 * i)
+                # culled triangles of this block, diffuse and highlight (dict writes are atomic)
+                counts[(sl.start, i)] = (
+                    np.count_nonzero(bits & np.uint8(1)),
+                    np.count_nonzero(bits & np.uint8(2)),
+                )
 
+    counts: dict[tuple[int, int], tuple[int, int]] = {}
     parallel.for_blocks(m, walia)
     stats: dict = {}
-    if flags is not None:
-        bits = np.arange(n, dtype=np.uint32)
+    if flags is not None:  # the share of triangles with each bit set, light by light
+
+        def share(bit: int) -> list[float]:
+            return [sum(c[bit] for (_, j), c in counts.items() if j == i) / m for i in range(n)]
+
         if variant.diffuse_cull:
-            stats["diffuse_culled"] = ((flags[:, None] >> (2 * bits)) & 1).mean(axis=0).tolist()
+            stats["diffuse_culled"] = share(0)
         if variant.highlight_cull:
-            share = ((flags[:, None] >> (2 * bits + 1)) & 1).mean(axis=0)
-            stats["highlight_culled"] = share.tolist()
+            stats["highlight_culled"] = share(1)
     return Shading(tri, flags, stats)
 
 
-def _keypoint_major(geom: Geometry, cache: dict | None) -> np.ndarray:
-    """(3, 6, m) float64 keypoint normals component-major, for the relight kernel
-    (:func:`controls.directional_controls`); kept in ``cache``."""
-    if cache is not None and "keypoint-major" in cache:
-        return cache["keypoint-major"]
-    kn = geom.keypoints
-    out = np.empty((3, 6, geom.count))
-
-    def block(sl: slice) -> None:
-        out[:, :, sl] = kn[sl].transpose(2, 1, 0)
-
-    parallel.for_blocks(geom.count, block)
-    if cache is not None:
-        cache["keypoint-major"] = out
-    return out
-
-
-def _eye_terms(geom: Geometry, view: controls.View, cache: dict | None) -> controls.EyeTerms:
-    """The perspective eye's per-keypoint terms of ``geom``, keypoint-major (6, m): from
-    ``cache`` when it holds them for this eye, else computed block by block (and stored
-    there, replacing another eye's)."""
+def _eye_terms(geom: Geometry, view: controls.View, cache: dict | None) -> dict:
+    """Where the perspective eye's :class:`~glshade.controls.EyeTerms` of ``geom`` are kept,
+    block by block (``(start, stop)`` -> terms): from ``cache`` when it holds those of this
+    eye, else a new, empty dict (stored there, replacing another eye's) that the relight
+    kernel fills as it first meets each block."""
     key = tuple(view.eye.tolist())
     if cache is not None and cache.get("eye") == key:
         return cache["eye-terms"]
-    m = geom.count
-    nv, inv, one_vv = np.empty((6, m)), np.empty((6, m)), np.empty((6, m))
-    major = _keypoint_major(geom, cache)
-    eye = view.eye
-    eps = controls.POINT_EPS * max(1.0, float(np.abs(eye).max()))
-    corners = geom.triangles
-
-    def block(sl: slice) -> None:
-        # keypoint-major rows: eye - p per component, from the corners (Equation 1's order)
-        dist2 = None
-        dot = None
-        for c in range(3):
-            d = controls.KEYPOINTS.T @ corners[sl, :, c].T  # p_c at the six keypoints
-            np.subtract(eye[c], d, out=d)
-            nd = major[c, :, sl] * d
-            dot = nd if dot is None else np.add(dot, nd, out=dot)
-            d *= d
-            dist2 = d if dist2 is None else np.add(dist2, d, out=dist2)
-        dist = np.sqrt(dist2, out=dist2)
-        ok = dist > eps
-        r = inv[:, sl]
-        r[...] = 0.0
-        np.divide(1.0, dist, out=r, where=ok)
-        np.multiply(dot, r, out=nv[:, sl])
-        np.add(ok, 1.0, out=one_vv[:, sl])
-
-    parallel.for_blocks(m, block)
-    terms = controls.EyeTerms(nv, inv, one_vv)
+    terms: dict = {}
     if cache is not None:
         cache["eye"], cache["eye-terms"] = key, terms
     return terms

@@ -57,7 +57,6 @@
 
 uniform mat4 u_mvp;
 in vec3 in_position;
-in vec3 in_bary;
 smooth out BARY_T v_bary;  // b * W and (screen) W = clip w
 #if defined(METHOD_PHONG) || defined(METHOD_GOURAUD)
 in vec3 in_normal;
@@ -98,6 +97,8 @@ flat out uint v_flags;
 
 void main() {
     gl_Position = u_mvp * vec4(in_position, 1.0);
+    // a non-indexed triangle list: the corner of this vertex is gl_VertexID % 3
+    vec3 in_bary = vec3(equal(ivec3(gl_VertexID % 3), ivec3(0, 1, 2)));
     float W = SCREEN_W(gl_Position.w);
 #ifdef SCREEN_BARY
     v_bary = vec4(in_bary, 1.0) * W;

@@ -95,7 +95,7 @@ def test_relight_from_the_cache_equals_a_fresh_setup():
     b = (Light(direction=(1, -0.3, -1)),)
     cache: dict = {}
     _shade(_scene(mesh, a, PERSPECTIVE), cache=cache)
-    assert "eye-terms" in cache and "keypoint-major" in cache
+    assert cache["eye"] == PERSPECTIVE.eye and len(cache["eye-terms"]) == 1  # one block
     shade_a, geom, frame, offset, lights, variant = _shade(_scene(mesh, a, PERSPECTIVE))
     relit = setup.shading(variant, geom, b, Material(shininess=30.0), frame, offset, cache=cache)
     fresh = _shade(_scene(mesh, b, PERSPECTIVE))[0]
@@ -175,3 +175,75 @@ def test_highlight_root_test_equals_the_pow_test():
     assert want.any() and (~want).any()
     np.testing.assert_array_equal(((bits >> 1) & 1).astype(bool)[~near], want[~near])
     assert not (bits & 1).any()  # all diffuse controls 1: nothing dark
+
+
+def test_arch_rows_equals_the_paper_test():
+    # random edges plus the cases at the threshold: |n.E| just below and at tol, E = 0
+    rng = np.random.default_rng(7)
+    k = 4000
+    ni = rng.normal(size=(k, 3))
+    nj = rng.normal(size=(k, 3))
+    edge = rng.normal(size=(k, 3)) * rng.choice([1e-6, 1.0, 1e6], size=(k, 1))
+    edge[:10] = 0.0  # zero-length edges are arch-type
+    # n.E exactly 0 on some rows, by projecting E out of ni
+    ni[10:50] -= (np.einsum("ij,ij->i", ni[10:50], edge[10:50]) / (edge[10:50] ** 2).sum(1))[
+        :, None
+    ] * edge[10:50]
+    want = keypoints.arch_test(ni, nj, edge)
+    got = keypoints.arch_rows(ni.T.copy(), nj.T.copy(), edge.T.copy())
+    np.testing.assert_array_equal(got, want)
+    assert want.any() and (~want).any()
+
+
+@pytest.mark.parametrize("degenerate", [False, True], ids=["plain", "with-degenerate-face"])
+def test_setup_keypoints_equal_the_keypoint_normals(degenerate):
+    # the plain mesh takes the component-major gather into the blocks; a degenerate face
+    # sends the setup through corner_normals' fallbacks instead: both give keypoint_normals
+    from glshade.mesh import Mesh
+    from glshade.normals import corner_normals
+
+    m = builtin("wave", resolution=12)
+    if degenerate:
+        f = np.vstack([m.faces, [[0, 0, 1]]])  # a zero-area face
+        m = Mesh(m.vertices, f)
+    item = SceneMesh(m, material=Material())
+    geom = setup.geometry(item, np.zeros(3), True)
+    cn, face = corner_normals(m.vertices, m.faces)
+    want = keypoints.keypoint_normals(m.triangles, cn, face)
+    np.testing.assert_allclose(geom.keypoints, want, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(geom.normals, cn, rtol=0, atol=1e-15)
+    np.testing.assert_allclose(geom.face, face, rtol=0, atol=1e-15)
+
+
+def test_eye_on_a_keypoint_takes_v_zero_there():
+    # the eye exactly at a vertex of the mesh: V = 0 there (no NaN), so H = L and
+    # |L + V|^2 = 1 instead of the short form's 2 + 2 L.V
+    mesh = builtin("sphere", segments=12, rings=6)
+    vertex = mesh.triangles[20, 1]
+    camera = Camera("perspective", eye=tuple(vertex), target=(0.0, 0.0, 0.0), fov=60.0)
+    scene = _scene(mesh, (Light(direction=(-1, -0.5, -1)),), camera)
+    shade, geom, frame, offset, lights, _ = _shade(scene)
+    view = setup.view_of(frame, offset)
+    terms = controls.eye_terms(
+        geom.keypoint_block(slice(0, geom.count)), geom.triangles.transpose(2, 1, 0), view
+    )
+    assert terms.at_eye is not None and np.isfinite(terms.V).all()
+    ks, rows = terms.at_eye
+    assert (ks < 3).all()  # at corners only
+    np.testing.assert_array_equal(terms.V[:, ks, rows], 0.0)
+    got = shade.tri.reshape(geom.count, 1, 12)
+    np.testing.assert_allclose(got, _plain(geom, frame, offset, lights), rtol=0, atol=1e-12)
+
+
+def test_culling_shares_are_the_flag_bits_means(monkeypatch):
+    # per-block counts summed over several blocks, against the flags themselves
+    monkeypatch.setattr(parallel, "BLOCK", 500)
+    monkeypatch.setattr(parallel, "SERIAL_BELOW", 1000)
+    mesh = builtin("sphere", segments=60, rings=31)
+    lights = (Light(direction=(-1, -1, -1)), Light(direction=(1, 0.2, -1), intensity=0.4))
+    shade = _shade(_scene(mesh, lights, PERSPECTIVE, Material(shininess=60.0)))[0]
+    flags = shade.flags
+    for i in range(2):
+        assert shade.stats["diffuse_culled"][i] == np.mean((flags >> (2 * i)) & 1)
+        assert shade.stats["highlight_culled"][i] == np.mean((flags >> (2 * i + 1)) & 1)
+    assert 0 < shade.stats["highlight_culled"][0] < 1
