@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from . import keypoints
+from .normals import dot_rows
 from .scene import Light, Material
 
 #: |L + V| below this means H is undefined and the specular sample is 0 (SPEC §3).
@@ -161,7 +162,7 @@ def eye_terms(normals: np.ndarray, corners: np.ndarray, view: View) -> EyeTerms:
     (3, 3, k) (``[component, corner, triangle]``)."""
     V = np.matmul(KEYPOINTS.T, corners)  # (3, 6, k) keypoint positions
     np.subtract(view.eye[:, None, None], V, out=V)
-    dist = np.sqrt(_dot3(V, V))
+    dist = np.sqrt(dot_rows(V, V))
     eps = POINT_EPS * max(1.0, float(np.abs(view.eye).max()))
     at_eye = None
     if float(dist.min()) > eps:  # the eye is at no keypoint: one reduction, no mask
@@ -171,15 +172,7 @@ def eye_terms(normals: np.ndarray, corners: np.ndarray, view: View) -> EyeTerms:
         inv = np.divide(1.0, dist, out=np.zeros_like(dist), where=ok)
         at_eye = np.nonzero(~ok)
     V *= inv
-    return EyeTerms(V, _dot3(normals, V), at_eye)
-
-
-def _dot3(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Dot products of component-major vectors (3, ...) -> (...)."""
-    r = a[0] * b[0]
-    r += a[1] * b[1]
-    r += a[2] * b[2]
-    return r
+    return EyeTerms(V, dot_rows(normals, V), at_eye)
 
 
 #: Equation 1 as a matrix: ``controls = EQUATION_1 @ samples`` (rows C200, C020, C002,

@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from .errors import SceneError
+from .normals import dot_rows
 
 #: |x| < ZERO_EPS * |E| counts as 0 in the arch test (SPEC §1).
 ZERO_EPS = 1e-9
@@ -133,23 +134,15 @@ def _check_mode(mode: str) -> None:
         )
 
 
-def _dot_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Dot products of component-major vectors (3, ...) -> (...)."""
-    r = a[0] * b[0]
-    r += a[1] * b[1]
-    r += a[2] * b[2]
-    return r
-
-
 def arch_rows(ni: np.ndarray, nj: np.ndarray, edge: np.ndarray) -> np.ndarray:
     """:func:`arch_test` on component-major rows (3, k) -> (k,) bool, without the
     where()s: serpentine means both ``ni.E`` and ``nj.E`` at least ``tol`` on the same
     side of 0 (the thresholded ``a = ni.E`` and ``b = -nj.E`` then have opposite signs)."""
-    tol = np.sqrt(_dot_rows(edge, edge))
+    tol = np.sqrt(dot_rows(edge, edge))
     tol *= ZERO_EPS
     np.maximum(tol, np.finfo(float).smallest_subnormal, out=tol)  # |x| >= tol implies x != 0
-    a = _dot_rows(ni, edge)
-    c = _dot_rows(nj, edge)
+    a = dot_rows(ni, edge)
+    c = dot_rows(nj, edge)
     lo = np.minimum(a, c)
     np.maximum(a, c, out=a)
     serp = lo >= tol
@@ -191,7 +184,7 @@ def midpoint_rows(
         ni, nj = normals[:, i], normals[:, j]
         mid = out[:, e]
         np.add(ni, nj, out=mid)
-        length = np.sqrt(_dot_rows(mid, mid))
+        length = np.sqrt(dot_rows(mid, mid))
         ok = length > CANCEL_EPS
         inv = np.divide(1.0, length, out=np.zeros_like(length), where=ok)
         mid *= inv

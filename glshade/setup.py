@@ -31,10 +31,12 @@ class Geometry:
     ----------
     triangles : (m, 3, 3) float64
         Corner positions minus ``offset``.
-    normals : (m, 3, 3) float64
-        Unit vertex normals at the corners.
     face : (m, 3) float64
         Unit face normals.
+    corner : (m, 3, 3) float64 or None
+        Unit vertex normals at the corners, when the setup formed them this way; the
+        keypoint methods on a mesh with no degenerate face skip it and gather the vertex
+        normals straight into :attr:`blocks` (:attr:`normals` gives them either way).
     serpentine : (m, 3) bool or None
         Edges where the quadratic midpoint rule was asked for (with the keypoints).
     blocks : dict or None
