@@ -157,10 +157,17 @@ class EyeTerms:
     at_eye: tuple[np.ndarray, np.ndarray] | None = None
 
 
-def eye_terms(normals: np.ndarray, corners: np.ndarray, view: View) -> EyeTerms:
+def eye_terms(
+    normals: np.ndarray,
+    corners: np.ndarray,
+    view: View,
+    out: tuple[np.ndarray, np.ndarray] | None = None,
+) -> EyeTerms:
     """:class:`EyeTerms` of component-major keypoint normals (3, 6, k) and corner positions
-    (3, 3, k) (``[component, corner, triangle]``)."""
-    V = np.matmul(KEYPOINTS.T, corners)  # (3, 6, k) keypoint positions
+    (3, 3, k) (``[component, corner, triangle]``), written into ``out`` = (V (3, 6, k),
+    nv (6, k)) C-contiguous float64 arrays when given."""
+    V, nv = out if out is not None else (None, None)
+    V = np.matmul(KEYPOINTS.T, corners, out=V)  # (3, 6, k) keypoint positions
     np.subtract(view.eye[:, None, None], V, out=V)
     dist = np.sqrt(dot_rows(V, V))
     eps = POINT_EPS * max(1.0, float(np.abs(view.eye).max()))
@@ -172,7 +179,7 @@ def eye_terms(normals: np.ndarray, corners: np.ndarray, view: View) -> EyeTerms:
         inv = np.divide(1.0, dist, out=np.zeros_like(dist), where=ok)
         at_eye = np.nonzero(~ok)
     V *= inv
-    return EyeTerms(V, dot_rows(normals, V), at_eye)
+    return EyeTerms(V, dot_rows(normals, V, out=nv), at_eye)
 
 
 #: Equation 1 as a matrix: ``controls = EQUATION_1 @ samples`` (rows C200, C020, C002,

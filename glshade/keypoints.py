@@ -135,9 +135,14 @@ def _check_mode(mode: str) -> None:
 
 
 def arch_rows(ni: np.ndarray, nj: np.ndarray, edge: np.ndarray) -> np.ndarray:
-    """:func:`arch_test` on component-major rows (3, k) -> (k,) bool, without the
-    where()s: serpentine means both ``ni.E`` and ``nj.E`` at least ``tol`` on the same
-    side of 0 (the thresholded ``a = ni.E`` and ``b = -nj.E`` then have opposite signs)."""
+    """:func:`arch_test` on component-major rows (3, k) -> (k,) bool."""
+    return ~_serpentine_rows(ni, nj, edge)
+
+
+def _serpentine_rows(ni: np.ndarray, nj: np.ndarray, edge: np.ndarray) -> np.ndarray:
+    """Not :func:`arch_test`, without its where()s: serpentine means both ``ni.E`` and
+    ``nj.E`` at least ``tol`` on the same side of 0 (the thresholded ``a = ni.E`` and
+    ``b = -nj.E`` then have opposite signs)."""
     tol = np.sqrt(dot_rows(edge, edge))
     tol *= ZERO_EPS
     np.maximum(tol, np.finfo(float).smallest_subnormal, out=tol)  # |x| >= tol implies x != 0
@@ -148,7 +153,7 @@ def arch_rows(ni: np.ndarray, nj: np.ndarray, edge: np.ndarray) -> np.ndarray:
     serp = lo >= tol
     np.negative(tol, out=tol)
     serp |= a <= tol
-    return ~serp
+    return serp
 
 
 def midpoint_rows(
@@ -185,10 +190,11 @@ def midpoint_rows(
         mid = out[:, e]
         np.add(ni, nj, out=mid)
         length = np.sqrt(dot_rows(mid, mid))
-        ok = length > CANCEL_EPS
-        inv = np.divide(1.0, length, out=np.zeros_like(length), where=ok)
-        mid *= inv
-        if not ok.all():
+        if float(length.min()) > CANCEL_EPS:  # nothing cancelled: one reduction, no mask
+            mid *= np.divide(1.0, length, out=length)
+        else:
+            ok = length > CANCEL_EPS
+            mid *= np.divide(1.0, length, out=np.zeros_like(length), where=ok)
             mid[:, ~ok] = face[:, ~ok]
         if mode == "linear":
             continue
@@ -196,7 +202,7 @@ def midpoint_rows(
         if mode == "quadratic":
             serp[e] = True
         else:
-            np.logical_not(arch_rows(ni, nj, edge), out=serp[e])
+            serp[e] = _serpentine_rows(ni, nj, edge)
         idx = np.flatnonzero(serp[e])
         if len(idx):  # only the serpentine edges (few on most meshes) need the Hermite rule
             quad, quad_ok = hermite_midpoint(ni[:, idx].T, nj[:, idx].T, edge[:, idx].T)

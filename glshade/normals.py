@@ -25,12 +25,81 @@ NORMAL_EPS = 1e-9
 FALLBACK_NORMAL = np.array([0.0, 0.0, 1.0])
 
 
-def face_normals(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+class CornerRows:
+    """The corner positions of m triangles component-major, block by block: the layout the
+    setup's per-triangle steps read, every operation over a block's triangles contiguously.
+
+    ``blocks`` maps ``(start, stop)`` of each block of :func:`glshade.parallel.blocks` to a
+    C-contiguous (3, 3, k) float64 array ``[component, corner, triangle]``.
+    """
+
+    def __init__(self, blocks: dict[tuple[int, int], np.ndarray], count: int) -> None:
+        self.blocks = blocks
+        self.count = count
+
+    @classmethod
+    def gather(
+        cls, vertices: np.ndarray, faces: np.ndarray, offset: np.ndarray | None = None
+    ) -> CornerRows:
+        """``vertices[faces] - offset``, gathered block by block on the setup's threads
+        (the same values as subtracting after the gather: one subtraction per coordinate)."""
+        v = np.asarray(vertices, dtype=np.float64)
+        if offset is not None:
+            v = v - offset
+        rows = np.ascontiguousarray(v.T)  # (3, n): a few MB for any mesh we draw
+        blocks = parallel.block_views(len(faces), (3, 3))
+
+        def block(sl: slice) -> None:
+            out = blocks[(sl.start, sl.stop)]
+            for k in range(3):  # corners and components, never triangles
+                index = np.ascontiguousarray(faces[sl, k])
+                for c in range(3):
+                    np.take(rows[c], index, out=out[c, k])
+
+        parallel.for_blocks(len(faces), block)
+        return cls(blocks, len(faces))
+
+    @classmethod
+    def of(cls, triangles: np.ndarray) -> CornerRows:
+        """The rows of (m, 3, 3) corner positions (one transposed copy a block)."""
+        triangles = np.asarray(triangles, dtype=np.float64)
+        blocks = {
+            (sl.start, sl.stop): np.ascontiguousarray(triangles[sl].transpose(2, 1, 0))
+            for sl in parallel.slices(len(triangles))
+        }
+        return cls(blocks, len(triangles))
+
+    def block(self, sl: slice) -> np.ndarray:
+        """(3, 3, k) rows of the triangles ``sl``: the stored block when ``sl`` is one
+        (always, for the slices :func:`glshade.parallel.for_blocks` hands out), else a
+        copy assembled from the stored ones."""
+        got = self.blocks.get((sl.start, sl.stop))
+        if got is not None:
+            return got
+        start, stop, _ = sl.indices(self.count)
+        out = np.empty((3, 3, max(0, stop - start)))
+        for (a, b), rows in self.blocks.items():  # blocks, never triangles
+            lo, hi = max(a, start), min(b, stop)
+            if lo < hi:
+                out[:, :, lo - start : hi - start] = rows[:, :, lo - a : hi - a]
+        return out
+
+    def triangles(self) -> np.ndarray:
+        """(m, 3, 3) float64 corner positions, triangle-major (a new array)."""
+        out = np.empty((self.count, 3, 3))
+        for (a, b), rows in self.blocks.items():
+            out[a:b] = rows.transpose(2, 1, 0)
+        return out
+
+
+def face_normals(
+    triangles: np.ndarray | CornerRows,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Unit face normals, areas and a validity mask.
 
     Parameters
     ----------
-    triangles : (m, 3, 3) float64
+    triangles : (m, 3, 3) float64, or CornerRows
         Corner positions.
 
     Returns
@@ -43,8 +112,10 @@ def face_normals(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndar
     valid : (m,) bool
         False for zero-area faces (see :data:`AREA_EPS`).
     """
-    triangles = np.asarray(triangles, dtype=np.float64)
-    m = len(triangles)
+    corners = triangles if isinstance(triangles, CornerRows) else None
+    if corners is None:
+        triangles = np.asarray(triangles, dtype=np.float64)
+    m = corners.count if corners is not None else len(triangles)
     rows = np.empty((3, m))  # component-major; the (m, 3) result is its transposed view
     normals = rows.T
     areas = np.empty(m)
@@ -53,7 +124,10 @@ def face_normals(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndar
     def block(sl: slice) -> None:
         # component-major rows [component, corner, triangle]: every operation runs over the
         # block's triangles contiguously (the (k, 3) layout's length-3 inner loops are slow)
-        p = np.ascontiguousarray(triangles[sl].transpose(2, 1, 0))
+        if corners is not None:
+            p = corners.block(sl)
+        else:
+            p = np.ascontiguousarray(triangles[sl].transpose(2, 1, 0))
         e1 = p[:, 1] - p[:, 0]
         e2 = p[:, 2] - p[:, 0]
         e3 = p[:, 2] - p[:, 1]
@@ -81,11 +155,12 @@ def face_normals(triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndar
     return normals, areas, valid
 
 
-def dot_rows(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Dot products of component-major vectors: (3, ...) with (3, ...) -> (...); one
-    einsum (about 1.3x faster here than three products and two sums)."""
+def dot_rows(a: np.ndarray, b: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """Dot products of component-major vectors: (3, ...) with (3, ...) -> (...) (into
+    ``out`` when given); one einsum (about 1.3x faster here than three products and two
+    sums)."""
     sub = "abcdefgh"[: a.ndim - 1]
-    return np.einsum(f"z{sub},z{sub}->{sub}", a, b)
+    return np.einsum(f"z{sub},z{sub}->{sub}", a, b, out=out)
 
 
 def weld(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
@@ -179,7 +254,7 @@ def vertex_normals(
     vertices: np.ndarray,
     faces: np.ndarray,
     mode: str = "mean",
-    triangles: np.ndarray | None = None,
+    triangles: np.ndarray | CornerRows | None = None,
 ) -> VertexNormals:
     """The normalized weighted mean of the unit normals of the valid faces around each
     (welded) vertex: weights 1 (``mean``, the paper's rule), area (``area``) or corner
@@ -194,6 +269,8 @@ def vertex_normals(
     elif mode == "area":
         w = np.broadcast_to(area[:, None], faces.shape)
     else:
+        if isinstance(triangles, CornerRows):
+            triangles = triangles.triangles()
         w = np.where(valid[:, None], corner_angles(triangles), 0.0)
     welded = _position_groups(vertices, faces)
     n_unique = int(welded.max()) + 1
@@ -226,7 +303,7 @@ def corner_normals(
     vertices: np.ndarray,
     faces: np.ndarray,
     mode: str = "mean",
-    triangles: np.ndarray | None = None,
+    triangles: np.ndarray | CornerRows | None = None,
     vn: VertexNormals | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Unit vertex normals at every face corner, and the face normals.
@@ -243,7 +320,7 @@ def corner_normals(
     vertices : (n, 3) float64
     faces : (m, 3) int64
     mode : {"mean", "area", "angle"}
-    triangles : (m, 3, 3) float64, optional
+    triangles : (m, 3, 3) float64 or CornerRows, optional
         ``vertices[faces]``, possibly translated (the setup's recentred corners), when the
         caller has it already; the face normals are computed from it.
     vn : VertexNormals, optional

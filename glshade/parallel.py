@@ -18,6 +18,8 @@ import threading
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 
+import numpy as np
+
 #: Triangles per block. Measured on the 2-core bench machine: 32768 relit 1M triangles
 #: fastest (48 ms; 16384: 60 ms, 4096: 98 ms: the GIL hand-offs between small numpy calls).
 BLOCK = 32768
@@ -77,25 +79,48 @@ def blocks(n: int, block: int | None = None) -> list[slice]:
     return [slice(s, min(s + block, n)) for s in range(0, n, block)]
 
 
+def slices(n: int, block: int | None = None) -> list[slice]:
+    """The slices :func:`for_blocks` hands out for range(n): one below
+    :data:`SERIAL_BELOW`, else blocks of ``block`` (default :data:`BLOCK`)."""
+    if n <= 0:
+        return []
+    if n < SERIAL_BELOW:
+        return [slice(0, n)]
+    return blocks(n, block)
+
+
+def block_views(
+    n: int, rows: tuple[int, ...], dtype=np.float64
+) -> dict[tuple[int, int], np.ndarray]:
+    """Per-block arrays for n items from one allocation: ``(start, stop)`` of every slice of
+    :func:`slices` -> a C-contiguous ``rows + (stop - start,)`` view of one buffer.
+
+    One big buffer rather than one array a block: the kernel backs it with huge pages
+    (numpy asks for them above 4 MB), and first-touch page faults of many separate
+    few-MB blocks cost the setup as much again on the 2-core bench VM.
+    """
+    per = int(np.prod(rows, dtype=np.int64))
+    buf = np.empty(per * max(n, 0), dtype=dtype)
+    return {
+        (sl.start, sl.stop): buf[per * sl.start : per * sl.stop].reshape(*rows, sl.stop - sl.start)
+        for sl in slices(n)
+    }
+
+
 def for_blocks(n: int, fn: Callable[[slice], object], block: int | None = None) -> None:
     """Call ``fn(slice)`` on every block of range(n), on the thread pool when it pays.
 
     ``fn`` must only write its own slice of shared outputs. The first exception raised by
     any block is re-raised here after all blocks have finished.
     """
-    if n <= 0:
-        return
-    block = block or BLOCK
+    todo = slices(n, block)
     workers = threads()
-    if n < SERIAL_BELOW:
-        fn(slice(0, n))
-        return
-    if workers == 1:
-        for sl in blocks(n, block):
+    if len(todo) == 1 or workers == 1:
+        for sl in todo:
             fn(sl)
         return
     with _blas_serial():  # the threads are the parallelism: BLAS threads would oversubscribe
-        futures = [_executor(workers).submit(fn, sl) for sl in blocks(n, block)]
+        futures = [_executor(workers).submit(fn, sl) for sl in todo]
         error = None
         for f in futures:
             exc = f.exception()

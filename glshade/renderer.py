@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import camera as camera_mod
-from . import setup
+from . import parallel, setup
 from .context import GLContext, create_context
 from .errors import RenderError
 from .scene import REFERENCE, Scene
@@ -479,12 +479,21 @@ class Renderer:
         """(m, 3, k) float32 per-corner records — the position, and the vertex normal for
         phong/gouraud — and their attribute parts [(name, format, bytes)]. The barycentric
         corner is not uploaded: the vertex shader takes it from ``gl_VertexID % 3``."""
-        if variant.method not in ("phong", "gouraud"):
-            return geom.triangles.astype(np.float32), [("in_position", "3f", 12)]
-        gv = np.empty((geom.count, 3, 6), dtype=np.float32)
-        gv[..., :3] = geom.triangles
-        gv[..., 3:] = geom.normals
-        return gv, [("in_position", "3f", 12), ("in_normal", "3f", 12)]
+        with_normal = variant.method in ("phong", "gouraud")
+        gv = np.empty((geom.count, 3, 6 if with_normal else 3), dtype=np.float32)
+
+        def block(sl: slice) -> None:  # positions from the setup's component-major rows
+            rows = geom.corners.block(sl)
+            for k in range(3):  # corners and components, never triangles
+                for c in range(3):
+                    gv[sl, k, c] = rows[c, k]
+
+        parallel.for_blocks(geom.count, block)
+        parts = [("in_position", "3f", 12)]
+        if with_normal:
+            gv[..., 3:] = geom.normals
+            parts.append(("in_normal", "3f", 12))
+        return gv, parts
 
     def _upload(self, item, variant, geom, shade, staging: _Staging) -> Draw:
         """Program, VBOs (or textures) and VAO of one mesh's draw."""

@@ -16,7 +16,6 @@ import numpy as np
 from . import controls, keypoints, normals, parallel
 from .camera import Frame
 from .errors import RenderError
-from .mesh import gather_rows
 from .scene import REFERENCE, Light, Material, RenderSettings, SceneMesh
 
 #: Most lights a render takes (two culling bits each in one uint32).
@@ -29,8 +28,9 @@ class Geometry:
 
     Attributes
     ----------
-    triangles : (m, 3, 3) float64
-        Corner positions minus ``offset``.
+    corners : CornerRows
+        Corner positions minus ``offset``, component-major block by block (see
+        :attr:`triangles` for the (m, 3, 3) array).
     face : (m, 3) float64
         Unit face normals.
     corner : (m, 3, 3) float64 or None
@@ -47,7 +47,7 @@ class Geometry:
         :meth:`keypoint_block`, and :attr:`keypoints` for the (m, 6, 3) array.
     """
 
-    triangles: np.ndarray
+    corners: normals.CornerRows
     face: np.ndarray
     corner: np.ndarray | None = None  # (m, 3, 3) vertex normals, when computed that way
     serpentine: np.ndarray | None = None
@@ -55,7 +55,13 @@ class Geometry:
 
     @property
     def count(self) -> int:
-        return len(self.triangles)
+        return self.corners.count
+
+    @cached_property
+    def triangles(self) -> np.ndarray:
+        """(m, 3, 3) float64 corner positions, triangle-major (assembled from
+        :attr:`corners` on first use; the setup itself reads only the rows)."""
+        return self.corners.triangles()
 
     @cached_property
     def normals(self) -> np.ndarray:
@@ -93,28 +99,22 @@ def geometry(item: SceneMesh, offset: np.ndarray, with_keypoints: bool) -> Geome
     normals are computed and kept component-major, block by block (:attr:`Geometry.blocks`).
     """
     mesh = item.mesh
-    tri = np.empty((len(mesh.faces), 3, 3))
-    faces, vertices = mesh.faces, np.ascontiguousarray(mesh.vertices)
-
-    def corners(sl: slice) -> None:  # mesh.triangles - offset, block by block
-        gather_rows(vertices, faces[sl], out=tri[sl])
-        tri[sl] -= offset
-
-    parallel.for_blocks(len(tri), corners)
-    vn = normals.vertex_normals(mesh.vertices, faces, item.normals, tri)
+    faces = mesh.faces
+    corners = normals.CornerRows.gather(mesh.vertices, faces, offset)
+    vn = normals.vertex_normals(mesh.vertices, faces, item.normals, corners)
     if not with_keypoints or not vn.plain:
-        corner, face = normals.corner_normals(mesh.vertices, faces, item.normals, tri, vn)
+        corner, face = normals.corner_normals(mesh.vertices, faces, item.normals, corners, vn)
     else:  # the corner normals go straight into the keypoint blocks, component-major
         corner, face = None, vn.face
     if not with_keypoints:
-        return Geometry(tri, face, corner)
+        return Geometry(corners, face, corner)
     keypoints._check_mode(item.midpoints)
-    m = len(tri)
+    m = corners.count
     serp = np.empty((m, 3), dtype=bool)
-    blocks: dict[tuple[int, int], np.ndarray] = {}
+    blocks = parallel.block_views(m, (3, 6))
 
     def block(sl: slice) -> None:
-        kn = np.empty((3, 6, sl.stop - sl.start))
+        kn = blocks[(sl.start, sl.stop)]
         if corner is None:
             for k in range(3):  # corners and components, never triangles
                 index = vn.welded[sl, k]
@@ -123,17 +123,11 @@ def geometry(item: SceneMesh, offset: np.ndarray, with_keypoints: bool) -> Geome
         else:
             kn[:, :3] = corner[sl].transpose(2, 1, 0)
         serp[sl].T[...] = keypoints.midpoint_rows(
-            _corner_rows(tri, sl), kn[:, :3], face[sl].T, item.midpoints, kn[:, 3:]
+            corners.block(sl), kn[:, :3], face[sl].T, item.midpoints, kn[:, 3:]
         )
-        blocks[(sl.start, sl.stop)] = kn
 
     parallel.for_blocks(m, block)
-    return Geometry(tri, face, corner, serp, blocks)
-
-
-def _corner_rows(triangles: np.ndarray, sl: slice) -> np.ndarray:
-    """(3, 3, k) corner positions of the triangles ``sl``, ``[component, corner, triangle]``."""
-    return np.ascontiguousarray(triangles[sl].transpose(2, 1, 0))
+    return Geometry(corners, face, corner, serp, blocks)
 
 
 def ordered_lights(lights: tuple[Light, ...]) -> tuple[Light, ...]:
@@ -364,7 +358,8 @@ def shading(
     tri = tri_out[:, :floats] if floats else None
     if method == "flat":
         tri[:, :3] = geom.face
-        tri[:, 3:] = geom.triangles.mean(axis=1)
+        for sl in parallel.slices(m):  # blocks, never triangles: the centroids
+            tri[sl, 3:] = geom.corners.block(sl).mean(axis=1).T
         return Shading(tri, None)
     if method == "lee-jen":
 
@@ -392,18 +387,17 @@ def shading(
 
     def walia(sl: slice) -> None:
         kn = geom.keypoint_block(sl)
-        t = None
-        if terms is not None:
-            t = terms.get((sl.start, sl.stop))
-            if t is None:  # first use of this eye: compute and keep (dict writes are atomic)
-                t = terms[(sl.start, sl.stop)] = controls.eye_terms(
-                    kn, _corner_rows(geom.triangles, sl), view
-                )
+        t = None if terms is None else terms.of(sl, kn, geom.corners, view)
         pairs: dict[int, tuple] = {}
         if points:  # point lights: L (and H) at every keypoint position, (k, 6) layout
             sub = tuple(lights[i] for i in points)
             got = controls.per_light_controls(
-                kn.transpose(2, 1, 0), geom.triangles[sl], sub, view, variant.specular, offset
+                kn.transpose(2, 1, 0),
+                geom.corners.block(sl).transpose(2, 1, 0),
+                sub,
+                view,
+                variant.specular,
+                offset,
             )
             for i, (cd, cs) in zip(points, got, strict=True):
                 pairs[i] = (cd.T, None if cs is None else cs.T)
@@ -448,15 +442,37 @@ def shading(
     return Shading(tri, flags, stats)
 
 
-def _eye_terms(geom: Geometry, view: controls.View, cache: dict | None) -> dict:
-    """Where the perspective eye's :class:`~glshade.controls.EyeTerms` of ``geom`` are kept,
-    block by block (``(start, stop)`` -> terms): from ``cache`` when it holds those of this
-    eye, else a new, empty dict (stored there, replacing another eye's) that the relight
-    kernel fills as it first meets each block."""
+@dataclass
+class EyeBlocks:
+    """A perspective eye's :class:`~glshade.controls.EyeTerms`, block by block: the V and
+    n.V arrays of every block (views of one allocation each, see
+    :func:`glshade.parallel.block_views`), filled as the relight kernel first meets the
+    block, and the terms of the blocks done so far (``(start, stop)`` -> terms)."""
+
+    V: dict[tuple[int, int], np.ndarray]
+    nv: dict[tuple[int, int], np.ndarray]
+    terms: dict[tuple[int, int], controls.EyeTerms] = field(default_factory=dict)
+
+    def of(
+        self, sl: slice, kn: np.ndarray, corners: normals.CornerRows, view: controls.View
+    ) -> controls.EyeTerms:
+        key = (sl.start, sl.stop)
+        got = self.terms.get(key)
+        if got is None:  # first use of this eye here: compute and keep (dict writes are atomic)
+            out = (self.V[key], self.nv[key]) if key in self.V else None
+            got = self.terms[key] = controls.eye_terms(kn, corners.block(sl), view, out=out)
+        return got
+
+
+def _eye_terms(geom: Geometry, view: controls.View, cache: dict | None) -> EyeBlocks:
+    """Where the perspective eye's terms of ``geom`` are kept: from ``cache`` when it holds
+    those of this eye, else new, empty :class:`EyeBlocks` (stored there, replacing another
+    eye's)."""
     key = tuple(view.eye.tolist())
     if cache is not None and cache.get("eye") == key:
         return cache["eye-terms"]
-    terms: dict = {}
+    m = geom.count
+    terms = EyeBlocks(parallel.block_views(m, (3, 6)), parallel.block_views(m, (6,)))
     if cache is not None:
         cache["eye"], cache["eye-terms"] = key, terms
     return terms

@@ -95,7 +95,7 @@ def test_relight_from_the_cache_equals_a_fresh_setup():
     b = (Light(direction=(1, -0.3, -1)),)
     cache: dict = {}
     _shade(_scene(mesh, a, PERSPECTIVE), cache=cache)
-    assert cache["eye"] == PERSPECTIVE.eye and len(cache["eye-terms"]) == 1  # one block
+    assert cache["eye"] == PERSPECTIVE.eye and len(cache["eye-terms"].terms) == 1  # one block
     shade_a, geom, frame, offset, lights, variant = _shade(_scene(mesh, a, PERSPECTIVE))
     relit = setup.shading(variant, geom, b, Material(shininess=30.0), frame, offset, cache=cache)
     fresh = _shade(_scene(mesh, b, PERSPECTIVE))[0]
