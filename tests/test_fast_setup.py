@@ -247,3 +247,35 @@ def test_culling_shares_are_the_flag_bits_means(monkeypatch):
         assert shade.stats["diffuse_culled"][i] == np.mean((flags >> (2 * i)) & 1)
         assert shade.stats["highlight_culled"][i] == np.mean((flags >> (2 * i + 1)) & 1)
     assert 0 < shade.stats["highlight_culled"][0] < 1
+
+
+def test_corner_rows_are_the_triangles_component_major(monkeypatch):
+    # gathered with the offset, block by block, against vertices[faces] - offset; any slice
+    # (also one straddling blocks) reads the same values
+    from glshade.normals import CornerRows
+
+    monkeypatch.setattr(parallel, "BLOCK", 700)
+    monkeypatch.setattr(parallel, "SERIAL_BELOW", 1400)
+    mesh = builtin("sphere", segments=60, rings=31)
+    offset = np.array([0.25, -1.5, 3.0])
+    rows = CornerRows.gather(mesh.vertices, mesh.faces, offset)
+    want = mesh.vertices[mesh.faces] - offset
+    assert len(rows.blocks) == -(-len(mesh.faces) // 700)
+    np.testing.assert_array_equal(rows.triangles(), want)
+    for sl in (slice(0, 700), slice(650, 2200), slice(3000, len(mesh.faces))):
+        np.testing.assert_array_equal(rows.block(sl), want[sl].transpose(2, 1, 0))
+    again = CornerRows.of(want)
+    assert again.blocks.keys() == rows.blocks.keys()
+    np.testing.assert_array_equal(again.triangles(), want)
+
+
+def test_block_views_split_one_buffer(monkeypatch):
+    monkeypatch.setattr(parallel, "BLOCK", 100)
+    monkeypatch.setattr(parallel, "SERIAL_BELOW", 200)
+    views = parallel.block_views(450, (3, 6))
+    assert list(views) == [(0, 100), (100, 200), (200, 300), (300, 400), (400, 450)]
+    base = views[(0, 100)].base
+    for (a, b), v in views.items():
+        assert v.shape == (3, 6, b - a) and v.flags.c_contiguous and v.base is base
+    assert parallel.slices(150) == [slice(0, 150)]  # below SERIAL_BELOW: one block
+    assert list(parallel.block_views(150, (2,))) == [(0, 150)]
