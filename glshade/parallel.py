@@ -107,24 +107,39 @@ def block_views(
     }
 
 
-def for_blocks(n: int, fn: Callable[[slice], object], block: int | None = None) -> None:
+def for_blocks(
+    n: int,
+    fn: Callable[[slice], object],
+    block: int | None = None,
+    done: Callable[[slice], object] | None = None,
+) -> None:
     """Call ``fn(slice)`` on every block of range(n), on the thread pool when it pays.
 
-    ``fn`` must only write its own slice of shared outputs. The first exception raised by
-    any block is re-raised here after all blocks have finished.
+    ``fn`` must only write its own slice of shared outputs. ``done(slice)``, when given, is
+    called in the calling thread as each block finishes, in block order, while the pool
+    goes on with the later blocks (a relight uploads finished blocks that way). The first
+    exception raised by any block (or by ``done``) is re-raised here after all blocks have
+    finished; ``done`` is not called after one.
     """
     todo = slices(n, block)
     workers = threads()
     if len(todo) == 1 or workers == 1:
         for sl in todo:
             fn(sl)
+            if done is not None:
+                done(sl)
         return
+    error: BaseException | None = None
     with _blas_serial():  # the threads are the parallelism: BLAS threads would oversubscribe
         futures = [_executor(workers).submit(fn, sl) for sl in todo]
-        error = None
-        for f in futures:
+        for sl, f in zip(todo, futures, strict=True):
             exc = f.exception()
             if exc is not None and error is None:
                 error = exc
+            if done is not None and error is None:
+                try:
+                    done(sl)
+                except BaseException as e:  # still wait for the blocks in flight
+                    error = e
     if error is not None:
         raise error

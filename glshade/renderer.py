@@ -351,6 +351,7 @@ class Renderer:
         for d in prepared.draws:
             if d.variant.method != "walia-singh":
                 continue  # nothing per triangle depends on the lights: uniforms only
+            upload = d.staging.block_writer(d)
             d.shade = setup.shading(
                 d.variant,
                 d.geom,
@@ -360,8 +361,10 @@ class Renderer:
                 prepared.offset,
                 out=d.staging.views,
                 cache=d.cache,
+                on_block=upload,
             )
-            d.staging.write(d)
+            if upload is None:
+                d.staging.write(d)
 
     def draw(self, prepared: Prepared, frames: int = 1, finish: bool = True) -> None:
         """Clear and draw the prepared scene ``frames`` times into the render target."""
@@ -662,6 +665,20 @@ class _Staging:
             ftex.filter = (ctx.NEAREST, ctx.NEAREST)
             out.append(ftex)
         return out
+
+    def block_writer(self, d: Draw):
+        """``upload(slice)``: upload those triangles' records of the attribute path (the
+        relight calls it as each block is done, overlapping the upload with the next
+        blocks' numpy); None for the texture path, which uploads whole textures after."""
+        if self.records is None or d.shading_vbo is None:
+            return None
+        records, vbo = self.records, d.shading_vbo
+        size = records.shape[1] * records.itemsize
+
+        def upload(sl: slice) -> None:
+            vbo.write(records[sl], offset=sl.start * size)
+
+        return upload
 
     def write(self, d: Draw) -> None:
         """Upload the arrays again after a relight rewrote them."""

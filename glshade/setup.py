@@ -8,6 +8,7 @@ V, and the variant's defines name exactly the shader paths compiled in.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -331,6 +332,7 @@ def shading(
     *,
     out: tuple[np.ndarray | None, np.ndarray | None] | None = None,
     cache: dict | None = None,
+    on_block: Callable[[slice], object] | None = None,
 ) -> Shading:
     """Per-triangle data of a draw: the relight step (recomputed when lights move).
 
@@ -348,6 +350,10 @@ def shading(
         Kept by the caller between calls on the same geometry and frame: what does not
         depend on the lights (the perspective eye's per-keypoint terms) is computed once
         and stored here, so a relight only does the per-light work.
+    on_block : callable, optional
+        ``on_block(slice)`` is called in the calling thread as each block of walia-singh's
+        triangles is written into ``out``, in order (:func:`glshade.parallel.for_blocks`'s
+        ``done``): a relight uploads finished blocks while later ones are computed.
     """
     m = geom.count
     method = variant.method
@@ -428,7 +434,7 @@ def shading(
                 )
 
     counts: dict[tuple[int, int], tuple[int, int]] = {}
-    parallel.for_blocks(m, walia)
+    parallel.for_blocks(m, walia, done=on_block)
     stats: dict = {}
     if flags is not None:  # the share of triangles with each bit set, light by light
 

@@ -310,3 +310,33 @@ def test_specular_lut_matches_pow_within_the_interpolation_bound(glshade_gl, met
     diff = np.abs(with_pow.color - with_lut.color).max()
     assert diff <= bound
     assert with_pow.color[..., :3].max() > 0.9  # there is a highlight to compare
+
+
+def test_relight_uploading_block_by_block_equals_a_fresh_render(glshade_gl, monkeypatch):
+    # 2 304 triangles in blocks of 300 on two threads: each block's records go to the GL
+    # buffer as it finishes (for_blocks' done), the last one shorter than the others
+    from glshade import parallel
+
+    monkeypatch.setattr(parallel, "BLOCK", 300)
+    monkeypatch.setattr(parallel, "SERIAL_BELOW", 600)
+    monkeypatch.setenv("GLSHADE_THREADS", "2")
+    scene = _scene(builtin("torus"), "walia-singh", size=(64, 64))
+    moved = (Light(direction=(1, -0.5, -1)), LIGHTS[1])
+    uploads = []
+    with glshade_gl.prepare(scene) as p:
+        (d,) = p.draws
+        real = d.staging.block_writer
+
+        def counting(draw):
+            up = real(draw)
+            return lambda sl: uploads.append(sl) or up(sl)
+
+        monkeypatch.setattr(d.staging, "block_writer", counting)
+        glshade_gl.relight(p, moved)
+        glshade_gl.draw(p)
+        relit = glshade_gl.read(p).color
+    assert [(s.start, s.stop) for s in uploads] == [
+        (s, min(s + 300, 2304)) for s in range(0, 2304, 300)
+    ]
+    fresh = glshade_gl.render(Scene(scene.meshes, moved, scene.camera, scene.render)).color
+    assert np.array_equal(relit, fresh)
