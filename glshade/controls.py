@@ -10,6 +10,7 @@ whose Bernstein control points are the corner values and half the edge coefficie
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -313,20 +314,31 @@ def light_cull_bits(
     ``P < (budget / (ks max(Il Cs)))^(1/n)`` (pow is monotone on [0, 1]; a root above 1
     culls everything), which needs no per-triangle pow."""
     m = cd.shape[1]
-    bits = np.zeros(m, dtype=np.uint8)
     if diffuse:
-        bits |= _bernstein_below(cd, 0.0, strict=False).view(np.uint8)
+        bits = _bernstein_below(cd, 0.0, strict=False).view(np.uint8)
+    else:
+        bits = np.zeros(m, dtype=np.uint8)
     if highlight and cs is not None:
-        scale = material.specular * float(np.max(light.radiance * material.specular_color))
-        budget = CULL_THRESHOLD / n_lights
-        if scale < budget:
+        root = highlight_root(light, material, n_lights)
+        if root > 1.0:  # the brightest highlight stays below the budget: cull everywhere
             bits |= np.uint8(2)
         else:
-            root = (budget / scale) ** (1.0 / material.shininess)
             culled = _bernstein_below(cs, root, strict=True).view(np.uint8)
             culled <<= np.uint8(1)
             bits |= culled
     return bits
+
+
+@functools.lru_cache(maxsize=256)
+def highlight_root(light: Light, material: Material, n_lights: int) -> float:
+    """The highlight-culling bound of a light: a triangle whose specular Bernstein points P
+    all satisfy ``P < root`` skips the light's specular term (``ks max(Il Cs) P^n <
+    0.5/255 / n_lights``); above 1 when even ``P = 1`` stays below the budget."""
+    scale = material.specular * float(np.max(light.radiance * material.specular_color))
+    budget = CULL_THRESHOLD / n_lights
+    if scale < budget:
+        return float("inf")
+    return (budget / scale) ** (1.0 / material.shininess)
 
 
 def _bernstein_below(c: np.ndarray, bound: float, strict: bool) -> np.ndarray:

@@ -428,10 +428,8 @@ def shading(
                 else:
                     flags[sl] |= bits.astype(np.uint32) << np.uint32(2 * i)
                 # culled triangles of this block, diffuse and highlight (dict writes are atomic)
-                counts[(sl.start, i)] = (
-                    np.count_nonzero(bits & np.uint8(1)),
-                    np.count_nonzero(bits & np.uint8(2)),
-                )
+                got = np.bincount(bits, minlength=4)  # how many of each bit pattern 0..3
+                counts[(sl.start, i)] = (int(got[1] + got[3]), int(got[2] + got[3]))
 
     counts: dict[tuple[int, int], tuple[int, int]] = {}
     parallel.for_blocks(m, walia, done=on_block)
