@@ -4,7 +4,8 @@ Vertices n0, n1, n2 and edge midpoints n3 (edge P1P2), n4 (P2P0), n5 (P0P1), the
 normal chosen by the paper's arch/serpentine test. The quadratic (serpentine) rule is our
 own construction — the normal at t = 1/2 of the cubic Hermite edge curve whose end tangents
 are the edge projected into each end's tangent plane — because Lee and Jen's own formula is
-not in the seed paper. All float64, vectorized over (..., 3) arrays.
+not in the seed paper. All float64: the setup's :func:`midpoint_rows` works on
+component-major rows (3, 3, k), and the (..., 3) functions are its plain-array faces.
 """
 
 from __future__ import annotations

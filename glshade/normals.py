@@ -1,7 +1,8 @@
 """Face and vertex normals (SPEC §1, first bullet): mesh -> normals.
 
 Pure numpy on float64 arrays. Degenerate faces are handled with a same-shape validity mask,
-vertex sums are scattered with ``np.bincount``; nothing loops over faces or vertices.
+vertex sums are scattered with ``np.bincount``; nothing loops over faces or vertices. Corner
+positions are read component-major, block by block (:class:`CornerRows`).
 """
 
 from __future__ import annotations
