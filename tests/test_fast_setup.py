@@ -195,8 +195,9 @@ def test_arch_rows_equals_the_paper_test():
     assert want.any() and (~want).any()
 
 
+@pytest.mark.parametrize("mode", ["mean", "area", "angle"])
 @pytest.mark.parametrize("degenerate", [False, True], ids=["plain", "with-degenerate-face"])
-def test_setup_keypoints_equal_the_keypoint_normals(degenerate):
+def test_setup_keypoints_equal_the_keypoint_normals(degenerate, mode):
     # the plain mesh takes the component-major gather into the blocks; a degenerate face
     # sends the setup through corner_normals' fallbacks instead: both give keypoint_normals
     from glshade.mesh import Mesh
@@ -206,13 +207,16 @@ def test_setup_keypoints_equal_the_keypoint_normals(degenerate):
     if degenerate:
         f = np.vstack([m.faces, [[0, 0, 1]]])  # a zero-area face
         m = Mesh(m.vertices, f)
-    item = SceneMesh(m, material=Material())
+    item = SceneMesh(m, material=Material(), normals=mode)
     geom = setup.geometry(item, np.zeros(3), True)
-    cn, face = corner_normals(m.vertices, m.faces)
+    cn, face = corner_normals(m.vertices, m.faces, mode)
     want = keypoints.keypoint_normals(m.triangles, cn, face)
     np.testing.assert_allclose(geom.keypoints, want, rtol=0, atol=1e-15)
     np.testing.assert_allclose(geom.normals, cn, rtol=0, atol=1e-15)
     np.testing.assert_allclose(geom.face, face, rtol=0, atol=1e-15)
+    np.testing.assert_array_equal(geom.triangles, m.triangles)
+    flat = setup.geometry(item, np.zeros(3), False)  # phong's setup: no keypoints
+    np.testing.assert_allclose(flat.normals, cn, rtol=0, atol=1e-15)
 
 
 def test_eye_on_a_keypoint_takes_v_zero_there():
