@@ -776,6 +776,20 @@ def _fit(x, y) -> tuple[float, float]:
     return float(a), float(b)
 
 
+def _fit_sentence(rows, methods, x: str, digits: int, label: str) -> list[str]:
+    """Summary lines: each method's marginal frame time per unit of ``x`` (the slope of a
+    least-squares line through its rows, in ns), after ``label``."""
+    fits = []
+    for m in methods:
+        got = [r for r in rows if r["method"] == m]
+        if len(got) > 1:
+            _, b = _fit([r[x] for r in got], [r["frame_ms"] for r in got])
+            fits.append(f"{m} {b * 1e6:.{digits}f} ns")
+    if not fits:
+        return []
+    return ["", f"{label}: " + ", ".join(fits) + "."]
+
+
 # -- outputs -----------------------------------------------------------------------------
 def _clean(x):
     if isinstance(x, float) and not math.isfinite(x):
@@ -885,17 +899,14 @@ def summary_markdown(results: dict) -> str:
                 f"levels {statistics.median(big):.2f}. The paper's operation count predicts "
                 "about 0.6 of Lee–Jen's per-pixel work.",
             ]
-        fits = []
-        for m in BENCH_METHODS:
-            got = [r for r in tess if r["method"] == m and r["surface"] == "sphere"]
-            if len(got) > 1:
-                a, b = _fit([r["triangles"] for r in got], [r["frame_ms"] for r in got])
-                fits.append(f"{m} {b * 1e6:.0f} ns")
-        if fits:
-            lines += [
-                "",
-                "Frame time per extra triangle (sphere, linear fit): " + ", ".join(fits) + ".",
-            ]
+        sphere = [r for r in tess if r["surface"] == "sphere"]
+        lines += _fit_sentence(
+            sphere,
+            BENCH_METHODS,
+            "triangles",
+            0,
+            "Frame time per extra triangle (sphere, linear fit)",
+        )
     lt = results.get("lights")
     if lt:
         lines += ["", "## Number of lights (mid sphere)", ""]
@@ -936,17 +947,10 @@ def summary_markdown(results: dict) -> str:
                 f"| {r['size']} | {r['method']} | {r['frame_ms']:.2f} | {r['covered_pixels']} | "
                 f"{r['ns_per_pixel']:.2f} |"
             )
-        fits = []
-        for m in ("gouraud", "phong", "lee-jen", "walia-singh", "reference"):
-            got = [r for r in rs if r["method"] == m]
-            if len(got) > 1:
-                a, b = _fit([r["covered_pixels"] for r in got], [r["frame_ms"] for r in got])
-                fits.append(f"{m} {b * 1e6:.2f} ns")
-        if fits:
-            lines += [
-                "",
-                "Frame time per extra covered pixel (linear fit): " + ", ".join(fits) + ".",
-            ]
+        methods = ("gouraud", "phong", "lee-jen", "walia-singh", "reference")
+        lines += _fit_sentence(
+            rs, methods, "covered_pixels", 2, "Frame time per extra covered pixel (linear fit)"
+        )
     su = results.get("setup")
     if su:
         lines += ["", "## Numpy setup throughput and memory", ""]

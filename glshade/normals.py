@@ -26,17 +26,9 @@ NORMAL_EPS = 1e-9
 FALLBACK_NORMAL = np.array([0.0, 0.0, 1.0])
 
 
-class CornerRows:
-    """The corner positions of m triangles component-major, block by block: the layout the
-    setup's per-triangle steps read, every operation over a block's triangles contiguously.
-
-    ``blocks`` maps ``(start, stop)`` of each block of :func:`glshade.parallel.blocks` to a
-    C-contiguous (3, 3, k) float64 array ``[component, corner, triangle]``.
-    """
-
-    def __init__(self, blocks: dict[tuple[int, int], np.ndarray], count: int) -> None:
-        self.blocks = blocks
-        self.count = count
+class CornerRows(parallel.BlockRows):
+    """The corner positions of m triangles component-major, block by block
+    (:class:`glshade.parallel.BlockRows` of (3, 3, k) ``[component, corner, triangle]``)."""
 
     @classmethod
     def gather(
@@ -48,17 +40,17 @@ class CornerRows:
         if offset is not None:
             v = v - offset
         rows = np.ascontiguousarray(v.T)  # (3, n): a few MB for any mesh we draw
-        blocks = parallel.block_views(len(faces), (3, 3))
+        out = cls.empty(len(faces), 3)
 
         def block(sl: slice) -> None:
-            out = blocks[(sl.start, sl.stop)]
+            got = out.blocks[(sl.start, sl.stop)]
             for k in range(3):  # corners and components, never triangles
                 index = np.ascontiguousarray(faces[sl, k])
                 for c in range(3):
-                    np.take(rows[c], index, out=out[c, k])
+                    np.take(rows[c], index, out=got[c, k])
 
         parallel.for_blocks(len(faces), block)
-        return cls(blocks, len(faces))
+        return out
 
     @classmethod
     def of(cls, triangles: np.ndarray) -> CornerRows:
@@ -70,27 +62,9 @@ class CornerRows:
         }
         return cls(blocks, len(triangles))
 
-    def block(self, sl: slice) -> np.ndarray:
-        """(3, 3, k) rows of the triangles ``sl``: the stored block when ``sl`` is one
-        (always, for the slices :func:`glshade.parallel.for_blocks` hands out), else a
-        copy assembled from the stored ones."""
-        got = self.blocks.get((sl.start, sl.stop))
-        if got is not None:
-            return got
-        start, stop, _ = sl.indices(self.count)
-        out = np.empty((3, 3, max(0, stop - start)))
-        for (a, b), rows in self.blocks.items():  # blocks, never triangles
-            lo, hi = max(a, start), min(b, stop)
-            if lo < hi:
-                out[:, :, lo - start : hi - start] = rows[:, :, lo - a : hi - a]
-        return out
-
     def triangles(self) -> np.ndarray:
         """(m, 3, 3) float64 corner positions, triangle-major (a new array)."""
-        out = np.empty((self.count, 3, 3))
-        for (a, b), rows in self.blocks.items():
-            out[a:b] = rows.transpose(2, 1, 0)
-        return out
+        return self.stacked()
 
 
 def face_normals(

@@ -107,6 +107,48 @@ def block_views(
     }
 
 
+class BlockRows:
+    """Per-triangle vectors of m triangles component-major, block by block: ``blocks`` maps
+    ``(start, stop)`` of every slice of :func:`slices` to a C-contiguous (3, p, k) float64
+    array ``[component, point, triangle]`` (p points a triangle: 3 corners, 6 keypoints),
+    the layout the setup's per-triangle steps read."""
+
+    def __init__(self, blocks: dict[tuple[int, int], np.ndarray], count: int) -> None:
+        self.blocks = blocks
+        self.count = count
+
+    @classmethod
+    def empty(cls, count: int, points: int) -> BlockRows:
+        """Uninitialized blocks, views of one allocation (:func:`block_views`)."""
+        return cls(block_views(count, (3, points)), count)
+
+    def block(self, sl: slice) -> np.ndarray:
+        """(3, p, k) rows of the triangles ``sl``: the stored block when ``sl`` is one
+        (always, for the slices :func:`for_blocks` hands out), else a copy assembled from
+        the stored ones."""
+        got = self.blocks.get((sl.start, sl.stop))
+        if got is not None:
+            return got
+        start, stop, _ = sl.indices(self.count)
+        out = None
+        for (a, b), rows in self.blocks.items():  # blocks, never triangles
+            if out is None:
+                out = np.empty(rows.shape[:2] + (max(0, stop - start),))
+            lo, hi = max(a, start), min(b, stop)
+            if lo < hi:
+                out[:, :, lo - start : hi - start] = rows[:, :, lo - a : hi - a]
+        return out
+
+    def stacked(self) -> np.ndarray:
+        """(m, p, 3) float64, triangle-major (a new array)."""
+        out = None
+        for (a, b), rows in self.blocks.items():
+            if out is None:
+                out = np.empty((self.count,) + rows.shape[1::-1])
+            out[a:b] = rows.transpose(2, 1, 0)
+        return out
+
+
 def for_blocks(
     n: int,
     fn: Callable[[slice], object],

@@ -37,22 +37,21 @@ class Geometry:
     corner : (m, 3, 3) float64 or None
         Unit vertex normals at the corners, when the setup formed them this way; the
         keypoint methods on a mesh with no degenerate face skip it and gather the vertex
-        normals straight into :attr:`blocks` (:attr:`normals` gives them either way).
+        normals straight into :attr:`keypoint_rows` (:attr:`normals` gives them either way).
     serpentine : (m, 3) bool or None
         Edges where the quadratic midpoint rule was asked for (with the keypoints).
-    blocks : dict or None
+    keypoint_rows : BlockRows or None
         The six keypoint normals n0..n5 (only computed for ``lee-jen`` and
-        ``walia-singh``) as the setup keeps them: ``(start, stop)`` of each block of
-        triangles (:func:`glshade.parallel.blocks`) -> (3, 6, k) float64 component-major
-        ``[component, keypoint, triangle]``, the layout the relight kernel reads. See
-        :meth:`keypoint_block`, and :attr:`keypoints` for the (m, 6, 3) array.
+        ``walia-singh``) as the setup keeps them: (3, 6, k) float64 component-major
+        ``[component, keypoint, triangle]`` block by block, the layout the relight kernel
+        reads. See :meth:`keypoint_block`, and :attr:`keypoints` for the (m, 6, 3) array.
     """
 
     corners: normals.CornerRows
     face: np.ndarray
     corner: np.ndarray | None = None  # (m, 3, 3) vertex normals, when computed that way
     serpentine: np.ndarray | None = None
-    blocks: dict[tuple[int, int], np.ndarray] | None = None
+    keypoint_rows: parallel.BlockRows | None = None
 
     @property
     def count(self) -> int:
@@ -66,8 +65,8 @@ class Geometry:
 
     @cached_property
     def normals(self) -> np.ndarray:
-        """(m, 3, 3) float64 unit vertex normals at the corners (from :attr:`blocks` on
-        first use when the setup wrote them only there)."""
+        """(m, 3, 3) float64 unit vertex normals at the corners (from
+        :attr:`keypoint_rows` on first use when the setup wrote them only there)."""
         if self.corner is not None:
             return self.corner
         return self.keypoints[:, :3]
@@ -75,21 +74,13 @@ class Geometry:
     def keypoint_block(self, sl: slice) -> np.ndarray:
         """(3, 6, k) keypoint normals of the triangles ``sl``, component-major (the stored
         block when ``sl`` is one, else a copy)."""
-        got = self.blocks.get((sl.start, sl.stop))
-        if got is not None:
-            return got
-        return np.ascontiguousarray(self.keypoints[sl].transpose(2, 1, 0))
+        return self.keypoint_rows.block(sl)
 
     @cached_property
     def keypoints(self) -> np.ndarray | None:
-        """(m, 6, 3) float64 keypoint normals n0..n5 (assembled from :attr:`blocks` on
-        first use), or None when they were not computed."""
-        if self.blocks is None:
-            return None
-        out = np.empty((self.count, 6, 3))
-        for (start, stop), kn in self.blocks.items():
-            out[start:stop] = kn.transpose(2, 1, 0)
-        return out
+        """(m, 6, 3) float64 keypoint normals n0..n5 (assembled from :attr:`keypoint_rows`
+        on first use), or None when they were not computed."""
+        return None if self.keypoint_rows is None else self.keypoint_rows.stacked()
 
 
 def geometry(item: SceneMesh, offset: np.ndarray, with_keypoints: bool) -> Geometry:
@@ -97,7 +88,8 @@ def geometry(item: SceneMesh, offset: np.ndarray, with_keypoints: bool) -> Geome
 
     The per-triangle steps run block by block on the setup's threads
     (:mod:`glshade.parallel`); the result is the same as one whole-array pass. The keypoint
-    normals are computed and kept component-major, block by block (:attr:`Geometry.blocks`).
+    normals are computed and kept component-major, block by block
+    (:attr:`Geometry.keypoint_rows`).
     """
     mesh = item.mesh
     faces = mesh.faces
@@ -112,10 +104,10 @@ def geometry(item: SceneMesh, offset: np.ndarray, with_keypoints: bool) -> Geome
     keypoints._check_mode(item.midpoints)
     m = corners.count
     serp = np.empty((m, 3), dtype=bool)
-    blocks = parallel.block_views(m, (3, 6))
+    rows = parallel.BlockRows.empty(m, 6)
 
     def block(sl: slice) -> None:
-        kn = blocks[(sl.start, sl.stop)]
+        kn = rows.blocks[(sl.start, sl.stop)]
         if corner is None:
             for k in range(3):  # corners and components, never triangles
                 index = vn.welded[sl, k]
@@ -128,7 +120,7 @@ def geometry(item: SceneMesh, offset: np.ndarray, with_keypoints: bool) -> Geome
         )
 
     parallel.for_blocks(m, block)
-    return Geometry(corners, face, corner, serp, blocks)
+    return Geometry(corners, face, corner, serp, rows)
 
 
 def ordered_lights(lights: tuple[Light, ...]) -> tuple[Light, ...]:
