@@ -5,7 +5,7 @@
     python benchmarks/batch_throughput.py --input builtin:sphere:segments=17,rings=5
 
 Each configuration runs exactly what ``glshade batch INPUT --turntable VIEWS --size SxS
---samples 4 --workers W --no-resume -q -o TMP`` runs (through :func:`glshade.batch.run`)
+--samples 4 --workers W --no-resume -q -o TMP`` runs (through :func:`glshade.tools.batch.run`)
 and reports two rates:
 
 - **wall**: frames / wall-clock seconds of the whole command: planning, starting the worker
@@ -29,7 +29,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from glshade import batch
+from glshade.tools import batch
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -96,7 +96,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--workers", type=int, nargs="+", default=[1, 2])
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
-    from glshade.renderer import Renderer
+    from glshade.gpu.renderer import Renderer
 
     with Renderer() as r:
         gl = r.limits["renderer"]

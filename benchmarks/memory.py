@@ -27,7 +27,7 @@ import time
 from dataclasses import replace
 
 import glshade
-from glshade.scene import Light, Material, SceneMesh
+from glshade.scene.model import Light, Material, SceneMesh
 from glshade.testing import (
     GLObjectTracker,
     renderer_cache_sizes,
@@ -71,7 +71,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--json", action="store_true", help="print one JSON object at the end")
     args = ap.parse_args(argv)
 
-    from glshade.batch import Job, Source, Worker
+    from glshade.tools.batch import Job, Source, Worker
 
     scenes = scene_cycle(args.size)
     renderer = glshade.Renderer(args.backend)

@@ -10,8 +10,8 @@ interpolation show the zigzag. The lower row is |difference| against lee-jen.
 import sys
 
 import glshade
-from glshade.compare import compare
-from glshade.demo import figure3_scene
+from glshade.tools.compare import compare
+from glshade.tools.demo import figure3_scene
 
 
 def main(out: str = "figure3.png") -> None:

@@ -8,8 +8,8 @@ Every method beside the exact-normal reference, with |difference| heat maps (0..
 import sys
 
 import glshade
-from glshade.compare import compare
-from glshade.demo import figure4_scene
+from glshade.tools.compare import compare
+from glshade.tools.demo import figure4_scene
 
 
 def main(out: str = "figure4.png") -> None:

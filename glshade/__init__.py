@@ -1,9 +1,9 @@
 """glshade: headless OpenGL shading that makes interpolative shading methods measurable.
 
-The data flow, module by module: :mod:`~glshade.meshes` (mesh) -> :mod:`~glshade.normals`
--> :mod:`~glshade.keypoints` -> :mod:`~glshade.controls` (control values) ->
-:mod:`~glshade.setup` (variant and per-triangle data) -> :mod:`~glshade.renderer` (GPU
-buffers, ``shaders/shade.glsl``) -> :class:`~glshade.renderer.RenderResult` (image).
+The data flow, package by package: :mod:`~glshade.meshes` (mesh) -> :mod:`~glshade.geometry`
+(normals -> keypoints -> control values -> per-triangle data, float64 numpy) ->
+:mod:`~glshade.gpu` (buffers, GLSL, the renderer) -> :mod:`~glshade.imaging` (images);
+:mod:`~glshade.scene` describes what to render and :mod:`~glshade.tools` holds the commands.
 
 Quick use::
 
@@ -22,60 +22,33 @@ from __future__ import annotations
 
 import importlib
 
-from .errors import BackendError, GlshadeError, MeshError, RenderError, SceneError
+from glshade.errors import BackendError, GlshadeError, MeshError, RenderError, SceneError
 
 __version__ = "0.1.0"
 
 #: public name -> the module that defines it
 _EXPORTS = {
-    "Mesh": "mesh",
+    "Mesh": "meshes.mesh",
     "builtin": "meshes",
     "load_mesh": "meshes",
-    "Prepared": "renderer",
-    "Renderer": "renderer",
-    "RenderResult": "renderer",
-    "render": "renderer",
-    "ALL_METHODS": "scene",
-    "METHODS": "scene",
-    "Camera": "scene",
-    "Light": "scene",
-    "Material": "scene",
-    "RenderSettings": "scene",
-    "Scene": "scene",
-    "SceneMesh": "scene",
-    "from_mesh": "scene",
-    "load_scene": "scenefile",
-    "parse_scene": "scenefile",
+    "Prepared": "gpu.renderer",
+    "Renderer": "gpu.renderer",
+    "RenderResult": "gpu.renderer",
+    "render": "gpu.renderer",
+    "ALL_METHODS": "scene.model",
+    "METHODS": "scene.model",
+    "Camera": "scene.model",
+    "Light": "scene.model",
+    "Material": "scene.model",
+    "RenderSettings": "scene.model",
+    "Scene": "scene.model",
+    "SceneMesh": "scene.model",
+    "from_mesh": "scene.model",
+    "load_scene": "scene.loader",
+    "parse_scene": "scene.loader",
 }
-_SUBMODULES = {
-    "batch",
-    "bench",
-    "camera",
-    "cli",
-    "compare",
-    "context",
-    "controls",
-    "cpu",
-    "demo",
-    "distributed",
-    "errors",
-    "explain",
-    "gallery",
-    "image",
-    "keypoints",
-    "mesh",
-    "meshes",
-    "metrics",
-    "normals",
-    "preprocess",
-    "progress",
-    "renderer",
-    "scene",
-    "scenefile",
-    "setup",
-    "shaders",
-    "testing",
-}
+#: the stage packages, imported on first attribute access
+_SUBMODULES = {"cpu", "errors", "geometry", "gpu", "imaging", "meshes", "scene", "testing", "tools"}
 
 __all__ = ["BackendError", "GlshadeError", "MeshError", "RenderError", "SceneError", *_EXPORTS]
 

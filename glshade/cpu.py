@@ -11,9 +11,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import camera as camera_mod
-from . import controls, keypoints, normals
-from .scene import REFERENCE, Light, Material, Scene
+from glshade.geometry import controls, keypoints, normals
+from glshade.scene import camera as camera_mod
+from glshade.scene.model import REFERENCE, Light, Material, Scene
 
 HALF_EPS = 1e-6  # the shader's HALF_EPS
 

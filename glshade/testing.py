@@ -7,7 +7,7 @@ work as plain asserts.
 Fixtures
 --------
 glshade_renderer (session)
-    One headless :class:`~glshade.renderer.Renderer` for the whole run. Where no GL
+    One headless :class:`~glshade.gpu.renderer.Renderer` for the whole run. Where no GL
     backend works the tests that use it are *skipped with the reason and an install hint*
     — or fail, when the environment variable ``GLSHADE_REQUIRE_GL=1`` is set (CI sets it,
     so a broken GL can never pass as skipped).
@@ -45,8 +45,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from . import context as _context
-from .errors import BackendError, SceneError
+from glshade.errors import BackendError, SceneError
+from glshade.gpu import context as _context
 
 __all__ = [
     "GLObjectTracker",
@@ -78,12 +78,12 @@ _ITEMS: list = []
 def make_renderer(backend: str | None = None):
     """The one place tests make a context: a Renderer, or a skip/fail with the reason.
 
-    The context comes from :func:`glshade.context.create_context` (looked up at call time,
+    The context comes from :func:`glshade.gpu.context.create_context` (looked up at call time,
     so a test can monkeypatch it to simulate a machine without GL). Where it raises
     :class:`~glshade.errors.BackendError` the calling test is skipped with the reason and
     an install hint, or fails when ``GLSHADE_REQUIRE_GL=1``.
     """
-    from .renderer import Renderer
+    from glshade.gpu.renderer import Renderer
 
     backend = backend or os.environ.get(BACKEND_ENV, "auto")
     try:
@@ -141,12 +141,12 @@ def image_uint8(image, encoding: str = "srgb") -> np.ndarray:
     ----------
     image : RenderResult, CpuImage, ndarray or path
         An object with a ``color`` attribute (linear float RGBA); a float array (linear,
-        quantized with :func:`glshade.image.to_uint8`); a uint8 array (taken as stored);
+        quantized with :func:`glshade.imaging.image.to_uint8`); a uint8 array (taken as stored);
         or the path of an image file (read with pillow).
     encoding : {"srgb", "linear"}
         How float colour is encoded to 8 bits.
     """
-    from .image import to_uint8
+    from glshade.imaging.image import to_uint8
 
     if isinstance(image, (str, os.PathLike)):
         from PIL import Image
@@ -205,7 +205,7 @@ def _check_tolerances(tol_8bit: int, max_share: float) -> None:
 def _write_png_u8(path: Path, u8: np.ndarray) -> Path:
     from PIL import Image
 
-    from .image import _atomic_write
+    from glshade.imaging.image import _atomic_write
 
     image = Image.fromarray(np.ascontiguousarray(u8), mode="RGBA")
     return _atomic_write(path, lambda f: image.save(f, format="PNG"))
@@ -282,7 +282,7 @@ def assert_image_close(
     stats = {"differing": nbad, "share": share, "max_diff": int(diff.max())}
     if share <= max_share:
         return stats
-    from .image import heatmap, to_uint8
+    from glshade.imaging.image import heatmap, to_uint8
 
     files = {
         "actual": folder / f"{stem}.actual.png",

@@ -15,10 +15,9 @@ import numpy as np
 import pytest
 
 import glshade
-from glshade import batch
 from glshade.errors import BackendError, SceneError
-from glshade.image import to_uint8
-from glshade.scene import Camera, Light
+from glshade.imaging.image import to_uint8
+from glshade.scene.model import Camera, Light
 from glshade.testing import (
     GLObjectTracker,
     assert_image_close,
@@ -27,6 +26,7 @@ from glshade.testing import (
     renderer_cached_objects,
     rss_bytes,
 )
+from glshade.tools import batch
 
 TETRA = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"
 SCENE = """
@@ -330,7 +330,7 @@ def test_no_gl_stops_the_run_with_the_reason(monkeypatch, tmp_path):
     def no_context(backend="auto"):
         raise BackendError("simulated: no EGL display")
 
-    monkeypatch.setattr("glshade.renderer.create_context", no_context)
+    monkeypatch.setattr("glshade.gpu.renderer.create_context", no_context)
     jobs = batch.plan(batch.expand_inputs(["builtin:zigzag"]), tmp_path, turntable=2)
     with pytest.raises(BackendError, match="simulated: no EGL display"):
         batch.run_jobs(jobs, workers=1, progress=False)

@@ -9,18 +9,9 @@ import json
 import numpy as np
 import pytest
 
-from glshade import (
-    Camera,
-    Light,
-    Material,
-    RenderSettings,
-    Scene,
-    SceneMesh,
-    bench,
-    builtin,
-    cpu,
-    metrics,
-)
+from glshade import Camera, Light, Material, RenderSettings, Scene, SceneMesh, builtin, cpu
+from glshade.imaging import metrics
+from glshade.tools import bench
 
 # -- metrics -----------------------------------------------------------------------------
 

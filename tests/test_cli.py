@@ -8,8 +8,8 @@ import pytest
 from PIL import Image
 
 from glshade import Mesh, MeshError, RenderSettings, Scene, SceneMesh, builtin
-from glshade.cli import main
-from glshade.image import to_uint8
+from glshade.imaging.image import to_uint8
+from glshade.tools.cli import main
 
 EXAMPLES = __import__("pathlib").Path(__file__).resolve().parent.parent / "examples"
 

@@ -2,8 +2,8 @@
 
 import pytest
 
-from glshade import context
 from glshade.errors import BackendError
+from glshade.gpu import context
 
 
 def test_auto_lists_every_attempt_and_what_to_install(monkeypatch):

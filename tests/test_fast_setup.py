@@ -11,10 +11,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from glshade import controls, keypoints, parallel, setup
-from glshade.camera import bounding_sphere, resolve
+from glshade.geometry import controls, keypoints, parallel
+from glshade.geometry import prepare as setup
 from glshade.meshes import builtin
-from glshade.scene import Camera, Light, Material, RenderSettings, Scene, SceneMesh
+from glshade.scene.camera import bounding_sphere, resolve
+from glshade.scene.model import Camera, Light, Material, RenderSettings, Scene, SceneMesh
 
 
 def _scene(mesh, lights, camera, material=None):
@@ -200,8 +201,8 @@ def test_arch_rows_equals_the_paper_test():
 def test_setup_keypoints_equal_the_keypoint_normals(degenerate, mode):
     # the plain mesh takes the component-major gather into the blocks; a degenerate face
     # sends the setup through corner_normals' fallbacks instead: both give keypoint_normals
-    from glshade.mesh import Mesh
-    from glshade.normals import corner_normals
+    from glshade.geometry.normals import corner_normals
+    from glshade.meshes.mesh import Mesh
 
     m = builtin("wave", resolution=12)
     if degenerate:
@@ -256,7 +257,7 @@ def test_culling_shares_are_the_flag_bits_means(monkeypatch):
 def test_corner_rows_are_the_triangles_component_major(monkeypatch):
     # gathered with the offset, block by block, against vertices[faces] - offset; any slice
     # (also one straddling blocks) reads the same values
-    from glshade.normals import CornerRows
+    from glshade.geometry.normals import CornerRows
 
     monkeypatch.setattr(parallel, "BLOCK", 700)
     monkeypatch.setattr(parallel, "SERIAL_BELOW", 1400)

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from glshade import builtin, load_mesh
-from glshade.controls import bernstein_points, control_values, evaluate
-from glshade.keypoints import (
+from glshade.geometry.controls import bernstein_points, control_values, evaluate
+from glshade.geometry.keypoints import (
     arch_test,
     hermite_midpoint,
     keypoint_normals,
@@ -13,7 +13,7 @@ from glshade.keypoints import (
     linear_midpoint,
     midpoint_normals,
 )
-from glshade.normals import corner_normals, face_normals, weld
+from glshade.geometry.normals import corner_normals, face_normals, weld
 
 EXAMPLES = __import__("pathlib").Path(__file__).resolve().parent.parent / "examples"
 

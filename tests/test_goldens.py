@@ -17,7 +17,7 @@ from PIL import Image
 
 import glshade
 from glshade import cpu
-from glshade.image import to_uint8
+from glshade.imaging.image import to_uint8
 from glshade.testing import assert_image_close, assert_matches_golden, image_uint8
 
 GOLDEN = Path(__file__).parent / "golden"

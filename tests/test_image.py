@@ -1,4 +1,4 @@
-"""sRGB encoding, atomic image writes, heatmaps and grids (glshade.image)."""
+"""sRGB encoding, atomic image writes, heatmaps and grids (glshade.imaging.image)."""
 
 from __future__ import annotations
 
@@ -9,9 +9,9 @@ import numpy as np
 import pytest
 from PIL import Image
 
-import glshade.image as gi
+import glshade.imaging.image as gi
 from glshade.errors import GlshadeError, SceneError
-from glshade.image import (
+from glshade.imaging.image import (
     COLORMAPS,
     colorbar,
     grid,

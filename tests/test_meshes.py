@@ -9,7 +9,6 @@ import pytest
 import trimesh
 
 from glshade.errors import MeshError, SceneError
-from glshade.mesh import Mesh
 from glshade.meshes import (
     BUILTINS,
     builtin,
@@ -22,6 +21,7 @@ from glshade.meshes import (
     wave,
     zigzag,
 )
+from glshade.meshes.mesh import Mesh
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
@@ -561,7 +561,7 @@ def test_single_triangle_and_unused_vertices():
 
 
 def test_error_cases_raise_scene_error():
-    from glshade.scene import Camera, Light, Material
+    from glshade.scene.model import Camera, Light, Material
 
     with pytest.raises(SceneError, match="light.direction"):
         Light(**hard.light_direction_zero().lights[0])

@@ -45,7 +45,8 @@ def test_wheel_ships_the_shaders_and_an_installed_copy_reads_them(tmp_path):
         capture_output=True,
     )
     code = (
-        "import glshade, glshade.shaders as s; assert s._INSTALLED.is_dir(); "
+        "import glshade, glshade.glsl, glshade.gpu.shaders as s; "
+        f"assert glshade.glsl.__file__.startswith({str(target)!r}), glshade.glsl.__file__; "
         f"assert glshade.__file__.startswith({str(target)!r}), glshade.__file__; "
         "src = s.program_sources('shade.glsl', {'METHOD_PHONG': True, 'N_DIR': 1}); "
         "print(len(src['fragment_shader']))"

@@ -2,7 +2,7 @@
 
 import pytest
 
-from glshade.preprocess import (
+from glshade.gpu.preprocess import (
     ShaderSourceError,
     format_defines,
     resolve_includes,

@@ -24,13 +24,15 @@ from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from glshade import builtin, controls, cpu, keypoints, load_mesh, setup
-from glshade import camera as camera_mod
+from glshade import builtin, cpu, load_mesh
 from glshade.errors import GlshadeError
-from glshade.mesh import Mesh
-from glshade.normals import weld
-from glshade.scene import METHODS, Camera, Light, Material, RenderSettings, Scene, SceneMesh
-from glshade.scenefile import parse_scene
+from glshade.geometry import controls, keypoints
+from glshade.geometry import prepare as setup
+from glshade.geometry.normals import weld
+from glshade.meshes.mesh import Mesh
+from glshade.scene import camera as camera_mod
+from glshade.scene.loader import parse_scene
+from glshade.scene.model import METHODS, Camera, Light, Material, RenderSettings, Scene, SceneMesh
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 SIZE = (24, 24)

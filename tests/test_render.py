@@ -14,7 +14,7 @@ from glshade import (
     cpu,
     load_mesh,
 )
-from glshade.renderer import Renderer
+from glshade.gpu.renderer import Renderer
 
 EXAMPLES = __import__("pathlib").Path(__file__).resolve().parent.parent / "examples"
 METHODS = ["flat", "gouraud", "phong", "lee-jen", "walia-singh"]
@@ -226,7 +226,7 @@ def test_auto_framing_fits_the_mesh(glshade_gl):
     assert not res.mask[:, 0].any() and not res.mask[:, -1].any()
     # the bounding sphere fills FRAME_FILL (90 %) of the shorter side, so the projected
     # vertices span at least half of it and all lie inside the image
-    from glshade.camera import project
+    from glshade.scene.camera import project
 
     xy = project(res.frame, scene.points, (80, 60))[:, :2]
     assert np.all((xy > 0) & (xy < [80, 60]))
@@ -315,7 +315,7 @@ def test_specular_lut_matches_pow_within_the_interpolation_bound(glshade_gl, met
 def test_relight_uploading_block_by_block_equals_a_fresh_render(glshade_gl, monkeypatch):
     # 2 304 triangles in blocks of 300 on two threads: each block's records go to the GL
     # buffer as it finishes (for_blocks' done), the last one shorter than the others
-    from glshade import parallel
+    from glshade.geometry import parallel
 
     monkeypatch.setattr(parallel, "BLOCK", 300)
     monkeypatch.setattr(parallel, "SERIAL_BELOW", 600)

@@ -13,14 +13,15 @@ import dataclasses
 import numpy as np
 import pytest
 
-from glshade import camera as camera_mod
-from glshade import cpu, setup
+from glshade import cpu
 from glshade.errors import GlshadeError, MeshError, SceneError
-from glshade.gallery import ERROR_TILE, hard_case_scene, render_cases, render_gallery
-from glshade.mesh import Mesh
+from glshade.geometry import prepare as setup
 from glshade.meshes import hard
 from glshade.meshes.builtins import sphere, zigzag
-from glshade.scene import METHODS, Camera, Light, Scene
+from glshade.meshes.mesh import Mesh
+from glshade.scene import camera as camera_mod
+from glshade.scene.model import METHODS, Camera, Light, Scene
+from glshade.tools.gallery import ERROR_TILE, hard_case_scene, render_cases, render_gallery
 
 SIZE = (32, 32)
 RENDER_CASES = [c.name for c in hard.catalogue() if c.expect == "render"]
@@ -111,14 +112,14 @@ def test_render_cases_gives_error_tiles_and_labels(glshade_gl):
 def test_render_gallery_writes_one_labelled_grid(glshade_gl, tmp_path):
     from PIL import Image
 
-    from glshade.image import grid
+    from glshade.imaging.image import grid
 
     cases = hard.catalogue()
     path = render_gallery(glshade_gl, tmp_path / "sub" / "g.png", ("flat", "walia-singh"), (12, 10))
     assert path == tmp_path / "sub" / "g.png"
     with Image.open(path) as im:
         width, height = im.size
-    # the same layout as glshade.image.grid of those tiles with case-name row titles
+    # the same layout as glshade.imaging.image.grid of those tiles with case-name row titles
     tiles = [np.zeros((10, 12, 4), np.float32)] * (2 * len(cases))
     like = grid(tiles, ["flat"] * len(tiles), ncols=2, row_titles=[c.name for c in cases])
     assert (height, width) == like.shape[:2]

@@ -11,11 +11,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-import glshade.scenefile as sf
+import glshade.scene.loader as sf
 from glshade.errors import GlshadeError, MeshError, SceneError
-from glshade.mesh import Mesh
-from glshade.scene import Camera, Light, Material, RenderSettings, Scene
-from glshade.scenefile import load_scene, parse_scene
+from glshade.meshes.mesh import Mesh
+from glshade.scene.loader import load_scene, parse_scene
+from glshade.scene.model import Camera, Light, Material, RenderSettings, Scene
 
 SPEC_EXAMPLE = """\
 [render]

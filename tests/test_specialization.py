@@ -3,10 +3,11 @@
 import numpy as np
 import pytest
 
-from glshade import Camera, Light, Material, RenderSettings, Scene, SceneMesh, builtin, setup
-from glshade.preprocess import specialize
-from glshade.renderer import PROGRAM
-from glshade.shaders import program_sources
+from glshade import Camera, Light, Material, RenderSettings, Scene, SceneMesh, builtin
+from glshade.geometry import prepare as setup
+from glshade.gpu.preprocess import specialize
+from glshade.gpu.renderer import PROGRAM
+from glshade.gpu.shaders import program_sources
 
 ORTHO = Camera("orthographic", eye=(0, 0, 4), target=(0, 0, 0), up=(0, 1, 0), height=2.5)
 SPECULAR_WORDS = ("u_specular", "u_shininess", "spec_pow", "u_lut", "SPECULAR_LUT")
@@ -57,7 +58,7 @@ def test_matte_walia_singh_stores_and_uploads_no_specular_controls(glshade_gl):
 
 
 def test_matte_setup_computes_no_specular_samples():
-    from glshade.camera import resolve
+    from glshade.scene.camera import resolve
 
     scene = _scene(MATTE)
     frame = resolve(ORTHO, scene.bounds, (64, 64))
@@ -71,8 +72,8 @@ def test_matte_setup_computes_no_specular_samples():
 
 
 def test_directional_light_and_orthographic_camera_compute_no_per_keypoint_l_or_v(monkeypatch):
-    from glshade import keypoints
-    from glshade.camera import resolve
+    from glshade.geometry import keypoints
+    from glshade.scene.camera import resolve
 
     calls = []
     real = keypoints.keypoint_positions

@@ -2,7 +2,7 @@
 
 The inner runs are in-process and never make a GL context (a second context in this
 thread would be a side effect on the session renderer), so "no GL" is simulated by
-monkeypatching :func:`glshade.context.create_context`.
+monkeypatching :func:`glshade.gpu.context.create_context`.
 """
 
 from __future__ import annotations
@@ -133,7 +133,7 @@ def test_update_option_writes_goldens_then_compares(pytester):
 
 NO_GL = """
 import pytest
-import glshade.context
+import glshade.gpu.context
 from glshade.errors import BackendError
 
 @pytest.fixture(scope="session", autouse=True)
@@ -141,7 +141,7 @@ def no_gl():
     mp = pytest.MonkeyPatch()
     def create_context(backend="auto"):
         raise BackendError("simulated: eglInitialize failed (EGL_NOT_INITIALIZED)")
-    mp.setattr(glshade.context, "create_context", create_context)
+    mp.setattr(glshade.gpu.context, "create_context", create_context)
     yield
     mp.undo()
 

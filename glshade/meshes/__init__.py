@@ -1,8 +1,17 @@
 """Meshes: the builtin shapes, mesh files, and the hard-case catalogue (:mod:`.hard`)."""
 
-from . import hard
-from .builtins import BUILTINS, builtin, builtin_parameters, icosphere, sphere, torus, wave, zigzag
-from .io import SUPPORTED_EXTENSIONS, load_mesh
+from glshade.meshes import hard
+from glshade.meshes.builtins import (
+    BUILTINS,
+    builtin,
+    builtin_parameters,
+    icosphere,
+    sphere,
+    torus,
+    wave,
+    zigzag,
+)
+from glshade.meshes.io import SUPPORTED_EXTENSIONS, load_mesh
 
 __all__ = [
     "BUILTINS",

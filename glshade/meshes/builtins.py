@@ -1,6 +1,6 @@
 """Builtin meshes: the paper's zigzag (Figure 3) and sphere (Figure 4), and analytic shapes.
 
-Every builtin returns a :class:`~glshade.mesh.Mesh` whose triangles are wound
+Every builtin returns a :class:`~glshade.meshes.mesh.Mesh` whose triangles are wound
 counter-clockwise seen from outside (from +z for the open sheets), built with vectorized
 numpy. The analytic ones carry an ``analytic`` dict describing the exact surface:
 
@@ -27,8 +27,8 @@ from collections.abc import Callable
 import numpy as np
 import trimesh
 
-from ..errors import SceneError
-from ..mesh import Mesh
+from glshade.errors import SceneError
+from glshade.meshes.mesh import Mesh
 
 # Upper bounds on the counts keep a typo (``segments = 170000``) from allocating gigabytes.
 _MAX_SEGMENTS = 4096

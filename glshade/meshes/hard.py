@@ -22,8 +22,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..mesh import Mesh
-from .builtins import sphere, wave, zigzag
+from glshade.meshes.builtins import sphere, wave, zigzag
+from glshade.meshes.mesh import Mesh
 
 
 @dataclass(frozen=True, eq=False)

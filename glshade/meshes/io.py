@@ -1,4 +1,4 @@
-"""Reading mesh files (OBJ, PLY, STL, OFF, GLB/glTF) into a :class:`~glshade.mesh.Mesh`.
+"""Reading mesh files (OBJ, PLY, STL, OFF, GLB/glTF) into a :class:`~glshade.meshes.mesh.Mesh`.
 
 trimesh does the parsing. Files are read with ``process=False``: vertices are neither
 welded nor reordered here (the normals code welds by position), so an OBJ split along UV
@@ -36,8 +36,8 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
-from ..errors import MeshError
-from ..mesh import Mesh
+from glshade.errors import MeshError
+from glshade.meshes.mesh import Mesh
 
 SUPPORTED_EXTENSIONS: tuple[str, ...] = ("obj", "ply", "stl", "off", "glb", "gltf")
 """File extensions :func:`load_mesh` reads (case-insensitive)."""

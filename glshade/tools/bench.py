@@ -32,8 +32,8 @@ from pathlib import Path
 
 import numpy as np
 
-from . import metrics
-from .errors import GlshadeError
+from glshade.errors import GlshadeError
+from glshade.imaging import metrics
 
 SWEEPS = ("tessellation", "lights", "options", "resolution", "setup", "highlights")
 BENCH_METHODS = ("flat", "gouraud", "phong", "lee-jen", "walia-singh", "reference")
@@ -141,7 +141,7 @@ def _sweeps(only: str | None) -> tuple[str, ...]:
 
 def run(args: argparse.Namespace) -> int:
     """Run the bench with parsed arguments; returns the exit status (0)."""
-    from .renderer import Renderer
+    from glshade.gpu.renderer import Renderer
 
     cfg = _config(args)
     sweeps = _sweeps(getattr(args, "only", None))
@@ -160,7 +160,7 @@ def run(args: argparse.Namespace) -> int:
 
 # -- scenes ------------------------------------------------------------------------------
 def _cameras():
-    from .scene import Camera
+    from glshade.scene.model import Camera
 
     return {
         "sphere": Camera("perspective", eye=(0.0, 0.0, 3.2), fov=40.0),
@@ -176,7 +176,7 @@ KEY_LIGHT = (-1.0, -1.0, -1.0)
 
 def _lights(n: int, intensity: float | None = None):
     """n directional lights spread over the front hemisphere (total intensity 1)."""
-    from .scene import Light
+    from glshade.scene.model import Light
 
     if n == 1:
         return (Light(direction=KEY_LIGHT, intensity=intensity or 1.0),)
@@ -189,7 +189,7 @@ def _lights(n: int, intensity: float | None = None):
 
 
 def _mesh(surface: str, level: int):
-    from .meshes import builtin
+    from glshade.meshes import builtin
 
     if surface == "sphere":
         return builtin("sphere", segments=level, rings=max(2, level // 2))
@@ -204,7 +204,7 @@ def _mesh(surface: str, level: int):
 
 def scene_for(mesh, method: str, size: int, camera, lights, material=None, **render):
     """A one-mesh bench scene shaded at pixel centres (``samples = 0``)."""
-    from .scene import Material, RenderSettings, Scene, SceneMesh
+    from glshade.scene.model import Material, RenderSettings, Scene, SceneMesh
 
     mat = material if material is not None else Material()
     settings = RenderSettings(method=method, size=(size, size), samples=0, **render)
@@ -287,7 +287,7 @@ class Bench:
         return 1 + sum(n[s] for s in sweeps)
 
     def run(self, sweeps) -> dict:
-        from .progress import Progress
+        from glshade.tools.progress import Progress
 
         r = self.r
         results: dict = {"meta": self._meta(sweeps)}
@@ -324,8 +324,8 @@ class Bench:
 
     def _baseline(self) -> float:
         """Frame time with nothing on screen (clear + draw call): the fixed cost."""
-        from .meshes import builtin
-        from .scene import Camera
+        from glshade.meshes import builtin
+        from glshade.scene.model import Camera
 
         away = Camera("perspective", eye=(0.0, 0.0, 5.0), target=(0.0, 0.0, 10.0))
         scene = scene_for(builtin("zigzag"), "flat", self.cfg.size, away, _lights(1))
@@ -444,7 +444,7 @@ class Bench:
 
     def _option_pairs(self) -> list[tuple]:
         """(option, variant name, methods, render kwargs, overrides, camera, lights, matte)."""
-        from .scene import Light
+        from glshade.scene.model import Light
 
         point = (Light("point", position=(3.0, 3.0, 4.0)),)
         cam, ortho = "sphere", "sphere-ortho"
@@ -493,7 +493,7 @@ class Bench:
 
     def sweep_options(self) -> list[dict]:
         """Option pairs on the mid sphere; each pair's two variants timed interleaved."""
-        from .scene import Material
+        from glshade.scene.model import Material
 
         mesh = _mesh("sphere", self.cfg.mid_sphere)
         matte = Material(specular=0.0)
@@ -595,9 +595,10 @@ class Bench:
     def _setup_row(self, method: str, cam: str = "sphere") -> dict:
         import tracemalloc
 
-        from . import camera as camera_mod
-        from . import parallel, setup
-        from .renderer import Renderer, _Staging
+        from glshade.geometry import parallel
+        from glshade.geometry import prepare as setup
+        from glshade.gpu.renderer import Renderer, _Staging
+        from glshade.scene import camera as camera_mod
 
         s = self.cfg.setup_segments
         mesh = _mesh("sphere", s) if s != 1000 else _mesh_million()
@@ -684,7 +685,7 @@ class Bench:
         }
 
     def _highlight_cases(self) -> list[tuple[str, object, str]]:
-        from .meshes import builtin
+        from glshade.meshes import builtin
 
         q = self.cfg.mid_sphere
         return [
@@ -700,7 +701,7 @@ class Bench:
         rows = []
         for name, mesh, cam in self._highlight_cases():
             for shin in (10.0, 40.0, 200.0):
-                from .scene import Material
+                from glshade.scene.model import Material
 
                 sc = scene_for(
                     mesh,
@@ -731,7 +732,7 @@ class Bench:
 
 def _mesh_million():
     """The 1M-triangle sphere of the setup sweep: 1000 segments x 501 rings."""
-    from .meshes import builtin
+    from glshade.meshes import builtin
 
     return builtin("sphere", segments=1000, rings=501)
 
@@ -1131,7 +1132,7 @@ def write_plots(results: dict, out: Path) -> list[Path]:
 
 def write_heatmaps(bench: Bench, out: Path) -> list[Path]:
     """Error heat maps (vmax 8/255) of the mid tessellation levels, one grid per surface."""
-    from .image import grid, heatmap, save_png
+    from glshade.imaging.image import grid, heatmap, save_png
 
     written = []
     (out / "errors").mkdir(parents=True, exist_ok=True)

@@ -6,9 +6,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .errors import SceneError
-from .image import grid, heatmap, png_bytes, save_image
-from .scene import ALL_METHODS, METHODS, REFERENCE, Scene
+from glshade.errors import SceneError
+from glshade.imaging.image import grid, heatmap, png_bytes, save_image
+from glshade.scene.model import ALL_METHODS, METHODS, REFERENCE, Scene
 
 
 @dataclass
@@ -57,10 +57,10 @@ def compare(
         scene's meshes are analytic builtins).
     against : the method the heat maps compare with (default ``reference`` for analytic
         builtins, shown or not, else ``lee-jen``).
-    renderer : a :class:`~glshade.renderer.Renderer` (default: the process-wide one).
+    renderer : a :class:`~glshade.gpu.renderer.Renderer` (default: the process-wide one).
     vmax : heat-map scale in linear intensity (default: the largest difference shown).
     """
-    from .renderer import default_renderer
+    from glshade.gpu.renderer import default_renderer
 
     analytic = all(m.mesh.analytic.get("kind") for m in scene.meshes)
     if methods is None:

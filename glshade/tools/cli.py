@@ -12,9 +12,9 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
-from . import __version__
-from .errors import GlshadeError, SceneError
-from .scene import ALL_METHODS, BARYCENTRICS, CULL_MODES, Light, Scene, SceneMesh
+from glshade import __version__
+from glshade.errors import GlshadeError, SceneError
+from glshade.scene.model import ALL_METHODS, BARYCENTRICS, CULL_MODES, Light, Scene, SceneMesh
 
 OUTPUT_EXTENSIONS = (".png", ".npy")
 
@@ -120,8 +120,8 @@ def _scene_arguments(p: argparse.ArgumentParser, methods_flag: bool = True) -> N
 
 def build_scene(args: argparse.Namespace) -> Scene:
     """The scene the command line describes: a file, a mesh or a builtin, then overrides."""
-    from .meshes import builtin, load_mesh
-    from .scenefile import load_scene
+    from glshade.meshes import builtin, load_mesh
+    from glshade.scene.loader import load_scene
 
     given = [x for x in (args.scene, args.mesh, args.builtin) if x]
     if len(given) != 1:
@@ -164,7 +164,7 @@ def _check_output(path: str, allowed=OUTPUT_EXTENSIONS) -> Path:
 
 
 def cmd_render(args: argparse.Namespace) -> int:
-    from .renderer import Renderer
+    from glshade.gpu.renderer import Renderer
 
     out = _check_output(args.output)
     scene = build_scene(args)
@@ -187,9 +187,9 @@ def cmd_render(args: argparse.Namespace) -> int:
 def dump_shaders(info: dict, folder: Path) -> list[Path]:
     """Write each draw's specialized vertex and fragment source (inactive #if blocks
     removed) into ``folder``; returns the paths."""
-    from .preprocess import specialize
-    from .renderer import PROGRAM
-    from .shaders import program_sources
+    from glshade.gpu.preprocess import specialize
+    from glshade.gpu.renderer import PROGRAM
+    from glshade.gpu.shaders import program_sources
 
     folder.mkdir(parents=True, exist_ok=True)
     paths = []
@@ -202,8 +202,8 @@ def dump_shaders(info: dict, folder: Path) -> list[Path]:
 
 
 def cmd_compare(args: argparse.Namespace) -> int:
-    from .compare import compare
-    from .renderer import Renderer
+    from glshade.gpu.renderer import Renderer
+    from glshade.tools.compare import compare
 
     out = _check_output(args.output, (".png",))
     scene = build_scene(args)
@@ -227,7 +227,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 
 def cmd_info(args: argparse.Namespace) -> int:
-    from .context import create_context
+    from glshade.gpu.context import create_context
 
     gl = create_context(args.backend)
     try:
@@ -243,8 +243,8 @@ def cmd_info(args: argparse.Namespace) -> int:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
-    from .demo import run_demo
-    from .renderer import Renderer
+    from glshade.gpu.renderer import Renderer
+    from glshade.tools.demo import run_demo
 
     with Renderer(args.backend) as r:
         paths = run_demo(
@@ -339,7 +339,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_info)
 
-    from . import batch, bench
+    from glshade.tools import batch, bench
 
     p = sub.add_parser(
         "bench",

@@ -7,7 +7,7 @@ from functools import cached_property
 
 import numpy as np
 
-from .errors import MeshError
+from glshade.errors import MeshError
 
 
 @dataclass(frozen=True, eq=False)

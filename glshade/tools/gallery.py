@@ -1,7 +1,7 @@
 """The hard-case gallery: every case of :mod:`glshade.meshes.hard` under every method.
 
 :func:`hard_case_scene` turns one :class:`~glshade.meshes.hard.HardCase` into a
-:class:`~glshade.scene.Scene` (the case's overrides on top of the scene defaults), and
+:class:`~glshade.scene.model.Scene` (the case's overrides on top of the scene defaults), and
 :func:`render_gallery` renders the whole catalogue into one labelled grid image, one row
 per case and one column per method (``glshade demo`` writes it as ``hard-cases.png``).
 Cases that must be refused (``expect = "error"``) get a dark red tile labelled with the
@@ -17,9 +17,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import GlshadeError
-from .meshes.hard import HardCase, catalogue
-from .scene import METHODS, Camera, Light, Material, RenderSettings, Scene, SceneMesh
+from glshade.errors import GlshadeError
+from glshade.meshes.hard import HardCase, catalogue
+from glshade.scene.model import METHODS, Camera, Light, Material, RenderSettings, Scene, SceneMesh
 
 #: Tile of a case that is refused with an error (linear RGBA, opaque dark red).
 ERROR_TILE = (0.12, 0.01, 0.01, 1.0)
@@ -38,7 +38,7 @@ def hard_case_scene(
     case : HardCase
         From :func:`glshade.meshes.hard.catalogue`.
     method : str
-        One of :data:`glshade.scene.ALL_METHODS` (``reference`` only renders analytic
+        One of :data:`glshade.scene.model.ALL_METHODS` (``reference`` only renders analytic
         builtins).
     size : (int, int)
         Width and height in pixels.
@@ -87,7 +87,7 @@ def render_cases(
     A tile is the render's linear RGBA, or :data:`ERROR_TILE` (label ``"SceneError"`` and
     so on) where building or rendering the scene raised a :class:`GlshadeError`.
     """
-    from .progress import Progress
+    from glshade.tools.progress import Progress
 
     cases = list(catalogue() if cases is None else cases)
     tiles: list[np.ndarray] = []
@@ -135,7 +135,7 @@ def render_gallery(
     Path
         ``path``.
     """
-    from .image import grid, save_image
+    from glshade.imaging.image import grid, save_image
 
     cases = catalogue()
     tiles, labels = render_cases(renderer, cases, methods, size, samples, progress)

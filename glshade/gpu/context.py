@@ -11,7 +11,7 @@ import ctypes
 import ctypes.util
 from dataclasses import dataclass
 
-from .errors import BackendError
+from glshade.errors import BackendError
 
 BACKENDS = ("auto", "egl", "osmesa")
 GL_REQUIRE = 330

@@ -11,8 +11,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .meshes import builtin
-from .scene import Camera, Light, Material, RenderSettings, Scene, SceneMesh
+from glshade.meshes import builtin
+from glshade.scene.model import Camera, Light, Material, RenderSettings, Scene, SceneMesh
 
 TILE = (256, 256)
 
@@ -68,8 +68,8 @@ def run_demo(
     gallery: bool = True,
 ) -> list[Path]:
     """Write figure3.png, figure4.png (and hard-cases.png) into ``out``; returns the paths."""
-    from .compare import compare
-    from .progress import Progress
+    from glshade.tools.compare import compare
+    from glshade.tools.progress import Progress
 
     out = Path(out)
     # (file, scene, heat maps against, heat-map scale: None = the largest difference)
@@ -84,7 +84,7 @@ def run_demo(
             written.append(res.save(out / name))
             bar.update(label=name)
         if gallery:
-            from .gallery import render_gallery
+            from glshade.tools.gallery import render_gallery
 
             written.append(render_gallery(renderer, out / "hard-cases.png"))
             bar.update(label="hard-cases.png")

@@ -11,9 +11,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import parallel
-from .errors import SceneError
-from .mesh import gather_rows
+from glshade.errors import SceneError
+from glshade.geometry import parallel
+from glshade.meshes.mesh import gather_rows
 
 #: A face is degenerate (zero area) when |cross| <= AREA_EPS * (sum of squared edge lengths).
 #: Relative, so it means the same at 1e-6 and at 1e6 scale; a sliver of aspect 1e6 has
@@ -28,7 +28,8 @@ FALLBACK_NORMAL = np.array([0.0, 0.0, 1.0])
 
 class CornerRows(parallel.BlockRows):
     """The corner positions of m triangles component-major, block by block
-    (:class:`glshade.parallel.BlockRows` of (3, 3, k) ``[component, corner, triangle]``)."""
+    (:class:`~glshade.geometry.parallel.BlockRows` of (3, 3, k)
+    ``[component, corner, triangle]``)."""
 
     @classmethod
     def gather(

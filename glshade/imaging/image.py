@@ -35,7 +35,7 @@ from typing import BinaryIO
 
 import numpy as np
 
-from .errors import GlshadeError, SceneError
+from glshade.errors import GlshadeError, SceneError
 
 __all__ = [
     "COLORMAPS",

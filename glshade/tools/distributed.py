@@ -3,7 +3,7 @@
 Imported only when ``glshade batch --scheduler ADDR`` or ``--dask`` asks for it; it needs
 the optional extra ``pip install 'glshade[distributed]'``.
 
-Each Dask worker renders chunks with :func:`glshade.batch.render_chunk`, which keeps one
+Each Dask worker renders chunks with :func:`glshade.tools.batch.render_chunk`, which keeps one
 Renderer — one headless GL context — per worker thread in a module global, made on the
 first chunk and kept for the worker's life (a GL context is current on one thread, so a
 worker started with ``--nthreads 4`` holds four). A ``LocalCluster`` is started with one
@@ -19,7 +19,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable, Sequence
 
-from .errors import GlshadeError
+from glshade.errors import GlshadeError
 
 INSTALL_HINT = "install the extra: pip install 'glshade[distributed]'"
 
@@ -73,7 +73,7 @@ def run_chunks(
     str
         Which cluster ran it, for the summary line.
     """
-    from .batch import _died, render_chunk
+    from glshade.tools.batch import _died, render_chunk
 
     distributed = _import()
     client, cluster = client_for(scheduler, workers)
@@ -103,8 +103,8 @@ def run_chunks(
                 records = fut.result()
             except (ImportError, AttributeError) as exc:
                 raise GlshadeError(
-                    f"the Dask workers cannot run glshade.batch.render_chunk ({exc}); install "
-                    "the same glshade on every worker"
+                    f"the Dask workers cannot run glshade.tools.batch.render_chunk ({exc}); "
+                    "install the same glshade on every worker"
                 ) from None
             except Exception as exc:  # KilledWorker, CommClosedError, ...
                 records = [_died(job, exc) for job in chunk]

@@ -1,7 +1,7 @@
-"""Read a scene file (TOML, SPEC §5) into a :class:`~glshade.scene.Scene`.
+"""Read a scene file (TOML, SPEC §5) into a :class:`~glshade.scene.model.Scene`.
 
 The reader checks every key and the type of every value itself, then lets the dataclasses of
-:mod:`glshade.scene` check ranges. Every problem raises :class:`~glshade.errors.SceneError`
+:mod:`glshade.scene.model` check ranges. Every problem raises :class:`~glshade.errors.SceneError`
 with one message of the form::
 
     <source>: <table> <key> = <value> <what is wrong and what is allowed>
@@ -14,7 +14,7 @@ leaves :func:`load_scene` or :func:`parse_scene`, whatever the input.
 
 Choices the SPEC leaves open:
 
-- No ``[[lights]]`` means the default single :class:`~glshade.scene.Light`; ``lights = []``
+- No ``[[lights]]`` means the default single :class:`~glshade.scene.model.Light`; ``lights = []``
   means no light at all (ambient only).
 - A light's ``type`` defaults to ``"directional"``. A point light must give ``position``
   and may not give ``direction``; a directional light may not give ``position``.
@@ -35,9 +35,9 @@ from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
-from .errors import GlshadeError, SceneError
-from .mesh import Mesh
-from .scene import (
+from glshade.errors import GlshadeError, SceneError
+from glshade.meshes.mesh import Mesh
+from glshade.scene.model import (
     LIGHT_TYPES,
     Camera,
     Light,
@@ -265,25 +265,25 @@ def _material(ctx: _Context, table: str, value: object) -> Material:
 
 
 def _builtin_names() -> tuple[str, ...]:
-    from .meshes import BUILTINS
+    from glshade.meshes import BUILTINS
 
     return tuple(BUILTINS)
 
 
 def _builtin_parameters(name: str) -> dict[str, Any]:
-    from .meshes import builtin_parameters
+    from glshade.meshes import builtin_parameters
 
     return dict(builtin_parameters(name))
 
 
 def _make_builtin(name: str, params: dict[str, Any]) -> Mesh:
-    from .meshes import builtin
+    from glshade.meshes import builtin
 
     return builtin(name, **params)
 
 
 def _load_mesh_file(path: Path) -> Mesh:
-    from .meshes import load_mesh
+    from glshade.meshes import load_mesh
 
     return load_mesh(path)
 
@@ -385,7 +385,7 @@ def _meshes(ctx: _Context, value: object, base_dir: Path) -> tuple[SceneMesh, ..
 def parse_scene(
     data: Mapping[str, Any], base_dir: str | Path = ".", *, source: str = "<scene>"
 ) -> Scene:
-    """Build a :class:`~glshade.scene.Scene` from the dict of a parsed scene file.
+    """Build a :class:`~glshade.scene.model.Scene` from the dict of a parsed scene file.
 
     Parameters
     ----------

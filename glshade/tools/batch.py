@@ -9,7 +9,7 @@ headless context for their whole life:
   processes start with ``spawn`` (or ``forkserver``) — never ``fork``, which would copy a
   GL context (or the driver's threads) into the child;
 - Dask (``scheduler = "tcp://HOST:PORT"``, or an in-process ``LocalCluster`` of
-  ``workers`` processes with ``--dask``): see :mod:`glshade.distributed`.
+  ``workers`` processes with ``--dask``): see :mod:`glshade.tools.distributed`.
 
 Each worker keeps its Renderer in a module global (one per thread, since a GL context is
 current on one thread) and the last few loaded inputs, so the views and methods of one mesh
@@ -51,7 +51,7 @@ from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
-from .errors import BackendError, GlshadeError, SceneError
+from glshade.errors import BackendError, GlshadeError, SceneError
 
 MESH_EXTENSIONS = ("obj", "ply", "stl", "off", "glb", "gltf")
 SCENE_EXTENSIONS = ("toml",)
@@ -130,7 +130,7 @@ def _is_glob(text: str) -> bool:
 
 def _parse_builtin(spec: str) -> Source:
     """``builtin:NAME`` or ``builtin:NAME:key=value,key=value``."""
-    from .meshes.builtins import builtin_parameters
+    from glshade.meshes.builtins import builtin_parameters
 
     body = spec[len("builtin:") :]
     name, _, rest = body.partition(":")
@@ -232,7 +232,7 @@ def expand_inputs(specs: Iterable[str], recursive: bool = False) -> list[Source]
 def parse_light_set(text: str) -> tuple:
     """``LIGHT[+LIGHT...]``, each ``directional:X,Y,Z[:I]`` or ``point:X,Y,Z[:I]`` (the
     syntax of ``glshade render --light``) -> tuple of Light."""
-    from .cli import parse_light
+    from glshade.tools.cli import parse_light
 
     lights = []
     for part in text.split("+"):
@@ -260,7 +260,7 @@ def plan(
     """Every (source, method, light set, view) combination as a :class:`Job`.
 
     ``None`` options keep what the input has (a scene file's method, lights, size,
-    samples; for meshes the :class:`~glshade.scene.RenderSettings` defaults and the
+    samples; for meshes the :class:`~glshade.scene.model.RenderSettings` defaults and the
     default light). Jobs of one source are adjacent (a worker loads it once).
 
     Raises
@@ -268,7 +268,7 @@ def plan(
     SceneError
         An unknown method, format or light frame, a bad light set, ``turntable < 1``.
     """
-    from .scene import ALL_METHODS, RenderSettings
+    from glshade.scene.model import ALL_METHODS, RenderSettings
 
     for m in methods or ():
         if m not in ALL_METHODS:
@@ -383,9 +383,9 @@ def _orbit_lights(lights, rot, target):
 
 def _load_source(src: Source):
     """The Scene an input describes, before the job's overrides."""
-    from .meshes import builtin, load_mesh
-    from .scene import Scene, SceneMesh
-    from .scenefile import load_scene
+    from glshade.meshes import builtin, load_mesh
+    from glshade.scene.loader import load_scene
+    from glshade.scene.model import Scene, SceneMesh
 
     if src.kind == "invalid":
         raise SceneError(src.error)
@@ -402,7 +402,7 @@ def build_scene(job: Job, base=None):
 
     ``base`` is the source's Scene when already loaded (the worker caches them).
     """
-    from . import camera as camera_mod
+    from glshade.scene import camera as camera_mod
 
     scene = base if base is not None else _load_source(job.source)
     changes = {}
@@ -449,7 +449,7 @@ class Worker:
 
     def _renderer(self):
         if self.renderer is None:
-            from .renderer import Renderer
+            from glshade.gpu.renderer import Renderer
 
             self.renderer = Renderer(self.backend)
         return self.renderer
@@ -512,7 +512,7 @@ class Worker:
 
 
 def _save(job: Job, result) -> None:
-    from .image import save_image
+    from glshade.imaging.image import save_image
 
     save_image(job.output, result.color, encoding=job.encoding)
 
@@ -608,7 +608,7 @@ def run_jobs(
     manifest : path, optional
         Default: ``manifest.jsonl`` in the first job's output directory.
     progress : bool
-        Draw :class:`glshade.progress.Progress` on stderr.
+        Draw :class:`glshade.tools.progress.Progress` on stderr.
     start_method : {"spawn", "forkserver"}
         How the local pool starts processes (never ``fork``).
     chunk_size : int, optional
@@ -623,7 +623,7 @@ def run_jobs(
     BackendError
         No worker could make a GL context (the run stops; the manifest has what finished).
     """
-    from .progress import Progress
+    from glshade.tools.progress import Progress
 
     if start_method not in START_METHODS:
         raise SceneError(
@@ -697,7 +697,7 @@ def run_jobs(
                     bar.update(len(records), label=Path(records[-1]["output"]).name)
 
             if scheduler is not None or dask:
-                from .distributed import run_chunks
+                from glshade.tools.distributed import run_chunks
 
                 summary.workers = run_chunks(
                     chunks, take, backend=backend, scheduler=scheduler, workers=workers
@@ -772,7 +772,7 @@ def _died(job: Job, exc: BaseException) -> dict:
 
 def configure_parser(parser: argparse.ArgumentParser) -> None:
     """The ``glshade batch`` options."""
-    from .cli import parse_size
+    from glshade.tools.cli import parse_size
 
     parser.add_argument(
         "inputs",
@@ -838,7 +838,7 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
 
 
 def _methods(text: str | None) -> list[str] | None:
-    from .scene import METHODS
+    from glshade.scene.model import METHODS
 
     if text is None:
         return None

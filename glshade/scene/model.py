@@ -1,7 +1,7 @@
 """What to render: materials, lights, camera, settings and meshes (SPEC §3-§5).
 
 These dataclasses are the one description of a scene that the TOML reader
-(:mod:`glshade.scenefile`), the CLI and the Python API all build. Each validates its own
+(:mod:`glshade.scene.loader`), the CLI and the Python API all build. Each validates its own
 values on construction and raises :class:`~glshade.errors.SceneError` naming the field,
 the value and what is allowed.
 """
@@ -14,8 +14,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from .errors import SceneError
-from .mesh import Mesh
+from glshade.errors import SceneError
+from glshade.meshes.mesh import Mesh
 
 #: The shading methods of SPEC §3, plus ``reference`` (exact analytic normals, for the bench).
 METHODS = ("flat", "gouraud", "phong", "lee-jen", "walia-singh")

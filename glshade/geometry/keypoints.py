@@ -12,8 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import SceneError
-from .normals import dot_rows
+from glshade.errors import SceneError
+from glshade.geometry.normals import dot_rows
 
 #: |x| < ZERO_EPS * |E| counts as 0 in the arch test (SPEC §1).
 ZERO_EPS = 1e-9

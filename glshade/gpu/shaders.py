@@ -8,20 +8,17 @@ wheel as ``glshade/glsl/``. Programs are cached per context by
 from __future__ import annotations
 
 from functools import cache
-from pathlib import Path
+from importlib import resources
 
-from .errors import RenderError
-from .preprocess import stage_source
-
-_SOURCE_TREE = Path(__file__).resolve().parent.parent / "shaders"
-_INSTALLED = Path(__file__).resolve().parent / "glsl"
+from glshade.errors import RenderError
+from glshade.gpu.preprocess import stage_source
 
 
 @cache
 def read_shader(name: str) -> str:
-    """Text of ``shaders/<name>`` from the source tree or the installed package."""
-    folder = _SOURCE_TREE if (_SOURCE_TREE / "shade.glsl").is_file() else _INSTALLED
-    path = folder / name
+    """Text of ``shaders/<name>``: the package ``glshade.glsl`` (the source tree's ``shaders/``
+    folder, mapped by pyproject for editable and wheel installs alike)."""
+    path = resources.files("glshade.glsl") / name
     if not path.is_file():
         raise FileNotFoundError(name)
     return path.read_text()

@@ -18,7 +18,7 @@ from __future__ import annotations
 import re
 from collections.abc import Callable, Mapping
 
-from .errors import RenderError
+from glshade.errors import RenderError
 
 STAGES = ("VERTEX_SHADER", "FRAGMENT_SHADER")
 _INCLUDE = re.compile(r'^\s*#\s*include\s+"([^"]+)"\s*$')

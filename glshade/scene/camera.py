@@ -13,7 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 from pyrr import matrix44
 
-from .scene import Camera
+from glshade.scene.model import Camera
 
 #: Auto-framing margin: the bounding sphere fills this share of the shorter image side.
 FRAME_FILL = 0.9

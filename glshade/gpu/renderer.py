@@ -1,5 +1,5 @@
 """GPU side: setup -> buffers -> shader -> image. The only module besides
-:mod:`glshade.context` that talks to OpenGL.
+:mod:`glshade.gpu.context` that talks to OpenGL.
 
 One :class:`Renderer` holds one headless context and serves many renders; each render
 creates and releases its buffers, so nothing grows per frame (programs, lookup tables and
@@ -13,12 +13,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import camera as camera_mod
-from . import parallel, setup
-from .context import GLContext, create_context
-from .errors import RenderError
-from .scene import REFERENCE, Scene
-from .shaders import ProgramCache
+from glshade.errors import RenderError
+from glshade.geometry import parallel
+from glshade.geometry import prepare as setup
+from glshade.gpu.context import GLContext, create_context
+from glshade.gpu.shaders import ProgramCache
+from glshade.scene import camera as camera_mod
+from glshade.scene.model import REFERENCE, Scene
 
 PROGRAM = "shade.glsl"
 _REFERENCE_KINDS = ("sphere", "torus", "wave")
@@ -34,7 +35,7 @@ class RenderResult:
         Linear RGBA, row 0 the top, alpha 1 on the surface, background elsewhere.
     depth : (h, w) float32
         Window depth in [0, 1] (1 = background); :meth:`linear_depth` gives distances.
-    frame : glshade.camera.Frame
+    frame : glshade.scene.camera.Frame
         The camera used (auto-framed when the scene had none).
     info : dict
         What was compiled and culled, layout bytes, timings (see :meth:`explain`).
@@ -63,18 +64,18 @@ class RenderResult:
 
     def save(self, path, encoding: str = "srgb") -> None:
         """Write ``.png`` (8-bit, sRGB unless ``encoding="linear"``) or ``.npy`` (float)."""
-        from .image import save_image
+        from glshade.imaging.image import save_image
 
         save_image(path, self.color, encoding=encoding)
 
     def _repr_png_(self) -> bytes:
-        from .image import png_bytes
+        from glshade.imaging.image import png_bytes
 
         return png_bytes(self.color)
 
     def explain(self) -> str:
         """What this render compiled in and skipped, as text."""
-        from .explain import explain_text
+        from glshade.tools.explain import explain_text
 
         return explain_text(self.info)
 
@@ -254,7 +255,7 @@ class Renderer:
             ``lee-jen`` without its final normalization (tests: it then equals
             ``walia-singh`` for directional lights and an orthographic camera).
         variant_overrides : dict, optional
-            Force fields of :class:`~glshade.setup.Variant` (e.g. ``{"specular": True}``
+            Force fields of :class:`~glshade.geometry.prepare.Variant` (e.g. ``{"specular": True}``
             to compile the specular path into a matte scene); for tests and the bench.
         """
         t0 = time.perf_counter()

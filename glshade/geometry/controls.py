@@ -15,9 +15,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import keypoints
-from .normals import dot_rows
-from .scene import Light, Material
+from glshade.geometry import keypoints
+from glshade.geometry.normals import dot_rows
+from glshade.scene.model import Light, Material
 
 #: |L + V| below this means H is undefined and the specular sample is 0 (SPEC §3).
 HALF_EPS = 1e-12

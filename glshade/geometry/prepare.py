@@ -14,10 +14,10 @@ from functools import cached_property
 
 import numpy as np
 
-from . import controls, keypoints, normals, parallel
-from .camera import Frame
-from .errors import RenderError
-from .scene import REFERENCE, Light, Material, RenderSettings, SceneMesh
+from glshade.errors import RenderError
+from glshade.geometry import controls, keypoints, normals, parallel
+from glshade.scene.camera import Frame
+from glshade.scene.model import REFERENCE, Light, Material, RenderSettings, SceneMesh
 
 #: Most lights a render takes (two culling bits each in one uint32).
 MAX_LIGHTS = 16
@@ -87,7 +87,7 @@ def geometry(item: SceneMesh, offset: np.ndarray, with_keypoints: bool) -> Geome
     """Normals (and the six keypoint normals when asked) of one scene mesh.
 
     The per-triangle steps run block by block on the setup's threads
-    (:mod:`glshade.parallel`); the result is the same as one whole-array pass. The keypoint
+    (:mod:`glshade.geometry.parallel`); the result is the same as one whole-array pass. The keypoint
     normals are computed and kept component-major, block by block
     (:attr:`Geometry.keypoint_rows`).
     """
@@ -344,7 +344,7 @@ def shading(
         and stored here, so a relight only does the per-light work.
     on_block : callable, optional
         ``on_block(slice)`` is called in the calling thread as each block of walia-singh's
-        triangles is written into ``out``, in order (:func:`glshade.parallel.for_blocks`'s
+        triangles is written into ``out``, in order (:func:`glshade.geometry.parallel.for_blocks`'s
         ``done``): a relight uploads finished blocks while later ones are computed.
     """
     m = geom.count
@@ -440,9 +440,9 @@ def shading(
 
 @dataclass
 class EyeBlocks:
-    """A perspective eye's :class:`~glshade.controls.EyeTerms`, block by block: the V and
+    """A perspective eye's :class:`~glshade.geometry.controls.EyeTerms`, block by block: the V and
     n.V arrays of every block (views of one allocation each, see
-    :func:`glshade.parallel.block_views`), filled as the relight kernel first meets the
+    :func:`glshade.geometry.parallel.block_views`), filled as the relight kernel first meets the
     block, and the terms of the blocks done so far (``(start, stop)`` -> terms)."""
 
     V: dict[tuple[int, int], np.ndarray]

@@ -1,0 +1,1 @@
+"""The OpenGL side: contexts, GLSL preprocessing and the program cache, the renderer."""

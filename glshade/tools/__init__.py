@@ -1,0 +1,1 @@
+"""The command-line tools built on the library: render, compare, demo, bench, batch."""

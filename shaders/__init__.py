@@ -1,0 +1,1 @@
+"""The GLSL files, installed as the package ``glshade.glsl`` (read with importlib.resources)."""
