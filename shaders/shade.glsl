@@ -305,7 +305,10 @@ void main() {
 #else
     const float inv_w = 1.0;
 #endif
-    vec3 b = v_bary.xyz * inv_w;
+    // Divided by their interpolated sum, not only by w: the rasterizer's barycentrics drift
+    // from 1 by up to ~1e-2 on sub-pixel triangles (Mesa llvmpipe), and a polynomial in b
+    // (walia-singh's intensity) scales with that drift. In screen mode the sum is W.
+    vec3 b = v_bary.xyz / (v_bary.x + v_bary.y + v_bary.z);
 #ifdef OUTPUT_FLAGS
 #ifdef USE_FLAGS
     f_flags = uvec2(tri_flags(), 1u);

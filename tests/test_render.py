@@ -340,3 +340,28 @@ def test_relight_uploading_block_by_block_equals_a_fresh_render(glshade_gl, monk
     ]
     fresh = glshade_gl.render(Scene(scene.meshes, moved, scene.camera, scene.render)).color
     assert np.array_equal(relit, fresh)
+
+
+@pytest.mark.parametrize("culling", [False, True])
+def test_dense_mesh_walia_singh_within_half_a_step_of_the_exact_reference(glshade_gl, culling):
+    # 261 120 triangles at 512²: most are smaller than a pixel, where the rasterizer's
+    # interpolated barycentrics stop summing to 1 (Mesa llvmpipe: by up to ~1e-2). Without
+    # the division by their sum walia-singh's intensity scales with that drift (2.2 steps
+    # here); with it walia-singh equals unnormalized Lee-Jen, 0.07 steps from the exact
+    # normals. Highlight culling may add less than half a step by construction (SPEC §3).
+    mesh = builtin("sphere", segments=512, rings=256)
+    cam = Camera("perspective", eye=(0.4, 0.3, 4.0), target=(0, 0, 0), up=(0, 1, 0), fov=32)
+    scene = _scene(
+        mesh,
+        "walia-singh",
+        camera=cam,
+        lights=(Light(direction=(-1, -0.8, -2)),),
+        size=(512, 512),
+        highlight_culling=culling,
+    )
+    ws = glshade_gl.render(scene)
+    ref = glshade_gl.render(scene.with_render(method="reference"))
+    both = ws.mask & ref.mask
+    assert both.sum() > 150_000
+    worst = np.abs(ws.color[..., :3] - ref.color[..., :3]).max(axis=-1)[both].max() * 255
+    assert worst < (0.5 if culling else 0.2), worst
