@@ -25,3 +25,7 @@ class BackendError(GlshadeError, RuntimeError):
 
 class RenderError(GlshadeError, RuntimeError):
     """A render request exceeds what the context supports (size, samples, shader limits)."""
+
+
+class EnvError(GlshadeError, ValueError):
+    """A ``GLSHADE_*`` environment variable is unknown or has a value that is not allowed."""

@@ -45,7 +45,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from glshade.errors import BackendError, SceneError
+from glshade import env
+from glshade.errors import BackendError, EnvError, SceneError
 from glshade.gpu import context as _context
 
 __all__ = [
@@ -85,14 +86,14 @@ def make_renderer(backend: str | None = None):
     """
     from glshade.gpu.renderer import Renderer
 
-    backend = backend or os.environ.get(BACKEND_ENV, "auto")
+    backend = backend or env.get(BACKEND_ENV)
     try:
         gl = _context.create_context(backend)
     except BackendError as exc:
         reason = str(exc)
         if _context.INSTALL_HINT not in reason:
             reason += f". To fix: {_context.INSTALL_HINT}"
-        if os.environ.get(REQUIRE_GL_ENV) == "1":
+        if env.get(REQUIRE_GL_ENV):
             pytest.fail(f"{REQUIRE_GL_ENV}=1 but no GL context: {reason}", pytrace=False)
         pytest.skip(f"no headless OpenGL ({reason}); set {REQUIRE_GL_ENV}=1 to make this a failure")
     renderer = Renderer(context=gl)
@@ -305,7 +306,7 @@ def assert_image_close(
 
 
 def _update_requested() -> bool:
-    if os.environ.get(UPDATE_ENV) == "1":
+    if env.get(UPDATE_ENV):
         return True
     return bool(_CONFIGS and _CONFIGS[-1].getoption("glshade_update", False))
 
@@ -507,6 +508,10 @@ def pytest_addoption(parser) -> None:
 
 
 def pytest_configure(config) -> None:
+    try:
+        env.check()
+    except EnvError as exc:
+        raise pytest.UsageError(f"glshade: {exc}") from None
     _CONFIGS.append(config)
 
 

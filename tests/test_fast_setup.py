@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from glshade.errors import EnvError
 from glshade.geometry import controls, keypoints, parallel
 from glshade.geometry import prepare as setup
 from glshade.meshes import builtin
@@ -154,10 +155,12 @@ def test_for_blocks_covers_the_range_once_and_reraises(monkeypatch):
 def test_threads_setting(monkeypatch):
     monkeypatch.setenv("GLSHADE_THREADS", "3")
     assert parallel.threads() == 3
-    monkeypatch.setenv("GLSHADE_THREADS", "0")
-    assert parallel.threads() == 1
-    monkeypatch.setenv("GLSHADE_THREADS", "many")
+    monkeypatch.setenv("GLSHADE_THREADS", " ")
     assert 1 <= parallel.threads() <= 8
+    for bad in ("0", "many", "2.5"):
+        monkeypatch.setenv("GLSHADE_THREADS", bad)
+        with pytest.raises(EnvError, match=f"GLSHADE_THREADS='{bad}' is not allowed; use a whole"):
+            parallel.threads()
 
 
 def test_highlight_root_test_equals_the_pow_test():

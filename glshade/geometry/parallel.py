@@ -7,7 +7,8 @@ avoids the page faults of fresh 100 MB temporaries that dominated the unchunked 
 Results are identical to one whole-array call: every operation is per triangle.
 
 ``GLSHADE_THREADS`` sets the number of threads (default: the CPUs this process may use,
-at most 8; 1 runs everything in the calling thread).
+at most 8; 1 runs everything in the calling thread); any other value than a whole number from 1
+up is an :class:`~glshade.errors.EnvError` (:mod:`glshade.env`).
 """
 
 from __future__ import annotations
@@ -19,6 +20,8 @@ from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
+
+from glshade import env
 
 #: Triangles per block. Measured on the 2-core bench machine: 32768 relit 1M triangles
 #: fastest (48 ms; 16384: 60 ms, 4096: 98 ms: the GIL hand-offs between small numpy calls).
@@ -34,12 +37,9 @@ _controller = None  # threadpoolctl's controller, False when it is not installed
 
 def threads() -> int:
     """How many threads the setup uses (``GLSHADE_THREADS``, else the usable CPUs, <= 8)."""
-    env = os.environ.get("GLSHADE_THREADS", "").strip()
-    if env:
-        try:
-            return max(1, int(env))
-        except ValueError:
-            pass
+    n = env.get("GLSHADE_THREADS")
+    if n is not None:
+        return n
     try:
         n = len(os.sched_getaffinity(0))
     except (AttributeError, OSError):  # not Linux

@@ -12,7 +12,7 @@ import sys
 from dataclasses import replace
 from pathlib import Path
 
-from glshade import __version__
+from glshade import __version__, env
 from glshade.errors import GlshadeError, SceneError
 from glshade.scene.model import ALL_METHODS, BARYCENTRICS, CULL_MODES, Light, Scene, SceneMesh
 
@@ -363,6 +363,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
+        env.check()  # a typo'd GLSHADE_* variable or value stops here, naming the allowed ones
         return int(args.func(args) or 0)
     except GlshadeError as exc:
         print(f"glshade: error: {exc}", file=sys.stderr)
