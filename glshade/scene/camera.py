@@ -8,7 +8,7 @@ upload writes ``M.T`` bytes, which is the column-major layout GLSL expects.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from pyrr import matrix44
@@ -126,3 +126,65 @@ def project(frame: Frame, points: np.ndarray, size: tuple[int, int]) -> np.ndarr
         x = (clip[..., 0] / w * 0.5 + 0.5) * size[0]
         y = (0.5 - clip[..., 1] / w * 0.5) * size[1]
     return np.stack([x, y, w], axis=-1)
+
+
+# --- orbits (batch turntables) -----------------------------------------------------------
+
+
+def rotation(axis, angle: float) -> np.ndarray:
+    """(3, 3) float64 rotation by ``angle`` radians about ``axis`` (3,), normalised here
+    (Rodrigues' formula)."""
+    a = np.asarray(axis, dtype=np.float64)
+    a = a / np.linalg.norm(a)
+    k = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+    return np.eye(3) + math.sin(angle) * k + (1.0 - math.cos(angle)) * (k @ k)
+
+
+def orbit(
+    camera: Camera, azimuth_deg: float, elevation_deg: float | None = None
+) -> tuple[Camera, np.ndarray]:
+    """The camera moved on the sphere around its target, and the rotation applied.
+
+    The eye turns by ``azimuth_deg`` about the camera's up axis (through the target),
+    keeping its distance; with ``elevation_deg`` the eye's angle above the plane across
+    the up axis is set to it first.
+
+    Returns
+    -------
+    camera : Camera
+        The moved camera (target, up and lens unchanged).
+    R : (3, 3) float64
+        The azimuth rotation, which the lights follow when they orbit with the camera.
+    """
+    target = np.asarray(camera.target, dtype=np.float64)
+    up = np.asarray(camera.up, dtype=np.float64)
+    up = up / np.linalg.norm(up)
+    v = np.asarray(camera.eye, dtype=np.float64) - target
+    dist = float(np.linalg.norm(v))
+    if elevation_deg is not None:
+        horiz = v - np.dot(v, up) * up
+        if np.linalg.norm(horiz) < 1e-12 * dist:  # looking straight along up
+            horiz = np.cross(up, [1.0, 0.0, 0.0])
+            if np.linalg.norm(horiz) < 1e-6:
+                horiz = np.cross(up, [0.0, 0.0, 1.0])
+        horiz = horiz / np.linalg.norm(horiz)
+        e = math.radians(elevation_deg)
+        v = dist * (math.cos(e) * horiz + math.sin(e) * up)
+    rot = rotation(up, math.radians(azimuth_deg))
+    eye = target + rot @ v
+    return replace(camera, eye=tuple(float(x) for x in eye)), rot
+
+
+def orbit_lights(lights, rot: np.ndarray, target) -> tuple:
+    """Lights turned with an orbit: directions by ``rot`` (3, 3), positions by ``rot``
+    about ``target`` (3,). Returns a tuple of Light."""
+    target = np.asarray(target, dtype=np.float64)
+    out = []
+    for li in lights:
+        if li.type == "directional":
+            d = rot @ np.asarray(li.direction, dtype=np.float64)
+            out.append(replace(li, direction=tuple(float(x) for x in d)))
+        else:
+            p = target + rot @ (np.asarray(li.position, dtype=np.float64) - target)
+            out.append(replace(li, position=tuple(float(x) for x in p)))
+    return tuple(out)

@@ -3,8 +3,8 @@
 Imported only when ``glshade batch --scheduler ADDR`` or ``--dask`` asks for it; it needs
 the optional extra ``pip install 'glshade[distributed]'``.
 
-Each Dask worker renders chunks with :func:`glshade.tools.batch.render_chunk`, which keeps one
-Renderer — one headless GL context — per worker thread in a module global, made on the
+Each Dask worker renders chunks with :func:`glshade.tools.batch.workers.render_chunk`, which
+keeps one Renderer — one headless GL context — per worker thread in a module global, made on the
 first chunk and kept for the worker's life (a GL context is current on one thread, so a
 worker started with ``--nthreads 4`` holds four). A ``LocalCluster`` is started with one
 thread per worker process (its processes are spawned by Dask's nanny, not forked).
@@ -73,7 +73,7 @@ def run_chunks(
     str
         Which cluster ran it, for the summary line.
     """
-    from glshade.tools.batch import _died, render_chunk
+    from glshade.tools.batch.workers import died_record, render_chunk
 
     distributed = _import()
     client, cluster = client_for(scheduler, workers)
@@ -103,11 +103,11 @@ def run_chunks(
                 records = fut.result()
             except (ImportError, AttributeError) as exc:
                 raise GlshadeError(
-                    f"the Dask workers cannot run glshade.tools.batch.render_chunk ({exc}); "
-                    "install the same glshade on every worker"
+                    "the Dask workers cannot run glshade.tools.batch.workers.render_chunk "
+                    f"({exc}); install the same glshade on every worker"
                 ) from None
             except Exception as exc:  # KilledWorker, CommClosedError, ...
-                records = [_died(job, exc) for job in chunk]
+                records = [died_record(job, exc) for job in chunk]
             take(records)
             submit()
         return where

@@ -1,0 +1,131 @@
+"""``glshade batch``'s options and command."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+
+from glshade.tools.args import parse_size
+from glshade.tools.batch.executors import START_METHODS
+from glshade.tools.batch.planning import FORMATS, LIGHT_FRAMES, expand_inputs, plan
+from glshade.tools.batch.runner import run_jobs
+
+
+def configure_parser(parser: argparse.ArgumentParser) -> None:
+    """The ``glshade batch`` options."""
+    parser.add_argument(
+        "inputs",
+        nargs="+",
+        metavar="INPUT",
+        help="mesh files, scene .toml files, directories, globs ('meshes/*.obj', quoted) "
+        "or builtin:NAME[:key=value,...] (e.g. builtin:sphere:segments=17,rings=5)",
+    )
+    parser.add_argument("-o", "--out", required=True, metavar="DIR", help="output directory")
+    sweep = parser.add_argument_group("sweep (every combination is one output)")
+    sweep.add_argument(
+        "--methods",
+        metavar="A,B",
+        help="comma-separated shading methods, or 'all' (default: the input's own)",
+    )
+    sweep.add_argument(
+        "--lights",
+        nargs="+",
+        metavar="SET",
+        help="light sets, each LIGHT[+LIGHT...] with LIGHT = directional:X,Y,Z[:I] or "
+        "point:X,Y,Z[:I]; give them after the inputs (default: the input's lights)",
+    )
+    sweep.add_argument("--turntable", type=int, metavar="N", help="N views orbiting the target")
+    sweep.add_argument(
+        "--elevation", type=float, metavar="DEG", help="camera elevation for the views (degrees)"
+    )
+    sweep.add_argument(
+        "--light-frame",
+        choices=LIGHT_FRAMES,
+        default="camera",
+        help="turntable lights orbit with the camera (default) or stay in the world",
+    )
+    render = parser.add_argument_group("render settings (default: the input's own)")
+    render.add_argument("--size", type=parse_size, metavar="WxH")
+    render.add_argument("--samples", type=int, metavar="N", help="MSAA samples, 0 = off")
+    render.add_argument("--format", choices=FORMATS, default="png", help="png (8-bit) or npy")
+    render.add_argument("--encoding", choices=("srgb", "linear"), default="srgb")
+    run = parser.add_argument_group("execution")
+    run.add_argument(
+        "--workers",
+        type=int,
+        metavar="N",
+        help="worker processes (default: all cores; 1 = this process); with --dask the "
+        "LocalCluster size",
+    )
+    run.add_argument("--scheduler", metavar="ADDR", help="Dask scheduler, e.g. tcp://10.0.0.5:8786")
+    run.add_argument(
+        "--dask", action="store_true", help="use an in-process Dask LocalCluster of --workers"
+    )
+    run.add_argument("--backend", choices=("auto", "egl", "osmesa"), default="auto")
+    run.add_argument(
+        "--resume",
+        action=argparse.BooleanOptionalAction,
+        default=True,
+        help="skip outputs that exist (default); --no-resume renders all, fresh manifest",
+    )
+    run.add_argument("--manifest", metavar="PATH", help="default: DIR/manifest.jsonl")
+    run.add_argument("--recursive", action="store_true", help="search directories recursively")
+    run.add_argument("--start-method", choices=START_METHODS, default="spawn")
+    run.add_argument("--chunk-size", type=int, metavar="N", help="jobs per task")
+    run.add_argument("--dry-run", action="store_true", help="list the outputs, render nothing")
+    run.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+
+
+def _methods(text: str | None) -> list[str] | None:
+    from glshade.scene.model import METHODS
+
+    if text is None:
+        return None
+    if text.strip() == "all":
+        return list(METHODS)
+    return [m.strip() for m in text.split(",") if m.strip()]
+
+
+def run(args: argparse.Namespace) -> int:
+    """``glshade batch``: 0 when every job rendered, 1 when some failed (see the manifest)."""
+    jobs = plan(
+        expand_inputs(args.inputs, recursive=args.recursive),
+        args.out,
+        methods=_methods(args.methods),
+        light_sets=args.lights,
+        turntable=args.turntable,
+        elevation=args.elevation,
+        light_frame=args.light_frame,
+        size=args.size,
+        samples=args.samples,
+        fmt=args.format,
+        encoding=args.encoding,
+    )
+    if args.dry_run:
+        for j in jobs:  # one line per job: state, input, output (or why it is invalid)
+            if j.source.kind == "invalid":
+                print(f"invalid\t{j.source.spec}\t{j.source.error}")
+            else:
+                state = "exists" if os.path.exists(j.output) else "todo"
+                print(f"{state}\t{j.source.spec}\t{j.output}")
+        return 0
+    s = run_jobs(
+        jobs,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        dask=args.dask,
+        backend=args.backend,
+        resume=args.resume,
+        manifest=args.manifest,
+        progress=not args.quiet,
+        start_method=args.start_method,
+        chunk_size=args.chunk_size,
+    )
+    print(
+        f"batch: {s.ok} rendered, {s.skipped} skipped (done before), {s.failed} failed "
+        f"in {s.seconds:.1f} s ({s.rendered_per_second:.1f} frames/s; {s.workers or '-'}); "
+        f"manifest {s.manifest}",
+        file=sys.stderr,
+    )
+    return 1 if s.failed else 0

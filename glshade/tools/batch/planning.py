@@ -1,0 +1,287 @@
+"""Batch planning: the command line's inputs as :class:`Source` objects, and every sweep
+point (method, light set, view) of every source as one :class:`Job` with its output name.
+
+Pure: nothing here renders or touches GL; the parent process plans, the workers
+(:mod:`glshade.tools.batch.workers`) render.
+"""
+
+from __future__ import annotations
+
+import argparse
+import glob
+import os
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from glshade.errors import SceneError
+
+MESH_EXTENSIONS = ("obj", "ply", "stl", "off", "glb", "gltf")
+SCENE_EXTENSIONS = ("toml",)
+FORMATS = ("png", "npy")
+LIGHT_FRAMES = ("camera", "world")
+MANIFEST = "manifest.jsonl"
+_GLOB_CHARS = set("*?[")
+
+
+# --- what to render ----------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Source:
+    """One input: a mesh file, a scene file, a builtin mesh, or an input that is bad.
+
+    ``kind`` is ``"mesh"``, ``"scene"``, ``"builtin"`` or ``"invalid"`` (then ``error`` says
+    why and nothing is rendered). ``spec`` is what the user wrote (or the file a directory
+    or glob expanded to); ``path`` is absolute for files.
+    """
+
+    kind: str
+    spec: str
+    stem: str
+    path: str | None = None
+    builtin: str | None = None
+    params: tuple[tuple[str, object], ...] = ()
+    error: str | None = None
+
+
+@dataclass(frozen=True)
+class Job:
+    """One output image: a source and the sweep point (method, light set, view)."""
+
+    source: Source
+    output: str
+    method: str | None = None
+    lights: tuple | None = None  # tuple[Light, ...] replacing the input's lights
+    light_set: int | None = None
+    light_spec: str | None = None
+    view: int | None = None
+    views: int | None = None
+    elevation: float | None = None
+    light_frame: str = "camera"
+    size: tuple[int, int] | None = None
+    samples: int | None = None
+    encoding: str = "srgb"
+
+    @property
+    def params(self) -> dict:
+        """The sweep point, as it goes into the manifest."""
+        p: dict = {}
+        if self.method is not None:
+            p["method"] = self.method
+        if self.light_set is not None:
+            p["light_set"] = self.light_set
+            p["lights"] = self.light_spec
+        if self.view is not None:
+            p["view"] = self.view
+            p["views"] = self.views
+            p["azimuth"] = 360.0 * self.view / self.views
+            p["light_frame"] = self.light_frame
+        if self.elevation is not None:
+            p["elevation"] = self.elevation
+        if self.size is not None:
+            p["size"] = list(self.size)
+        if self.samples is not None:
+            p["samples"] = self.samples
+        return p
+
+
+def _is_glob(text: str) -> bool:
+    return any(c in _GLOB_CHARS for c in text)
+
+
+def _parse_builtin(spec: str) -> Source:
+    """``builtin:NAME`` or ``builtin:NAME:key=value,key=value``."""
+    from glshade.meshes.builtins import builtin_parameters
+
+    body = spec[len("builtin:") :]
+    name, _, rest = body.partition(":")
+    params: list[tuple[str, object]] = []
+    try:
+        builtin_parameters(name)  # unknown name -> SceneError listing the builtins
+        for item in filter(None, (s.strip() for s in rest.split(","))):
+            key, sep, value = item.partition("=")
+            if not sep or not key:
+                raise SceneError(f"parameter {item!r} must be key=value, e.g. segments=17")
+            params.append((key, _number_or_text(value)))
+        stem = name + "".join(f"_{k}{v}" for k, v in params)
+        return Source("builtin", spec, stem, builtin=name, params=tuple(params))
+    except SceneError as exc:
+        return Source("invalid", spec, _slug(body) or "builtin", error=str(exc))
+
+
+def _number_or_text(value: str) -> object:
+    for cast in (int, float):
+        try:
+            return cast(value)
+        except ValueError:
+            pass
+    return value
+
+
+def _slug(text: str) -> str:
+    keep = "".join(c if c.isalnum() or c in "-_." else "_" for c in text)
+    return keep.strip("._") or "input"
+
+
+def _file_source(path: Path, spec: str) -> Source:
+    ext = path.suffix.lower().lstrip(".")
+    kind = "scene" if ext in SCENE_EXTENSIONS else "mesh"
+    return Source(kind, spec, _slug(path.stem), path=str(path.resolve()))
+
+
+def _wanted(path: Path) -> bool:
+    return path.is_file() and path.suffix.lower().lstrip(".") in (
+        *MESH_EXTENSIONS,
+        *SCENE_EXTENSIONS,
+    )
+
+
+def expand_inputs(specs: Iterable[str], recursive: bool = False) -> list[Source]:
+    """Turn the command line's inputs into sources, in order.
+
+    Parameters
+    ----------
+    specs : iterable of str
+        Each a mesh file, a scene ``.toml``, a directory (its mesh and scene files, sorted;
+        ``recursive`` descends), a glob (``"meshes/**/*.obj"``, sorted matches) or
+        ``builtin:NAME[:key=value,...]``.
+    recursive : bool
+        Whether directories are searched below their top level.
+
+    Returns
+    -------
+    list of Source
+        An input that names nothing (a missing file, an empty directory, a glob without
+        matches, an unknown builtin) becomes one ``"invalid"`` source carrying the reason,
+        so it is reported in the manifest rather than stopping the run.
+    """
+    out: list[Source] = []
+    for spec in specs:
+        if spec.startswith("builtin:"):
+            out.append(_parse_builtin(spec))
+            continue
+        path = Path(spec).expanduser()
+        if path.is_dir():
+            pattern = "**/*" if recursive else "*"
+            files = sorted(p for p in path.glob(pattern) if _wanted(p))
+            if not files:
+                allowed = ", ".join("." + e for e in (*MESH_EXTENSIONS, *SCENE_EXTENSIONS))
+                out.append(
+                    Source(
+                        "invalid",
+                        spec,
+                        _slug(path.name),
+                        error=f"{spec}: no mesh or scene files ({allowed}) in this directory",
+                    )
+                )
+            out.extend(_file_source(p, str(p)) for p in files)
+        elif path.exists():
+            out.append(_file_source(path, spec))
+        elif _is_glob(spec):
+            matches = sorted(Path(m) for m in glob.glob(os.path.expanduser(spec), recursive=True))
+            files = [m for m in matches if m.is_file()]
+            if not files:
+                out.append(
+                    Source("invalid", spec, "glob", error=f"{spec}: the pattern matches no files")
+                )
+            out.extend(_file_source(p, str(p)) for p in files)
+        else:
+            out.append(Source("invalid", spec, _slug(path.stem), error=f"{spec}: no such file"))
+    return out
+
+
+def parse_light_set(text: str) -> tuple:
+    """``LIGHT[+LIGHT...]``, each ``directional:X,Y,Z[:I]`` or ``point:X,Y,Z[:I]`` (the
+    syntax of ``glshade render --light``) -> tuple of Light."""
+    from glshade.tools.args import parse_light
+
+    lights = []
+    for part in text.split("+"):
+        try:
+            lights.append(parse_light(part.strip()))
+        except argparse.ArgumentTypeError as exc:
+            raise SceneError(f"--lights {text!r}: {exc}") from None
+    return tuple(lights)
+
+
+def plan(
+    sources: Sequence[Source],
+    out_dir: str | os.PathLike,
+    *,
+    methods: Sequence[str] | None = None,
+    light_sets: Sequence[str] | None = None,
+    turntable: int | None = None,
+    elevation: float | None = None,
+    light_frame: str = "camera",
+    size: tuple[int, int] | None = None,
+    samples: int | None = None,
+    fmt: str = "png",
+    encoding: str = "srgb",
+) -> list[Job]:
+    """Every (source, method, light set, view) combination as a :class:`Job`.
+
+    ``None`` options keep what the input has (a scene file's method, lights, size,
+    samples; for meshes the :class:`~glshade.scene.model.RenderSettings` defaults and the
+    default light). Jobs of one source are adjacent (a worker loads it once).
+
+    Raises
+    ------
+    SceneError
+        An unknown method, format or light frame, a bad light set, ``turntable < 1``.
+    """
+    from glshade.scene.model import ALL_METHODS, RenderSettings
+
+    for m in methods or ():
+        if m not in ALL_METHODS:
+            raise SceneError(
+                f"--methods: {m!r} is not a method; use some of: {', '.join(ALL_METHODS)}"
+            )
+    if fmt not in FORMATS:
+        raise SceneError(f"--format {fmt!r} is not allowed; use one of: {', '.join(FORMATS)}")
+    if light_frame not in LIGHT_FRAMES:
+        raise SceneError(
+            f"--light-frame {light_frame!r} is not allowed; use one of: {', '.join(LIGHT_FRAMES)}"
+        )
+    if turntable is not None and (isinstance(turntable, bool) or int(turntable) < 1):
+        raise SceneError(f"--turntable {turntable!r} must be a whole number of views >= 1")
+    if elevation is not None and not -90.0 < float(elevation) < 90.0:
+        raise SceneError(f"--elevation {elevation!r} must be between -90 and 90 degrees")
+    if size is not None or samples is not None:  # validate once, here
+        RenderSettings(size=size or (1, 1), samples=samples if samples is not None else 0)
+    parsed = [parse_light_set(s) for s in light_sets] if light_sets else None
+    out = Path(out_dir).resolve()
+    seen: dict[str, int] = {}
+    jobs: list[Job] = []
+    for src in sources:
+        n = seen.get(src.stem, 0) + 1
+        seen[src.stem] = n
+        stem = src.stem if n == 1 else f"{src.stem}-{n}"
+        for method in methods or (None,):
+            for k, lights in enumerate(parsed) if parsed else ((None, None),):
+                for view in range(turntable) if turntable else (None,):
+                    name = stem
+                    if method is not None:
+                        name += f"_{method}"
+                    if k is not None:
+                        name += f"_l{k}"
+                    if view is not None:
+                        name += f"_v{view:03d}"
+                    jobs.append(
+                        Job(
+                            src,
+                            str(out / f"{name}.{fmt}"),
+                            method=method,
+                            lights=lights,
+                            light_set=k,
+                            light_spec=light_sets[k] if k is not None else None,
+                            view=view,
+                            views=turntable if view is not None else None,
+                            elevation=float(elevation) if elevation is not None else None,
+                            light_frame=light_frame,
+                            size=tuple(size) if size is not None else None,
+                            samples=samples,
+                            encoding=encoding,
+                        )
+                    )
+    return jobs

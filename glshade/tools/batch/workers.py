@@ -1,0 +1,202 @@
+"""Batch workers: build a job's scene, render it with this process's one GL context, write
+the image, and return the manifest record.
+
+The local pool and Dask both run :func:`render_chunk`; each worker keeps its Renderer in a
+module global (one per thread, since a GL context is current on one thread) and the last
+few loaded inputs, so the views and methods of one mesh load it once.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import os
+import socket
+import threading
+import time
+from collections import OrderedDict
+from collections.abc import Sequence
+from dataclasses import replace
+
+from glshade.errors import BackendError, GlshadeError, SceneError
+from glshade.tools.batch.planning import Job, Source
+
+
+def now_utc() -> str:
+    """The current UTC time as the manifest writes it (ISO 8601, milliseconds)."""
+    return _dt.datetime.now(_dt.UTC).isoformat(timespec="milliseconds")
+
+
+def _load_source(src: Source):
+    """The Scene an input describes, before the job's overrides."""
+    from glshade.meshes import builtin, load_mesh
+    from glshade.scene.loader import load_scene
+    from glshade.scene.model import Scene, SceneMesh
+
+    if src.kind == "invalid":
+        raise SceneError(src.error)
+    if src.kind == "scene":
+        return load_scene(src.path)
+    mesh = (
+        builtin(src.builtin, **dict(src.params)) if src.kind == "builtin" else load_mesh(src.path)
+    )
+    return Scene(meshes=(SceneMesh(mesh),))
+
+
+def build_scene(job: Job, base=None):
+    """The Scene of one job: its source with the sweep point applied.
+
+    ``base`` is the source's Scene when already loaded (the worker caches them).
+    """
+    from glshade.scene import camera as camera_mod
+
+    scene = base if base is not None else _load_source(job.source)
+    changes = {}
+    if job.method is not None:
+        changes["method"] = job.method
+    if job.size is not None:
+        changes["size"] = tuple(job.size)
+    if job.samples is not None:
+        changes["samples"] = job.samples
+    if changes:
+        scene = scene.with_render(**changes)
+    if job.lights is not None:
+        scene = replace(scene, lights=tuple(job.lights))
+    if job.view is not None or job.elevation is not None:
+        cam = scene.camera
+        if cam is None:
+            w, h = scene.render.size
+            cam = camera_mod.auto_camera(scene.bounds, w / h, points=scene.points)
+        azimuth = 360.0 * job.view / job.views if job.view is not None else 0.0
+        cam, rot = camera_mod.orbit(cam, azimuth, job.elevation)
+        lights = scene.lights
+        if job.light_frame == "camera":
+            lights = camera_mod.orbit_lights(lights, rot, cam.target)
+        scene = replace(scene, camera=cam, lights=lights)
+    return scene
+
+
+# --- the worker side ---------------------------------------------------------------------
+
+
+class Worker:
+    """One worker's state: its Renderer (made on first use) and recently loaded inputs."""
+
+    CACHE = 4
+
+    def __init__(self, backend: str = "auto", renderer=None) -> None:
+        self.backend = backend
+        self.renderer = renderer
+        self._owns = renderer is None
+        self._sources: OrderedDict = OrderedDict()
+        self.name = f"{socket.gethostname()}:{os.getpid()}"
+
+    def _renderer(self):
+        if self.renderer is None:
+            from glshade.gpu.renderer import Renderer
+
+            self.renderer = Renderer(self.backend)
+        return self.renderer
+
+    def _base(self, src: Source):
+        key = (src.kind, src.path, src.builtin, src.params)
+        mtime = os.stat(src.path).st_mtime_ns if src.path and os.path.exists(src.path) else None
+        hit = self._sources.get(key)
+        if hit is None or hit[0] != mtime:
+            try:
+                hit = (mtime, _load_source(src), None)
+            except GlshadeError as exc:  # a bad input fails once per worker, not per view
+                hit = (mtime, None, exc)
+            self._sources[key] = hit
+            while len(self._sources) > self.CACHE:
+                self._sources.popitem(last=False)
+        self._sources.move_to_end(key)
+        if hit[2] is not None:
+            raise hit[2]
+        return hit[1]
+
+    def run(self, job: Job) -> dict:
+        """Render one job and write its output; a record for the manifest, never raises
+        for a bad input (a missing GL raises BackendError: no job could succeed)."""
+        t0 = time.perf_counter()
+        rec = {
+            "input": job.source.spec,
+            "kind": job.source.kind,
+            "params": job.params,
+            "output": job.output,
+            "status": "ok",
+            "error": None,
+        }
+        try:
+            scene = build_scene(job, self._base(job.source))
+            result = self._renderer().render(scene)
+            _save(job, result)
+            s = scene.render
+            rec["render"] = {"method": s.method, "size": list(s.size), "samples": s.samples}
+            rec["triangles"] = sum(d["triangles"] for d in result.info["draws"])
+        except BackendError:
+            raise
+        except GlshadeError as exc:
+            rec.update(status="error", error=str(exc))
+        except Exception as exc:  # a bug or a library's bare error: report it, go on
+            rec.update(status="error", error=f"{type(exc).__name__}: {exc}")
+        rec["seconds"] = round(time.perf_counter() - t0, 6)
+        rec["finished"] = now_utc()
+        rec["worker"] = self.name
+        return rec
+
+    def run_many(self, jobs: Sequence[Job]) -> list[dict]:
+        return [self.run(job) for job in jobs]
+
+    def release(self) -> None:
+        if self.renderer is not None and self._owns:
+            self.renderer.release()
+        self.renderer = None
+        self._sources.clear()
+
+
+def _save(job: Job, result) -> None:
+    from glshade.imaging.image import save_image
+
+    save_image(job.output, result.color, encoding=job.encoding)
+
+
+_LOCAL = threading.local()
+
+
+def worker_state(backend: str = "auto") -> Worker:
+    """This thread's :class:`Worker` (and so its one GL context), made on first use.
+
+    Pool processes and Dask workers call it for every chunk: the context lives as long as
+    the process (or the thread: a GL context is current on one thread).
+    """
+    w = getattr(_LOCAL, "worker", None)
+    if w is None or w.backend != backend:
+        if w is not None:
+            w.release()
+        w = Worker(backend)
+        _LOCAL.worker = w
+    return w
+
+
+def render_chunk(jobs: Sequence[Job], backend: str = "auto") -> list[dict]:
+    """Render a chunk of jobs with this process's (thread's) worker: the function the
+    local pool and Dask run. A missing GL comes back as one ``fatal`` record."""
+    try:
+        return worker_state(backend).run_many(jobs)
+    except BackendError as exc:
+        return [{"fatal": str(exc), "worker": f"{socket.gethostname()}:{os.getpid()}"}]
+
+
+def died_record(job: Job, exc: BaseException) -> dict:
+    """The manifest record of a job whose worker process died (or was lost)."""
+    return {
+        "input": job.source.spec,
+        "kind": job.source.kind,
+        "params": job.params,
+        "output": job.output,
+        "status": "error",
+        "error": f"the worker process died while rendering this chunk ({exc})",
+        "seconds": 0.0,
+        "finished": now_utc(),
+        "worker": None,
+    }
