@@ -13,6 +13,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from pyrr import matrix44
 
+from glshade.errors import SceneError
 from glshade.scene.model import Camera
 
 #: Auto-framing margin: the bounding sphere fills this share of the shorter image side.
@@ -188,3 +189,109 @@ def orbit_lights(lights, rot: np.ndarray, target) -> tuple:
             p = target + rot @ (np.asarray(li.position, dtype=np.float64) - target)
             out.append(replace(li, position=tuple(float(x) for x in p)))
     return tuple(out)
+
+
+# --- poses: camera-to-world matrices and sets of views ----------------------------------
+
+
+def camera_to_world(camera: Camera) -> np.ndarray:
+    """The (4, 4) float64 camera-to-world matrix of a look-at camera, in OpenGL camera
+    axes (x right, y up, looking down -z): columns 0-2 are the camera's right, up and back
+    directions in world space, column 3 its eye. It is the inverse of :func:`resolve`'s
+    view matrix."""
+    eye = np.asarray(camera.eye, dtype=np.float64)
+    back = eye - np.asarray(camera.target, dtype=np.float64)
+    back /= np.linalg.norm(back)
+    right = np.cross(np.asarray(camera.up, dtype=np.float64), back)
+    right /= np.linalg.norm(right)
+    up = np.cross(back, right)
+    m = np.eye(4)
+    m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = right, up, back, eye
+    return m
+
+
+def camera_from_matrix(
+    c2w: np.ndarray,
+    *,
+    fov: float | None = None,
+    height: float | None = None,
+    distance: float = 1.0,
+) -> Camera:
+    """The look-at camera of a (4, 4) camera-to-world matrix (OpenGL axes).
+
+    Parameters
+    ----------
+    c2w : (4, 4) or (3, 4) array_like
+        Rotation columns right, up, back, then the eye; a scale in the rotation is ignored.
+    fov : float, optional
+        Vertical field of view in degrees: a perspective camera.
+    height : float, optional
+        Vertical extent in world units: an orthographic camera (exclusive with ``fov``).
+    distance : float
+        How far along the view direction the target is put (it changes no image).
+    """
+    m = np.asarray(c2w, dtype=np.float64)
+    if m.shape not in ((4, 4), (3, 4)) or not np.all(np.isfinite(m)):
+        raise SceneError(f"a camera-to-world matrix must be 4x4 finite numbers, got {m.shape}")
+    eye = m[:3, 3]
+    back, up = m[:3, 2], m[:3, 1]
+    nb = np.linalg.norm(back)
+    if not nb > 0:
+        raise SceneError("the camera-to-world matrix has a zero third (back) column")
+    target = eye - distance * back / nb
+    kw: dict = {"fov": fov} if fov is not None else {}
+    if height is not None:
+        kw = {"projection": "orthographic", "height": height}
+    return Camera(eye=tuple(eye), target=tuple(target), up=tuple(up), **kw)
+
+
+def rotation_between(a: Camera, b: Camera) -> np.ndarray:
+    """(3, 3) rotation taking camera ``a``'s axes onto camera ``b``'s: what lights that
+    move with the camera undergo from one view to the next."""
+    return camera_to_world(b)[:3, :3] @ camera_to_world(a)[:3, :3].T
+
+
+def sphere_views(
+    camera: Camera, n: int, elevation: tuple[float, float] = (-90.0, 90.0)
+) -> list[Camera]:
+    """``n`` cameras spread evenly over the sphere (or a band of it) around ``camera``'s
+    target, at its distance, looking at the target, with its up vector.
+
+    The eyes lie on a Fibonacci lattice (the golden-angle spiral, equal area per view)
+    between the elevations ``elevation = (lo, hi)`` in degrees above the plane across the
+    camera's up axis; azimuth 0 is the camera's own direction from the target. Elevations
+    of exactly +-90 are never reached (each view sits at the centre of its band), so the
+    view direction is never parallel to up.
+
+    Raises
+    ------
+    SceneError
+        ``n < 1`` or a band outside [-90, 90] or empty.
+    """
+    if isinstance(n, bool) or not isinstance(n, (int, np.integer)) or n < 1:
+        raise SceneError(f"--views {n!r} must be a whole number of views >= 1")
+    lo, hi = (float(x) for x in elevation)
+    if not -90.0 <= lo <= hi <= 90.0:
+        raise SceneError(
+            f"--elevation-band {lo:g},{hi:g} must satisfy -90 <= low <= high <= 90 degrees"
+        )
+    target = np.asarray(camera.target, dtype=np.float64)
+    up = np.asarray(camera.up, dtype=np.float64)
+    up = up / np.linalg.norm(up)
+    v = np.asarray(camera.eye, dtype=np.float64) - target
+    dist = float(np.linalg.norm(v))
+    x = v - np.dot(v, up) * up
+    if np.linalg.norm(x) < 1e-9 * dist:  # looking along up: any horizontal direction
+        x = np.cross(up, [1.0, 0.0, 0.0])
+        if np.linalg.norm(x) < 1e-6:
+            x = np.cross(up, [0.0, 0.0, 1.0])
+    x /= np.linalg.norm(x)
+    y = np.cross(up, x)
+    k = np.arange(n, dtype=np.float64)
+    s0, s1 = math.sin(math.radians(lo)), math.sin(math.radians(hi))
+    s = s0 + (k + 0.5) / n * (s1 - s0)  # sin(elevation): equal steps = equal areas
+    c = np.sqrt(np.clip(1.0 - s * s, 0.0, 1.0))
+    phi = k * math.pi * (3.0 - math.sqrt(5.0))  # the golden angle
+    dirs = c[:, None] * (np.cos(phi)[:, None] * x + np.sin(phi)[:, None] * y) + s[:, None] * up
+    eyes = target + dist * dirs
+    return [replace(camera, eye=tuple(float(a) for a in e)) for e in eyes]
