@@ -16,6 +16,7 @@ from glshade import __version__, env
 from glshade.errors import GlshadeError, SceneError
 from glshade.scene.model import ALL_METHODS, BARYCENTRICS, CULL_MODES, Scene, SceneMesh
 from glshade.tools.args import parse_light, parse_param, parse_size
+from glshade.tools.camera_options import add_camera_arguments, apply_camera_options
 
 OUTPUT_EXTENSIONS = (".png", ".npy")
 
@@ -65,6 +66,7 @@ def _scene_arguments(p: argparse.ArgumentParser, methods_flag: bool = True) -> N
         help="disable highlight and diffuse culling (walia-singh)",
     )
     p.add_argument("--backend", choices=("auto", "egl", "osmesa"), default="auto")
+    add_camera_arguments(p)
 
 
 def build_scene(args: argparse.Namespace) -> Scene:
@@ -102,7 +104,7 @@ def build_scene(args: argparse.Namespace) -> Scene:
         scene = replace(scene, render=replace(scene.render, **changes))
     if args.light:
         scene = replace(scene, lights=tuple(args.light))
-    return scene
+    return apply_camera_options(args, scene)
 
 
 def _check_output(path: str, allowed=OUTPUT_EXTENSIONS) -> Path:
