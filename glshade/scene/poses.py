@@ -55,6 +55,10 @@ class Pose:
         The frame's ``file_path`` as written (relative to the file's folder).
     lights : tuple of Light, or None
         The lights of the frame when the file recorded them (glshade writes them).
+    extra : dict
+        The frame's other ``*_file_path`` entries (depth, normal, id, ...).
+    samples : int or None
+        The MSAA samples the frame was rendered with, when recorded.
     """
 
     camera: Camera
@@ -62,6 +66,7 @@ class Pose:
     file_path: str | None = None
     lights: tuple[Light, ...] | None = None
     extra: dict = field(default_factory=dict)
+    samples: int | None = None
 
 
 def intrinsics(camera: Camera, size: tuple[int, int]) -> dict:
@@ -287,9 +292,12 @@ def read_transforms(path: str | os.PathLike) -> list[Pose]:
         camera = _pose_camera(where, frame, top, size)
         fp = frame.get("file_path")
         extra = {k: v for k, v in frame.items() if k.endswith("_file_path")}
-        poses.append(
-            Pose(
-                camera, size, fp if isinstance(fp, str) else None, _pose_lights(where, frame), extra
-            )
-        )
+        block = frame.get("glshade") if isinstance(frame.get("glshade"), dict) else {}
+        samples = block.get("samples")
+        if samples is not None and (
+            isinstance(samples, bool) or not isinstance(samples, int) or samples < 0
+        ):
+            raise PosesError(f"{where}.glshade.samples = {samples!r} must be a whole number >= 0")
+        fp = fp if isinstance(fp, str) else None
+        poses.append(Pose(camera, size, fp, _pose_lights(where, frame), extra, samples))
     return poses

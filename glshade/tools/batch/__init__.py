@@ -37,6 +37,15 @@ azimuth ``360 k / N`` degrees from the camera's own position; ``elevation`` (deg
 the plane across the up axis) replaces the camera's own elevation. With
 ``light_frame = "camera"`` (default) the lights orbit with the camera — the object turns on
 a turntable under fixed studio lights; ``"world"`` keeps them where they are.
+
+Views over a sphere: ``views = N`` spreads N eyes evenly (a Fibonacci lattice) over the
+sphere around the camera's target at its distance, or over a band of elevations
+(:func:`glshade.scene.camera.sphere_views`); the lights follow the camera as above.
+``poses = FILE`` renders the frames of a ``transforms.json`` instead (camera, size, and the
+recorded lights and samples unless ``--lights`` / ``--samples`` say otherwise). A run with
+views writes ``transforms.json`` beside the images (:mod:`~glshade.tools.batch.dataset`):
+``--poses`` on it reproduces them bit for bit, or with ``--methods`` renders the same views
+with other methods.
 """
 
 from glshade.scene.camera import orbit

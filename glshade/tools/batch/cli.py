@@ -37,7 +37,30 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
     )
     sweep.add_argument("--turntable", type=int, metavar="N", help="N views orbiting the target")
     sweep.add_argument(
-        "--elevation", type=float, metavar="DEG", help="camera elevation for the views (degrees)"
+        "--views",
+        type=int,
+        metavar="N",
+        help="N views spread evenly over the sphere around the target (Fibonacci lattice)",
+    )
+    sweep.add_argument(
+        "--elevation-band",
+        type=_band,
+        default=(-90.0, 90.0),
+        metavar="LO,HI",
+        help="with --views: only elevations from LO to HI degrees (default -90,90; "
+        "write a negative LO as --elevation-band=-10,60)",
+    )
+    sweep.add_argument(
+        "--poses",
+        metavar="FILE",
+        help="the views of a transforms.json (instant-ngp / nerfstudio), e.g. one an "
+        "earlier batch wrote: re-render a dataset with another method",
+    )
+    sweep.add_argument(
+        "--elevation",
+        type=float,
+        metavar="DEG",
+        help="camera elevation for the turntable (degrees)",
     )
     sweep.add_argument(
         "--light-frame",
@@ -77,6 +100,16 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
     run.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
 
 
+def _band(text: str) -> tuple[float, float]:
+    try:
+        lo, hi = (float(x) for x in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} must be two elevations LO,HI in degrees, e.g. 0,60"
+        ) from None
+    return lo, hi
+
+
 def _methods(text: str | None) -> list[str] | None:
     from glshade.scene.model import METHODS
 
@@ -95,6 +128,9 @@ def run(args: argparse.Namespace) -> int:
         methods=_methods(args.methods),
         light_sets=args.lights,
         turntable=args.turntable,
+        views=args.views,
+        band=args.elevation_band,
+        poses=args.poses,
         elevation=args.elevation,
         light_frame=args.light_frame,
         size=args.size,
@@ -125,7 +161,7 @@ def run(args: argparse.Namespace) -> int:
     print(
         f"batch: {s.ok} rendered, {s.skipped} skipped (done before), {s.failed} failed "
         f"in {s.seconds:.1f} s ({s.rendered_per_second:.1f} frames/s; {s.workers or '-'}); "
-        f"manifest {s.manifest}",
+        f"manifest {s.manifest}" + (f"; poses {s.poses}" if s.poses else ""),
         file=sys.stderr,
     )
     return 1 if s.failed else 0

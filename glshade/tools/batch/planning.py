@@ -62,6 +62,9 @@ class Job:
     size: tuple[int, int] | None = None
     samples: int | None = None
     encoding: str = "srgb"
+    view_mode: str | None = None  # "turntable" | "sphere" | "poses" when ``view`` is set
+    band: tuple[float, float] | None = None  # sphere views: elevations (degrees)
+    pose: object | None = None  # glshade.scene.poses.Pose of a --poses view
 
     @property
     def params(self) -> dict:
@@ -75,8 +78,14 @@ class Job:
         if self.view is not None:
             p["view"] = self.view
             p["views"] = self.views
-            p["azimuth"] = 360.0 * self.view / self.views
-            p["light_frame"] = self.light_frame
+            if self.view_mode == "sphere":
+                p["sphere"] = list(self.band)
+            elif self.view_mode == "poses":
+                p["pose"] = self.pose.file_path
+            else:
+                p["azimuth"] = 360.0 * self.view / self.views
+            if self.view_mode != "poses":
+                p["light_frame"] = self.light_frame
         if self.elevation is not None:
             p["elevation"] = self.elevation
         if self.size is not None:
@@ -218,6 +227,9 @@ def plan(
     samples: int | None = None,
     fmt: str = "png",
     encoding: str = "srgb",
+    views: int | None = None,
+    band: tuple[float, float] = (-90.0, 90.0),
+    poses: str | os.PathLike | None = None,
 ) -> list[Job]:
     """Every (source, method, light set, view) combination as a :class:`Job`.
 
@@ -225,10 +237,18 @@ def plan(
     samples; for meshes the :class:`~glshade.scene.model.RenderSettings` defaults and the
     default light). Jobs of one source are adjacent (a worker loads it once).
 
+    The views are one of: ``turntable`` (N azimuths about the camera's up axis),
+    ``views`` (N views spread evenly over the sphere around the camera's target, or over
+    the band of elevations ``band``, :func:`glshade.scene.camera.sphere_views`), or the
+    frames of a ``transforms.json`` (``poses``: each frame's camera, size and — when the
+    file recorded them and no ``light_sets`` are given — lights).
+
     Raises
     ------
     SceneError
-        An unknown method, format or light frame, a bad light set, ``turntable < 1``.
+        An unknown method, format or light frame, a bad light set, ``turntable < 1``,
+        ``views < 1``, a bad band, more than one kind of views, a poses file that cannot be
+        read (:class:`~glshade.scene.poses.PosesError`).
     """
     from glshade.scene.model import ALL_METHODS, RenderSettings
 
@@ -245,6 +265,29 @@ def plan(
         )
     if turntable is not None and (isinstance(turntable, bool) or int(turntable) < 1):
         raise SceneError(f"--turntable {turntable!r} must be a whole number of views >= 1")
+    kinds = [
+        n
+        for n, v in (("--turntable", turntable), ("--views", views), ("--poses", poses))
+        if v is not None
+    ]
+    if len(kinds) > 1:
+        raise SceneError(f"{' and '.join(kinds)} exclude each other; give one kind of views")
+    if views is not None:
+        if isinstance(views, bool) or not isinstance(views, int) or views < 1:
+            raise SceneError(f"--views {views!r} must be a whole number of views >= 1")
+        lo, hi = (float(x) for x in band)
+        if not -90.0 <= lo <= hi <= 90.0:
+            raise SceneError(
+                f"--elevation-band {lo:g},{hi:g} must satisfy -90 <= low <= high <= 90"
+            )
+        band = (lo, hi)
+    if elevation is not None and (views is not None or poses is not None):
+        raise SceneError("--elevation applies to --turntable; for --views use --elevation-band")
+    pose_list = None
+    if poses is not None:
+        from glshade.scene.poses import read_transforms
+
+        pose_list = read_transforms(poses)
     if elevation is not None and not -90.0 < float(elevation) < 90.0:
         raise SceneError(f"--elevation {elevation!r} must be between -90 and 90 degrees")
     if size is not None or samples is not None:  # validate once, here
@@ -259,7 +302,12 @@ def plan(
         stem = src.stem if n == 1 else f"{src.stem}-{n}"
         for method in methods or (None,):
             for k, lights in enumerate(parsed) if parsed else ((None, None),):
-                for view in range(turntable) if turntable else (None,):
+                count = turntable or views or (len(pose_list) if pose_list else None)
+                mode = (
+                    "turntable" if turntable else "sphere" if views else "poses" if poses else None
+                )
+                for view in range(count) if count else (None,):
+                    pose = pose_list[view] if pose_list else None
                     name = stem
                     if method is not None:
                         name += f"_{method}"
@@ -276,12 +324,19 @@ def plan(
                             light_set=k,
                             light_spec=light_sets[k] if k is not None else None,
                             view=view,
-                            views=turntable if view is not None else None,
+                            views=count if view is not None else None,
                             elevation=float(elevation) if elevation is not None else None,
                             light_frame=light_frame,
-                            size=tuple(size) if size is not None else None,
-                            samples=samples,
+                            size=tuple(size)
+                            if size is not None
+                            else (pose.size if pose is not None else None),
+                            samples=samples
+                            if samples is not None or pose is None
+                            else pose.samples,
                             encoding=encoding,
+                            view_mode=mode,
+                            band=band if mode == "sphere" else None,
+                            pose=pose,
                         )
                     )
     return jobs

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from glshade.errors import BackendError, SceneError
+from glshade.tools.batch.dataset import write_poses
 from glshade.tools.batch.executors import START_METHODS, run_in_process, run_pool
 from glshade.tools.batch.planning import MANIFEST, Job
 from glshade.tools.batch.workers import now_utc
@@ -33,6 +34,7 @@ class Summary:
     manifest: str = ""
     workers: str = ""
     errors: list = field(default_factory=list)
+    poses: str | None = None  # the transforms.json written for a run with views
 
     @property
     def rendered_per_second(self) -> float:
@@ -157,6 +159,7 @@ def run_jobs(
             )
         if not todo:
             summary.seconds = time.perf_counter() - t0
+            summary.poses = write_poses(jobs, mpath)
             return summary
         size = chunk_size or _chunk_size(len(todo), workers)
         chunks = _chunks(todo, size)
@@ -181,4 +184,5 @@ def run_jobs(
             else:
                 summary.workers = run_pool(chunks, take, backend, workers, start_method)
     summary.seconds = time.perf_counter() - t0
+    summary.poses = write_poses(jobs, mpath)
     return summary

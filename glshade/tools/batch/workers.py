@@ -18,6 +18,7 @@ from collections.abc import Sequence
 from dataclasses import replace
 
 from glshade.errors import BackendError, GlshadeError, SceneError
+from glshade.tools.batch.dataset import pose_record
 from glshade.tools.batch.planning import Job, Source
 
 
@@ -61,17 +62,26 @@ def build_scene(job: Job, base=None):
         scene = scene.with_render(**changes)
     if job.lights is not None:
         scene = replace(scene, lights=tuple(job.lights))
+    if job.view_mode == "poses":
+        lights = scene.lights
+        if job.lights is None and job.pose.lights is not None:
+            lights = job.pose.lights
+        return replace(scene, camera=job.pose.camera, lights=lights)
     if job.view is not None or job.elevation is not None:
         cam = scene.camera
         if cam is None:
             w, h = scene.render.size
             cam = camera_mod.auto_camera(scene.bounds, w / h, points=scene.points)
-        azimuth = 360.0 * job.view / job.views if job.view is not None else 0.0
-        cam, rot = camera_mod.orbit(cam, azimuth, job.elevation)
+        if job.view_mode == "sphere":
+            moved = camera_mod.sphere_views(cam, job.views, job.band)[job.view]
+            rot = camera_mod.rotation_between(cam, moved)
+        else:
+            azimuth = 360.0 * job.view / job.views if job.view is not None else 0.0
+            moved, rot = camera_mod.orbit(cam, azimuth, job.elevation)
         lights = scene.lights
         if job.light_frame == "camera":
-            lights = camera_mod.orbit_lights(lights, rot, cam.target)
-        scene = replace(scene, camera=cam, lights=lights)
+            lights = camera_mod.orbit_lights(lights, rot, moved.target)
+        scene = replace(scene, camera=moved, lights=lights)
     return scene
 
 
@@ -133,6 +143,8 @@ class Worker:
             s = scene.render
             rec["render"] = {"method": s.method, "size": list(s.size), "samples": s.samples}
             rec["triangles"] = sum(d["triangles"] for d in result.info["draws"])
+            if job.view is not None:
+                rec["frame"] = pose_record(job, scene, result)
         except BackendError:
             raise
         except GlshadeError as exc:

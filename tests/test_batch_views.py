@@ -1,0 +1,180 @@
+"""batch as a dataset generator: views over a sphere, --poses from a transforms.json, the
+transforms.json a run writes, and re-rendering from it bit for bit."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+
+import numpy as np
+import pytest
+
+import glshade
+from glshade.errors import SceneError
+from glshade.scene import camera as cam_mod
+from glshade.scene.model import Camera, Light
+from glshade.scene.poses import PosesError, read_transforms
+from glshade.tools import batch
+from glshade.tools.cli import main
+
+SPHERE = "builtin:sphere:segments=24,rings=8"
+
+
+def _scene_lights_in_camera(scene):
+    """Each directional light's direction in the camera's own axes."""
+    r = cam_mod.camera_to_world(scene.camera)[:3, :3]
+    return [r.T @ np.asarray(li.direction) for li in scene.lights]
+
+
+def test_views_plan_names_and_params(tmp_path):
+    jobs = batch.plan(batch.expand_inputs([SPHERE]), tmp_path, views=5, band=(0.0, 60.0))
+    assert [os.path.basename(j.output) for j in jobs] == [
+        f"sphere_segments24_rings8_v{k:03d}.png" for k in range(5)
+    ]
+    assert jobs[2].params == {"view": 2, "views": 5, "sphere": [0.0, 60.0], "light_frame": "camera"}
+
+
+def test_sphere_views_keep_the_lights_fixed_to_the_camera(tmp_path):
+    lights = ("directional:-1,-1,-1+directional:0.3,-1,0.2",)
+    jobs = batch.plan(batch.expand_inputs([SPHERE]), tmp_path, views=7, light_sets=lights)
+    base = batch.build_scene(jobs[0])
+    auto = cam_mod.auto_camera(base.bounds, 1.0, points=base.points)
+    seen = [_scene_lights_in_camera(batch.build_scene(j)) for j in jobs]
+    for k, j in enumerate(jobs):
+        s = batch.build_scene(j)
+        assert s.camera == cam_mod.sphere_views(auto, 7)[k]
+        np.testing.assert_allclose(seen[k], seen[0], atol=1e-12)
+    world = batch.plan(
+        batch.expand_inputs([SPHERE]), tmp_path, views=3, light_frame="world", light_sets=lights
+    )
+    assert batch.build_scene(world[2]).lights == batch.parse_light_set(lights[0])
+
+
+@pytest.mark.parametrize(
+    ("kwargs", "message"),
+    [
+        ({"views": 0}, "--views 0 must be a whole number of views >= 1"),
+        ({"views": 3, "turntable": 3}, "--turntable and --views exclude each other"),
+        ({"views": 3, "elevation": 10.0}, "--elevation-band"),
+        ({"views": 3, "band": (50.0, 10.0)}, "--elevation-band 50,10"),
+        ({"views": 3, "band": (-100.0, 10.0)}, "--elevation-band -100,10"),
+    ],
+)
+def test_bad_view_options(tmp_path, kwargs, message):
+    with pytest.raises(SceneError, match=message):
+        batch.plan(batch.expand_inputs([SPHERE]), tmp_path, **kwargs)
+
+
+def _cli(out, *extra):
+    return main(
+        ["batch", SPHERE, "-o", str(out), "--size", "40x30", "--workers", "1", "-q", *extra]
+    )
+
+
+def test_views_write_transforms_json_and_poses_re_render_bit_for_bit(glshade_gl, tmp_path):
+    first, again, other = tmp_path / "a", tmp_path / "b", tmp_path / "c"
+    assert _cli(first, "--views", "4", "--samples", "0", "--format", "npy") == 0
+    doc = json.loads((first / "transforms.json").read_text())
+    assert (doc["w"], doc["h"], doc["cx"], doc["cy"]) == (40, 30, 20.0, 15.0)
+    assert doc["fl_y"] == pytest.approx(15.0 / np.tan(np.radians(20.0)))
+    assert [f["file_path"] for f in doc["frames"]] == [
+        f"sphere_segments24_rings8_v{k:03d}.npy" for k in range(4)
+    ]
+    poses = read_transforms(first / "transforms.json")
+    mesh = glshade.builtin("sphere", segments=24, rings=8)
+    for frame, pose in zip(doc["frames"], poses, strict=True):
+        # the matrix is the camera's, and the image is what the API renders from it
+        np.testing.assert_allclose(
+            frame["transform_matrix"], cam_mod.camera_to_world(pose.camera), atol=0
+        )
+        scene = glshade.Scene(
+            (glshade.SceneMesh(mesh),),
+            lights=pose.lights,
+            camera=pose.camera,
+            render=glshade.RenderSettings(size=(40, 30), samples=0),
+        )
+        np.testing.assert_array_equal(
+            np.load(first / frame["file_path"]), glshade_gl.render(scene).color
+        )
+    # the eyes are spread: no two views share a position
+    eyes = np.array([p.camera.eye for p in poses])
+    assert len(np.unique(eyes.round(9), axis=0)) == 4
+
+    assert _cli(again, "--poses", str(first / "transforms.json"), "--format", "npy") == 0
+    for frame in doc["frames"]:
+        a = np.load(first / frame["file_path"])
+        b = np.load(again / frame["file_path"])
+        assert a.tobytes() == b.tobytes()
+    assert (again / "transforms.json").read_text() == (first / "transforms.json").read_text()
+
+    # the same views with another method: a shader comparison on the same poses
+    assert _cli(other, "--poses", str(first / "transforms.json"), "--methods", "phong") == 0
+    redo = read_transforms(other / "transforms.json")
+    assert [p.camera for p in redo] == [p.camera for p in poses]
+    assert [p.file_path for p in redo] == [
+        f"sphere_segments24_rings8_phong_v{k:03d}.png" for k in range(4)
+    ]
+
+
+def test_a_foreign_poses_file_uses_the_input_lights(glshade_gl, tmp_path):
+    cam = Camera(eye=(0.5, 1.0, 3.5), fov=35.0)
+    fl = 15.0 / np.tan(np.radians(35.0 / 2))
+    doc = {
+        "fl_x": fl,
+        "fl_y": fl,
+        "cx": 20.0,
+        "cy": 15.0,
+        "w": 40,
+        "h": 30,
+        "frames": [
+            {"file_path": "x.png", "transform_matrix": cam_mod.camera_to_world(cam).tolist()}
+        ],
+    }
+    (tmp_path / "t.json").write_text(json.dumps(doc))
+    out = tmp_path / "o"
+    assert _cli(out, "--poses", str(tmp_path / "t.json"), "--samples", "0", "--format", "npy") == 0
+    (pose,) = read_transforms(tmp_path / "t.json")
+    scene = glshade.Scene(
+        (glshade.SceneMesh(glshade.builtin("sphere", segments=24, rings=8)),),
+        lights=(Light(),),
+        camera=pose.camera,
+        render=glshade.RenderSettings(size=(40, 30), samples=0),
+    )
+    got = np.load(out / "sphere_segments24_rings8_v000.npy")
+    np.testing.assert_array_equal(got, glshade_gl.render(scene).color)
+
+
+@pytest.mark.parametrize(
+    ("content", "message"),
+    [
+        ("{oops", "not valid JSON"),
+        ('{"frames": [{"file_path": "a.png"}], "w": 4, "h": 4, "fl_y": 3}', "transform_matrix"),
+        ('{"frames": []}', "non-empty 'frames'"),
+    ],
+)
+def test_a_bad_poses_file_is_one_error_and_nothing_written(tmp_path, capsys, content, message):
+    (tmp_path / "t.json").write_text(content)
+    out = tmp_path / "never"
+    assert _cli(out, "--poses", str(tmp_path / "t.json")) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("glshade: error: --poses") and message in err
+    assert len(err.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+def test_views_zero_on_the_command_line(tmp_path, capsys):
+    assert _cli(tmp_path / "never", "--views", "0") == 2
+    assert "--views 0 must be" in capsys.readouterr().err
+    assert not (tmp_path / "never").exists()
+
+
+def test_poses_error_type():
+    assert issubclass(PosesError, SceneError)
+
+
+def test_band_parser():
+    p = argparse.ArgumentParser()
+    batch.configure_parser(p)
+    args = p.parse_args(["x", "-o", "y", "--views", "3", "--elevation-band=-10,45"])
+    assert args.elevation_band == (-10.0, 45.0)
