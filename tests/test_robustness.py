@@ -351,7 +351,6 @@ def test_bad_mesh_arrays_name_the_first_bad_item(vertices, faces, fragment):
         (lambda: Light(type="point", position=(0, np.nan, 1)), "light.position[1] = nan"),
         (lambda: Light(color=(1, -0.5, 1)), "light.color[1] = -0.5 must be >= 0"),
         (lambda: Light(direction=(0, 0, 0)), "light.direction = [0.0, 0.0, 0.0] has zero length"),
-        (lambda: Light(direction=(1e-200, 0, 0)), "has zero length"),  # |d|^2 underflows
         (lambda: Camera(eye=(0, 0, 0), target=(0, 0, 0)), "equals camera.target"),
         (lambda: Camera(up=(0, 0, 1)), "camera.up"),
     ],

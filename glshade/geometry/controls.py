@@ -21,7 +21,10 @@ from glshade.scene.model import Light, Material
 
 #: |L + V| below this means H is undefined and the specular sample is 0 (SPEC §3).
 HALF_EPS = 1e-12
-#: A point light closer than this to a keypoint gives L = 0 there (no light), never NaN.
+#: A point light (or a perspective eye) closer to a keypoint than POINT_EPS times the
+#: larger of its own distance from the scene's centre and the farthest keypoint's distance
+#: from it gives L = 0 (V = 0) there: no light, never NaN. Relative, so it means the same
+#: at 1e-13 and 1e13 scale.
 POINT_EPS = 1e-12
 #: Highlight culling: the specular terms skipped on a triangle may move an 8-bit pixel by
 #: less than this in total (SPEC §3), so with n lights each light gets CULL_THRESHOLD / n
@@ -108,6 +111,16 @@ def _normalize(v: np.ndarray, eps: float) -> np.ndarray:
     return np.where(ok[..., None], v / np.where(ok, length, 1.0)[..., None], 0.0)
 
 
+def _towards(origin: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Unit ``origin - points`` (..., 3), 0 where a point is within :data:`POINT_EPS` of
+    the origin relative to the scene's own scale (see there)."""
+    v = origin - points
+    length = np.sqrt(np.einsum("...k,...k->...", v, v))
+    scale = max(float(np.abs(origin).max()), float(length.max(initial=0.0)))
+    ok = length > POINT_EPS * scale
+    return np.where(ok[..., None], v / np.where(ok, length, 1.0)[..., None], 0.0)
+
+
 def to_light(light: Light, points: np.ndarray | None, offset: np.ndarray) -> np.ndarray:
     """Unit L (towards the light) for a light, at points (..., 3) or as a constant (3,).
 
@@ -116,14 +129,14 @@ def to_light(light: Light, points: np.ndarray | None, offset: np.ndarray) -> np.
     if light.type == "directional":
         return light.to_light
     pos = np.asarray(light.position, dtype=np.float64) - offset
-    return _normalize(pos - points, POINT_EPS * max(1.0, float(np.abs(pos).max())))
+    return _towards(pos, points)
 
 
 def to_eye(view: View, points: np.ndarray) -> np.ndarray:
     """Unit V at points (..., 3), or the constant (3,) of an orthographic view."""
     if not view.finite:
         return view.direction
-    return _normalize(view.eye - points, POINT_EPS * max(1.0, float(np.abs(view.eye).max())))
+    return _towards(view.eye, points)
 
 
 def half_vector(L: np.ndarray, V: np.ndarray) -> np.ndarray:
@@ -171,7 +184,7 @@ def eye_terms(
     V = np.matmul(KEYPOINTS.T, corners, out=V)  # (3, 6, k) keypoint positions
     np.subtract(view.eye[:, None, None], V, out=V)
     dist = np.sqrt(dot_rows(V, V))
-    eps = POINT_EPS * max(1.0, float(np.abs(view.eye).max()))
+    eps = POINT_EPS * max(float(np.abs(view.eye).max()), float(dist.max(initial=0.0)))
     at_eye = None
     if float(dist.min()) > eps:  # the eye is at no keypoint: one reduction, no mask
         inv = np.divide(1.0, dist, out=dist)

@@ -31,8 +31,12 @@ class Mesh:
     analytic: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        v = np.asarray(self.vertices, dtype=np.float64)
-        f = np.asarray(self.faces)
+        if not isinstance(self.name, str):
+            raise MeshError(f"mesh name = {self.name!r} must be a string")
+        if not isinstance(self.analytic, dict):
+            raise MeshError(f"{self.name}: analytic = {self.analytic!r} must be a dict")
+        v = _real_array(self.name, "vertices", self.vertices).astype(np.float64, copy=False)
+        f = _real_array(self.name, "faces", self.faces)
         if v.ndim != 2 or v.shape[1] != 3:
             raise MeshError(f"{self.name}: vertices must have shape (n, 3), got {v.shape}")
         if f.size == 0:
@@ -42,7 +46,6 @@ class Mesh:
         if not np.issubdtype(f.dtype, np.integer):
             if not np.all(np.isfinite(f)) or np.any(f != np.round(f)):
                 raise MeshError(f"{self.name}: face indices must be integers")
-        f = f.astype(np.int64)
         bad_v = ~np.isfinite(v).all(axis=1)
         if bad_v.any():
             i = int(np.flatnonzero(bad_v)[0])
@@ -50,13 +53,17 @@ class Mesh:
                 f"{self.name}: vertex {i} is not finite ({v[i].tolist()}); "
                 f"{int(bad_v.sum())} vertices have NaN or Inf coordinates"
             )
+        # checked in the given dtype: a float index of 1e30 or a uint64 above 2^63 is named
+        # as given, not wrapped (with a RuntimeWarning) by the cast to int64
         bad_f = (f < 0) | (f >= len(v))
         if bad_f.any():
             i = int(np.flatnonzero(bad_f.any(axis=1))[0])
+            shown = [int(x) for x in f[i]]
             raise MeshError(
-                f"{self.name}: face {i} has index out of range ({f[i].tolist()}); "
+                f"{self.name}: face {i} has index out of range ({shown}); "
                 f"valid indices are 0..{len(v) - 1}"
             )
+        f = f.astype(np.int64)
         object.__setattr__(self, "vertices", v)
         object.__setattr__(self, "faces", f)
 
@@ -77,6 +84,26 @@ class Mesh:
         """(2, 3) float64 min and max corner of the used vertices."""
         used = self.used_vertices
         return np.stack([used.min(axis=0), used.max(axis=0)])
+
+
+def _real_array(name: str, what: str, value: object) -> np.ndarray:
+    """``value`` as a numpy array of real numbers (integer or float dtype), else a
+    MeshError naming the mesh and what is wrong (strings, complex numbers, ragged lists,
+    booleans, objects)."""
+    try:
+        a = np.asarray(value)
+    except (ValueError, TypeError) as exc:  # ragged nesting, unconvertible objects
+        raise MeshError(f"{name}: {what} must be an array of numbers ({exc})") from None
+    if a.dtype.kind == "O":  # e.g. Decimal or Fraction entries: numbers, if float() takes them
+        try:
+            a = a.astype(np.float64)
+        except (ValueError, TypeError):
+            raise MeshError(f"{name}: {what} must be numbers, got Python objects") from None
+    if a.dtype.kind == "c":
+        raise MeshError(f"{name}: {what} must be real numbers, got complex ({a.dtype})")
+    if a.dtype.kind not in "iuf":
+        raise MeshError(f"{name}: {what} must be numbers, got dtype {a.dtype}")
+    return a
 
 
 def gather_rows(rows: np.ndarray, index: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:

@@ -14,10 +14,16 @@ import numpy as np
 from pyrr import matrix44
 
 from glshade.errors import SceneError
+from glshade.numeric import scaled_norm
 from glshade.scene.model import Camera
 
 #: Auto-framing margin: the bounding sphere fills this share of the shorter image side.
 FRAME_FILL = 0.9
+#: Smallest near/far ratio of a perspective camera: below it the 24-bit depth buffer
+#: (steps of 2^-24 in window depth, which lies within ~near/distance of 1) leaves the far
+#: part of the range no depth resolution, and it renders blank. The automatic planes
+#: keep 1e-4.
+MIN_NEAR_FAR = 1e-5
 
 
 @dataclass(frozen=True)
@@ -37,8 +43,7 @@ class Frame:
     @property
     def forward(self) -> np.ndarray:
         """Unit viewing direction (eye towards target)."""
-        f = np.subtract(self.camera.target, self.camera.eye)
-        return f / np.linalg.norm(f)
+        return self.camera.forward
 
     @property
     def view_projection(self) -> np.ndarray:
@@ -53,9 +58,9 @@ def bounding_sphere(
     centre = 0.5 * (bounds[0] + bounds[1])
     if points is not None and len(points):
         d = points - centre
-        radius = float(np.sqrt(np.einsum("ij,ij->i", d, d).max()))
+        radius = float(scaled_norm(d).max())
     else:
-        radius = 0.5 * float(np.linalg.norm(bounds[1] - bounds[0]))
+        radius = 0.5 * float(scaled_norm(bounds[1] - bounds[0]))
     return centre, radius if radius > 0 else max(1.0, float(np.abs(centre).max()) * 1e-6)
 
 
@@ -74,23 +79,40 @@ def auto_camera(
 def near_far(
     camera: Camera, bounds: np.ndarray, points: np.ndarray | None = None
 ) -> tuple[float, float]:
-    """Clip planes that contain the scene: given ones, else from its bounding sphere."""
+    """Clip planes that contain the scene: given ones, else from its bounding sphere.
+
+    A given perspective ``near`` closer than the whole scene clips nothing, and only costs
+    depth resolution (``near = 1e-7`` leaves a 24-bit depth buffer none at distance 4): it
+    is moved up to the scene's bounding sphere, which changes no pixel. A range that still
+    cannot be resolved (near/far below :data:`MIN_NEAR_FAR`, e.g. a tiny near with the eye
+    inside the scene) is a SceneError naming the value and the limit.
+    """
     centre, radius = bounding_sphere(bounds, points)
     eye = np.asarray(camera.eye)
-    fwd = np.subtract(camera.target, eye)
-    fwd /= np.linalg.norm(fwd)
-    depth = float(np.dot(centre - eye, fwd))
+    depth = float(np.dot(centre - eye, camera.forward))
     # a scene far smaller than its distance (a point, a 1e-58 speck) still needs near < far
     r = max(1.01 * radius, 1e-6 * abs(depth))
     if camera.orthographic:
         near, far = depth - r, depth + r
-    else:
-        far = max(depth + r, 1e-3 * r)
-        near = max(depth - r, 1e-4 * far)
-    return (
-        camera.near if camera.near is not None else near,
-        camera.far if camera.far is not None else far,
-    )
+        return (
+            camera.near if camera.near is not None else near,
+            camera.far if camera.far is not None else far,
+        )
+    far = max(depth + r, 1e-3 * r) if camera.far is None else camera.far
+    near = max(depth - r, 1e-4 * far)
+    if camera.near is not None:
+        near = camera.near
+        if near < depth - r < far:  # nothing between the given plane and the scene
+            near = depth - r
+        if near < MIN_NEAR_FAR * far:
+            given = "" if camera.far is None else " (given)"
+            raise SceneError(
+                f"camera.near = {camera.near:g} is {near / far:.2g} of far = {far:.6g}"
+                f"{given} with the scene reaching to the near plane: a 24-bit depth buffer "
+                f"needs near/far >= {MIN_NEAR_FAR:g}; raise camera.near to at least "
+                f"{MIN_NEAR_FAR * far:.3g}"
+            )
+    return near, far
 
 
 def resolve(
@@ -104,16 +126,29 @@ def resolve(
     aspect = size[0] / size[1]
     cam = camera if camera is not None else auto_camera(bounds, aspect, points=points)
     near, far = near_far(cam, bounds, points)
+    # the rotation from pyrr with the eye at the origin (its own look-at normalises
+    # target - eye by sqrt(x·x), which overflows for an eye at 1e200), then the translation
     view = np.asarray(
-        matrix44.create_look_at(np.array(cam.eye), np.array(cam.target), np.array(cam.up)),
-        dtype=np.float64,
+        matrix44.create_look_at(np.zeros(3), cam.forward, np.array(cam.up)), dtype=np.float64
     ).T
+    view[:3, 3] = -view[:3, :3] @ np.asarray(cam.eye, dtype=np.float64)
     if cam.orthographic:
         h = cam.height / 2
         proj = matrix44.create_orthogonal_projection(-h * aspect, h * aspect, -h, h, near, far)
     else:
         proj = matrix44.create_perspective_projection(cam.fov, aspect, near, far)
-    return Frame(cam, view, np.asarray(proj, dtype=np.float64).T, float(near), float(far))
+    proj = np.asarray(proj, dtype=np.float64).T
+    with np.errstate(all="ignore"):
+        finite = np.isfinite(proj).all() and np.isfinite(proj @ view).all()
+    if not finite:  # e.g. an eye at 1e200: the depth terms (~ far·near / (far - near)) overflow
+        centre, radius = bounding_sphere(bounds, points)
+        d = float(scaled_norm(np.asarray(cam.eye) - centre))
+        raise SceneError(
+            f"camera.eye = {list(cam.eye)} is {d:.3g} from the scene's centre "
+            f"({d / radius:.3g} scene radii): its projection matrix overflows the float64 "
+            "range; move the camera closer (or, for a scene this large, scale it down)"
+        )
+    return Frame(cam, view, proj, float(near), float(far))
 
 
 def project(frame: Frame, points: np.ndarray, size: tuple[int, int]) -> np.ndarray:

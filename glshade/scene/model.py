@@ -9,13 +9,14 @@ the value and what is allowed.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from glshade.errors import SceneError
 from glshade.meshes.mesh import Mesh
+from glshade.numeric import FLOAT32_MAX, scaled_norm, unit
 
 #: The shading methods of SPEC §3, plus ``reference`` (exact analytic normals, for the bench).
 METHODS = ("flat", "gouraud", "phong", "lee-jen", "walia-singh")
@@ -41,12 +42,21 @@ def _number(
     lo: float | None = None,
     hi: float | None = None,
     lo_open: bool = False,
+    f32: bool = False,
 ) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise SceneError(f"{where} = {value!r} must be a number")
-    x = float(value)
+    try:
+        x = float(value)
+    except OverflowError:  # a Python int beyond the float64 range
+        raise SceneError(f"{where} = {value!r} must be finite") from None
     if not math.isfinite(x):
         raise SceneError(f"{where} = {value!r} must be finite")
+    if f32 and abs(x) > FLOAT32_MAX:
+        raise SceneError(
+            f"{where} = {value!r} is beyond the float32 range (±{FLOAT32_MAX:.4g}) the GPU "
+            "shades in; use a smaller value"
+        )
     if lo is not None and (x <= lo if lo_open else x < lo):
         raise SceneError(f"{where} = {value!r} must be {'>' if lo_open else '>='} {lo:g}")
     if hi is not None and x > hi:
@@ -55,13 +65,20 @@ def _number(
 
 
 def _vector(
-    where: str, value: object, n: int, lo: float | None = None, hi: float | None = None
+    where: str,
+    value: object,
+    n: int,
+    lo: float | None = None,
+    hi: float | None = None,
+    f32: bool = False,
 ) -> tuple[float, ...]:
     if isinstance(value, (str, bytes)) or not isinstance(value, (Sequence, np.ndarray)):
         raise SceneError(f"{where} = {value!r} must be a list of {n} numbers")
+    if isinstance(value, np.ndarray) and value.ndim != 1:
+        raise SceneError(f"{where} = {value.tolist()!r} must be a list of {n} numbers")
     if len(value) != n:
         raise SceneError(f"{where} = {list(value)!r} must have {n} numbers, not {len(value)}")
-    return tuple(_number(f"{where}[{i}]", x, lo, hi) for i, x in enumerate(value))
+    return tuple(_number(f"{where}[{i}]", x, lo, hi, f32=f32) for i, x in enumerate(value))
 
 
 @dataclass(frozen=True)
@@ -77,12 +94,17 @@ class Material:
 
     def __post_init__(self) -> None:
         s = object.__setattr__
-        s(self, "color", _vector("material.color", self.color, 3, 0.0))
-        s(self, "ambient", _number("material.ambient", self.ambient, 0.0))
-        s(self, "diffuse", _number("material.diffuse", self.diffuse, 0.0))
-        s(self, "specular", _number("material.specular", self.specular, 0.0))
+        # every value here is uploaded as float32: checked against its range
+        s(self, "color", _vector("material.color", self.color, 3, 0.0, f32=True))
+        s(self, "ambient", _number("material.ambient", self.ambient, 0.0, f32=True))
+        s(self, "diffuse", _number("material.diffuse", self.diffuse, 0.0, f32=True))
+        s(self, "specular", _number("material.specular", self.specular, 0.0, f32=True))
         s(self, "shininess", _number("material.shininess", self.shininess, 0.0, 1e6, lo_open=True))
-        s(self, "specular_color", _vector("material.specular_color", self.specular_color, 3, 0.0))
+        s(
+            self,
+            "specular_color",
+            _vector("material.specular_color", self.specular_color, 3, 0.0, f32=True),
+        )
 
     @property
     def has_specular(self) -> bool:
@@ -105,15 +127,19 @@ class Light:
         s(self, "type", _choice("light.type", self.type, LIGHT_TYPES))
         s(self, "direction", _vector("light.direction", self.direction, 3))
         s(self, "position", _vector("light.position", self.position, 3))
-        s(self, "color", _vector("light.color", self.color, 3, 0.0))
-        s(self, "intensity", _number("light.intensity", self.intensity, 0.0))
-        if self.type == "directional":
-            norm = math.sqrt(sum(x * x for x in self.direction))
-            if not norm > 0.0 or not math.isfinite(norm):
-                raise SceneError(
-                    f"light.direction = {list(self.direction)!r} has zero length; "
-                    "give the direction the light travels, e.g. [-1, -1, -1]"
-                )
+        s(self, "color", _vector("light.color", self.color, 3, 0.0, f32=True))
+        s(self, "intensity", _number("light.intensity", self.intensity, 0.0, f32=True))
+        radiance = max(self.color) * self.intensity
+        if radiance > FLOAT32_MAX:
+            raise SceneError(
+                f"light.color × light.intensity = {radiance:.4g} is beyond the float32 range "
+                f"(±{FLOAT32_MAX:.4g}) the GPU shades in; lower the intensity"
+            )
+        if self.type == "directional" and not scaled_norm(np.asarray(self.direction)) > 0.0:
+            raise SceneError(
+                f"light.direction = {list(self.direction)!r} has zero length; "
+                "give the direction the light travels, e.g. [-1, -1, -1]"
+            )
 
     @property
     def radiance(self) -> np.ndarray:
@@ -123,8 +149,7 @@ class Light:
     @property
     def to_light(self) -> np.ndarray:
         """(3,) float64 unit L of a directional light (surface towards the light)."""
-        d = np.asarray(self.direction, dtype=np.float64)
-        return -d / np.linalg.norm(d)
+        return -unit(np.asarray(self.direction, dtype=np.float64))
 
 
 @dataclass(frozen=True)
@@ -154,17 +179,33 @@ class Camera:
             s(self, "far", _number("camera.far", self.far, 0.0, lo_open=True))
         if self.near is not None and self.far is not None and not self.far > self.near:
             raise SceneError(f"camera.far = {self.far} must be greater than near = {self.near}")
-        fwd = np.subtract(self.target, self.eye)
-        if not np.linalg.norm(fwd) > 0.0:
+        fwd = self.forward
+        if not np.any(fwd):
             raise SceneError(
                 f"camera.eye = {list(self.eye)} equals camera.target; "
                 "the camera needs a direction to look in"
             )
-        if not np.linalg.norm(np.cross(fwd, self.up)) > 1e-12 * np.linalg.norm(fwd):
+        up = unit(np.asarray(self.up))
+        if not np.any(up):
+            raise SceneError(f"camera.up = {list(self.up)} has zero length; use e.g. [0, 1, 0]")
+        # both unit: |f × u| is the sine of their angle, the same at every scale
+        if not np.linalg.norm(np.cross(fwd, up)) > 1e-12:
             raise SceneError(
                 f"camera.up = {list(self.up)} is parallel to the view direction "
                 f"{fwd.tolist()}; choose an up vector across it"
             )
+
+    @property
+    def forward(self) -> np.ndarray:
+        """(3,) float64 unit viewing direction, eye towards target (0 when they are equal);
+        formed after scaling both points by their max-abs, so that it has a direction at
+        any finite scale (1e200 and 1e-300 included)."""
+        e = np.asarray(self.eye, dtype=np.float64)
+        t = np.asarray(self.target, dtype=np.float64)
+        big = max(float(np.abs(e).max()), float(np.abs(t).max()))
+        if big == 0.0:
+            return np.zeros(3)
+        return unit(t / big - e / big)
 
     @property
     def orthographic(self) -> bool:
@@ -210,7 +251,7 @@ class RenderSettings:
                 "(0 = no MSAA, shade at pixel centres)"
             )
         s(self, "samples", int(self.samples))
-        s(self, "background", _vector("render.background", self.background, 4))
+        s(self, "background", _vector("render.background", self.background, 4, f32=True))
         s(self, "barycentrics", _choice("render.barycentrics", self.barycentrics, BARYCENTRICS))
         s(self, "cull", _choice("render.cull", self.cull, CULL_MODES))
         for name in ("highlight_culling", "diffuse_culling", "specular_lut"):
@@ -256,12 +297,12 @@ class Scene:
     render: RenderSettings = field(default_factory=RenderSettings)
 
     def __post_init__(self) -> None:
-        meshes = tuple(self.meshes)
+        meshes = _items("meshes", self.meshes, "glshade.SceneMesh or glshade.Mesh")
         if not meshes:
             raise SceneError("meshes: the scene has no mesh; add a [[meshes]] table")
         meshes = tuple(m if isinstance(m, SceneMesh) else SceneMesh(m) for m in meshes)
         object.__setattr__(self, "meshes", meshes)
-        lights = tuple(self.lights)
+        lights = _items("lights", self.lights, "glshade.Light")
         for light in lights:
             if not isinstance(light, Light):
                 raise SceneError(f"lights: expected glshade.Light, got {type(light).__name__}")
@@ -270,6 +311,7 @@ class Scene:
             raise SceneError("camera must be a glshade.Camera or None")
         if not isinstance(self.render, RenderSettings):
             raise SceneError("render must be glshade.RenderSettings")
+        _check_float32_range(self)
 
     def with_render(self, **changes: object) -> Scene:
         """A copy with some render settings changed, e.g. ``scene.with_render(method="phong")``."""
@@ -285,6 +327,35 @@ class Scene:
         """(2, 3) float64 bounds of all meshes."""
         b = np.stack([m.mesh.bounds for m in self.meshes])
         return np.stack([b[:, 0].min(axis=0), b[:, 1].max(axis=0)])
+
+
+def _items(where: str, value: object, kinds: str) -> tuple:
+    """A scene's list of meshes or lights as a tuple, else a SceneError (None, a single
+    object, a string or a mapping where a sequence belongs)."""
+    if isinstance(value, (str, bytes, dict)) or not isinstance(value, Iterable):
+        raise SceneError(
+            f"{where} = {value!r:.80} must be a list (or tuple) of {kinds}, "
+            f"not {type(value).__name__}"
+        )
+    return tuple(value)
+
+
+def _check_float32_range(scene: Scene) -> None:
+    """Refuse what is finite here but not in the float32 shader: a brightest possible
+    pixel ``Cm ka + Σ Il (kd Cm + ks Cs)`` beyond the float32 range (inf, then NaN, on the
+    GPU)."""
+    radiance = np.array([li.radiance for li in scene.lights]).reshape(-1, 3)
+    total = radiance.sum(axis=0)
+    for i, item in enumerate(scene.meshes):
+        mat = item.material
+        cm, cs = np.asarray(mat.color), np.asarray(mat.specular_color)
+        top = float(np.max(cm * mat.ambient + total * (mat.diffuse * cm + mat.specular * cs)))
+        if not top <= FLOAT32_MAX:
+            raise SceneError(
+                f"meshes[{i}]: the brightest pixel Cm·ka + Σ Il·(kd·Cm + ks·Cs) = {top:.4g} is "
+                f"beyond the float32 range (±{FLOAT32_MAX:.4g}) the GPU shades in; lower "
+                "the light intensities or the material's colour and coefficients"
+            )
 
 
 def from_mesh(mesh: Mesh, **render: object) -> Scene:

@@ -1,0 +1,51 @@
+"""Scale-free vector arithmetic and the float32 range the GPU computes in.
+
+Lengths here are taken after dividing by the largest component (max-abs), so that a vector
+of 1e200 or 1e-200 has a length and a direction: ``sqrt(x·x)`` overflows to inf above
+~1e154 and underflows to 0 below ~1e-154 in float64. Only numpy; every stage may import it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: The largest finite float32 (what the shader and every uploaded buffer hold).
+FLOAT32_MAX = float(np.finfo(np.float32).max)
+
+
+def scaled_norm(v: np.ndarray) -> np.ndarray:
+    """Euclidean length of vectors (..., k) without overflow or underflow.
+
+    Parameters
+    ----------
+    v : (..., k) float64
+
+    Returns
+    -------
+    (...,) float64
+        ``|v|``, exact to rounding for every finite input (inf only when the true length
+        exceeds the float64 range).
+    """
+    v = np.asarray(v, dtype=np.float64)
+    big = np.abs(v).max(axis=-1)
+    safe = np.where(big > 0, big, 1.0)
+    w = v / safe[..., None]
+    return big * np.sqrt(np.einsum("...k,...k->...", w, w))
+
+
+def unit(v: np.ndarray) -> np.ndarray:
+    """``v / |v|`` for vectors (..., k) float64 of any finite scale; 0 where ``v`` is 0.
+
+    The vector is divided by its max-abs component first, so 1e200 and 1e-300 components
+    normalise like 1 (no overflow to inf, no underflow to a zero length).
+    """
+    v = np.asarray(v, dtype=np.float64)
+    big = np.abs(v).max(axis=-1, keepdims=True)
+    w = v / np.where(big > 0, big, 1.0)
+    length = np.sqrt(np.einsum("...k,...k->...", w, w))[..., None]
+    return np.divide(w, length, out=np.zeros_like(w), where=length > 0)
+
+
+def fits_float32(x: float) -> bool:
+    """Whether a finite float64 value stays finite when cast to float32."""
+    return abs(x) <= FLOAT32_MAX

@@ -1,0 +1,256 @@
+"""Numeric edges of the scene and the Python API: float32 range, scale, clip planes,
+huge and tiny vectors, bad types at the public calls.
+
+Each test here was written against the defect it names and failed before the fix.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+from glshade import (
+    Camera,
+    GlshadeError,
+    Light,
+    Material,
+    Mesh,
+    MeshError,
+    RenderSettings,
+    Scene,
+    SceneError,
+    SceneMesh,
+    builtin,
+)
+from glshade.numeric import FLOAT32_MAX, scaled_norm, unit
+from glshade.scene import camera as camera_mod
+
+METHODS = ("flat", "gouraud", "phong", "lee-jen", "walia-singh")
+
+
+def _sphere_scene(scale: float = 1.0, method: str = "phong", **camera) -> Scene:
+    """The paper's sphere, a specular material, a point and a directional light and a
+    perspective camera, all scaled by ``scale`` about the origin."""
+    s = builtin("sphere")
+    mesh = Mesh(s.vertices * scale, s.faces, name="sphere")
+    cam = {"eye": (0.4 * scale, 0.3 * scale, 4.0 * scale), **camera}
+    lights = (
+        Light("point", position=(2.0 * scale, 2.0 * scale, 3.0 * scale)),
+        Light("directional", direction=(-1.0, -0.5, -1.0), intensity=0.5),
+    )
+    return Scene(
+        (SceneMesh(mesh, material=Material(shininess=20.0)),),
+        lights=lights,
+        camera=Camera(**cam),
+        render=RenderSettings(method=method, size=(48, 48), samples=0),
+    )
+
+
+# --- 1. values finite in float64 but beyond float32 ----------------------------------------
+
+
+@pytest.mark.parametrize(
+    ("make", "key"),
+    [
+        (lambda: Light(intensity=1e39), "light.intensity = 1e+39"),
+        (lambda: Light(color=(1.0, 1e39, 1.0)), "light.color[1] = 1e+39"),
+        (lambda: Light(color=(1e20, 1, 1), intensity=1e20), "light.color × light.intensity"),
+        (lambda: Material(color=(1e39, 0.0, 0.0)), "material.color[0] = 1e+39"),
+        (lambda: Material(specular_color=(0, 0, 4e38)), "material.specular_color[2]"),
+        (lambda: Material(ambient=1e39), "material.ambient = 1e+39"),
+        (lambda: Material(diffuse=1e39), "material.diffuse = 1e+39"),
+        (lambda: Material(specular=1e39), "material.specular = 1e+39"),
+        (lambda: RenderSettings(background=(0, 0, 0, 1e39)), "render.background[3]"),
+        (lambda: Light(intensity=10**400), "light.intensity = 1000"),  # beyond float64
+    ],
+)
+def test_values_beyond_float32_are_refused_naming_the_key(make, key):
+    with pytest.raises(SceneError) as info:
+        make()
+    assert key in str(info.value)
+
+
+def test_a_brightest_pixel_beyond_float32_is_refused():
+    """Each value fits float32, but Cm·ka + Σ Il·(kd·Cm + ks·Cs) does not (it would be
+    inf on the GPU, and inf - inf = NaN in the blend)."""
+    lights = (Light(intensity=3e38), Light(intensity=3e38))
+    with pytest.raises(SceneError, match=r"meshes\[0\]: the brightest pixel .* = 6\.36e\+38"):
+        Scene((SceneMesh(builtin("sphere")),), lights=lights)
+    Scene((SceneMesh(builtin("sphere")),), lights=lights[:1])  # 3.18e38 fits
+
+
+def test_bright_scene_within_float32_renders_finite(glshade_gl):
+    """The largest accepted radiance renders finite pixels (1e38 per light, kd 1)."""
+    scene = Scene(
+        (SceneMesh(builtin("sphere"), material=Material(specular=0.0, diffuse=1.0)),),
+        lights=(Light(intensity=1e38),),
+        render=RenderSettings(size=(16, 16), samples=0, method="phong"),
+    )
+    res = glshade_gl.render(scene)
+    assert np.isfinite(res.color).all()
+    assert res.color[..., :3].max() > 1e37
+
+
+# --- 2. scale: every epsilon relative ------------------------------------------------------
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("scale", [1e-13, 1e13])
+def test_scaled_perspective_scene_shades_the_same(glshade_gl, method, scale):
+    """Mesh, camera and point light scaled together by 1e±13 give the scale-1 image
+    (1e-4): before, POINT_EPS was absolute (1e-12·max(1, |p|)), so at 1e-13 every
+    keypoint was 'at' the light and the eye (walia-singh went dark)."""
+    unit_img = glshade_gl.render(_sphere_scene(1.0, method))
+    scaled = glshade_gl.render(_sphere_scene(scale, method))
+    assert np.array_equal(unit_img.mask, scaled.mask)
+    assert unit_img.mask.mean() > 0.2
+    assert np.abs(scaled.color - unit_img.color).max() <= 1e-4
+
+
+def test_point_eps_is_relative_to_the_scene():
+    from glshade.geometry import controls
+
+    for scale in (1e-13, 1.0, 1e13):
+        light = Light("point", position=(0.0, 0.0, 3.0 * scale))
+        pts = np.array([[0.0, 0.0, scale], [0.0, 0.0, 3.0 * scale]])
+        L = controls.to_light(light, pts, np.zeros(3))
+        np.testing.assert_array_equal(L, [[0.0, 0.0, 1.0], [0.0, 0.0, 0.0]])
+
+
+# --- 3. a tiny near plane --------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("method", ["phong", "walia-singh"])
+def test_tiny_near_plane_renders_the_scene(glshade_gl, method):
+    """near = 1e-7 with the automatic far left the 24-bit depth buffer no resolution at
+    distance 4 (window depth 1 - 2.5e-8 rounds to 1): a blank image. The plane clips
+    nothing in front of the scene, so it moves up to it: the same pixels as auto planes."""
+    auto = glshade_gl.render(_sphere_scene(1.0, method))
+    tiny = glshade_gl.render(_sphere_scene(1.0, method, near=1e-7))
+    assert tiny.mask.mean() > 0.2
+    assert np.array_equal(tiny.mask, auto.mask)
+    assert np.abs(tiny.color - auto.color).max() <= 1e-6
+    np.testing.assert_allclose(
+        tiny.linear_depth()[auto.mask], auto.linear_depth()[auto.mask], rtol=1e-4
+    )
+
+
+def test_tiny_near_plane_inside_the_scene_is_refused():
+    """With the eye inside the scene the near plane does clip, and near/far = 1e-7 cannot
+    be held: an error naming camera.near and the least near that can."""
+    scene = _sphere_scene(1.0, eye=(0.0, 0.0, 0.2), near=1e-7)
+    with pytest.raises(SceneError, match=r"camera.near = 1e-07 .* at least 1\.\d+e-05"):
+        camera_mod.resolve(scene.camera, scene.bounds, (8, 8), scene.points)
+    ok = _sphere_scene(1.0, eye=(0.0, 0.0, 0.2), near=1e-3)  # 1e-3 of far ≈ 1.2: fine
+    frame = camera_mod.resolve(ok.camera, ok.bounds, (8, 8), ok.points)
+    assert frame.near == 1e-3
+
+
+# --- 4. huge and tiny vectors ----------------------------------------------------------------
+
+
+@pytest.mark.parametrize("big", [1e200, 1e-200, 1e-310])
+def test_huge_and_tiny_directions_have_a_direction(big):
+    light = Light(direction=(big, big, 0.0))
+    np.testing.assert_allclose(light.to_light, [-(0.5**0.5), -(0.5**0.5), 0.0], rtol=1e-15)
+    cam = Camera(eye=(0.0, 0.0, 0.0), target=(0.0, 0.0, -big), up=(0.0, big, 0.0))
+    np.testing.assert_allclose(cam.forward, [0.0, 0.0, -1.0])
+
+
+def test_eye_at_1e200_is_refused_for_its_true_reason():
+    """The eye at 1e200 was 'up parallel to the view' (|f × u| overflowed); it is a valid
+    camera, and what is wrong is its distance: the perspective depth terms overflow. An
+    orthographic camera there sees the sphere as from (5, 0, 0)."""
+    cam = Camera(eye=(1e200, 0.0, 0.0))
+    assert cam.forward.tolist() == [-1.0, 0.0, 0.0]
+    sphere = builtin("sphere")
+    with pytest.raises(SceneError, match=r"camera.eye = .* \(9.92e\+199 scene radii\): its"):
+        camera_mod.resolve(cam, sphere.bounds, (8, 8), sphere.used_vertices)
+
+
+def test_orthographic_eye_at_1e200_sees_the_scene(glshade_gl):
+    def scene(x):
+        cam = Camera("orthographic", eye=(x, 0.0, 0.0))
+        return Scene(
+            (SceneMesh(builtin("sphere")),),
+            camera=cam,
+            render=RenderSettings(size=(24, 24), samples=0),
+        )
+
+    near, far = glshade_gl.render(scene(5.0)), glshade_gl.render(scene(1e200))
+    assert near.mask.mean() > 0.3
+    assert np.array_equal(near.mask, far.mask)
+    assert np.abs(near.color - far.color).max() <= 1e-5
+
+
+def test_up_parallel_and_zero_up_still_refused():
+    with pytest.raises(SceneError, match="parallel"):
+        Camera(eye=(0, 0, 1e200), up=(0, 0, 1e-200))
+    with pytest.raises(SceneError, match="camera.up = .* zero length"):
+        Camera(up=(0, 0, 0))
+
+
+def test_scaled_norm_and_unit():
+    v = np.array([[3e200, 4e200, 0.0], [3e-300, 4e-300, 0.0], [0.0, 0.0, 0.0]])
+    np.testing.assert_allclose(scaled_norm(v), [5e200, 5e-300, 0.0], rtol=1e-15)
+    np.testing.assert_allclose(unit(v), [[0.6, 0.8, 0], [0.6, 0.8, 0], [0, 0, 0]], rtol=1e-15)
+    assert FLOAT32_MAX == float(np.finfo(np.float32).max)
+
+
+# --- 6. wrong types at the public calls ------------------------------------------------------
+
+TRI = [[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]
+
+
+@pytest.mark.parametrize(
+    ("vertices", "faces", "fragment"),
+    [
+        ([["a", "b", "c"]] * 3, [[0, 1, 2]], "vertices must be numbers, got dtype <U1"),
+        (np.array(TRI) * (1 + 1j), [[0, 1, 2]], "vertices must be real numbers, got complex"),
+        ([[0, 0, 0], [1, 0], [0, 1, 0]], [[0, 1, 2]], "vertices must be an array of numbers"),
+        ([[object()] * 3] * 3, [[0, 1, 2]], "vertices must be numbers, got Python objects"),
+        (TRI, [["0", "1", "2"]], "faces must be numbers"),
+        (TRI, [[True, False, True]], "faces must be numbers, got dtype bool"),
+        (TRI, np.array([[0.0, 1.0, 1e30]]), "face 0 has index out of range ([0, 1, 1"),
+        (TRI, np.array([[0, 1, 2**64 - 1]], dtype=np.uint64), "face 0 has index out of"),
+        (TRI, None, "faces must have shape (m, 3), got ()"),
+    ],
+)
+def test_bad_mesh_types_are_mesh_errors(vertices, faces, fragment):
+    """No TypeError/ValueError, no ComplexWarning or cast RuntimeWarning: a MeshError."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with pytest.raises(MeshError) as info:
+            Mesh(vertices, faces, name="m")
+    assert str(info.value).startswith("m: ")
+    assert fragment in str(info.value)
+
+
+def test_mesh_name_and_analytic_types():
+    with pytest.raises(MeshError, match="mesh name = 3 must be a string"):
+        Mesh(TRI, [[0, 1, 2]], name=3)
+    with pytest.raises(MeshError, match="analytic"):
+        Mesh(TRI, [[0, 1, 2]], analytic=[1])
+
+
+@pytest.mark.parametrize(
+    ("make", "fragment"),
+    [
+        (lambda m: Scene(meshes=None), "meshes = None must be a list"),
+        (lambda m: Scene(meshes=m), "meshes = Mesh("),
+        (lambda m: Scene(meshes="sphere"), "meshes = 'sphere' must be a list"),
+        (lambda m: Scene(meshes=(m,), lights=None), "lights = None must be a list"),
+        (lambda m: Scene(meshes=(m,), lights=Light()), "lights = Light("),
+        (lambda m: Scene(meshes=("x",)), "expected a glshade.Mesh, got str"),
+        (lambda m: Scene(meshes=(m,), lights=("x",)), "expected glshade.Light, got str"),
+        (lambda m: Light(direction=np.zeros((3, 1))), "light.direction"),
+    ],
+)
+def test_bad_scene_types_are_scene_errors(make, fragment):
+    mesh = Mesh(TRI, [[0, 1, 2]])
+    with pytest.raises(SceneError) as info:
+        make(mesh)
+    assert fragment in str(info.value)
+    assert isinstance(info.value, GlshadeError)
