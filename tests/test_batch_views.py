@@ -178,3 +178,39 @@ def test_band_parser():
     batch.configure_parser(p)
     args = p.parse_args(["x", "-o", "y", "--views", "3", "--elevation-band=-10,45"])
     assert args.elevation_band == (-10.0, 45.0)
+
+
+def test_background_writes_report_a_failed_write_and_keep_order(glshade_gl, tmp_path):
+    """Files are written on a thread while the next view renders; a write that fails
+    (here: the output's folder is a file) is that job's error, the others are ok."""
+    jobs = batch.plan(batch.expand_inputs([SPHERE]), tmp_path / "ok", views=4, size=(16, 16))
+    blocker = tmp_path / "blocked"
+    blocker.write_text("a file, not a folder")
+    jobs[2] = batch.Job(jobs[2].source, str(blocker / "x.png"), size=(16, 16))
+    recs = batch.Worker(renderer=glshade_gl).run_many(jobs)
+    assert [r["output"] for r in recs] == [j.output for j in jobs]
+    assert [r["status"] for r in recs] == ["ok", "ok", "error", "ok"]
+    assert "cannot" in recs[2]["error"]
+    for r in recs:
+        if r["status"] == "ok":
+            assert os.path.getsize(r["output"]) > 0
+
+
+def test_png_compression_level(glshade_gl, tmp_path):
+    from PIL import Image
+
+    sizes = {}
+    for level in (0, 9):
+        out = tmp_path / str(level)
+        assert _cli(out, "--views", "1", "--png-compression", str(level)) == 0
+        path = out / "sphere_segments24_rings8_v000.png"
+        sizes[level] = path.stat().st_size
+        sizes[f"px{level}"] = np.asarray(Image.open(path))
+    assert sizes[0] > 2 * sizes[9]  # stored vs deflated
+    np.testing.assert_array_equal(sizes["px0"], sizes["px9"])
+
+
+def test_png_compression_out_of_range(tmp_path, capsys):
+    assert _cli(tmp_path / "never", "--png-compression", "10") == 2
+    assert "PNG compression 10 must be a whole number from 0" in capsys.readouterr().err
+    assert not (tmp_path / "never").exists()

@@ -36,6 +36,7 @@ from typing import BinaryIO
 import numpy as np
 
 from glshade.errors import GlshadeError, SceneError
+from glshade.imaging.encode import encode_uint8
 
 __all__ = [
     "COLORMAPS",
@@ -121,9 +122,11 @@ def _check_encoding(encoding: str) -> str:
     return encoding
 
 
-def _image_array(rgba: object) -> np.ndarray:
-    """(h, w, c) float64 with c in 1..4, from (h, w) or (h, w, c)."""
-    a = _float_array(rgba)
+def _image_array(rgba: object, keep_float32: bool = False) -> np.ndarray:
+    """(h, w, c) float64 (or float32 kept as it is) with c in 1..4, from (h, w) or (h, w, c)."""
+    a = np.asarray(rgba)
+    if not (keep_float32 and a.dtype == np.float32):
+        a = _float_array(rgba)
     if a.ndim == 2:
         a = a[:, :, None]
     if a.ndim != 3 or a.shape[2] not in (1, 2, 3, 4) or a.shape[0] < 1 or a.shape[1] < 1:
@@ -151,13 +154,9 @@ def to_uint8(rgba: np.ndarray, encoding: str = "srgb") -> np.ndarray:
         (h, w) input.
     """
     _check_encoding(encoding)
-    a = np.nan_to_num(_image_array(rgba), nan=0.0, posinf=1.0, neginf=0.0)
-    a = np.clip(a, 0.0, 1.0)
-    if encoding == "srgb":
-        ncolor = 3 if a.shape[2] >= 3 else 1
-        a = a.copy()
-        a[:, :, :ncolor] = linear_to_srgb(a[:, :, :ncolor])
-    return np.floor(a * 255.0 + 0.5).astype(np.uint8)
+    # by table (glshade.imaging.encode): the same bytes as the formula, without a pow
+    curve = linear_to_srgb if encoding == "srgb" else None
+    return encode_uint8(_image_array(rgba, keep_float32=True), curve)
 
 
 # --- atomic writes -----------------------------------------------------------------------
@@ -212,7 +211,23 @@ def _pil_image(rgba: np.ndarray, encoding: str):
     return Image.fromarray(u8[:, :, 0] if mode == "L" else u8, mode=mode)
 
 
-def save_png(path: str | Path, rgba_float: np.ndarray, encoding: str = "srgb") -> Path:
+def check_compression(level: int | None) -> int | None:
+    """A PNG zlib level 0-9 (or None: pillow's default, 6); SceneError otherwise."""
+    if level is None:
+        return None
+    if isinstance(level, bool) or not isinstance(level, (int, np.integer)) or not 0 <= level <= 9:
+        raise SceneError(
+            f"PNG compression {level!r} must be a whole number from 0 (none, fastest) to 9"
+        )
+    return int(level)
+
+
+def save_png(
+    path: str | Path,
+    rgba_float: np.ndarray,
+    encoding: str = "srgb",
+    compression: int | None = None,
+) -> Path:
     """Write a linear float image as an 8-bit PNG, atomically.
 
     Parameters
@@ -223,14 +238,18 @@ def save_png(path: str | Path, rgba_float: np.ndarray, encoding: str = "srgb") -
         Linear RGBA (or (h, w, 3), (h, w, 2), (h, w)); see :func:`to_uint8`.
     encoding : {"srgb", "linear"}
         How the colour channels are encoded.
+    compression : int, optional
+        zlib level 0-9 (default: pillow's 6); 1 writes several times faster than 6 for
+        files a few percent larger, 0 stores the pixels uncompressed.
 
     Returns
     -------
     Path
         ``path``.
     """
+    kw = {} if check_compression(compression) is None else {"compress_level": compression}
     image = _pil_image(rgba_float, encoding)
-    return _atomic_write(path, lambda f: image.save(f, format="PNG"))
+    return _atomic_write(path, lambda f: image.save(f, format="PNG", **kw))
 
 
 def save_npy(path: str | Path, array: np.ndarray) -> Path:
@@ -253,15 +272,18 @@ def save_npy(path: str | Path, array: np.ndarray) -> Path:
     return _atomic_write(path, lambda f: np.save(f, a, allow_pickle=False))
 
 
-def save_image(path: str | Path, rgba: np.ndarray, encoding: str = "srgb") -> Path:
+def save_image(
+    path: str | Path, rgba: np.ndarray, encoding: str = "srgb", compression: int | None = None
+) -> Path:
     """Save by extension: ``.png`` through :func:`save_png`, ``.npy`` through :func:`save_npy`.
 
-    ``encoding`` applies to PNG only; ``.npy`` stores the array as given (linear float).
+    ``encoding`` and ``compression`` apply to PNG only; ``.npy`` stores the array as given
+    (linear float).
     """
     _check_encoding(encoding)
     suffix = Path(path).suffix.lower()
     if suffix == ".png":
-        return save_png(path, rgba, encoding)
+        return save_png(path, rgba, encoding, compression)
     if suffix == ".npy":
         return save_npy(path, rgba)
     raise SceneError(

@@ -73,6 +73,12 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
     render.add_argument("--samples", type=int, metavar="N", help="MSAA samples, 0 = off")
     render.add_argument("--format", choices=FORMATS, default="png", help="png (8-bit) or npy")
     render.add_argument("--encoding", choices=("srgb", "linear"), default="srgb")
+    render.add_argument(
+        "--png-compression",
+        type=int,
+        metavar="0-9",
+        help="PNG zlib level (default 6; 1 is several times faster, files a little larger)",
+    )
     run = parser.add_argument_group("execution")
     run.add_argument(
         "--workers",
@@ -137,6 +143,7 @@ def run(args: argparse.Namespace) -> int:
         samples=args.samples,
         fmt=args.format,
         encoding=args.encoding,
+        compression=args.png_compression,
     )
     if args.dry_run:
         for j in jobs:  # one line per job: state, input, output (or why it is invalid)

@@ -65,6 +65,7 @@ class Job:
     view_mode: str | None = None  # "turntable" | "sphere" | "poses" when ``view`` is set
     band: tuple[float, float] | None = None  # sphere views: elevations (degrees)
     pose: object | None = None  # glshade.scene.poses.Pose of a --poses view
+    compression: int | None = None  # PNG zlib level (None: pillow's default)
 
     @property
     def params(self) -> dict:
@@ -230,6 +231,7 @@ def plan(
     views: int | None = None,
     band: tuple[float, float] = (-90.0, 90.0),
     poses: str | os.PathLike | None = None,
+    compression: int | None = None,
 ) -> list[Job]:
     """Every (source, method, light set, view) combination as a :class:`Job`.
 
@@ -281,6 +283,9 @@ def plan(
                 f"--elevation-band {lo:g},{hi:g} must satisfy -90 <= low <= high <= 90"
             )
         band = (lo, hi)
+    from glshade.imaging.image import check_compression
+
+    compression = check_compression(compression)
     if elevation is not None and (views is not None or poses is not None):
         raise SceneError("--elevation applies to --turntable; for --views use --elevation-band")
     pose_list = None
@@ -337,6 +342,7 @@ def plan(
                             view_mode=mode,
                             band=band if mode == "sphere" else None,
                             pose=pose,
+                            compression=compression,
                         )
                     )
     return jobs

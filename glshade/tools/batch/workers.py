@@ -127,6 +127,34 @@ class Worker:
     def run(self, job: Job) -> dict:
         """Render one job and write its output; a record for the manifest, never raises
         for a bad input (a missing GL raises BackendError: no job could succeed)."""
+        rec, write, t0 = self._start(job)
+        return self._finish(rec, t0, write)
+
+    def run_many(self, jobs: Sequence[Job]) -> list[dict]:
+        """Render jobs in order, each one's file written on a background thread while the
+        next renders (at most :attr:`WRITES_IN_FLIGHT` writes pending), so the GL does not
+        wait for zlib. A record is complete — ``ok`` only once its file is in place — when
+        it is returned."""
+        from concurrent.futures import ThreadPoolExecutor
+
+        out: list[dict] = []
+        pending: list = []
+        with ThreadPoolExecutor(max_workers=1, thread_name_prefix="glshade-write") as pool:
+            for job in jobs:
+                rec, write, t0 = self._start(job)
+                fut = pool.submit(write) if write is not None else None
+                pending.append((rec, t0, fut.result if fut is not None else None))
+                while len(pending) > self.WRITES_IN_FLIGHT:
+                    out.append(self._finish(*pending.pop(0)))
+            while pending:
+                out.append(self._finish(*pending.pop(0)))
+        return out
+
+    WRITES_IN_FLIGHT = 2
+
+    def _start(self, job: Job):
+        """Render a job: ``(record, write, t0)`` with ``write`` the callable that writes
+        its files (None when the render failed; the record then says why)."""
         t0 = time.perf_counter()
         rec = {
             "input": job.source.spec,
@@ -136,28 +164,36 @@ class Worker:
             "status": "ok",
             "error": None,
         }
+        write = None
         try:
             scene = build_scene(job, self._base(job.source))
             result = self._renderer().render(scene)
-            _save(job, result)
             s = scene.render
             rec["render"] = {"method": s.method, "size": list(s.size), "samples": s.samples}
             rec["triangles"] = sum(d["triangles"] for d in result.info["draws"])
             if job.view is not None:
                 rec["frame"] = pose_record(job, scene, result)
+
+            def write() -> None:
+                _save(job, result)
+
         except BackendError:
             raise
-        except GlshadeError as exc:
-            rec.update(status="error", error=str(exc))
-        except Exception as exc:  # a bug or a library's bare error: report it, go on
-            rec.update(status="error", error=f"{type(exc).__name__}: {exc}")
+        except Exception as exc:
+            _failed(rec, exc)
+        return rec, write, t0
+
+    def _finish(self, rec: dict, t0: float, write) -> dict:
+        """Run ``write`` (the write itself, or waiting for it) and complete the record."""
+        try:
+            if write is not None:
+                write()
+        except Exception as exc:
+            _failed(rec, exc)
         rec["seconds"] = round(time.perf_counter() - t0, 6)
         rec["finished"] = now_utc()
         rec["worker"] = self.name
         return rec
-
-    def run_many(self, jobs: Sequence[Job]) -> list[dict]:
-        return [self.run(job) for job in jobs]
 
     def release(self) -> None:
         if self.renderer is not None and self._owns:
@@ -166,10 +202,18 @@ class Worker:
         self._sources.clear()
 
 
+def _failed(rec: dict, exc: Exception) -> None:
+    rec.pop("frame", None)
+    if isinstance(exc, GlshadeError):
+        rec.update(status="error", error=str(exc))
+    else:  # a bug or a library's bare error: report it, go on
+        rec.update(status="error", error=f"{type(exc).__name__}: {exc}")
+
+
 def _save(job: Job, result) -> None:
     from glshade.imaging.image import save_image
 
-    save_image(job.output, result.color, encoding=job.encoding)
+    save_image(job.output, result.color, encoding=job.encoding, compression=job.compression)
 
 
 _LOCAL = threading.local()
