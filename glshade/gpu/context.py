@@ -139,6 +139,9 @@ class GLContext:
                     *gi["GL_MAX_VIEWPORT_DIMS"],
                 )
             ),
+            "max_texture_size": int(gi["GL_MAX_TEXTURE_SIZE"]),
+            "max_renderbuffer_size": int(gi["GL_MAX_RENDERBUFFER_SIZE"]),
+            "max_viewport": "x".join(str(int(x)) for x in gi["GL_MAX_VIEWPORT_DIMS"]),
             "max_samples": int(ctx.max_samples),
             "max_vertex_attribs": int(gi["GL_MAX_VERTEX_ATTRIBS"]),
             "max_fragment_input_components": int(gi["GL_MAX_FRAGMENT_INPUT_COMPONENTS"]),

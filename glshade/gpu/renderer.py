@@ -16,6 +16,7 @@ import numpy as np
 from glshade.errors import RenderError
 from glshade.geometry import parallel
 from glshade.geometry import prepare as setup
+from glshade.gpu import limits as gl_limits
 from glshade.gpu.context import GLContext, create_context
 from glshade.gpu.shaders import ProgramCache
 from glshade.scene import camera as camera_mod
@@ -178,18 +179,7 @@ class Renderer:
     # -- checks ----------------------------------------------------------------------------
     def check(self, scene: Scene) -> None:
         """Raise RenderError when the render settings exceed what this context can do."""
-        w, h = scene.render.size
-        top = self.limits["max_size"]
-        if w > top or h > top:
-            raise RenderError(
-                f"render.size = [{w}, {h}] exceeds this GL's limit of {top} "
-                f"pixels per side ({self.limits['renderer']})"
-            )
-        if scene.render.samples > self.limits["max_samples"]:
-            raise RenderError(
-                f"render.samples = {scene.render.samples} exceeds this GL's "
-                f"limit of {self.limits['max_samples']} MSAA samples"
-            )
+        gl_limits.check_target(self.limits, scene.render.size, scene.render.samples)
 
     # -- targets ---------------------------------------------------------------------------
     def _release_target(self) -> None:
@@ -208,16 +198,20 @@ class Renderer:
         if self._target_key != key:
             self._release_target()
             ctx = self.ctx
-            color = ctx.renderbuffer(size, 4, dtype="f4")
-            depth = ctx.depth_renderbuffer(size)
-            resolve = ctx.framebuffer([color], depth)
-            objs = [color, depth, resolve]
-            draw = resolve
-            if samples > 0:
-                mcolor = ctx.renderbuffer(size, 4, samples=samples, dtype="f4")
-                mdepth = ctx.depth_renderbuffer(size, samples=samples)
-                draw = ctx.framebuffer([mcolor], mdepth)
-                objs += [mcolor, mdepth, draw]
+            objs: list = []
+            try:
+                with gl_limits.refused(gl_limits.describe_target(size, samples), self.limits):
+                    objs += [ctx.renderbuffer(size, 4, dtype="f4"), ctx.depth_renderbuffer(size)]
+                    objs.append(ctx.framebuffer(objs[:1], objs[1]))
+                    if samples > 0:
+                        objs.append(ctx.renderbuffer(size, 4, samples=samples, dtype="f4"))
+                        objs.append(ctx.depth_renderbuffer(size, samples=samples))
+                        objs.append(ctx.framebuffer(objs[3:4], objs[4]))
+            except RenderError:
+                ctx.detect_framebuffer(0).use()
+                for obj in objs:
+                    obj.release()
+                raise
             self._target = objs
             self._target_key = key
         return self._target[-1], self._target[2]  # (draw, resolve)

@@ -8,7 +8,7 @@ upload writes ``M.T`` bytes, which is the column-major layout GLSL expects.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from pyrr import matrix44
@@ -28,13 +28,22 @@ MIN_NEAR_FAR = 1e-5
 
 @dataclass(frozen=True)
 class Frame:
-    """A resolved camera: everything the renderer and the numpy reference need."""
+    """A resolved camera: everything the renderer and the numpy reference need.
+
+    ``view`` and ``projection`` are in world units (they may overflow for a scene far
+    beyond unit scale, 1e200 say); ``normalized`` is the same view-projection for points in
+    the recentred and rescaled frame ``(p - centre) / scale`` that the setup and the GPU work
+    in, built from the camera moved into that frame, so its entries are O(1) at any scale.
+    """
 
     camera: Camera
     view: np.ndarray  # (4, 4) float64
     projection: np.ndarray  # (4, 4) float64
     near: float
     far: float
+    centre: np.ndarray = field(default_factory=lambda: np.zeros(3))  # (3,) float64
+    scale: float = 1.0
+    normalized: np.ndarray | None = None  # (4, 4) float64
 
     @property
     def eye(self) -> np.ndarray:
@@ -47,7 +56,12 @@ class Frame:
 
     @property
     def view_projection(self) -> np.ndarray:
-        return self.projection @ self.view
+        with np.errstate(over="ignore", invalid="ignore"):
+            return self.projection @ self.view
+
+    def to_frame(self, points: np.ndarray) -> np.ndarray:
+        """World points (..., 3) in the recentred and rescaled frame: ``(p - centre) / scale``."""
+        return (np.asarray(points, dtype=np.float64) - self.centre) / self.scale
 
 
 def bounding_sphere(
@@ -126,29 +140,46 @@ def resolve(
     aspect = size[0] / size[1]
     cam = camera if camera is not None else auto_camera(bounds, aspect, points=points)
     near, far = near_far(cam, bounds, points)
+    with np.errstate(over="ignore", invalid="ignore"):  # world units overflow at 1e200 scale
+        view, proj = _matrices(cam, np.asarray(cam.eye, dtype=np.float64), near, far, aspect)
+    centre, scale = bounding_sphere(bounds)
+    eye = (np.asarray(cam.eye, dtype=np.float64) - centre) / scale
+    v, p = _matrices(cam, eye, near / scale, far / scale, aspect, cam.height / scale)
+    with np.errstate(over="ignore", invalid="ignore"):
+        normalized = p @ v
+    if not np.isfinite(normalized).all():  # e.g. an eye 1e200 scene radii away
+        centre, radius = bounding_sphere(bounds, points)
+        d = float(scaled_norm(np.asarray(cam.eye) - centre))
+        raise SceneError(
+            f"camera.eye = {list(cam.eye)} is {d:.3g} from the scene's centre "
+            f"({d / radius:.3g} scene radii): its projection matrix overflows; move the "
+            "camera closer"
+        )
+    return Frame(cam, view, proj, float(near), float(far), centre, scale, normalized)
+
+
+def _matrices(
+    cam: Camera,
+    eye: np.ndarray,
+    near: float,
+    far: float,
+    aspect: float,
+    height: float | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """(view, projection) (4, 4) float64 of ``cam`` seen from ``eye`` with these planes
+    (and orthographic ``height``, the camera's by default)."""
     # the rotation from pyrr with the eye at the origin (its own look-at normalises
     # target - eye by sqrt(x·x), which overflows for an eye at 1e200), then the translation
     view = np.asarray(
         matrix44.create_look_at(np.zeros(3), cam.forward, np.array(cam.up)), dtype=np.float64
     ).T
-    view[:3, 3] = -view[:3, :3] @ np.asarray(cam.eye, dtype=np.float64)
+    view[:3, 3] = -view[:3, :3] @ eye
     if cam.orthographic:
-        h = cam.height / 2
+        h = (cam.height if height is None else height) / 2
         proj = matrix44.create_orthogonal_projection(-h * aspect, h * aspect, -h, h, near, far)
     else:
         proj = matrix44.create_perspective_projection(cam.fov, aspect, near, far)
-    proj = np.asarray(proj, dtype=np.float64).T
-    with np.errstate(all="ignore"):
-        finite = np.isfinite(proj).all() and np.isfinite(proj @ view).all()
-    if not finite:  # e.g. an eye at 1e200: the depth terms (~ far·near / (far - near)) overflow
-        centre, radius = bounding_sphere(bounds, points)
-        d = float(scaled_norm(np.asarray(cam.eye) - centre))
-        raise SceneError(
-            f"camera.eye = {list(cam.eye)} is {d:.3g} from the scene's centre "
-            f"({d / radius:.3g} scene radii): its projection matrix overflows the float64 "
-            "range; move the camera closer (or, for a scene this large, scale it down)"
-        )
-    return Frame(cam, view, proj, float(near), float(far))
+    return view, np.asarray(proj, dtype=np.float64).T
 
 
 def project(frame: Frame, points: np.ndarray, size: tuple[int, int]) -> np.ndarray:

@@ -1,0 +1,130 @@
+"""What this GL can hold, checked before asking it, and its refusals as RenderErrors.
+
+The renderer calls these few functions: :func:`check_target` before a render (image size
+against ``GL_MAX_RENDERBUFFER_SIZE`` / ``GL_MAX_VIEWPORT_DIMS`` / ``GL_MAX_TEXTURE_SIZE``,
+MSAA samples against the counts the GL and moderngl accept), :func:`refused` around
+every GL object it creates (a refusal the limits do not predict, such as llvmpipe's
+per-attachment memory cap on a 16384² float target, becomes a RenderError naming the
+object, its size and the GL, not a raw ``moderngl.Error``), :func:`texture_chunks` for
+the per-triangle texture (its height is capped by ``GL_MAX_TEXTURE_SIZE``: past it the
+draw is split), and :func:`float32_uniform` for uniforms computed in float64.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+import numpy as np
+
+from glshade.errors import RenderError
+from glshade.numeric import FLOAT32_MAX
+
+
+def sample_counts(max_samples: int) -> tuple[int, ...]:
+    """The MSAA sample counts a render may ask for: 0 (off) and the powers of two up to
+    ``max_samples`` (``GL_MAX_SAMPLES``). moderngl refuses any other count ("the number of
+    samples is invalid"), and GL 3.3 has no query for the counts a format supports."""
+    out, n = [0], 1
+    while n <= max_samples:
+        out.append(n)
+        n *= 2
+    return tuple(out)
+
+
+def check_target(limits: dict, size: tuple[int, int], samples: int) -> None:
+    """Raise RenderError when an image of ``size`` (width, height) with ``samples`` cannot
+    be a render target of this GL.
+
+    Parameters
+    ----------
+    limits : dict
+        :attr:`glshade.gpu.context.GLContext.info`.
+    size : (int, int)
+    samples : int
+    """
+    w, h = size
+    top = limits["max_size"]
+    if w > top or h > top:
+        named = ", ".join(
+            f"{key} = {limits[k]}"
+            for key, k in (
+                ("GL_MAX_RENDERBUFFER_SIZE", "max_renderbuffer_size"),
+                ("GL_MAX_TEXTURE_SIZE", "max_texture_size"),
+                ("GL_MAX_VIEWPORT_DIMS", "max_viewport"),
+            )
+            if k in limits
+        )
+        raise RenderError(
+            f"render.size = [{w}, {h}] exceeds this GL's limit of {top} pixels per side "
+            f"({named}; {limits.get('renderer', 'unknown GL')})"
+        )
+    allowed = sample_counts(limits["max_samples"])
+    if samples not in allowed:
+        what = "exceeds" if samples > limits["max_samples"] else "is not a count allowed by"
+        raise RenderError(
+            f"render.samples = {samples} {what} this GL's limit of {limits['max_samples']} "
+            f"MSAA samples (GL_MAX_SAMPLES); use one of: {', '.join(map(str, allowed))}"
+        )
+
+
+@contextmanager
+def refused(what: str, limits: dict | None = None) -> Iterator[None]:
+    """Turn a GL refusal inside the block into a RenderError naming ``what`` (the object
+    and its size) and the GL, e.g. ``with refused("a 16384x16384 RGBA32F target (4.0
+    GiB)"): ...``."""
+    import moderngl
+
+    try:
+        yield
+    except moderngl.Error as exc:
+        gl = (limits or {}).get("renderer", "this GL")
+        raise RenderError(
+            f"{gl} refused {what}: {exc}; use a smaller size or fewer samples"
+        ) from None
+
+
+def target_bytes(size: tuple[int, int], samples: int) -> int:
+    """Bytes of the RGBA32F colour and 32-bit depth of one render target (per sample)."""
+    return size[0] * size[1] * (16 + 4) * max(1, samples)
+
+
+def describe_target(size: tuple[int, int], samples: int) -> str:
+    """``"a 16384x16384 RGBA32F target with 4 samples (20.0 GiB)"``, for messages."""
+    s = f" with {samples} samples" if samples else ""
+    return (
+        f"a {size[0]}x{size[1]} RGBA32F target{s} ({target_bytes(size, samples) / 2**30:.1f} GiB)"
+    )
+
+
+def texture_chunks(m: int, vec4s: int, width: int, max_rows: int) -> list[tuple[int, int]]:
+    """Triangle ranges [start, stop) whose per-triangle texture fits the GL.
+
+    Triangle t of a chunk reads its ``vec4s`` texels from index ``t' * vec4s`` of the
+    chunk's own texture (``t'`` = gl_PrimitiveID, which restarts at 0 with every draw
+    call), in rows of ``width`` texels; a texture may have at most ``max_rows`` rows
+    (``GL_MAX_TEXTURE_SIZE``). One range when everything fits.
+
+    Returns
+    -------
+    list of (int, int)
+    """
+    if width > max_rows:
+        raise RenderError(
+            f"the per-triangle texture is {width} texels wide, beyond this GL's "
+            f"GL_MAX_TEXTURE_SIZE = {max_rows}"
+        )
+    per = max(1, (max_rows * width) // max(1, vec4s))
+    return [(a, min(m, a + per)) for a in range(0, max(m, 1), per)]
+
+
+def float32_uniform(name: str, value) -> np.ndarray:
+    """``value`` as float32 for a uniform, or a RenderError naming the uniform when a
+    float64 value (a matrix, an eye or light position) lies beyond the float32 range."""
+    a = np.asarray(value, dtype=np.float64)
+    if not np.isfinite(a).all() or np.abs(a).max(initial=0.0) > FLOAT32_MAX:
+        raise RenderError(
+            f"uniform {name} = {a.ravel()[:4].tolist()}... is beyond the float32 range "
+            f"(±{FLOAT32_MAX:.4g}) the GPU computes in"
+        )
+    return a.astype(np.float32)
