@@ -3,6 +3,7 @@
 The data flow, package by package: :mod:`~glshade.meshes` (mesh) -> :mod:`~glshade.geometry`
 (normals -> keypoints -> control values -> per-triangle data, float64 numpy) ->
 :mod:`~glshade.gpu` (buffers, GLSL, the renderer) -> :mod:`~glshade.imaging` (images);
+:mod:`~glshade.methods` holds the shading methods (one object, module and GLSL file each);
 :mod:`~glshade.scene` describes what to render and :mod:`~glshade.tools` holds the commands.
 
 Quick use::
@@ -46,9 +47,24 @@ _EXPORTS = {
     "from_mesh": "scene.model",
     "load_scene": "scene.loader",
     "parse_scene": "scene.loader",
+    "Method": "methods.base",
+    "register_method": "methods.registry",
 }
+#: looked up anew on every access (the method registry can grow)
+_LIVE = {"ALL_METHODS", "METHODS"}
 #: the stage packages, imported on first attribute access
-_SUBMODULES = {"cpu", "errors", "geometry", "gpu", "imaging", "meshes", "scene", "testing", "tools"}
+_SUBMODULES = {
+    "cpu",
+    "errors",
+    "geometry",
+    "gpu",
+    "imaging",
+    "meshes",
+    "methods",
+    "scene",
+    "testing",
+    "tools",
+}
 
 __all__ = ["BackendError", "GlshadeError", "MeshError", "RenderError", "SceneError", *_EXPORTS]
 
@@ -60,7 +76,8 @@ def __getattr__(name: str):
         value = importlib.import_module(f".{name}", __name__)
     else:
         raise AttributeError(f"module 'glshade' has no attribute {name!r}")
-    globals()[name] = value
+    if name not in _LIVE:
+        globals()[name] = value
     return value
 
 

@@ -3,17 +3,25 @@
 It is the oracle the tests compare the GPU against: the same SPEC §3 formulas, written
 once more directly in numpy, at the centres of the same pixels, for small meshes
 (``samples = 0``, no face culling). Vectorized over pixels x triangles in chunks.
+
+This module rasterizes and lights; each method's own numpy (its ``evaluate``, see
+:class:`glshade.methods.Method`) turns the covered pixels of a mesh, given as a
+:class:`Pixels`, into colours. A method without one cannot be evaluated here.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
-from glshade.geometry import controls, keypoints, normals
+from glshade.errors import RenderError
+from glshade.geometry import keypoints, normals
+from glshade.methods import registry
+from glshade.methods.reference import exact_normal
 from glshade.scene import camera as camera_mod
-from glshade.scene.model import REFERENCE, Light, Material, Scene
+from glshade.scene.model import Light, Material, Scene
 
 HALF_EPS = 1e-6  # the shader's HALF_EPS
 
@@ -35,7 +43,7 @@ class CpuImage:
     bary: np.ndarray
 
 
-def _to_light(light: Light, points: np.ndarray) -> np.ndarray:
+def to_light(light: Light, points: np.ndarray) -> np.ndarray:
     """Unit L at points (..., 3): constant for a directional light, 0 exactly at a point
     light's position."""
     if light.type == "directional":
@@ -45,25 +53,43 @@ def _to_light(light: Light, points: np.ndarray) -> np.ndarray:
     return np.where(ln > 0, L / np.where(ln > 0, ln, 1), 0.0)
 
 
-def _lighting(N, p, lights, material: Material, view_eye, view_dir, finite):
-    """I of SPEC §3 for normals N (..., 3) at points p (..., 3)."""
+def lighting(
+    N,
+    p,
+    lights,
+    material: Material,
+    view_eye,
+    view_dir,
+    finite,
+    *,
+    diffuse: bool = True,
+    specular: bool = True,
+    specular_term=None,
+):
+    """I of SPEC §3 for normals N (..., 3) at points p (..., 3), float64.
+
+    ``diffuse=False`` leaves out the ambient and diffuse terms, ``specular=False`` the
+    specular one (the gate ``d > 0`` is this N's own N.L either way); ``specular_term(x)``
+    replaces ``x**n`` for x = clamp(N.H, 0, 1) in [0, 1].
+    """
     Cm = np.asarray(material.color)
     Cs = np.asarray(material.specular_color)
-    out = np.broadcast_to(Cm * material.ambient, N.shape).copy()
+    out = np.broadcast_to(Cm * material.ambient * diffuse, N.shape).copy()
     if finite:
         V = view_eye - p
         V = V / np.maximum(np.linalg.norm(V, axis=-1, keepdims=True), 1e-300)
     else:
         V = np.broadcast_to(view_dir, N.shape)
     for light in lights:
-        L = _to_light(light, p)
+        L = to_light(light, p)
         d = np.clip(np.einsum("...k,...k->...", N, L), 0.0, 1.0)
-        c = material.diffuse * d[..., None] * Cm
-        if material.has_specular:
+        c = material.diffuse * d[..., None] * Cm * diffuse
+        if material.has_specular and specular:
             h = L + V
             hl = np.linalg.norm(h, axis=-1, keepdims=True)
             H = h / np.where(hl > HALF_EPS, hl, 1.0)
-            s = np.clip(np.einsum("...k,...k->...", N, H), 0.0, 1.0) ** material.shininess
+            x = np.clip(np.einsum("...k,...k->...", N, H), 0.0, 1.0)
+            s = x**material.shininess if specular_term is None else specular_term(x)
             s = np.where((d > 0) & (hl[..., 0] > HALF_EPS), s, 0.0)
             c = c + material.specular * s[..., None] * Cs
         out = out + light.radiance * c
@@ -136,17 +162,110 @@ def rasterize(
     return tri.reshape(h, w), bary.reshape(h, w, 3), amb.reshape(h, w)
 
 
+@dataclass(eq=False)
+class Pixels:
+    """The covered pixels of one mesh, for a method's numpy ``evaluate(px)``.
+
+    Attributes
+    ----------
+    item : SceneMesh
+    triangles : (m, 3, 3) float64
+        The mesh's corner positions (world).
+    idx : (n,) int64
+        Triangle of each pixel.
+    b : (n, 3) float64
+        Barycentrics of each pixel centre (perspective-correct or screen, as rendered).
+    lights : tuple of Light
+    eye : (3,) float64
+        The eye (world); ``view_dir`` (3,) the constant V of an orthographic camera.
+    finite : bool
+        Perspective camera (V per point) or not.
+    settings : RenderSettings
+    unnormalized_lee_jen : bool
+        The render option of the same name.
+    """
+
+    item: object
+    triangles: np.ndarray
+    idx: np.ndarray
+    b: np.ndarray
+    lights: tuple
+    eye: np.ndarray
+    view_dir: np.ndarray
+    finite: bool
+    settings: object
+    unnormalized_lee_jen: bool = False
+    _cache: dict = field(default_factory=dict, repr=False)
+
+    @property
+    def material(self) -> Material:
+        return self.item.material
+
+    @cached_property
+    def positions(self) -> np.ndarray:
+        """(n, 3) float64 the surface point of each pixel (barycentric mix of corners)."""
+        return np.einsum("nk,nkc->nc", self.b, self.triangles[self.idx])
+
+    def _normals(self) -> tuple[np.ndarray, np.ndarray]:
+        if "vn" not in self._cache:
+            mesh = self.item.mesh
+            self._cache["vn"] = normals.corner_normals(mesh.vertices, mesh.faces, self.item.normals)
+        return self._cache["vn"]
+
+    @property
+    def vertex_normals(self) -> np.ndarray:
+        """(m, 3, 3) float64 unit vertex normals at the corners (the mesh's rule)."""
+        return self._normals()[0]
+
+    @property
+    def face_normals(self) -> np.ndarray:
+        """(m, 3) float64 unit face normals."""
+        return self._normals()[1]
+
+    @cached_property
+    def keypoint_normals(self) -> np.ndarray:
+        """(m, 6, 3) float64 the six keypoint normals n0..n5 (SPEC §1)."""
+        vn, fn = self._normals()
+        return keypoints.keypoint_normals(self.triangles, vn, fn, self.item.midpoints)
+
+    def phong_normals(self) -> np.ndarray:
+        """(n, 3) float64 the vertex normals interpolated and renormalized."""
+        N = np.einsum("nk,nkc->nc", self.b, self.vertex_normals[self.idx])
+        return N / np.linalg.norm(N, axis=1, keepdims=True)
+
+    def to_light(self, light: Light, points: np.ndarray) -> np.ndarray:
+        """Unit L of ``light`` at points (..., 3) (see :func:`to_light`)."""
+        return to_light(light, points)
+
+    def lighting(self, N: np.ndarray, p: np.ndarray, **terms) -> np.ndarray:
+        """SPEC §3's I for normals N (..., 3) at points p (..., 3) with this mesh's
+        material, the scene's lights and eye (keywords: see :func:`lighting`)."""
+        return lighting(
+            N, p, self.lights, self.material, self.eye, self.view_dir, self.finite, **terms
+        )
+
+
 def render(scene: Scene, edge_tol: float = 1e-3, unnormalized_lee_jen: bool = False) -> CpuImage:
-    """Evaluate ``scene.render.method`` in float64 at every pixel centre."""
+    """Evaluate ``scene.render.method`` in float64 at every pixel centre.
+
+    Raises
+    ------
+    RenderError
+        The method has no numpy evaluation.
+    """
     settings = scene.render
+    method = registry.get_method(settings.method, "render.method")
+    if method.evaluate is None:
+        raise RenderError(
+            f"method {method.name!r} ({method.origin}) has no numpy evaluation; "
+            "glshade.cpu cannot render it"
+        )
     size = settings.size
     frame = camera_mod.resolve(scene.camera, scene.bounds, size, scene.points)
     finite = not frame.camera.orthographic
     eye, vdir = frame.eye, -frame.forward
     lights = tuple(scene.lights)
-    tris, colors_per = [], []
-    for item in scene.meshes:
-        tris.append(item.mesh.vertices[item.mesh.faces])
+    tris = [item.mesh.vertices[item.mesh.faces] for item in scene.meshes]
     all_tri = np.concatenate(tris)
     tri, bary, amb = rasterize(all_tri, frame, size, settings.barycentrics == "screen", edge_tol)
     h, w = size[1], size[0]
@@ -156,88 +275,22 @@ def render(scene: Scene, edge_tol: float = 1e-3, unnormalized_lee_jen: bool = Fa
     for item, t in zip(scene.meshes, tris, strict=True):
         m = len(t)
         sel = (tri >= first) & (tri < first + m)
-        idx = tri[sel] - first
-        b = bary[sel]
-        colors_per.append(
-            _shade(item, t, idx, b, lights, eye, vdir, finite, settings, unnormalized_lee_jen)
+        px = Pixels(
+            item,
+            t,
+            tri[sel] - first,
+            bary[sel],
+            lights,
+            eye,
+            vdir,
+            finite,
+            settings,
+            unnormalized_lee_jen,
         )
-        color[sel, :3] = colors_per[-1]
+        color[sel, :3] = method.evaluate(px)
         color[sel, 3] = 1.0
         first += m
     return CpuImage(color, tri >= 0, amb, tri, bary)
 
 
-def _shade(item, t, idx, b, lights: tuple[Light, ...], eye, vdir, finite, settings, unnormalized):
-    mat = item.material
-    method = settings.method
-    vn, fn = normals.corner_normals(item.mesh.vertices, item.mesh.faces, item.normals)
-    P = np.einsum("nk,nkc->nc", b, t[idx])
-    if method == "flat":
-        return _lighting(fn[idx], t[idx].mean(axis=1), lights, mat, eye, vdir, finite)
-    if method == "gouraud":
-        corner_I = _lighting(vn, t, lights, mat, eye, vdir, finite)  # (m, 3, 3)
-        return np.einsum("nk,nkc->nc", b, corner_I[idx])
-    if method == "phong":
-        N = np.einsum("nk,nkc->nc", b, vn[idx])
-        N /= np.linalg.norm(N, axis=1, keepdims=True)
-        return _lighting(N, P, lights, mat, eye, vdir, finite)
-    if method == REFERENCE:
-        return _lighting(exact_normal(item.mesh.analytic, P), P, lights, mat, eye, vdir, finite)
-    kn = keypoints.keypoint_normals(t, vn, fn, item.midpoints)  # (m, 6, 3)
-    if method == "lee-jen":
-        C = controls.control_values(np.moveaxis(kn, 1, 2))  # (m, 3, 6)
-        N = controls.evaluate_vectors(np.moveaxis(C, 1, 2)[idx], b)
-        if not unnormalized:
-            N /= np.linalg.norm(N, axis=1, keepdims=True)
-        return _lighting(N, P, lights, mat, eye, vdir, finite)
-    # walia-singh: six cosines per keypoint, Equation 1, clamp after interpolating
-    kp = keypoints.keypoint_positions(t)
-    Cm, Cs = np.asarray(mat.color), np.asarray(mat.specular_color)
-    out = np.broadcast_to(Cm * mat.ambient, P.shape).copy()
-    V = eye - kp if finite else np.broadcast_to(vdir, kp.shape)
-    if finite:
-        V = V / np.linalg.norm(V, axis=-1, keepdims=True)
-    for light in lights:
-        L = _to_light(light, kp)
-        cd = controls.control_values(np.einsum("mkc,mkc->mk", kn, L))
-        d = np.clip(controls.evaluate(cd[idx], b), 0.0, 1.0)
-        dark = controls.bernstein_points(cd).max(axis=1) <= 0.0
-        c = mat.diffuse * d[:, None] * Cm
-        if mat.has_specular:
-            hh = L + V
-            hl = np.linalg.norm(hh, axis=-1, keepdims=True)
-            H = np.where(hl > controls.HALF_EPS, hh / np.where(hl > 0, hl, 1), 0.0)
-            cs = controls.control_values(np.einsum("mkc,mkc->mk", kn, H))
-            s = np.clip(controls.evaluate(cs[idx], b), 0.0, 1.0) ** mat.shininess
-            if settings.highlight_culling:
-                peak = np.clip(controls.bernstein_points(cs).max(axis=1), 0.0, 1.0)
-                scale = mat.specular * float(np.max(light.radiance * Cs))
-                budget = controls.CULL_THRESHOLD / len(lights)  # as controls.cull_flags
-                s = np.where((scale * peak**mat.shininess < budget)[idx], 0.0, s)
-            c = c + mat.specular * np.where(d > 0, s, 0.0)[:, None] * Cs
-        if settings.diffuse_culling:
-            c = np.where(dark[idx][:, None], 0.0, c)
-        out = out + light.radiance * c
-    return out
-
-
-def exact_normal(analytic: dict, p: np.ndarray) -> np.ndarray:
-    """(n, 3) unit normals of an analytic builtin's exact surface at points p (n, 3)."""
-    kind = analytic["kind"]
-    if kind == "sphere":
-        n = p - np.asarray(analytic["center"])
-    elif kind == "torus":
-        r = p - np.asarray(analytic["center"])
-        axis = np.asarray(analytic["axis"], dtype=np.float64)
-        axis = axis / np.linalg.norm(axis)
-        plane = r - np.einsum("nk,k->n", r, axis)[:, None] * axis
-        core = plane / np.linalg.norm(plane, axis=1, keepdims=True) * analytic["major"]
-        n = r - core
-    elif kind == "wave":
-        a, k = analytic["amplitude"], analytic["frequency"]
-        gx = a * k * np.cos(k * p[:, 0]) * np.sin(k * p[:, 1])
-        gy = a * k * np.sin(k * p[:, 0]) * np.cos(k * p[:, 1])
-        n = np.stack([-gx, -gy, np.ones_like(gx)], axis=1)
-    else:
-        raise ValueError(f"no exact normal for {kind!r}")
-    return n / np.linalg.norm(n, axis=1, keepdims=True)
+__all__ = ["CpuImage", "Pixels", "exact_normal", "lighting", "rasterize", "render", "to_light"]

@@ -2,6 +2,10 @@
 //   I = Cm ka + sum_lights Il (kd Cm d + ks Cs s)
 // Lights are ordered directional first, then point. Only what the variant defines is
 // declared: a matte variant has no specular uniform, an orthographic one no eye position.
+// Hooks a method or a material can fill (see docs/methods.md):
+//   material_color()   Cm; u_color unless MATERIAL_COLOR (per-pixel colour) is defined
+//   method_diffuse(x)  the diffuse term from x = clamp(N.L, 0, 1), with METHOD_DIFFUSE
+//   method_specular(x) the specular term from x = clamp(N.H, 0, 1), with METHOD_SPECULAR
 #ifndef N_DIR
 #define N_DIR 0
 #endif
@@ -13,6 +17,17 @@
 
 uniform vec3 u_color;
 uniform float u_ambient;
+#ifdef MATERIAL_COLOR
+vec3 material_color();  // defined by the per-pixel colour code
+#else
+vec3 material_color() { return u_color; }
+#endif
+#ifdef METHOD_DIFFUSE
+float method_diffuse(float x);  // defined in the method's file
+#endif
+#ifdef METHOD_SPECULAR
+float method_specular(float x);  // defined in the method's file
+#endif
 uniform float u_diffuse;
 #if N_LIGHTS > 0
 uniform vec3 u_light_radiance[N_LIGHTS];
@@ -62,6 +77,26 @@ float spec_pow(float x) {
 }
 #endif
 
+#ifdef SPECULAR
+// The specular term of x = clamp(N.H, 0, 1): x^n, or the method's replacement.
+float specular_term(float x) {
+#ifdef METHOD_SPECULAR
+    return method_specular(x);
+#else
+    return spec_pow(x);
+#endif
+}
+#endif
+
+// The diffuse term of x = clamp(N.L, 0, 1): x, or the method's replacement.
+float diffuse_term(float x) {
+#ifdef METHOD_DIFFUSE
+    return method_diffuse(x);
+#else
+    return x;
+#endif
+}
+
 #ifdef NEEDS_EYE
 vec3 to_eye(vec3 p) {
 #ifdef FINITE_VIEWER
@@ -90,20 +125,20 @@ vec3 to_light(int i, vec3 p) {
 // its final normalization match walia-singh's clamp exactly.
 #ifdef SHADE_NORMAL
 vec3 shade_normal(vec3 N, vec3 p) {
-    vec3 I = u_color * u_ambient;
+    vec3 I = material_color() * u_ambient;
 #if N_LIGHTS > 0
 #ifdef SPECULAR
     vec3 V = to_eye(p);
 #endif
     for (int i = 0; i < N_LIGHTS; ++i) {
         vec3 L = to_light(i, p);
-        float d = clamp(dot(N, L), 0.0, 1.0);
-        vec3 c = u_diffuse * d * u_color;
+        float d = diffuse_term(clamp(dot(N, L), 0.0, 1.0));
+        vec3 c = u_diffuse * d * material_color();
 #ifdef SPECULAR
         vec3 h = L + V;
         float hl = length(h);
         if (d > 0.0 && hl > HALF_EPS) {
-            c += u_specular * spec_pow(clamp(dot(N, h / hl), 0.0, 1.0)) * u_specular_color;
+            c += u_specular * specular_term(clamp(dot(N, h / hl), 0.0, 1.0)) * u_specular_color;
         }
 #endif
         I += u_light_radiance[i] * c;
@@ -111,4 +146,41 @@ vec3 shade_normal(vec3 N, vec3 p) {
 #endif
     return I;
 }
+
+// The two halves of shade_normal, for methods that take them at different places
+// (hybrid: diffuse per vertex, specular per pixel). shade_diffuse is shade_normal without
+// its specular term, operation for operation; shade_specular is its specular sum alone,
+// gated by this N's own N.L > 0.
+vec3 shade_diffuse(vec3 N, vec3 p) {
+    vec3 I = material_color() * u_ambient;
+#if N_LIGHTS > 0
+    for (int i = 0; i < N_LIGHTS; ++i) {
+        vec3 L = to_light(i, p);
+        float d = diffuse_term(clamp(dot(N, L), 0.0, 1.0));
+        vec3 c = u_diffuse * d * material_color();
+        I += u_light_radiance[i] * c;
+    }
+#endif
+    return I;
+}
+
+#ifdef SPECULAR
+vec3 shade_specular(vec3 N, vec3 p) {
+    vec3 I = vec3(0.0);
+#if N_LIGHTS > 0
+    vec3 V = to_eye(p);
+    for (int i = 0; i < N_LIGHTS; ++i) {
+        vec3 L = to_light(i, p);
+        float d = clamp(dot(N, L), 0.0, 1.0);
+        vec3 h = L + V;
+        float hl = length(h);
+        if (d > 0.0 && hl > HALF_EPS) {
+            I += u_light_radiance[i]
+               * (u_specular * specular_term(clamp(dot(N, h / hl), 0.0, 1.0)) * u_specular_color);
+        }
+    }
+#endif
+    return I;
+}
+#endif
 #endif

@@ -1,35 +1,29 @@
 #version 330 core
-// glshade's one shading program. Variant defines (inserted after #version by
-// glshade/preprocess.py) choose the method and the effects compiled in:
-//   METHOD_FLAT | METHOD_GOURAUD | METHOD_PHONG | METHOD_LEEJEN | METHOD_WALIA | METHOD_REFERENCE
+// glshade's shading program: the framework every method shares. The method's own GLSL
+// (glshade/methods/<name>.glsl, or a registered method's file) is included below as
+// "method.glsl"; see glshade/methods/base.py and docs/methods.md for its contract.
+// Variant defines (inserted after #version by glshade/gpu/preprocess.py):
+//   METHOD_<NAME>      which method (one; its file is the one included)
 //   N_DIR, N_POINT     number of directional / point lights
 //   SPECULAR           any specular term at all (ks > 0)
 //   FINITE_VIEWER      perspective camera: V = normalize(eye - p)
 //   SCREEN_BARY        screen-space barycentrics (the paper's screen-space areas)
 //   SPECULAR_LUT       x^n from a 1D table instead of pow
+//   SHADE_NORMAL       the method lights with shade_normal(): light and eye uniforms
+//   VERTEX_NORMAL      per-corner unit vertex normals as the attribute in_normal
+//   NEEDS_POSITION     the interpolated position p reaches the fragment stage
+//   METHOD_DIFFUSE, METHOD_SPECULAR   the method replaces that term of the lighting model
+//   MATERIAL_COLOR     the material colour Cm comes from a vec3 material_color() defined
+//                      before lighting.glsl is included (per-pixel colour); else u_color
 //   HIGHLIGHT_CULL, DIFFUSE_CULL   per-triangle culling flags (walia-singh)
 //   TRI_VEC4S          per-triangle data size in vec4 (flat attributes)
 //   TRI_TEXTURE        per-triangle data in a texture (the attributes are too few) ...
 //   TRI_VERTEX_FETCH   ... fetched per vertex and passed flat (it fits the varyings);
 //                      without it, fetched per pixel at gl_PrimitiveID
-//   WALIA_STRIDE       per-light floats of walia-singh data (6 matte, 12 with specular)
-//   LEEJEN_UNNORMALIZED  lee-jen without the final normalization (for tests)
-//   REF_SPHERE | REF_TORUS | REF_WAVE   the analytic surface of the reference method
+//   OUTPUT_FLAGS       write each pixel's culling flags instead of colour (--explain)
 
-#if defined(METHOD_PHONG) || defined(METHOD_LEEJEN) || defined(METHOD_REFERENCE)
-#define NORMAL_PER_PIXEL
-#endif
-#if defined(METHOD_FLAT) || defined(METHOD_GOURAUD) || defined(NORMAL_PER_PIXEL)
-#define SHADE_NORMAL
-#if defined(SPECULAR)
+#if defined(SHADE_NORMAL) && defined(SPECULAR)
 #define NEEDS_EYE
-#endif
-#endif
-#if defined(NORMAL_PER_PIXEL) && (N_POINT > 0 || (defined(SPECULAR) && defined(FINITE_VIEWER)))
-#define NEEDS_POSITION
-#endif
-#if defined(METHOD_REFERENCE)
-#define NEEDS_POSITION
 #endif
 #if defined(HIGHLIGHT_CULL) || defined(DIFFUSE_CULL)
 #define USE_FLAGS
@@ -42,12 +36,19 @@
 // gives the screen-linear value over the *original* triangle even where the frustum clips
 // it (noperspective values at clip-generated vertices are not, and Mesa llvmpipe 22.3
 // returns NaN for a shader whose only varyings are noperspective on clipped triangles).
+// A method's varyings follow the same rule: write a * W in method_vertex, read a * inv_w.
 #ifdef SCREEN_BARY
 #define SCREEN_W(w) (w)
 #define BARY_T vec4
 #else
 #define SCREEN_W(w) 1.0
 #define BARY_T vec3
+#endif
+// one declaration of a method's varying serves both stages: smooth VARYING vec3 v_x;
+#if defined VERTEX_SHADER
+#define VARYING out
+#else
+#define VARYING in
 #endif
 
 #include "lighting.glsl"
@@ -58,14 +59,8 @@
 uniform mat4 u_mvp;
 in vec3 in_position;
 smooth out BARY_T v_bary;  // b * W and (screen) W = clip w
-#if defined(METHOD_PHONG) || defined(METHOD_GOURAUD)
+#ifdef VERTEX_NORMAL
 in vec3 in_normal;
-#endif
-#ifdef METHOD_PHONG
-smooth out vec3 v_normal;
-#endif
-#ifdef METHOD_GOURAUD
-smooth out vec3 v_color;
 #endif
 #ifdef NEEDS_POSITION
 smooth out vec3 v_position;
@@ -95,52 +90,9 @@ flat out uint v_flags;
 #endif
 #endif
 
-void main() {
-    gl_Position = u_mvp * vec4(in_position, 1.0);
-    // a non-indexed triangle list: the corner of this vertex is gl_VertexID % 3
-    vec3 in_bary = vec3(equal(ivec3(gl_VertexID % 3), ivec3(0, 1, 2)));
-    float W = SCREEN_W(gl_Position.w);
-#ifdef SCREEN_BARY
-    v_bary = vec4(in_bary, 1.0) * W;
-#else
-    v_bary = in_bary;
-#endif
-#ifdef METHOD_PHONG
-    v_normal = in_normal * W;
-#endif
-#ifdef METHOD_GOURAUD
-    v_color = shade_normal(in_normal, in_position) * W;
-#endif
-#ifdef NEEDS_POSITION
-    v_position = in_position * W;
-#endif
-#if defined(TRI_TEXTURE) && defined(TRI_VERTEX_FETCH)
-    int tri = gl_VertexID / 3;  // a non-indexed triangle list: three vertices a triangle
-#if TRI_VEC4S > 0
-    for (int k = 0; k < TRI_VEC4S; ++k) v_tri[k] = texelFetch(u_tri, TEXEL(tri * TRI_VEC4S + k), 0);
-#endif
-#ifdef USE_FLAGS
-    v_flags = texelFetch(u_flags, TEXEL(tri), 0).r;
-#endif
-#elif !defined(TRI_TEXTURE)
-#if TRI_VEC4S > 0
-    for (int k = 0; k < TRI_VEC4S; ++k) v_tri[k] = in_tri[k];
-#endif
-#ifdef USE_FLAGS
-    v_flags = in_flags;
-#endif
-#endif
-}
-
 #elif defined FRAGMENT_SHADER
 
 smooth in BARY_T v_bary;
-#ifdef METHOD_PHONG
-smooth in vec3 v_normal;
-#endif
-#ifdef METHOD_GOURAUD
-smooth in vec3 v_color;
-#endif
 #ifdef NEEDS_POSITION
 smooth in vec3 v_position;
 #endif
@@ -180,124 +132,46 @@ uint tri_flags() { return v_flags; }
 #endif
 #endif
 
-#ifdef METHOD_REFERENCE
-uniform vec3 u_offset;  // the setup's recentring: world = position + offset
-uniform vec4 u_ref;     // sphere: centre, radius; torus: centre, major; wave: a, k
-uniform vec4 u_ref2;    // torus: axis, minor
-vec3 exact_normal(vec3 p) {
-    vec3 q = p + u_offset;
-#if defined(REF_SPHERE)
-    return safe_normalize(q - u_ref.xyz);
-#elif defined(REF_TORUS)
-    vec3 r = q - u_ref.xyz;
-    vec3 axis = u_ref2.xyz;
-    vec3 core = safe_normalize(r - dot(r, axis) * axis) * u_ref.w;
-    return safe_normalize(r - core);
-#elif defined(REF_WAVE)
-    float a = u_ref.x, k = u_ref.y;
-    vec2 g = a * k * vec2(cos(k * q.x) * sin(k * q.y), sin(k * q.x) * cos(k * q.y));
-    return normalize(vec3(-g, 1.0));
-#else
-#error "METHOD_REFERENCE needs REF_SPHERE, REF_TORUS or REF_WAVE"
-#endif
-}
 #endif
 
-#ifdef METHOD_WALIA
-#ifndef WALIA_STRIDE
-#error "METHOD_WALIA needs WALIA_STRIDE"
-#endif
-// Bi-quadratic interpolation of intensity: B_d and B_s from per-triangle control values.
-// One light's term. It is called once per light with a constant i (below), so that the
-// compiler inlines it with constant indices: a loop over the lights stays rolled in Mesa
-// beyond a few iterations (or with `continue`), and its per-triangle inputs are then
-// addressed indirectly per pixel (2x to 5x slower on llvmpipe).
-#if N_LIGHTS > 0
-void walia_light(const int i, uint flags, vec3 sq, vec3 mix, inout vec3 I) {
-    int base = i * WALIA_STRIDE;
-#ifdef DIFFUSE_CULL
-    if (((flags >> uint(2 * i)) & 1u) != 0u) return;  // all diffuse Bernstein points <= 0
-#endif
-    float d = clamp(biquad(tri_vec3(base), tri_vec3(base + 3), sq, mix), 0.0, 1.0);
-    vec3 c = u_diffuse * d * u_color;
-#ifdef SPECULAR
-#ifdef HIGHLIGHT_CULL
-    bool culled = ((flags >> uint(2 * i + 1)) & 1u) != 0u;
-#else
-    const bool culled = false;
-#endif
-    if (d > 0.0 && !culled) {
-        float s = clamp(biquad(tri_vec3(base + 6), tri_vec3(base + 9), sq, mix), 0.0, 1.0);
-        c += u_specular * spec_pow(s) * u_specular_color;
-    }
-#endif
-    I += u_light_radiance[i] * c;
-}
-#endif
+// the method: method_vertex (vertex stage), method_shade [, method_normal] (fragment)
+#include "method.glsl"
 
-vec3 shade_walia(vec3 b) {
-    vec3 sq, mix;
-    biquad_basis(b, sq, mix);
-    vec3 I = u_color * u_ambient;
+#if defined VERTEX_SHADER
+
+void main() {
+    gl_Position = u_mvp * vec4(in_position, 1.0);
+    // a non-indexed triangle list: the corner of this vertex is gl_VertexID % 3
+    vec3 in_bary = vec3(equal(ivec3(gl_VertexID % 3), ivec3(0, 1, 2)));
+    float W = SCREEN_W(gl_Position.w);
+#ifdef SCREEN_BARY
+    v_bary = vec4(in_bary, 1.0) * W;
+#else
+    v_bary = in_bary;
+#endif
+    method_vertex(in_position, W);
+#ifdef NEEDS_POSITION
+    v_position = in_position * W;
+#endif
+#if defined(TRI_TEXTURE) && defined(TRI_VERTEX_FETCH)
+    int tri = gl_VertexID / 3;  // a non-indexed triangle list: three vertices a triangle
+#if TRI_VEC4S > 0
+    for (int k = 0; k < TRI_VEC4S; ++k) v_tri[k] = texelFetch(u_tri, TEXEL(tri * TRI_VEC4S + k), 0);
+#endif
 #ifdef USE_FLAGS
-    uint flags = tri_flags();
-#else
-    const uint flags = 0u;
+    v_flags = texelFetch(u_flags, TEXEL(tri), 0).r;
 #endif
-#if N_LIGHTS > 0
-    walia_light(0, flags, sq, mix, I);
+#elif !defined(TRI_TEXTURE)
+#if TRI_VEC4S > 0
+    for (int k = 0; k < TRI_VEC4S; ++k) v_tri[k] = in_tri[k];
 #endif
-#if N_LIGHTS > 1
-    walia_light(1, flags, sq, mix, I);
+#ifdef USE_FLAGS
+    v_flags = in_flags;
 #endif
-#if N_LIGHTS > 2
-    walia_light(2, flags, sq, mix, I);
 #endif
-#if N_LIGHTS > 3
-    walia_light(3, flags, sq, mix, I);
-#endif
-#if N_LIGHTS > 4
-    walia_light(4, flags, sq, mix, I);
-#endif
-#if N_LIGHTS > 5
-    walia_light(5, flags, sq, mix, I);
-#endif
-#if N_LIGHTS > 6
-    walia_light(6, flags, sq, mix, I);
-#endif
-#if N_LIGHTS > 7
-    walia_light(7, flags, sq, mix, I);
-#endif
-#if N_LIGHTS > 8
-    walia_light(8, flags, sq, mix, I);
-#endif
-#if N_LIGHTS > 9
-    walia_light(9, flags, sq, mix, I);
-#endif
-#if N_LIGHTS > 10
-    walia_light(10, flags, sq, mix, I);
-#endif
-#if N_LIGHTS > 11
-    walia_light(11, flags, sq, mix, I);
-#endif
-#if N_LIGHTS > 12
-    walia_light(12, flags, sq, mix, I);
-#endif
-#if N_LIGHTS > 13
-    walia_light(13, flags, sq, mix, I);
-#endif
-#if N_LIGHTS > 14
-    walia_light(14, flags, sq, mix, I);
-#endif
-#if N_LIGHTS > 15
-    walia_light(15, flags, sq, mix, I);
-#endif
-#if N_LIGHTS > 16
-#error "at most 16 lights (two culling bits each in one uint)"
-#endif
-    return I;
 }
-#endif
+
+#elif defined FRAGMENT_SHADER
 
 void main() {
 #ifdef SCREEN_BARY
@@ -316,39 +190,13 @@ void main() {
     f_flags = uvec2(0u, 1u);
 #endif
     return;
-#endif
-#if defined(METHOD_FLAT)
-    // face normal (tri 0..2) and centroid (tri 3..5)
-    vec3 I = shade_normal(tri_vec3(0), tri_vec3(3));
-#elif defined(METHOD_GOURAUD)
-    vec3 I = v_color * inv_w;
-#elif defined(METHOD_WALIA)
-    vec3 I = shade_walia(b);
 #else
 #ifdef NEEDS_POSITION
     vec3 p = v_position * inv_w;
 #else
     vec3 p = vec3(0.0);
 #endif
-#if defined(METHOD_PHONG)
-    vec3 N = normalize(v_normal);
-#elif defined(METHOD_LEEJEN)
-    vec3 sq, mix;
-    biquad_basis(b, sq, mix);
-    vec3 N = tri_vec3(0) * sq.x + tri_vec3(3) * sq.y + tri_vec3(6) * sq.z
-           + tri_vec3(9) * mix.x + tri_vec3(12) * mix.y + tri_vec3(15) * mix.z;
-#ifndef LEEJEN_UNNORMALIZED
-    N = safe_normalize(N);
-#endif
-#elif defined(METHOD_REFERENCE)
-    vec3 N = exact_normal(p);
-#else
-#error "no METHOD_* defined"
-#endif
-    vec3 I = shade_normal(N, p);
-#endif
-#ifndef OUTPUT_FLAGS
-    f_color = vec4(I, 1.0);
+    f_color = vec4(method_shade(b, p, inv_w), 1.0);
 #endif
 }
 

@@ -15,7 +15,7 @@ from glshade.errors import EnvError
 from glshade.geometry import controls, keypoints, parallel
 from glshade.geometry import prepare as setup
 from glshade.meshes import builtin
-from glshade.scene.camera import bounding_sphere, resolve
+from glshade.scene.camera import bounding_sphere
 from glshade.scene.model import Camera, Light, Material, RenderSettings, Scene, SceneMesh
 
 
@@ -26,12 +26,16 @@ def _scene(mesh, lights, camera, material=None):
 
 
 def _shade(scene, cache=None, out=None):
-    item = scene.meshes[0]
-    offset, _ = bounding_sphere(scene.bounds)
-    frame = resolve(scene.camera, scene.bounds, scene.render.size, scene.points)
-    lights = setup.ordered_lights(scene.lights)
-    variant = setup.choose_variant(scene.render, lights, item.material, frame, {})
-    geom = setup.geometry(item, offset, True)
+    plan = setup.plan_scene(scene, {})
+    (draw,) = plan.draws
+    item, variant, frame, offset, lights = (
+        draw.item,
+        draw.variant,
+        plan.frame,
+        plan.offset,
+        plan.lights,
+    )
+    geom = setup.geometry(item, offset, draw.method.keypoints)
     shade = setup.shading(variant, geom, lights, item.material, frame, offset, cache=cache, out=out)
     return shade, geom, frame, offset, lights, variant
 

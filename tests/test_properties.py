@@ -158,13 +158,10 @@ def lighting_bounds(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
 
 def setup_arrays(scene: Scene) -> list[np.ndarray]:
     """Every numpy array the renderer's setup makes for the scene's first mesh."""
-    item = scene.meshes[0]
-    offset, _ = camera_mod.bounding_sphere(scene.bounds)
-    frame = camera_mod.resolve(scene.camera, scene.bounds, scene.render.size, scene.points)
-    ordered = setup.ordered_lights(scene.lights)
-    variant = setup.choose_variant(scene.render, ordered, item.material, frame, {})
-    geom = setup.geometry(item, offset, scene.render.method in ("lee-jen", "walia-singh"))
-    shade = setup.shading(variant, geom, ordered, item.material, frame, offset)
+    plan = setup.plan_scene(scene, {})
+    draw, frame = plan.draws[0], plan.frame
+    geom = setup.geometry(draw.item, plan.offset, draw.method.keypoints)
+    shade = setup.shading(draw.variant, geom, plan.lights, draw.item.material, frame, plan.offset)
     out = [geom.triangles, geom.normals, geom.face, frame.view, frame.projection]
     out += [a for a in (geom.keypoints, shade.tri) if a is not None]
     return out

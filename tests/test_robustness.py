@@ -19,7 +19,6 @@ from glshade.geometry import prepare as setup
 from glshade.meshes import hard
 from glshade.meshes.builtins import sphere, zigzag
 from glshade.meshes.mesh import Mesh
-from glshade.scene import camera as camera_mod
 from glshade.scene.model import METHODS, Camera, Light, Scene
 from glshade.tools.gallery import ERROR_TILE, hard_case_scene, render_cases, render_gallery
 
@@ -153,13 +152,12 @@ def test_hard_case_setup_arrays_are_finite(name, method):
     """The numpy setup (normals, keypoints, control values, flags) of every case: finite,
     unit normals, never NaN."""
     scene = hard_case_scene(_case(name), method, SIZE)
-    item = scene.meshes[0]
-    offset, _ = camera_mod.bounding_sphere(scene.bounds)
-    frame = camera_mod.resolve(scene.camera, scene.bounds, SIZE, scene.points)
-    lights = setup.ordered_lights(scene.lights)
-    variant = setup.choose_variant(scene.render, lights, item.material, frame, {})
-    geom = setup.geometry(item, offset, method in ("lee-jen", "walia-singh"))
-    shade = setup.shading(variant, geom, lights, item.material, frame, offset)
+    plan = setup.plan_scene(scene, {})
+    (draw,) = plan.draws
+    geom = setup.geometry(draw.item, plan.offset, draw.method.keypoints)
+    shade = setup.shading(
+        draw.variant, geom, plan.lights, draw.item.material, plan.frame, plan.offset
+    )
     unit = [geom.normals, geom.face] + ([geom.keypoints] if geom.keypoints is not None else [])
     for n in unit:
         assert np.isfinite(n).all()
@@ -294,12 +292,12 @@ def test_point_light_on_a_vertex_gives_that_vertex_no_light():
     """position - p = 0 at the centre vertex: L = 0 there, so its diffuse sample is 0."""
     case = _case("point-light-on-vertex")
     scene = hard_case_scene(case, "walia-singh", SIZE)
-    item = scene.meshes[0]
-    offset, _ = camera_mod.bounding_sphere(scene.bounds)
-    frame = camera_mod.resolve(scene.camera, scene.bounds, SIZE, scene.points)
-    variant = setup.choose_variant(scene.render, scene.lights, item.material, frame, {})
-    geom = setup.geometry(item, offset, True)
-    shade = setup.shading(variant, geom, scene.lights, item.material, frame, offset)
+    plan = setup.plan_scene(scene, {})
+    (draw,) = plan.draws
+    geom = setup.geometry(draw.item, plan.offset, draw.method.keypoints)
+    shade = setup.shading(
+        draw.variant, geom, plan.lights, draw.item.material, plan.frame, plan.offset
+    )
     corner_samples = shade.tri.reshape(len(geom.triangles), 12)[:, :3]  # C200..C002 = c0..c2
     at_light = case.mesh.faces == 40
     assert at_light.sum() == 6

@@ -78,8 +78,10 @@ def test_directional_light_and_orthographic_camera_compute_no_per_keypoint_l_or_
     calls = []
     real = keypoints.keypoint_positions
     monkeypatch.setattr(keypoints, "keypoint_positions", lambda t: calls.append(1) or real(t))
-    real_eye = setup._eye_terms  # a perspective eye's V, per keypoint, once per eye
-    monkeypatch.setattr(setup, "_eye_terms", lambda *a: calls.append(1) or real_eye(*a))
+    from glshade.methods import walia_singh
+
+    real_eye = walia_singh.eye_blocks  # a perspective eye's V, per keypoint, once per eye
+    monkeypatch.setattr(walia_singh, "eye_blocks", lambda *a: calls.append(1) or real_eye(*a))
     for camera, lights, expect in (
         (ORTHO, (Light(),), 0),
         (Camera(eye=(0, 0, 4)), (Light(),), 1),  # perspective: V per keypoint

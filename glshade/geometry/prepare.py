@@ -1,23 +1,32 @@
-"""Per-mesh setup in numpy: scene -> geometry -> variant -> per-triangle data.
+"""The pure planning and numpy setup of a render: scene + GL limits -> per-draw plans ->
+upload arrays. No OpenGL here: the renderer, the bench and the tests all call it.
 
-Everything here is float64 until :func:`pack` casts to float32. It decides what the scene
-needs (issue "simulate only the effects a scene calls for"): a matte material gets no
-specular samples, directional lights with an orthographic camera get no per-keypoint L or
-V, and the variant's defines name exactly the shader paths compiled in.
+1. :func:`plan_scene`: the frame, the recentring offset, the lights in shader order, and
+   per mesh a :class:`DrawPlan` (its :class:`~glshade.methods.Method` and the
+   :class:`Variant` of shader paths it compiles). It decides what the scene needs: a matte
+   material gets no specular path, directional lights with an orthographic camera no
+   per-keypoint L or V, and the variant's defines name exactly the shader paths compiled in.
+2. :func:`setup_draw`: one draw's arrays — :func:`geometry` (normals, keypoints),
+   :func:`shading` (the method's per-triangle data, written as float32 straight into the
+   :class:`Staging` upload arrays) and :func:`corner_records` (per-corner positions and
+   normals). Everything is float64 until that write.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
 
 from glshade.errors import RenderError
 from glshade.geometry import controls, keypoints, normals, parallel
+from glshade.methods import registry
+from glshade.methods.base import Method, SetupArgs, Shading
+from glshade.scene import camera as camera_mod
 from glshade.scene.camera import Frame
-from glshade.scene.model import REFERENCE, Light, Material, RenderSettings, SceneMesh
+from glshade.scene.model import Light, Material, RenderSettings, Scene, SceneMesh
 
 #: Most lights a render takes (two culling bits each in one uint32).
 MAX_LIGHTS = 16
@@ -147,8 +156,13 @@ class Variant:
     texture: bool = False
     vertex_fetch: bool = False
     texture_width: int = 4096
-    reference: str | None = None
+    draw_defines: tuple[tuple[str, object], ...] = ()  # the method's per-mesh defines
     unnormalized: bool = False
+
+    @property
+    def impl(self) -> Method:
+        """The :class:`~glshade.methods.Method` object of :attr:`method`."""
+        return registry.get_method(self.method)
 
     @property
     def tri_vec4s(self) -> int:
@@ -159,17 +173,18 @@ class Variant:
         return self.highlight_cull or self.diffuse_cull
 
     @property
+    def needs_position(self) -> bool:
+        """Whether the fragment stage gets the interpolated position (the method's
+        ``position``: always, or where L or V vary over the surface)."""
+        pos = self.impl.position
+        varies = self.n_point > 0 or (self.specular and self.finite_viewer)
+        return pos == "always" or (pos == "lighting" and varies)
+
+    @property
     def defines(self) -> dict[str, object]:
-        name = {
-            "flat": "FLAT",
-            "gouraud": "GOURAUD",
-            "phong": "PHONG",
-            "lee-jen": "LEEJEN",
-            "walia-singh": "WALIA",
-            REFERENCE: "REFERENCE",
-        }[self.method]
+        impl = self.impl
         d: dict[str, object] = {
-            f"METHOD_{name}": True,
+            impl.select_define: True,
             "N_DIR": self.n_dir,
             "N_POINT": self.n_point,
         }
@@ -182,17 +197,19 @@ class Variant:
             "DIFFUSE_CULL": self.diffuse_cull,
             "TRI_TEXTURE": self.texture,
             "TRI_VERTEX_FETCH": self.texture and self.vertex_fetch,
-            "LEEJEN_UNNORMALIZED": self.unnormalized,
+            "SHADE_NORMAL": impl.lighting,
+            "VERTEX_NORMAL": impl.vertex_normal,
+            "NEEDS_POSITION": self.needs_position,
+            "METHOD_DIFFUSE": "diffuse" in impl.replaces,
+            "METHOD_SPECULAR": "specular" in impl.replaces,
         }
         d.update({k: True for k, v in flags.items() if v})
         if self.tri_floats:
             d["TRI_VEC4S"] = self.tri_vec4s
         if self.texture:
             d["TRI_TEX_WIDTH"] = self.texture_width
-        if self.method == "walia-singh":
-            d["WALIA_STRIDE"] = 12 if self.specular else 6
-        if self.reference:
-            d[f"REF_{self.reference.upper()}"] = True
+        d.update(impl.defines(self))
+        d.update(self.draw_defines)
         return d
 
     @property
@@ -227,13 +244,7 @@ class Variant:
 
 def tri_floats(method: str, n_lights: int, specular: bool) -> int:
     """Per-triangle float count of a method (0: nothing per triangle)."""
-    if method == "flat":
-        return 6
-    if method == "lee-jen":
-        return 18
-    if method == "walia-singh":
-        return n_lights * (12 if specular else 6)
-    return 0
+    return registry.get_method(method).tri_floats(n_lights, specular)
 
 
 def choose_variant(
@@ -242,12 +253,13 @@ def choose_variant(
     material: Material,
     frame: Frame,
     limits: dict,
-    reference: str | None = None,
+    draw_defines: dict | None = None,
     unnormalized: bool = False,
     overrides: dict | None = None,
 ) -> Variant:
     """The variant one mesh's draw needs, given the context's limits.
 
+    ``draw_defines`` are the method's per-mesh defines (:meth:`Method.draw_defines`).
     ``overrides`` forces fields (``specular``, ``highlight_cull``, ``diffuse_cull``,
     ``lut``, ``screen``, ``finite_viewer``, ``texture``) before the per-triangle size and
     the attribute-or-texture choice are derived from them.
@@ -255,15 +267,17 @@ def choose_variant(
     if len(lights) > MAX_LIGHTS:
         raise RenderError(f"{len(lights)} lights given; glshade takes at most {MAX_LIGHTS}")
     method = settings.method
-    walia = method == "walia-singh"
+    impl = registry.get_method(method, "render.method")
+    culls = impl.culling
     specular = material.has_specular and bool(lights)
     f = {
         "specular": specular,
         "finite_viewer": not frame.camera.orthographic,
         "screen": settings.barycentrics == "screen",
-        "lut": settings.specular_lut,
-        "highlight_cull": walia and specular and settings.highlight_culling,
-        "diffuse_cull": walia and bool(lights) and settings.diffuse_culling,
+        # a method that replaces the specular term has no x^n to tabulate
+        "lut": settings.specular_lut and "specular" not in impl.replaces,
+        "highlight_cull": culls and specular and settings.highlight_culling,
+        "diffuse_cull": culls and bool(lights) and settings.diffuse_culling,
     }
     overrides = dict(overrides or {})
     texture = overrides.pop("texture", None)
@@ -272,13 +286,13 @@ def choose_variant(
     if unknown:
         raise RenderError(f"unknown variant override(s) {sorted(unknown)}; allowed: {sorted(f)}")
     f.update(overrides)
-    f["highlight_cull"] = f["highlight_cull"] and f["specular"] and walia
-    f["diffuse_cull"] = f["diffuse_cull"] and walia and bool(lights)
+    f["highlight_cull"] = f["highlight_cull"] and f["specular"] and culls
+    f["diffuse_cull"] = f["diffuse_cull"] and culls and bool(lights)
     n_dir = sum(li.type == "directional" for li in lights)
-    floats = tri_floats(method, len(lights), f["specular"])
+    floats = impl.tri_floats(len(lights), f["specular"])
     uses_flags = f["highlight_cull"] or f["diffuse_cull"]
     # attributes: position, barycentrics, optional normal/flags, then per-triangle vec4s
-    fixed = 2 + (method in ("phong", "gouraud")) + uses_flags
+    fixed = 2 + impl.vertex_normal + uses_flags
     vec4s = -(-floats // 4)
     # fragment inputs, a vec4 slot each: barycentrics, position, flags, per-triangle data
     fragment = 4 * (3 + vec4s)
@@ -294,7 +308,7 @@ def choose_variant(
         tri_floats=floats,
         texture=bool(texture) and bool(floats),
         vertex_fetch=bool(vertex_fetch),
-        reference=reference,
+        draw_defines=tuple(sorted((draw_defines or {}).items())),
         unnormalized=unnormalized,
         **f,
     )
@@ -303,15 +317,6 @@ def choose_variant(
 def view_of(frame: Frame, offset: np.ndarray) -> controls.View:
     """The eye in the recentred frame."""
     return controls.View(frame.eye - offset, -frame.forward, not frame.camera.orthographic)
-
-
-@dataclass
-class Shading:
-    """What one draw uploads besides positions: per-triangle data and culling flags."""
-
-    tri: np.ndarray | None  # (m, tri_floats) float64, or the float32 upload view it went to
-    flags: np.ndarray | None  # (m,) uint32
-    stats: dict = field(default_factory=dict)
 
 
 def shading(
@@ -326,7 +331,8 @@ def shading(
     cache: dict | None = None,
     on_block: Callable[[slice], object] | None = None,
 ) -> Shading:
-    """Per-triangle data of a draw: the relight step (recomputed when lights move).
+    """Per-triangle data of a draw (the method's :meth:`~glshade.methods.Method.setup`):
+    also the relight step for methods whose data depend on the lights.
 
     ``flat``: face normal and centroid; ``lee-jen``: the six control *vectors* of
     Equation 1 applied to the keypoint normals; ``walia-singh``: per light the six diffuse
@@ -343,132 +349,267 @@ def shading(
         depend on the lights (the perspective eye's per-keypoint terms) is computed once
         and stored here, so a relight only does the per-light work.
     on_block : callable, optional
-        ``on_block(slice)`` is called in the calling thread as each block of walia-singh's
-        triangles is written into ``out``, in order (:func:`glshade.geometry.parallel.for_blocks`'s
-        ``done``): a relight uploads finished blocks while later ones are computed.
+        ``on_block(slice)`` is called in the calling thread as each block of triangles is
+        written into ``out``, in order, by methods that write block by block
+        (:func:`glshade.geometry.parallel.for_blocks`'s ``done``): a relight uploads
+        finished blocks while later ones are computed.
     """
     m = geom.count
-    method = variant.method
     floats = variant.tri_floats
     tri_out, flags_out = out if out is not None else (None, None)
     if floats and tri_out is None:
         tri_out = np.empty((m, floats))
     tri = tri_out[:, :floats] if floats else None
-    if method == "flat":
-        tri[:, :3] = geom.face
-        for sl in parallel.slices(m):  # blocks, never triangles: the centroids
-            tri[sl, 3:] = geom.corners.block(sl).mean(axis=1).T
-        return Shading(tri, None)
-    if method == "lee-jen":
-
-        def lee_jen(sl: slice) -> None:
-            cv = controls.control_values(geom.keypoint_block(sl), axis=1)  # (3, 6, k)
-            for k in range(6):  # triangle-major (k, 18) rows: keypoint by keypoint
-                tri[sl, 3 * k : 3 * k + 3] = cv[:, k].T
-
-        parallel.for_blocks(m, lee_jen)
-        return Shading(tri, None)
-    if method != "walia-singh":
-        return Shading(None, None)
-    if not lights:  # ambient only: nothing per triangle
-        return Shading(np.empty((m, 0)), None)
-    view = view_of(frame, offset)
     flags = None
     if variant.uses_flags:
         flags = flags_out if flags_out is not None else np.empty(m, dtype=np.uint32)
-    terms = None
-    if variant.specular and view.finite:
-        terms = _eye_terms(geom, view, cache)
-    n = len(lights)
-    points = [i for i, li in enumerate(lights) if li.type == "point"]
-    stride = 12 if variant.specular else 6
-
-    def walia(sl: slice) -> None:
-        kn = geom.keypoint_block(sl)
-        t = None if terms is None else terms.of(sl, kn, geom.corners, view)
-        pairs: dict[int, tuple] = {}
-        if points:  # point lights: L (and H) at every keypoint position, (k, 6) layout
-            sub = tuple(lights[i] for i in points)
-            got = controls.per_light_controls(
-                kn.transpose(2, 1, 0),
-                geom.corners.block(sl).transpose(2, 1, 0),
-                sub,
-                view,
-                variant.specular,
-                offset,
-            )
-            for i, (cd, cs) in zip(points, got, strict=True):
-                pairs[i] = (cd.T, None if cs is None else cs.T)
-        rows = np.empty((stride, sl.stop - sl.start))  # one light's values, keypoint-major
-        for i, light in enumerate(lights):
-            if light.type == "directional":
-                pairs[i] = controls.directional_controls(
-                    kn, light.to_light, view, variant.specular, t, out=rows
-                )
-            else:
-                rows[:6] = pairs[i][0]
-                if variant.specular:
-                    rows[6:] = pairs[i][1]
-            cd, cs = pairs[i]
-            tri[sl, stride * i : stride * (i + 1)] = rows.T  # one transposing copy a light
-            if flags is not None:
-                bits = controls.light_cull_bits(
-                    cd, cs, light, material, n, variant.highlight_cull, variant.diffuse_cull
-                )
-                if i == 0:
-                    flags[sl] = bits.astype(np.uint32)  # a contiguous cast, then the copy
-                else:
-                    flags[sl] |= bits.astype(np.uint32) << np.uint32(2 * i)
-                # culled triangles of this block, diffuse and highlight (dict writes are atomic)
-                got = np.bincount(bits, minlength=4)  # how many of each bit pattern 0..3
-                counts[(sl.start, i)] = (int(got[1] + got[3]), int(got[2] + got[3]))
-
-    counts: dict[tuple[int, int], tuple[int, int]] = {}
-    parallel.for_blocks(m, walia, done=on_block)
-    stats: dict = {}
-    if flags is not None:  # the share of triangles with each bit set, light by light
-
-        def share(bit: int) -> list[float]:
-            return [sum(c[bit] for (_, j), c in counts.items() if j == i) / m for i in range(n)]
-
-        if variant.diffuse_cull:
-            stats["diffuse_culled"] = share(0)
-        if variant.highlight_cull:
-            stats["highlight_culled"] = share(1)
-    return Shading(tri, flags, stats)
+    args = SetupArgs(
+        variant,
+        geom,
+        lights,
+        material,
+        frame,
+        offset,
+        tri,
+        flags,
+        cache if cache is not None else {},
+        on_block,
+    )
+    return variant.impl.setup(args)
 
 
-@dataclass
-class EyeBlocks:
-    """A perspective eye's :class:`~glshade.geometry.controls.EyeTerms`, block by block: the V and
-    n.V arrays of every block (views of one allocation each, see
-    :func:`glshade.geometry.parallel.block_views`), filled as the relight kernel first meets the
-    block, and the terms of the blocks done so far (``(start, stop)`` -> terms)."""
+@dataclass(eq=False)
+class Staging:
+    """A draw's per-triangle upload arrays, written by :func:`shading` in place and
+    rewritten by every relight.
 
-    V: dict[tuple[int, int], np.ndarray]
-    nv: dict[tuple[int, int], np.ndarray]
-    terms: dict[tuple[int, int], controls.EyeTerms] = field(default_factory=dict)
+    Attributes take one *record* per triangle, not one per corner: triangle t's record
+    starts at byte ``t * R`` and the per-triangle attributes use a vertex stride of
+    ``R / 3``, so vertex ``3 t`` — the provoking vertex under the first-vertex convention,
+    the only one flat inputs are read from — lands on it. The other two vertices read
+    bytes of neighbouring records that no flat input ever uses. R is the data rounded up
+    to a multiple of 3 words, and a spare record at the end keeps the last vertices'
+    reads inside the buffer. This uploads a third of the per-corner copies, and a relight
+    writes the float32 values once, where they are computed.
 
-    def of(
-        self, sl: slice, kn: np.ndarray, corners: normals.CornerRows, view: controls.View
-    ) -> controls.EyeTerms:
-        key = (sl.start, sl.stop)
-        got = self.terms.get(key)
-        if got is None:  # first use of this eye here: compute and keep (dict writes are atomic)
-            out = (self.V[key], self.nv[key]) if key in self.V else None
-            got = self.terms[key] = controls.eye_terms(kn, corners.block(sl), view, out=out)
-        return got
+    The texture path (too many lights for the attributes) keeps ``vec4s`` RGBA32F texels
+    per triangle in rows of ``width`` texels, and the flags in an R32UI texture.
+    """
+
+    vec4s: int
+    floats: int
+    flags_word: int | None  # word of the flags in a record (attributes) or None
+    records: np.ndarray | None = None  # (m + 1, R / 4) float32 (attributes)
+    texels: np.ndarray | None = None  # (rows * width, 4) float32 (texture)
+    flag_texels: np.ndarray | None = None  # (rows * width,) uint32 (texture)
+    width: int = 0
+    m: int = 0
+
+    @classmethod
+    def of(cls, variant: Variant, m: int) -> Staging:
+        n4 = variant.tri_vec4s
+        st = cls(n4, variant.tri_floats, None, m=m, width=variant.texture_width)
+        if variant.texture:
+            w = variant.texture_width
+            st.texels = np.zeros((max(1, -(-m * n4 // w)) * w, 4), dtype=np.float32)
+            if variant.uses_flags:
+                st.flag_texels = np.zeros(max(1, -(-m // w)) * w, dtype=np.uint32)
+            return st
+        words = 4 * n4 + bool(variant.uses_flags)
+        if not words:
+            return st
+        if variant.uses_flags:
+            st.flags_word = 4 * n4
+        record = 3 * -(-words // 3)
+        st.records = np.zeros((m + 1, record), dtype=np.float32)
+        return st
+
+    @property
+    def views(self) -> tuple[np.ndarray | None, np.ndarray | None]:
+        """(tri (m, floats) float32, flags (m,) uint32) views for :func:`shading`."""
+        m, k = self.m, self.floats
+        if self.texels is not None:
+            tri = self.texels[: m * self.vec4s].reshape(m, 4 * self.vec4s)[:, :k]
+            flags = None if self.flag_texels is None else self.flag_texels[:m]
+            return (tri if k else None), flags
+        if self.records is None:
+            return None, None
+        tri = self.records[:m, :k] if k else None
+        flags = None
+        if self.flags_word is not None:
+            flags = self.records.view(np.uint32)[:m, self.flags_word]
+        return tri, flags
+
+    @property
+    def vertex_stride(self) -> int:
+        return self.records.shape[1] * 4 // 3
+
+    @property
+    def bytes_per_triangle(self) -> int:
+        if self.records is not None:
+            return self.records.shape[1] * 4
+        return 16 * self.vec4s + 4 * (self.flag_texels is not None)
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes of every upload array."""
+        arrays = (self.records, self.texels, self.flag_texels)
+        return sum(a.nbytes for a in arrays if a is not None)
 
 
-def _eye_terms(geom: Geometry, view: controls.View, cache: dict | None) -> EyeBlocks:
-    """Where the perspective eye's terms of ``geom`` are kept: from ``cache`` when it holds
-    those of this eye, else new, empty :class:`EyeBlocks` (stored there, replacing another
-    eye's)."""
-    key = tuple(view.eye.tolist())
-    if cache is not None and cache.get("eye") == key:
-        return cache["eye-terms"]
-    m = geom.count
-    terms = EyeBlocks(parallel.block_views(m, (3, 6)), parallel.block_views(m, (6,)))
-    if cache is not None:
-        cache["eye"], cache["eye-terms"] = key, terms
-    return terms
+def corner_records(variant: Variant, geom: Geometry) -> tuple[np.ndarray, list]:
+    """(m, 3, k) float32 per-corner records — the position, and the vertex normal for
+    methods that take it — and their attribute parts [(name, format, bytes)]. The
+    barycentric corner is not uploaded: the vertex shader takes it from ``gl_VertexID % 3``."""
+    with_normal = variant.impl.vertex_normal
+    gv = np.empty((geom.count, 3, 6 if with_normal else 3), dtype=np.float32)
+
+    def block(sl: slice) -> None:  # positions from the setup's component-major rows
+        rows = geom.corners.block(sl)
+        for k in range(3):  # corners and components, never triangles
+            for c in range(3):
+                gv[sl, k, c] = rows[c, k]
+
+    parallel.for_blocks(geom.count, block)
+    parts = [("in_position", "3f", 12)]
+    if with_normal:
+        gv[..., 3:] = geom.normals
+        parts.append(("in_normal", "3f", 12))
+    return gv, parts
+
+
+# -- planning -----------------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class DrawPlan:
+    """One mesh's draw: the mesh, its method object and the variant it compiles."""
+
+    item: SceneMesh
+    method: Method
+    variant: Variant
+
+    @property
+    def defines(self) -> dict[str, object]:
+        return self.variant.defines
+
+
+@dataclass(frozen=True, eq=False)
+class ScenePlan:
+    """What a render of a scene will do, before any array or GL object exists.
+
+    Attributes
+    ----------
+    scene : Scene
+    frame : glshade.scene.camera.Frame
+        The camera (auto-framed when the scene has none).
+    offset : (3,) float64
+        The recentring: positions go up as ``p - offset``.
+    mvp : (4, 4) float64
+        View-projection of the recentred positions.
+    lights : tuple of Light
+        Directional first, then point (the shader's order).
+    draws : tuple of DrawPlan
+    """
+
+    scene: Scene
+    frame: Frame
+    offset: np.ndarray
+    mvp: np.ndarray
+    lights: tuple[Light, ...]
+    draws: tuple[DrawPlan, ...]
+
+
+def plan_scene(
+    scene: Scene,
+    limits: dict,
+    *,
+    unnormalized_lee_jen: bool = False,
+    variant_overrides: dict | None = None,
+) -> ScenePlan:
+    """Plan a render: frame, recentring, lights and one :class:`DrawPlan` per mesh.
+
+    Parameters
+    ----------
+    limits : dict
+        The context's limits (``max_vertex_attribs``, ``max_fragment_input_components``);
+        ``{}`` takes Mesa llvmpipe's (16 and 128).
+    unnormalized_lee_jen : bool
+        ``lee-jen`` without its final normalization (tests).
+    variant_overrides : dict, optional
+        Force fields of :class:`Variant` (see :func:`choose_variant`).
+    """
+    settings = scene.render
+    size = settings.size
+    bounds = scene.bounds
+    offset, _ = camera_mod.bounding_sphere(bounds)
+    frame = camera_mod.resolve(scene.camera, bounds, size, scene.points)
+    # recentre: positions go up as (p - offset), so the matrix takes T(offset)
+    translate = np.eye(4)
+    translate[:3, 3] = offset
+    mvp = frame.view_projection @ translate
+    lights = ordered_lights(scene.lights)
+    method = registry.get_method(settings.method, "render.method")
+    draws = []
+    for item in scene.meshes:
+        variant = choose_variant(
+            settings,
+            lights,
+            item.material,
+            frame,
+            limits,
+            method.draw_defines(item),
+            unnormalized_lee_jen,
+            variant_overrides,
+        )
+        draws.append(DrawPlan(item, method, variant))
+    return ScenePlan(scene, frame, offset, mvp, lights, tuple(draws))
+
+
+@dataclass(eq=False)
+class DrawArrays:
+    """One draw's numpy setup, ready to upload.
+
+    Attributes
+    ----------
+    geom : Geometry
+    staging : Staging
+        The per-triangle upload arrays (the relights rewrite them in place).
+    shade : Shading
+        The method's per-triangle data (views into ``staging``) and culling stats.
+    corners : (m, 3, k) float32
+        Per-corner records (:func:`corner_records`), ``parts`` their attributes.
+    cache : dict
+        What a relight of this draw reuses.
+    """
+
+    geom: Geometry
+    staging: Staging
+    shade: Shading
+    corners: np.ndarray
+    parts: list
+    cache: dict
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes uploaded: the corner records and the per-triangle arrays."""
+        return self.corners.nbytes + self.staging.nbytes
+
+
+def setup_draw(plan: ScenePlan, draw: DrawPlan) -> DrawArrays:
+    """Everything a draw uploads, in numpy: normals (and keypoints when the method asks),
+    the method's per-triangle data written into the float32 upload arrays, and the
+    per-corner records."""
+    geom = geometry(draw.item, plan.offset, draw.method.keypoints)
+    staging = Staging.of(draw.variant, geom.count)
+    cache: dict = {}
+    shade = shading(
+        draw.variant,
+        geom,
+        plan.lights,
+        draw.item.material,
+        plan.frame,
+        plan.offset,
+        out=staging.views,
+        cache=cache,
+    )
+    gv, parts = corner_records(draw.variant, geom)
+    return DrawArrays(geom, staging, shade, gv, parts, cache)

@@ -54,14 +54,24 @@ def format_defines(defines: Mapping[str, object]) -> list[str]:
     return lines
 
 
+#: with ``encode_lines``, file k's line n is written as line ``k * LINE_STRIDE + n``
+LINE_STRIDE = 100000
+
+
 def resolve_includes(
-    name: str, read: Callable[[str], str], _stack: tuple[str, ...] = (), _ids: dict | None = None
+    name: str,
+    read: Callable[[str], str],
+    _stack: tuple[str, ...] = (),
+    _ids: dict | None = None,
+    encode_lines: bool = False,
 ) -> str:
     """Source of ``name`` with every ``#include`` expanded.
 
     ``read(name)`` returns a file's text (raise KeyError/FileNotFoundError when missing).
     Each file gets a source-string number in order of first inclusion (the main file 0);
-    ``#line`` directives use it.
+    ``#line`` directives use it. ``encode_lines`` also folds that number into the line
+    numbers (:data:`LINE_STRIDE`): Mesa reports some errors with source string 0 whatever
+    file they are in, but always with the right line.
     """
     ids = {} if _ids is None else _ids
     if name in _stack:
@@ -78,26 +88,34 @@ def resolve_includes(
         m = _INCLUDE.match(line)
         if m:
             child = m.group(1)
-            body = resolve_includes(child, read, (*_stack, name), ids)
-            out.append(f"#line 1 {ids[child]}")
+            body = resolve_includes(child, read, (*_stack, name), ids, encode_lines)
+            base = LINE_STRIDE if encode_lines else 0
+            out.append(f"#line {base * ids[child] + 1} {ids[child]}")
             out.append(body)
-            out.append(f"#line {number + 1} {ids[name]}")
+            out.append(f"#line {base * ids[name] + number + 1} {ids[name]}")
         else:
             out.append(line)
     return "\n".join(out)
 
 
 def stage_source(
-    name: str, stage: str, defines: Mapping[str, object], read: Callable[[str], str]
+    name: str,
+    stage: str,
+    defines: Mapping[str, object],
+    read: Callable[[str], str],
+    ids: dict[str, int] | None = None,
+    encode_lines: bool = False,
 ) -> str:
     """The full source of one stage of program ``name`` for a variant.
 
     Line 1 is the file's ``#version``; then ``#define <stage>``, the variant defines, and
-    ``#line 2 0``.
+    ``#line 2 0``. ``ids``, when given, receives each file's source-string number (the
+    first number of a compiler message's ``N:LINE``); ``encode_lines``: see
+    :func:`resolve_includes`.
     """
     if stage not in STAGES:
         raise ShaderSourceError(f"unknown stage {stage!r}; use one of {STAGES}")
-    text = resolve_includes(name, read)
+    text = resolve_includes(name, read, _ids=ids, encode_lines=encode_lines)
     first, _, rest = text.partition("\n")
     if not _VERSION.match(first):
         raise ShaderSourceError(f"{name}: line 1 must be the #version directive, got {first!r}")

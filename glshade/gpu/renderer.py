@@ -14,16 +14,14 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from glshade.errors import RenderError
-from glshade.geometry import parallel
 from glshade.geometry import prepare as setup
 from glshade.gpu import limits as gl_limits
 from glshade.gpu.context import GLContext, create_context
 from glshade.gpu.shaders import ProgramCache
 from glshade.scene import camera as camera_mod
-from glshade.scene.model import REFERENCE, Scene
+from glshade.scene.model import Scene
 
 PROGRAM = "shade.glsl"
-_REFERENCE_KINDS = ("sphere", "torus", "wave")
 
 
 @dataclass
@@ -282,48 +280,20 @@ class Renderer:
         self._use()
         self.check(scene)
         t0 = time.perf_counter()
-        settings = scene.render
-        size = settings.size
-        bounds = scene.bounds
-        offset, _ = camera_mod.bounding_sphere(bounds)
-        frame = camera_mod.resolve(scene.camera, bounds, size, scene.points)
-        # recentre: positions go up as (p - offset), so the matrix takes T(offset)
-        translate = np.eye(4)
-        translate[:3, 3] = offset
-        mvp = frame.view_projection @ translate
-        lights = setup.ordered_lights(scene.lights)
-        prepared = Prepared(scene, frame, offset, mvp, lights, [], 0.0, self.ctx)
+        plan = setup.plan_scene(
+            scene,
+            self.limits,
+            unnormalized_lee_jen=unnormalized_lee_jen,
+            variant_overrides=variant_overrides,
+        )
+        prepared = Prepared(
+            scene, plan.frame, plan.offset, plan.mvp, plan.lights, [], 0.0, self.ctx, plan
+        )
         try:
-            for item in scene.meshes:
-                reference = None
-                if settings.method == REFERENCE:
-                    reference = self._reference_kind(item.mesh)
-                variant = setup.choose_variant(
-                    settings,
-                    lights,
-                    item.material,
-                    frame,
-                    self.limits,
-                    reference,
-                    unnormalized_lee_jen,
-                    variant_overrides,
-                )
-                geom = setup.geometry(item, offset, settings.method in ("lee-jen", "walia-singh"))
-                staging = _Staging.of(variant, geom.count)
-                cache: dict = {}
-                shade = setup.shading(
-                    variant,
-                    geom,
-                    lights,
-                    item.material,
-                    frame,
-                    offset,
-                    out=staging.views,
-                    cache=cache,
-                )
-                d = self._upload(item, variant, geom, shade, staging)
-                d.cache = cache
-                prepared.draws.append(d)
+            for draw in plan.draws:
+                prog = self.programs.get(PROGRAM, draw.defines)  # compile errors first
+                arrays = setup.setup_draw(plan, draw)
+                prepared.draws.append(self._upload(draw, prog, arrays, plan.offset))
         except BaseException:
             prepared.release()
             raise
@@ -344,9 +314,9 @@ class Renderer:
             )
         prepared.lights = lights
         for d in prepared.draws:
-            if d.variant.method != "walia-singh":
+            if not d.method.relights:
                 continue  # nothing per triangle depends on the lights: uniforms only
-            upload = d.staging.block_writer(d)
+            upload = _block_writer(d)
             d.shade = setup.shading(
                 d.variant,
                 d.geom,
@@ -359,7 +329,7 @@ class Renderer:
                 on_block=upload,
             )
             if upload is None:
-                d.staging.write(d)
+                _write_staging(d)
 
     def draw(self, prepared: Prepared, frames: int = 1, finish: bool = True) -> None:
         """Clear and draw the prepared scene ``frames`` times into the render target."""
@@ -406,7 +376,7 @@ class Renderer:
         ctx = self.ctx
         ctx.enable(ctx.DEPTH_TEST)
         ctx.disable(ctx.BLEND)
-        # flat per-triangle values come from each triangle's first vertex (see _Staging)
+        # flat per-triangle values come from each triangle's first vertex (see setup.Staging)
         ctx.provoking_vertex = _FIRST_VERTEX_CONVENTION
         if cull == "back":
             ctx.enable(ctx.CULL_FACE)
@@ -414,16 +384,6 @@ class Renderer:
             ctx.cull_face = "back"
         else:
             ctx.disable(ctx.CULL_FACE)
-
-    @staticmethod
-    def _reference_kind(mesh) -> str:
-        kind = mesh.analytic.get("kind") if mesh.analytic else None
-        if kind not in _REFERENCE_KINDS:
-            raise RenderError(
-                f"method 'reference' needs an analytic builtin mesh (sphere, "
-                f"icosphere, torus, wave); {mesh.name!r} has no exact surface"
-            )
-        return kind
 
     def _bind(self, d: Draw, prepared: Prepared, extra: dict | None = None) -> None:
         """Uniforms and textures of one draw (cheap: set before each frame's draw)."""
@@ -460,51 +420,26 @@ class Renderer:
             if len(d.textures) > 1:
                 d.textures[1].use(2)
                 _set(prog, "u_flags", 2)
-        if variant.reference:
-            a = item.mesh.analytic
-            _set(prog, "u_offset", tuple(offset))
-            if variant.reference == "sphere":
-                _set(prog, "u_ref", (*a["center"], a["radius"]))
-            elif variant.reference == "torus":
-                axis = np.asarray(a["axis"], dtype=np.float64)
-                _set(prog, "u_ref", (*a["center"], a["major"]))
-                _set(prog, "u_ref2", (*(axis / np.linalg.norm(axis)), a["minor"]))
-            else:
-                _set(prog, "u_ref", (a["amplitude"], a["frequency"], 0.0, 0.0))
+        for name, value in d.uniforms.items():
+            _set(prog, name, value)
 
-    @staticmethod
-    def _geometry_array(variant: setup.Variant, geom: setup.Geometry) -> tuple[np.ndarray, list]:
-        """(m, 3, k) float32 per-corner records — the position, and the vertex normal for
-        phong/gouraud — and their attribute parts [(name, format, bytes)]. The barycentric
-        corner is not uploaded: the vertex shader takes it from ``gl_VertexID % 3``."""
-        with_normal = variant.method in ("phong", "gouraud")
-        gv = np.empty((geom.count, 3, 6 if with_normal else 3), dtype=np.float32)
-
-        def block(sl: slice) -> None:  # positions from the setup's component-major rows
-            rows = geom.corners.block(sl)
-            for k in range(3):  # corners and components, never triangles
-                for c in range(3):
-                    gv[sl, k, c] = rows[c, k]
-
-        parallel.for_blocks(geom.count, block)
-        parts = [("in_position", "3f", 12)]
-        if with_normal:
-            gv[..., 3:] = geom.normals
-            parts.append(("in_normal", "3f", 12))
-        return gv, parts
-
-    def _upload(self, item, variant, geom, shade, staging: _Staging) -> Draw:
-        """Program, VBOs (or textures) and VAO of one mesh's draw."""
+    def _upload(
+        self, draw: setup.DrawPlan, prog, arrays: setup.DrawArrays, offset: np.ndarray
+    ) -> Draw:
+        """VBOs (or textures) and VAO of one mesh's draw."""
         ctx = self.ctx
-        prog = self.programs.get(PROGRAM, variant.defines)
-        gv, parts = self._geometry_array(variant, geom)
-        d = Draw(item, variant, geom, shade, prog, variant.defines, staging=staging)
+        variant, geom, staging = draw.variant, arrays.geom, arrays.staging
+        d = Draw(draw.item, variant, geom, arrays.shade, prog, variant.defines, staging=staging)
+        d.method = draw.method
+        d.cache = arrays.cache
         try:
+            d.uniforms = draw.method.uniforms(draw.item, offset)
+            gv = arrays.corners
             d.geometry_vbo = ctx.buffer(gv)
             d.layout["geometry"] = gv.nbytes // max(1, geom.count)
-            d.buffers = [(d.geometry_vbo, parts)]
+            d.buffers = [(d.geometry_vbo, arrays.parts)]
             if variant.texture:
-                d.textures = staging.textures(ctx)
+                d.textures = _textures(staging, ctx)
                 d.layout["texture"] = staging.bytes_per_triangle
             elif staging.records is not None:
                 d.shading_vbo = ctx.buffer(staging.records)
@@ -518,7 +453,7 @@ class Renderer:
     def _vertex_array(self, prog, d: Draw):
         """The VAO of a draw for ``prog``: per-corner geometry, and the per-triangle
         records read at the first (provoking) vertex of each triangle (see
-        :class:`_Staging`)."""
+        :class:`~glshade.geometry.prepare.Staging`)."""
         vao = self.ctx.vertex_array(prog, _content(prog, d.buffers))
         st = d.staging
         if d.shading_vbo is None:
@@ -577,112 +512,44 @@ class Renderer:
         return out
 
 
-@dataclass(eq=False)
-class _Staging:
-    """A draw's per-triangle upload arrays, written by :func:`setup.shading` in place and
-    rewritten by every relight.
+def _textures(staging: setup.Staging, ctx) -> list:
+    """RGBA32F (and R32UI flags) textures of the texture path."""
+    w = staging.width
+    tex = ctx.texture((w, len(staging.texels) // w), 4, staging.texels, dtype="f4")
+    tex.filter = (ctx.NEAREST, ctx.NEAREST)
+    out = [tex]
+    if staging.flag_texels is not None:
+        flags = staging.flag_texels
+        ftex = ctx.texture((w, len(flags) // w), 1, flags, dtype="u4")
+        ftex.filter = (ctx.NEAREST, ctx.NEAREST)
+        out.append(ftex)
+    return out
 
-    Attributes take one *record* per triangle, not one per corner: triangle t's record
-    starts at byte ``t * R`` and the per-triangle attributes use a vertex stride of
-    ``R / 3``, so vertex ``3 t`` — the provoking vertex under the first-vertex convention,
-    the only one flat inputs are read from — lands on it. The other two vertices read
-    bytes of neighbouring records that no flat input ever uses. R is the data rounded up
-    to a multiple of 3 words, and a spare record at the end keeps the last vertices'
-    reads inside the buffer. This uploads a third of the per-corner copies, and a relight
-    writes the float32 values once, where they are computed.
 
-    The texture path (too many lights for the attributes) keeps ``vec4s`` RGBA32F texels
-    per triangle in rows of ``width`` texels, and the flags in an R32UI texture.
-    """
+def _block_writer(d: Draw):
+    """``upload(slice)``: upload those triangles' records of the attribute path (the
+    relight calls it as each block is done, overlapping the upload with the next blocks'
+    numpy); None for the texture path, which uploads whole textures after."""
+    records, vbo = d.staging.records, d.shading_vbo
+    if records is None or vbo is None:
+        return None
+    size = records.shape[1] * records.itemsize
 
-    vec4s: int
-    floats: int
-    flags_word: int | None  # word of the flags in a record (attributes) or None
-    records: np.ndarray | None = None  # (m + 1, R / 4) float32 (attributes)
-    texels: np.ndarray | None = None  # (rows * width, 4) float32 (texture)
-    flag_texels: np.ndarray | None = None  # (rows * width,) uint32 (texture)
-    width: int = 0
-    m: int = 0
+    def upload(sl: slice) -> None:
+        vbo.write(records[sl], offset=sl.start * size)
 
-    @classmethod
-    def of(cls, variant: setup.Variant, m: int) -> _Staging:
-        n4 = variant.tri_vec4s
-        st = cls(n4, variant.tri_floats, None, m=m, width=variant.texture_width)
-        if variant.texture:
-            w = variant.texture_width
-            st.texels = np.zeros((max(1, -(-m * n4 // w)) * w, 4), dtype=np.float32)
-            if variant.uses_flags:
-                st.flag_texels = np.zeros(max(1, -(-m // w)) * w, dtype=np.uint32)
-            return st
-        words = 4 * n4 + bool(variant.uses_flags)
-        if not words:
-            return st
-        if variant.uses_flags:
-            st.flags_word = 4 * n4
-        record = 3 * -(-words // 3)
-        st.records = np.zeros((m + 1, record), dtype=np.float32)
-        return st
+    return upload
 
-    @property
-    def views(self) -> tuple[np.ndarray | None, np.ndarray | None]:
-        """(tri (m, floats) float32, flags (m,) uint32) views for :func:`setup.shading`."""
-        m, k = self.m, self.floats
-        if self.texels is not None:
-            tri = self.texels[: m * self.vec4s].reshape(m, 4 * self.vec4s)[:, :k]
-            flags = None if self.flag_texels is None else self.flag_texels[:m]
-            return (tri if k else None), flags
-        if self.records is None:
-            return None, None
-        tri = self.records[:m, :k] if k else None
-        flags = None
-        if self.flags_word is not None:
-            flags = self.records.view(np.uint32)[:m, self.flags_word]
-        return tri, flags
 
-    @property
-    def vertex_stride(self) -> int:
-        return self.records.shape[1] * 4 // 3
-
-    @property
-    def bytes_per_triangle(self) -> int:
-        if self.records is not None:
-            return self.records.shape[1] * 4
-        return 16 * self.vec4s + 4 * (self.flag_texels is not None)
-
-    def textures(self, ctx) -> list:
-        """RGBA32F (and R32UI flags) textures of the texture path."""
-        w = self.width
-        tex = ctx.texture((w, len(self.texels) // w), 4, self.texels, dtype="f4")
-        tex.filter = (ctx.NEAREST, ctx.NEAREST)
-        out = [tex]
-        if self.flag_texels is not None:
-            ftex = ctx.texture((w, len(self.flag_texels) // w), 1, self.flag_texels, dtype="u4")
-            ftex.filter = (ctx.NEAREST, ctx.NEAREST)
-            out.append(ftex)
-        return out
-
-    def block_writer(self, d: Draw):
-        """``upload(slice)``: upload those triangles' records of the attribute path (the
-        relight calls it as each block is done, overlapping the upload with the next
-        blocks' numpy); None for the texture path, which uploads whole textures after."""
-        if self.records is None or d.shading_vbo is None:
-            return None
-        records, vbo = self.records, d.shading_vbo
-        size = records.shape[1] * records.itemsize
-
-        def upload(sl: slice) -> None:
-            vbo.write(records[sl], offset=sl.start * size)
-
-        return upload
-
-    def write(self, d: Draw) -> None:
-        """Upload the arrays again after a relight rewrote them."""
-        if self.records is not None:
-            d.shading_vbo.write(self.records)
-        elif self.texels is not None:
-            d.textures[0].write(self.texels)
-            if self.flag_texels is not None:
-                d.textures[1].write(self.flag_texels)
+def _write_staging(d: Draw) -> None:
+    """Upload a draw's per-triangle arrays again after a relight rewrote them."""
+    st = d.staging
+    if st.records is not None:
+        d.shading_vbo.write(st.records)
+    elif st.texels is not None:
+        d.textures[0].write(st.texels)
+        if st.flag_texels is not None:
+            d.textures[1].write(st.flag_texels)
 
 
 @dataclass(eq=False)
@@ -701,8 +568,10 @@ class Draw:
     vao: object = None
     buffers: list = field(default_factory=list)  # (vbo, [(name, fmt, bytes)])
     layout: dict = field(default_factory=dict)
-    staging: object = None  # the upload arrays the relights rewrite in place
+    staging: setup.Staging | None = None  # the upload arrays the relights rewrite in place
     cache: dict = field(default_factory=dict)  # what relights reuse (setup.shading)
+    method: object = None  # the glshade.methods.Method of the draw
+    uniforms: dict = field(default_factory=dict)  # the method's own uniforms
 
     def describe(self) -> dict:
         return {
@@ -734,6 +603,7 @@ class Prepared:
     draws: list
     setup_seconds: float
     ctx: object = None  # the moderngl context the draws live in
+    plan: setup.ScenePlan | None = None  # what glshade.geometry.prepare.plan_scene decided
 
     @property
     def triangles(self) -> int:

@@ -5,9 +5,8 @@ The dataclasses of :mod:`.model` are re-exported here, so ``from glshade.scene i
 is the short spelling.
 """
 
+from glshade.scene import model as _model
 from glshade.scene.model import (
-    ALL_METHODS,
-    METHODS,
     REFERENCE,
     Camera,
     Light,
@@ -30,3 +29,10 @@ __all__ = [
     "SceneMesh",
     "from_mesh",
 ]
+
+
+def __getattr__(name: str):
+    """``METHODS`` and ``ALL_METHODS`` from the method registry (see :mod:`.model`)."""
+    if name in ("METHODS", "ALL_METHODS"):
+        return getattr(_model, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -16,18 +16,28 @@ import numpy as np
 
 from glshade.errors import SceneError
 from glshade.meshes.mesh import Mesh
+from glshade.methods import registry
 from glshade.numeric import FLOAT32_MAX, scaled_norm, unit
 
-#: The shading methods of SPEC §3, plus ``reference`` (exact analytic normals, for the bench).
-METHODS = ("flat", "gouraud", "phong", "lee-jen", "walia-singh")
-REFERENCE = "reference"
-ALL_METHODS = (*METHODS, REFERENCE)
+#: ``reference``: exact analytic normals of a builtin surface (for the bench).
+REFERENCE = registry.REFERENCE
 NORMAL_MODES = ("mean", "area", "angle")
 MIDPOINT_MODES = ("adaptive", "linear", "quadratic")
 LIGHT_TYPES = ("directional", "point")
 PROJECTIONS = ("perspective", "orthographic")
 BARYCENTRICS = ("perspective", "screen")
 CULL_MODES = ("none", "back")
+
+
+def __getattr__(name: str) -> tuple[str, ...]:
+    """``METHODS`` (every registered method that shades any mesh: the five of SPEC §3,
+    then the entry-point and run-time ones) and ``ALL_METHODS`` (those plus
+    ``reference``), looked up in the method registry when asked."""
+    if name == "METHODS":
+        return registry.method_names(reference=False)
+    if name == "ALL_METHODS":
+        return registry.method_names()
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def _choice(where: str, value: object, allowed: Sequence[str]) -> str:
@@ -229,7 +239,7 @@ class RenderSettings:
 
     def __post_init__(self) -> None:
         s = object.__setattr__
-        s(self, "method", _choice("render.method", self.method, ALL_METHODS))
+        s(self, "method", registry.check_name(self.method, "render.method"))
         size = self.size
         if (
             isinstance(size, (str, bytes))

@@ -597,37 +597,22 @@ class Bench:
 
         from glshade.geometry import parallel
         from glshade.geometry import prepare as setup
-        from glshade.gpu.renderer import Renderer, _Staging
-        from glshade.scene import camera as camera_mod
 
         s = self.cfg.setup_segments
         mesh = _mesh("sphere", s) if s != 1000 else _mesh_million()
         scene = scene_for(mesh, method, 64, self.cams[cam], _lights(1))
         item = scene.meshes[0]
-        offset, _ = camera_mod.bounding_sphere(scene.bounds)
-        frame = camera_mod.resolve(scene.camera, scene.bounds, (64, 64), scene.points)
-        lights = setup.ordered_lights(scene.lights)
-        variant = setup.choose_variant(scene.render, lights, item.material, frame, self.r.limits)
-        keyp = method in ("lee-jen", "walia-singh")
-        relights = method == "walia-singh"  # the others' per-triangle data ignore the lights
+        plan = setup.plan_scene(scene, self.r.limits)
+        draw = plan.draws[0]
+        variant, frame, offset, lights = draw.variant, plan.frame, plan.offset, plan.lights
+        relights = draw.method.relights  # the others' per-triangle data ignore the lights
 
         def numpy_setup():
-            """Everything prepare does before the GL calls: normals, keypoints, per-triangle
-            data written into the float32 upload arrays, per-corner geometry records."""
-            geom = setup.geometry(item, offset, keyp)
-            staging = _Staging.of(variant, geom.count)
-            cache: dict = {}
-            views = staging.views
-            setup.shading(
-                variant, geom, lights, item.material, frame, offset, out=views, cache=cache
-            )
-            gv, _ = Renderer._geometry_array(variant, geom)
-            nbytes = gv.nbytes + sum(
-                a.nbytes
-                for a in (staging.records, staging.texels, staging.flag_texels)
-                if a is not None
-            )
-            return geom, staging, cache, nbytes
+            """Everything prepare does before the GL calls (:func:`setup.setup_draw`):
+            normals, keypoints, per-triangle data written into the float32 upload
+            arrays, per-corner geometry records."""
+            arrays = setup.setup_draw(plan, draw)
+            return arrays.geom, arrays.staging, arrays.cache, arrays.nbytes
 
         def numpy_relight(geom, staging, cache, lit):
             setup.shading(

@@ -1,0 +1,253 @@
+"""What a shading method is: one object that says what it needs and provides.
+
+A method is an instance of :class:`Method` (usually of a subclass, one module per method,
+with its GLSL file beside it). It declares, in one place:
+
+- its ``name`` (the spelling of ``method = "..."``, ``--method``, ``--methods a,b``) and a
+  one-line ``description``;
+- what the vertex stage must bring: per-corner vertex normals (``vertex_normal``), the six
+  keypoint normals of the setup (``keypoints``), the interpolated surface position
+  (``position``);
+- whether it lights through the shared model's ``shade_normal`` (``lighting``), which of
+  its terms it replaces (``replaces``: ``"specular"`` and/or ``"diffuse"``), whether its
+  per-triangle data depend on the lights (``relights``) and whether it uses the
+  per-triangle culling flags (``culling``);
+- its per-triangle data: :meth:`tri_floats` and the numpy that fills them
+  (:meth:`setup`);
+- its GLSL (:meth:`glsl_source`) and defines (:meth:`defines`, :meth:`draw_defines`,
+  :meth:`uniforms`);
+- optionally its float64 numpy evaluation (:meth:`evaluate`) for the oracle
+  (:mod:`glshade.cpu`).
+
+The GLSL contract (docs/methods.md has the details): the method's file is included once
+into ``shaders/shade.glsl`` for each stage, after the shared lighting model and the
+per-triangle accessors, and defines
+
+- vertex stage: ``void method_vertex(vec3 position, float W)`` (write the method's own
+  varyings, each multiplied by ``W``; ``VARYING`` is ``out`` here and ``in`` in the
+  fragment stage, so one declaration serves both);
+- fragment stage: ``vec3 method_shade(vec3 b, vec3 p, float inv_w)`` — the linear RGB of
+  the pixel from its barycentrics ``b``, position ``p`` (only meaningful where the
+  method asked for it) and ``inv_w`` (multiply the method's varyings by it); and, when
+  :attr:`Method.normal` is true, ``vec3 method_normal(vec3 b, vec3 p, float inv_w)``,
+  its unit shading normal (for normal outputs).
+
+Nothing here imports GL or the rest of glshade: the registry and the scene model can
+depend on this module without a cycle.
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from importlib import resources
+
+import numpy as np
+
+POSITIONS = ("never", "lighting", "always")
+TERMS = ("diffuse", "specular")
+
+
+@dataclass
+class Shading:
+    """What one draw uploads besides the per-corner geometry.
+
+    Attributes
+    ----------
+    tri : (m, tri_floats) float64 or float32, or None
+        Per-triangle data (often a float32 view into the upload arrays it was written to).
+    flags : (m,) uint32 or None
+        Per-triangle culling flags (two bits a light: diffuse, highlight).
+    stats : dict
+        Shares of triangles culled, per light (``diffuse_culled``, ``highlight_culled``).
+    """
+
+    tri: np.ndarray | None
+    flags: np.ndarray | None
+    stats: dict = field(default_factory=dict)
+
+
+@dataclass
+class SetupArgs:
+    """Everything :meth:`Method.setup` may read for one draw (numpy, float64 in).
+
+    Attributes
+    ----------
+    variant : glshade.geometry.prepare.Variant
+        The compiled paths (``specular``, ``finite_viewer``, ``uses_flags`` ...).
+    geom : glshade.geometry.prepare.Geometry
+        Positions (recentred), face, vertex and (when asked) keypoint normals.
+    lights : tuple of glshade.Light
+        Directional first, then point (the shader's order).
+    material : glshade.Material
+    frame : glshade.scene.camera.Frame
+    offset : (3,) float64
+        The recentring: world = position + offset.
+    tri : (m, k) array or None
+        Where to write the per-triangle data (k >= tri_floats), e.g. float32 upload views.
+    flags : (m,) uint32 or None
+        Where to write the culling flags (when ``variant.uses_flags``).
+    cache : dict
+        Kept between a setup and the relights of the same geometry and frame.
+    on_block : callable or None
+        ``on_block(slice)``: call it as each block of triangles is written, in order, so
+        that a relight can upload finished blocks early (optional to honour).
+    """
+
+    variant: object
+    geom: object
+    lights: tuple
+    material: object
+    frame: object
+    offset: np.ndarray
+    tri: np.ndarray | None
+    flags: np.ndarray | None
+    cache: dict
+    on_block: Callable[[slice], object] | None = None
+
+
+class Method:
+    """A shading method (see the module docstring for the contract).
+
+    Subclass it, set the class attributes, override what differs, and register an
+    instance (entry point group ``glshade.methods`` or :func:`glshade.register_method`).
+
+    Attributes
+    ----------
+    name : str
+        Lower-case name, letters, digits and ``-`` (e.g. ``"walia-singh"``).
+    description : str
+        One line, for ``glshade info`` and the docs.
+    glsl : str
+        File name of the method's GLSL, read from :attr:`package` with
+        :mod:`importlib.resources`.
+    package : str or None
+        The package holding :attr:`glsl` (default: the package of the module that defines
+        the class).
+    define : str or None
+        The define that selects the method in the program (default ``METHOD_<NAME>``).
+    vertex_normal : bool
+        Upload the unit vertex normals per corner as the vertex attribute ``in_normal``.
+    keypoints : bool
+        The setup computes the six keypoint normals (edge midpoints, SPEC §1).
+    position : {"never", "lighting", "always"}
+        Interpolate the surface position for the fragment stage: never, only where the
+        lighting varies over the surface (point lights, or a specular term with a
+        perspective eye), or always.
+    lighting : bool
+        Calls the shared ``shade_normal(N, p)`` (or ``shade_diffuse`` /
+        ``shade_specular``), so the light direction and eye uniforms are declared.
+    replaces : frozenset of {"diffuse", "specular"}
+        Terms of the shared model the method's GLSL replaces: ``float method_diffuse(float
+        NdotL)`` and/or ``float method_specular(float NdotH)`` (both get values in [0, 1]).
+    relights : bool
+        The per-triangle data depend on the lights: a relight reruns :meth:`setup`.
+    eye_dependent : bool
+        The per-triangle data depend on the eye (a camera change reruns :meth:`setup`).
+    culling : bool
+        Uses the per-triangle highlight and diffuse culling flags (SPEC §3).
+    normal : bool
+        The GLSL defines ``method_normal`` (its per-pixel shading normal).
+    origin : str
+        Where it came from (``builtin``, ``entry point <dist>``, ``register_method``); set
+        by the registry.
+    """
+
+    name: str = ""
+    description: str = ""
+    glsl: str = ""
+    package: str | None = None
+    define: str | None = None
+    vertex_normal: bool = False
+    keypoints: bool = False
+    position: str = "lighting"
+    lighting: bool = True
+    replaces: frozenset = frozenset()
+    relights: bool = False
+    eye_dependent: bool = False
+    culling: bool = False
+    normal: bool = False
+    origin: str = ""
+
+    # -- identity --------------------------------------------------------------------------
+    @property
+    def select_define(self) -> str:
+        """The define that selects this method's GLSL (``METHOD_<NAME>`` by default)."""
+        return self.define or "METHOD_" + re.sub(r"[^A-Z0-9]", "_", self.name.upper())
+
+    def __repr__(self) -> str:
+        return f"<glshade method {self.name!r} ({self.origin or 'unregistered'})>"
+
+    # -- GLSL ------------------------------------------------------------------------------
+    @property
+    def glsl_name(self) -> str:
+        """How compiler messages name the file: ``<package>/<glsl>``."""
+        return f"{self._package()}/{self.glsl}"
+
+    def _package(self) -> str:
+        if self.package:
+            return self.package
+        module = type(self).__module__
+        mod = sys.modules.get(module)
+        pkg = getattr(mod, "__package__", None)
+        return pkg or module.rpartition(".")[0] or module
+
+    def glsl_source(self) -> str:
+        """The text of the method's GLSL file (from :attr:`package`)."""
+        path = resources.files(self._package()) / self.glsl
+        if not self.glsl or not path.is_file():
+            raise FileNotFoundError(self.glsl_name)
+        return path.read_text()
+
+    def defines(self, variant) -> dict[str, object]:
+        """Method-specific defines of a variant (beyond :attr:`select_define`)."""
+        return {}
+
+    def draw_defines(self, item) -> dict[str, object]:
+        """Defines one mesh's draw needs (may refuse the mesh with a GlshadeError)."""
+        return {}
+
+    def uniforms(self, item, offset: np.ndarray) -> dict[str, object]:
+        """Uniform values of one mesh's draw beyond the shared ones (name -> value)."""
+        return {}
+
+    # -- per-triangle data ----------------------------------------------------------------
+    def tri_floats(self, n_lights: int, specular: bool) -> int:
+        """Per-triangle float count (0: nothing per triangle)."""
+        return 0
+
+    def setup(self, args: SetupArgs) -> Shading:
+        """Fill the per-triangle data (``args.tri``) in numpy; the relight step too when
+        :attr:`relights`. The default has nothing per triangle."""
+        return Shading(None, None)
+
+    # -- oracle ----------------------------------------------------------------------------
+    #: ``evaluate(px) -> (n, 3) float64`` linear RGB at the pixels of
+    #: :class:`glshade.cpu.Pixels` ``px``; None when the method has no numpy evaluation
+    #: (then the bench and compare still run it; only the oracle tests skip it).
+    evaluate: Callable | None = None
+
+
+def check_method(method: object) -> Method:
+    """``method`` as a :class:`Method` (a subclass is instantiated), or a ValueError
+    saying what is wrong with it."""
+    if isinstance(method, type) and issubclass(method, Method):
+        method = method()
+    if not isinstance(method, Method):
+        raise ValueError(f"{method!r} is not a glshade.Method")
+    name = method.name
+    if not isinstance(name, str) or not re.fullmatch(r"[a-z][a-z0-9-]*", name):
+        raise ValueError(
+            f"method name {name!r} must be lower-case letters, digits and '-', "
+            "starting with a letter"
+        )
+    if method.position not in POSITIONS:
+        raise ValueError(f"method {name!r}: position = {method.position!r}; use one of {POSITIONS}")
+    bad = set(method.replaces) - set(TERMS)
+    if bad:
+        raise ValueError(f"method {name!r}: replaces {sorted(bad)}; allowed: {TERMS}")
+    if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", method.select_define):
+        raise ValueError(f"method {name!r}: define {method.select_define!r} is not a GLSL name")
+    return method

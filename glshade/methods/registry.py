@@ -1,0 +1,178 @@
+"""Every shading method by name: the built-in ones, the entry-point group
+``glshade.methods``, and :func:`register_method` at run time.
+
+Loaded on first lookup (not at import): the built-in modules, then each entry point of the
+group (its name is the method's name everywhere). Built-in modules are loaded by name here,
+like the entry points, so that the scene model can validate a method name through this
+module without importing the methods' numpy setup.
+"""
+
+from __future__ import annotations
+
+import importlib
+import threading
+from importlib import metadata
+
+from glshade.errors import SceneError
+from glshade.methods.base import Method, check_method
+
+GROUP = "glshade.methods"
+#: the reference method: exact analytic normals (needs an analytic builtin mesh)
+REFERENCE = "reference"
+#: built-in method modules, in the order of SPEC §3 (each defines METHOD, an instance)
+BUILTIN_MODULES = (
+    "glshade.methods.flat",
+    "glshade.methods.gouraud",
+    "glshade.methods.phong",
+    "glshade.methods.lee_jen",
+    "glshade.methods.walia_singh",
+    "glshade.methods.reference",
+)
+
+
+class MethodError(SceneError):
+    """A method cannot be registered or found (name clash, bad object, unknown name)."""
+
+
+_lock = threading.RLock()
+_methods: dict[str, Method] = {}
+_broken: dict[str, str] = {}  # entry-point name -> why it could not be loaded
+_loaded = False
+
+
+def _add(method: object, origin: str) -> Method:
+    try:
+        m = check_method(method)
+    except ValueError as exc:
+        raise MethodError(f"cannot register a method from {origin}: {exc}") from None
+    old = _methods.get(m.name)
+    if old is not None and old is not m:
+        raise MethodError(
+            f"method {m.name!r} from {origin} clashes with the one from {old.origin}; "
+            "rename one of them"
+        )
+    if old is None:
+        m.origin = origin
+        _methods[m.name] = m
+    return m
+
+
+def _load() -> None:
+    global _loaded
+    if _loaded:
+        return
+    with _lock:
+        if _loaded:
+            return
+        for module in BUILTIN_MODULES:
+            _add(importlib.import_module(module).METHOD, "builtin")
+        for ep in sorted(metadata.entry_points(group=GROUP), key=lambda e: e.name):
+            dist = getattr(ep.dist, "name", None) or "?"
+            origin = f"entry point {ep.value} ({dist})"
+            try:
+                obj = ep.load()
+            except Exception as exc:  # a broken plugin must not break glshade
+                _broken[ep.name] = f"{origin} failed to load: {type(exc).__name__}: {exc}"
+                continue
+            if isinstance(obj, type) and issubclass(obj, Method):
+                obj = obj()
+            if isinstance(obj, Method) and obj.name != ep.name:
+                _broken[ep.name] = (
+                    f"{origin} is named {obj.name!r}; the entry-point name must be the "
+                    "method's name"
+                )
+                continue
+            try:
+                _add(obj, origin)
+            except MethodError as exc:
+                _broken[ep.name] = str(exc)
+        _loaded = True
+
+
+def register_method(method: Method, *, replace: bool = False) -> Method:
+    """Register a method at run time; it is then accepted everywhere a built-in one is.
+
+    Parameters
+    ----------
+    method : Method
+        An instance (or a subclass, instantiated with no arguments).
+    replace : bool
+        Replace an earlier method of the same name that was itself registered at run time
+        (a notebook re-running its cell); a built-in or entry-point method is never replaced.
+
+    Raises
+    ------
+    MethodError
+        A bad object or name, or a name already taken.
+    """
+    _load()
+    with _lock:
+        if replace and isinstance(method, Method):
+            old = _methods.get(method.name)
+            if old is not None and old.origin == "register_method":
+                del _methods[method.name]
+        return _add(method, "register_method")
+
+
+def unregister_method(name: str) -> None:
+    """Remove a method registered with :func:`register_method` (tests, notebooks)."""
+    _load()
+    with _lock:
+        m = _methods.get(name)
+        if m is None or m.origin != "register_method":
+            raise MethodError(f"method {name!r} was not registered with register_method")
+        del _methods[name]
+
+
+def get_method(name: str, where: str = "method") -> Method:
+    """The method called ``name``, or a MethodError naming ``where`` and what is allowed."""
+    _load()
+    if isinstance(name, Method):
+        if _methods.get(name.name) is not name:
+            raise MethodError(
+                f"{where}: method {name.name!r} is not registered; "
+                "call glshade.register_method(method) first"
+            )
+        return name
+    m = _methods.get(name) if isinstance(name, str) else None
+    if m is not None:
+        return m
+    if isinstance(name, str) and name in _broken:
+        raise MethodError(f"{where} = {name!r}: {_broken[name]}")
+    raise MethodError(f"{where} = {name!r} is not allowed; use one of: {', '.join(_methods)}")
+
+
+def check_name(name: object, where: str = "method") -> str:
+    """``name`` if it names a registered method, else a MethodError (the one validation
+    the scene model, the CLI, compare, bench and batch call)."""
+    return get_method(name, where).name
+
+
+def method_names(reference: bool = True) -> tuple[str, ...]:
+    """Names of every registered method, built-in first; without ``reference`` when
+    ``reference=False`` (the methods that shade any mesh)."""
+    _load()
+    return tuple(n for n in _methods if reference or n != REFERENCE)
+
+
+def all_methods() -> tuple[Method, ...]:
+    """Every registered method object, built-in first."""
+    _load()
+    return tuple(_methods.values())
+
+
+def broken_entry_points() -> dict[str, str]:
+    """Entry points of the group that could not be loaded, and why (for ``glshade info``)."""
+    _load()
+    return dict(_broken)
+
+
+def method_for_defines(defines: dict) -> Method:
+    """The method whose selecting define is in a variant's ``defines``."""
+    _load()
+    found = [m for m in _methods.values() if defines.get(m.select_define)]
+    if len(found) != 1:
+        raise MethodError(
+            f"defines {sorted(defines)} select {len(found)} methods; exactly one is needed"
+        )
+    return found[0]

@@ -1,0 +1,180 @@
+"""``walia-singh``: bi-quadratic interpolation of *intensity* (SPEC §2-§3).
+
+Per triangle and light, the six cosines nk.Lk (and nk.Hk with a specular term) at the
+keypoints become the control values of Equation 1; the fragment stage evaluates B_d and
+B_s and clamps after interpolating. Those values depend on the lights (a relight reruns
+the setup) and, with a perspective eye and a specular term, on the eye. Triangles whose
+Bernstein points prove a light's diffuse or highlight term zero (or below half an 8-bit
+step) get culling flags.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from glshade.geometry import controls, keypoints, normals, parallel
+from glshade.geometry.prepare import view_of
+from glshade.methods.base import Method, SetupArgs, Shading
+
+
+@dataclass
+class EyeBlocks:
+    """A perspective eye's :class:`~glshade.geometry.controls.EyeTerms`, block by block: the V and
+    n.V arrays of every block (views of one allocation each, see
+    :func:`glshade.geometry.parallel.block_views`), filled as the relight kernel first meets the
+    block, and the terms of the blocks done so far (``(start, stop)`` -> terms)."""
+
+    V: dict[tuple[int, int], np.ndarray]
+    nv: dict[tuple[int, int], np.ndarray]
+    terms: dict[tuple[int, int], controls.EyeTerms] = field(default_factory=dict)
+
+    def of(
+        self, sl: slice, kn: np.ndarray, corners: normals.CornerRows, view: controls.View
+    ) -> controls.EyeTerms:
+        key = (sl.start, sl.stop)
+        got = self.terms.get(key)
+        if got is None:  # first use of this eye here: compute and keep (dict writes are atomic)
+            out = (self.V[key], self.nv[key]) if key in self.V else None
+            got = self.terms[key] = controls.eye_terms(kn, corners.block(sl), view, out=out)
+        return got
+
+
+def eye_blocks(geom, view: controls.View, cache: dict | None) -> EyeBlocks:
+    """Where the perspective eye's terms of ``geom`` are kept: from ``cache`` when it holds
+    those of this eye, else new, empty :class:`EyeBlocks` (stored there, replacing another
+    eye's)."""
+    key = tuple(view.eye.tolist())
+    if cache is not None and cache.get("eye") == key:
+        return cache["eye-terms"]
+    m = geom.count
+    terms = EyeBlocks(parallel.block_views(m, (3, 6)), parallel.block_views(m, (6,)))
+    if cache is not None:
+        cache["eye"], cache["eye-terms"] = key, terms
+    return terms
+
+
+class WaliaSingh(Method):
+    name = "walia-singh"
+    description = "bi-quadratic interpolation of the diffuse and specular intensities"
+    glsl = "walia_singh.glsl"
+    define = "METHOD_WALIA"
+    keypoints = True
+    position = "never"
+    lighting = False  # L and H come from the per-triangle control values
+    relights = True
+    eye_dependent = True
+    culling = True
+
+    def defines(self, variant) -> dict[str, object]:
+        return {"WALIA_STRIDE": 12 if variant.specular else 6}
+
+    def tri_floats(self, n_lights: int, specular: bool) -> int:
+        return n_lights * (12 if specular else 6)
+
+    def setup(self, args: SetupArgs) -> Shading:
+        variant, geom, lights, material = args.variant, args.geom, args.lights, args.material
+        m = geom.count
+        if not lights:  # ambient only: nothing per triangle
+            return Shading(np.empty((m, 0)), None)
+        tri, flags, offset = args.tri, args.flags, args.offset
+        view = view_of(args.frame, offset)
+        terms = None
+        if variant.specular and view.finite:
+            terms = eye_blocks(geom, view, args.cache)
+        n = len(lights)
+        points = [i for i, li in enumerate(lights) if li.type == "point"]
+        stride = 12 if variant.specular else 6
+
+        def walia(sl: slice) -> None:
+            kn = geom.keypoint_block(sl)
+            t = None if terms is None else terms.of(sl, kn, geom.corners, view)
+            pairs: dict[int, tuple] = {}
+            if points:  # point lights: L (and H) at every keypoint position, (k, 6) layout
+                sub = tuple(lights[i] for i in points)
+                got = controls.per_light_controls(
+                    kn.transpose(2, 1, 0),
+                    geom.corners.block(sl).transpose(2, 1, 0),
+                    sub,
+                    view,
+                    variant.specular,
+                    offset,
+                )
+                for i, (cd, cs) in zip(points, got, strict=True):
+                    pairs[i] = (cd.T, None if cs is None else cs.T)
+            rows = np.empty((stride, sl.stop - sl.start))  # one light's values, keypoint-major
+            for i, light in enumerate(lights):
+                if light.type == "directional":
+                    pairs[i] = controls.directional_controls(
+                        kn, light.to_light, view, variant.specular, t, out=rows
+                    )
+                else:
+                    rows[:6] = pairs[i][0]
+                    if variant.specular:
+                        rows[6:] = pairs[i][1]
+                cd, cs = pairs[i]
+                tri[sl, stride * i : stride * (i + 1)] = rows.T  # one transposing copy a light
+                if flags is not None:
+                    bits = controls.light_cull_bits(
+                        cd, cs, light, material, n, variant.highlight_cull, variant.diffuse_cull
+                    )
+                    if i == 0:
+                        flags[sl] = bits.astype(np.uint32)  # a contiguous cast, then the copy
+                    else:
+                        flags[sl] |= bits.astype(np.uint32) << np.uint32(2 * i)
+                    # culled triangles of this block, diffuse and highlight (atomic dict writes)
+                    got = np.bincount(bits, minlength=4)  # how many of each bit pattern 0..3
+                    counts[(sl.start, i)] = (int(got[1] + got[3]), int(got[2] + got[3]))
+
+        counts: dict[tuple[int, int], tuple[int, int]] = {}
+        parallel.for_blocks(m, walia, done=args.on_block)
+        stats: dict = {}
+        if flags is not None:  # the share of triangles with each bit set, light by light
+
+            def share(bit: int) -> list[float]:
+                return [sum(c[bit] for (_, j), c in counts.items() if j == i) / m for i in range(n)]
+
+            if variant.diffuse_cull:
+                stats["diffuse_culled"] = share(0)
+            if variant.highlight_cull:
+                stats["highlight_culled"] = share(1)
+        return Shading(tri, flags, stats)
+
+    def evaluate(self, px) -> np.ndarray:
+        """Six cosines per keypoint, Equation 1, clamp after interpolating; the culling
+        as the setup does it."""
+        mat, settings, lights = px.material, px.settings, px.lights
+        kn = px.keypoint_normals
+        kp = keypoints.keypoint_positions(px.triangles)
+        Cm, Cs = np.asarray(mat.color), np.asarray(mat.specular_color)
+        out = np.broadcast_to(Cm * mat.ambient, px.positions.shape).copy()
+        V = px.eye - kp if px.finite else np.broadcast_to(px.view_dir, kp.shape)
+        if px.finite:
+            V = V / np.linalg.norm(V, axis=-1, keepdims=True)
+        idx, b = px.idx, px.b
+        for light in lights:
+            L = px.to_light(light, kp)
+            cd = controls.control_values(np.einsum("mkc,mkc->mk", kn, L))
+            d = np.clip(controls.evaluate(cd[idx], b), 0.0, 1.0)
+            dark = controls.bernstein_points(cd).max(axis=1) <= 0.0
+            c = mat.diffuse * d[:, None] * Cm
+            if mat.has_specular:
+                hh = L + V
+                hl = np.linalg.norm(hh, axis=-1, keepdims=True)
+                H = np.where(hl > controls.HALF_EPS, hh / np.where(hl > 0, hl, 1), 0.0)
+                cs = controls.control_values(np.einsum("mkc,mkc->mk", kn, H))
+                s = np.clip(controls.evaluate(cs[idx], b), 0.0, 1.0) ** mat.shininess
+                if settings.highlight_culling:
+                    peak = np.clip(controls.bernstein_points(cs).max(axis=1), 0.0, 1.0)
+                    scale = mat.specular * float(np.max(light.radiance * Cs))
+                    budget = controls.CULL_THRESHOLD / len(lights)  # as controls.cull_flags
+                    s = np.where((scale * peak**mat.shininess < budget)[idx], 0.0, s)
+                c = c + mat.specular * np.where(d > 0, s, 0.0)[:, None] * Cs
+            if settings.diffuse_culling:
+                c = np.where(dark[idx][:, None], 0.0, c)
+            out = out + light.radiance * c
+        return out
+
+
+METHOD = WaliaSingh()
