@@ -12,9 +12,11 @@ import pytest
 
 import glshade
 from glshade.errors import SceneError
+from glshade.imaging.image import to_uint8
 from glshade.scene import camera as cam_mod
 from glshade.scene.model import Camera, Light
 from glshade.scene.poses import PosesError, read_transforms
+from glshade.testing import image_uint8
 from glshade.tools import batch
 from glshade.tools.cli import main
 
@@ -214,3 +216,35 @@ def test_png_compression_out_of_range(tmp_path, capsys):
     assert _cli(tmp_path / "never", "--png-compression", "10") == 2
     assert "PNG compression 10 must be a whole number from 0" in capsys.readouterr().err
     assert not (tmp_path / "never").exists()
+
+
+def test_views_of_one_input_are_prepared_once(glshade_gl, tmp_path, monkeypatch):
+    """The view loop moves the camera (and the lights that follow it) of one prepared
+    scene; each image still equals a fresh render (checked bit for bit above)."""
+    calls = []
+    real = type(glshade_gl).prepare
+
+    def counting(self, scene, **kw):
+        calls.append(scene)
+        return real(self, scene, **kw)
+
+    monkeypatch.setattr(type(glshade_gl), "prepare", counting)
+    jobs = batch.plan(
+        batch.expand_inputs([SPHERE, "builtin:torus"]),
+        tmp_path,
+        views=3,
+        size=(16, 16),
+        methods=["walia-singh", "phong"],
+    )
+    w = batch.Worker(renderer=glshade_gl)
+    try:
+        recs = w.run_many(jobs)
+    finally:
+        w.release()
+    assert all(r["status"] == "ok" for r in recs) and len(recs) == 12
+    assert len(calls) == 4  # one per (input, method)
+    monkeypatch.undo()
+    for j in (jobs[1], jobs[2], jobs[10]):
+        scene = batch.build_scene(j)
+        fresh = glshade_gl.render(scene).color
+        np.testing.assert_array_equal(image_uint8(j.output), to_uint8(fresh))

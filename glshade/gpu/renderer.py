@@ -331,6 +331,77 @@ class Renderer:
             if upload is None:
                 _write_staging(d)
 
+    def set_camera(self, prepared: Prepared, camera, lights=None) -> None:
+        """Move the camera of a prepared scene without setting it up again.
+
+        ``lights`` (optional) replaces the lights in the same pass, as :meth:`relight`
+        would (same number and types), for views whose lights move with the camera.
+
+        The geometry, normals and programs stay; the matrices are uniforms. Per-triangle
+        data are recomputed only where they depend on the eye: ``walia-singh`` with a
+        specular term: its specular control values are cosines with the per-keypoint half
+        vectors, which follow the viewer (with a perspective camera through per-keypoint
+        eye terms). Those draws (a method's ``eye_dependent``) rerun the control-value pass
+        the way :meth:`relight` does (the diffuse cosines with it: the pass computes both).
+        Every other draw is uniforms only. The image equals :meth:`render` of the scene
+        with this camera, bit for bit.
+
+        Raises
+        ------
+        RenderError
+            The projection kind changes (perspective <-> orthographic: the programs
+            differ) — :meth:`prepare` the scene again.
+        """
+        from dataclasses import replace
+
+        self._use()
+        scene = replace(prepared.scene, camera=camera)
+        if prepared.framing is None:  # the framing depends on the points only by their
+            bounds, points = scene.bounds, scene.points  # farthest one from the centre
+            centre, _ = camera_mod.bounding_sphere(bounds)
+            d = points - centre
+            far = points[[int(np.einsum("ij,ij->i", d, d).argmax())]]
+            prepared.framing = (bounds, far)
+        frame = camera_mod.resolve(
+            camera, *prepared.framing[:1], scene.render.size, prepared.framing[1]
+        )
+        if frame.camera.orthographic != prepared.frame.camera.orthographic:
+            raise RenderError(
+                "set_camera keeps the projection (perspective or orthographic); prepare the "
+                "scene again to change it"
+            )
+        if lights is not None:
+            lights = setup.ordered_lights(tuple(lights))
+            if [li.type for li in lights] != [li.type for li in prepared.lights]:
+                raise RenderError(
+                    "set_camera(lights=...) keeps the number and types of lights; prepare "
+                    "the scene again to change them"
+                )
+        translate = np.eye(4)
+        translate[:3, 3] = prepared.offset
+        prepared.scene, prepared.frame = scene, frame
+        prepared.mvp = frame.view_projection @ translate
+        if lights is not None:
+            prepared.lights = lights
+            prepared.scene = replace(scene, lights=tuple(lights))
+        for d in prepared.draws:
+            if not (d.method.eye_dependent or (lights is not None and d.method.relights)):
+                continue  # nothing per triangle depends on the eye: uniforms only
+            upload = _block_writer(d)
+            d.shade = setup.shading(
+                d.variant,
+                d.geom,
+                prepared.lights,
+                d.item.material,
+                frame,
+                prepared.offset,
+                out=d.staging.views,
+                cache=d.cache,
+                on_block=upload,
+            )
+            if upload is None:
+                _write_staging(d)
+
     def draw(self, prepared: Prepared, frames: int = 1, finish: bool = True) -> None:
         """Clear and draw the prepared scene ``frames`` times into the render target."""
         self._use()
@@ -604,6 +675,7 @@ class Prepared:
     setup_seconds: float
     ctx: object = None  # the moderngl context the draws live in
     plan: setup.ScenePlan | None = None  # what glshade.geometry.prepare.plan_scene decided
+    framing: tuple | None = None  # (bounds, farthest point): what set_camera frames with
 
     @property
     def triangles(self) -> int:

@@ -98,6 +98,7 @@ class Worker:
         self.renderer = renderer
         self._owns = renderer is None
         self._sources: OrderedDict = OrderedDict()
+        self._prepared = None  # (key, Prepared) of the last render, for its next view
         self.name = f"{socket.gethostname()}:{os.getpid()}"
 
     def _renderer(self):
@@ -166,8 +167,9 @@ class Worker:
         }
         write = None
         try:
-            scene = build_scene(job, self._base(job.source))
-            result = self._renderer().render(scene)
+            base = self._base(job.source)
+            scene = build_scene(job, base)
+            result = self._render(scene, base)
             s = scene.render
             rec["render"] = {"method": s.method, "size": list(s.size), "samples": s.samples}
             rec["triangles"] = sum(d["triangles"] for d in result.info["draws"])
@@ -195,7 +197,38 @@ class Worker:
         rec["worker"] = self.name
         return rec
 
+    def _render(self, scene, base):
+        """Render a job's scene. Views of one input (the same loaded scene and render
+        settings, lights of the same types, the same projection) reuse the last prepared
+        scene: :meth:`~glshade.gpu.renderer.Renderer.set_camera` with the view's camera and
+        lights instead of a new setup — the same image, bit for bit."""
+        r = self._renderer()
+        cam = scene.camera
+        key = (
+            base,
+            scene.render,
+            tuple(li.type for li in scene.lights),
+            None if cam is None else cam.orthographic,
+        )
+        last = self._prepared
+        if last is not None and last[0] == key and cam is not None:
+            prepared = last[1]
+            same_lights = prepared.scene.lights == scene.lights
+            r.set_camera(prepared, cam, None if same_lights else scene.lights)
+        else:
+            self._release_prepared()
+            prepared = r.prepare(scene)
+            self._prepared = (key, prepared)
+        r.draw(prepared)
+        return r.read(prepared)
+
+    def _release_prepared(self) -> None:
+        if self._prepared is not None:
+            self._prepared[1].release()
+        self._prepared = None
+
     def release(self) -> None:
+        self._release_prepared()
         if self.renderer is not None and self._owns:
             self.renderer.release()
         self.renderer = None
