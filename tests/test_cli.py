@@ -100,6 +100,9 @@ def test_info_prints_backend_renderer_and_limits(capsys):
     info = json.loads(capsys.readouterr().out)
     assert info["backend"] in ("egl", "osmesa")
     assert info["max_size"] >= 1024 and info["max_samples"] >= 0 and info["renderer"]
+    # GL 4.5 comes with GLSL 4.50 (the same number from GL 3.3 on)
+    major, minor = info["version"].split()[0].split(".")[:2]
+    assert info["glsl"] == f"{major}.{minor}0"
 
 
 def _write(tmp_path, name, text):
@@ -187,3 +190,14 @@ def test_api_errors_are_glshade_errors():
         Mesh(np.zeros((3, 3)), np.array([[0, 1, 3]]))
     with pytest.raises(MeshError, match="no faces"):
         Mesh(np.zeros((3, 3)), np.zeros((0, 3), int))
+
+
+def test_demo_writes_its_pictures_and_prints_nothing_else(tmp_path, capsys):
+    assert main(["demo", "-o", str(tmp_path), "--size", "32x32", "--samples", "0"]) == 0
+    out, err = capsys.readouterr()
+    assert (out, err) == ("", "")  # the README: it "prints nothing else"
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == ["figure3.png", "figure4.png", "hard-cases.png"]
+    # figure 3's grid: renders and heat maps of 32x32 tiles, wider and taller than two tiles
+    w, h = Image.open(tmp_path / "figure3.png").size
+    assert w > 2 * 32 and h > 2 * 32

@@ -114,6 +114,16 @@ class OSMesaLoader:
             self.handle = None
 
 
+def glsl_version(version_code: int) -> str:
+    """The GLSL version of an OpenGL >= 3.3 context, ``"4.50"`` for ``version_code`` 450.
+
+    From 3.3 on, each OpenGL version comes with the GLSL version of the same number (the
+    GL specification's table of shading-language versions); moderngl does not expose
+    ``GL_SHADING_LANGUAGE_VERSION`` itself.
+    """
+    return f"{version_code // 100}.{version_code % 100:02d}"
+
+
 @dataclass
 class GLContext:
     """A moderngl context and which backend made it."""
@@ -131,7 +141,7 @@ class GLContext:
             "vendor": gi["GL_VENDOR"],
             "renderer": gi["GL_RENDERER"],
             "version": gi["GL_VERSION"],
-            "glsl": gi.get("GL_SHADING_LANGUAGE_VERSION", ""),
+            "glsl": gi.get("GL_SHADING_LANGUAGE_VERSION") or glsl_version(ctx.version_code),
             "max_size": int(
                 min(
                     gi["GL_MAX_TEXTURE_SIZE"],

@@ -72,6 +72,16 @@ class RenderResult:
 
         return png_bytes(self.color)
 
+    def __repr__(self) -> str:
+        """One line: size, method, samples, backend and covered pixels (no arrays)."""
+        h, w = self.color.shape[:2]
+        parts = [f"{w}x{h}"]
+        parts += [
+            f"{k}={self.info[k]!r}" for k in ("method", "samples", "backend") if k in self.info
+        ]
+        parts.append(f"covered={int(np.count_nonzero(self.depth < 1.0))}/{w * h} px")
+        return f"RenderResult({', '.join(parts)})"
+
     def explain(self) -> str:
         """What this render compiled in and skipped, as text."""
         from glshade.tools.explain import explain_text
@@ -680,6 +690,18 @@ class Prepared:
     @property
     def triangles(self) -> int:
         return sum(d.geom.count for d in self.draws)
+
+    def __repr__(self) -> str:
+        """One line: method, size, triangles, draws, lights, setup time (no arrays)."""
+        settings = self.scene.render
+        w, h = settings.size
+        n = len(self.draws)
+        state = f"{self.triangles} triangles in {n} draw{'s' * (n != 1)}" if n else "released"
+        lights = f"{len(self.lights)} light{'s' * (len(self.lights) != 1)}"
+        return (
+            f"Prepared(method={settings.method!r}, {w}x{h}, {state}, {lights}, "
+            f"setup {1e3 * self.setup_seconds:.1f} ms)"
+        )
 
     def release(self) -> None:
         if self.ctx is not None and self.draws:

@@ -197,12 +197,10 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from glshade.gpu.renderer import Renderer
     from glshade.tools.demo import run_demo
 
+    # the pictures are the output; the progress bar only on request
+    progress = args.progress and not args.quiet
     with Renderer(args.backend) as r:
-        paths = run_demo(
-            Path(args.output), r, size=args.size, samples=args.samples, progress=not args.quiet
-        )
-    for p in paths:
-        print(p)
+        run_demo(Path(args.output), r, size=args.size, samples=args.samples, progress=progress)
     return 0
 
 
@@ -282,7 +280,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--samples", type=int, default=4, help="MSAA samples (default 4)")
     p.add_argument("--backend", choices=("auto", "egl", "osmesa"), default="auto")
-    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    p.add_argument("--progress", action="store_true", help="a progress bar on stderr")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar (the default)")
     p.set_defaults(func=cmd_demo)
 
     p = sub.add_parser("info", help="the GL backend, renderer, version and limits")

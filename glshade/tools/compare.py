@@ -40,6 +40,15 @@ class CompareResult:
     def _repr_png_(self) -> bytes:
         return png_bytes(self.image)
 
+    def __repr__(self) -> str:
+        """One line: the reference method and each method's RMSE in 8-bit steps."""
+        rmse = ", ".join(f"{m} {255 * s['rmse']:.2f}" for m, s in self.stats.items())
+        h, w = self.image.shape[:2]
+        return (
+            f"CompareResult(against={self.against!r}, rmse/255: {rmse}; "
+            f"vmax {255 * self.vmax:.1f}/255, grid {w}x{h})"
+        )
+
 
 def compare(
     scene: Scene,
