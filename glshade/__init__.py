@@ -32,6 +32,7 @@ _EXPORTS = {
     "Mesh": "meshes.mesh",
     "builtin": "meshes",
     "load_mesh": "meshes",
+    "load_meshes": "meshes",
     "Prepared": "gpu.renderer",
     "Renderer": "gpu.renderer",
     "RenderResult": "gpu.renderer",

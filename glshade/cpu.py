@@ -209,7 +209,9 @@ class Pixels:
     def _normals(self) -> tuple[np.ndarray, np.ndarray]:
         if "vn" not in self._cache:
             mesh = self.item.mesh
-            self._cache["vn"] = normals.corner_normals(mesh.vertices, mesh.faces, self.item.normals)
+            self._cache["vn"] = normals.corner_normals(
+                mesh.vertices, mesh.faces, self.item.normal_rule, **self.item.normal_options
+            )
         return self._cache["vn"]
 
     @property

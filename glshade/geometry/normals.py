@@ -226,20 +226,228 @@ class VertexNormals:
         return bool(self.valid.all()) and bool(self.ok.all())
 
 
+#: The default ``weld``: vertices closer than this fraction of the bounding-box diagonal
+#: share a normal (see :func:`weld_faces`).
+WELD_DEFAULT = 1e-6
+
+
+def weld_faces(vertices: np.ndarray, faces: np.ndarray, weld: float | str = "exact") -> np.ndarray:
+    """Faces re-indexed so that vertices at (nearly) the same position share one index.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64
+    faces : (m, 3) int64
+    weld : "exact" or float
+        ``"exact"`` or 0: bit-identical positions only. A number r > 0: positions closer
+        than ``r`` times the diagonal of the bounding box of the used vertices (Euclidean),
+        and chains of them, share an index.
+
+    Returns
+    -------
+    (m, 3) int64
+        Labels of the groups (only the grouping is meaningful).
+    """
+    if isinstance(weld, str) or weld == 0.0:
+        return _position_groups(vertices, faces)
+    v = np.ascontiguousarray(vertices, dtype=np.float64)
+    used = np.zeros(len(v), dtype=bool)
+    used[faces.ravel()] = True
+    pts = v[used] if not used.all() else v
+    lo = pts.min(axis=0)
+    diag = float(np.linalg.norm(pts.max(axis=0) - lo))
+    eps = float(weld) * diag
+    if not eps > 0.0:
+        return _position_groups(vertices, faces)
+    labels = _near_labels(v, lo, pts.max(axis=0), eps)
+    if labels is None:
+        return faces
+    return labels[faces]
+
+
+#: Grid cells of the tolerance weld are this many tolerances wide: only a vertex within
+#: one tolerance of its cell's side (2 / WELD_CELL of them per axis) looks next door.
+WELD_CELL = 32.0
+#: More candidate pairs than this means the tolerance is coarse for the mesh's detail.
+WELD_MAX_PAIRS = 50_000_000
+
+
+def _near_labels(v: np.ndarray, lo: np.ndarray, hi: np.ndarray, eps: float) -> np.ndarray | None:
+    """Group labels (n,) of the vertices joined by distances <= eps (None: no pair).
+
+    Vertices are put into a grid of cells ``WELD_CELL * eps`` wide; pairs closer than eps
+    are in the same cell or, for a vertex within eps of a cell side, in a neighbouring
+    cell, so only those pairs are measured. Union by repeated label minimisation.
+    """
+    q = max(WELD_CELL * eps, float((hi - lo).max()) / 2.0**20)  # cell keys fit an int64
+    rel = (v - lo) / q
+    cell = np.floor(rel).astype(np.int64)
+    np.clip(cell, 0, 2**20, out=cell)  # unused vertices outside the bounds
+    radix = np.int64(2**21)
+    key = (cell[:, 0] * radix + cell[:, 1]) * radix + cell[:, 2]
+    order = np.argsort(key, kind="stable")
+    sk = key[order]
+    new = np.empty(len(sk), dtype=bool)
+    new[0] = True
+    np.not_equal(sk[1:], sk[:-1], out=new[1:])
+    starts = np.flatnonzero(new)
+    counts = np.diff(np.append(starts, len(sk)))
+    firsts, seconds = [], []
+    # same cell: every pair of a cell with several vertices
+    multi = np.flatnonzero(counts > 1)
+    if len(multi):
+        members = _expand(starts[multi], counts[multi])
+        run = np.repeat(multi, counts[multi])
+        a, b = _partners(members, starts[run], counts[run])
+        firsts.append(order[a])
+        seconds.append(order[b])
+    # neighbouring cells, for vertices within eps of a side
+    frac = (rel - cell) * q
+    near_lo = frac <= eps
+    near_hi = (q - frac) <= eps
+    cand = np.flatnonzero((near_lo | near_hi).any(axis=1))
+    if len(cand):
+        nl, nh = near_lo[cand], near_hi[cand]
+        ck = key[cand]
+        for dx in (-1, 0, 1):
+            for dy in (-1, 0, 1):
+                for dz in (-1, 0, 1):
+                    if dx == dy == dz == 0:
+                        continue
+                    ok = np.ones(len(cand), dtype=bool)
+                    for axis, d in enumerate((dx, dy, dz)):
+                        if d < 0:
+                            ok &= nl[:, axis]
+                        elif d > 0:
+                            ok &= nh[:, axis]
+                    sel = np.flatnonzero(ok)
+                    if not len(sel):
+                        continue
+                    target = ck[sel] + (dx * radix + dy) * radix + dz
+                    at = np.searchsorted(sk, target)
+                    hit = at < len(sk)
+                    hit[hit] = sk[at[hit]] == target[hit]
+                    if not hit.any():
+                        continue
+                    where = np.searchsorted(starts, at[hit])
+                    a, b = _partners(cand[sel[hit]], starts[where], counts[where])
+                    firsts.append(a)
+                    seconds.append(order[b])
+    if not firsts:
+        return None
+    a = np.concatenate(firsts)
+    b = np.concatenate(seconds)
+    d = v[a] - v[b]
+    close = (np.einsum("ij,ij->i", d, d) <= eps * eps) & (a != b)
+    if not close.any():
+        return None
+    a, b = a[close], b[close]
+    labels = np.arange(len(v), dtype=np.int64)
+    while True:  # each pass moves every pair's larger label down to the smaller one
+        la, lb = labels[a], labels[b]
+        low = np.minimum(la, lb)
+        if np.array_equal(la, lb):
+            break
+        np.minimum.at(labels, la, low)
+        np.minimum.at(labels, lb, low)
+        labels = labels[labels]  # pointer jumping
+    while True:
+        nxt = labels[labels]
+        if np.array_equal(nxt, labels):
+            break
+        labels = nxt
+    return labels
+
+
+def _expand(starts: np.ndarray, counts: np.ndarray) -> np.ndarray:
+    """``concatenate([arange(s, s + c) for s, c in zip(starts, counts)])``, vectorized."""
+    total = int(counts.sum())
+    offsets = np.repeat(np.cumsum(counts) - counts, counts)
+    return np.repeat(starts, counts) + (np.arange(total) - offsets)
+
+
+def _partners(items: np.ndarray, starts: np.ndarray, counts: np.ndarray):
+    """Every (item, position) with position in ``starts[i] .. starts[i] + counts[i]``."""
+    total = int(counts.sum())
+    if total > WELD_MAX_PAIRS:
+        raise SceneError(
+            f"weld: {total} vertex pairs to compare; the tolerance is too coarse for this "
+            'mesh (use a smaller weld, or weld = "exact")'
+        )
+    return np.repeat(items, counts), _expand(starts, counts)
+
+
+def _creased(
+    welded: np.ndarray, fn: np.ndarray, valid: np.ndarray, w: np.ndarray, crease_angle: float
+) -> VertexNormals:
+    """Per-corner normals: the weighted face normals around each corner's vertex that lie
+    within ``crease_angle`` degrees of the corner's own face normal (its smoothing group)."""
+    m = len(welded)
+    corner_vertex = welded.ravel()
+    corner_face = np.repeat(np.arange(m), 3)
+    weight = np.ascontiguousarray(np.broadcast_to(w, welded.shape)).ravel()
+    order = np.argsort(corner_vertex, kind="stable")
+    sv = corner_vertex[order]
+    new = np.empty(len(sv), dtype=bool)
+    new[0] = True
+    np.not_equal(sv[1:], sv[:-1], out=new[1:])
+    starts = np.flatnonzero(new)
+    counts = np.diff(np.append(starts, len(sv)))
+    group = np.cumsum(new) - 1  # group of each sorted corner
+    cos_limit = np.cos(np.radians(crease_angle)) - 1e-12
+    sums = np.zeros((3 * m, 3))
+    fnc = np.asarray(fn)
+    step = max(1, 4_000_000 // max(1, int(counts.max())))
+    for lo in range(0, 3 * m, step):  # chunks of corners, bounded memory; never one corner
+        idx = np.arange(lo, min(3 * m, lo + step))
+        g = group[idx]
+        a, b = np.repeat(idx, counts[g]), _expand(starts[g], counts[g])
+        fa, fb = corner_face[order[a]], corner_face[order[b]]
+        same = np.einsum("ij,ij->i", fnc[fa], fnc[fb]) >= cos_limit
+        contrib = fnc[fb] * (weight[order[b]] * same)[:, None]
+        target = order[a]
+        for c in range(3):
+            sums[:, c] += np.bincount(target, contrib[:, c], minlength=3 * m)
+    length = np.linalg.norm(sums, axis=1)
+    ok = (length > NORMAL_EPS) & np.repeat(valid, 3)
+    rows = np.where(ok, sums.T / np.where(ok, length, 1.0), 0.0)
+    return VertexNormals(np.ascontiguousarray(rows), np.arange(3 * m).reshape(m, 3), fn, valid, ok)
+
+
 def vertex_normals(
     vertices: np.ndarray,
     faces: np.ndarray,
     mode: str = "mean",
     triangles: np.ndarray | CornerRows | None = None,
+    *,
+    file_normals: np.ndarray | None = None,
+    crease_angle: float | None = None,
+    weld: float | str = "exact",
 ) -> VertexNormals:
     """The normalized weighted mean of the unit normals of the valid faces around each
     (welded) vertex: weights 1 (``mean``, the paper's rule), area (``area``) or corner
-    angle (``angle``). See :func:`corner_normals` for the parameters."""
-    if mode not in ("mean", "area", "angle"):
-        raise SceneError(f"normals = {mode!r} is not allowed; use one of: mean, area, angle")
+    angle (``angle``); or the file's own normals (``file``). See :func:`corner_normals`
+    for the parameters.
+
+    ``crease_angle`` (degrees) splits a vertex across edges whose faces' normals differ by
+    more: each corner then sums only the faces around its vertex within that angle of its
+    own face, and ``rows`` holds one normal per corner (``welded`` = corner index).
+    ``weld`` groups vertices by position: ``"exact"`` (bit-identical coordinates) or a
+    tolerance relative to the diagonal of the mesh's bounding box (:func:`weld_faces`).
+    """
+    if mode not in ("mean", "area", "angle", "file"):
+        raise SceneError(f"normals = {mode!r} is not allowed; use one of: mean, area, angle, file")
     if triangles is None:
         triangles = gather_rows(vertices, faces)
     fn, area, valid = face_normals(triangles)
+    if mode == "file":
+        if file_normals is None:
+            raise SceneError('normals = "file": the mesh has no vertex normals of its own')
+        rows = np.ascontiguousarray(np.asarray(file_normals, dtype=np.float64).T)
+        length = np.sqrt(dot_rows(rows, rows))
+        ok = length > 0.5  # unit on loading; 0 where the file's normal had no direction
+        rows = np.where(ok, rows / np.where(ok, length, 1.0), 0.0)
+        return VertexNormals(rows, np.asarray(faces, dtype=np.int64), fn, valid, ok)
     if mode == "mean":
         w = np.broadcast_to(valid[:, None].astype(np.float64), faces.shape)
     elif mode == "area":
@@ -248,7 +456,9 @@ def vertex_normals(
         if isinstance(triangles, CornerRows):
             triangles = triangles.triangles()
         w = np.where(valid[:, None], corner_angles(triangles), 0.0)
-    welded = _position_groups(vertices, faces)
+    welded = weld_faces(vertices, faces, weld)
+    if crease_angle is not None:
+        return _creased(welded, fn, valid, w, crease_angle)
     n_unique = int(welded.max()) + 1
     unit = mode == "mean" and bool(valid.all())  # every weight 1: no products to form
     # per component: the weights times that component of the face normal, summed at each
@@ -281,6 +491,7 @@ def corner_normals(
     mode: str = "mean",
     triangles: np.ndarray | CornerRows | None = None,
     vn: VertexNormals | None = None,
+    **options: object,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Unit vertex normals at every face corner, and the face normals.
 
@@ -301,6 +512,8 @@ def corner_normals(
         caller has it already; the face normals are computed from it.
     vn : VertexNormals, optional
         :func:`vertex_normals` of the same arguments, when the caller has it already.
+    **options
+        ``file_normals``, ``crease_angle``, ``weld``: as for :func:`vertex_normals`.
 
     Returns
     -------
@@ -310,7 +523,7 @@ def corner_normals(
         Unit face normals, with degenerate faces given the fallback described above.
     """
     if vn is None:
-        vn = vertex_normals(vertices, faces, mode, triangles)
+        vn = vertex_normals(vertices, faces, mode, triangles, **options)
     rows = np.ascontiguousarray(vn.rows.T)
     welded = vn.welded.ravel()
     corner = np.empty(faces.shape + (3,))

@@ -103,9 +103,10 @@ def geometry(item: SceneMesh, offset: np.ndarray, with_keypoints: bool) -> Geome
     mesh = item.mesh
     faces = mesh.faces
     corners = normals.CornerRows.gather(mesh.vertices, faces, offset)
-    vn = normals.vertex_normals(mesh.vertices, faces, item.normals, corners)
+    rule = item.normal_rule
+    vn = normals.vertex_normals(mesh.vertices, faces, rule, corners, **item.normal_options)
     if not with_keypoints or not vn.plain:
-        corner, face = normals.corner_normals(mesh.vertices, faces, item.normals, corners, vn)
+        corner, face = normals.corner_normals(mesh.vertices, faces, rule, corners, vn)
     else:  # the corner normals go straight into the keypoint blocks, component-major
         corner, face = None, vn.face
     if not with_keypoints:

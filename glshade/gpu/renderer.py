@@ -662,6 +662,7 @@ class Draw:
             "defines": self.defines,
             "bytes_per_triangle": dict(self.layout),
             "culled_triangles": self.shade.stats,
+            "mesh_report": self.item.report(),
         }
 
     def release(self) -> None:

@@ -11,7 +11,7 @@ from glshade.meshes.builtins import (
     wave,
     zigzag,
 )
-from glshade.meshes.io import SUPPORTED_EXTENSIONS, load_mesh
+from glshade.meshes.io import SUPPORTED_EXTENSIONS, load_mesh, load_meshes
 
 __all__ = [
     "BUILTINS",
@@ -21,6 +21,7 @@ __all__ = [
     "hard",
     "icosphere",
     "load_mesh",
+    "load_meshes",
     "sphere",
     "torus",
     "wave",

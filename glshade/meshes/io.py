@@ -2,9 +2,10 @@
 
 trimesh does the parsing. Files are read with ``process=False``: vertices are neither
 welded nor reordered here (the normals code welds by position), so an OBJ split along UV
-seams, or an STL with three vertices per triangle, keeps its vertex count. Scenes (glTF,
-multi-object OBJ) are flattened with every node's transform applied. Polygons are
-triangulated by trimesh.
+seams, or an STL with three vertices per triangle, keeps its vertex count.
+:func:`load_meshes` keeps a scene's (glTF, multi-material OBJ) parts apart, each with its
+node's transform applied; :func:`load_mesh` concatenates them. Polygons are triangulated by
+trimesh.
 
 Everything that can go wrong with the file raises :class:`~glshade.errors.MeshError`
 naming the path: missing file, a directory, an unsupported extension, content trimesh
@@ -31,12 +32,14 @@ from __future__ import annotations
 
 import os
 import re
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import trimesh
 
 from glshade.errors import MeshError
+from glshade.meshes import attributes
 from glshade.meshes.mesh import Mesh
 
 SUPPORTED_EXTENSIONS: tuple[str, ...] = ("obj", "ply", "stl", "off", "glb", "gltf")
@@ -86,6 +89,54 @@ def _line_indices(raw: bytes) -> set[int]:
     return {int(m) for m in _OBJ_CORNER.findall(body)}
 
 
+_OBJ_MTLLIB = re.compile(rb"^[ \t]*mtllib[ \t]+([^\r\n#]+)", re.MULTILINE)
+_MTL_MAP_KD = re.compile(r"^[ \t]*map_Kd[ \t]+([^\r\n#]+)", re.MULTILINE | re.IGNORECASE)
+
+
+def _check_obj_textures(path: Path, data: bytes) -> None:
+    """MeshError if a material library or a ``map_Kd`` image an OBJ names is missing or
+    cannot be decoded (trimesh would log a warning and drop the texture)."""
+    for raw in _OBJ_MTLLIB.findall(data):
+        name = raw.decode(errors="replace").strip()
+        mtl = path.parent / name
+        if not mtl.is_file():
+            raise MeshError(f"{path}: mtllib {name}: no such file ({mtl})")
+        try:
+            text = mtl.read_text(errors="replace")
+        except OSError as exc:
+            raise MeshError(f"{mtl}: cannot read the file ({exc.strerror or exc})") from None
+        for value in _MTL_MAP_KD.findall(text):
+            image = value.split()[-1]  # options (-s 1 1 1, -clamp on) come first
+            _check_image(mtl.parent / image, f"{mtl}: map_Kd {image}")
+
+
+def _check_image(path: Path, what: str) -> None:
+    """MeshError naming ``what`` if the image at ``path`` is missing or undecodable."""
+    from PIL import Image, UnidentifiedImageError
+
+    if not path.is_file():
+        raise MeshError(f"{what}: no such file ({path})")
+    try:
+        with Image.open(path) as img:
+            img.load()
+    except (OSError, UnidentifiedImageError, ValueError) as exc:
+        raise MeshError(f"{what}: cannot decode the image ({exc})") from None
+
+
+def _check_gltf_images(path: Path, data: bytes) -> None:
+    """MeshError if a ``.gltf`` names an external image file that is missing or broken."""
+    import json
+
+    try:
+        doc = json.loads(data)
+    except ValueError:
+        return  # trimesh reports the syntax error
+    for image in doc.get("images", []) if isinstance(doc, dict) else []:
+        uri = image.get("uri") if isinstance(image, dict) else None
+        if isinstance(uri, str) and not uri.startswith("data:"):
+            _check_image(path.parent / uri, f"{path}: image {uri}")
+
+
 def _read_error(path: Path, ext: str, exc: Exception) -> MeshError:
     if isinstance(exc, ImportError):
         detail = "it is neither valid binary data nor UTF-8 text"
@@ -97,30 +148,8 @@ def _read_error(path: Path, ext: str, exc: Exception) -> MeshError:
     )
 
 
-def load_mesh(path: str | os.PathLike[str], name: str | None = None) -> Mesh:
-    """Read a triangle mesh from a file in any format listed in :data:`SUPPORTED_EXTENSIONS`.
-
-    Parameters
-    ----------
-    path : str or path-like
-        The file; its extension picks the format.
-    name : str, optional
-        What the mesh is called in messages; defaults to the file name without extension.
-
-    Returns
-    -------
-    Mesh
-        ``vertices`` (n, 3) float64 as stored in the file (not welded), ``faces`` (m, 3)
-        int64, empty ``analytic``. For a scene (glTF, multi-object OBJ) all meshes are
-        concatenated with their node transforms applied.
-
-    Raises
-    ------
-    MeshError
-        The file is missing, a directory, of an unsupported type, unreadable, has no
-        triangles, a face index out of range, or non-finite coordinates.
-    """
-    path = Path(path)
+def _checked(path: Path) -> tuple[str, bytes]:
+    """The extension and bytes of a mesh file, or MeshError naming what is wrong."""
     if not path.exists():
         raise MeshError(f"{path}: no such file")
     if path.is_dir():
@@ -140,22 +169,90 @@ def load_mesh(path: str | os.PathLike[str], name: str | None = None) -> Mesh:
         raise MeshError(f"{path}: the file is empty")
     if ext == "obj":
         _check_obj_indices(path, data)
+    return ext, data
 
+
+def load_mesh(path: str | os.PathLike[str], name: str | None = None) -> Mesh:
+    """Read a triangle mesh from a file in any format listed in :data:`SUPPORTED_EXTENSIONS`.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file; its extension picks the format.
+    name : str, optional
+        What the mesh is called in messages; defaults to the file name without extension.
+
+    Returns
+    -------
+    Mesh
+        ``vertices`` (n, 3) float64 as stored in the file (not welded), ``faces`` (m, 3)
+        int64, empty ``analytic``. For a scene (glTF, multi-object OBJ) all meshes are
+        concatenated with their node transforms applied, and only the positions are kept
+        (:func:`load_meshes` keeps each part with its normals, colours and material).
+
+    Raises
+    ------
+    MeshError
+        The file is missing, a directory, of an unsupported type, unreadable, has no
+        triangles, a face index out of range, or non-finite coordinates.
+    """
+    parts = load_meshes(path)
+    if len(parts) == 1:
+        one = parts[0]
+        return one if name is None else replace(one, name=name)
+    offsets = np.cumsum([0] + [len(p.vertices) for p in parts[:-1]])
+    return Mesh(
+        np.concatenate([p.vertices for p in parts]),
+        np.concatenate([p.faces + o for p, o in zip(parts, offsets, strict=True)]),
+        name=name or Path(path).stem,
+        source=str(path),
+    )
+
+
+def load_meshes(path: str | os.PathLike[str]) -> list[Mesh]:
+    """Read every mesh of a file, one :class:`Mesh` per scene-graph node (glTF/GLB) or per
+    material group (OBJ), with what the file says about it (:mod:`glshade.meshes.attributes`).
+
+    Each part has its node's transform applied to its positions (and to its normals, by
+    the inverse transpose), its vertex normals, colours, texture coordinates, base-colour
+    texture and material keys when the file has them, and ``report`` saying what was used
+    and what was ignored.
+
+    Raises
+    ------
+    MeshError
+        As :func:`load_mesh`; also for a texture the file names that is missing or cannot
+        be decoded, and for NaN/Inf normals or texture coordinates.
+    """
+    path = Path(path)
+    ext, data = _checked(path)
+    if ext == "obj":
+        _check_obj_textures(path, data)
+    elif ext == "gltf":
+        _check_gltf_images(path, data)
     try:
-        loaded = trimesh.load(str(path), file_type=ext, force="mesh", process=False)
-        if isinstance(loaded, trimesh.Scene):  # force="mesh" normally flattens already
-            loaded = loaded.to_mesh()
-        vertices = np.asarray(loaded.vertices, dtype=np.float64)
-        faces = np.asarray(loaded.faces)
+        loaded = trimesh.load(str(path), file_type=ext, force="scene", process=False)
+        nodes = [
+            (node, *loaded.graph[node]) for node in loaded.graph.nodes_geometry
+        ]  # (node name, 4x4 transform, geometry name)
+        geometry = loaded.geometry
+    except MeshError:
+        raise
     except Exception as exc:  # trimesh raises whatever its parsers hit
         raise _read_error(path, ext, exc) from exc
-
-    if faces.size == 0:
+    parts = []
+    for node, transform, geom_name in nodes:
+        g = geometry[geom_name]
+        if not isinstance(g, trimesh.Trimesh) or len(g.faces) == 0:
+            continue  # points and lines: nothing to shade
+        label = path.stem if len(nodes) == 1 else f"{path.stem}:{node}"
+        try:
+            parts.append(attributes.mesh_from_trimesh(g, np.asarray(transform), label, path))
+        except MeshError as exc:
+            raise MeshError(f"{path}: {exc}") from None
+    if not parts:
         raise MeshError(
             f"{path}: the file contains no triangles (only points or lines, or content "
             f"trimesh did not recognize as {ext.upper()})"
         )
-    try:
-        return Mesh(vertices, faces.reshape(-1, 3), name=name or path.stem)
-    except MeshError as exc:
-        raise MeshError(f"{path}: {exc}") from None
+    return parts

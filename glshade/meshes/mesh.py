@@ -9,6 +9,9 @@ import numpy as np
 
 from glshade.errors import MeshError
 
+#: How far outside [0, 1] a texture coordinate may lie (float noise of exporters).
+UV_SLACK = 1e-6
+
 
 @dataclass(frozen=True, eq=False)
 class Mesh:
@@ -23,12 +26,36 @@ class Mesh:
     analytic : dict
         For analytic builtins, what the exact surface is (``{"kind": "sphere", ...}``); the
         ``reference`` method shades with it. Empty for meshes read from files.
+    normals : (n, 3) float64 or None
+        Vertex normals the file gave (unit length after loading; ``normals = "auto"``
+        uses them).
+    colors : (n, 3) float64 or None
+        Linear RGB vertex colours in [0, 1] (they multiply the material colour ``Cm``).
+    uvs : (n, 2) float64 or None
+        Texture coordinates, ``(0, 0)`` the bottom-left of :attr:`texture` (glTF's and
+        OBJ's v axis both point up after loading).
+    texture : (h, w, 3) float32 or None
+        Linear RGB base-colour texture, row 0 the top; needs :attr:`uvs`.
+    material : dict
+        Material keys the file set (scene-file names: ``color``, ``specular_color``,
+        ``shininess``); the scene's own ``[meshes.material]`` keys win over them.
+    source : str or None
+        The file the mesh was read from (None for builtins and meshes made in code).
+    report : dict
+        What the file held: ``{"used": [...], "ignored": [...]}`` (``--explain``).
     """
 
     vertices: np.ndarray
     faces: np.ndarray
     name: str = "mesh"
     analytic: dict = field(default_factory=dict)
+    normals: np.ndarray | None = None
+    colors: np.ndarray | None = None
+    uvs: np.ndarray | None = None
+    texture: np.ndarray | None = None
+    material: dict = field(default_factory=dict)
+    source: str | None = None
+    report: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str):
@@ -66,6 +93,53 @@ class Mesh:
         f = f.astype(np.int64)
         object.__setattr__(self, "vertices", v)
         object.__setattr__(self, "faces", f)
+        self._check_attributes(len(v))
+
+    def _check_attributes(self, n: int) -> None:
+        """Shapes and values of the optional per-vertex data and the texture."""
+        s = object.__setattr__
+        for key, width in (("normals", 3), ("colors", 3), ("uvs", 2)):
+            a = getattr(self, key)
+            if a is None:
+                continue
+            a = np.asarray(a, dtype=np.float64)
+            if key == "colors" and a.ndim == 2 and a.shape[1] == 4:
+                a = a[:, :3]  # alpha is not shaded
+            if a.shape != (n, width):
+                raise MeshError(
+                    f"{self.name}: {key} must have shape ({n}, {width}), one row per vertex, "
+                    f"got {a.shape}"
+                )
+            bad = ~np.isfinite(a).all(axis=1)
+            if bad.any():
+                i = int(np.flatnonzero(bad)[0])
+                raise MeshError(
+                    f"{self.name}: {key} of vertex {i} is not finite ({a[i].tolist()}); "
+                    f"{int(bad.sum())} vertices have NaN or Inf {key}"
+                )
+            s(self, key, np.ascontiguousarray(a))
+        if self.colors is not None and (self.colors.min() < 0.0 or self.colors.max() > 1.0):
+            raise MeshError(f"{self.name}: vertex colors must lie in [0, 1]")
+        if self.texture is not None:
+            t = np.asarray(self.texture, dtype=np.float32)
+            if t.ndim != 3 or t.shape[2] != 3 or t.shape[0] < 1 or t.shape[1] < 1:
+                raise MeshError(f"{self.name}: texture must have shape (h, w, 3), got {t.shape}")
+            if not np.isfinite(t).all() or t.min() < 0.0 or t.max() > 1.0:
+                raise MeshError(f"{self.name}: texture values must be finite, in [0, 1]")
+            if self.uvs is None:
+                raise MeshError(f"{self.name}: a texture needs texture coordinates (uvs)")
+            # the sampler clamps to the edge: a coordinate outside [0, 1] would not wrap as
+            # the file's author may have meant (repeat), so it is refused rather than guessed
+            used = self.uvs[self.faces.ravel()]
+            out = (used < -UV_SLACK) | (used > 1.0 + UV_SLACK)
+            if out.any():
+                i = int(self.faces.ravel()[np.flatnonzero(out.any(axis=1))[0]])
+                raise MeshError(
+                    f"{self.name}: texture coordinate of vertex {i} is out of range "
+                    f"({self.uvs[i].tolist()}); glshade samples textures clamped to [0, 1] "
+                    "and does not wrap"
+                )
+            s(self, "texture", np.ascontiguousarray(t))
 
     @property
     def triangles(self) -> np.ndarray:

@@ -62,7 +62,22 @@ LIGHT_KEYS = {
     "directional": ("type", "direction", "color", "intensity"),
     "point": ("type", "position", "color", "intensity"),
 }
-MESH_KEYS = ("file", "builtin", "normals", "midpoints", "material")
+MESH_KEYS = (
+    "file",
+    "builtin",
+    "normals",
+    "midpoints",
+    "material",
+    "crease_angle",
+    "weld",
+    "orient",
+    "translate",
+    "rotate",
+    "scale",
+    "matrix",
+)
+#: The keys of a ``[[meshes]]`` table passed to SceneMesh as they are (after type checks).
+MESH_OPTIONS = MESH_KEYS[2:4] + MESH_KEYS[5:]
 
 
 # --- checks of single values --------------------------------------------------------------
@@ -116,6 +131,23 @@ def _list_of(n: int, item: Callable[[str, object], Any], what: str) -> Callable[
 
 _vec3 = _list_of(3, _number, "numbers")
 
+
+def _weld(where: str, value: object) -> float | str:
+    if isinstance(value, str):
+        return value  # "exact", or SceneMesh names what is allowed
+    if not _is_number(value):
+        raise SceneError(f'{where} = {value!r} must be "exact" or a number (e.g. 1e-6)')
+    return _number(where, value)
+
+
+def _scale(where: str, value: object) -> float | tuple:
+    if isinstance(value, (list, tuple)):
+        return _vec3(where, value)
+    if not _is_number(value):
+        raise SceneError(f"{where} = {value!r} must be a number or a list of 3 numbers")
+    return _number(where, value)
+
+
 #: How each key's value is type-checked before the dataclass checks its range.
 CHECKS: dict[str, dict[str, Callable[[str, object], Any]]] = {
     "render": {
@@ -155,7 +187,19 @@ CHECKS: dict[str, dict[str, Callable[[str, object], Any]]] = {
         "shininess": _number,
         "specular_color": _vec3,
     },
-    "meshes": {"file": _text, "builtin": _text, "normals": _text, "midpoints": _text},
+    "meshes": {
+        "file": _text,
+        "builtin": _text,
+        "normals": _text,
+        "midpoints": _text,
+        "crease_angle": _number,
+        "weld": _weld,
+        "orient": _flag,
+        "translate": _vec3,
+        "rotate": _list_of(4, _number, "numbers [ax, ay, az, degrees]"),
+        "scale": _scale,
+        "matrix": _list_of(4, _list_of(4, _number, "numbers"), "rows of 4 numbers"),
+    },
 }
 
 
@@ -282,10 +326,11 @@ def _make_builtin(name: str, params: dict[str, Any]) -> Mesh:
     return builtin(name, **params)
 
 
-def _load_mesh_file(path: Path) -> Mesh:
-    from glshade.meshes import load_mesh
+def _load_mesh_file(path: Path) -> Mesh | list[Mesh]:
+    """The parts of a mesh file: one per glTF node or OBJ material group."""
+    from glshade.meshes import load_meshes
 
-    return load_mesh(path)
+    return load_meshes(path)
 
 
 def _param_check(default: object) -> Callable[[str, object], Any]:
@@ -303,8 +348,8 @@ def _param_check(default: object) -> Callable[[str, object], Any]:
     return lambda where, value: value
 
 
-def _mesh_geometry(ctx: _Context, table: str, data: Mapping, base_dir: Path) -> Mesh:
-    """The Mesh of one ``[[meshes]]`` table (from ``file`` or ``builtin``)."""
+def _mesh_geometry(ctx: _Context, table: str, data: Mapping, base_dir: Path) -> Mesh | list[Mesh]:
+    """The Mesh (or a file's parts) of one ``[[meshes]]`` table (``file`` or ``builtin``)."""
     has_file, has_builtin = "file" in data, "builtin" in data
     if has_file and has_builtin:
         raise ctx.error(
@@ -359,16 +404,23 @@ def _mesh_geometry(ctx: _Context, table: str, data: Mapping, base_dir: Path) -> 
         raise ctx.error(table, f"(builtin {name!r}) {message}") from None
 
 
-def _mesh(ctx: _Context, table: str, value: object, base_dir: Path) -> SceneMesh:
+def _mesh(ctx: _Context, table: str, value: object, base_dir: Path) -> tuple[SceneMesh, ...]:
+    """The scene meshes of one ``[[meshes]]`` table: one, or one per part of a file (each
+    with the file's material keys, overridden by the table's ``[meshes.material]``)."""
     if not isinstance(value, Mapping):
         raise ctx.error(table, f"= {value!r} must be a table with file or builtin, ...")
-    mesh = _mesh_geometry(ctx, table, value, base_dir)
-    kwargs = _typed(
-        ctx, table, {k: value[k] for k in ("normals", "midpoints") if k in value}, "meshes"
-    )
+    got = _mesh_geometry(ctx, table, value, base_dir)
+    parts = got if isinstance(got, list) else [got]
+    kwargs = _typed(ctx, table, {k: value[k] for k in MESH_OPTIONS if k in value}, "meshes")
+    scene_keys: dict = {}
     if "material" in value:
-        kwargs["material"] = _material(ctx, table, value["material"])
-    return _build(ctx, table, "meshes", SceneMesh, mesh=mesh, **kwargs)
+        _material(ctx, table, value["material"])  # checked once, with the table's name
+        scene_keys = _typed(ctx, f"{table} [meshes.material]", value["material"], "material")
+    out = []
+    for part in parts:
+        material = _material(ctx, table, {**part.material, **scene_keys})
+        out.append(_build(ctx, table, "meshes", SceneMesh, mesh=part, material=material, **kwargs))
+    return tuple(out)
 
 
 def _meshes(ctx: _Context, value: object, base_dir: Path) -> tuple[SceneMesh, ...]:
@@ -376,7 +428,11 @@ def _meshes(ctx: _Context, value: object, base_dir: Path) -> tuple[SceneMesh, ..
         raise ctx.error("", f"meshes = {value!r} must be an array of tables ([[meshes]])")
     if not value:
         raise ctx.error("", "meshes = [] has no mesh; add a [[meshes]] table")
-    return tuple(_mesh(ctx, f"[[meshes]] #{i + 1}", v, base_dir) for i, v in enumerate(value))
+    return tuple(
+        item
+        for i, v in enumerate(value)
+        for item in _mesh(ctx, f"[[meshes]] #{i + 1}", v, base_dir)
+    )
 
 
 # --- public ------------------------------------------------------------------------------

@@ -21,7 +21,10 @@ from glshade.numeric import FLOAT32_MAX, scaled_norm, unit
 
 #: ``reference``: exact analytic normals of a builtin surface (for the bench).
 REFERENCE = registry.REFERENCE
-NORMAL_MODES = ("mean", "area", "angle")
+NORMAL_MODES = ("auto", "mean", "area", "angle", "file")
+#: The default ``weld`` tolerance (glshade.geometry.normals.WELD_DEFAULT, repeated here so
+#: that the scene model imports no geometry).
+WELD_DEFAULT = 1e-6
 MIDPOINT_MODES = ("adaptive", "linear", "quadratic")
 LIGHT_TYPES = ("directional", "point")
 PROJECTIONS = ("perspective", "orthographic")
@@ -279,22 +282,125 @@ class RenderSettings:
 
 @dataclass(frozen=True, eq=False)
 class SceneMesh:
-    """One mesh in a scene, with how its normals are built and its material."""
+    """One mesh in a scene: how its normals are built, its material and its placement.
+
+    ``mesh`` is the mesh as rendered (placed, and re-wound when ``orient``); the mesh
+    given is kept as ``given``. ``material=None`` takes the file's material keys
+    (``mesh.material``) over the defaults. ``orient=None`` repairs the winding of meshes
+    read from files (``mesh.source``) and keeps that of meshes made in code. See
+    :mod:`glshade.scene.placement` for ``translate``, ``rotate``, ``scale``, ``matrix``.
+    """
 
     mesh: Mesh
-    normals: str = "mean"
+    normals: str = "auto"
     midpoints: str = "adaptive"
-    material: Material = field(default_factory=Material)
+    material: Material | None = None
+    crease_angle: float | None = None
+    weld: float | str = WELD_DEFAULT
+    orient: bool | None = None
+    translate: tuple[float, float, float] | None = None
+    rotate: tuple[float, float, float, float] | None = None
+    scale: float | tuple[float, float, float] | None = None
+    matrix: tuple | None = None
+    given: Mesh | None = field(default=None, repr=False)
 
     def __post_init__(self) -> None:
+        s = object.__setattr__
         if not isinstance(self.mesh, Mesh):
             raise SceneError(f"meshes: expected a glshade.Mesh, got {type(self.mesh).__name__}")
-        object.__setattr__(self, "normals", _choice("meshes.normals", self.normals, NORMAL_MODES))
-        object.__setattr__(
-            self, "midpoints", _choice("meshes.midpoints", self.midpoints, MIDPOINT_MODES)
-        )
+        s(self, "normals", _choice("meshes.normals", self.normals, NORMAL_MODES))
+        s(self, "midpoints", _choice("meshes.midpoints", self.midpoints, MIDPOINT_MODES))
+        if self.material is None:
+            s(self, "material", Material(**self.mesh.material))
         if not isinstance(self.material, Material):
             raise SceneError("meshes.material must be a glshade.Material")
+        if self.crease_angle is not None:
+            s(self, "crease_angle", _number("meshes.crease_angle", self.crease_angle, 0.0, 180.0))
+        if isinstance(self.weld, str):
+            if self.weld != "exact":
+                raise SceneError(
+                    f'meshes.weld = {self.weld!r} is not allowed; use "exact" or a tolerance '
+                    "relative to the mesh's bounding-box diagonal, e.g. 1e-6"
+                )
+        else:
+            s(self, "weld", _number("meshes.weld", self.weld, 0.0, 0.1))
+        if self.orient is not None and not isinstance(self.orient, bool):
+            raise SceneError(f"meshes.orient = {self.orient!r} must be true or false")
+        if self.normals == "file" and self.mesh.normals is None:
+            raise SceneError(
+                f'meshes.normals = "file": {self.mesh.name} has no vertex normals of its own; '
+                'use "auto", "mean", "area" or "angle"'
+            )
+        if self.normals == "file" and self.crease_angle is not None:
+            raise SceneError(
+                'meshes.crease_angle applies to computed normals, not normals = "file"'
+            )
+        if self.given is not None:
+            return  # a copy (dataclasses.replace) of one already placed
+        from glshade.scene.placement import place, placement_matrix
+
+        model = placement_matrix(self.translate, self.rotate, self.scale, self.matrix)
+        mesh = place(self.mesh, model)
+        if self._orients:
+            from glshade.geometry.normals import weld_faces
+            from glshade.geometry.orient import orient_faces
+
+            welded = weld_faces(mesh.vertices, mesh.faces, self.weld)
+            faces = orient_faces(mesh.vertices, mesh.faces, welded)
+            if faces is not mesh.faces:
+                mesh = replace(mesh, faces=faces)
+                s(self, "_reoriented", True)
+        s(self, "given", self.mesh)
+        s(self, "mesh", mesh)
+
+    @property
+    def normal_rule(self) -> str:
+        """The rule that makes the vertex normals: ``normals``, with ``auto`` resolved to
+        ``file`` when the mesh has normals (and no ``crease_angle`` asks to compute them)
+        and to ``mean`` otherwise."""
+        if self.normals != "auto":
+            return self.normals
+        if self.mesh.normals is not None and self.crease_angle is None:
+            return "file"
+        return "mean"
+
+    def report(self) -> dict:
+        """What this mesh's setup uses, for ``--explain``: the normal rule and options, and
+        what the file held (``used``) and what glshade does not shade (``ignored``)."""
+        rule = self.normal_rule
+        normals = f"{rule} (auto)" if self.normals == "auto" else rule
+        if rule != "file":
+            normals += f", weld {self.weld}"
+            if self.crease_angle is not None:
+                normals += f", crease angle {self.crease_angle:g} degrees"
+        used = list(self.mesh.report.get("used", ()))
+        ignored = list(self.mesh.report.get("ignored", ()))
+        if self.mesh.normals is not None and rule != "file":
+            ignored.append(f"the file's vertex normals (normals = {rule!r})")
+        for what in ("vertex colours", "baseColorTexture", "map_Kd"):
+            for item in [u for u in used if u.startswith(what)]:
+                used.remove(item)
+                ignored.append(f"{item} (not shaded yet)")
+        oriented = getattr(self, "_reoriented", False)
+        return {
+            "normals": normals,
+            "orient": "repaired" if oriented else ("checked" if self._orients else "off"),
+            "used": used,
+            "ignored": ignored,
+        }
+
+    @property
+    def _orients(self) -> bool:
+        return bool(self.orient or (self.orient is None and self.mesh.source is not None))
+
+    @property
+    def normal_options(self) -> dict:
+        """Keyword arguments of :func:`glshade.geometry.normals.vertex_normals` for this mesh."""
+        return {
+            "file_normals": self.mesh.normals,
+            "crease_angle": self.crease_angle,
+            "weld": self.weld,
+        }
 
 
 @dataclass(frozen=True, eq=False)

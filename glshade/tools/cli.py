@@ -17,6 +17,7 @@ from glshade.errors import GlshadeError, SceneError
 from glshade.scene.model import ALL_METHODS, BARYCENTRICS, CULL_MODES, Scene, SceneMesh
 from glshade.tools.args import parse_light, parse_param, parse_size
 from glshade.tools.camera_options import add_camera_arguments, apply_camera_options
+from glshade.tools.mesh_options import MeshAction, add_placement_arguments, mesh_items
 
 OUTPUT_EXTENSIONS = (".png", ".npy")
 
@@ -28,12 +29,15 @@ def _scene_arguments(p: argparse.ArgumentParser, methods_flag: bool = True) -> N
     src = p.add_mutually_exclusive_group()
     src.add_argument(
         "--mesh",
+        action=MeshAction,
         metavar="FILE",
-        help="a mesh file trimesh reads (obj, ply, stl, off, glb, gltf); auto-framed",
+        help="a mesh file trimesh reads (obj, ply, stl, off, glb, gltf); repeatable, each "
+        "optionally followed by --translate/--rotate/--scale; auto-framed",
     )
     src.add_argument(
         "--builtin", metavar="NAME", help="a builtin mesh: zigzag, sphere, icosphere, torus, wave"
     )
+    add_placement_arguments(p)
     p.add_argument(
         "--param",
         action="append",
@@ -71,7 +75,7 @@ def _scene_arguments(p: argparse.ArgumentParser, methods_flag: bool = True) -> N
 
 def build_scene(args: argparse.Namespace) -> Scene:
     """The scene the command line describes: a file, a mesh or a builtin, then overrides."""
-    from glshade.meshes import builtin, load_mesh
+    from glshade.meshes import builtin
     from glshade.scene.loader import load_scene
 
     given = [x for x in (args.scene, args.mesh, args.builtin) if x]
@@ -85,9 +89,10 @@ def build_scene(args: argparse.Namespace) -> Scene:
                 f"{args.scene}: a scene file ends in .toml; for a mesh file use --mesh"
             )
         scene = load_scene(args.scene)
+    elif args.mesh:
+        scene = Scene(meshes=mesh_items(args.mesh))
     else:
-        mesh = load_mesh(args.mesh) if args.mesh else builtin(args.builtin, **dict(args.param))
-        scene = Scene(meshes=(SceneMesh(mesh),))
+        scene = Scene(meshes=(SceneMesh(builtin(args.builtin, **dict(args.param))),))
     changes = {}
     for key in ("size", "samples", "barycentrics", "cull"):
         value = getattr(args, key, None)

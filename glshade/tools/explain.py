@@ -11,6 +11,13 @@ def explain_text(info: dict) -> str:
     for d in info["draws"]:
         lines.append(f"mesh {d['mesh']}: {d['triangles']} triangles")
         lines.append("  compiled in: " + "; ".join(d["effects"]))
+        rep = d.get("mesh_report")
+        if rep:
+            lines.append(f"  normals: {rep['normals']}; winding {rep['orient']}")
+            if rep["used"]:
+                lines.append("  from the file, used: " + ", ".join(rep["used"]))
+            if rep["ignored"]:
+                lines.append("  from the file, ignored: " + ", ".join(rep["ignored"]))
         defs = " ".join(k if v is True else f"{k}={v}" for k, v in sorted(d["defines"].items()))
         lines.append(f"  defines: {defs}")
         layout = d["bytes_per_triangle"]

@@ -1,0 +1,108 @@
+"""Consistent face winding, repaired per connected component: mesh -> oriented mesh.
+
+Two faces that share an edge agree when they run along it in opposite directions. Each
+face f becomes two nodes, "f as stored" (2f) and "f reversed" (2f + 1); an edge between f
+and g joins 2f to the node of g that agrees with it, and 2f + 1 to the other. The
+connected components of that doubled graph come in pairs, one per orientation of a
+surface; every face takes the orientation in the pair's first component, so all faces of
+a surface agree. Then a closed surface is turned so that its signed volume is positive
+(normals outwards) and an open one so that most of its area keeps the file's winding.
+
+Only manifold edges (exactly two faces after welding) join faces: a non-manifold edge says
+nothing reliable about orientation. A non-orientable surface (a Moebius strip: both nodes
+of a face in one component) is left as stored. Pure numpy; the components are found by
+repeated label minimisation with pointer jumping.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def _components(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(n,) int64 the smallest node of each node's connected component (edges a-b)."""
+    labels = np.arange(n, dtype=np.int64)
+    if not len(a):
+        return labels
+    while True:
+        la, lb = labels[a], labels[b]
+        if np.array_equal(la, lb):
+            break
+        low = np.minimum(la, lb)
+        np.minimum.at(labels, la, low)
+        np.minimum.at(labels, lb, low)
+        labels = labels[labels]
+    while True:
+        nxt = labels[labels]
+        if np.array_equal(nxt, labels):
+            return labels
+        labels = nxt
+
+
+def orient_faces(vertices: np.ndarray, faces: np.ndarray, welded: np.ndarray) -> np.ndarray:
+    """Faces with the winding made consistent per connected surface.
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64
+    faces : (m, 3) int64
+    welded : (m, 3) int64
+        ``faces`` with vertices at one position sharing an index (the normals' weld), so
+        that a seam split in the file still joins its two sides.
+
+    Returns
+    -------
+    (m, 3) int64
+        ``faces`` with some rows reversed (``faces`` itself when nothing changes).
+    """
+    m = len(faces)
+    a = welded.ravel()
+    b = np.roll(welded, -1, axis=1).ravel()  # directed edges a -> b, three per face
+    face = np.repeat(np.arange(m), 3)
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    keep = lo != hi  # an edge between one welded vertex and itself joins nothing
+    key = lo[keep] * (int(welded.max()) + 1) + hi[keep]
+    forward = (a < b)[keep]
+    face = face[keep]
+    order = np.argsort(key, kind="stable")
+    sk = key[order]
+    new = np.empty(len(sk), dtype=bool)
+    if len(sk):
+        new[0] = True
+    np.not_equal(sk[1:], sk[:-1], out=new[1:])
+    starts = np.flatnonzero(new)
+    counts = np.diff(np.append(starts, len(sk)))
+    pair = starts[counts == 2]
+    f, g = face[order[pair]], face[order[pair + 1]]
+    # the faces agree when they run along the edge in opposite directions
+    flip = (forward[order[pair]] == forward[order[pair + 1]]).astype(np.int64)
+    labels = _components(
+        2 * m,
+        np.concatenate([2 * f, 2 * f + 1]),
+        np.concatenate([2 * g + flip, 2 * g + 1 - flip]),
+    )
+    kept, turned = labels[0::2], labels[1::2]
+    reverse = (turned < kept) & (kept != turned)
+    surface = np.minimum(kept, turned)
+    # closed surfaces outwards (signed volume), open ones by the stored winding's area
+    tri = vertices[faces]
+    sign = np.where(reverse, -1.0, 1.0)
+    boundary = np.zeros(m, dtype=bool)
+    boundary[face[order[starts[counts == 1]]]] = True
+    centre = tri.reshape(-1, 3).mean(axis=0)
+    p = tri - centre
+    volume = np.einsum("ij,ij->i", p[:, 0], np.cross(p[:, 1], p[:, 2])) * sign
+    area = np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
+    ids, inverse = np.unique(surface, return_inverse=True)
+    k = len(ids)
+    closed = np.bincount(inverse, boundary, minlength=k) == 0
+    vol = np.bincount(inverse, volume, minlength=k)
+    kept_area = np.bincount(inverse, area * (sign > 0), minlength=k)
+    all_area = np.bincount(inverse, area, minlength=k)
+    turn = np.where(closed, vol < 0.0, kept_area < 0.5 * all_area)
+    reverse ^= turn[inverse]
+    if not reverse.any():
+        return faces
+    out = faces.copy()
+    out[reverse] = out[reverse][:, ::-1]
+    return out

@@ -1,0 +1,411 @@
+"""Meshes as files hold them: file normals, creases, welding, winding, placement, scene
+graphs and file materials (SPEC §7), against the numpy oracle and analytic expectations.
+
+Every asset is generated here with trimesh and pillow; nothing is downloaded.
+"""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import trimesh
+from PIL import Image
+
+from glshade import Camera, Light, Material, RenderSettings, Scene, SceneMesh, builtin, cpu
+from glshade.errors import GlshadeError, MeshError, SceneError
+from glshade.geometry import normals as N
+from glshade.meshes import hard, load_meshes
+from glshade.meshes.mesh import Mesh
+from glshade.scene.loader import load_scene
+from glshade.scene.placement import placement_matrix
+from glshade.tools.cli import main
+
+ORTHO = Camera("orthographic", eye=(2.0, 1.5, 4.0), target=(0, 0, 0), up=(0, 1, 0), height=3.0)
+LIGHT = (Light(direction=(-1.0, -0.7, -1.6)),)
+MAT = Material(color=(0.8, 0.5, 0.3), ambient=0.1, diffuse=0.7, specular=0.4, shininess=12)
+
+
+def _scene(items, method="phong", camera=ORTHO, size=(64, 64)):
+    return Scene(tuple(items), LIGHT, camera, RenderSettings(method=method, size=size, samples=0))
+
+
+def _compare(gpu, oracle) -> float:
+    ok = ~oracle.ambiguous
+    assert np.array_equal(gpu.mask[ok], oracle.covered[ok]), "coverage differs"
+    both = gpu.mask & oracle.covered & ok
+    assert both.sum() > 100
+    return float(np.abs(gpu.color[..., :3] - oracle.color[..., :3])[both].max())
+
+
+def _split_box() -> trimesh.Trimesh:
+    """A 2-unit cube stored like an exporter writes it: four private vertices per face
+    (so the file's normals can be the face normals), with texture coordinates."""
+    box = trimesh.creation.box(extents=(2.0, 2.0, 2.0))
+    v = box.vertices[box.faces].reshape(-1, 3)
+    f = np.arange(len(v)).reshape(-1, 3)
+    out = trimesh.Trimesh(v, f, process=False)
+    out.vertex_normals = np.repeat(box.face_normals, 3, axis=0)  # the file's normals
+    return out
+
+
+def _write_glb(path: Path, parts: list[tuple[trimesh.Trimesh, np.ndarray, tuple]]) -> Path:
+    scene = trimesh.Scene()
+    for i, (mesh, transform, rgba) in enumerate(parts):
+        normals = mesh._cache.cache.get("vertex_normals")  # only the file-like box has them
+        mesh = trimesh.Trimesh(mesh.vertices, mesh.faces, process=False)
+        mesh.visual = trimesh.visual.TextureVisuals(
+            material=trimesh.visual.material.PBRMaterial(baseColorFactor=rgba)
+        )
+        if normals is not None:
+            mesh.vertex_normals = normals
+        scene.add_geometry(mesh, node_name=f"node{i}", transform=transform)
+    scene.export(path)
+    return path
+
+
+# --- file normals and creases -------------------------------------------------------------
+
+
+def test_glb_cube_keeps_six_flat_faces_from_its_normals(glshade_gl, tmp_path):
+    path = _write_glb(tmp_path / "cube.glb", [(_split_box(), np.eye(4), (255, 255, 255, 255))])
+    (part,) = load_meshes(path)
+    assert part.normals is not None and "vertex normals" in part.report["used"]
+    item = SceneMesh(part, material=MAT)
+    assert item.normal_rule == "file"
+    phong = _scene([item])
+    flat = _scene([item], method="flat")
+    got = glshade_gl.render(phong)
+    assert _compare(got, cpu.render(phong)) < 1e-4
+    # file normals = face normals: phong shades every face flat (crisp edges) ...
+    assert _compare(got, cpu.render(flat)) < 1e-4
+    # ... where the paper's welded mean turns the cube into a pillow
+    pillow = glshade_gl.render(_scene([SceneMesh(part, normals="mean", material=MAT)]))
+    both = got.mask & pillow.mask
+    assert np.abs(got.color - pillow.color)[both].max() > 0.05
+
+
+@pytest.mark.parametrize("rule", ["mean", "area", "angle"])
+def test_crease_angle_keeps_a_shared_vertex_cube_hard(glshade_gl, rule):
+    box = trimesh.creation.box(extents=(2.0, 2.0, 2.0))  # 8 shared vertices
+    mesh = Mesh(box.vertices, box.faces, name="box")
+    creased = _scene([SceneMesh(mesh, normals=rule, crease_angle=30.0, material=MAT)])
+    vn, fn = N.corner_normals(mesh.vertices, mesh.faces, rule, crease_angle=30.0)
+    assert np.abs(vn - fn[:, None, :]).max() < 1e-12  # every corner takes its face's normal
+    got = glshade_gl.render(creased)
+    assert _compare(got, cpu.render(creased)) < 1e-4
+    assert _compare(got, cpu.render(_scene([SceneMesh(mesh, material=MAT)], method="flat"))) < 1e-4
+    smooth, _ = N.corner_normals(mesh.vertices, mesh.faces, rule)
+    assert np.abs(smooth - fn[:, None, :]).max() > 0.3  # without it: the pillow
+
+
+def test_crease_angle_above_the_dihedral_smooths_like_no_crease():
+    s = builtin("sphere", segments=24, rings=12)  # neighbouring faces differ by < 30 deg
+    a, _ = N.corner_normals(s.vertices, s.faces, "mean", crease_angle=60.0)
+    b, _ = N.corner_normals(s.vertices, s.faces, "mean")
+    assert np.abs(a - b).max() < 1e-12
+
+
+# --- welding and winding --------------------------------------------------------------------
+
+
+def _noisy_split_sphere(noise: float) -> Mesh:
+    s = builtin("sphere")
+    v = s.triangles.reshape(-1, 3)
+    v = v + np.random.default_rng(1).normal(scale=noise, size=v.shape)
+    return Mesh(v, np.arange(len(v)).reshape(-1, 3), name="noisy")
+
+
+def test_default_weld_joins_float_noise_seams_and_exact_keeps_them():
+    ref, _ = N.corner_normals(builtin("sphere").vertices, builtin("sphere").faces, "mean")
+    noisy = _noisy_split_sphere(1e-7)
+    default, _ = N.corner_normals(noisy.vertices, noisy.faces, "mean", weld=SceneMesh(noisy).weld)
+    exact, _ = N.corner_normals(noisy.vertices, noisy.faces, "mean", weld="exact")
+    assert np.abs(default - ref).max() < 1e-5  # smooth: the seam copies share normals
+    assert np.abs(exact - ref).max() > 0.1  # split: every corner keeps its face normal
+
+
+def test_weld_tolerance_is_relative_to_the_mesh_size():
+    for size in (1e-6, 1.0, 1e6):
+        m = _noisy_split_sphere(0.0)
+        v = m.vertices * size
+        v = v + np.random.default_rng(2).normal(scale=1e-8 * size, size=v.shape)
+        welded = N.weld_faces(v, m.faces, 1e-6)
+        assert len(np.unique(welded)) == 70  # the 136-triangle sphere's vertex count
+        assert len(np.unique(N.weld_faces(v, m.faces, 1e-12))) == len(v)
+
+
+def test_weld_joins_pairs_across_grid_cells():
+    # pairs straddling every kind of cell side: along one, two and three axes
+    rng = np.random.default_rng(3)
+    base = rng.uniform(-1, 1, size=(500, 3))
+    twin = base + rng.normal(scale=1e-7, size=base.shape)
+    v = np.concatenate([base, twin, [[-1.0, -1.0, -1.0], [1.0, 1.0, 1.0]]])
+    faces = np.arange(len(v) - 2).reshape(-1, 2)
+    faces = np.column_stack([faces, np.full(len(faces), len(v) - 1)])
+    faces = np.concatenate([faces, [[len(v) - 2, 0, 1]]])
+    labels = N.weld_faces(v, faces, 1e-6)
+    flat = np.empty(len(v), dtype=np.int64)
+    flat[faces.ravel()] = labels.ravel()
+    assert np.array_equal(flat[:500], flat[500:1000])
+    assert len(np.unique(flat[:500])) == 500
+
+
+def test_orient_repairs_the_inconsistent_winding_case(glshade_gl):
+    case = hard.inconsistent_winding()
+    fixed = _scene([SceneMesh(case.mesh, orient=True, material=MAT)], method="walia-singh")
+    sphere = _scene([SceneMesh(builtin("sphere"), material=MAT)], method="walia-singh")
+    a, b = glshade_gl.render(fixed), glshade_gl.render(sphere)
+    assert np.abs(a.color - b.color).max() < 1e-5
+    broken = glshade_gl.render(
+        _scene([SceneMesh(case.mesh, orient=False, material=MAT)], method="walia-singh")
+    )
+    assert np.abs(broken.color - b.color).max() > 0.1
+
+
+def test_orient_is_on_for_files_and_off_for_meshes_made_in_code(tmp_path):
+    m = hard.inconsistent_winding().mesh
+    path = tmp_path / "wound.obj"
+    trimesh.Trimesh(m.vertices, m.faces, process=False).export(path)
+    (part,) = load_meshes(path)
+    assert np.array_equal(SceneMesh(part).mesh.faces, builtin("sphere").faces)
+    assert np.array_equal(SceneMesh(m).mesh.faces, m.faces)
+
+
+def test_every_hard_case_renders_with_the_default_weld_and_orient(glshade_gl):
+    for case in hard.catalogue():
+        if case.expect != "render":
+            continue
+        item = SceneMesh(case.mesh, orient=True)
+        got = glshade_gl.render(_scene([item], method="walia-singh", camera=None))
+        assert np.isfinite(got.color).all(), case.name
+
+
+# --- placement ------------------------------------------------------------------------------
+
+
+def test_placement_composes_translate_rotate_scale_in_that_order():
+    m = placement_matrix(translate=(1, 2, 3), rotate=(0, 0, 1, 90), scale=(2, 1, 1))
+    p = m @ np.array([1.0, 0.0, 0.0, 1.0])  # S: (2,0,0); R: (0,2,0); T: (1,4,3)
+    assert np.allclose(p[:3], [1.0, 4.0, 3.0])
+
+
+def test_placed_normals_follow_the_inverse_transpose():
+    plane = _split_box()
+    mesh = Mesh(plane.vertices, plane.faces, normals=np.asarray(plane.vertex_normals))
+    item = SceneMesh(mesh, scale=(1.0, 3.0, 1.0), rotate=(1, 1, 0, 40))
+    model = placement_matrix(scale=(1.0, 3.0, 1.0), rotate=(1, 1, 0, 40))
+    fn, _, _ = N.face_normals(item.mesh.triangles)
+    # the file's normals were face normals; placed, they must still be the face normals
+    assert np.abs(item.mesh.normals[item.mesh.faces[:, 0]] - fn).max() < 1e-12
+    assert np.allclose(item.mesh.vertices, mesh.vertices @ model[:3, :3].T)
+
+
+def test_two_meshes_placed_apart_in_toml_render_where_they_were_put(glshade_gl, tmp_path):
+    path = tmp_path / "two.toml"
+    path.write_text(
+        """
+[render]
+method = "lee-jen"
+size = [96, 64]
+samples = 0
+[camera]
+projection = "orthographic"
+eye = [0, 0, 5]
+height = 4
+[[meshes]]
+builtin = "icosphere"
+level = 1
+translate = [-1.5, 0, 0]
+scale = 0.8
+[meshes.material]
+color = [0.9, 0.2, 0.2]
+[[meshes]]
+builtin = "icosphere"
+level = 1
+rotate = [0, 1, 0, 30]
+translate = [1.5, 0.5, 0]
+scale = [0.5, 0.5, 0.5]
+""",
+        encoding="utf-8",
+    )
+    scene = load_scene(path)
+    oracle = cpu.render(scene)
+    got = glshade_gl.render(scene)
+    assert _compare(got, oracle) < 1e-4
+    first = len(scene.meshes[0].mesh.faces)
+    ys, xs = np.nonzero(oracle.tri >= first)
+    # height 4 over 64 rows: 16 px per unit; centre column 48, row 32
+    assert abs(xs.mean() - (48 + 1.5 * 16)) < 1.0 and abs(ys.mean() - (32 - 0.5 * 16)) < 1.0
+    ys, xs = np.nonzero((oracle.tri >= 0) & (oracle.tri < first))
+    assert abs(xs.mean() - (48 - 1.5 * 16)) < 1.0 and abs(ys.mean() - 32) < 1.0
+    assert got.mask[:, 48].sum() == 0  # nothing between them
+
+
+@pytest.mark.parametrize(
+    "keys, named",
+    [
+        ("scale = 0", "scale = 0 must be > 0"),
+        ("scale = [1, -1, 1]", "scale = [1, -1, 1] must be > 0"),
+        ("crease_angle = 190", "crease_angle = 190 must be <= 180"),
+        ("crease_angle = -1", "crease_angle = -1 must be >= 0"),
+        ("matrix = [[1,0,0,0],[0,1,0,0],[0,0,0,0],[0,0,0,1]]", "matrix = "),
+        (
+            "matrix = [[1,0,0,0],[0,1,0,0],[0,0,1,0],[0,0,0,1]]\ntranslate = [1,0,0]",
+            "matrix cannot",
+        ),
+        ('weld = "loose"', "weld = 'loose' is not allowed"),
+        ("rotate = [0, 0, 0, 45]", "zero axis"),
+    ],
+)
+def test_bad_placement_and_normal_keys_name_the_key(tmp_path, keys, named):
+    path = tmp_path / "bad.toml"
+    path.write_text(f'[[meshes]]\nbuiltin = "zigzag"\n{keys}\n', encoding="utf-8")
+    with pytest.raises(SceneError) as info:
+        load_scene(path)
+    message = str(info.value)
+    assert message.startswith(f"{path}: [[meshes]] #1 ") and named in message
+    assert "\n" not in message
+
+
+# --- scene graphs and file materials ------------------------------------------------------
+
+
+def test_two_node_glb_keeps_two_draws_with_their_materials(glshade_gl, tmp_path):
+    ball = trimesh.creation.icosphere(subdivisions=1)
+    left = trimesh.transformations.translation_matrix([-1.2, 0, 0])
+    right = trimesh.transformations.translation_matrix([1.2, 0, 0]) @ np.diag([0.6, 0.6, 0.6, 1])
+    path = _write_glb(
+        tmp_path / "two.glb", [(ball, left, (255, 0, 0, 255)), (ball, right, (0, 0, 255, 255))]
+    )
+    parts = load_meshes(path)
+    assert len(parts) == 2
+    items = [SceneMesh(p) for p in parts]
+    colors = sorted(it.material.color for it in items)
+    assert colors == [(0.0, 0.0, 1.0), (1.0, 0.0, 0.0)]
+    cam = Camera("orthographic", eye=(0, 0, 5), target=(0, 0, 0), height=3.0)
+    scene = _scene(items, method="walia-singh", camera=cam, size=(96, 64))
+    got = glshade_gl.render(scene)
+    assert _compare(got, cpu.render(scene)) < 1e-4
+    for item in items:  # each node where its transform put it, in its own colour
+        centre = item.mesh.vertices.mean(axis=0)
+        col = int(round(48 + centre[0] * 64 / 3.0))
+        pixel = got.color[32, col, :3]
+        red = item.material.color[0] == 1.0
+        assert (pixel[0] > pixel[2] + 0.2) == red and (pixel[2] > pixel[0] + 0.2) == (not red)
+
+
+def test_obj_mtl_material_is_used_unless_the_scene_sets_it(tmp_path):
+    box = _split_box()
+    box.export(tmp_path / "box.obj", include_normals=True)
+    (tmp_path / "box.mtl").write_text("newmtl m\nKd 0.2 0.4 0.6\nKs 0.5 0.5 0.5\nNs 25\n")
+    text = (tmp_path / "box.obj").read_text()
+    (tmp_path / "box.obj").write_text("mtllib box.mtl\nusemtl m\n" + text)
+    (tmp_path / "s.toml").write_text('[[meshes]]\nfile = "box.obj"\n')
+    (tmp_path / "t.toml").write_text(
+        '[[meshes]]\nfile = "box.obj"\n[meshes.material]\ncolor = [1, 1, 1]\n'
+    )
+    (item,) = load_scene(tmp_path / "s.toml").meshes
+    assert item.material.color == (0.2, 0.4, 0.6)
+    assert item.material.specular_color == (0.5, 0.5, 0.5) and item.material.shininess == 25
+    (item,) = load_scene(tmp_path / "t.toml").meshes
+    assert item.material.color == (1.0, 1.0, 1.0) and item.material.shininess == 25
+    assert set(item.report()["used"]) >= {"Kd", "Ks", "Ns", "vertex normals"}
+
+
+def test_explain_lists_what_the_file_held(tmp_path, capsys):
+    img = Image.fromarray(np.full((4, 4, 3), 200, dtype=np.uint8))
+    box = _split_box()
+    box.visual = trimesh.visual.TextureVisuals(
+        uv=np.tile([[0, 0], [1, 0], [1, 1]], (12, 1)).astype(float),
+        material=trimesh.visual.material.PBRMaterial(
+            baseColorTexture=img, metallicFactor=0.5, roughnessFactor=0.3
+        ),
+    )
+    box.export(tmp_path / "box.glb")
+    code = main(
+        [
+            "render",
+            "--mesh",
+            str(tmp_path / "box.glb"),
+            "--size",
+            "32x32",
+            "--explain",
+            "-o",
+            str(tmp_path / "o.png"),
+        ]
+    )
+    out = capsys.readouterr().out
+    assert code == 0
+    assert "normals: file (auto)" in out
+    assert "metallicFactor" in out and "roughnessFactor" in out
+
+
+# --- bad input ------------------------------------------------------------------------------
+
+
+def _textured_obj(tmp_path: Path, image: str = "tex.png", uv: str = "0 0") -> Path:
+    (tmp_path / "m.mtl").write_text(f"newmtl m\nKd 1 1 1\nmap_Kd {image}\n")
+    path = tmp_path / "m.obj"
+    path.write_text(
+        "mtllib m.mtl\nusemtl m\nv 0 0 0\nv 1 0 0\nv 0 1 0\n"
+        f"vt {uv}\nvt 1 0\nvt 0 1\nf 1/1 2/2 3/3\n"
+    )
+    return path
+
+
+@pytest.mark.parametrize(
+    "make, named",
+    [
+        (lambda t: _textured_obj(t, image="gone.png"), "map_Kd gone.png: no such file"),
+        (lambda t: _textured_obj(t), "map_Kd tex.png: cannot decode"),
+        (lambda t: _textured_obj(t, uv="nan 0"), "not finite"),
+        (lambda t: _textured_obj(t, uv="1.5 0"), "out of range"),
+    ],
+)
+def test_bad_textures_are_one_clear_error_and_nothing_is_written(tmp_path, capsys, make, named):
+    (tmp_path / "tex.png").write_bytes(b"not a png")
+    path = make(tmp_path)
+    if "decode" not in named:
+        Image.fromarray(np.zeros((2, 2, 3), dtype=np.uint8)).save(tmp_path / "tex.png")
+    with pytest.raises(MeshError) as info:
+        load_meshes(path)
+    assert named in str(info.value) and "\n" not in str(info.value)
+    out = tmp_path / "o.png"
+    assert main(["render", "--mesh", str(path), "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("glshade: error: ") and named in err
+    assert not out.exists()
+
+
+def test_cli_places_each_mesh_and_refuses_bad_placement(tmp_path, capsys):
+    path = tmp_path / "tri.obj"
+    path.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    out = tmp_path / "o.png"
+    args = [
+        "render",
+        "--mesh",
+        str(path),
+        "--translate=-2,0,0",
+        "--mesh",
+        str(path),
+        "--rotate",
+        "0,0,1,90",
+        "--scale",
+        "2",
+        "-o",
+        str(out),
+        "--size",
+        "32x32",
+    ]
+    assert main(args) == 0 and out.exists()
+    out.unlink()
+    assert main(["render", "--mesh", str(path), "--scale", "0", "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "--scale = 0.0 must be > 0" in err and not out.exists()
+    with pytest.raises(SystemExit):
+        main(["render", "--translate", "1,0,0", "--mesh", str(path), "-o", str(out)])
+
+
+def test_normals_file_without_file_normals_is_refused():
+    with pytest.raises(GlshadeError, match='normals = "file"'):
+        SceneMesh(builtin("zigzag"), normals="file")
