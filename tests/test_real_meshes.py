@@ -118,7 +118,10 @@ def _noisy_split_sphere(noise: float) -> Mesh:
 def test_default_weld_joins_float_noise_seams_and_exact_keeps_them():
     ref, _ = N.corner_normals(builtin("sphere").vertices, builtin("sphere").faces, "mean")
     noisy = _noisy_split_sphere(1e-7)
-    default, _ = N.corner_normals(noisy.vertices, noisy.faces, "mean", weld=SceneMesh(noisy).weld)
+    from_file = Mesh(noisy.vertices, noisy.faces, source="noisy.obj")
+    assert SceneMesh(noisy).weld == "exact" and SceneMesh(from_file).weld == 1e-6
+    weld = SceneMesh(from_file).weld
+    default, _ = N.corner_normals(noisy.vertices, noisy.faces, "mean", weld=weld)
     exact, _ = N.corner_normals(noisy.vertices, noisy.faces, "mean", weld="exact")
     assert np.abs(default - ref).max() < 1e-5  # smooth: the seam copies share normals
     assert np.abs(exact - ref).max() > 0.1  # split: every corner keeps its face normal
@@ -171,11 +174,22 @@ def test_orient_is_on_for_files_and_off_for_meshes_made_in_code(tmp_path):
     assert np.array_equal(SceneMesh(m).mesh.faces, m.faces)
 
 
-def test_every_hard_case_renders_with_the_default_weld_and_orient(glshade_gl):
+def test_the_file_weld_default_changes_no_hard_case_normal():
+    # the catalogue's closest distinct vertices: knife-edge's flaps, 2e-9 apart (welded,
+    # and their normals fall back to the face normal either way); the sliver's apex, 1e-6
+    # off an edge but a whole unit from any vertex (kept)
+    for case in hard.catalogue():
+        m = case.mesh
+        loose, _ = N.corner_normals(m.vertices, m.faces, "mean", weld=1e-6)
+        exact, _ = N.corner_normals(m.vertices, m.faces, "mean", weld="exact")
+        assert np.abs(loose - exact).max() < 1e-12, case.name
+
+
+def test_every_hard_case_renders_with_the_file_defaults(glshade_gl):
     for case in hard.catalogue():
         if case.expect != "render":
             continue
-        item = SceneMesh(case.mesh, orient=True)
+        item = SceneMesh(case.mesh, orient=True, weld=1e-6)  # the files' defaults
         got = glshade_gl.render(_scene([item], method="walia-singh", camera=None))
         assert np.isfinite(got.color).all(), case.name
 

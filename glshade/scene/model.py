@@ -22,8 +22,10 @@ from glshade.numeric import FLOAT32_MAX, scaled_norm, unit
 #: ``reference``: exact analytic normals of a builtin surface (for the bench).
 REFERENCE = registry.REFERENCE
 NORMAL_MODES = ("auto", "mean", "area", "angle", "file")
-#: The default ``weld`` tolerance (glshade.geometry.normals.WELD_DEFAULT, repeated here so
-#: that the scene model imports no geometry).
+#: The default ``weld`` tolerance of meshes read from files (glshade.geometry.normals.
+#: WELD_DEFAULT, repeated here so that the scene model imports no geometry); meshes made in
+#: code (builtins, arrays) weld ``"exact"`` unless told otherwise: their positions are
+#: computed, not stored.
 WELD_DEFAULT = 1e-6
 MIDPOINT_MODES = ("adaptive", "linear", "quadratic")
 LIGHT_TYPES = ("directional", "point")
@@ -287,7 +289,8 @@ class SceneMesh:
     ``mesh`` is the mesh as rendered (placed, and re-wound when ``orient``); the mesh
     given is kept as ``given``. ``material=None`` takes the file's material keys
     (``mesh.material``) over the defaults. ``orient=None`` repairs the winding of meshes
-    read from files (``mesh.source``) and keeps that of meshes made in code. See
+    read from files (``mesh.source``) and keeps that of meshes made in code; ``weld=None``
+    is :data:`WELD_DEFAULT` for files and ``"exact"`` for meshes made in code. See
     :mod:`glshade.scene.placement` for ``translate``, ``rotate``, ``scale``, ``matrix``.
     """
 
@@ -296,7 +299,7 @@ class SceneMesh:
     midpoints: str = "adaptive"
     material: Material | None = None
     crease_angle: float | None = None
-    weld: float | str = WELD_DEFAULT
+    weld: float | str | None = None
     orient: bool | None = None
     translate: tuple[float, float, float] | None = None
     rotate: tuple[float, float, float, float] | None = None
@@ -316,6 +319,8 @@ class SceneMesh:
             raise SceneError("meshes.material must be a glshade.Material")
         if self.crease_angle is not None:
             s(self, "crease_angle", _number("meshes.crease_angle", self.crease_angle, 0.0, 180.0))
+        if self.weld is None:
+            s(self, "weld", WELD_DEFAULT if self.mesh.source is not None else "exact")
         if isinstance(self.weld, str):
             if self.weld != "exact":
                 raise SceneError(
