@@ -254,3 +254,40 @@ def test_bad_scene_types_are_scene_errors(make, fragment):
         make(mesh)
     assert fragment in str(info.value)
     assert isinstance(info.value, GlshadeError)
+
+
+# --- 2b. far beyond unit scale: the setup and the GPU work in the rescaled frame ---------
+
+
+@pytest.mark.parametrize("method", METHODS)
+@pytest.mark.parametrize("scale", [1e-150, 1e-30, 1e30, 1e150])
+def test_far_scaled_scene_shades_the_same(glshade_gl, method, scale):
+    """At 1e±30 the float32 shader under- or overflows (|v|² beyond float32) and at 1e±150
+    the float64 setup does (cross products of edges): the recentred positions are also
+    divided by the scene's radius before both, with the camera and lights moved into the
+    same frame, so the image is the scale-1 one."""
+    unit_img = glshade_gl.render(_sphere_scene(1.0, method))
+    scaled = glshade_gl.render(_sphere_scene(scale, method))
+    assert np.array_equal(unit_img.mask, scaled.mask)
+    assert np.abs(scaled.color - unit_img.color).max() <= 1e-4
+    np.testing.assert_allclose(
+        scaled.linear_depth()[scaled.mask] / scale,
+        unit_img.linear_depth()[unit_img.mask],
+        rtol=1e-4,
+    )
+
+
+@pytest.mark.parametrize("method", ["phong", "walia-singh"])
+def test_a_far_point_light_shades_like_a_directional_one(glshade_gl, method):
+    """A point light 1e39 scene radii away (finite in float64) lights like a directional
+    light from its direction; its float32 position was inf, the image wrong."""
+    sphere = builtin("sphere")
+    settings = RenderSettings(method=method, size=(32, 32), samples=0)
+
+    def render(light):
+        return glshade_gl.render(Scene((SceneMesh(sphere),), lights=(light,), render=settings))
+
+    far = render(Light("point", position=(1e39, 1e39, 2e39)))
+    sun = render(Light("directional", direction=(-1.0, -1.0, -2.0)))
+    assert np.isfinite(far.color).all()
+    assert np.abs(far.color - sun.color).max() <= 1e-5

@@ -18,6 +18,7 @@ from glshade.geometry import prepare as setup
 from glshade.gpu import limits as gl_limits
 from glshade.gpu.context import GLContext, create_context
 from glshade.gpu.shaders import ProgramCache
+from glshade.gpu.threads import Owner, PerThread
 from glshade.scene import camera as camera_mod
 from glshade.scene.model import Scene
 
@@ -145,6 +146,7 @@ class Renderer:
 
     def __init__(self, backend: str = "auto", context: GLContext | None = None) -> None:
         self._owns = context is None
+        self._owner = Owner()
         self.gl = context if context is not None else create_context(backend)
         self.ctx = self.gl.ctx
         self.limits = self.gl.info
@@ -181,7 +183,11 @@ class Renderer:
     def _use(self) -> None:
         """Make this renderer's context current on the calling thread: a second Renderer
         made in the same thread takes the thread over, and GL calls (and releases) would
-        otherwise go to its context."""
+        otherwise go to its context. A released renderer, or a call from a thread other
+        than its creator's (see :mod:`glshade.gpu.threads`), is a RenderError."""
+        if self.ctx is None:
+            raise RenderError("this Renderer was released; make a new one")
+        self._owner.check()
         self.ctx.__enter__()
 
     # -- checks ----------------------------------------------------------------------------
@@ -285,8 +291,6 @@ class Renderer:
 
         The caller releases the result (``with renderer.prepare(scene) as p: ...``).
         """
-        if self.ctx is None:
-            raise RenderError("this Renderer was released")
         self._use()
         self.check(scene)
         t0 = time.perf_counter()
@@ -299,6 +303,7 @@ class Renderer:
         prepared = Prepared(
             scene, plan.frame, plan.offset, plan.mvp, plan.lights, [], 0.0, self.ctx, plan
         )
+        prepared.owner = self._owner
         try:
             for draw in plan.draws:
                 prog = self.programs.get(PROGRAM, draw.defines)  # compile errors first
@@ -687,6 +692,7 @@ class Prepared:
     ctx: object = None  # the moderngl context the draws live in
     plan: setup.ScenePlan | None = None  # what glshade.geometry.prepare.plan_scene decided
     framing: tuple | None = None  # (bounds, farthest point): what set_camera frames with
+    owner: Owner | None = None  # the thread of the Renderer that made it
 
     @property
     def triangles(self) -> int:
@@ -705,8 +711,14 @@ class Prepared:
         )
 
     def release(self) -> None:
-        if self.ctx is not None and self.draws:
-            self.ctx.__enter__()  # another Renderer may have taken the thread since
+        if not self.draws:
+            return
+        if self.ctx is None or _released(self.ctx):
+            self.draws = []  # the GL objects went with their context
+            return
+        if self.owner is not None:
+            self.owner.check("a prepared scene (like its Renderer)")
+        self.ctx.__enter__()  # another Renderer may have taken the thread since
         for d in self.draws:
             d.release()
         self.draws = []
@@ -718,23 +730,32 @@ class Prepared:
         self.release()
 
 
-_default: Renderer | None = None
+def _released(ctx) -> bool:
+    """Whether a moderngl context was released (its objects then are gone too)."""
+    return type(getattr(ctx, "mglo", None)).__name__ == "InvalidObject"
+
+
+#: One process-wide renderer per thread (a GL context belongs to one thread at a time).
+_defaults: PerThread[Renderer] = PerThread(
+    Renderer, lambda r, backend: r.ctx is None or (backend != "auto" and r.backend != backend)
+)
 
 
 def default_renderer(backend: str = "auto") -> Renderer:
-    """A process-wide renderer, made on first use (nothing is created at import)."""
-    global _default
-    if (
-        _default is None
-        or _default.ctx is None
-        or (backend != "auto" and _default.backend != backend)
-    ):
-        if _default is not None:
-            _default.release()
-        _default = Renderer(backend)
-    return _default
+    """This thread's process-wide renderer, made on first use in the thread (nothing is
+    created at import); another thread gets its own."""
+    return _defaults.get(backend)
+
+
+def release_default() -> None:
+    """Release this thread's :func:`default_renderer` (a thread that is done rendering
+    frees its context; the next :func:`render` in it makes a new one)."""
+    r = _defaults.peek()
+    if r is not None:
+        r.release()
 
 
 def render(scene: Scene, backend: str = "auto", **kwargs) -> RenderResult:
-    """Render with the process-wide :func:`default_renderer`."""
+    """Render with this thread's process-wide :func:`default_renderer` (works from any
+    thread: each thread has its own context)."""
     return default_renderer(backend).render(scene, **kwargs)
