@@ -270,11 +270,11 @@ def test_far_scaled_scene_shades_the_same(glshade_gl, method, scale):
     scaled = glshade_gl.render(_sphere_scene(scale, method))
     assert np.array_equal(unit_img.mask, scaled.mask)
     assert np.abs(scaled.color - unit_img.color).max() <= 1e-4
-    np.testing.assert_allclose(
-        scaled.linear_depth()[scaled.mask] / scale,
-        unit_img.linear_depth()[unit_img.mask],
-        rtol=1e-4,
-    )
+    # window depth is scale free; distances only where float32 (the result's) holds them
+    assert np.abs(scaled.depth - unit_img.depth).max() <= 1e-6
+    if 1e-30 <= scale <= 1e30:
+        got = scaled.linear_depth()[scaled.mask] / np.float32(scale)
+        np.testing.assert_allclose(got, unit_img.linear_depth()[unit_img.mask], rtol=1e-4)
 
 
 @pytest.mark.parametrize("method", ["phong", "walia-singh"])

@@ -121,14 +121,16 @@ def _towards(origin: np.ndarray, points: np.ndarray) -> np.ndarray:
     return np.where(ok[..., None], v / np.where(ok, length, 1.0)[..., None], 0.0)
 
 
-def to_light(light: Light, points: np.ndarray | None, offset: np.ndarray) -> np.ndarray:
+def to_light(
+    light: Light, points: np.ndarray | None, offset: np.ndarray, scale: float = 1.0
+) -> np.ndarray:
     """Unit L (towards the light) for a light, at points (..., 3) or as a constant (3,).
 
-    ``offset`` is subtracted from a point light's position (the setup's recentring).
+    A point light's position goes into the setup's frame: ``(position - offset) / scale``.
     """
     if light.type == "directional":
         return light.to_light
-    pos = np.asarray(light.position, dtype=np.float64) - offset
+    pos = (np.asarray(light.position, dtype=np.float64) - offset) / scale
     return _towards(pos, points)
 
 
@@ -225,6 +227,7 @@ def per_light_controls(
     view: View,
     specular: bool,
     offset: np.ndarray,
+    scale: float = 1.0,
 ) -> list[tuple[np.ndarray, np.ndarray | None]]:
     """Equation 1's control values of the diffuse (nk.Lk) and specular (nk.Hk) samples:
     one (diffuse, specular) pair of (m, 6) float64 arrays per light (specular None when not
@@ -240,9 +243,9 @@ def per_light_controls(
         Keypoint normals n0..n5.
     triangles : (m, 3, 3) float64
         Corner positions (recentred), for the keypoint positions where L or V varies.
-    lights, view, specular, offset
-        The scene's lights, the eye, whether specular values are wanted, and the recentring
-        offset subtracted from point-light positions.
+    lights, view, specular, offset, scale
+        The scene's lights, the eye, whether specular values are wanted, and the setup's
+        frame ``(position - offset) / scale`` that point-light positions go into.
     """
     positions = None
     if any(li.type == "point" for li in lights):
@@ -259,7 +262,7 @@ def per_light_controls(
             cd, cs = directional_controls(major, light.to_light, view, specular, terms)
             out.append((cd.T, None if cs is None else cs.T))
             continue
-        L = to_light(light, positions, offset)
+        L = to_light(light, positions, offset, scale)
         nl = np.einsum("mkc,mkc->mk", normals, L)
         sh = None
         if specular:

@@ -33,13 +33,19 @@ class CornerRows(parallel.BlockRows):
 
     @classmethod
     def gather(
-        cls, vertices: np.ndarray, faces: np.ndarray, offset: np.ndarray | None = None
+        cls,
+        vertices: np.ndarray,
+        faces: np.ndarray,
+        offset: np.ndarray | None = None,
+        scale: float = 1.0,
     ) -> CornerRows:
-        """``vertices[faces] - offset``, gathered block by block on the setup's threads
-        (the same values as subtracting after the gather: one subtraction per coordinate)."""
+        """``(vertices[faces] - offset) / scale``, gathered block by block on the setup's
+        threads (the same values as transforming after the gather: once per vertex)."""
         v = np.asarray(vertices, dtype=np.float64)
         if offset is not None:
             v = v - offset
+        if scale != 1.0:
+            v = v / scale
         rows = np.ascontiguousarray(v.T)  # (3, n): a few MB for any mesh we draw
         out = cls.empty(len(faces), 3)
 

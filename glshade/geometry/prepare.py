@@ -92,8 +92,12 @@ class Geometry:
         return None if self.keypoint_rows is None else self.keypoint_rows.stacked()
 
 
-def geometry(item: SceneMesh, offset: np.ndarray, with_keypoints: bool) -> Geometry:
-    """Normals (and the six keypoint normals when asked) of one scene mesh.
+def geometry(
+    item: SceneMesh, offset: np.ndarray, with_keypoints: bool, scale: float = 1.0
+) -> Geometry:
+    """Normals (and the six keypoint normals when asked) of one scene mesh, in the frame
+    ``(p - offset) / scale`` (the plan's: recentred and rescaled to O(1), so that neither
+    the float64 cross products here nor the float32 shader over- or underflow at 1e±150).
 
     The per-triangle steps run block by block on the setup's threads
     (:mod:`glshade.geometry.parallel`); the result is the same as one whole-array pass. The keypoint
@@ -102,7 +106,7 @@ def geometry(item: SceneMesh, offset: np.ndarray, with_keypoints: bool) -> Geome
     """
     mesh = item.mesh
     faces = mesh.faces
-    corners = normals.CornerRows.gather(mesh.vertices, faces, offset)
+    corners = normals.CornerRows.gather(mesh.vertices, faces, offset, scale)
     rule = item.normal_rule
     vn = normals.vertex_normals(mesh.vertices, faces, rule, corners, **item.normal_options)
     if not with_keypoints or not vn.plain:
@@ -315,9 +319,10 @@ def choose_variant(
     )
 
 
-def view_of(frame: Frame, offset: np.ndarray) -> controls.View:
-    """The eye in the recentred frame."""
-    return controls.View(frame.eye - offset, -frame.forward, not frame.camera.orthographic)
+def view_of(frame: Frame, offset: np.ndarray, scale: float = 1.0) -> controls.View:
+    """The eye in the recentred (and rescaled) frame ``(p - offset) / scale``."""
+    eye = (frame.eye - offset) / scale
+    return controls.View(eye, -frame.forward, not frame.camera.orthographic)
 
 
 def shading(
@@ -331,6 +336,7 @@ def shading(
     out: tuple[np.ndarray | None, np.ndarray | None] | None = None,
     cache: dict | None = None,
     on_block: Callable[[slice], object] | None = None,
+    scale: float = 1.0,
 ) -> Shading:
     """Per-triangle data of a draw (the method's :meth:`~glshade.methods.Method.setup`):
     also the relight step for methods whose data depend on the lights.
@@ -341,6 +347,8 @@ def shading(
 
     Parameters
     ----------
+    offset, scale
+        The frame of ``geom``'s positions: ``(p - offset) / scale`` (:func:`geometry`'s).
     out : (tri, flags), optional
         Arrays to write into instead of new float64 / uint32 ones: ``tri`` (m, k >=
         ``variant.tri_floats``), for instance float32 views into the upload buffer, and
@@ -375,6 +383,7 @@ def shading(
         flags,
         cache if cache is not None else {},
         on_block,
+        scale,
     )
     return variant.impl.setup(args)
 
@@ -503,9 +512,9 @@ class ScenePlan:
     frame : glshade.scene.camera.Frame
         The camera (auto-framed when the scene has none).
     offset : (3,) float64
-        The recentring: positions go up as ``p - offset``.
+        The recentring: positions go up as ``(p - offset) / scale``.
     mvp : (4, 4) float64
-        View-projection of the recentred positions.
+        View-projection of the recentred, rescaled positions.
     lights : tuple of Light
         Directional first, then point (the shader's order).
     draws : tuple of DrawPlan
@@ -517,6 +526,11 @@ class ScenePlan:
     mvp: np.ndarray
     lights: tuple[Light, ...]
     draws: tuple[DrawPlan, ...]
+
+    @property
+    def scale(self) -> float:
+        """The rescaling: positions go up as ``(p - offset) / scale`` (the scene's radius)."""
+        return self.frame.scale
 
 
 def plan_scene(
@@ -541,12 +555,11 @@ def plan_scene(
     settings = scene.render
     size = settings.size
     bounds = scene.bounds
-    offset, _ = camera_mod.bounding_sphere(bounds)
     frame = camera_mod.resolve(scene.camera, bounds, size, scene.points)
-    # recentre: positions go up as (p - offset), so the matrix takes T(offset)
-    translate = np.eye(4)
-    translate[:3, 3] = offset
-    mvp = frame.view_projection @ translate
+    # recentre and rescale: positions go up as (p - offset) / scale, O(1) at any scale,
+    # and the matrix is the camera's in that frame (camera.Frame.normalized)
+    offset = frame.centre
+    mvp = frame.normalized
     lights = ordered_lights(scene.lights)
     method = registry.get_method(settings.method, "render.method")
     draws = []
@@ -599,7 +612,7 @@ def setup_draw(plan: ScenePlan, draw: DrawPlan) -> DrawArrays:
     """Everything a draw uploads, in numpy: normals (and keypoints when the method asks),
     the method's per-triangle data written into the float32 upload arrays, and the
     per-corner records."""
-    geom = geometry(draw.item, plan.offset, draw.method.keypoints)
+    geom = geometry(draw.item, plan.offset, draw.method.keypoints, plan.scale)
     staging = Staging.of(draw.variant, geom.count)
     cache: dict = {}
     shade = shading(
@@ -611,6 +624,7 @@ def setup_draw(plan: ScenePlan, draw: DrawPlan) -> DrawArrays:
         plan.offset,
         out=staging.views,
         cache=cache,
+        scale=plan.scale,
     )
     gv, parts = corner_records(draw.variant, geom)
     return DrawArrays(geom, staging, shade, gv, parts, cache)

@@ -18,7 +18,7 @@ from contextlib import contextmanager
 import numpy as np
 
 from glshade.errors import RenderError
-from glshade.numeric import FLOAT32_MAX
+from glshade.numeric import FLOAT32_MAX, scaled_norm
 
 
 def sample_counts(max_samples: int) -> tuple[int, ...]:
@@ -116,6 +116,26 @@ def texture_chunks(m: int, vec4s: int, width: int, max_rows: int) -> list[tuple[
         )
     per = max(1, (max_rows * width) // max(1, vec4s))
     return [(a, min(m, a + per)) for a in range(0, max(m, 1), per)]
+
+
+#: Farthest a point light or an eye goes up to the shader, in scene radii (in the shader's
+#: frame): |v|² must stay finite in float32 (it overflows at ~1.8e19), and moving a light
+#: that far in along its direction changes L by less than 1e-18, far below float32's ulp.
+FAR = 1e18
+
+
+def in_frame(offset: np.ndarray, scale: float):
+    """``to_frame(p)``: a world point (3,) in the shader's frame ``(p - offset) / scale``
+    as (3,) float64, moved in along its direction to :data:`FAR` when farther (a point
+    light at 1e39 was inf in float32, its shading wrong)."""
+    offset = np.asarray(offset, dtype=np.float64)
+
+    def to_frame(p) -> np.ndarray:
+        q = (np.asarray(p, dtype=np.float64) - offset) / scale
+        n = float(scaled_norm(q))
+        return q * (FAR / n) if n > FAR else q
+
+    return to_frame
 
 
 def float32_uniform(name: str, value) -> np.ndarray:

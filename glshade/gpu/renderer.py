@@ -95,8 +95,8 @@ def _set(prog, name: str, value) -> None:
     u = prog.get(name, None)
     if u is None:
         return
-    if isinstance(value, np.ndarray):
-        u.write(np.ascontiguousarray(value, dtype=np.float32).tobytes())
+    if isinstance(value, np.ndarray):  # float64 maths: refused if beyond float32
+        u.write(np.ascontiguousarray(gl_limits.float32_uniform(name, value)).tobytes())
     else:
         u.value = value
 
@@ -308,7 +308,7 @@ class Renderer:
             for draw in plan.draws:
                 prog = self.programs.get(PROGRAM, draw.defines)  # compile errors first
                 arrays = setup.setup_draw(plan, draw)
-                prepared.draws.append(self._upload(draw, prog, arrays, plan.offset))
+                prepared.draws.append(self._upload(draw, prog, arrays, plan.offset, plan.scale))
         except BaseException:
             prepared.release()
             raise
@@ -342,6 +342,7 @@ class Renderer:
                 out=d.staging.views,
                 cache=d.cache,
                 on_block=upload,
+                scale=prepared.frame.scale,
             )
             if upload is None:
                 _write_staging(d)
@@ -475,8 +476,10 @@ class Renderer:
         """Uniforms and textures of one draw (cheap: set before each frame's draw)."""
         prog = d.prog if extra is None else self.programs.get(PROGRAM, {**d.defines, **extra})
         item, variant, lights = d.item, d.variant, prepared.lights
-        offset = prepared.offset
-        frame = prepared.frame
+        offset, frame = prepared.offset, prepared.frame
+        # positions in the shader's frame (p - offset) / scale; a point light or eye that
+        # far is moved in along its own direction to 1e18 scene radii (see gl_limits)
+        to_frame = gl_limits.in_frame(offset, frame.scale)
         mat = item.material
         _set(prog, "u_mvp", prepared.mvp.T)
         _set(prog, "u_color", tuple(mat.color))
@@ -485,7 +488,7 @@ class Renderer:
         if lights:
             _set(prog, "u_light_radiance", np.stack([li.radiance for li in lights]))
         dirs = [li.to_light for li in lights if li.type == "directional"]
-        points = [np.asarray(li.position) - offset for li in lights if li.type == "point"]
+        points = [to_frame(li.position) for li in lights if li.type == "point"]
         if dirs:
             _set(prog, "u_light_dir", np.stack(dirs))
         if points:
@@ -498,7 +501,7 @@ class Renderer:
                 self._lut(mat.shininess, prepared.scene.render.lut_size).use(0)
                 _set(prog, "u_lut", 0)
                 _set(prog, "u_lut_size", float(prepared.scene.render.lut_size))
-        _set(prog, "u_eye", tuple(frame.eye - offset))
+        _set(prog, "u_eye", to_frame(frame.eye))
         _set(prog, "u_view_dir", tuple(-frame.forward))
         if variant.texture:
             d.textures[0].use(1)
@@ -510,7 +513,12 @@ class Renderer:
             _set(prog, name, value)
 
     def _upload(
-        self, draw: setup.DrawPlan, prog, arrays: setup.DrawArrays, offset: np.ndarray
+        self,
+        draw: setup.DrawPlan,
+        prog,
+        arrays: setup.DrawArrays,
+        offset: np.ndarray,
+        scale: float = 1.0,
     ) -> Draw:
         """VBOs (or textures) and VAO of one mesh's draw."""
         ctx = self.ctx
@@ -519,7 +527,7 @@ class Renderer:
         d.method = draw.method
         d.cache = arrays.cache
         try:
-            d.uniforms = draw.method.uniforms(draw.item, offset)
+            d.uniforms = draw.method.uniforms(draw.item, offset, scale)
             gv = arrays.corners
             d.geometry_vbo = ctx.buffer(gv)
             d.layout["geometry"] = gv.nbytes // max(1, geom.count)

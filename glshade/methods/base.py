@@ -84,7 +84,7 @@ class SetupArgs:
     material : glshade.Material
     frame : glshade.scene.camera.Frame
     offset : (3,) float64
-        The recentring: world = position + offset.
+        The recentring: world = position * scale + offset.
     tri : (m, k) array or None
         Where to write the per-triangle data (k >= tri_floats), e.g. float32 upload views.
     flags : (m,) uint32 or None
@@ -106,6 +106,7 @@ class SetupArgs:
     flags: np.ndarray | None
     cache: dict
     on_block: Callable[[slice], object] | None = None
+    scale: float = 1.0  # the rescaling (see offset)
 
 
 class Method:
@@ -209,8 +210,9 @@ class Method:
         """Defines one mesh's draw needs (may refuse the mesh with a GlshadeError)."""
         return {}
 
-    def uniforms(self, item, offset: np.ndarray) -> dict[str, object]:
-        """Uniform values of one mesh's draw beyond the shared ones (name -> value)."""
+    def uniforms(self, item, offset: np.ndarray, scale: float = 1.0) -> dict[str, object]:
+        """Uniform values of one mesh's draw beyond the shared ones (name -> value); the
+        shader's positions are ``(world - offset) / scale``."""
         return {}
 
     # -- per-triangle data ----------------------------------------------------------------

@@ -55,18 +55,24 @@ class Reference(Method):
     def draw_defines(self, item) -> dict[str, object]:
         return {f"REF_{analytic_kind(item.mesh).upper()}": True}
 
-    def uniforms(self, item, offset: np.ndarray) -> dict[str, object]:
+    def uniforms(self, item, offset: np.ndarray, scale: float = 1.0) -> dict[str, object]:
+        # the surface moved into the shader's frame (world - offset) / scale: a similarity,
+        # which keeps the normals; the wave's phase needs world / scale, so its shader
+        # point is p + offset / scale and a, k become a / scale, k * scale
         a = item.mesh.analytic
         kind = analytic_kind(item.mesh)
-        out: dict[str, object] = {"u_offset": tuple(offset)}
+        out: dict[str, object] = {"u_offset": (0.0, 0.0, 0.0)}
+        if kind in ("sphere", "torus"):
+            centre = (np.asarray(a["center"], dtype=np.float64) - offset) / scale
         if kind == "sphere":
-            out["u_ref"] = (*a["center"], a["radius"])
+            out["u_ref"] = (*centre, a["radius"] / scale)
         elif kind == "torus":
             axis = np.asarray(a["axis"], dtype=np.float64)
-            out["u_ref"] = (*a["center"], a["major"])
-            out["u_ref2"] = (*(axis / np.linalg.norm(axis)), a["minor"])
+            out["u_ref"] = (*centre, a["major"] / scale)
+            out["u_ref2"] = (*(axis / np.linalg.norm(axis)), a["minor"] / scale)
         else:
-            out["u_ref"] = (a["amplitude"], a["frequency"], 0.0, 0.0)
+            out["u_offset"] = tuple(np.asarray(offset, dtype=np.float64) / scale)
+            out["u_ref"] = (a["amplitude"] / scale, a["frequency"] * scale, 0.0, 0.0)
         return out
 
     def evaluate(self, px) -> np.ndarray:

@@ -79,7 +79,7 @@ class WaliaSingh(Method):
         if not lights:  # ambient only: nothing per triangle
             return Shading(np.empty((m, 0)), None)
         tri, flags, offset = args.tri, args.flags, args.offset
-        view = view_of(args.frame, offset)
+        view = view_of(args.frame, offset, args.scale)
         terms = None
         if variant.specular and view.finite:
             terms = eye_blocks(geom, view, args.cache)
@@ -100,6 +100,7 @@ class WaliaSingh(Method):
                     view,
                     variant.specular,
                     offset,
+                    args.scale,
                 )
                 for i, (cd, cs) in zip(points, got, strict=True):
                     pairs[i] = (cd.T, None if cs is None else cs.T)

@@ -616,7 +616,15 @@ class Bench:
 
         def numpy_relight(geom, staging, cache, lit):
             setup.shading(
-                variant, geom, lit, item.material, frame, offset, out=staging.views, cache=cache
+                variant,
+                geom,
+                lit,
+                item.material,
+                frame,
+                offset,
+                out=staging.views,
+                cache=cache,
+                scale=plan.scale,
             )
 
         geom, staging, cache, nbytes = numpy_setup()  # warm-up (first touch of the memory)
