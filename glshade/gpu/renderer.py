@@ -393,10 +393,8 @@ class Renderer:
                     "set_camera(lights=...) keeps the number and types of lights; prepare "
                     "the scene again to change them"
                 )
-        translate = np.eye(4)
-        translate[:3, 3] = prepared.offset
         prepared.scene, prepared.frame = scene, frame
-        prepared.mvp = frame.view_projection @ translate
+        prepared.mvp = frame.normalized  # the same bounds: the same frame as the setup's
         if lights is not None:
             prepared.lights = lights
             prepared.scene = replace(scene, lights=tuple(lights))
@@ -414,6 +412,7 @@ class Renderer:
                 out=d.staging.views,
                 cache=d.cache,
                 on_block=upload,
+                scale=frame.scale,
             )
             if upload is None:
                 _write_staging(d)
