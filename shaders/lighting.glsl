@@ -66,7 +66,7 @@ vec3 safe_normalize(vec3 v) {
     return l > 0.0 ? v / l : vec3(0.0);
 }
 
-#ifdef SPECULAR
+#if defined(SPECULAR) && !defined(METHOD_SPECULAR)
 // x in [0, 1], n > 0: the only place pow is called.
 float spec_pow(float x) {
 #ifdef SPECULAR_LUT

@@ -174,7 +174,8 @@ def test_unknown_method_through_the_real_command(tmp_path):
     code, _, err = run_cli(
         "render", "--builtin", "sphere", "--method", "gooch", "-o", tmp_path / "x.png"
     )
-    assert code == 2 and "invalid choice: 'gooch'" in err and "Traceback" not in err
+    assert code == 2 and "--method = 'gooch' is not allowed; use one of:" in err
+    assert "Traceback" not in err and err.count("\n") == 1
 
 
 def test_a_user_error_is_one_line_without_traceback(tmp_path):

@@ -15,9 +15,23 @@ from glshade import (
     load_mesh,
 )
 from glshade.gpu.renderer import Renderer
+from glshade.methods import all_methods
 
 EXAMPLES = __import__("pathlib").Path(__file__).resolve().parent.parent / "examples"
-METHODS = ["flat", "gouraud", "phong", "lee-jen", "walia-singh"]
+
+
+def _oracle_params() -> list:
+    """Every registered method (built-in, entry point), skipped with the reason where it
+    has no numpy evaluation to compare with."""
+    out = []
+    for m in all_methods():
+        skip = pytest.mark.skip(reason=f"method {m.name!r} ({m.origin}) has no numpy evaluation")
+        out.append(pytest.param(m.name, marks=() if m.evaluate else skip, id=m.name))
+    return out
+
+
+#: the oracle tests run on the icosphere, an analytic builtin, so ``reference`` is one too
+METHODS = _oracle_params()
 ORTHO = Camera("orthographic", eye=(0.4, 0.3, 4.0), target=(0, 0, 0), up=(0, 1, 0), height=2.4)
 PERSP = Camera("perspective", eye=(0.4, 0.3, 4.0), target=(0, 0, 0), up=(0, 1, 0), fov=38)
 LIGHTS = (

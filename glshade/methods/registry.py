@@ -89,6 +89,18 @@ def _load() -> None:
         _loaded = True
 
 
+def reload() -> None:
+    """Forget every method and load the built-in ones and the entry points again (after a
+    ``pip install`` of a method package into the running interpreter; run-time
+    registrations are dropped)."""
+    global _loaded
+    with _lock:
+        _methods.clear()
+        _broken.clear()
+        _loaded = False
+    _load()
+
+
 def register_method(method: Method, *, replace: bool = False) -> Method:
     """Register a method at run time; it is then accepted everywhere a built-in one is.
 
@@ -148,11 +160,16 @@ def check_name(name: object, where: str = "method") -> str:
     return get_method(name, where).name
 
 
-def method_names(reference: bool = True) -> tuple[str, ...]:
+def method_names(reference: bool = True, builtin: bool = False) -> tuple[str, ...]:
     """Names of every registered method, built-in first; without ``reference`` when
-    ``reference=False`` (the methods that shade any mesh)."""
+    ``reference=False`` (the methods that shade any mesh); only the built-in six (the five
+    of SPEC §3 and ``reference``) with ``builtin=True``."""
     _load()
-    return tuple(n for n in _methods if reference or n != REFERENCE)
+    return tuple(
+        n
+        for n, m in _methods.items()
+        if (reference or n != REFERENCE) and (not builtin or m.origin == "builtin")
+    )
 
 
 def all_methods() -> tuple[Method, ...]:

@@ -14,7 +14,8 @@ from pathlib import Path
 
 from glshade import __version__, env
 from glshade.errors import GlshadeError, SceneError
-from glshade.scene.model import ALL_METHODS, BARYCENTRICS, CULL_MODES, Scene, SceneMesh
+from glshade.methods import registry
+from glshade.scene.model import BARYCENTRICS, CULL_MODES, Scene, SceneMesh
 from glshade.tools.args import parse_light, parse_param, parse_size
 from glshade.tools.camera_options import add_camera_arguments, apply_camera_options
 from glshade.tools.mesh_options import MeshAction, add_placement_arguments, mesh_items
@@ -49,8 +50,9 @@ def _scene_arguments(p: argparse.ArgumentParser, methods_flag: bool = True) -> N
     if methods_flag:
         p.add_argument(
             "--method",
-            choices=ALL_METHODS,
-            help="shading method (default: the scene's, else walia-singh)",
+            metavar="NAME",
+            help="shading method, built-in or registered (`glshade info` lists them; "
+            "default: the scene's, else walia-singh)",
         )
     p.add_argument("--size", type=parse_size, metavar="WxH", help="image size")
     p.add_argument("--samples", type=int, metavar="N", help="MSAA samples, 0 = off")
@@ -99,7 +101,7 @@ def build_scene(args: argparse.Namespace) -> Scene:
         if value is not None:
             changes[key] = value
     if getattr(args, "method", None):
-        changes["method"] = args.method
+        changes["method"] = registry.check_name(args.method, "--method")
     if args.lut:
         changes["specular_lut"] = True
     if args.no_culling:
@@ -184,6 +186,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 def cmd_info(args: argparse.Namespace) -> int:
     from glshade.gpu.context import create_context
+    from glshade.tools.methods_info import methods_info, methods_text
 
     gl = create_context(args.backend)
     try:
@@ -191,10 +194,11 @@ def cmd_info(args: argparse.Namespace) -> int:
     finally:
         gl.release()
     if args.json:
-        print(json.dumps(info, indent=2))
+        print(json.dumps({**info, "methods": methods_info()}, indent=2))
     else:
         for key, value in info.items():
             print(f"{key:32s} {value}")
+        print(methods_text())
     return 0
 
 
@@ -249,11 +253,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--methods",
         metavar="A,B,...",
-        help="methods to show (default: all; plus reference for analytic builtins)",
+        help="methods to show, built-in or registered (default: the five of SPEC §3; "
+        "plus reference for analytic builtins)",
     )
     p.add_argument(
         "--against",
-        choices=ALL_METHODS,
+        metavar="NAME",
         help="method the heat maps compare with "
         "(default: reference for analytic builtins, else lee-jen)",
     )
@@ -289,7 +294,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar (the default)")
     p.set_defaults(func=cmd_demo)
 
-    p = sub.add_parser("info", help="the GL backend, renderer, version and limits")
+    p = sub.add_parser(
+        "info", help="the GL backend, renderer, version and limits; every shading method"
+    )
     p.add_argument("--backend", choices=("auto", "egl", "osmesa"), default="auto")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_info)

@@ -6,9 +6,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from glshade.errors import SceneError
 from glshade.imaging.image import grid, heatmap, png_bytes, save_image
-from glshade.scene.model import ALL_METHODS, METHODS, REFERENCE, Scene
+from glshade.methods import registry
+from glshade.scene.model import REFERENCE, Scene
 
 
 @dataclass
@@ -62,8 +62,8 @@ def compare(
 
     Parameters
     ----------
-    methods : methods to show (default: the five of SPEC §3, plus ``reference`` when the
-        scene's meshes are analytic builtins).
+    methods : methods to show, any registered ones (default: the five of SPEC §3, plus
+        ``reference`` when the scene's meshes are analytic builtins).
     against : the method the heat maps compare with (default ``reference`` for analytic
         builtins, shown or not, else ``lee-jen``).
     renderer : a :class:`~glshade.gpu.renderer.Renderer` (default: the process-wide one).
@@ -73,17 +73,11 @@ def compare(
 
     analytic = all(m.mesh.analytic.get("kind") for m in scene.meshes)
     if methods is None:
-        methods = (*METHODS, REFERENCE) if analytic else METHODS
-    methods = list(dict.fromkeys(methods))
-    for m in methods:
-        if m not in ALL_METHODS:
-            raise SceneError(f"method {m!r} is not allowed; use one of: {', '.join(ALL_METHODS)}")
+        methods = registry.method_names(reference=analytic, builtin=True)
+    methods = [registry.check_name(m, "--methods") for m in dict.fromkeys(methods)]
     if against is None:
         against = REFERENCE if analytic else "lee-jen"
-    if against not in ALL_METHODS:
-        raise SceneError(
-            f"--against {against!r} is not a method; use one of: " + ", ".join(ALL_METHODS)
-        )
+    against = registry.check_name(against, "--against")
     r = renderer if renderer is not None else default_renderer()
     images = {m: r.render(scene.with_render(method=m)) for m in dict.fromkeys([*methods, against])}
     ref = images[against]

@@ -1,0 +1,292 @@
+"""Shading methods as objects: the registry, hybrid and schlick (SPEC §6), and the clear
+errors of a method that is wrong (name clash, bad GLSL, no numpy evaluation)."""
+
+import json
+import textwrap
+
+import numpy as np
+import pytest
+
+import glshade
+from glshade import Camera, Light, Material, RenderSettings, Scene, SceneMesh, builtin, cpu
+from glshade.errors import RenderError, SceneError
+from glshade.methods import MethodError, get_method, method_names, registry
+from glshade.tools.cli import main
+
+ORTHO = Camera("orthographic", eye=(0.4, 0.3, 4.0), height=2.4)
+PERSP = Camera("perspective", eye=(0.4, 0.3, 4.0), fov=38)
+LIGHTS = (
+    Light(direction=(-1, -0.8, -2)),
+    Light("point", position=(2, 2, 3), color=(0.6, 0.5, 0.4), intensity=0.9),
+)
+SHINY = Material(color=(0.8, 0.5, 0.3), ambient=0.1, diffuse=0.7, specular=0.5, shininess=16)
+
+
+def _scene(method, material=SHINY, camera=PERSP, mesh=None, **render):
+    mesh = mesh if mesh is not None else builtin("icosphere", level=1)
+    settings = RenderSettings(method=method, size=(64, 64), samples=0, **render)
+    return Scene((SceneMesh(mesh, material=material),), LIGHTS, camera, settings)
+
+
+@pytest.fixture
+def scratch_method():
+    """A method registered at run time for one test (a copy of phong's setup with its own
+    GLSL written to a temporary package), removed after."""
+    made = []
+
+    def make(name, glsl_text, evaluate=True, tmp_path=None, **attrs):
+        pkg = tmp_path / f"pkg_{name.replace('-', '_')}"
+        pkg.mkdir()
+        (pkg / "__init__.py").write_text("")
+        (pkg / f"{name}.glsl").write_text(textwrap.dedent(glsl_text))
+
+        class Scratch(glshade.Method):
+            vertex_normal = True
+            position = "lighting"
+
+        Scratch.name = name
+        Scratch.description = "a test method"
+        Scratch.glsl = f"{name}.glsl"
+        Scratch.package = pkg.name
+        for k, v in attrs.items():
+            setattr(Scratch, k, v)
+        if evaluate:
+            Scratch.evaluate = lambda self, px: px.lighting(px.phong_normals(), px.positions)
+        import sys
+
+        sys.path.insert(0, str(tmp_path))
+        m = glshade.register_method(Scratch())
+        made.append((m, str(tmp_path)))
+        return m
+
+    yield make
+    import sys
+
+    for m, path in made:
+        registry.unregister_method(m.name)
+        sys.path.remove(path)
+        sys.modules.pop(m.package, None)
+
+
+PHONG_GLSL = """
+smooth VARYING vec3 v_n;
+#if defined VERTEX_SHADER
+void method_vertex(vec3 position, float W) { v_n = in_normal * W; }
+#elif defined FRAGMENT_SHADER
+vec3 method_shade(vec3 b, vec3 p, float inv_w) {
+    return shade_normal(normalize(v_n), p);
+}
+#endif
+"""
+
+
+# -- the registry -------------------------------------------------------------------------
+
+
+def test_registry_lists_the_builtin_six_then_the_entry_points_with_their_origin():
+    names = method_names()
+    assert names[:6] == ("flat", "gouraud", "phong", "lee-jen", "walia-singh", "reference")
+    assert {"hybrid", "schlick"} <= set(names)
+    assert get_method("walia-singh").origin == "builtin"
+    assert get_method("hybrid").origin.startswith("entry point glshade.methods.related:HYBRID")
+    assert glshade.ALL_METHODS == names
+    assert "reference" not in glshade.METHODS
+
+
+def test_an_unknown_method_names_every_allowed_one():
+    with pytest.raises(SceneError, match="render.method = 'cubic' is not allowed; use one of: "):
+        RenderSettings(method="cubic")
+    with pytest.raises(MethodError, match="schlick"):
+        get_method("cubic")
+
+
+def test_a_registered_method_is_accepted_everywhere_and_renders_as_phong(
+    glshade_gl, scratch_method, tmp_path
+):
+    scratch_method("scratch", PHONG_GLSL, tmp_path=tmp_path)
+    assert "scratch" in glshade.ALL_METHODS and "scratch" in glshade.METHODS
+    a = glshade_gl.render(_scene("scratch")).color
+    b = glshade_gl.render(_scene("phong")).color
+    assert np.array_equal(a, b)  # the same GLSL operations as phong's
+    toml = tmp_path / "scene.toml"
+    toml.write_text('[render]\nmethod = "scratch"\n[[meshes]]\nbuiltin = "sphere"\n')
+    assert glshade.load_scene(toml).render.method == "scratch"
+
+
+def test_a_name_clash_is_refused_naming_both_origins(scratch_method, tmp_path):
+    class Copy(glshade.Method):
+        name = "phong"
+        glsl = "phong.glsl"
+
+    with pytest.raises(MethodError, match="'phong' from register_method clashes with .*builtin"):
+        glshade.register_method(Copy())
+    scratch_method("twice", PHONG_GLSL, tmp_path=tmp_path)
+
+    class Again(glshade.Method):
+        name = "twice"
+
+    with pytest.raises(MethodError, match="clashes"):
+        glshade.register_method(Again())
+
+
+@pytest.mark.parametrize(
+    ("name", "attrs", "match"),
+    [
+        ("Bad Name", {}, "lower-case letters"),
+        ("ok", {"position": "sometimes"}, "position = 'sometimes'"),
+        ("ok", {"replaces": frozenset({"ambient"})}, "replaces \\['ambient'\\]"),
+    ],
+)
+def test_a_malformed_method_is_refused_with_what_is_wrong(name, attrs, match):
+    cls = type("M", (glshade.Method,), {"name": name, **attrs})
+    with pytest.raises(MethodError, match=match):
+        glshade.register_method(cls())
+
+
+def test_a_broken_entry_point_is_a_note_in_info_and_an_error_when_used(tmp_path, monkeypatch):
+    dist = tmp_path / "brokenplugin-1.0.dist-info"
+    dist.mkdir()
+    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: brokenplugin\nVersion: 1.0\n")
+    (dist / "entry_points.txt").write_text("[glshade.methods]\nghost = no_such_module:METHOD\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    try:
+        registry.reload()
+        assert "ghost" not in method_names()
+        why = registry.broken_entry_points()["ghost"]
+        assert "no_such_module:METHOD (brokenplugin) failed to load: ModuleNotFoundError" in why
+        with pytest.raises(MethodError, match="render.method = 'ghost': entry point"):
+            RenderSettings(method="ghost")
+        from glshade.tools.methods_info import methods_text
+
+        assert "ghost          NOT LOADED" in methods_text()
+    finally:
+        monkeypatch.undo()
+        registry.reload()
+    assert "ghost" not in registry.broken_entry_points()
+
+
+# -- errors of a method's own making ------------------------------------------------------
+
+
+def test_a_glsl_error_names_the_method_and_the_line_of_its_own_file(
+    glshade_gl, scratch_method, tmp_path
+):
+    bad = PHONG_GLSL.replace("normalize(v_n), p)", "normalize(v_n), p) + undefined_thing")
+    m = scratch_method("typo", bad, tmp_path=tmp_path)
+    with pytest.raises(RenderError) as info:
+        glshade_gl.render(_scene("typo"))
+    msg = str(info.value)
+    assert msg.startswith("method 'typo' (register_method): GLSL compile failed")
+    line = next(i for i, t in enumerate(bad.splitlines(), 1) if "undefined" in t)
+    assert f"{m.package}/typo.glsl:{line}(" in msg and "undefined_thing" in msg
+    assert "shaders/shade.glsl" not in msg  # every message placed in the right file
+
+
+def test_a_method_without_numpy_evaluation_renders_and_compares_but_not_in_the_oracle(
+    glshade_gl, scratch_method, tmp_path
+):
+    scratch_method("nonumpy", PHONG_GLSL, evaluate=False, tmp_path=tmp_path)
+    with pytest.raises(RenderError, match="'nonumpy' .* has no numpy evaluation"):
+        cpu.render(_scene("nonumpy"))
+    from glshade.tools.compare import compare
+
+    res = compare(_scene("phong"), ["phong", "nonumpy"], against="phong", renderer=glshade_gl)
+    assert res.stats["nonumpy"]["max"] == 0.0  # phong's operations: no difference
+    from glshade.tools.methods_info import methods_info
+
+    assert methods_info()["nonumpy"]["numpy_evaluation"] is False
+
+
+# -- hybrid and schlick (SPEC §6) ---------------------------------------------------------
+
+
+@pytest.mark.parametrize("camera", [ORTHO, PERSP], ids=["ortho", "persp"])
+def test_hybrid_with_ks_zero_is_gouraud_bit_for_bit(glshade_gl, camera):
+    matte = Material(color=(0.8, 0.5, 0.3), specular=0.0)
+    hybrid = glshade_gl.render(_scene("hybrid", matte, camera)).color
+    gouraud = glshade_gl.render(_scene("gouraud", matte, camera)).color
+    assert np.array_equal(hybrid, gouraud)
+
+
+@pytest.mark.parametrize("camera", [ORTHO, PERSP], ids=["ortho", "persp"])
+def test_hybrid_is_gouraud_without_ks_plus_phong_without_ka_kd(glshade_gl, camera):
+    from dataclasses import replace
+
+    hybrid = glshade_gl.render(_scene("hybrid", SHINY, camera))
+    diffuse = glshade_gl.render(_scene("gouraud", replace(SHINY, specular=0.0), camera))
+    spec = glshade_gl.render(_scene("phong", replace(SHINY, ambient=0.0, diffuse=0.0), camera))
+    both = hybrid.mask
+    total = diffuse.color[..., :3] + spec.color[..., :3]
+    assert np.array_equal(hybrid.color[both, :3], total[both])  # float32 sums, pixel for pixel
+    assert spec.color[both, :3].max() > 0.1  # a highlight to add: the test can fail
+
+
+def test_schlick_is_phong_without_a_specular_term_and_differs_with_one(glshade_gl):
+    matte = Material(specular=0.0)
+    assert np.array_equal(
+        glshade_gl.render(_scene("schlick", matte)).color,
+        glshade_gl.render(_scene("phong", matte)).color,
+    )
+    a = glshade_gl.render(_scene("schlick")).color
+    b = glshade_gl.render(_scene("phong")).color
+    assert np.abs(a - b).max() > 0.05  # a broader highlight
+
+
+def test_schlick_rational_term_at_known_points():
+    # x / (n - n x + x): 0 at 0, 1 at 1, and with n = 16 at x = 0.9: 0.9 / 2.5 = 0.36
+    # (x^n = 0.185): the oracle's lighting with that term, on N = H
+    L = Light(direction=(0.0, 0.0, -1.0))
+    mat = Material(color=(0, 0, 0), ambient=0.0, diffuse=0.0, specular=1.0, shininess=16)
+    n = 16.0
+    term = lambda x: x / (n - n * x + x)  # noqa: E731
+    for x, want in ((1.0, 1.0), (0.9, 0.36)):
+        N = np.array([[np.sqrt(1 - x * x), 0.0, x]])
+        got = cpu.lighting(N, np.zeros((1, 3)), (L,), mat, None, np.array([0, 0, 1.0]), False,
+                           specular_term=term)  # fmt: skip
+        assert got[0, 0] == pytest.approx(want, rel=1e-12)
+
+
+def test_schlick_compiles_no_pow_and_no_lookup_table(glshade_gl):
+    from glshade.gpu.preprocess import specialize
+    from glshade.gpu.shaders import program_sources
+
+    res = glshade_gl.render(_scene("schlick", specular_lut=True))
+    defines = res.info["draws"][0]["defines"]
+    assert "SPECULAR_LUT" not in defines and defines["METHOD_SPECULAR"]
+    frag = specialize(program_sources("shade.glsl", defines)["fragment_shader"])
+    assert "pow(" not in frag and "u_shininess * x + x" in frag
+
+
+# -- the command line ----------------------------------------------------------------------
+
+
+def test_cli_takes_registered_methods_and_info_lists_them(tmp_path, capsys):
+    grid = tmp_path / "grid.png"
+    argv = ["compare", "--builtin", "sphere", "--size", "48x48", "--samples", "0"]
+    argv += ["--methods", "phong,hybrid,schlick,walia-singh", "--against", "reference"]
+    assert main([*argv, "-o", str(grid)]) == 0
+    out = capsys.readouterr().out
+    assert "hybrid       vs reference" in out and "schlick      vs reference" in out
+    assert grid.stat().st_size > 1000
+    assert main(["render", "--builtin", "sphere", "--method", "hybrid", "--size", "32x32",
+                 "-o", str(tmp_path / "h.png"), "--explain"]) == 0  # fmt: skip
+    assert "method hybrid" in capsys.readouterr().out
+    assert main(["render", "--builtin", "sphere", "--method", "cubic", "-o", "x.png"]) == 2
+    assert "--method = 'cubic' is not allowed; use one of: flat" in capsys.readouterr().err
+    assert main(["info", "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)["methods"]
+    assert info["schlick"]["origin"].startswith("entry point")
+    assert info["walia-singh"] == {
+        "description": get_method("walia-singh").description,
+        "origin": "builtin",
+        "glsl": "glshade.methods/walia_singh.glsl",
+        "numpy_evaluation": True,
+    }
+
+
+def test_dump_shaders_of_a_registered_method_holds_its_glsl(tmp_path, capsys):
+    folder = tmp_path / "glsl"
+    argv = ["render", "--builtin", "sphere", "--method", "schlick", "--size", "32x32"]
+    assert main([*argv, "-o", str(tmp_path / "s.png"), "--dump-shaders", str(folder)]) == 0
+    frag = (folder / "draw0-fragment.glsl").read_text()
+    assert "float method_specular(float x)" in frag
