@@ -17,7 +17,7 @@ from functools import cached_property
 import numpy as np
 
 from glshade.errors import RenderError
-from glshade.geometry import keypoints, normals
+from glshade.geometry import keypoints, normals, surface
 from glshade.methods import registry
 from glshade.methods.reference import exact_normal
 from glshade.scene import camera as camera_mod
@@ -65,14 +65,16 @@ def lighting(
     diffuse: bool = True,
     specular: bool = True,
     specular_term=None,
+    cm=None,
 ):
     """I of SPEC §3 for normals N (..., 3) at points p (..., 3), float64.
 
     ``diffuse=False`` leaves out the ambient and diffuse terms, ``specular=False`` the
     specular one (the gate ``d > 0`` is this N's own N.L either way); ``specular_term(x)``
-    replaces ``x**n`` for x = clamp(N.H, 0, 1) in [0, 1].
+    replaces ``x**n`` for x = clamp(N.H, 0, 1) in [0, 1]; ``cm`` (..., 3) replaces the
+    material colour (a per-pixel Cm: vertex colours, texture).
     """
-    Cm = np.asarray(material.color)
+    Cm = np.asarray(material.color) if cm is None else np.asarray(cm)
     Cs = np.asarray(material.specular_color)
     out = np.broadcast_to(Cm * material.ambient * diffuse, N.shape).copy()
     if finite:
@@ -239,9 +241,23 @@ class Pixels:
         """Unit L of ``light`` at points (..., 3) (see :func:`to_light`)."""
         return to_light(light, points)
 
+    @property
+    def surface_color(self) -> bool:
+        """Whether Cm varies per pixel (vertex colours or a base-colour texture)."""
+        return self.item.mesh.colors is not None or self.item.mesh.texture is not None
+
+    @cached_property
+    def material_color(self) -> np.ndarray:
+        """(n, 3) float64 Cm at each pixel: the material colour times the interpolated
+        vertex colour and the bilinear texture sample (:mod:`glshade.geometry.surface`)."""
+        return surface.pixel_colors(self.item.mesh, self.material.color, self.idx, self.b)
+
     def lighting(self, N: np.ndarray, p: np.ndarray, **terms) -> np.ndarray:
         """SPEC §3's I for normals N (..., 3) at points p (..., 3) with this mesh's
-        material, the scene's lights and eye (keywords: see :func:`lighting`)."""
+        material, the scene's lights and eye (keywords: see :func:`lighting`). At the
+        pixels (N of shape (n, 3)) Cm is the per-pixel :attr:`material_color`."""
+        if self.surface_color and "cm" not in terms and np.shape(N) == (len(self.idx), 3):
+            terms["cm"] = self.material_color
         return lighting(
             N, p, self.lights, self.material, self.eye, self.view_dir, self.finite, **terms
         )

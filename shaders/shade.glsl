@@ -15,6 +15,8 @@
 //   METHOD_DIFFUSE, METHOD_SPECULAR   the method replaces that term of the lighting model
 //   MATERIAL_COLOR     the material colour Cm comes from a vec3 material_color() defined
 //                      before lighting.glsl is included (per-pixel colour); else u_color
+//   VERTEX_COLOR, BASE_TEXTURE   what makes Cm per pixel (material.glsl): per-corner
+//                      colours in_color, texture coordinates in_uv and u_base_color
 //   HIGHLIGHT_CULL, DIFFUSE_CULL   per-triangle culling flags (walia-singh)
 //   TRI_VEC4S          per-triangle data size in vec4 (flat attributes)
 //   TRI_TEXTURE        per-triangle data in a texture (the attributes are too few) ...
@@ -52,6 +54,7 @@
 #endif
 
 #include "lighting.glsl"
+#include "material.glsl"
 #include "biquad.glsl"
 
 #if defined VERTEX_SHADER
@@ -150,6 +153,9 @@ void main() {
     v_bary = in_bary;
 #endif
     method_vertex(in_position, W);
+#ifdef MATERIAL_COLOR
+    material_vertex(W);
+#endif
 #ifdef NEEDS_POSITION
     v_position = in_position * W;
 #endif
@@ -195,6 +201,9 @@ void main() {
     vec3 p = v_position * inv_w;
 #else
     vec3 p = vec3(0.0);
+#endif
+#ifdef MATERIAL_COLOR
+    material_fragment(v_bary.x + v_bary.y + v_bary.z);
 #endif
     f_color = vec4(method_shade(b, p, inv_w), 1.0);
 #endif

@@ -423,3 +423,128 @@ def test_cli_places_each_mesh_and_refuses_bad_placement(tmp_path, capsys):
 def test_normals_file_without_file_normals_is_refused():
     with pytest.raises(GlshadeError, match='normals = "file"'):
         SceneMesh(builtin("zigzag"), normals="file")
+
+
+# --- colours and textures -----------------------------------------------------------------
+
+QUADRANTS = np.array(  # linear RGB of the image's four quadrants, row 0 the top
+    [[[0.9, 0.1, 0.1], [0.1, 0.9, 0.1]], [[0.1, 0.1, 0.9], [0.9, 0.9, 0.1]]]
+)
+
+
+def _quadrant_image(n: int = 8) -> Image.Image:
+    """An sRGB-encoded image of four flat quadrants (top-left red, top-right green,
+    bottom-left blue, bottom-right yellow), n x n texels."""
+    lin = np.repeat(np.repeat(QUADRANTS, n // 2, axis=0), n // 2, axis=1)
+    srgb = np.where(lin <= 0.0031308, 12.92 * lin, 1.055 * lin ** (1 / 2.4) - 0.055)
+    return Image.fromarray(np.round(srgb * 255).astype(np.uint8))
+
+
+def _textured_box() -> tuple[trimesh.Trimesh, np.ndarray]:
+    """The split box with each pair of triangles mapped into one quadrant of the image
+    (face k -> quadrant k % 4), texture coordinates v pointing up (OBJ's and trimesh's)."""
+    box = _split_box()
+    corners = {0: (0.0, 0.5), 1: (0.5, 0.5), 2: (0.0, 0.0), 3: (0.5, 0.0)}  # (u0, v0)
+    quad = np.array([[0.1, 0.1], [0.4, 0.1], [0.4, 0.4], [0.1, 0.4]])
+    uv = np.zeros((len(box.vertices), 2))
+    face_of = np.arange(12) // 2  # triangle pairs share a quadrant
+    for t in range(12):  # 12 triangles: tiny, not the hot path
+        u0, v0 = corners[face_of[t] % 4]
+        # each triangle's corners onto the quad's corners, roughly: any point inside works
+        uv[3 * t : 3 * t + 3] = quad[[0, 1, 2]] + (u0, v0)
+    return box, uv
+
+
+def _write_textured(tmp_path: Path) -> tuple[Path, Path, np.ndarray]:
+    box, uv = _textured_box()
+    img = _quadrant_image()
+    glb = box.copy()
+    glb.visual = trimesh.visual.TextureVisuals(
+        uv=uv, material=trimesh.visual.material.PBRMaterial(baseColorTexture=img)
+    )
+    glb.vertex_normals = np.asarray(box.vertex_normals)
+    glb.export(tmp_path / "box.glb")
+    img.save(tmp_path / "box.png")
+    lines = ["mtllib box.mtl", "usemtl m"]
+    lines += [f"v {x:.17g} {y:.17g} {z:.17g}" for x, y, z in box.vertices]
+    lines += [f"vt {u:.17g} {v:.17g}" for u, v in uv]
+    lines += [f"vn {x:.17g} {y:.17g} {z:.17g}" for x, y, z in box.vertex_normals]
+    lines += [f"f {a}/{a}/{a} {b}/{b}/{b} {c}/{c}/{c}" for a, b, c in box.faces + 1]
+    (tmp_path / "box.obj").write_text("\n".join(lines) + "\n")
+    (tmp_path / "box.mtl").write_text("newmtl m\nKd 1 1 1\nmap_Kd box.png\n")
+    return tmp_path / "box.glb", tmp_path / "box.obj", uv
+
+
+@pytest.mark.parametrize("method", ["flat", "gouraud", "phong", "lee-jen", "walia-singh"])
+def test_textured_glb_cube_is_flat_crisp_and_textured(glshade_gl, tmp_path, method):
+    glb, _, _ = _write_textured(tmp_path)
+    (part,) = load_meshes(glb)
+    assert {"baseColorTexture", "texture coordinates", "vertex normals"} <= set(part.report["used"])
+    assert np.abs(part.texture[0, 0] - QUADRANTS[0, 0]).max() < 5e-3  # decoded to linear
+    scene = _scene([SceneMesh(part, material=MAT)], method=method)
+    got = glshade_gl.render(scene)
+    assert _compare(got, cpu.render(scene)) < 1e-4
+    # flat faces, crisp edges: the same image as the flat method with the same texture
+    if method in ("phong", "lee-jen", "walia-singh"):
+        flat = cpu.render(scene.with_render(method="flat"))
+        assert _compare(got, flat) < 1e-4
+    # its texture: unlit (ambient 1), each visible face shows its quadrant's colour
+    unlit = Material(color=(1.0, 1.0, 1.0), ambient=1.0, diffuse=0.0, specular=0.0)
+    plain = glshade_gl.render(_scene([SceneMesh(part, material=unlit)], method=method))
+    oracle = cpu.render(_scene([SceneMesh(part, material=unlit)], method=method))
+    face = oracle.tri // 2  # the triangle pair under each pixel
+    seen = 0
+    for side in np.unique(face[face >= 0]):
+        mask = (face == side) & ~oracle.ambiguous
+        if mask.sum() < 20:
+            continue
+        q = QUADRANTS[(side % 4) // 2, side % 2]
+        assert np.abs(plain.color[mask][:, :3] - q).max() < 5e-3, side
+        seen += 1
+    assert seen >= 3  # three sides face the camera
+
+
+def test_the_same_obj_mtl_gives_the_same_image_as_the_glb(glshade_gl, tmp_path):
+    glb, obj, _ = _write_textured(tmp_path)
+    (a,) = load_meshes(glb)
+    (b,) = load_meshes(obj)
+    assert "map_Kd" in b.report["used"]
+    for method in ("phong", "walia-singh"):
+        ga = glshade_gl.render(_scene([SceneMesh(a, material=MAT)], method=method))
+        gb = glshade_gl.render(_scene([SceneMesh(b, material=MAT)], method=method))
+        assert np.abs(ga.color - gb.color).max() < 1e-5
+
+
+@pytest.mark.parametrize("method", ["flat", "gouraud", "phong", "lee-jen", "walia-singh"])
+def test_vertex_coloured_ply_shows_its_colours(glshade_gl, tmp_path, method):
+    ball = trimesh.creation.icosphere(subdivisions=2)
+    rgb = (np.abs(ball.vertices) * 255).astype(np.uint8)  # colour by direction
+    ball.visual.vertex_colors = np.column_stack([rgb, np.full(len(rgb), 255, np.uint8)])
+    ball.export(tmp_path / "ball.ply")
+    (part,) = load_meshes(tmp_path / "ball.ply")
+    assert part.colors is not None and "vertex colours" in part.report["used"]
+    expect = np.where(  # sRGB-encoded bytes decoded to linear
+        rgb / 255 <= 0.04045, rgb / 255 / 12.92, ((rgb / 255 + 0.055) / 1.055) ** 2.4
+    )
+    assert np.abs(part.colors - expect).max() < 1e-12
+    scene = _scene([SceneMesh(part, material=MAT)], method=method, camera=None)
+    got = glshade_gl.render(scene)
+    assert _compare(got, cpu.render(scene)) < 1e-4
+    # not grey: the colour channels differ as the vertex colours do
+    rgb_px = got.color[got.mask][:, :3]
+    assert np.ptp(rgb_px[:, 0] - rgb_px[:, 2]) > 0.2
+    plain = glshade_gl.render(
+        _scene([SceneMesh(builtin("icosphere", level=2), material=MAT)], method=method, camera=None)
+    )
+    assert np.abs(plain.color - got.color).max() > 0.2
+
+
+def test_colour_and_texture_paths_are_compiled_only_where_present(glshade_gl, tmp_path):
+    glb, _, _ = _write_textured(tmp_path)
+    (part,) = load_meshes(glb)
+    res = glshade_gl.render(_scene([SceneMesh(part), SceneMesh(builtin("zigzag"))]))
+    textured, plain = res.info["draws"]
+    assert textured["defines"].get("BASE_TEXTURE") and not textured["defines"].get("VERTEX_COLOR")
+    assert not any(
+        k in plain["defines"] for k in ("BASE_TEXTURE", "VERTEX_COLOR", "MATERIAL_COLOR")
+    )

@@ -21,7 +21,7 @@ from functools import cached_property
 import numpy as np
 
 from glshade.errors import RenderError
-from glshade.geometry import controls, keypoints, normals, parallel
+from glshade.geometry import controls, keypoints, normals, parallel, surface
 from glshade.methods import registry
 from glshade.methods.base import Method, SetupArgs, Shading
 from glshade.scene import camera as camera_mod
@@ -163,6 +163,8 @@ class Variant:
     texture_width: int = 4096
     draw_defines: tuple[tuple[str, object], ...] = ()  # the method's per-mesh defines
     unnormalized: bool = False
+    vertex_color: bool = False  # per-corner colours multiply Cm (material.glsl)
+    base_texture: bool = False  # a base-colour texture multiplies Cm
 
     @property
     def impl(self) -> Method:
@@ -207,6 +209,9 @@ class Variant:
             "NEEDS_POSITION": self.needs_position,
             "METHOD_DIFFUSE": "diffuse" in impl.replaces,
             "METHOD_SPECULAR": "specular" in impl.replaces,
+            "MATERIAL_COLOR": self.vertex_color or self.base_texture,
+            "VERTEX_COLOR": self.vertex_color,
+            "BASE_TEXTURE": self.base_texture,
         }
         d.update({k: True for k, v in flags.items() if v})
         if self.tri_floats:
@@ -235,6 +240,10 @@ class Variant:
             out.append("highlight culling")
         if self.diffuse_cull:
             out.append("diffuse culling")
+        if self.vertex_color:
+            out.append("vertex colours x Cm")
+        if self.base_texture:
+            out.append("base-colour texture x Cm (bilinear, clamped)")
         if self.texture and self.vertex_fetch:
             out.append(
                 "per-triangle data in a texture, fetched per vertex (too many for the attributes)"
@@ -261,6 +270,8 @@ def choose_variant(
     draw_defines: dict | None = None,
     unnormalized: bool = False,
     overrides: dict | None = None,
+    *,
+    surface: tuple[bool, bool] = (False, False),
 ) -> Variant:
     """The variant one mesh's draw needs, given the context's limits.
 
@@ -297,10 +308,11 @@ def choose_variant(
     floats = impl.tri_floats(len(lights), f["specular"])
     uses_flags = f["highlight_cull"] or f["diffuse_cull"]
     # attributes: position, barycentrics, optional normal/flags, then per-triangle vec4s
-    fixed = 2 + impl.vertex_normal + uses_flags
+    fixed = 2 + impl.vertex_normal + uses_flags + sum(surface)
     vec4s = -(-floats // 4)
-    # fragment inputs, a vec4 slot each: barycentrics, position, flags, per-triangle data
-    fragment = 4 * (3 + vec4s)
+    # fragment inputs, a vec4 slot each: barycentrics, position, flags, per-triangle data,
+    # and the vertex colour and texture coordinates when present
+    fragment = 4 * (3 + vec4s + sum(surface))
     fits_varyings = fragment <= limits.get("max_fragment_input_components", 128)
     if texture is None:
         texture = bool(floats) and fixed + vec4s > limits.get("max_vertex_attribs", 16)
@@ -315,6 +327,8 @@ def choose_variant(
         vertex_fetch=bool(vertex_fetch),
         draw_defines=tuple(sorted((draw_defines or {}).items())),
         unnormalized=unnormalized,
+        vertex_color=surface[0],
+        base_texture=surface[1],
         **f,
     )
 
@@ -573,6 +587,7 @@ def plan_scene(
             method.draw_defines(item),
             unnormalized_lee_jen,
             variant_overrides,
+            surface=surface.has_surface_color(item.mesh),
         )
         draws.append(DrawPlan(item, method, variant))
     return ScenePlan(scene, frame, offset, mvp, lights, tuple(draws))
@@ -627,4 +642,9 @@ def setup_draw(plan: ScenePlan, draw: DrawPlan) -> DrawArrays:
         scale=plan.scale,
     )
     gv, parts = corner_records(draw.variant, geom)
+    if draw.variant.vertex_color or draw.variant.base_texture:
+        extra, more = surface.corner_attributes(
+            draw.item.mesh, draw.variant.vertex_color, draw.variant.base_texture
+        )
+        gv, parts = np.concatenate([gv, extra], axis=2), parts + more
     return DrawArrays(geom, staging, shade, gv, parts, cache)

@@ -18,6 +18,7 @@ from glshade.geometry import prepare as setup
 from glshade.gpu import limits as gl_limits
 from glshade.gpu.context import GLContext, create_context
 from glshade.gpu.shaders import ProgramCache
+from glshade.gpu.textures import base_color_texture
 from glshade.gpu.threads import Owner, PerThread
 from glshade.scene import camera as camera_mod
 from glshade.scene.model import Scene
@@ -508,6 +509,9 @@ class Renderer:
             if len(d.textures) > 1:
                 d.textures[1].use(2)
                 _set(prog, "u_flags", 2)
+        if d.base_texture is not None:
+            d.base_texture.use(3)
+            _set(prog, "u_base_color", 3)
         for name, value in d.uniforms.items():
             _set(prog, name, value)
 
@@ -537,6 +541,8 @@ class Renderer:
             elif staging.records is not None:
                 d.shading_vbo = ctx.buffer(staging.records)
                 d.layout["shading"] = staging.bytes_per_triangle
+            if variant.base_texture:
+                d.base_texture = base_color_texture(ctx, draw.item.mesh, self.limits)
             d.vao = self._vertex_array(prog, d)
         except BaseException:  # nothing made so far outlives a failed upload
             d.release()
@@ -658,6 +664,7 @@ class Draw:
     geometry_vbo: object = None
     shading_vbo: object = None
     textures: list = field(default_factory=list)
+    base_texture: object = None  # the mesh's base-colour texture (material.glsl)
     vao: object = None
     buffers: list = field(default_factory=list)  # (vbo, [(name, fmt, bytes)])
     layout: dict = field(default_factory=dict)
@@ -678,11 +685,18 @@ class Draw:
         }
 
     def release(self) -> None:
-        for obj in (self.vao, self.geometry_vbo, self.shading_vbo, *self.textures):
+        for obj in (
+            self.vao,
+            self.geometry_vbo,
+            self.shading_vbo,
+            self.base_texture,
+            *self.textures,
+        ):
             if obj is not None:
                 obj.release()
         self.vao = self.geometry_vbo = self.shading_vbo = None
         self.textures = []
+        self.base_texture = None
 
 
 @dataclass(eq=False)

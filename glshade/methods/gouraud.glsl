@@ -1,7 +1,32 @@
 // gouraud: lit at the vertices with the vertex normals, the colour interpolated (SPEC §3).
+// With a per-pixel material colour (MATERIAL_COLOR) the vertices carry the diffuse sum with
+// Cm = 1 and the specular sum apart, and the pixel's Cm multiplies the first.
+#ifdef MATERIAL_COLOR
+smooth VARYING vec3 v_diffuse;
+#ifdef SPECULAR
+smooth VARYING vec3 v_specular;
+#endif
+#if defined VERTEX_SHADER
+void method_vertex(vec3 position, float W) {
+    v_diffuse = shade_diffuse(in_normal, position) * W;
+#ifdef SPECULAR
+    v_specular = shade_specular(in_normal, position) * W;
+#endif
+}
+#elif defined FRAGMENT_SHADER
+vec3 method_shade(vec3 b, vec3 p, float inv_w) {
+    vec3 I = material_color() * v_diffuse * inv_w;
+#ifdef SPECULAR
+    I += v_specular * inv_w;
+#endif
+    return I;
+}
+#endif
+#else
 smooth VARYING vec3 v_color;
 #if defined VERTEX_SHADER
 void method_vertex(vec3 position, float W) { v_color = shade_normal(in_normal, position) * W; }
 #elif defined FRAGMENT_SHADER
 vec3 method_shade(vec3 b, vec3 p, float inv_w) { return v_color * inv_w; }
+#endif
 #endif

@@ -16,6 +16,12 @@ class Gouraud(Method):
     position = "never"
 
     def evaluate(self, px) -> np.ndarray:
+        if px.surface_color:  # the diffuse sum with Cm = 1, times the pixel's Cm, + specular
+            ones = np.ones(3)
+            d = px.lighting(px.vertex_normals, px.triangles, specular=False, cm=ones)
+            s = px.lighting(px.vertex_normals, px.triangles, diffuse=False)
+            at = np.einsum("nk,nkc->nc", px.b, d[px.idx]) * px.material_color
+            return at + np.einsum("nk,nkc->nc", px.b, s[px.idx])
         corner_I = px.lighting(px.vertex_normals, px.triangles)  # (m, 3, 3)
         return np.einsum("nk,nkc->nc", px.b, corner_I[px.idx])
 

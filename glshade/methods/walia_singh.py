@@ -148,7 +148,8 @@ class WaliaSingh(Method):
         mat, settings, lights = px.material, px.settings, px.lights
         kn = px.keypoint_normals
         kp = keypoints.keypoint_positions(px.triangles)
-        Cm, Cs = np.asarray(mat.color), np.asarray(mat.specular_color)
+        Cm = px.material_color if px.surface_color else np.asarray(mat.color)
+        Cs = np.asarray(mat.specular_color)
         out = np.broadcast_to(Cm * mat.ambient, px.positions.shape).copy()
         V = px.eye - kp if px.finite else np.broadcast_to(px.view_dir, kp.shape)
         if px.finite:

@@ -382,10 +382,6 @@ class SceneMesh:
         ignored = list(self.mesh.report.get("ignored", ()))
         if self.mesh.normals is not None and rule != "file":
             ignored.append(f"the file's vertex normals (normals = {rule!r})")
-        for what in ("vertex colours", "baseColorTexture", "map_Kd"):
-            for item in [u for u in used if u.startswith(what)]:
-                used.remove(item)
-                ignored.append(f"{item} (not shaded yet)")
         oriented = getattr(self, "_reoriented", False)
         return {
             "normals": normals,
