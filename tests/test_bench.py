@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from glshade import Camera, Light, Material, RenderSettings, Scene, SceneMesh, builtin, cpu
+from glshade.errors import GlshadeError
 from glshade.imaging import metrics
 from glshade.tools import bench
 
@@ -169,9 +170,9 @@ def _args(*argv):
 def test_parser_defaults_and_only():
     a = _args()
     assert a.output == "bench-out" and not a.quick and a.backend == "auto"
-    assert bench._sweeps("lights,setup") == ("lights", "setup")
-    with pytest.raises(bench.GlshadeError, match="unknown sweep"):
-        bench._sweeps("lights,nope")
+    assert bench.parse_sweeps("lights,setup") == ("lights", "setup")
+    with pytest.raises(GlshadeError, match="unknown sweep"):
+        bench.parse_sweeps("lights,nope")
 
 
 @pytest.fixture(scope="module")
@@ -186,7 +187,8 @@ def test_quick_bench_writes_every_method_and_sweep(quick_run):
     for sweep in bench.SWEEPS:
         assert data[sweep], f"sweep {sweep} is empty"
     methods = {r["method"] for r in data["tessellation"]}
-    assert methods == set(bench.BENCH_METHODS)
+    assert methods == set(bench.default_methods())
+    assert {"hybrid", "schlick"} <= methods
     assert {r["surface"] for r in data["tessellation"]} == {"sphere", "wave"}
     assert {r["lights"] for r in data["lights"]} == {1, 2, 4, 8}
     assert {r["method"] for r in data["setup"]} == {"phong", "lee-jen", "walia-singh"}
@@ -226,3 +228,68 @@ def test_quick_bench_csv_summary_and_plots(quick_run):
     for name in ("error-time", "error-triangles", "lights", "resolution"):
         assert (quick_run / f"bench-{name}.png").stat().st_size > 1000
     assert list((quick_run / "errors").glob("*.png"))
+
+
+# -- methods, a user's mesh, atomic outputs ------------------------------------------------
+
+
+def test_quick_bench_of_chosen_methods_on_a_users_mesh(glshade_renderer, tmp_path):
+    from pathlib import Path
+
+    mesh = Path(__file__).resolve().parent.parent / "examples" / "teapot.obj"
+    out = tmp_path / "b"
+    argv = ["--quick", "--size", "64", "--no-progress", "--no-plots", "-o", str(out)]
+    argv += ["--mesh", str(mesh), "--methods", "phong,hybrid,walia-singh", "--against", "phong"]
+    assert bench.run(_args(*argv)) == 0
+    data = json.loads((out / "bench.json").read_text())
+    assert data["meta"]["methods"] == ["phong", "hybrid", "walia-singh"]
+    assert data["meta"]["against"] == "phong" and data["meta"]["mesh"] == "teapot"
+    rows = {r["method"]: r for r in data["mesh"]}
+    assert set(rows) == {"phong", "hybrid", "walia-singh"}
+    assert rows["phong"]["err_rmse"] == 0.0  # against itself
+    assert rows["hybrid"]["err_rmse"] > 0.0 and rows["hybrid"]["err_pixels"] > 100
+    assert rows["walia-singh"]["relight_s"] > 0 and rows["hybrid"]["triangles"] == 992
+    assert {r["method"] for r in data["mesh-setup"]} == {"phong", "hybrid", "walia-singh"}
+    assert "tessellation" not in data  # the sphere sweeps only when --only names them
+    assert "## Your mesh: teapot (992 triangles)" in (out / "summary.md").read_text()
+
+
+def test_bench_refuses_what_it_cannot_measure():
+    with pytest.raises(GlshadeError, match="--methods = 'hybird' is not allowed"):
+        bench.run(_args("--quick", "--methods", "hybird"))
+    with pytest.raises(GlshadeError, match="--against applies to --mesh FILE"):
+        bench.run(_args("--quick", "--against", "phong"))
+    with pytest.raises(GlshadeError, match="need --mesh FILE"):
+        bench.parse_sweeps("mesh")
+
+
+def _results():
+    return {"meta": {"methods": ["phong"], "machine": "m", "platform": "p", "numpy": "1",
+                     "config": {"size": 8, "rounds": 1, "frames": 1}}}  # fmt: skip
+
+
+@pytest.mark.parametrize("failure", [OSError("disk full"), KeyboardInterrupt()])
+def test_an_interrupted_write_leaves_the_previous_outputs_whole(tmp_path, monkeypatch, failure):
+    from glshade.tools.bench import report
+
+    out = tmp_path / "out"
+    report.write_all(_results(), {}, out, plots=False)
+    before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
+    assert set(before) == {"bench.json", "bench.csv", "summary.md"}
+    newer = _results()
+    newer["meta"]["machine"] = "another machine"
+
+    def broken(results):  # bench.json and bench.csv are written by then, summary.md is not
+        raise failure
+
+    monkeypatch.setattr(report, "summary_markdown", broken)
+    with pytest.raises((GlshadeError, KeyboardInterrupt)):
+        report.write_all(newer, {}, out, plots=False)
+    after = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
+    assert after == before  # no new bench.json beside the old summary
+    assert sorted(p.name for p in out.iterdir()) == ["bench.csv", "bench.json", "summary.md"]
+    monkeypatch.undo()
+    report.write_all(newer, {}, out, plots=False)
+    assert b"another machine" in (out / "bench.json").read_bytes()
+    assert b"another machine" in (out / "summary.md").read_bytes()
+    assert not list(out.glob(".staging-*"))
