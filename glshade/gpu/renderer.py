@@ -16,6 +16,7 @@ import numpy as np
 from glshade.errors import RenderError
 from glshade.geometry import prepare as setup
 from glshade.gpu import limits as gl_limits
+from glshade.gpu import outputs as outputs_mod
 from glshade.gpu.context import GLContext, create_context
 from glshade.gpu.shaders import ProgramCache
 from glshade.gpu.textures import base_color_texture
@@ -46,6 +47,19 @@ class RenderResult:
     depth: np.ndarray
     frame: camera_mod.Frame
     info: dict = field(default_factory=dict)
+    outputs: dict = field(default_factory=dict)  # name -> array (glshade.gpu.outputs)
+
+    def output(self, name: str) -> np.ndarray:
+        """One output by name (:data:`glshade.gpu.outputs.OUTPUTS`): ``color`` always,
+        the others when the scene was prepared with them."""
+        if name == "color":
+            return self.color
+        if name not in self.outputs:
+            raise RenderError(
+                f"output {name!r} was not rendered; ask for it (outputs=...); "
+                f"rendered: {', '.join(['color', *self.outputs])}"
+            )
+        return self.outputs[name]
 
     @property
     def mask(self) -> np.ndarray:
@@ -208,20 +222,32 @@ class Renderer:
         self._target = None
         self._target_key = None
 
-    def _targets(self, size: tuple[int, int], samples: int):
-        key = (size, samples)
+    def _targets(self, size: tuple[int, int], samples: int, extra: tuple[str, ...] = ()):
+        """(draw, resolve) framebuffers: colour, then the ``extra`` output targets
+        (:mod:`glshade.gpu.outputs`), and the depth buffer."""
+        key = (size, samples, tuple(extra))
         if self._target_key != key:
             self._release_target()
             ctx = self.ctx
             objs: list = []
+
+            def colours(n_samples: int) -> list:
+                out = [ctx.renderbuffer(size, 4, samples=n_samples, dtype="f4")]
+                for name in extra:
+                    comps, dtype = outputs_mod.FORMATS[name]
+                    out.append(ctx.renderbuffer(size, comps, samples=n_samples, dtype=dtype))
+                return out
+
             try:
                 with gl_limits.refused(gl_limits.describe_target(size, samples), self.limits):
-                    objs += [ctx.renderbuffer(size, 4, dtype="f4"), ctx.depth_renderbuffer(size)]
-                    objs.append(ctx.framebuffer(objs[:1], objs[1]))
+                    cols = colours(0)
+                    objs += [*cols, ctx.depth_renderbuffer(size)]
+                    objs.append(ctx.framebuffer(cols, objs[len(cols)]))
+                    self._resolve_index = len(objs) - 1
                     if samples > 0:
-                        objs.append(ctx.renderbuffer(size, 4, samples=samples, dtype="f4"))
-                        objs.append(ctx.depth_renderbuffer(size, samples=samples))
-                        objs.append(ctx.framebuffer(objs[3:4], objs[4]))
+                        mcols = colours(samples)
+                        objs += [*mcols, ctx.depth_renderbuffer(size, samples=samples)]
+                        objs.append(ctx.framebuffer(mcols, objs[-1]))
             except RenderError:
                 ctx.detect_framebuffer(0).use()
                 for obj in objs:
@@ -229,7 +255,7 @@ class Renderer:
                 raise
             self._target = objs
             self._target_key = key
-        return self._target[-1], self._target[2]  # (draw, resolve)
+        return self._target[-1], self._target[self._resolve_index]  # (draw, resolve)
 
     def _lut(self, shininess: float, n: int):
         key = (float(shininess), int(n))
@@ -251,6 +277,8 @@ class Renderer:
         explain: bool = False,
         unnormalized_lee_jen: bool = False,
         variant_overrides: dict | None = None,
+        outputs: str | tuple[str, ...] | None = None,
+        normal_space: str = "world",
     ) -> RenderResult:
         """Render a scene: :meth:`prepare`, :meth:`draw`, :meth:`read`, release.
 
@@ -266,10 +294,16 @@ class Renderer:
         variant_overrides : dict, optional
             Force fields of :class:`~glshade.geometry.prepare.Variant` (e.g. ``{"specular": True}``
             to compile the specular path into a matte scene); for tests and the bench.
+        outputs, normal_space
+            See :meth:`prepare`; the arrays are in ``result.outputs``.
         """
         t0 = time.perf_counter()
         prepared = self.prepare(
-            scene, unnormalized_lee_jen=unnormalized_lee_jen, variant_overrides=variant_overrides
+            scene,
+            unnormalized_lee_jen=unnormalized_lee_jen,
+            variant_overrides=variant_overrides,
+            outputs=outputs,
+            normal_space=normal_space,
         )
         try:
             self.draw(prepared)
@@ -287,11 +321,22 @@ class Renderer:
         *,
         unnormalized_lee_jen: bool = False,
         variant_overrides: dict | None = None,
+        outputs: str | tuple[str, ...] | None = None,
+        normal_space: str = "world",
     ) -> Prepared:
         """Numpy setup, programs and uploads of a scene, ready to :meth:`draw` many times.
 
-        The caller releases the result (``with renderer.prepare(scene) as p: ...``).
+        ``outputs`` (names of :data:`glshade.gpu.outputs.OUTPUTS`, default colour only)
+        are compiled into the same pass as extra render targets; ``normal_space`` is
+        ``"world"`` or ``"camera"`` (the camera's axes, OpenGL convention). The caller
+        releases the result (``with renderer.prepare(scene) as p: ...``).
         """
+        outputs = outputs_mod.parse_outputs(outputs)
+        if normal_space not in outputs_mod.NORMAL_SPACES:
+            raise RenderError(
+                f"normal_space = {normal_space!r}; use one of: "
+                + ", ".join(outputs_mod.NORMAL_SPACES)
+            )
         self._use()
         self.check(scene)
         t0 = time.perf_counter()
@@ -305,11 +350,15 @@ class Renderer:
             scene, plan.frame, plan.offset, plan.mvp, plan.lights, [], 0.0, self.ctx, plan
         )
         prepared.owner = self._owner
+        prepared.outputs, prepared.normal_space = outputs, normal_space
         try:
-            for draw in plan.draws:
-                prog = self.programs.get(PROGRAM, draw.defines)  # compile errors first
+            for index, draw in enumerate(plan.draws):
+                defines = {**draw.defines, **outputs_mod.defines(outputs, draw.method.normal)}
+                prog = self.programs.get(PROGRAM, defines)  # compile errors first
                 arrays = setup.setup_draw(plan, draw)
-                prepared.draws.append(self._upload(draw, prog, arrays, plan.offset, plan.scale))
+                d = self._upload(draw, prog, arrays, plan.offset, plan.scale)
+                d.defines, d.index = defines, index
+                prepared.draws.append(d)
         except BaseException:
             prepared.release()
             raise
@@ -422,7 +471,8 @@ class Renderer:
         """Clear and draw the prepared scene ``frames`` times into the render target."""
         self._use()
         settings = prepared.scene.render
-        draw_fbo, resolve_fbo = self._targets(settings.size, settings.samples)
+        extra = outputs_mod.targets(prepared.outputs)
+        draw_fbo, resolve_fbo = self._targets(settings.size, settings.samples, extra)
         ctx = self.ctx
         draw_fbo.use()
         ctx.viewport = (0, 0, *settings.size)
@@ -438,16 +488,29 @@ class Renderer:
             ctx.finish()
 
     def read(self, prepared: Prepared) -> RenderResult:
-        """The last :meth:`draw` as a :class:`RenderResult`."""
+        """The last :meth:`draw` as a :class:`RenderResult`: colour, window depth and the
+        outputs the scene was prepared with, each read straight into its array and
+        flipped to row 0 on top as a view (no second full-image copy)."""
         self._use()
         settings = prepared.scene.render
         size = settings.size
-        _, resolve_fbo = self._targets(size, settings.samples)
-        color = np.frombuffer(resolve_fbo.read(components=4, dtype="f4"), dtype=np.float32)
-        color = color.reshape(size[1], size[0], 4)[::-1].copy()
-        raw = resolve_fbo.read(components=1, attachment=-1, dtype="f4")
-        depth = np.frombuffer(raw, dtype=np.float32)
-        depth = depth.reshape(size[1], size[0])[::-1].copy()
+        w, h = size
+        extra = outputs_mod.targets(prepared.outputs)
+        _, resolve_fbo = self._targets(size, settings.samples, extra)
+        color = np.empty((h, w, 4), dtype=np.float32)
+        resolve_fbo.read_into(color, components=4, dtype="f4")
+        depth = np.empty((h, w), dtype=np.float32)
+        resolve_fbo.read_into(depth, components=1, attachment=-1, dtype="f4")
+        color, depth = color[::-1], depth[::-1]
+        mask = depth < 1.0
+        out: dict = {}
+        for i, name in enumerate(extra):
+            comps, dtype = outputs_mod.FORMATS[name]
+            raw = np.empty((h, w, comps) if comps > 1 else (h, w), dtype=np.dtype(dtype))
+            resolve_fbo.read_into(raw, components=comps, attachment=i + 1, dtype=dtype)
+            out[name] = outputs_mod.decode(name, raw[::-1], mask)
+        if "mask" in prepared.outputs:
+            out["mask"] = mask
         info = {
             "backend": self.backend,
             "renderer": self.limits["renderer"],
@@ -456,8 +519,10 @@ class Renderer:
             "samples": settings.samples,
             "draws": [d.describe() for d in prepared.draws],
             "setup_seconds": prepared.setup_seconds,
+            "outputs": list(prepared.outputs),
+            "normal_space": prepared.normal_space,
         }
-        return RenderResult(color, depth, prepared.frame, info)
+        return RenderResult(color, depth, prepared.frame, info, out)
 
     def _state(self, cull: str) -> None:
         ctx = self.ctx
@@ -514,6 +579,10 @@ class Renderer:
             _set(prog, "u_base_color", 3)
         for name, value in d.uniforms.items():
             _set(prog, name, value)
+        if prepared.outputs != ("color",):
+            extra_u = outputs_mod.uniforms(frame, offset, d.index, prepared.normal_space)
+            for name, value in extra_u.items():
+                _set(prog, name, value)
 
     def _upload(
         self,
@@ -672,6 +741,7 @@ class Draw:
     cache: dict = field(default_factory=dict)  # what relights reuse (setup.shading)
     method: object = None  # the glshade.methods.Method of the draw
     uniforms: dict = field(default_factory=dict)  # the method's own uniforms
+    index: int = 0  # the mesh's index in the scene (the id output)
 
     def describe(self) -> dict:
         return {
@@ -714,6 +784,8 @@ class Prepared:
     plan: setup.ScenePlan | None = None  # what glshade.geometry.prepare.plan_scene decided
     framing: tuple | None = None  # (bounds, farthest point): what set_camera frames with
     owner: Owner | None = None  # the thread of the Renderer that made it
+    outputs: tuple = ("color",)  # glshade.gpu.outputs names compiled in
+    normal_space: str = "world"
 
     @property
     def triangles(self) -> int:
