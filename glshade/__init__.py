@@ -23,7 +23,14 @@ from __future__ import annotations
 
 import importlib
 
-from glshade.errors import BackendError, GlshadeError, MeshError, RenderError, SceneError
+from glshade.errors import (
+    BackendError,
+    EnvError,
+    GlshadeError,
+    MeshError,
+    RenderError,
+    SceneError,
+)
 
 __version__ = "0.1.0"
 
@@ -56,6 +63,7 @@ _LIVE = {"ALL_METHODS", "METHODS"}
 #: the stage packages, imported on first attribute access
 _SUBMODULES = {
     "cpu",
+    "env",
     "errors",
     "geometry",
     "gpu",
@@ -67,7 +75,15 @@ _SUBMODULES = {
     "tools",
 }
 
-__all__ = ["BackendError", "GlshadeError", "MeshError", "RenderError", "SceneError", *_EXPORTS]
+__all__ = [
+    "BackendError",
+    "EnvError",
+    "GlshadeError",
+    "MeshError",
+    "RenderError",
+    "SceneError",
+    *_EXPORTS,
+]
 
 
 def __getattr__(name: str):
