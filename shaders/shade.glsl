@@ -87,6 +87,7 @@ in vec4 in_tri[TRI_VEC4S];
 in uint in_flags;
 #endif
 #if defined(TRI_TEXTURE) && defined(TRI_VERTEX_FETCH)
+uniform int u_tri_base;
 // texel i of a 2D texture used as a buffer of TRI_TEX_WIDTH texels per row
 #define TEXEL(i) ivec2((i) % TRI_TEX_WIDTH, (i) / TRI_TEX_WIDTH)
 #if TRI_VEC4S > 0
@@ -192,7 +193,10 @@ void main() {
     v_out_position = in_position * W;
 #endif
 #if defined(TRI_TEXTURE) && defined(TRI_VERTEX_FETCH)
-    int tri = gl_VertexID / 3;  // a non-indexed triangle list: three vertices a triangle
+    // a non-indexed triangle list: three vertices a triangle; a draw split to fit the
+    // texture height (GL_MAX_TEXTURE_SIZE) starts at triangle u_tri_base of the mesh, and
+    // its texture at that triangle (gl_PrimitiveID restarts by itself with each draw call)
+    int tri = gl_VertexID / 3 - u_tri_base;
 #if TRI_VEC4S > 0
     for (int k = 0; k < TRI_VEC4S; ++k) v_tri[k] = texelFetch(u_tri, TEXEL(tri * TRI_VEC4S + k), 0);
 #endif

@@ -3,6 +3,7 @@ the GL's limit, not raw moderngl errors (each failed before its fix)."""
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 from glshade import RenderError, RenderSettings, Scene, SceneMesh, builtin
@@ -93,3 +94,90 @@ def test_float32_uniform_names_the_uniform():
     assert limits.float32_uniform("u_eye", (1.0, 2.0, 3.0)).dtype.name == "float32"
     with pytest.raises(RenderError, match=r"uniform u_eye = \[1e\+39"):
         limits.float32_uniform("u_eye", (1e39, 0.0, 0.0))
+
+
+def _many_lights_scene(n: int = 16, method: str = "walia-singh") -> Scene:
+    """n specular lights: walia-singh's 12 n floats a triangle (the texture path at 16)."""
+    from glshade import Light
+
+    lights = tuple(
+        Light("point" if i % 2 else "directional", direction=(-1.0, -0.2 * i, -1.0),
+              position=(2.0, 0.3 * i - 2.0, 3.0), intensity=0.1)
+        for i in range(n)
+    )  # fmt: skip
+    return Scene(
+        (SceneMesh(builtin("sphere")),),
+        lights=lights,
+        render=RenderSettings(method=method, size=(48, 48), samples=0),
+    )
+
+
+@pytest.mark.parametrize(("n", "vertex_fetch"), [(16, False), (4, True)])
+def test_a_per_triangle_texture_past_the_height_limit_is_split(glshade_gl, n, vertex_fetch):
+    """The per-triangle texture's height was never checked against GL_MAX_TEXTURE_SIZE:
+    past it (~1.4M triangles with 16 specular lights, 16384 rows of 4096 texels) the GL
+    refused the texture and the image was ambient only. With the limit forced to 16 (rows
+    of 16 texels: 5 triangles a texture with 16 lights, 21 with 4) the 136 triangles draw
+    in 28 (7) chunks and the image is the unsplit one, bit for bit, on both texture paths
+    (per pixel at gl_PrimitiveID, per vertex at gl_VertexID); a relight too."""
+    from glshade import Light
+
+    overrides = {"texture": True, "vertex_fetch": vertex_fetch}
+    scene = _many_lights_scene(n)
+    whole = glshade_gl.render(scene, variant_overrides=overrides)
+    assert whole.info["draws"][0]["defines"]["TRI_TEXTURE"]
+    limits_before = dict(glshade_gl.limits)
+    try:
+        glshade_gl.limits["max_texture_size"] = 16
+        with glshade_gl.prepare(scene, variant_overrides=overrides) as prepared:
+            d = prepared.draws[0]
+            assert d.variant.texture_width == 16
+            per = 256 // (3 * n)  # 16x16 texels, 3n vec4s a triangle
+            assert [(a, b) for a, b, _ in d.chunks][:2] == [(0, per), (per, 2 * per)]
+            assert len(d.chunks) == {16: 28, 4: 7}[n]
+            glshade_gl.draw(prepared)
+            split = glshade_gl.read(prepared)
+            moved = tuple(Light("point", position=(1.0, 2.0 - 0.1 * i, 3.0)) for i in range(n))
+            glshade_gl.relight(prepared, (*scene.lights[::2], *moved[1::2]))
+            glshade_gl.draw(prepared)
+            relit = glshade_gl.read(prepared)
+    finally:
+        glshade_gl.limits.clear()
+        glshade_gl.limits.update(limits_before)
+    assert whole.mask.mean() > 0.3
+    assert np.array_equal(split.color, whole.color)
+    lights = (*scene.lights[::2], *moved[1::2])
+    fresh = glshade_gl.render(
+        Scene(scene.meshes, lights=lights, render=scene.render), variant_overrides=overrides
+    )
+    assert np.array_equal(relit.color, fresh.color)
+
+
+def test_a_lookup_table_wider_than_the_gl_allows_is_a_render_error(glshade_gl):
+    settings = RenderSettings(size=(8, 8), samples=0, method="phong", specular_lut=True,
+                              lut_size=4096)  # fmt: skip
+    scene = Scene((SceneMesh(builtin("sphere")),), render=settings)
+    before = dict(glshade_gl.limits)
+    try:
+        glshade_gl.limits["max_texture_size"] = 2048
+        with pytest.raises(RenderError, match="lut_size = 4096 exceeds .* = 2048"):
+            glshade_gl.render(scene)
+    finally:
+        glshade_gl.limits.clear()
+        glshade_gl.limits.update(before)
+    assert glshade_gl.render(scene).mask.any()
+
+
+def test_a_buffer_the_gl_refuses_is_a_render_error(glshade_gl, monkeypatch):
+    """Out of GL memory for a mesh's vertex buffer: a RenderError naming the buffer."""
+    import moderngl
+
+    def refuse(self, *args, **kwargs):
+        raise moderngl.Error("cannot create buffer")
+
+    monkeypatch.setattr(type(glshade_gl.ctx), "buffer", refuse)
+    with pytest.raises(
+        RenderError,
+        match=r"refused the 0 MiB vertex buffer of 'sphere': cannot create buffer; render fewer",
+    ):
+        glshade_gl.render(_scene())

@@ -325,6 +325,8 @@ def choose_variant(
         tri_floats=floats,
         texture=bool(texture) and bool(floats),
         vertex_fetch=bool(vertex_fetch),
+        # rows of the per-triangle texture: no wider than the GL allows a texture to be
+        texture_width=min(Variant.texture_width, limits.get("max_texture_size", 4096)),
         draw_defines=tuple(sorted((draw_defines or {}).items())),
         unnormalized=unnormalized,
         vertex_color=surface[0],

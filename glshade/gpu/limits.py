@@ -68,8 +68,20 @@ def check_target(limits: dict, size: tuple[int, int], samples: int) -> None:
         )
 
 
+def check_lut(limits: dict, settings) -> None:
+    """A specular lookup table wider than GL_MAX_TEXTURE_SIZE is a RenderError."""
+    top = limits.get("max_texture_size")
+    if settings.specular_lut and top is not None and settings.lut_size > top:
+        raise RenderError(
+            f"render.lut_size = {settings.lut_size} exceeds this GL's GL_MAX_TEXTURE_SIZE = "
+            f"{top}; use a smaller lookup table"
+        )
+
+
 @contextmanager
-def refused(what: str, limits: dict | None = None) -> Iterator[None]:
+def refused(
+    what: str, limits: dict | None = None, hint: str = "use a smaller size or fewer samples"
+) -> Iterator[None]:
     """Turn a GL refusal inside the block into a RenderError naming ``what`` (the object
     and its size) and the GL, e.g. ``with refused("a 16384x16384 RGBA32F target (4.0
     GiB)"): ...``."""
@@ -79,9 +91,7 @@ def refused(what: str, limits: dict | None = None) -> Iterator[None]:
         yield
     except moderngl.Error as exc:
         gl = (limits or {}).get("renderer", "this GL")
-        raise RenderError(
-            f"{gl} refused {what}: {exc}; use a smaller size or fewer samples"
-        ) from None
+        raise RenderError(f"{gl} refused {what}: {exc}; {hint}") from None
 
 
 def target_bytes(size: tuple[int, int], samples: int) -> int:

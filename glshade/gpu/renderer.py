@@ -209,6 +209,7 @@ class Renderer:
     def check(self, scene: Scene) -> None:
         """Raise RenderError when the render settings exceed what this context can do."""
         gl_limits.check_target(self.limits, scene.render.size, scene.render.samples)
+        gl_limits.check_lut(self.limits, scene.render)
 
     # -- targets ---------------------------------------------------------------------------
     def _release_target(self) -> None:
@@ -263,7 +264,8 @@ class Renderer:
         if tex is None:
             x = np.linspace(0.0, 1.0, n)
             table = (x**shininess).astype(np.float32)
-            tex = self.ctx.texture((n, 1), 1, table.tobytes(), dtype="f4")
+            with gl_limits.refused(f"a {n}-texel specular lookup texture", self.limits):
+                tex = self.ctx.texture((n, 1), 1, table.tobytes(), dtype="f4")
             tex.filter = (self.ctx.LINEAR, self.ctx.LINEAR)
             tex.repeat_x = tex.repeat_y = False
             self._luts[key] = tex
@@ -481,7 +483,7 @@ class Renderer:
             draw_fbo.clear(*settings.background, depth=1.0)
             for d in prepared.draws:
                 self._bind(d, prepared)
-                d.vao.render(vertices=3 * d.geom.count)
+                _render(d, d.vao, d.prog)
         if draw_fbo is not resolve_fbo:
             ctx.copy_framebuffer(resolve_fbo, draw_fbo)
         if finish:
@@ -568,12 +570,9 @@ class Renderer:
                 _set(prog, "u_lut_size", float(prepared.scene.render.lut_size))
         _set(prog, "u_eye", to_frame(frame.eye))
         _set(prog, "u_view_dir", tuple(-frame.forward))
-        if variant.texture:
-            d.textures[0].use(1)
+        if variant.texture:  # units 1 and 2; :func:`_render` binds each chunk's textures
             _set(prog, "u_tri", 1)
-            if len(d.textures) > 1:
-                d.textures[1].use(2)
-                _set(prog, "u_flags", 2)
+            _set(prog, "u_flags", 2)
         if d.base_texture is not None:
             d.base_texture.use(3)
             _set(prog, "u_base_color", 3)
@@ -601,14 +600,22 @@ class Renderer:
         try:
             d.uniforms = draw.method.uniforms(draw.item, offset, scale)
             gv = arrays.corners
-            d.geometry_vbo = ctx.buffer(gv)
+            name = draw.item.mesh.name
+            hint = "render fewer triangles (or fewer lights) at a time"
+            what = f"the {gv.nbytes / 2**20:.0f} MiB vertex buffer of {name!r}"
+            with gl_limits.refused(what, self.limits, hint):
+                d.geometry_vbo = ctx.buffer(gv)
             d.layout["geometry"] = gv.nbytes // max(1, geom.count)
             d.buffers = [(d.geometry_vbo, arrays.parts)]
             if variant.texture:
-                d.textures = _textures(staging, ctx)
+                d.chunks = _textures(staging, ctx, self.limits)
+                d.textures = [tex for _, _, texs in d.chunks for tex in texs]
                 d.layout["texture"] = staging.bytes_per_triangle
             elif staging.records is not None:
-                d.shading_vbo = ctx.buffer(staging.records)
+                mib = staging.records.nbytes / 2**20
+                what = f"the {mib:.0f} MiB per-triangle buffer of {name!r}"
+                with gl_limits.refused(what, self.limits, hint):
+                    d.shading_vbo = ctx.buffer(staging.records)
                 d.layout["shading"] = staging.bytes_per_triangle
             if variant.base_texture:
                 d.base_texture = base_color_texture(ctx, draw.item.mesh, self.limits)
@@ -641,9 +648,17 @@ class Renderer:
         ctx = self.ctx
         settings = prepared.scene.render
         size = settings.size
-        tex = ctx.renderbuffer(size, 2, dtype="u4")
-        depth = ctx.depth_renderbuffer(size)
-        fbo = ctx.framebuffer([tex], depth)
+        objs: list = []
+        try:
+            with gl_limits.refused(f"a {size[0]}x{size[1]} RG32UI target (--explain)"):
+                objs += [ctx.renderbuffer(size, 2, dtype="u4"), ctx.depth_renderbuffer(size)]
+                objs.append(ctx.framebuffer(objs[:1], objs[1]))
+        except RenderError:
+            ctx.detect_framebuffer(0).use()
+            for obj in objs:
+                obj.release()
+            raise
+        tex, depth, fbo = objs
         extra = {"OUTPUT_FLAGS": True}
         try:
             fbo.use()
@@ -655,7 +670,7 @@ class Renderer:
                 self._bind(d, prepared, extra)
                 vao = self._vertex_array(prog, d)
                 try:
-                    vao.render(vertices=3 * d.geom.count)
+                    _render(d, vao, prog)
                 finally:
                     vao.release()
             raw = np.frombuffer(fbo.read(components=2, dtype="u4"), dtype=np.uint32)
@@ -680,18 +695,61 @@ class Renderer:
         return out
 
 
-def _textures(staging: setup.Staging, ctx) -> list:
-    """RGBA32F (and R32UI flags) textures of the texture path."""
-    w = staging.width
-    tex = ctx.texture((w, len(staging.texels) // w), 4, staging.texels, dtype="f4")
-    tex.filter = (ctx.NEAREST, ctx.NEAREST)
-    out = [tex]
-    if staging.flag_texels is not None:
-        flags = staging.flag_texels
-        ftex = ctx.texture((w, len(flags) // w), 1, flags, dtype="u4")
-        ftex.filter = (ctx.NEAREST, ctx.NEAREST)
-        out.append(ftex)
+def _chunk_data(staging: setup.Staging, a: int, b: int) -> tuple:
+    """The texels (and flag texels) of triangles [a, b), padded to whole rows."""
+    w, n4 = staging.width, staging.vec4s
+    texels = _rows(staging.texels[a * n4 : b * n4], w)
+    flags = None if staging.flag_texels is None else _rows(staging.flag_texels[a:b], w)
+    return texels, flags
+
+
+def _rows(data: np.ndarray, w: int) -> np.ndarray:
+    """``data`` (n, ...) padded with zeros to a multiple of ``w`` rows (at least one row)."""
+    n = max(1, -(-len(data) // w)) * w
+    if n == len(data):
+        return data
+    out = np.zeros((n, *data.shape[1:]), dtype=data.dtype)
+    out[: len(data)] = data
     return out
+
+
+def _textures(staging: setup.Staging, ctx, limits: dict) -> list[tuple[int, int, list]]:
+    """RGBA32F (and R32UI flags) textures of the texture path: one set per chunk of
+    triangles [a, b) whose texture fits GL_MAX_TEXTURE_SIZE rows (one chunk unless the
+    mesh is very large; :func:`~glshade.gpu.limits.texture_chunks`)."""
+    w = staging.width
+    top = limits.get("max_texture_size", 16384)
+    out = []
+    try:
+        for a, b in gl_limits.texture_chunks(staging.m, staging.vec4s, w, top):
+            texels, flags = _chunk_data(staging, a, b)
+            texs = []
+            out.append((a, b, texs))
+            with gl_limits.refused(f"a {w}x{len(texels) // w} RGBA32F texture", limits):
+                texs.append(ctx.texture((w, len(texels) // w), 4, texels, dtype="f4"))
+                if flags is not None:
+                    texs.append(ctx.texture((w, len(flags) // w), 1, flags, dtype="u4"))
+            for tex in texs:
+                tex.filter = (ctx.NEAREST, ctx.NEAREST)
+    except BaseException:
+        for _, _, texs in out:
+            for tex in texs:
+                tex.release()
+        raise
+    return out
+
+
+def _render(d: Draw, vao, prog) -> None:
+    """Draw one mesh's triangles with ``vao``: in one call, or chunk by chunk with each
+    chunk's per-triangle textures bound (units 1 and 2, as :meth:`Renderer._bind` sets)."""
+    if not d.chunks:
+        vao.render(vertices=3 * d.geom.count)
+        return
+    for a, b, texs in d.chunks:
+        for unit, tex in enumerate(texs, start=1):
+            tex.use(unit)
+        _set(prog, "u_tri_base", a)
+        vao.render(first=3 * a, vertices=3 * (b - a))
 
 
 def _block_writer(d: Draw):
@@ -715,9 +773,11 @@ def _write_staging(d: Draw) -> None:
     if st.records is not None:
         d.shading_vbo.write(st.records)
     elif st.texels is not None:
-        d.textures[0].write(st.texels)
-        if st.flag_texels is not None:
-            d.textures[1].write(st.flag_texels)
+        for a, b, texs in d.chunks:
+            texels, flags = _chunk_data(st, a, b)
+            texs[0].write(texels)
+            if flags is not None:
+                texs[1].write(flags)
 
 
 @dataclass(eq=False)
@@ -734,6 +794,7 @@ class Draw:
     shading_vbo: object = None
     textures: list = field(default_factory=list)
     base_texture: object = None  # the mesh's base-colour texture (material.glsl)
+    chunks: list = field(default_factory=list)  # texture path: (first, stop, textures)
     vao: object = None
     buffers: list = field(default_factory=list)  # (vbo, [(name, fmt, bytes)])
     layout: dict = field(default_factory=dict)
@@ -765,7 +826,7 @@ class Draw:
             if obj is not None:
                 obj.release()
         self.vao = self.geometry_vbo = self.shading_vbo = None
-        self.textures = []
+        self.textures, self.chunks = [], []
         self.base_texture = None
 
 
