@@ -65,13 +65,16 @@ def lighting(
     diffuse: bool = True,
     specular: bool = True,
     specular_term=None,
+    diffuse_term=None,
     cm=None,
 ):
     """I of SPEC §3 for normals N (..., 3) at points p (..., 3), float64.
 
     ``diffuse=False`` leaves out the ambient and diffuse terms, ``specular=False`` the
     specular one (the gate ``d > 0`` is this N's own N.L either way); ``specular_term(x)``
-    replaces ``x**n`` for x = clamp(N.H, 0, 1) in [0, 1]; ``cm`` (..., 3) replaces the
+    replaces ``x**n`` for x = clamp(N.H, 0, 1) in [0, 1] and ``diffuse_term(x)`` replaces
+    d = x = clamp(N.L, 0, 1) (the gate then reads the replaced d), as the GLSL hooks
+    ``method_specular`` and ``method_diffuse`` do; ``cm`` (..., 3) replaces the
     material colour (a per-pixel Cm: vertex colours, texture).
     """
     Cm = np.asarray(material.color) if cm is None else np.asarray(cm)
@@ -85,6 +88,8 @@ def lighting(
     for light in lights:
         L = to_light(light, p)
         d = np.clip(np.einsum("...k,...k->...", N, L), 0.0, 1.0)
+        if diffuse_term is not None:
+            d = diffuse_term(d)
         c = material.diffuse * d[..., None] * Cm * diffuse
         if material.has_specular and specular:
             h = L + V

@@ -290,3 +290,25 @@ def test_dump_shaders_of_a_registered_method_holds_its_glsl(tmp_path, capsys):
     assert main([*argv, "-o", str(tmp_path / "s.png"), "--dump-shaders", str(folder)]) == 0
     frag = (folder / "draw0-fragment.glsl").read_text()
     assert "float method_specular(float x)" in frag
+
+
+@pytest.mark.parametrize("method", ["hybrid", "schlick"])
+def test_related_methods_take_the_per_pixel_colour_like_the_builtins(glshade_gl, tmp_path, method):
+    import trimesh
+
+    from glshade.meshes import load_meshes
+
+    ball = trimesh.creation.icosphere(subdivisions=2)
+    rgb = (np.abs(ball.vertices) * 255).astype(np.uint8)  # colour by direction
+    ball.visual.vertex_colors = np.column_stack([rgb, np.full(len(rgb), 255, np.uint8)])
+    ball.export(tmp_path / "ball.ply")
+    (part,) = load_meshes(tmp_path / "ball.ply")
+    scene = Scene((SceneMesh(part, material=SHINY),), LIGHTS, None,
+                  RenderSettings(method=method, size=(64, 64), samples=0))  # fmt: skip
+    got = glshade_gl.render(scene)
+    oracle = cpu.render(scene)
+    both = got.mask & oracle.covered & ~oracle.ambiguous
+    assert both.sum() > 300
+    assert np.abs(got.color[..., :3] - oracle.color[..., :3])[both].max() < 1e-4
+    rgb_px = got.color[got.mask][:, :3]
+    assert np.ptp(rgb_px[:, 0] - rgb_px[:, 2]) > 0.2  # coloured, not grey

@@ -28,8 +28,12 @@ class Hybrid(Method):
     normal = True
 
     def evaluate(self, px) -> np.ndarray:
-        corner = px.lighting(px.vertex_normals, px.triangles, specular=False)  # (m, 3, 3)
-        diffuse = np.einsum("nk,nkc->nc", px.b, corner[px.idx])
+        if px.surface_color:  # lit at the vertices with Cm = 1, times the pixel's Cm
+            corner = px.lighting(px.vertex_normals, px.triangles, specular=False, cm=np.ones(3))
+            diffuse = np.einsum("nk,nkc->nc", px.b, corner[px.idx]) * px.material_color
+        else:
+            corner = px.lighting(px.vertex_normals, px.triangles, specular=False)  # (m, 3, 3)
+            diffuse = np.einsum("nk,nkc->nc", px.b, corner[px.idx])
         return diffuse + px.lighting(px.phong_normals(), px.positions, diffuse=False)
 
 
