@@ -173,6 +173,20 @@ def _update_mode(text: str) -> str | None:
         raise ValueError(text) from None
 
 
+_UNITS = {"": 1, "K": 1 << 10, "M": 1 << 20, "G": 1 << 30, "T": 1 << 40}
+
+
+def _bytes(text: str) -> int:
+    """``"8G"``, ``"512M"``, ``"4GiB"``, ``"1e9"``, ``"1000000"`` -> bytes (> 0)."""
+    t = text.strip().upper().removesuffix("IB").removesuffix("B")
+    unit = t[-1:] if t[-1:] in _UNITS and t[-1:] else ""
+    number = float(t[: len(t) - len(unit)] if unit else t)  # ValueError for "lots"
+    value = number * _UNITS[unit]
+    if not (value >= 1 and value < 1 << 62):  # also refuses NaN
+        raise ValueError(text)
+    return int(value)
+
+
 _FLAG_ALLOWED = "1 or 0 (also true/false, yes/no, on/off)"
 
 # --- the variables (sorted by name) ---------------------------------------------------------
@@ -183,6 +197,21 @@ declare(
     "auto",
     "one of: auto, egl, osmesa",
     "The headless GL backend the pytest plugin's renderer uses (auto: EGL, then OSMesa).",
+)
+declare(
+    "GLSHADE_DEBUG",
+    _flag,
+    False,
+    _FLAG_ALLOWED,
+    "1: the command line prints the Python traceback of an error (as --debug does).",
+)
+declare(
+    "GLSHADE_MAX_MEMORY",
+    _bytes,
+    None,
+    "a number of bytes, optionally with K, M, G or T (powers of 1024), e.g. 8G",
+    "The memory budget of one input file (unset: half the physical memory, at least 1 GiB);"
+    " a file whose declared contents need more is refused before anything is allocated.",
 )
 declare(
     "GLSHADE_REQUIRE_GL",

@@ -176,13 +176,16 @@ def _atomic_write(path: str | Path, write: Callable[[BinaryIO], None]) -> Path:
         ) from None
     flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0)
     for _ in range(100):
-        tmp = path.with_name(f".{path.name}.{secrets.token_hex(4)}.tmp")
+        tmp = path.with_name(_temp_name(path.name))
+        _PENDING.add(tmp)  # before it exists: a signal handler may run at any bytecode
         try:
             fd = os.open(tmp, flags, 0o666)  # mode 0o666 minus umask, like open(path, "wb")
             break
         except FileExistsError:
+            _PENDING.discard(tmp)
             continue
         except OSError as e:
+            _PENDING.discard(tmp)
             raise GlshadeError(f"cannot write {path}: {e.strerror or e}") from None
     else:  # pragma: no cover - 100 random name collisions
         raise GlshadeError(f"cannot write {path}: no free temporary file name")
@@ -200,7 +203,38 @@ def _atomic_write(path: str | Path, write: Callable[[BinaryIO], None]) -> Path:
                 os.unlink(tmp)
             except OSError:
                 pass
+        _PENDING.discard(tmp)
     return path
+
+
+#: Temporary files of the writes in progress in this process (see discard_pending_writes).
+_PENDING: set[Path] = set()
+
+#: The longest file name most file systems take (bytes); the temporary name stays within.
+NAME_MAX = 255
+
+
+def _temp_name(name: str) -> str:
+    """A hidden, random temporary name beside ``name``: ``.NAME.XXXXXXXX.tmp``, with NAME
+    cut (at a character) so that the whole stays within :data:`NAME_MAX` bytes even when
+    ``name`` itself is near the limit."""
+    tag = f".{secrets.token_hex(4)}.tmp"
+    while len(os.fsencode("." + name + tag)) > NAME_MAX and name:
+        name = name[:-1]
+    return "." + name + tag
+
+
+def discard_pending_writes() -> None:
+    """Remove the temporary files of the atomic writes in progress in this process.
+
+    For a signal handler that ends the process with :func:`os._exit` (which skips the
+    ``finally`` clauses that normally remove them), as batch's pool workers do on SIGTERM.
+    """
+    for tmp in list(_PENDING):
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
 
 
 def _pil_image(rgba: np.ndarray, encoding: str):

@@ -30,6 +30,7 @@ rejected if they are NaN or Inf.
 
 from __future__ import annotations
 
+import functools
 import os
 import re
 from dataclasses import replace
@@ -39,7 +40,9 @@ import numpy as np
 import trimesh
 
 from glshade.errors import MeshError
+from glshade.files import read_regular_file, regular_file
 from glshade.meshes import attributes
+from glshade.meshes.filechecks import check_declared, file_object, prepare, resolver
 from glshade.meshes.mesh import Mesh
 
 SUPPORTED_EXTENSIONS: tuple[str, ...] = ("obj", "ply", "stl", "off", "glb", "gltf")
@@ -150,10 +153,7 @@ def _read_error(path: Path, ext: str, exc: Exception) -> MeshError:
 
 def _checked(path: Path) -> tuple[str, bytes]:
     """The extension and bytes of a mesh file, or MeshError naming what is wrong."""
-    if not path.exists():
-        raise MeshError(f"{path}: no such file")
-    if path.is_dir():
-        raise MeshError(f"{path}: is a directory, not a mesh file")
+    path = regular_file(path, "mesh file", MeshError)  # no FIFO, device, link loop
     ext = path.suffix.lower().lstrip(".")
     if ext not in SUPPORTED_EXTENSIONS:
         shown = f"'.{ext}'" if ext else "no extension"
@@ -161,12 +161,11 @@ def _checked(path: Path) -> tuple[str, bytes]:
             f"{path}: cannot tell the mesh format from {shown}; supported extensions: "
             + ", ".join("." + e for e in SUPPORTED_EXTENSIONS)
         )
-    try:
-        data = path.read_bytes()
-    except OSError as exc:
-        raise MeshError(f"{path}: cannot read the file ({exc.strerror or exc})") from None
+    declared = functools.partial(check_declared, path, ext)  # priced before the read
+    data = read_regular_file(path, "mesh file", MeshError, head_check=declared)
     if not data:
         raise MeshError(f"{path}: the file is empty")
+    data = prepare(path, ext, data)  # memory budget, OBJ fixes (filechecks.py)
     if ext == "obj":
         _check_obj_indices(path, data)
     return ext, data
@@ -231,7 +230,13 @@ def load_meshes(path: str | os.PathLike[str]) -> list[Mesh]:
     elif ext == "gltf":
         _check_gltf_images(path, data)
     try:
-        loaded = trimesh.load(str(path), file_type=ext, force="scene", process=False)
+        loaded = trimesh.load(
+            file_object(data, ext),
+            file_type=ext,
+            resolver=resolver(path),
+            force="scene",
+            process=False,
+        )
         nodes = [
             (node, *loaded.graph[node]) for node in loaded.graph.nodes_geometry
         ]  # (node name, 4x4 transform, geometry name)

@@ -30,12 +30,14 @@ Choices the SPEC leaves open:
 from __future__ import annotations
 
 import math
+import os
 from collections.abc import Callable, Mapping
 from dataclasses import fields
 from pathlib import Path
 from typing import Any
 
 from glshade.errors import GlshadeError, SceneError
+from glshade.files import read_regular_file
 from glshade.meshes.mesh import Mesh
 from glshade.scene.model import (
     LIGHT_TYPES,
@@ -503,18 +505,18 @@ def load_scene(path: str | Path) -> Scene:
     path = Path(path)
     if path.is_dir():
         raise SceneError(f"{path}: is a directory, not a scene file")
-    try:
-        text = path.read_bytes()
-    except FileNotFoundError:
-        raise SceneError(f"{path}: scene file not found") from None
-    except (OSError, ValueError) as e:
-        raise SceneError(
-            f"{path}: cannot read the scene file: {getattr(e, 'strerror', None) or e}"
-        ) from None
+    if not os.path.lexists(path):
+        raise SceneError(f"{path}: scene file not found")
+    text = read_regular_file(path, "scene file", SceneError)  # no FIFO, device, link loop
     try:
         data = tomllib.loads(text.decode("utf-8"))
     except UnicodeDecodeError as e:
         raise SceneError(f"{path}: not UTF-8 text (byte {e.start}); a scene file is TOML") from None
     except tomllib.TOMLDecodeError as e:
         raise SceneError(f"{path}: TOML syntax error: {e}") from None
+    except RecursionError:  # tomllib recurses once per nested array or inline table
+        raise SceneError(
+            f"{path}: the TOML nests arrays or tables too deeply for the parser (a scene "
+            "file needs a few levels at most)"
+        ) from None
     return parse_scene(data, path.parent, source=str(path))

@@ -14,6 +14,7 @@ from pathlib import Path
 
 from glshade import __version__, env
 from glshade.errors import GlshadeError, SceneError
+from glshade.files import writable_folder
 from glshade.methods import registry
 from glshade.scene.model import BARYCENTRICS, CULL_MODES, Scene, SceneMesh
 from glshade.tools.args import parse_light, parse_param, parse_size
@@ -125,6 +126,8 @@ def cmd_render(args: argparse.Namespace) -> int:
     from glshade.gpu.renderer import Renderer
 
     out = _check_output(args.output)
+    if args.dump_shaders:  # before rendering: an unusable folder must not cost the image
+        writable_folder(args.dump_shaders, "--dump-shaders")
     scene = build_scene(args)
     with Renderer(args.backend) as r:
         result = r.render(scene, explain=args.explain)
@@ -318,26 +321,31 @@ def build_parser() -> argparse.ArgumentParser:
     )
     batch.configure_parser(p)
     p.set_defaults(func=batch.run)
+    debug = "show the Python traceback of an error (also GLSHADE_DEBUG=1)"
+    parser.add_argument("--debug", action="store_true", help=debug)
+    for p in sub.choices.values():  # also after the command: glshade render --debug ...
+        p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=debug)
     return parser
 
 
 def main(argv: list[str] | None = None) -> int:
+    from glshade.tools.guard import run_guarded
+
     parser = build_parser()
     args = parser.parse_args(argv)
-    try:
+
+    def command() -> int:
         env.check()  # a typo'd GLSHADE_* variable or value stops here, naming the allowed ones
         return int(args.func(args) or 0)
-    except GlshadeError as exc:
-        print(f"glshade: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("glshade: interrupted", file=sys.stderr)
-        return 130
-    except BrokenPipeError:  # `glshade info | head`: the reader left; not an error of ours
-        import os
 
-        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return 0
+    return run_guarded(command, debug=getattr(args, "debug", False) or _env_debug())
+
+
+def _env_debug() -> bool:
+    try:
+        return bool(env.get("GLSHADE_DEBUG"))
+    except GlshadeError:  # reported by env.check() inside the guard
+        return False
 
 
 if __name__ == "__main__":

@@ -15,6 +15,9 @@ class Progress:
 
     Draws ``label [#####.....] 12/40 0:07 <1:02`` on one line when stderr is a terminal,
     and one plain line per 10 % otherwise (logs, CI). ``enabled=False`` is silent.
+
+    A stream that cannot be written (stderr closed, a full device, a pipe whose reader
+    left) silences the bar for good instead of stopping the work it reports on.
     """
 
     def __init__(self, total: int, title: str = "", enabled: bool = True, stream=None):
@@ -22,7 +25,10 @@ class Progress:
         self.title = title
         self.stream = stream if stream is not None else sys.stderr
         self.enabled = enabled
-        self.tty = enabled and hasattr(self.stream, "isatty") and self.stream.isatty()
+        try:
+            self.tty = bool(enabled and self.stream.isatty())
+        except (AttributeError, OSError, ValueError):  # None, closed or not a stream
+            self.tty = False
         self.done = 0
         self.start = time.perf_counter()
         self._last_decile = -1
@@ -47,21 +53,25 @@ class Progress:
                 f"\r{self.title} [{bar}] {self.done}/{self.total} "
                 f"{_clock(elapsed)} <{_clock(eta)} {label}"
             )
-            self.stream.write(line[:160].ljust(100))
-            self.stream.flush()
+            self._write(line[:160].ljust(100))
         else:
             decile = 10 * self.done // self.total
             if decile != self._last_decile:
                 self._last_decile = decile
-                self.stream.write(
+                self._write(
                     f"{self.title}: {self.done}/{self.total} ({_clock(elapsed)} elapsed) {label}\n"
                 )
-                self.stream.flush()
 
     def close(self) -> None:
-        if self.tty:
-            self.stream.write("\n")
+        if self.tty and self.enabled:
+            self._write("\n")
+
+    def _write(self, text: str) -> None:
+        try:
+            self.stream.write(text)
             self.stream.flush()
+        except (AttributeError, OSError, ValueError):  # None, full, closed: stay quiet
+            self.enabled = False
 
 
 def track(items: Iterable[T], total: int, title: str = "", enabled: bool = True) -> Iterator[T]:

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
 
 from glshade.tools.args import parse_size
+from glshade.tools.batch.distributed import check_address
 from glshade.tools.batch.executors import START_METHODS
 from glshade.tools.batch.planning import FORMATS, LIGHT_FRAMES, expand_inputs, plan
 from glshade.tools.batch.runner import run_jobs
+from glshade.tools.console import say
 
 
 def configure_parser(parser: argparse.ArgumentParser) -> None:
@@ -128,6 +129,8 @@ def _methods(text: str | None) -> list[str] | None:
 
 def run(args: argparse.Namespace) -> int:
     """``glshade batch``: 0 when every job rendered, 1 when some failed (see the manifest)."""
+    if args.scheduler is not None:
+        check_address(args.scheduler)  # before planning: a typo costs no work
     jobs = plan(
         expand_inputs(args.inputs, recursive=args.recursive),
         args.out,
@@ -165,10 +168,9 @@ def run(args: argparse.Namespace) -> int:
         start_method=args.start_method,
         chunk_size=args.chunk_size,
     )
-    print(
+    say(
         f"batch: {s.ok} rendered, {s.skipped} skipped (done before), {s.failed} failed "
         f"in {s.seconds:.1f} s ({s.rendered_per_second:.1f} frames/s; {s.workers or '-'}); "
-        f"manifest {s.manifest}" + (f"; poses {s.poses}" if s.poses else ""),
-        file=sys.stderr,
+        f"manifest {s.manifest}" + (f"; poses {s.poses}" if s.poses else "")
     )
     return 1 if s.failed else 0

@@ -32,6 +32,31 @@ def _import():
     return distributed
 
 
+SCHEMES = ("tcp", "tls", "ucx", "ws", "wss", "inproc")
+
+
+def check_address(address: str) -> str:
+    """``address`` if it is a Dask scheduler address with a port (``tcp://HOST:PORT``;
+    ``HOST:PORT`` means tcp), else a GlshadeError saying what to give."""
+    scheme, sep, rest = address.partition("://")
+    if not sep:
+        scheme, rest = "tcp", address
+    if scheme not in SCHEMES:
+        raise GlshadeError(
+            f"--scheduler {address}: unknown protocol {scheme!r}; use one of: "
+            + ", ".join(f"{s}://" for s in SCHEMES)
+        )
+    if scheme == "inproc":
+        return address
+    host, colon, port = rest.rpartition(":")
+    if not colon or not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise GlshadeError(
+            f"--scheduler {address}: give the scheduler's HOST:PORT, e.g. tcp://10.0.0.5:8786 "
+            "(`dask scheduler` prints it)"
+        )
+    return address
+
+
 def client_for(scheduler: str | None = None, workers: int = 2):
     """A ``(client, cluster)`` pair: connected to ``scheduler``, or to a new LocalCluster of
     ``workers`` single-threaded processes (``cluster`` is None when connecting)."""

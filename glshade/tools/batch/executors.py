@@ -6,6 +6,9 @@ write the manifest as chunks finish. Dask is in :mod:`glshade.tools.batch.distri
 
 from __future__ import annotations
 
+import os
+import sys
+import time
 from collections.abc import Callable, Sequence
 
 from glshade.tools.batch.planning import Job
@@ -28,6 +31,76 @@ def run_in_process(
     return "1 (in process)"
 
 
+def _init_worker(parent: int) -> None:
+    """Pool-process initializer: die with the parent, leave Ctrl-C to the parent, and on
+    SIGTERM remove the temporary file of a write in progress before exiting."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent stops the pool on Ctrl-C
+    signal.signal(signal.SIGTERM, _terminated)
+    _die_with_parent()
+    if os.getppid() != parent:  # the parent died before the line above
+        os._exit(1)
+
+
+def _terminated(signum: int, frame: object) -> None:
+    from glshade.imaging.image import discard_pending_writes
+
+    discard_pending_writes()
+    os._exit(128 + signum)
+
+
+def _die_with_parent() -> None:
+    """Ask Linux to send this process SIGTERM when its parent dies (``PR_SET_PDEATHSIG``),
+    so no pool worker outlives a parent killed with SIGKILL. Elsewhere a no-op: the pool's
+    own pipes then end the workers when they next look for work."""
+    if not sys.platform.startswith("linux"):
+        return
+    import ctypes
+    import signal
+
+    try:
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGTERM, 0, 0, 0)  # 1 = PR_SET_PDEATHSIG
+    except (OSError, AttributeError):  # pragma: no cover - no prctl in this libc
+        pass
+
+
+def _stop(pool, timeout: float = 5.0) -> None:
+    """End a pool now: SIGTERM to its processes (they remove their temporary files), then
+    SIGKILL to any left after ``timeout`` seconds, then the executor's shutdown.
+
+    ``ProcessPoolExecutor`` has no public way to stop running work before Python 3.14
+    (``terminate_workers``); its ``_processes`` map is the documented-in-source way in."""
+    procs = list(getattr(pool, "_processes", {}).values())
+    for p in procs:
+        if p.is_alive():
+            p.terminate()
+    deadline = time.monotonic() + timeout
+    for p in procs:
+        p.join(max(0.0, deadline - time.monotonic()))
+        if p.is_alive():
+            p.kill()
+            p.join(1.0)
+    pool.shutdown(wait=False, cancel_futures=True)
+
+
+def _submit(pool, fn, *args):
+    """``pool.submit`` with SIGINT ignored while it may start a process, so that a new
+    worker inherits "ignore Ctrl-C" from its first instruction on (the terminal sends
+    SIGINT to the whole process group; the parent alone decides how the run stops)."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return pool.submit(fn, *args)
+    old = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        return pool.submit(fn, *args)
+    finally:
+        signal.signal(signal.SIGINT, old)
+
+
 def run_pool(
     chunks: Sequence[list[Job]],
     take: Callable[[list[dict]], None],
@@ -35,9 +108,14 @@ def run_pool(
     workers: int,
     start_method: str,
 ) -> str:
-    """Chunks over a spawn/forkserver process pool, at most 2 per worker in flight. A
-    worker that dies breaks the pool: the chunks in flight are reported as failed and a
-    new pool takes the rest."""
+    """Chunks over a spawn/forkserver process pool, at most 2 per worker in flight.
+
+    A worker that dies breaks the pool: the chunks in flight are reported as failed and a
+    new pool takes the rest. Any exception here (Ctrl-C, SIGTERM turned into
+    :class:`KeyboardInterrupt` by the CLI, a manifest that cannot be written) stops every
+    worker — SIGTERM, then SIGKILL after 5 s — before it propagates, and the workers die
+    with this process even when it is killed with SIGKILL (Linux).
+    """
     import multiprocessing as mp
     from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
     from concurrent.futures.process import BrokenProcessPool
@@ -45,14 +123,19 @@ def run_pool(
     ctx = mp.get_context(start_method)
     pending = list(reversed(chunks))
     while pending:
-        pool = ProcessPoolExecutor(max_workers=min(workers, len(pending)), mp_context=ctx)
+        pool = ProcessPoolExecutor(
+            max_workers=min(workers, len(pending)),
+            mp_context=ctx,
+            initializer=_init_worker,
+            initargs=(os.getpid(),),
+        )
         inflight: dict = {}
         broken = False
         try:
             while pending or inflight:
                 while pending and len(inflight) < 2 * workers and not broken:
                     chunk = pending.pop()
-                    inflight[pool.submit(render_chunk, chunk, backend)] = chunk
+                    inflight[_submit(pool, render_chunk, chunk, backend)] = chunk
                 if not inflight:
                     break
                 done, _ = wait(inflight, return_when=FIRST_COMPLETED)
@@ -65,8 +148,7 @@ def run_pool(
                         records = [died_record(job, exc) for job in chunk]
                     take(records)
         except BaseException:
-            pool.shutdown(wait=False, cancel_futures=True)
+            _stop(pool)
             raise
         pool.shutdown(wait=True)
-
     return f"{workers} processes ({start_method})"

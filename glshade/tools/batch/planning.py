@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import argparse
 import glob
+import hashlib
 import os
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -137,7 +138,11 @@ def _slug(text: str) -> str:
 def _file_source(path: Path, spec: str) -> Source:
     ext = path.suffix.lower().lstrip(".")
     kind = "scene" if ext in SCENE_EXTENSIONS else "mesh"
-    return Source(kind, spec, _slug(path.stem), path=str(path.resolve()))
+    try:
+        full = str(path.resolve())
+    except (OSError, RuntimeError):  # a symbolic link loop: the loader says so
+        full = os.path.abspath(path)
+    return Source(kind, spec, _slug(path.stem), path=full)
 
 
 def _wanted(path: Path) -> bool:
@@ -186,7 +191,7 @@ def expand_inputs(specs: Iterable[str], recursive: bool = False) -> list[Source]
                     )
                 )
             out.extend(_file_source(p, str(p)) for p in files)
-        elif path.exists():
+        elif path.exists() or os.path.lexists(path):  # a broken link or loop: said on load
             out.append(_file_source(path, spec))
         elif _is_glob(spec):
             matches = sorted(Path(m) for m in glob.glob(os.path.expanduser(spec), recursive=True))
@@ -298,13 +303,21 @@ def plan(
     if size is not None or samples is not None:  # validate once, here
         RenderSettings(size=size or (1, 1), samples=samples if samples is not None else 0)
     parsed = [parse_light_set(s) for s in light_sets] if light_sets else None
+    if methods and len(set(methods)) < len(methods):
+        twice = next(m for m in methods if methods.count(m) > 1)
+        raise SceneError(f"--methods lists {twice!r} twice (two jobs would write one file)")
     out = Path(out_dir).resolve()
-    seen: dict[str, int] = {}
+    suffixes = [
+        (f"_{method}" if method is not None else "")
+        + (f"_l{k}" if k is not None else "")
+        + (f"_v{view:03d}" if view is not None else "")
+        for method in methods or (None,)
+        for k in (range(len(parsed)) if parsed else (None,))
+        for view in (range(turntable) if turntable else (None,))
+    ]
+    stems = output_stems([src.stem for src in sources], suffixes, f".{fmt}", _name_max(out))
     jobs: list[Job] = []
-    for src in sources:
-        n = seen.get(src.stem, 0) + 1
-        seen[src.stem] = n
-        stem = src.stem if n == 1 else f"{src.stem}-{n}"
+    for src, stem in zip(sources, stems, strict=True):
         for method in methods or (None,):
             for k, lights in enumerate(parsed) if parsed else ((None, None),):
                 count = turntable or views or (len(pose_list) if pose_list else None)
@@ -345,4 +358,71 @@ def plan(
                             compression=compression,
                         )
                     )
+    if len({j.output for j in jobs}) < len(jobs):  # output_stems makes this impossible
+        raise SceneError("two jobs of this batch would write the same output file")
     return jobs
+
+
+def _name_max(folder: Path) -> int:
+    """The longest file name (bytes) the file system of ``folder`` (or its nearest existing
+    parent) takes; 255 where it cannot be asked."""
+    for p in (folder, *folder.parents):
+        try:
+            return int(os.pathconf(p, "PC_NAME_MAX"))
+        except (OSError, ValueError, AttributeError):
+            continue
+    return 255
+
+
+def _fits(stem: str, budget: int) -> str:
+    """``stem`` cut (at a character) to ``budget`` bytes with a short hash of the whole
+    stem appended, so two long stems that share their start stay apart."""
+    if len(os.fsencode(stem)) <= budget:
+        return stem
+    tag = "~" + hashlib.sha1(os.fsencode(stem)).hexdigest()[:8]
+    cut = stem
+    while cut and len(os.fsencode(cut + tag)) > budget:
+        cut = cut[:-1]
+    return cut + tag
+
+
+def output_stems(
+    stems: Sequence[str], suffixes: Sequence[str], ext: str, name_max: int = 255
+) -> list[str]:
+    """One output stem per source such that no two outputs of the batch share a name.
+
+    Every output is ``stem + suffix + ext`` for each of ``suffixes``. A source keeps its
+    own stem unless an earlier source took it (or any of its outputs' names); it then gets
+    the first free ``stem-2``, ``stem-3``, ..., free meaning that none of its outputs'
+    names is taken by any other source, including a source whose own name ends in ``-2``.
+    Names are compared case-folded (case-insensitive file systems), and a stem is cut to
+    fit ``name_max`` bytes with its longest suffix and a de-duplication tag.
+
+    Returns
+    -------
+    list of str
+        The stems, in the order of ``stems``.
+    """
+    longest = max((len(os.fsencode(s + ext)) for s in suffixes), default=len(ext))
+    budget = max(16, name_max - longest - 8)  # 8: room for "-NNN" and more
+    base = [_fits(s, budget) for s in stems]
+    taken: set[str] = set()
+
+    def names(stem: str) -> set[str]:
+        return {(stem + s + ext).casefold() for s in suffixes}
+
+    final: list[str | None] = [None] * len(base)
+    for i, stem in enumerate(base):  # first pass: every source that can keep its name
+        mine = names(stem)
+        if not mine & taken:
+            taken |= mine
+            final[i] = stem
+    for i, stem in enumerate(base):  # then the repeats, numbered from 2
+        if final[i] is not None:
+            continue
+        n = 2
+        while names(f"{stem}-{n}") & taken:
+            n += 1
+        taken |= names(f"{stem}-{n}")
+        final[i] = f"{stem}-{n}"
+    return [s for s in final if s is not None]

@@ -6,20 +6,21 @@ a resumed run appends, and the last line for an output is its state.
 
 from __future__ import annotations
 
-import json
 import math
 import os
-import sys
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from glshade.errors import BackendError, SceneError
+from glshade.errors import BackendError, GlshadeError, SceneError
+from glshade.files import writable_folder
 from glshade.tools.batch.dataset import write_poses
 from glshade.tools.batch.executors import START_METHODS, run_in_process, run_pool
+from glshade.tools.batch.manifest import Manifest, last_status
 from glshade.tools.batch.planning import MANIFEST, Job
 from glshade.tools.batch.workers import now_utc
+from glshade.tools.console import say
 
 
 @dataclass
@@ -98,6 +99,21 @@ def run_jobs(
     ------
     BackendError
         No worker could make a GL context (the run stops; the manifest has what finished).
+    GlshadeError
+        The manifest cannot be opened or written (a directory, a read-only folder, a full
+        disk); the run stops.
+    KeyboardInterrupt
+        Ctrl-C, or SIGTERM where the CLI turned it into one: the workers are stopped
+        first, and the manifest then gets a true last line for every job that was in
+        progress (``ok`` for an output written before the stop).
+
+    Notes
+    -----
+    The manifest's last line per output always agrees with the disk: an output is ``ok``
+    there exactly when its file is complete. A job whose worker died (SIGKILL, out of
+    memory) after writing its file is recorded ``ok``; on resume, an output found on disk
+    whose last line is not ``ok`` (its record was lost when an earlier run was killed)
+    gets an ``ok`` line saying so, and is not rendered again.
     """
     from glshade.tools.progress import Progress
 
@@ -106,7 +122,7 @@ def run_jobs(
             f"start method {start_method!r} is not allowed; use one of: {', '.join(START_METHODS)}"
             " (fork would copy a GL context into the child)"
         )
-    workers = (os.cpu_count() or 1) if workers is None else int(workers)
+    workers = usable_cpus() if workers is None else int(workers)
     if workers < 1:
         raise SceneError(f"--workers {workers} must be >= 1")
     summary = Summary(planned=len(jobs))
@@ -114,19 +130,46 @@ def run_jobs(
         return summary
     mpath = Path(manifest) if manifest is not None else Path(jobs[0].output).parent / MANIFEST
     summary.manifest = str(mpath)
-    mpath.parent.mkdir(parents=True, exist_ok=True)
+    _check_output_folder(Path(jobs[0].output).parent)
+    before = last_status(mpath) if resume else {}
+    if workers > usable_cpus() and scheduler is None:
+        say(
+            f"batch: --workers {workers} capped at {usable_cpus()}, the CPUs this process "
+            "may use (each worker renders on the CPU with its own GL context; more "
+            "processes than cores only take turns)"
+        )
+        workers = usable_cpus()
     invalid = [j for j in jobs if j.source.kind == "invalid"]
-    todo = [
-        j for j in jobs if j.source.kind != "invalid" and not (resume and os.path.exists(j.output))
-    ]
+    found: dict[str, tuple[int, int]] = {}  # output -> (inode, mtime) before this run
+    todo: list[Job] = []
+    done_before: list[Job] = []
+    for j in jobs:
+        if j.source.kind == "invalid":
+            continue
+        st = _stat(j.output)
+        if st is not None:
+            found[j.output] = st
+        (done_before if st is not None and resume else todo).append(j)
     summary.skipped = len(jobs) - len(todo) - len(invalid)
     t0 = time.perf_counter()
     told: set = set()
-    with open(mpath, "a" if resume else "w", encoding="utf-8") as mf:
+    recorded: set[str] = set()
 
-        def record(rec: dict) -> None:
-            mf.write(json.dumps(rec, default=str) + "\n")
-            mf.flush()
+    def fresh(output: str) -> bool:
+        """Whether ``output`` was written by this run (atomic writes: then it is whole)."""
+        st = _stat(output)
+        return st is not None and st != found.get(output)
+
+    with Manifest(mpath, append=resume) as mf:
+
+        def record(rec: dict, count: bool = True) -> None:
+            if rec["status"] == "error" and rec.get("output") and fresh(rec["output"]):
+                rec = _written(rec, f"the output was written before this error: {rec['error']}")
+            mf.write(rec)
+            if rec.get("output"):
+                recorded.add(rec["output"])
+            if not count:
+                return
             if rec["status"] == "ok":
                 summary.ok += 1
             else:
@@ -135,10 +178,14 @@ def run_jobs(
                 said = (rec["input"], rec["error"])
                 if progress and said not in told:
                     told.add(said)
-                    print(f"batch: error: {rec['error']}", file=sys.stderr)
+                    say(f"batch: error: {rec['error']}")
             if on_record is not None:
                 on_record(rec)
 
+        for j in done_before:  # resumed: outputs on disk whose last line is not ok
+            if before.get(j.output) != "ok":
+                note = "found on disk (finished by an earlier run whose record was lost)"
+                record(_written(_base_record(j), note), count=False)
         seen_invalid = set()
         for j in invalid:  # one line per bad input, not per sweep point
             if j.source.spec in seen_invalid:
@@ -173,16 +220,82 @@ def run_jobs(
                 if records:
                     bar.update(len(records), label=Path(records[-1]["output"]).name)
 
-            if scheduler is not None or dask:
-                from glshade.tools.batch.distributed import run_chunks
+            try:
+                if scheduler is not None or dask:
+                    from glshade.tools.batch.distributed import run_chunks
 
-                summary.workers = run_chunks(
-                    chunks, take, backend=backend, scheduler=scheduler, workers=workers
-                )
-            elif workers == 1:
-                summary.workers = run_in_process(chunks, take, backend, renderer)
-            else:
-                summary.workers = run_pool(chunks, take, backend, workers, start_method)
+                    summary.workers = run_chunks(
+                        chunks, take, backend=backend, scheduler=scheduler, workers=workers
+                    )
+                elif workers == 1:
+                    summary.workers = run_in_process(chunks, take, backend, renderer)
+                else:
+                    summary.workers = run_pool(chunks, take, backend, workers, start_method)
+            except BaseException as exc:  # the workers are stopped: make the manifest true
+                if not mf.failed:
+                    _settle(todo, recorded, before, fresh, record, exc)
+                raise
     summary.seconds = time.perf_counter() - t0
     summary.poses = write_poses(jobs, mpath)
     return summary
+
+
+def _settle(todo, recorded, before, fresh, record, exc: BaseException) -> None:
+    """After a stop: an ``ok`` line for each unrecorded job whose output this run wrote,
+    and an ``error`` line where the manifest's last word was ``ok`` but the file is gone;
+    jobs that never started and have no line keep none."""
+    why = "interrupted" if isinstance(exc, KeyboardInterrupt) else f"stopped ({exc})"
+    for j in todo:
+        if j.output in recorded:
+            continue
+        if fresh(j.output):
+            note = f"written; the run was {why} before its record"
+            record(_written(_base_record(j), note), count=False)
+        elif before.get(j.output) == "ok":
+            rec = _base_record(j)
+            rec.update(status="error", error=f"the run was {why} before this output was made")
+            record(rec, count=False)
+
+
+def _base_record(job: Job) -> dict:
+    return {
+        "input": job.source.spec,
+        "kind": job.source.kind,
+        "params": job.params,
+        "output": job.output,
+        "status": "error",
+        "error": None,
+        "seconds": 0.0,
+        "finished": now_utc(),
+        "worker": None,
+    }
+
+
+def _written(rec: dict, note: str) -> dict:
+    """``rec`` turned into the ``ok`` record of an output that is on disk, whole."""
+    return {**rec, "status": "ok", "error": None, "note": note}
+
+
+def _stat(path: str) -> tuple[int, int] | None:
+    try:
+        st = os.stat(path)
+    except OSError:
+        return None
+    return (st.st_ino, st.st_mtime_ns)
+
+
+def _check_output_folder(folder: Path) -> None:
+    """Refuse an output folder that is a file or cannot be written, before any work."""
+    writable_folder(folder, "-o")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise GlshadeError(f"-o {folder}: cannot create the folder ({e.strerror or e})") from None
+
+
+def usable_cpus() -> int:
+    """The CPUs this process may run on (its affinity mask where the OS has one)."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):  # pragma: no cover - not Linux
+        return os.cpu_count() or 1
