@@ -159,15 +159,29 @@ def test_huge_and_tiny_directions_have_a_direction(big):
     np.testing.assert_allclose(cam.forward, [0.0, 0.0, -1.0])
 
 
-def test_eye_at_1e200_is_refused_for_its_true_reason():
-    """The eye at 1e200 was 'up parallel to the view' (|f × u| overflowed); it is a valid
-    camera, and what is wrong is its distance: the perspective depth terms overflow. An
-    orthographic camera there sees the sphere as from (5, 0, 0)."""
+def test_eye_at_1e200_renders_what_it_sees(glshade_gl):
+    """The eye at 1e200 was 'up parallel to the view' (|f × u| overflowed). It is a valid
+    camera: from there the unit sphere is far below a pixel, and the image is the empty
+    background (the shader's frame grows with a perspective eye's distance, so no matrix
+    overflows). Only a view that float32 cannot hold — the same eye with fov 1e-197°,
+    whose projection scales by 1e199 — is refused, naming what overflows."""
     cam = Camera(eye=(1e200, 0.0, 0.0))
     assert cam.forward.tolist() == [-1.0, 0.0, 0.0]
-    sphere = builtin("sphere")
-    with pytest.raises(SceneError, match=r"camera.eye = .* \(9.92e\+199 scene radii\): its"):
-        camera_mod.resolve(cam, sphere.bounds, (8, 8), sphere.used_vertices)
+    settings = RenderSettings(size=(16, 16), samples=0)
+    res = glshade_gl.render(Scene((SceneMesh(builtin("sphere")),), camera=cam, render=settings))
+    assert np.isfinite(res.color).all() and not res.mask.any()
+    narrow = Camera(eye=(1e200, 0.0, 0.0), fov=1e-197)
+    with pytest.raises(GlshadeError, match="u_mvp .* beyond the float32 range"):
+        glshade_gl.render(Scene((SceneMesh(builtin("sphere")),), camera=narrow, render=settings))
+
+
+def test_a_mesh_below_float64_resolution_at_its_position_frames(glshade_gl):
+    """A 1e-73 triangle at z = 0.5: the automatic camera put its eye on its target
+    (0.5 + 3e-73 == 0.5) and the scene was refused; the eye now steps out to a distance
+    the coordinate holds, and the (sub-pixel) triangle renders as the empty background."""
+    m = Mesh([[0, 0, 0.5], [1e-73, 0, 0.5], [0, 1e-73, 0.5]], [[0, 1, 2]])
+    res = glshade_gl.render(Scene((SceneMesh(m),), render=RenderSettings(size=(8, 8), samples=0)))
+    assert np.isfinite(res.color).all() and not res.mask.any()
 
 
 def test_orthographic_eye_at_1e200_sees_the_scene(glshade_gl):

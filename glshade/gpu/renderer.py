@@ -445,8 +445,11 @@ class Renderer:
                     "set_camera(lights=...) keeps the number and types of lights; prepare "
                     "the scene again to change them"
                 )
-        prepared.scene, prepared.frame = scene, frame
-        prepared.mvp = frame.normalized  # the same bounds: the same frame as the setup's
+        # the setup's frame (positions went up in it), whatever this camera's own would be
+        centre, scale = prepared.frame.centre, prepared.frame.scale
+        mvp = frame.normalized_in(centre, scale)
+        frame = replace(frame, centre=centre, scale=scale, normalized=mvp)
+        prepared.scene, prepared.frame, prepared.mvp = scene, frame, mvp
         if lights is not None:
             prepared.lights = lights
             prepared.scene = replace(scene, lights=tuple(lights))

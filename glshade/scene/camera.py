@@ -44,6 +44,7 @@ class Frame:
     centre: np.ndarray = field(default_factory=lambda: np.zeros(3))  # (3,) float64
     scale: float = 1.0
     normalized: np.ndarray | None = None  # (4, 4) float64
+    aspect: float = 1.0
 
     @property
     def eye(self) -> np.ndarray:
@@ -58,6 +59,26 @@ class Frame:
     def view_projection(self) -> np.ndarray:
         with np.errstate(over="ignore", invalid="ignore"):
             return self.projection @ self.view
+
+    def normalized_in(self, centre: np.ndarray, scale: float) -> np.ndarray:
+        """(4, 4) float64 view-projection for points ``(p - centre) / scale`` (what
+        :attr:`normalized` is for this frame's own centre and scale); a SceneError when it
+        overflows."""
+        cam = self.camera
+        eye = (np.asarray(cam.eye, dtype=np.float64) - centre) / scale
+        v, p = _matrices(
+            cam, eye, self.near / scale, self.far / scale, self.aspect, cam.height / scale
+        )
+        with np.errstate(over="ignore", invalid="ignore"):
+            out = p @ v
+        if not np.isfinite(out).all():  # e.g. an eye 1e200 scene radii away, fov 1e-198
+            d = float(scaled_norm(np.asarray(cam.eye) - centre))
+            raise SceneError(
+                f"camera.eye = {list(cam.eye)} is {d:.3g} from the scene's centre "
+                f"({d / scale:.3g} scene radii): its projection matrix overflows; move the "
+                "camera closer"
+            )
+        return out
 
     def to_frame(self, points: np.ndarray) -> np.ndarray:
         """World points (..., 3) in the recentred and rescaled frame: ``(p - centre) / scale``."""
@@ -86,6 +107,10 @@ def auto_camera(
     half = math.radians(fov) / 2
     half_h = math.atan(math.tan(half) * min(aspect, 1.0))
     distance = radius / math.sin(min(half, half_h)) / FRAME_FILL
+    # a scene smaller than the float64 spacing at its position (1e-73 at z = 0.5) would
+    # put the eye on the target: step out to a distance the coordinate can hold (the
+    # scene is then below a pixel, as nothing can resolve it there anyway)
+    distance = max(distance, 4.0 * float(np.spacing(abs(centre[2]))))
     eye = centre + np.array([0.0, 0.0, distance])
     return Camera("perspective", tuple(eye), tuple(centre), (0.0, 1.0, 0.0), fov=fov)
 
@@ -143,19 +168,13 @@ def resolve(
     with np.errstate(over="ignore", invalid="ignore"):  # world units overflow at 1e200 scale
         view, proj = _matrices(cam, np.asarray(cam.eye, dtype=np.float64), near, far, aspect)
     centre, scale = bounding_sphere(bounds)
-    eye = (np.asarray(cam.eye, dtype=np.float64) - centre) / scale
-    v, p = _matrices(cam, eye, near / scale, far / scale, aspect, cam.height / scale)
-    with np.errstate(over="ignore", invalid="ignore"):
-        normalized = p @ v
-    if not np.isfinite(normalized).all():  # e.g. an eye 1e200 scene radii away
-        centre, radius = bounding_sphere(bounds, points)
-        d = float(scaled_norm(np.asarray(cam.eye) - centre))
-        raise SceneError(
-            f"camera.eye = {list(cam.eye)} is {d:.3g} from the scene's centre "
-            f"({d / radius:.3g} scene radii): its projection matrix overflows; move the "
-            "camera closer"
-        )
-    return Frame(cam, view, proj, float(near), float(far), centre, scale, normalized)
+    if not cam.orthographic:
+        # a perspective eye more than 1e6 radii away: the frame's unit grows with the
+        # distance, so the projection's depth terms (~ distance² / depth range) stay
+        # O(1e12) at most; the scene is then below a pixel, as it is in the world
+        scale = max(scale, 1e-6 * float(scaled_norm(np.asarray(cam.eye) - centre)))
+    frame = Frame(cam, view, proj, float(near), float(far), centre, scale, None, aspect)
+    return replace(frame, normalized=frame.normalized_in(centre, scale))
 
 
 def _matrices(
