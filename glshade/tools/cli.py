@@ -20,6 +20,7 @@ from glshade.scene.model import BARYCENTRICS, CULL_MODES, Scene, SceneMesh
 from glshade.tools.args import parse_light, parse_param, parse_size
 from glshade.tools.camera_options import add_camera_arguments, apply_camera_options
 from glshade.tools.mesh_options import MeshAction, add_placement_arguments, mesh_items
+from glshade.tools.output_options import add_output_arguments, output_specs
 
 OUTPUT_EXTENSIONS = (".png", ".npy")
 
@@ -124,14 +125,31 @@ def _check_output(path: str, allowed=OUTPUT_EXTENSIONS) -> Path:
 
 def cmd_render(args: argparse.Namespace) -> int:
     from glshade.gpu.renderer import Renderer
+    from glshade.imaging.outputs_io import write_outputs
 
-    out = _check_output(args.output)
+    specs = output_specs(args)
+    out = _check_output(args.output, (".png", ".npy", ".npz"))
     if args.dump_shaders:  # before rendering: an unusable folder must not cost the image
         writable_folder(args.dump_shaders, "--dump-shaders")
     scene = build_scene(args)
     with Renderer(args.backend) as r:
-        result = r.render(scene, explain=args.explain)
-    result.save(out, encoding="linear" if args.linear else "srgb")
+        result = r.render(
+            scene,
+            explain=args.explain,
+            outputs=tuple(name for name, _ in specs),
+            normal_space=args.normal_space,
+        )
+    written = write_outputs(
+        result,
+        out,
+        specs,
+        encoding="linear" if args.linear else "srgb",
+        compression=args.png_compression,
+        depth_scale=args.depth_scale,
+    )
+    for name, path in written.items():
+        if name != "color" and path != out:
+            print(f"wrote {path} ({name})", file=sys.stderr)
     if args.dump_shaders:
         for path in dump_shaders(result.info, Path(args.dump_shaders)):
             print(f"wrote {path}", file=sys.stderr)
@@ -232,7 +250,8 @@ def build_parser() -> argparse.ArgumentParser:
         description="Render to PNG (8-bit sRGB, or --linear) or .npy (float32 linear RGBA).",
     )
     _scene_arguments(p)
-    p.add_argument("-o", "--output", required=True, metavar="OUT.png|OUT.npy")
+    p.add_argument("-o", "--output", required=True, metavar="OUT.png|OUT.npy|OUT.npz")
+    add_output_arguments(p)
     p.add_argument("--linear", action="store_true", help="PNG without sRGB encoding")
     p.add_argument(
         "--explain",

@@ -11,6 +11,7 @@ from glshade.tools.batch.executors import START_METHODS
 from glshade.tools.batch.planning import FORMATS, LIGHT_FRAMES, expand_inputs, plan
 from glshade.tools.batch.runner import run_jobs
 from glshade.tools.console import say
+from glshade.tools.output_options import add_output_arguments
 
 
 def configure_parser(parser: argparse.ArgumentParser) -> None:
@@ -72,7 +73,12 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
     render = parser.add_argument_group("render settings (default: the input's own)")
     render.add_argument("--size", type=parse_size, metavar="WxH")
     render.add_argument("--samples", type=int, metavar="N", help="MSAA samples, 0 = off")
-    render.add_argument("--format", choices=FORMATS, default="png", help="png (8-bit) or npy")
+    render.add_argument(
+        "--format",
+        choices=FORMATS,
+        default="png",
+        help="png (8-bit colour; 16-bit depth and ids), npy, or npz (all outputs in one file)",
+    )
     render.add_argument("--encoding", choices=("srgb", "linear"), default="srgb")
     render.add_argument(
         "--png-compression",
@@ -80,6 +86,7 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
         metavar="0-9",
         help="PNG zlib level (default 6; 1 is several times faster, files a little larger)",
     )
+    add_output_arguments(parser, png_compression=False)
     run = parser.add_argument_group("execution")
     run.add_argument(
         "--workers",
@@ -147,6 +154,9 @@ def run(args: argparse.Namespace) -> int:
         fmt=args.format,
         encoding=args.encoding,
         compression=args.png_compression,
+        outputs=args.outputs,
+        normal_space=args.normal_space,
+        depth_scale=args.depth_scale,
     )
     if args.dry_run:
         for j in jobs:  # one line per job: state, input, output (or why it is invalid)

@@ -20,12 +20,20 @@ from glshade.scene.poses import TRANSFORMS, frame_record, write_transforms
 
 def pose_record(job, scene, result) -> dict:
     """The ``frames[]`` entry of a rendered view (``job.view`` set)."""
+    from glshade.imaging.outputs_io import files
+
     folder = Path(job.output).parent
+    paths = {
+        name: os.path.relpath(path, folder)
+        for name, (path, _) in files(job.output, job.outputs).items()
+        if name != "color"
+    }
     return frame_record(
         result.frame.camera,
         scene.render.size,
         os.path.relpath(job.output, folder),
         lights=scene.lights,
+        paths=paths,
         extra={
             "input": job.source.spec,
             "method": scene.render.method,

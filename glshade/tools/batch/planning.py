@@ -19,7 +19,7 @@ from glshade.errors import SceneError
 
 MESH_EXTENSIONS = ("obj", "ply", "stl", "off", "glb", "gltf")
 SCENE_EXTENSIONS = ("toml",)
-FORMATS = ("png", "npy")
+FORMATS = ("png", "npy", "npz")
 LIGHT_FRAMES = ("camera", "world")
 MANIFEST = "manifest.jsonl"
 _GLOB_CHARS = set("*?[")
@@ -67,6 +67,9 @@ class Job:
     band: tuple[float, float] | None = None  # sphere views: elevations (degrees)
     pose: object | None = None  # glshade.scene.poses.Pose of a --poses view
     compression: int | None = None  # PNG zlib level (None: pillow's default)
+    outputs: tuple = (("color", None),)  # (name, format) specs (glshade.imaging.outputs_io)
+    normal_space: str = "world"
+    depth_scale: float = 1000.0
 
     @property
     def params(self) -> dict:
@@ -237,6 +240,9 @@ def plan(
     band: tuple[float, float] = (-90.0, 90.0),
     poses: str | os.PathLike | None = None,
     compression: int | None = None,
+    outputs: str | Sequence[str] | None = None,
+    normal_space: str = "world",
+    depth_scale: float = 1000.0,
 ) -> list[Job]:
     """Every (source, method, light set, view) combination as a :class:`Job`.
 
@@ -291,6 +297,13 @@ def plan(
     from glshade.imaging.image import check_compression
 
     compression = check_compression(compression)
+    from glshade.imaging.outputs_io import parse_specs
+
+    specs = parse_specs(outputs)
+    if normal_space not in ("world", "camera"):
+        raise SceneError(f"--normal-space {normal_space!r}: use world or camera")
+    if isinstance(depth_scale, bool) or not float(depth_scale) > 0:
+        raise SceneError(f"--depth-scale {depth_scale!r} must be a positive number")
     if elevation is not None and (views is not None or poses is not None):
         raise SceneError("--elevation applies to --turntable; for --views use --elevation-band")
     pose_list = None
@@ -356,6 +369,9 @@ def plan(
                             band=band if mode == "sphere" else None,
                             pose=pose,
                             compression=compression,
+                            outputs=specs,
+                            normal_space=normal_space,
+                            depth_scale=float(depth_scale),
                         )
                     )
     if len({j.output for j in jobs}) < len(jobs):  # output_stems makes this impossible

@@ -169,7 +169,7 @@ class Worker:
         try:
             base = self._base(job.source)
             scene = build_scene(job, base)
-            result = self._render(scene, base)
+            result = self._render(scene, base, job)
             s = scene.render
             rec["render"] = {"method": s.method, "size": list(s.size), "samples": s.samples}
             rec["triangles"] = sum(d["triangles"] for d in result.info["draws"])
@@ -197,15 +197,18 @@ class Worker:
         rec["worker"] = self.name
         return rec
 
-    def _render(self, scene, base):
+    def _render(self, scene, base, job):
         """Render a job's scene. Views of one input (the same loaded scene and render
         settings, lights of the same types, the same projection) reuse the last prepared
         scene: :meth:`~glshade.gpu.renderer.Renderer.set_camera` with the view's camera and
         lights instead of a new setup — the same image, bit for bit."""
         r = self._renderer()
         cam = scene.camera
+        names = tuple(name for name, _ in job.outputs)
         key = (
             base,
+            names,
+            job.normal_space,
             scene.render,
             tuple(li.type for li in scene.lights),
             None if cam is None else cam.orthographic,
@@ -217,7 +220,7 @@ class Worker:
             r.set_camera(prepared, cam, None if same_lights else scene.lights)
         else:
             self._release_prepared()
-            prepared = r.prepare(scene)
+            prepared = r.prepare(scene, outputs=names, normal_space=job.normal_space)
             self._prepared = (key, prepared)
         r.draw(prepared)
         return r.read(prepared)
@@ -245,8 +248,19 @@ def _failed(rec: dict, exc: Exception) -> None:
 
 def _save(job: Job, result) -> None:
     from glshade.imaging.image import save_image
+    from glshade.imaging.outputs_io import write_outputs
 
-    save_image(job.output, result.color, encoding=job.encoding, compression=job.compression)
+    if job.outputs == (("color", None),) and not job.output.endswith(".npz"):
+        save_image(job.output, result.color, encoding=job.encoding, compression=job.compression)
+        return
+    write_outputs(
+        result,
+        job.output,
+        job.outputs,
+        encoding=job.encoding,
+        compression=job.compression,
+        depth_scale=job.depth_scale,
+    )
 
 
 _LOCAL = threading.local()

@@ -1,0 +1,215 @@
+"""Writing a render's outputs: one file per output (8/16-bit PNG or ``.npy``), or one
+``.npz`` holding them all under their names.
+
+Files of one render are named from its colour file: ``out.png`` (colour), ``out_depth.png``,
+``out_normal.png``, ``out_id.png``, ``out_triangle.png``, ``out_mask.png``; ``out.npy`` gives
+``.npy`` files the same way; ``out.npz`` one archive. A spec ``name:format`` picks an
+output's format (``png8``, ``png16``, ``npy``). Encodings:
+
+=========  ===============================  =============================================
+output     PNG                              ``.npy`` / ``.npz``
+=========  ===============================  =============================================
+color      8-bit RGBA, sRGB (or linear)     (h, w, 4) float32 linear
+depth      16-bit: round(depth x scale),    (h, w) float32 distance, inf background
+           0 background (scale 1000 = mm)
+normal     8-bit RGB: round(255 (n+1)/2),   (h, w, 3) float32, 0 background
+           0 background
+id         8/16-bit: id + 1, 0 background   (h, w) int32, -1 background
+triangle   8/16-bit: index + 1, 0 bg        (h, w) int32, -1 background
+mask       8-bit: 255 covered, 0 not        (h, w) bool
+=========  ===============================  =============================================
+
+Everything is checked before the first byte is written: an output a format cannot hold
+(depth in an 8-bit PNG, a depth or index past 16 bits, a 16-bit normal, which pillow cannot
+write) is a :class:`~glshade.errors.SceneError` and no file of the render is written.
+"""
+
+from __future__ import annotations
+
+import io
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from glshade.errors import SceneError
+from glshade.imaging.image import _atomic_write, check_compression, save_png
+
+FORMATS = ("png8", "png16", "npy")
+#: The PNG format each output gets by default when the colour file is a PNG.
+PNG_DEFAULT = {
+    "color": "png8",
+    "depth": "png16",
+    "normal": "png8",
+    "id": "png16",
+    "triangle": "png16",
+    "mask": "png8",
+}
+_ALLOWED = {
+    "color": ("png8", "npy"),
+    "depth": ("png16", "npy"),
+    "normal": ("png8", "npy"),
+    "id": ("png8", "png16", "npy"),
+    "triangle": ("png8", "png16", "npy"),
+    "mask": ("png8", "npy"),
+}
+
+
+def parse_specs(text: str | Sequence[str] | None) -> tuple[tuple[str, str | None], ...]:
+    """``"color,depth:npy"`` -> ((name, format or None), ...) in the outputs' order.
+
+    Raises
+    ------
+    SceneError
+        An unknown output or format, or a format the output cannot be written in.
+    """
+    from glshade.gpu.outputs import OUTPUTS, parse_outputs
+
+    items = text.split(",") if isinstance(text, str) else list(text or ["color"])
+    specs: dict[str, str | None] = {}
+    for item in (i.strip() for i in items):
+        if not item:
+            continue
+        name, _, fmt = item.partition(":")
+        if name not in OUTPUTS:
+            raise SceneError(
+                f"--outputs: {name!r} is not an output; use some of: {', '.join(OUTPUTS)}"
+            )
+        if fmt:
+            check_format(name, fmt)
+        specs[name] = fmt or None
+    names = parse_outputs(list(specs))
+    return tuple((n, specs[n]) for n in names)
+
+
+def check_format(name: str, fmt: str) -> str:
+    if fmt not in FORMATS:
+        raise SceneError(f"--outputs {name}:{fmt}: use one of the formats {', '.join(FORMATS)}")
+    if fmt not in _ALLOWED[name]:
+        why = {
+            "depth": "an 8-bit PNG cannot hold distances; use png16 (scaled) or npy",
+            "normal": "pillow writes 16-bit PNGs in grey only; use png8 or npy",
+            "color": "colour is 8-bit sRGB in a PNG; use png8, or npy for float",
+            "mask": "a mask is one bit; use png8 or npy",
+        }[name]
+        raise SceneError(f"--outputs {name}:{fmt}: {why}")
+    return fmt
+
+
+def files(path: str | Path, specs) -> dict[str, tuple[Path, str]]:
+    """Where each output of a render whose colour file is ``path`` goes, and in which
+    format: {name: (path, "png8" | "png16" | "npy" | "npz")}."""
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix == ".npz":
+        return {name: (path, "npz") for name, _ in specs}
+    if suffix not in (".png", ".npy"):
+        raise SceneError(f"{path}: the output must end in .png, .npy or .npz")
+    out = {}
+    for name, fmt in specs:
+        fmt = fmt or (PNG_DEFAULT[name] if suffix == ".png" else "npy")
+        ext = ".npy" if fmt == "npy" else ".png"
+        target = (
+            path.with_suffix(ext) if name == "color" else path.with_name(f"{path.stem}_{name}{ext}")
+        )
+        out[name] = (target, fmt)
+    return out
+
+
+def _png16(a: np.ndarray) -> bytes:
+    from PIL import Image
+
+    buf = io.BytesIO()
+    Image.fromarray(a.astype(np.uint16)).save(buf, format="PNG")
+    return buf.getvalue()
+
+
+def _png8_grey(a: np.ndarray) -> bytes:
+    from PIL import Image
+
+    buf = io.BytesIO()
+    Image.fromarray(a.astype(np.uint8), mode="L" if a.ndim == 2 else "RGB").save(buf, "PNG")
+    return buf.getvalue()
+
+
+def _encode(name: str, fmt: str, a: np.ndarray, depth_scale: float) -> np.ndarray:
+    """The integer pixels of a non-colour PNG, or a SceneError when they do not fit."""
+    if name == "depth":
+        finite = np.isfinite(a)
+        v = np.where(finite, np.rint(a.astype(np.float64) * depth_scale), 0.0)
+        top = float(v.max()) if v.size else 0.0
+        if top > 65535:
+            raise SceneError(
+                f"depth up to {float(a[finite].max()):.6g} at --depth-scale {depth_scale:g} "
+                f"is {top:.0f}, past a 16-bit PNG's 65535; use a smaller --depth-scale or npy"
+            )
+        return v.astype(np.uint16)
+    if name == "normal":
+        n = np.rint((np.clip(a, -1, 1) + 1.0) * 127.5)
+        covered = np.any(a != 0, axis=-1, keepdims=True)
+        return np.where(covered, n, 0).astype(np.uint8)
+    if name == "mask":
+        return np.where(a, 255, 0).astype(np.uint8)
+    top = 255 if fmt == "png8" else 65535
+    v = a.astype(np.int64) + 1
+    if v.size and int(v.max()) > top:
+        raise SceneError(
+            f"{name} up to {int(v.max()) - 1} does not fit an {fmt[3:]}-bit PNG "
+            f"(at most {top - 1}); use {'png16 or ' if fmt == 'png8' else ''}npy"
+        )
+    return v.astype(np.uint16 if fmt == "png16" else np.uint8)
+
+
+def write_outputs(
+    result,
+    path: str | Path,
+    specs,
+    *,
+    encoding: str = "srgb",
+    compression: int | None = None,
+    depth_scale: float = 1000.0,
+) -> dict[str, Path]:
+    """Write the outputs ``specs`` (from :func:`parse_specs`) of a RenderResult.
+
+    Returns
+    -------
+    dict
+        {output name: the file it went to}.
+
+    Raises
+    ------
+    SceneError
+        An output the format cannot hold; nothing is written then.
+    """
+    check_compression(compression)
+    if not (isinstance(depth_scale, (int, float)) and depth_scale > 0):
+        raise SceneError(f"--depth-scale {depth_scale!r} must be a positive number")
+    plan = files(path, specs)
+    arrays = {name: result.output(name) for name, _ in specs}
+    if any(fmt == "npz" for _, fmt in plan.values()):
+        target = next(iter(plan.values()))[0]
+        clean = {k: np.ascontiguousarray(v) for k, v in arrays.items()}
+        _atomic_write(target, lambda f: np.savez(f, **clean))
+        return {name: target for name in arrays}
+    encoded: dict[str, bytes | None] = {}
+    for name, (_, fmt) in plan.items():  # every check before the first write
+        if name == "color" or fmt == "npy":
+            encoded[name] = None
+        else:
+            v = _encode(name, fmt, arrays[name], depth_scale)
+            encoded[name] = _png16(v) if v.dtype == np.uint16 else _png8_grey(v)
+    written = {}
+    # the colour file last: a batch that finds it takes the render as finished
+    order = sorted(plan, key=lambda n: n == "color")
+    for name in order:
+        target, fmt = plan[name]
+        a = arrays[name]
+        if fmt == "npy":
+            data = np.ascontiguousarray(a)
+            _atomic_write(target, lambda f, data=data: np.save(f, data, allow_pickle=False))
+        elif name == "color":
+            save_png(target, a, encoding, compression)
+        else:
+            _atomic_write(target, lambda f, b=encoded[name]: f.write(b))
+        written[name] = target
+    return written

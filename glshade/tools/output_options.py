@@ -1,0 +1,47 @@
+"""The output options of ``glshade render`` and ``glshade batch``: ``--outputs``,
+``--normal-space``, ``--depth-scale``, ``--png-compression`` (see
+:mod:`glshade.imaging.outputs_io` for the files and encodings)."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def add_output_arguments(parser: argparse.ArgumentParser, png_compression: bool = True) -> None:
+    g = parser.add_argument_group("outputs")
+    g.add_argument(
+        "--outputs",
+        default="color",
+        metavar="A,B",
+        help="what to write: color, depth, normal, id, triangle, mask, each optionally "
+        "NAME:png8|png16|npy (default: color); an .npz output holds them all",
+    )
+    g.add_argument(
+        "--normal-space",
+        choices=("world", "camera"),
+        default="world",
+        help="axes of the normal output (camera: OpenGL camera axes)",
+    )
+    g.add_argument(
+        "--depth-scale",
+        type=float,
+        default=1000.0,
+        metavar="S",
+        help="16-bit depth PNG value per world unit (default 1000: millimetres for metres)",
+    )
+    if png_compression:
+        g.add_argument(
+            "--png-compression",
+            type=int,
+            metavar="0-9",
+            help="PNG zlib level (default 6; 1 is several times faster, files a little larger)",
+        )
+
+
+def output_specs(args: argparse.Namespace):
+    """The parsed ``--outputs`` (checked before anything renders)."""
+    from glshade.imaging.image import check_compression
+    from glshade.imaging.outputs_io import parse_specs
+
+    check_compression(getattr(args, "png_compression", None))
+    return parse_specs(args.outputs)
