@@ -132,6 +132,7 @@ uniform uint u_out_id;  // mesh index + 1
 #endif
 #ifdef OUT_TRIANGLE
 layout(location = OUT_TRIANGLE) out uint f_triangle;
+uniform int u_out_tri_base;  // the first triangle of this draw call (a chunked draw)
 #endif
 #endif
 
@@ -264,7 +265,7 @@ void main() {
     f_id = u_out_id;
 #endif
 #ifdef OUT_TRIANGLE
-    f_triangle = uint(gl_PrimitiveID) + 1u;
+    f_triangle = uint(gl_PrimitiveID + u_out_tri_base) + 1u;
 #endif
 #endif
 }

@@ -219,3 +219,28 @@ def test_unknown_output_names(text, message):
 def test_outputs_are_in_canonical_order():
     assert parse_outputs("mask,depth,color") == ("color", "depth", "mask")
     assert parse_outputs(None) == ("color",)
+
+
+def test_triangle_indices_survive_a_chunked_draw(glshade_gl):
+    """A per-triangle texture past GL_MAX_TEXTURE_SIZE draws in several calls, each with
+    gl_PrimitiveID from 0: the triangle output adds the chunk's first triangle."""
+    scene = Scene(
+        (SceneMesh(builtin("sphere")),),
+        tuple(Light("point", position=(1.0, 2.0 - 0.1 * i, 3.0)) for i in range(16)),
+        render=RenderSettings(method="walia-singh", size=SIZE, samples=0),
+    )
+    overrides = {"texture": True, "vertex_fetch": False}
+    whole = glshade_gl.render(scene, variant_overrides=overrides, outputs="triangle,id")
+    before = dict(glshade_gl.limits)
+    try:
+        glshade_gl.limits["max_texture_size"] = 16
+        with glshade_gl.prepare(scene, variant_overrides=overrides, outputs="triangle,id") as p:
+            assert len(p.draws[0].chunks) > 5
+            glshade_gl.draw(p)
+            split = glshade_gl.read(p)
+    finally:
+        glshade_gl.limits.clear()
+        glshade_gl.limits.update(before)
+    assert whole.outputs["triangle"].max() > 100
+    np.testing.assert_array_equal(split.outputs["triangle"], whole.outputs["triangle"])
+    np.testing.assert_array_equal(split.color, whole.color)

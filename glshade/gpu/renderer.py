@@ -746,12 +746,14 @@ def _render(d: Draw, vao, prog) -> None:
     """Draw one mesh's triangles with ``vao``: in one call, or chunk by chunk with each
     chunk's per-triangle textures bound (units 1 and 2, as :meth:`Renderer._bind` sets)."""
     if not d.chunks:
+        _set(prog, "u_out_tri_base", 0)  # the triangle output (glshade.gpu.outputs)
         vao.render(vertices=3 * d.geom.count)
         return
     for a, b, texs in d.chunks:
         for unit, tex in enumerate(texs, start=1):
             tex.use(unit)
         _set(prog, "u_tri_base", a)
+        _set(prog, "u_out_tri_base", a)
         vao.render(first=3 * a, vertices=3 * (b - a))
 
 
