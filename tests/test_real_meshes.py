@@ -16,6 +16,7 @@ from glshade.errors import GlshadeError, MeshError, SceneError
 from glshade.geometry import normals as N
 from glshade.meshes import hard, load_meshes
 from glshade.meshes.mesh import Mesh
+from glshade.methods.registry import get_method, method_names
 from glshade.scene.loader import load_scene
 from glshade.scene.placement import placement_matrix
 from glshade.tools.cli import main
@@ -427,6 +428,9 @@ def test_normals_file_without_file_normals_is_refused():
 
 # --- colours and textures -----------------------------------------------------------------
 
+#: every registered method with a numpy evaluation, but the analytic reference
+SHADED = [name for name in method_names(reference=False) if get_method(name).evaluate is not None]
+
 QUADRANTS = np.array(  # linear RGB of the image's four quadrants, row 0 the top
     [[[0.9, 0.1, 0.1], [0.1, 0.9, 0.1]], [[0.1, 0.1, 0.9], [0.9, 0.9, 0.1]]]
 )
@@ -475,7 +479,7 @@ def _write_textured(tmp_path: Path) -> tuple[Path, Path, np.ndarray]:
     return tmp_path / "box.glb", tmp_path / "box.obj", uv
 
 
-@pytest.mark.parametrize("method", ["flat", "gouraud", "phong", "lee-jen", "walia-singh"])
+@pytest.mark.parametrize("method", SHADED)
 def test_textured_glb_cube_is_flat_crisp_and_textured(glshade_gl, tmp_path, method):
     glb, _, _ = _write_textured(tmp_path)
     (part,) = load_meshes(glb)
@@ -515,7 +519,7 @@ def test_the_same_obj_mtl_gives_the_same_image_as_the_glb(glshade_gl, tmp_path):
         assert np.abs(ga.color - gb.color).max() < 1e-5
 
 
-@pytest.mark.parametrize("method", ["flat", "gouraud", "phong", "lee-jen", "walia-singh"])
+@pytest.mark.parametrize("method", SHADED)
 def test_vertex_coloured_ply_shows_its_colours(glshade_gl, tmp_path, method):
     ball = trimesh.creation.icosphere(subdivisions=2)
     rgb = (np.abs(ball.vertices) * 255).astype(np.uint8)  # colour by direction
@@ -548,3 +552,21 @@ def test_colour_and_texture_paths_are_compiled_only_where_present(glshade_gl, tm
     assert not any(
         k in plain["defines"] for k in ("BASE_TEXTURE", "VERTEX_COLOR", "MATERIAL_COLOR")
     )
+
+
+def test_the_textured_teapot_example_renders_its_generated_texture(glshade_gl, tmp_path):
+    import runpy
+
+    example = runpy.run_path(
+        str(Path(__file__).resolve().parent.parent / "examples" / "textured_teapot.py")
+    )
+    paths = example["main"](str(tmp_path), "96")
+    assert [p.name for p in paths] == [
+        "teapot-textured-walia-singh.png",
+        "teapot-textured-phong.png",
+    ]
+    (part,) = load_meshes(tmp_path / "teapot-textured.obj")
+    assert part.texture.shape == (256, 256, 3) and "map_Kd" in part.report["used"]
+    img = np.asarray(Image.open(paths[0]))
+    covered = img[..., 3] > 0
+    assert covered.sum() > 500 and np.ptp(img[covered][:, 1].astype(int)) > 60  # the checker

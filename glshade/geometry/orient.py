@@ -6,7 +6,9 @@ and g joins 2f to the node of g that agrees with it, and 2f + 1 to the other. Th
 connected components of that doubled graph come in pairs, one per orientation of a
 surface; every face takes the orientation in the pair's first component, so all faces of
 a surface agree. Then a closed surface is turned so that its signed volume is positive
-(normals outwards) and an open one so that most of its area keeps the file's winding.
+(normals outwards) and an open one so that most of its area keeps the file's winding. A
+mesh whose winding is consistent already is returned as it is (only the edge sort runs):
+an inside-out but consistent file is the author's choice, not a defect.
 
 Only manifold edges (exactly two faces after welding) join faces: a non-manifold edge says
 nothing reliable about orientation. A non-orientable surface (a Moebius strip: both nodes
@@ -76,6 +78,8 @@ def orient_faces(vertices: np.ndarray, faces: np.ndarray, welded: np.ndarray) ->
     f, g = face[order[pair]], face[order[pair + 1]]
     # the faces agree when they run along the edge in opposite directions
     flip = (forward[order[pair]] == forward[order[pair + 1]]).astype(np.int64)
+    if not flip.any():
+        return faces  # consistent already: the file's own choice of side is kept
     labels = _components(
         2 * m,
         np.concatenate([2 * f, 2 * f + 1]),
