@@ -575,3 +575,37 @@ def test_update_option_refuses_an_unknown_mode(pytester):
     result = pytester.runpytest("--glshade-update=some")
     assert result.ret == pytest.ExitCode.USAGE_ERROR
     result.stderr.fnmatch_lines(["*--glshade-update=some is not allowed; use --glshade-update*"])
+
+
+def test_a_rerun_of_a_test_checks_its_goldens_afresh(pytester):
+    # what pytest-rerunfailures does: the same item's protocol run twice
+    pytester.makeconftest(
+        """
+        import pytest
+        from _pytest.runner import runtestprotocol
+
+        @pytest.hookimpl(tryfirst=True)
+        def pytest_runtest_protocol(item, nextitem):
+            item.ihook.pytest_runtest_logstart(nodeid=item.nodeid, location=item.location)
+            runtestprotocol(item, nextitem=item, log=False)
+            for report in runtestprotocol(item, nextitem=nextitem, log=False):
+                item.ihook.pytest_runtest_logreport(report=report)
+            return True
+        """
+    )
+    pytester.makepyfile(images=IMAGES)
+    pytester.makepyfile(
+        test_rerun="""
+        from images import ramp
+        from glshade.testing import assert_matches_golden
+
+        def test_it():
+            assert_matches_golden(ramp(), "named")
+            assert_matches_golden(ramp(0.5))
+        """
+    )
+    result = pytester.runpytest("--glshade-update")
+    result.assert_outcomes(passed=1)
+    # the second run's unnamed check is the test's first again, not its third
+    names = sorted(p.name for p in (pytester.path / "golden").iterdir())
+    assert names == ["named.png", "test_rerun.test_it.png"]

@@ -160,6 +160,13 @@ def pytest_runtest_protocol(item, nextitem):
         state.pop_item()
 
 
+@pytest.hookimpl(tryfirst=True)
+def pytest_runtest_setup(item) -> None:
+    # each run of a test (pytest-rerunfailures runs one item's protocol again) starts with
+    # its unnamed checks numbered from 0 and no golden checked yet
+    state.fresh_run(item)
+
+
 @pytest.hookimpl(wrapper=True)
 def pytest_runtest_makereport(item, call):
     report = yield

@@ -11,16 +11,14 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
-import pytest
-
 from glshade.errors import SceneError
 from glshade.testing import images, state
 from glshade.testing.state import update_mode
 
 GOLDEN_DIR = state.GOLDEN_DIR
 
-_COUNT = pytest.StashKey[int]()
-_USED = pytest.StashKey[set]()
+_COUNT = state.DEFAULT_NAMES
+_USED = state.GOLDENS_USED
 
 
 def _claim(path: Path, explicit: bool) -> None:

@@ -67,6 +67,9 @@ class Record:
 
 
 _KEY = pytest.StashKey[Record]()
+#: per test run: how many unnamed golden checks it made, and the goldens it checked
+DEFAULT_NAMES = pytest.StashKey[int]()
+GOLDENS_USED = pytest.StashKey[set]()
 _CONFIGS: list = []
 _ITEMS: list = []
 
@@ -99,6 +102,13 @@ def item():
 
 def push_item(it) -> None:
     _ITEMS.append(it)
+
+
+def fresh_run(it) -> None:
+    """Forget the golden checks of an earlier run of the same test (a rerun)."""
+    for key in (DEFAULT_NAMES, GOLDENS_USED):
+        if key in it.stash:
+            del it.stash[key]
 
 
 def pop_item() -> None:
