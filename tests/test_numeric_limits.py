@@ -305,3 +305,29 @@ def test_a_far_point_light_shades_like_a_directional_one(glshade_gl, method):
     sun = render(Light("directional", direction=(-1.0, -1.0, -2.0)))
     assert np.isfinite(far.color).all()
     assert np.abs(far.color - sun.color).max() <= 1e-5
+
+
+def test_the_renderer_checks_its_arguments_at_the_call(glshade_gl):
+    """A path, a dict, a string of lights or None where a Scene, Prepared, Light list or
+    Camera belongs: SceneErrors at the call (they were AttributeErrors deep inside)."""
+    import glshade
+
+    scene = _sphere_scene(1.0, "walia-singh")
+    for call, fragment in (
+        (lambda: glshade_gl.render("scene.toml"), "scene must be a glshade.Scene"),
+        (lambda: glshade.render({"meshes": []}), "scene must be a glshade.Scene"),
+        (lambda: glshade_gl.draw(scene), "prepared must be what Renderer.prepare returned"),
+        (lambda: glshade_gl.read(None), "prepared must be what Renderer.prepare returned"),
+    ):
+        with pytest.raises(SceneError, match=fragment):
+            call()
+    with glshade_gl.prepare(scene) as prepared:
+        with pytest.raises(SceneError, match="lights must be a list of glshade.Light, not str"):
+            glshade_gl.relight(prepared, "point:1,2,3")
+        with pytest.raises(SceneError, match="lights must be a list of glshade.Light, not dict"):
+            glshade_gl.relight(prepared, [{"type": "point"}])
+        with pytest.raises(SceneError, match="camera must be a glshade.Camera or None"):
+            glshade_gl.set_camera(prepared, (0, 0, 4))
+        glshade_gl.relight(prepared, list(scene.lights))  # a list is fine
+        glshade_gl.draw(prepared)
+        assert glshade_gl.read(prepared).mask.any()

@@ -9,11 +9,12 @@ the last render target are cached).
 from __future__ import annotations
 
 import time
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 import numpy as np
 
-from glshade.errors import RenderError
+from glshade.errors import RenderError, SceneError
 from glshade.geometry import prepare as setup
 from glshade.gpu import limits as gl_limits
 from glshade.gpu import outputs as outputs_mod
@@ -22,7 +23,7 @@ from glshade.gpu.shaders import ProgramCache
 from glshade.gpu.textures import base_color_texture
 from glshade.gpu.threads import Owner, PerThread
 from glshade.scene import camera as camera_mod
-from glshade.scene.model import Scene
+from glshade.scene.model import Camera, Light, Scene
 
 PROGRAM = "shade.glsl"
 
@@ -333,6 +334,7 @@ class Renderer:
         ``"world"`` or ``"camera"`` (the camera's axes, OpenGL convention). The caller
         releases the result (``with renderer.prepare(scene) as p: ...``).
         """
+        _expect("scene", scene, Scene, "a glshade.Scene (glshade.load_scene reads a file)")
         outputs = outputs_mod.parse_outputs(outputs)
         if normal_space not in outputs_mod.NORMAL_SPACES:
             raise RenderError(
@@ -371,6 +373,8 @@ class Renderer:
         """New light directions/positions/colours for a prepared scene: control values
         recomputed and re-uploaded, geometry untouched. The number and types of lights
         must stay the same (else :meth:`prepare` again)."""
+        _expect("prepared", prepared, Prepared, "what Renderer.prepare returned")
+        lights = _light_list(lights)
         self._use()
         lights = setup.ordered_lights(tuple(lights))
         old = prepared.lights
@@ -422,6 +426,10 @@ class Renderer:
         """
         from dataclasses import replace
 
+        _expect("prepared", prepared, Prepared, "what Renderer.prepare returned")
+        _expect("camera", camera, (Camera, type(None)), "a glshade.Camera or None")
+        if lights is not None:
+            lights = _light_list(lights)
         self._use()
         scene = replace(prepared.scene, camera=camera)
         if prepared.framing is None:  # the framing depends on the points only by their
@@ -474,6 +482,7 @@ class Renderer:
 
     def draw(self, prepared: Prepared, frames: int = 1, finish: bool = True) -> None:
         """Clear and draw the prepared scene ``frames`` times into the render target."""
+        _expect("prepared", prepared, Prepared, "what Renderer.prepare returned")
         self._use()
         settings = prepared.scene.render
         extra = outputs_mod.targets(prepared.outputs)
@@ -496,6 +505,7 @@ class Renderer:
         """The last :meth:`draw` as a :class:`RenderResult`: colour, window depth and the
         outputs the scene was prepared with, each read straight into its array and
         flipped to row 0 on top as a view (no second full-image copy)."""
+        _expect("prepared", prepared, Prepared, "what Renderer.prepare returned")
         self._use()
         settings = prepared.scene.render
         size = settings.size
@@ -887,6 +897,22 @@ class Prepared:
 
     def __exit__(self, *exc: object) -> None:
         self.release()
+
+
+def _expect(where: str, value: object, kind, what: str) -> None:
+    """A SceneError at the public call when ``value`` is not a ``kind``."""
+    if not isinstance(value, kind):
+        raise SceneError(f"{where} must be {what}, not {type(value).__name__}")
+
+
+def _light_list(lights: object) -> tuple:
+    """``lights`` as a tuple of Light, else a SceneError naming what it got."""
+    if isinstance(lights, (str, bytes, Light)) or not isinstance(lights, Iterable):
+        raise SceneError(f"lights must be a list of glshade.Light, not {type(lights).__name__}")
+    out = tuple(lights)
+    for li in out:
+        _expect("lights", li, Light, "a list of glshade.Light")
+    return out
 
 
 def _released(ctx) -> bool:
