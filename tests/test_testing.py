@@ -449,9 +449,9 @@ def test_two_xdist_workers_write_then_check_goldens(pytester):
     pytester.makepyfile(images=IMAGES)
     pytester.makepyfile(test_frames=XDIST_TESTS)
     written = pytester.runpytest_subprocess("-n", "2", "--glshade-update", "-p", "no:cacheprovider")
-    written.assert_outcomes(passed=6)
+    # fnmatch_lines, not assert_outcomes: on a mismatch it shows the whole inner output
+    written.stdout.fnmatch_lines(["*2 workers*", "*= 6 passed in *"])  # really two workers
     out = written.stdout.str()
-    assert "2 workers" in out  # really two
     # the controller's summary holds the goldens of both workers
     assert "glshade: goldens (all): 6 new, 0 changed, 0 unchanged" in out
     for k in range(6):
@@ -459,14 +459,14 @@ def test_two_xdist_workers_write_then_check_goldens(pytester):
         assert f"golden/test_frames.test_frame[{k}].png" in out
         assert np.array_equal(_png(golden), image_uint8(_ramp(0.1 * k)))
     checked = pytester.runpytest_subprocess("-n", "2", "-p", "no:cacheprovider")
-    checked.assert_outcomes(passed=6)
-    assert "glshade:" not in checked.stdout.str()  # nothing written, nothing failed
+    checked.stdout.fnmatch_lines(["*= 6 passed in *"])
+    assert "glshade:" not in checked.stdout.str(), checked.stdout.str()  # nothing to report
     again = pytester.runpytest_subprocess("-n", "2", "--glshade-update", "-p", "no:cacheprovider")
     again.stdout.fnmatch_lines(["glshade: goldens (all): 0 new, 0 changed, 6 unchanged"])
     # a changed frame fails on its worker; the controller writes the page
     pytester.makepyfile(test_frames=XDIST_TESTS.replace("0.1 * k", "0.1 * k + (k == 4) * 0.05"))
     failed = pytester.runpytest_subprocess("-n", "2", "-p", "no:cacheprovider")
-    failed.assert_outcomes(passed=5, failed=1)
+    failed.stdout.fnmatch_lines(["*= 1 failed, 5 passed in *"])
     page = (pytester.path / "glshade-failures" / "summary.html").read_text()
     assert "test_frames.py::test_frame[4]" in page and "test_frame[3]" not in page
 
