@@ -308,7 +308,7 @@ def _jobs(args, tmp: Path) -> list[dict]:
             "depth": True,
             "eyes": eyes,
             "target": target,
-            "label": f"{views} views + depth, bunny 256², Python loop, frames/s",
+            "label": f"{views} views + depth (+ id for glshade), bunny 256², Python loop, frames/s",
             "unit": "fps",
         },
         {
