@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import pytest
 
 from glshade import env
@@ -98,3 +100,11 @@ def test_the_plugin_refuses_a_bad_backend_instead_of_skipping(pytester, monkeypa
         ["*glshade: GLSHADE_BACKEND='vulkan' is not allowed; use one of: auto, egl, osmesa*"]
     )
     assert "skipped" not in result.stdout.str()
+
+
+def test_docs_testing_md_lists_every_declared_variable():
+    from pathlib import Path
+
+    doc = (Path(__file__).resolve().parent.parent / "docs" / "testing.md").read_text()
+    rows = re.findall(r"^\| `(GLSHADE_[A-Z_]+)` \|", doc, flags=re.M)
+    assert rows == sorted(env.VARIABLES)
