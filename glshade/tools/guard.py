@@ -19,8 +19,9 @@ a bug (any other exception)                           70      ``glshade: interna
 ``--debug`` or ``GLSHADE_DEBUG=1`` prints the traceback above the line. SIGTERM and SIGHUP
 are turned into :class:`Terminated` (a :class:`KeyboardInterrupt`), so a batch stops its
 workers, removes its temporary files and finishes its manifest exactly as on Ctrl-C.
-Standard output is flushed inside the guard, so ``--explain > /dev/full`` is reported
-here and not by the interpreter at exit; names that are not UTF-8 are written back as the
+Standard output is wrapped so that its write errors say so (``cannot write to standard
+output: No space left on device`` for ``--explain > /dev/full``) and flushed inside the
+guard, not by the interpreter at exit; names that are not UTF-8 are written back as the
 bytes they were (``surrogateescape``), as ``ls`` does.
 """
 
@@ -99,16 +100,53 @@ def prepare_streams() -> None:
             pass
 
 
+class OutputError(GlshadeError):
+    """Standard output cannot be written (a full disk, a closed or broken descriptor)."""
+
+
+class _Stdout:
+    """``sys.stdout`` whose write errors say that they are standard output's (an OSError of
+    a write has no file name); a reader that left (EPIPE) stays a BrokenPipeError."""
+
+    def __init__(self, stream) -> None:
+        self._stream = stream
+
+    def _call(self, name: str, *args):
+        try:
+            return getattr(self._stream, name)(*args)
+        except BrokenPipeError:
+            raise
+        except OSError as exc:
+            why = describe_os_error(exc)
+            raise OutputError(f"cannot write to standard output: {why}") from None
+
+    def write(self, text: str) -> int:
+        return self._call("write", text)
+
+    def flush(self) -> None:
+        self._call("flush")
+
+    def __getattr__(self, name: str):
+        return getattr(self._stream, name)
+
+
 def run_guarded(command: Callable[[], int], debug: bool = False) -> int:
     """Run ``command()`` and return the process exit status (see the module's table)."""
     prepare_streams()
+    real = sys.stdout
+    if real is not None:
+        sys.stdout = _Stdout(real)
     try:
         with signals_as_exceptions():
             code = int(command() or 0)
             _flush_stdout()  # a full or closed stdout is reported here, not at exit
         return code
     except BaseException as exc:  # noqa: BLE001 - the one place every end is decided
+        if isinstance(exc, OutputError):
+            _quiet_stdout()  # what is still buffered must not fail again at exit
         return _report(exc, debug)
+    finally:
+        sys.stdout = real
 
 
 def _report(exc: BaseException, debug: bool) -> int:
@@ -131,14 +169,7 @@ def _report(exc: BaseException, debug: bool) -> int:
         say(f"glshade: error: {exc}")
         return EXIT_ERROR
     if isinstance(exc, OSError):
-        message = describe_os_error(exc)
-        if exc.filename is None:  # a write to stdout (a full disk, a closed pipe)?
-            try:
-                _flush_stdout()
-            except (OSError, ValueError):
-                message = f"cannot write to standard output: {message}"
-        _quiet_stdout()
-        say(f"glshade: error: {message}")
+        say(f"glshade: error: {describe_os_error(exc)}")
         return EXIT_ERROR
     if isinstance(exc, MemoryError):
         say(

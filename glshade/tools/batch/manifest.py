@@ -12,9 +12,11 @@ from __future__ import annotations
 
 import json
 import os
+import stat
 from pathlib import Path
 
 from glshade.errors import GlshadeError
+from glshade.files import read_regular_file
 
 
 def last_status(path: str | os.PathLike) -> dict[str, str]:
@@ -28,9 +30,11 @@ def last_status(path: str | os.PathLike) -> dict[str, str]:
     GlshadeError
         The manifest exists but cannot be read.
     """
+    _not_a_folder(Path(path))
     try:
-        with open(path, "rb") as f:
-            data = f.read()
+        if not stat.S_ISREG(os.stat(path).st_mode):
+            return {}  # /dev/null, /dev/full, a FIFO: nothing to resume from (and no end)
+        data = read_regular_file(path, "manifest", GlshadeError)
     except FileNotFoundError:
         return {}
     except OSError as e:
@@ -46,21 +50,24 @@ def last_status(path: str | os.PathLike) -> dict[str, str]:
     return out
 
 
+def _not_a_folder(path: Path) -> None:
+    if path.is_dir():
+        raise GlshadeError(
+            f"--manifest {path}: is a directory; give a file name, e.g. {path / 'manifest.jsonl'}"
+        )
+
+
 class Manifest:
     """An open manifest: ``Manifest(path, append=True)``, then :meth:`write` per record."""
 
     def __init__(self, path: str | os.PathLike, append: bool = True) -> None:
         self.path = Path(path)
         self.failed = False  # a write failed: nothing more is written
-        if self.path.is_dir():
-            raise GlshadeError(
-                f"--manifest {self.path}: is a directory; give a file name, e.g. "
-                f"{self.path / 'manifest.jsonl'}"
-            )
+        _not_a_folder(self.path)
         try:
             self.path.parent.mkdir(parents=True, exist_ok=True)
             self._f = open(self.path, "ab" if append else "wb")  # noqa: SIM115
-            if append and self._f.tell() > 0:
+            if append and self.path.is_file() and self._f.tell() > 0:
                 self._end_cut_line()
         except OSError as e:
             raise GlshadeError(

@@ -8,6 +8,7 @@ from dataclasses import replace
 from pathlib import Path
 
 from glshade.errors import GlshadeError
+from glshade.files import writable_folder
 from glshade.methods import registry
 from glshade.tools.bench.measure import (
     FULL,
@@ -126,8 +127,7 @@ def run(args: argparse.Namespace) -> int:
         user_mesh = load_mesh(mesh_file)
         against = registry.check_name(against or "lee-jen", "--against")
     out = Path(getattr(args, "output", "bench-out"))
-    if out.exists() and not out.is_dir():
-        raise GlshadeError(f"-o {out}: exists and is not a directory")
+    writable_folder(out, "-o")  # a file, or a folder that cannot be written: before measuring
     t0 = time.perf_counter()
     with Renderer(getattr(args, "backend", "auto")) as r:
         bench = Bench(
