@@ -570,3 +570,23 @@ def test_the_textured_teapot_example_renders_its_generated_texture(glshade_gl, t
     img = np.asarray(Image.open(paths[0]))
     covered = img[..., 3] > 0
     assert covered.sum() > 500 and np.ptp(img[covered][:, 1].astype(int)) > 60  # the checker
+
+
+def test_orient_repairs_each_connected_surface_on_its_own():
+    from glshade.geometry.orient import orient_faces
+
+    rng = np.random.default_rng(5)
+    s = builtin("sphere", segments=20, rings=9)
+    n = len(s.vertices)
+    v = np.concatenate([s.vertices + [3.0 * k, 0.0, 0.0] for k in range(4)])
+    wound = []
+    for k in range(4):  # 40 % of each sphere's faces reversed at random
+        f = s.faces.copy()
+        flip = rng.random(len(f)) < 0.4
+        f[flip] = f[flip][:, ::-1]
+        wound.append(f + k * n)
+    f = np.concatenate(wound)
+    fixed = orient_faces(v, f, N.weld_faces(v, f))
+    assert np.array_equal(fixed, np.concatenate([s.faces + k * n for k in range(4)]))
+    inside_out = s.faces[:, ::-1].copy()  # consistent, only inside out: kept as the file has it
+    assert orient_faces(s.vertices, inside_out, N.weld_faces(s.vertices, s.faces)) is inside_out

@@ -26,19 +26,18 @@ def _components(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     labels = np.arange(n, dtype=np.int64)
     if not len(a):
         return labels
-    while True:
+    while True:  # hook every edge's larger root onto the smaller, then compress fully
         la, lb = labels[a], labels[b]
         if np.array_equal(la, lb):
-            break
+            return labels
         low = np.minimum(la, lb)
         np.minimum.at(labels, la, low)
         np.minimum.at(labels, lb, low)
-        labels = labels[labels]
-    while True:
-        nxt = labels[labels]
-        if np.array_equal(nxt, labels):
-            return labels
-        labels = nxt
+        while True:
+            nxt = labels[labels]
+            if np.array_equal(nxt, labels):
+                break
+            labels = nxt
 
 
 def orient_faces(vertices: np.ndarray, faces: np.ndarray, welded: np.ndarray) -> np.ndarray:
