@@ -115,7 +115,7 @@ def midpoint_normals(
 
     The work is done component-major by :func:`midpoint_rows`; this is its (m, 3, 3) face.
     """
-    _check_mode(mode)
+    check_mode(mode)
     m = len(triangles)
     out = np.empty((3, 3, m))
     serp = midpoint_rows(
@@ -128,7 +128,7 @@ def midpoint_normals(
     return out.transpose(2, 1, 0), serp.T
 
 
-def _check_mode(mode: str) -> None:
+def check_mode(mode: str) -> None:
     if mode not in ("adaptive", "linear", "quadratic"):
         raise SceneError(
             f"midpoints = {mode!r} is not allowed; use one of: adaptive, linear, quadratic"
@@ -183,7 +183,7 @@ def midpoint_rows(
     (3, k) bool
         Which edges the quadratic rule was asked for.
     """
-    _check_mode(mode)
+    check_mode(mode)
     k = corners.shape[2]
     serp = np.zeros((3, k), dtype=bool)
     for e, (i, j) in enumerate(EDGES):  # three edges, not triangles

@@ -115,7 +115,7 @@ def geometry(
         corner, face = None, vn.face
     if not with_keypoints:
         return Geometry(corners, face, corner)
-    keypoints._check_mode(item.midpoints)
+    keypoints.check_mode(item.midpoints)
     m = corners.count
     serp = np.empty((m, 3), dtype=bool)
     rows = parallel.BlockRows.empty(m, 6)
