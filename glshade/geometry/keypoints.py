@@ -129,6 +129,7 @@ def midpoint_normals(
 
 
 def check_mode(mode: str) -> None:
+    """Raise SceneError unless ``mode`` is a midpoint rule of SPEC §1."""
     if mode not in ("adaptive", "linear", "quadratic"):
         raise SceneError(
             f"midpoints = {mode!r} is not allowed; use one of: adaptive, linear, quadratic"
