@@ -39,9 +39,9 @@ from pathlib import Path
 import numpy as np
 import trimesh
 
+import glshade.meshes.attributes as attributes
 from glshade.errors import MeshError
 from glshade.files import read_regular_file, regular_file
-from glshade.meshes import attributes
 from glshade.meshes.filechecks import check_declared, file_object, prepare, resolver
 from glshade.meshes.mesh import Mesh
 

@@ -11,8 +11,9 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+import glshade.testing.images as images
+import glshade.testing.state as state
 from glshade.errors import SceneError
-from glshade.testing import images, state
 from glshade.testing.state import update_mode
 
 GOLDEN_DIR = state.GOLDEN_DIR

@@ -23,8 +23,8 @@ from typing import NoReturn
 
 import numpy as np
 
+import glshade.testing.state as state
 from glshade.errors import SceneError
-from glshade.testing import state
 
 FAILURE_DIR = state.FAILURE_DIR
 KINDS = ("actual", "expected", "diff")

@@ -27,7 +27,7 @@ def summary_path(config) -> Path:
 
 def write_html(path: Path, failures: list[dict]) -> Path:
     """Write the failure page; returns ``path``."""
-    from glshade.testing import images
+    import glshade.testing.images as images
 
     rows = []
     for f in failures:
