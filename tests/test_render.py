@@ -380,3 +380,45 @@ def test_dense_mesh_walia_singh_within_half_a_step_of_the_exact_reference(glshad
     assert both.sum() > 150_000
     worst = np.abs(ws.color[..., :3] - ref.color[..., :3]).max(axis=-1)[both].max() * 255
     assert worst < (0.5 if culling else 0.2), worst
+
+
+@pytest.mark.parametrize("method", ["gouraud", "hybrid"])
+def test_interpolated_vertex_colours_stay_above_the_ambient_term(glshade_gl, method):
+    # Found by hypothesis: on this small perspective heightfield llvmpipe's vertex snapping
+    # leaves a covered pixel centre just outside its triangle, where the interpolated vertex
+    # colour extrapolated to -2.7e-4 (below Cm ka = 0, the lighting model's lower bound).
+    v = np.array(
+        [
+            [-0.98046875, -0.921875, 0.0],
+            [-0.48046875, -0.921875, 0.0],
+            [0.01953125, -0.859375, -0.171875],
+            [0.51953125, -0.921875, 0.0],
+            [1.01953125, -0.921875, 0.0],
+            [-0.98046875, 1.078125, 0.0],
+            [-0.48046875, 0.8203125, 0.15625],
+            [0.01953125, 1.078125, 0.0],
+            [0.51953125, 1.078125, 0.0],
+            [1.01953125, 1.078125, 0.0],
+        ]
+    )
+    from glshade import Mesh
+
+    f = [[0, 1, 5], [1, 2, 6], [2, 3, 8], [3, 4, 9], [1, 6, 5], [2, 7, 6], [2, 8, 7], [3, 9, 8]]
+    mat = Material(
+        color=(0.0, 0.0, 0.0),
+        ambient=0.0,
+        diffuse=0.0,
+        specular=1.0,
+        shininess=1.0,
+        specular_color=(1.0, 0.0, 0.0),
+    )
+    scene = Scene(
+        (SceneMesh(Mesh(v, np.array(f)), material=mat),),
+        (Light(direction=(1.0, 0.0, 0.0), color=(1.0, 0.0, 0.0)),),
+        Camera("perspective", eye=(-0.75, 1.0, 4.625), target=(0, 0, 0), fov=84.625),
+        RenderSettings(method=method, size=(24, 24), samples=0),
+    )
+    result = glshade_gl.render(scene)
+    rgb = result.color[result.mask][:, :3]
+    assert rgb[:, 0].max() > 0.5  # the highlight is there
+    assert rgb.min() >= 0.0, rgb.min(axis=0)

@@ -14,10 +14,13 @@ void method_vertex(vec3 position, float W) {
 #endif
 }
 #elif defined FRAGMENT_SHADER
+// A pixel centre that the rasterizer's vertex snapping (1/256 px on llvmpipe) leaves just
+// outside its triangle extrapolates the interpolated colour; it is kept at or above the
+// ambient term Cm ka that every vertex carries (the lighting model's lower bound).
 vec3 method_shade(vec3 b, vec3 p, float inv_w) {
-    vec3 I = material_color() * v_diffuse * inv_w;
+    vec3 I = material_color() * max(v_diffuse * inv_w, vec3(u_ambient));
 #ifdef SPECULAR
-    I += v_specular * inv_w;
+    I += max(v_specular * inv_w, vec3(0.0));
 #endif
     return I;
 }
@@ -27,6 +30,11 @@ smooth VARYING vec3 v_color;
 #if defined VERTEX_SHADER
 void method_vertex(vec3 position, float W) { v_color = shade_normal(in_normal, position) * W; }
 #elif defined FRAGMENT_SHADER
-vec3 method_shade(vec3 b, vec3 p, float inv_w) { return v_color * inv_w; }
+// A pixel centre that the rasterizer's vertex snapping (1/256 px on llvmpipe) leaves just
+// outside its triangle extrapolates the interpolated colour; it is kept at or above the
+// ambient term Cm ka that every vertex carries (the lighting model's lower bound).
+vec3 method_shade(vec3 b, vec3 p, float inv_w) {
+    return max(v_color * inv_w, material_color() * u_ambient);
+}
 #endif
 #endif

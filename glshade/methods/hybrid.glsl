@@ -14,9 +14,9 @@ vec3 method_normal(vec3 b, vec3 p, float inv_w) { return normalize(v_normal); }
 vec3 method_shade(vec3 b, vec3 p, float inv_w) {
 #ifdef MATERIAL_COLOR
     // a per-pixel Cm: the vertex stage lit with Cm = 1 (material.glsl), the pixel's Cm here
-    vec3 I = material_color() * v_diffuse * inv_w;
+    vec3 I = material_color() * max(v_diffuse * inv_w, vec3(u_ambient));
 #else
-    vec3 I = v_diffuse * inv_w;
+    vec3 I = max(v_diffuse * inv_w, material_color() * u_ambient);  // as gouraud's floor
 #endif
 #ifdef SPECULAR
     I += shade_specular(normalize(v_normal), p);
