@@ -279,3 +279,10 @@ def test_a_file_name_that_is_not_utf8_renders(glshade_gl, tmp_path):
     assert os.fsencode(row["input"]) == os.fsencode(str(tmp_path / name))  # the same bytes
     listing = cli("batch", tmp_path / name, "-o", out, "--dry-run").stdout
     assert os.fsencode(str(tmp_path / name)) in os.fsencode(listing)
+
+
+def test_a_fifo_as_poses_file_is_refused_without_blocking(fifo, tmp_path):
+    p = cli(
+        "batch", "builtin:zigzag", "-o", tmp_path / "out", "--poses", fifo("poses.json"), timeout=30
+    )
+    one_error_line(p, "--poses", "poses.json: is a named pipe (FIFO), not a regular poses file")

@@ -31,6 +31,7 @@ from pathlib import Path
 import numpy as np
 
 from glshade.errors import GlshadeError, SceneError
+from glshade.files import read_regular_file
 from glshade.scene.camera import camera_from_matrix, camera_to_world
 from glshade.scene.model import Camera, Light
 
@@ -260,11 +261,11 @@ def read_transforms(path: str | os.PathLike) -> list[Pose]:
         The file cannot be read.
     """
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise PosesError(f"--poses {path}: no such file") from None
-    except (OSError, UnicodeDecodeError) as exc:
+    try:  # a regular file only: a FIFO or a device would block or never end
+        text = read_regular_file(path, "poses file", PosesError).decode("utf-8")
+    except PosesError as exc:
+        raise PosesError(f"--poses {exc}") from None
+    except UnicodeDecodeError as exc:
         raise PosesError(f"--poses {path}: cannot read it ({exc})") from None
     try:
         top = json.loads(text)

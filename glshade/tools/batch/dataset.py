@@ -49,6 +49,8 @@ def write_poses(jobs: Sequence, manifest: str | os.PathLike) -> str | None:
     if not views:
         return None
     last: dict = {}
+    if not os.path.isfile(manifest):  # /dev/null, a FIFO: nothing to read (or no end)
+        return None
     try:
         with open(manifest, encoding="utf-8") as fh:
             for line in fh:
