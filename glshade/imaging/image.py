@@ -29,6 +29,7 @@ import io
 import math
 import os
 import secrets
+import threading
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import BinaryIO
@@ -177,9 +178,10 @@ def _atomic_write(path: str | Path, write: Callable[[BinaryIO], None]) -> Path:
     flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0)
     for _ in range(100):
         tmp = path.with_name(_temp_name(path.name))
-        _PENDING.add(tmp)  # before it exists: a signal handler may run at any bytecode
         try:
-            fd = os.open(tmp, flags, 0o666)  # mode 0o666 minus umask, like open(path, "wb")
+            with _PENDING_LOCK:  # a stopping process (discard_pending_writes) makes no more
+                _PENDING.add(tmp)
+                fd = os.open(tmp, flags, 0o666)  # 0o666 minus umask, like open(path, "wb")
             break
         except FileExistsError:
             _PENDING.discard(tmp)
@@ -209,6 +211,7 @@ def _atomic_write(path: str | Path, write: Callable[[BinaryIO], None]) -> Path:
 
 #: Temporary files of the writes in progress in this process (see discard_pending_writes).
 _PENDING: set[Path] = set()
+_PENDING_LOCK = threading.RLock()
 
 #: The longest file name most file systems take (bytes); the temporary name stays within.
 NAME_MAX = 255
@@ -229,7 +232,9 @@ def discard_pending_writes() -> None:
 
     For a signal handler that ends the process with :func:`os._exit` (which skips the
     ``finally`` clauses that normally remove them), as batch's pool workers do on SIGTERM.
+    The lock stays held: no other thread of this process starts a temporary file after.
     """
+    _PENDING_LOCK.acquire(timeout=2.0)
     for tmp in list(_PENDING):
         try:
             os.unlink(tmp)

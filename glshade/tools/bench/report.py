@@ -122,7 +122,9 @@ def _signals_held():
 
 
 def _terminate(signum, frame):
-    raise SystemExit(128 + signum)
+    from glshade.tools.guard import Terminated  # the CLI's "terminated (SIGTERM)", 143
+
+    raise Terminated(signum)
 
 
 def write_all(results: dict, heatmaps: dict, out: Path, plots: bool = True) -> list[Path]:
