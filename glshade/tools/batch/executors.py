@@ -110,8 +110,9 @@ def run_pool(
 ) -> str:
     """Chunks over a spawn/forkserver process pool, at most 2 per worker in flight.
 
-    A worker that dies breaks the pool: the chunks in flight are reported as failed and a
-    new pool takes the rest. Any exception here (Ctrl-C, SIGTERM turned into
+    A worker that dies breaks the pool: its other workers are stopped and waited for, the
+    chunks in flight are reported as failed (the runner turns a job whose file is on disk
+    into ``ok``), and a new pool takes the rest. Any exception here (Ctrl-C, SIGTERM turned into
     :class:`KeyboardInterrupt` by the CLI, a manifest that cannot be written) stops every
     worker — SIGTERM, then SIGKILL after 5 s — before it propagates, and the workers die
     with this process even when it is killed with SIGKILL (Linux).
@@ -144,6 +145,8 @@ def run_pool(
                     try:
                         records = fut.result()
                     except BrokenProcessPool as exc:
+                        if not broken:  # no process may still write when the disk is read
+                            _stop(pool)
                         broken = True
                         records = [died_record(job, exc) for job in chunk]
                     take(records)
