@@ -24,11 +24,12 @@ VIEWS = 240  # enough work that the signal lands mid-run, little enough to resum
 ARGS = ["builtin:sphere", "--turntable", str(VIEWS), "--size", "48x48", "--samples", "0"]
 
 
-def start(*args, out: Path) -> subprocess.Popen:
+def start(*args, out: Path, pipes: bool = True) -> subprocess.Popen:
+    stream = subprocess.PIPE if pipes else subprocess.DEVNULL
     return subprocess.Popen(
         [sys.executable, "-m", "glshade", *map(str, args)],
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
+        stdout=stream,
+        stderr=stream,
         text=True,
         start_new_session=True,  # its session id is its pid: how its processes are found
         cwd=out.parent,
@@ -170,11 +171,14 @@ def test_sigkill_of_one_worker_costs_only_its_chunk(glshade_gl, tmp_path, runs):
 
 def test_sigkill_of_the_batch_takes_its_workers_along(glshade_gl, tmp_path, runs):
     out = tmp_path / "out"
-    p = start("batch", *ARGS, "-o", out, "--workers", "2", "--chunk-size", "2", "-q", out=out)
+    # no pipes: orphans would hold them open, and the check below is the one that counts
+    p = start(
+        "batch", *ARGS, "-o", out, "--workers", "2", "--chunk-size", "2", "-q", out=out, pipes=False
+    )
     runs.append(p)
     wait_for(lines_written(out / "manifest.jsonl", 4), 180, "the first records")
     os.kill(p.pid, signal.SIGKILL)
-    p.communicate(timeout=60)
+    p.wait(timeout=60)
     wait_for(lambda: not session(p.pid), 10, f"the orphaned workers to end: {session(p.pid)}")
     # records may be lost with the parent; nothing on disk is partial, and resuming
     # records what was found and renders the rest
