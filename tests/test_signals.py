@@ -184,7 +184,9 @@ def test_sigkill_of_the_batch_takes_its_workers_along(glshade_gl, tmp_path, runs
     wait_for(lines_written(out / "manifest.jsonl", 4), 180, "the first records")
     os.kill(p.pid, signal.SIGKILL)
     p.wait(timeout=60)
-    wait_for(lambda: not session(p.pid), 10, f"the orphaned workers to end: {session(p.pid)}")
+    # SIGTERM from the kernel (PR_SET_PDEATHSIG); a worker busy in the GL or still starting
+    # runs its handler late on a loaded machine, hence more than the 10 s above
+    wait_for(lambda: not session(p.pid), 40, "the orphaned workers to end")
     # records may be lost with the parent; nothing on disk is partial, and resuming
     # records what was found and renders the rest
     assert not [x.name for x in out.iterdir() if x.name.startswith(".")]
