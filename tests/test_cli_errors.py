@@ -6,11 +6,10 @@ from __future__ import annotations
 
 import json
 import os
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
+from helpers import cli, one_error_line
 
 from glshade.errors import SceneError
 from glshade.imaging.image import save_image
@@ -22,31 +21,9 @@ TRI = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"
 IS_ROOT = hasattr(os, "geteuid") and os.geteuid() == 0
 
 
-def cli(*args, env=None, timeout=120, shell_suffix=None):
-    """``python -m glshade ARGS``; with ``shell_suffix`` (e.g. ``"2>&-"``) through sh."""
-    argv = [sys.executable, "-m", "glshade", *map(str, args)]
-    if shell_suffix is not None:
-        import shlex
-
-        argv = ["sh", "-c", "exec " + " ".join(map(shlex.quote, argv)) + " " + shell_suffix]
-    return subprocess.run(
-        argv,
-        capture_output=True,
-        text=True,
-        errors="surrogateescape",
-        timeout=timeout,
-        env={**os.environ, **(env or {})},
-    )
-
-
-def one_error_line(p, *words):
-    lines = p.stderr.strip().splitlines()
-    assert p.returncode == 2, p.stderr
-    assert "Traceback" not in p.stderr, p.stderr
-    assert len(lines) == 1 and lines[0].startswith("glshade: error: "), p.stderr
-    for w in words:
-        assert w in lines[0], lines[0]
-    return lines[0]
+def render_zigzag(out, *extra, **kw):
+    """``glshade render --builtin zigzag -o OUT --size 8x8 EXTRA`` through :func:`cli`."""
+    return cli("render", "--builtin", "zigzag", "-o", out, "--size", "8x8", *extra, **kw)
 
 
 def rows(path):
@@ -131,17 +108,7 @@ def test_batch_renders_an_input_with_a_240_byte_name(glshade_gl, tmp_path):
 
 def test_dump_shaders_naming_a_file_is_refused_before_the_image(glshade_gl, tmp_path):
     (tmp_path / "shaders").write_text("a file")
-    p = cli(
-        "render",
-        "--builtin",
-        "zigzag",
-        "-o",
-        tmp_path / "x.png",
-        "--size",
-        "8x8",
-        "--dump-shaders",
-        tmp_path / "shaders",
-    )
+    p = render_zigzag(tmp_path / "x.png", "--dump-shaders", tmp_path / "shaders")
     one_error_line(p, "--dump-shaders", "exists and is not a directory")
     assert not (tmp_path / "x.png").exists()
 
@@ -190,17 +157,7 @@ def test_a_full_disk_under_the_manifest_stops_the_batch_in_one_line(tmp_path):
 
 
 def test_explain_into_a_full_stdout(glshade_gl, tmp_path):
-    p = cli(
-        "render",
-        "--builtin",
-        "zigzag",
-        "-o",
-        tmp_path / "x.png",
-        "--size",
-        "8x8",
-        "--explain",
-        shell_suffix=">/dev/full",
-    )
+    p = render_zigzag(tmp_path / "x.png", "--explain", shell_suffix=">/dev/full")
     one_error_line(p, "cannot write to standard output", "No space left on device")
 
 

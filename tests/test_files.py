@@ -4,6 +4,7 @@ glshade.meshes.filechecks, through load_mesh, load_scene and the CLI."""
 
 from __future__ import annotations
 
+import functools
 import os
 import subprocess
 import sys
@@ -12,6 +13,7 @@ import textwrap
 import numpy as np
 import pytest
 import trimesh
+from helpers import cli, one_error_line
 
 from glshade.errors import EnvError, GlshadeError, MeshError, SceneError
 from glshade.files import memory_budget, read_regular_file, regular_file
@@ -22,27 +24,7 @@ from glshade.scene.loader import load_scene
 TRI = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n"
 
 
-def cli(*args, env=None, timeout=60, **kw):
-    """Run ``python -m glshade ARGS`` (fails the test, not hangs, past ``timeout``)."""
-    return subprocess.run(
-        [sys.executable, "-m", "glshade", *map(str, args)],
-        capture_output=True,
-        text=True,
-        errors="surrogateescape",
-        timeout=timeout,
-        env={**os.environ, **(env or {})},
-        **kw,
-    )
-
-
-def one_error_line(p, *words):
-    """Exit 2, stderr exactly one ``glshade: error:`` line containing ``words``."""
-    lines = p.stderr.strip().splitlines()
-    assert p.returncode == 2, p.stderr
-    assert len(lines) == 1 and lines[0].startswith("glshade: error: "), p.stderr
-    for w in words:
-        assert w in lines[0], lines[0]
-    return lines[0]
+cli = functools.partial(cli, timeout=60)
 
 
 # --- special files: refused, never read ---------------------------------------------------

@@ -6,6 +6,7 @@ import textwrap
 
 import numpy as np
 import pytest
+from helpers import vertex_coloured_ball
 
 import glshade
 from glshade import Camera, Light, Material, RenderSettings, Scene, SceneMesh, builtin, cpu
@@ -294,15 +295,10 @@ def test_dump_shaders_of_a_registered_method_holds_its_glsl(tmp_path, capsys):
 
 @pytest.mark.parametrize("method", ["hybrid", "schlick"])
 def test_related_methods_take_the_per_pixel_colour_like_the_builtins(glshade_gl, tmp_path, method):
-    import trimesh
-
     from glshade.meshes import load_meshes
 
-    ball = trimesh.creation.icosphere(subdivisions=2)
-    rgb = (np.abs(ball.vertices) * 255).astype(np.uint8)  # colour by direction
-    ball.visual.vertex_colors = np.column_stack([rgb, np.full(len(rgb), 255, np.uint8)])
-    ball.export(tmp_path / "ball.ply")
-    (part,) = load_meshes(tmp_path / "ball.ply")
+    path, _ = vertex_coloured_ball(tmp_path)
+    (part,) = load_meshes(path)
     scene = Scene((SceneMesh(part, material=SHINY),), LIGHTS, None,
                   RenderSettings(method=method, size=(64, 64), samples=0))  # fmt: skip
     got = glshade_gl.render(scene)

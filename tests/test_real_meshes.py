@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trimesh
+from helpers import vertex_coloured_ball
 from PIL import Image
 
 from glshade import Camera, Light, Material, RenderSettings, Scene, SceneMesh, builtin, cpu
@@ -521,11 +522,8 @@ def test_the_same_obj_mtl_gives_the_same_image_as_the_glb(glshade_gl, tmp_path):
 
 @pytest.mark.parametrize("method", SHADED)
 def test_vertex_coloured_ply_shows_its_colours(glshade_gl, tmp_path, method):
-    ball = trimesh.creation.icosphere(subdivisions=2)
-    rgb = (np.abs(ball.vertices) * 255).astype(np.uint8)  # colour by direction
-    ball.visual.vertex_colors = np.column_stack([rgb, np.full(len(rgb), 255, np.uint8)])
-    ball.export(tmp_path / "ball.ply")
-    (part,) = load_meshes(tmp_path / "ball.ply")
+    path, rgb = vertex_coloured_ball(tmp_path)
+    (part,) = load_meshes(path)
     assert part.colors is not None and "vertex colours" in part.report["used"]
     expect = np.where(  # sRGB-encoded bytes decoded to linear
         rgb / 255 <= 0.04045, rgb / 255 / 12.92, ((rgb / 255 + 0.055) / 1.055) ** 2.4

@@ -1,0 +1,67 @@
+"""Helpers several test modules share: the command line as a subprocess, its one-line
+refusals, and a vertex-coloured PLY ball.
+
+pytest puts this folder on ``sys.path`` (rootdir-relative "prepend" import mode, no
+``__init__.py``), so test modules import it as ``helpers``.
+"""
+
+from __future__ import annotations
+
+import os
+import shlex
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+
+
+def cli(*args, env=None, timeout=120, shell_suffix=None, **kw) -> subprocess.CompletedProcess:
+    """Run ``python -m glshade ARGS`` (fails the test, not hangs, past ``timeout``).
+
+    With ``shell_suffix`` (e.g. ``"2>&-"``) it runs through ``sh`` with that redirection;
+    ``env`` is added to the current environment; ``kw`` goes to :func:`subprocess.run`.
+    """
+    argv = [sys.executable, "-m", "glshade", *map(str, args)]
+    if shell_suffix is not None:
+        argv = ["sh", "-c", "exec " + " ".join(map(shlex.quote, argv)) + " " + shell_suffix]
+    return subprocess.run(
+        argv,
+        capture_output=True,
+        text=True,
+        errors="surrogateescape",
+        timeout=timeout,
+        env={**os.environ, **(env or {})},
+        **kw,
+    )
+
+
+def one_error_line(p: subprocess.CompletedProcess, *words: str) -> str:
+    """Exit 2, no traceback, stderr exactly one ``glshade: error:`` line containing ``words``."""
+    lines = p.stderr.strip().splitlines()
+    assert p.returncode == 2, p.stderr
+    assert "Traceback" not in p.stderr, p.stderr
+    assert len(lines) == 1 and lines[0].startswith("glshade: error: "), p.stderr
+    for w in words:
+        assert w in lines[0], lines[0]
+    return lines[0]
+
+
+def vertex_coloured_ball(folder: Path) -> tuple[Path, np.ndarray]:
+    """Write ``folder/ball.ply``: a level-2 icosphere coloured by direction.
+
+    Returns
+    -------
+    path : Path
+        The PLY file.
+    rgb : (n, 3) uint8
+        The sRGB-encoded vertex colours written, ``|vertex| * 255``.
+    """
+    import trimesh  # only the tests that write a ball pay for importing it
+
+    ball = trimesh.creation.icosphere(subdivisions=2)
+    rgb = (np.abs(ball.vertices) * 255).astype(np.uint8)  # colour by direction
+    ball.visual.vertex_colors = np.column_stack([rgb, np.full(len(rgb), 255, np.uint8)])
+    path = Path(folder) / "ball.ply"
+    ball.export(path)
+    return path, rgb
