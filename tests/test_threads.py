@@ -69,19 +69,22 @@ def test_glshade_render_works_from_many_threads_at_once(glshade_gl):
         assert np.array_equal(color, expected)
 
 
+def _renderer_calls(r, prepared):
+    """Each drawing call of a Renderer, ready to make: render, prepare, draw, read, relight."""
+    return (
+        lambda: r.render(_scene()),
+        lambda: r.prepare(_scene()),
+        lambda: r.draw(prepared),
+        lambda: r.read(prepared),
+        lambda: r.relight(prepared, (Light("point", position=(1.0, 2.0, 3.0)),)),
+    )
+
+
 def test_a_renderer_used_from_another_thread_says_what_to_do(glshade_gl):
     r = glshade.Renderer()
     try:
         prepared = r.prepare(_scene())
-        for call in (
-            lambda: r.render(_scene()),
-            lambda: r.prepare(_scene()),
-            lambda: r.draw(prepared),
-            lambda: r.read(prepared),
-            lambda: r.relight(prepared, (Light("point", position=(1.0, 2.0, 3.0)),)),
-            lambda: r.release(),
-            lambda: prepared.release(),
-        ):
+        for call in (*_renderer_calls(r, prepared), r.release, prepared.release):
             with pytest.raises(RenderError) as info:
                 _in_thread(call)
             assert "belongs to the thread that made it" in str(info.value)
@@ -97,13 +100,7 @@ def test_calls_after_release_are_render_errors(glshade_gl):
     r = glshade.Renderer()
     prepared = r.prepare(_scene())
     r.release()
-    for call in (
-        lambda: r.render(_scene()),
-        lambda: r.prepare(_scene()),
-        lambda: r.draw(prepared),
-        lambda: r.read(prepared),
-        lambda: r.relight(prepared, (Light("point", position=(1.0, 2.0, 3.0)),)),
-    ):
+    for call in _renderer_calls(r, prepared):
         with pytest.raises(RenderError, match="this Renderer was released"):
             call()
     prepared.release()  # its GL objects went with the context: nothing left to free
