@@ -188,19 +188,15 @@ def _with_mesh(case: hard.HardCase, mesh: Mesh) -> hard.HardCase:
 
 
 @pytest.mark.parametrize("method", METHODS)
-def test_duplicate_vertices_weld_to_the_indexed_sphere(glshade_gl, method):
-    case = _case("duplicate-vertices")
+@pytest.mark.parametrize(
+    "name, indexed", [("duplicate-vertices", sphere), ("unused-vertices", zigzag)]
+)
+def test_redundant_vertices_render_as_the_indexed_mesh(glshade_gl, method, name, indexed):
+    """Duplicate vertices weld to the indexed sphere; unused vertices change nothing. Not
+    the normals, not the bounds, not the auto-framed camera: the same image."""
+    case = _case(name)
     a = glshade_gl.render(hard_case_scene(case, method, SIZE))
-    b = glshade_gl.render(hard_case_scene(_with_mesh(case, sphere()), method, SIZE))
-    np.testing.assert_array_equal(a.color, b.color)
-
-
-@pytest.mark.parametrize("method", METHODS)
-def test_unused_vertices_change_nothing(glshade_gl, method):
-    """Not the normals, not the bounds, not the auto-framed camera: the same image."""
-    case = _case("unused-vertices")
-    a = glshade_gl.render(hard_case_scene(case, method, SIZE))
-    b = glshade_gl.render(hard_case_scene(_with_mesh(case, zigzag()), method, SIZE))
+    b = glshade_gl.render(hard_case_scene(_with_mesh(case, indexed()), method, SIZE))
     np.testing.assert_array_equal(a.color, b.color)
     np.testing.assert_array_equal(a.frame.view, b.frame.view)
 
