@@ -3,18 +3,9 @@
 import numpy as np
 import pytest
 
-from glshade import (
-    Camera,
-    Light,
-    Material,
-    RenderSettings,
-    Scene,
-    SceneMesh,
-    builtin,
-    cpu,
-    load_mesh,
-)
+from glshade import Camera, Light, Material, RenderSettings, Scene, SceneMesh, cpu
 from glshade.gpu.renderer import Renderer
+from glshade.meshes import builtin, load_mesh
 from glshade.methods import all_methods
 
 EXAMPLES = __import__("pathlib").Path(__file__).resolve().parent.parent / "examples"
@@ -404,14 +395,9 @@ def test_interpolated_vertex_colours_stay_above_the_ambient_term(glshade_gl, met
     from glshade import Mesh
 
     f = [[0, 1, 5], [1, 2, 6], [2, 3, 8], [3, 4, 9], [1, 6, 5], [2, 7, 6], [2, 8, 7], [3, 9, 8]]
-    mat = Material(
-        color=(0.0, 0.0, 0.0),
-        ambient=0.0,
-        diffuse=0.0,
-        specular=1.0,
-        shininess=1.0,
-        specular_color=(1.0, 0.0, 0.0),
-    )
+    # a red highlight and nothing else: no base colour, no ambient or diffuse term
+    mat = Material(color=(0.0, 0.0, 0.0), ambient=0.0, diffuse=0.0,
+                   specular=1.0, shininess=1.0, specular_color=(1.0, 0.0, 0.0))  # fmt: skip
     scene = Scene(
         (SceneMesh(Mesh(v, np.array(f)), material=mat),),
         (Light(direction=(1.0, 0.0, 0.0), color=(1.0, 0.0, 0.0)),),
