@@ -13,6 +13,32 @@ from glshade.errors import MeshError
 UV_SLACK = 1e-6
 
 
+def _require_finite(a: np.ndarray, what: str, values: str) -> None:
+    """Refuse per-vertex rows with NaN or Inf.
+
+    Parameters
+    ----------
+    a : (n, k) float64 array
+        One row per vertex.
+    what : str
+        The message's start up to the vertex index, e.g. ``"bunny: vertex"``.
+    values : str
+        What the rows hold, e.g. ``"coordinates"``.
+
+    Raises
+    ------
+    MeshError
+        Naming the first vertex whose row is not finite, its values, and how many are not.
+    """
+    bad = ~np.isfinite(a).all(axis=1)
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise MeshError(
+            f"{what} {i} is not finite ({a[i].tolist()}); "
+            f"{int(bad.sum())} vertices have NaN or Inf {values}"
+        )
+
+
 @dataclass(frozen=True, eq=False)
 class Mesh:
     """An indexed triangle mesh.
@@ -73,13 +99,7 @@ class Mesh:
         if not np.issubdtype(f.dtype, np.integer):
             if not np.all(np.isfinite(f)) or np.any(f != np.round(f)):
                 raise MeshError(f"{self.name}: face indices must be integers")
-        bad_v = ~np.isfinite(v).all(axis=1)
-        if bad_v.any():
-            i = int(np.flatnonzero(bad_v)[0])
-            raise MeshError(
-                f"{self.name}: vertex {i} is not finite ({v[i].tolist()}); "
-                f"{int(bad_v.sum())} vertices have NaN or Inf coordinates"
-            )
+        _require_finite(v, f"{self.name}: vertex", "coordinates")
         # checked in the given dtype: a float index of 1e30 or a uint64 above 2^63 is named
         # as given, not wrapped (with a RuntimeWarning) by the cast to int64
         bad_f = (f < 0) | (f >= len(v))
@@ -110,13 +130,7 @@ class Mesh:
                     f"{self.name}: {key} must have shape ({n}, {width}), one row per vertex, "
                     f"got {a.shape}"
                 )
-            bad = ~np.isfinite(a).all(axis=1)
-            if bad.any():
-                i = int(np.flatnonzero(bad)[0])
-                raise MeshError(
-                    f"{self.name}: {key} of vertex {i} is not finite ({a[i].tolist()}); "
-                    f"{int(bad.sum())} vertices have NaN or Inf {key}"
-                )
+            _require_finite(a, f"{self.name}: {key} of vertex", key)
             s(self, key, np.ascontiguousarray(a))
         if self.colors is not None and (self.colors.min() < 0.0 or self.colors.max() > 1.0):
             raise MeshError(f"{self.name}: vertex colors must lie in [0, 1]")

@@ -19,7 +19,7 @@ from glshade.tools.batch.dataset import write_poses
 from glshade.tools.batch.executors import START_METHODS, run_in_process, run_pool
 from glshade.tools.batch.manifest import Manifest, last_status
 from glshade.tools.batch.planning import MANIFEST, Job
-from glshade.tools.batch.workers import now_utc
+from glshade.tools.batch.workers import error_record, now_utc
 from glshade.tools.console import say
 
 
@@ -185,7 +185,7 @@ def run_jobs(
         for j in done_before:  # resumed: outputs on disk whose last line is not ok
             if before.get(j.output) != "ok":
                 note = "found on disk (finished by an earlier run whose record was lost)"
-                record(_written(_base_record(j), note), count=False)
+                record(_written(error_record(j), note), count=False)
         seen_invalid = set()
         for j in invalid:  # one line per bad input, not per sweep point
             if j.source.spec in seen_invalid:
@@ -250,25 +250,10 @@ def _settle(todo, recorded, before, fresh, record, exc: BaseException) -> None:
             continue
         if fresh(j.output):
             note = f"written; the run was {why} before its record"
-            record(_written(_base_record(j), note), count=False)
+            record(_written(error_record(j), note), count=False)
         elif before.get(j.output) == "ok":
-            rec = _base_record(j)
-            rec.update(status="error", error=f"the run was {why} before this output was made")
-            record(rec, count=False)
-
-
-def _base_record(job: Job) -> dict:
-    return {
-        "input": job.source.spec,
-        "kind": job.source.kind,
-        "params": job.params,
-        "output": job.output,
-        "status": "error",
-        "error": None,
-        "seconds": 0.0,
-        "finished": now_utc(),
-        "worker": None,
-    }
+            why_error = f"the run was {why} before this output was made"
+            record(error_record(j, why_error), count=False)
 
 
 def _written(rec: dict, note: str) -> dict:

@@ -290,16 +290,23 @@ def render_chunk(jobs: Sequence[Job], backend: str = "auto") -> list[dict]:
         return [{"fatal": str(exc), "worker": f"{socket.gethostname()}:{os.getpid()}"}]
 
 
-def died_record(job: Job, exc: BaseException) -> dict:
-    """The manifest record of a job whose worker process died (or was lost)."""
+def error_record(job: Job, error: str | None = None) -> dict:
+    """The manifest record of ``job`` with status ``error`` (``error`` the reason), no
+    output written and no worker named: the base that the runner fills in or turns into an
+    ``ok`` record."""
     return {
         "input": job.source.spec,
         "kind": job.source.kind,
         "params": job.params,
         "output": job.output,
         "status": "error",
-        "error": f"the worker process died while rendering this chunk ({exc})",
+        "error": error,
         "seconds": 0.0,
         "finished": now_utc(),
         "worker": None,
     }
+
+
+def died_record(job: Job, exc: BaseException) -> dict:
+    """The manifest record of a job whose worker process died (or was lost)."""
+    return error_record(job, f"the worker process died while rendering this chunk ({exc})")
