@@ -16,6 +16,7 @@ import signal
 import statistics
 import tempfile
 import threading
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -27,6 +28,12 @@ from glshade.tools.bench.measure import MESH_SWEEPS, SWEEPS, TARGETS, default_me
 def _methods_in(rows: list[dict]) -> list[str]:
     """The methods of some rows, in the order they first appear."""
     return list(dict.fromkeys(r["method"] for r in rows))
+
+
+def _levels(rows: list[dict], surface: str, method: str) -> list[dict]:
+    """The rows of one surface and method, fewest triangles first."""
+    got = (r for r in rows if r["surface"] == surface and r["method"] == method)
+    return sorted(got, key=lambda r: r["triangles"])
 
 
 def add_analysis(results: dict) -> dict:
@@ -49,10 +56,7 @@ def headline(rows: list[dict], targets=TARGETS, methods=None) -> list[dict]:
             for m in methods:
                 if m == "reference":
                     continue
-                got = sorted(
-                    (r for r in rows if r["surface"] == surface and r["method"] == m),
-                    key=lambda r: r["triangles"],
-                )
+                got = _levels(rows, surface, m)
                 hit = next((r for r in got if r["err_rmse"] <= target), None)
                 out.append(
                     {
@@ -78,11 +82,11 @@ def _fit(x, y) -> tuple[float, float]:
     return float(a), float(b)
 
 
-def _fit_sentence(rows, methods, x: str, digits: int, label: str) -> list[str]:
+def _fit_sentence(rows, x: str, digits: int, label: str) -> list[str]:
     """Summary lines: each method's marginal frame time per unit of ``x`` (the slope of a
     least-squares line through its rows, in ns), after ``label``."""
     fits = []
-    for m in methods:
+    for m in _methods_in(rows):
         got = [r for r in rows if r["method"] == m]
         if len(got) > 1:
             _, b = _fit([r[x] for r in got], [r["frame_ms"] for r in got])
@@ -197,6 +201,120 @@ def _e(x) -> str:
     return f"{x * 255:.2f}"
 
 
+Column = tuple[str, str, Callable[[dict], str]]
+"""A Markdown table column: header, alignment rule (``---`` or ``---:``) and the cell of a
+row."""
+
+_L, _R = "---", "---:"  # left- and right-aligned
+
+
+def _table(rows: list[dict], columns: tuple[Column, ...]) -> list[str]:
+    """A Markdown table: the header and alignment lines of ``columns``, then a line per row."""
+    lines = ["| " + " | ".join(c[i] for c in columns) + " |" for i in (0, 1)]
+    return lines + ["| " + " | ".join(c[2](r) for c in columns) + " |" for r in rows]
+
+
+def _ratio(key: str) -> Callable[[dict], str]:
+    return lambda r: f"{r.get(key, float('nan')):.2f}"
+
+
+def _field(key: str, spec: str = "") -> Callable[[dict], str]:
+    return lambda r: format(r[key], spec)
+
+
+def _relight(key: str) -> Callable[[dict], str]:
+    """A relight throughput cell (M tri/s), or why there is none."""
+    return lambda r: (
+        f"{r[key] / 1e6:.2f}" if r.get("relight_applies", True) else "— (uniforms only)"
+    )
+
+
+_METHOD: Column = ("method", _L, _field("method"))
+_FRAME_MS: Column = ("frame ms", _R, _field("frame_ms", ".2f"))
+_PHONG: Column = ("/ phong", _R, _ratio("ratio_phong"))
+_LEE_JEN: Column = ("/ lee-jen", _R, _ratio("ratio_lee_jen"))
+_RMSE: Column = ("RMSE", _R, lambda r: _e(r["err_rmse"]))
+_MAX: Column = ("max", _R, lambda r: _e(r["err_max"]))
+_OVER_STEP: Column = ("> 1/255", _R, _field("err_over_step", ".1%"))
+_SETUP_US: Column = ("setup µs", _R, lambda r: f"{r['setup_s'] * 1e6:.0f}")
+_RELIGHT_US: Column = ("relight µs", _R, lambda r: _us(r.get("relight_s")))
+
+_HEADLINE: tuple[Column, ...] = (
+    ("surface", _L, _field("surface")),
+    ("target RMSE", _L, lambda r: f"{r['target_steps']}/255"),
+    _METHOD,
+    ("triangles", _R, lambda r: "not reached" if r["triangles"] is None else f"{r['triangles']}"),
+    ("frame ms", _R, lambda r: _ms(r["frame_ms"])),
+)
+_TESSELLATION: tuple[Column, ...] = (
+    ("surface", _L, _field("surface")),
+    ("triangles", _R, _field("triangles")),
+    _METHOD,
+    _FRAME_MS,
+    _PHONG,
+    _LEE_JEN,
+    _RMSE,
+    _MAX,
+    ("p99", _R, lambda r: _e(r["err_p99"])),
+    _OVER_STEP,
+    _SETUP_US,
+    _RELIGHT_US,
+)
+_LIGHTS: tuple[Column, ...] = (
+    ("lights", _R, _field("lights")),
+    _METHOD,
+    _FRAME_MS,
+    _PHONG,
+    _RMSE,
+    (
+        "per-triangle data",
+        _L,
+        lambda r: f"{'texture' if r['tri_texture'] else 'attributes'} ({r['bytes_per_tri']} B/tri)",
+    ),
+)
+_OPTIONS: tuple[Column, ...] = (
+    ("option", _L, _field("option")),
+    ("variant", _L, _field("variant")),
+    _METHOD,
+    _FRAME_MS,
+    ("vs first", _R, lambda r: f"{r['ratio_vs_first']:.3f}" if "ratio_vs_first" in r else ""),
+    _RMSE,
+)
+_RESOLUTION: tuple[Column, ...] = (
+    ("size", _R, _field("size")),
+    _METHOD,
+    _FRAME_MS,
+    ("covered px", _R, _field("covered_pixels")),
+    ("ns / covered px", _R, _field("ns_per_pixel", ".2f")),
+)
+_SETUP: tuple[Column, ...] = (
+    _METHOD,
+    ("camera", _L, lambda r: f"{r.get('camera', 'perspective')}"),
+    ("triangles", _R, _field("triangles")),
+    ("setup M tri/s", _R, lambda r: f"{r['setup_tri_per_s'] / 1e6:.2f}"),
+    ("relight M tri/s", _R, _relight("relight_tri_per_s")),
+    ("peak B/tri", _R, _field("peak_bytes_per_tri", ".0f")),
+    ("upload B/tri", _R, _field("upload_bytes_per_tri", ".0f")),
+    ("prepare (with GL upload) M tri/s", _R, lambda r: f"{r['prepare_tri_per_s'] / 1e6:.2f}"),
+    ("relight (with upload) M tri/s", _R, _relight("gl_relight_tri_per_s")),
+)
+_HIGHLIGHTS: tuple[Column, ...] = (
+    ("mesh", _L, _field("mesh")),
+    ("shininess", _R, _field("shininess", "g")),
+    ("triangles", _R, _field("triangles")),
+    ("highlight culled (pixels)", _R, _field("highlight_culled_pixels", ".1%")),
+    ("highlight work (pixels)", _R, _field("highlight_work_pixels", ".1%")),
+    ("diffuse culled (pixels)", _R, _field("diffuse_culled_pixels", ".1%")),
+    ("highlight culled (triangles)", _R, _field("highlight_culled_triangles", ".1%")),
+)
+
+
+def _mesh_columns(against: str) -> tuple[Column, ...]:
+    """The columns of the --mesh table (errors against the method ``against``)."""
+    rmse = (f"RMSE vs {against}",) + _RMSE[1:]
+    return (_METHOD, _FRAME_MS, _PHONG, _LEE_JEN, rmse, _MAX, _OVER_STEP, _SETUP_US, _RELIGHT_US)
+
+
 def summary_markdown(results: dict) -> str:
     meta = results["meta"]
     lines = [
@@ -213,30 +331,9 @@ def summary_markdown(results: dict) -> str:
     tess = results.get("tessellation")
     if tess:
         lines += ["## Headline: what it takes to reach a target error", ""]
-        lines += [
-            "| surface | target RMSE | method | triangles | frame ms |",
-            "| --- | --- | --- | ---: | ---: |",
-        ]
-        for h in results["headline"]:
-            lines.append(
-                f"| {h['surface']} | {h['target_steps']}/255 | {h['method']} | "
-                f"{h['triangles'] if h['triangles'] is not None else 'not reached'} | "
-                f"{_ms(h['frame_ms'])} |"
-            )
+        lines += _table(results["headline"], _HEADLINE)
         lines += ["", "## Tessellation sweep", ""]
-        lines += [
-            "| surface | triangles | method | frame ms | / phong | / lee-jen | RMSE | max | p99 "
-            "| > 1/255 | setup µs | relight µs |",
-            "| --- | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
-        ]
-        for r in tess:
-            lines.append(
-                f"| {r['surface']} | {r['triangles']} | {r['method']} | {r['frame_ms']:.2f} | "
-                f"{r.get('ratio_phong', float('nan')):.2f} | "
-                f"{r.get('ratio_lee_jen', float('nan')):.2f} | {_e(r['err_rmse'])} | "
-                f"{_e(r['err_max'])} | {_e(r['err_p99'])} | {r['err_over_step']:.1%} | "
-                f"{r['setup_s'] * 1e6:.0f} | {_us(r.get('relight_s'))} |"
-            )
+        lines += _table(tess, _TESSELLATION)
         ws = [r for r in tess if r["method"] == "walia-singh" and "ratio_lee_jen" in r]
         if ws:
             raw = [r["ratio_lee_jen"] for r in ws]
@@ -256,60 +353,23 @@ def summary_markdown(results: dict) -> str:
                 "about 0.6 of Lee–Jen's per-pixel work.",
             ]
         sphere = [r for r in tess if r["surface"] == "sphere"]
-        lines += _fit_sentence(
-            sphere,
-            _methods_in(sphere),
-            "triangles",
-            0,
-            "Frame time per extra triangle (sphere, linear fit)",
-        )
+        label = "Frame time per extra triangle (sphere, linear fit)"
+        lines += _fit_sentence(sphere, "triangles", 0, label)
     lt = results.get("lights")
     if lt:
         lines += ["", "## Number of lights (mid sphere)", ""]
-        lines += [
-            "| lights | method | frame ms | / phong | RMSE | per-triangle data |",
-            "| ---: | --- | ---: | ---: | ---: | --- |",
-        ]
-        for r in lt:
-            lines.append(
-                f"| {r['lights']} | {r['method']} | {r['frame_ms']:.2f} | "
-                f"{r.get('ratio_phong', float('nan')):.2f} | {_e(r['err_rmse'])} | "
-                f"{'texture' if r['tri_texture'] else 'attributes'} ({r['bytes_per_tri']} B/tri) |"
-            )
-        cross = crossover(lt)
-        lines += ["", cross]
+        lines += _table(lt, _LIGHTS)
+        lines += ["", crossover(lt)]
     op = results.get("options")
     if op:
         lines += ["", "## Options and specializations (mid sphere)", ""]
-        lines += [
-            "| option | variant | method | frame ms | vs first | RMSE |",
-            "| --- | --- | --- | ---: | ---: | ---: |",
-        ]
-        for r in op:
-            vs = f"{r['ratio_vs_first']:.3f}" if "ratio_vs_first" in r else ""
-            lines.append(
-                f"| {r['option']} | {r['variant']} | {r['method']} | {r['frame_ms']:.2f} | {vs} | "
-                f"{_e(r['err_rmse'])} |"
-            )
+        lines += _table(op, _OPTIONS)
     rs = results.get("resolution")
     if rs:
         lines += ["", "## Resolution (mid sphere)", ""]
-        lines += [
-            "| size | method | frame ms | covered px | ns / covered px |",
-            "| ---: | --- | ---: | ---: | ---: |",
-        ]
-        for r in rs:
-            lines.append(
-                f"| {r['size']} | {r['method']} | {r['frame_ms']:.2f} | {r['covered_pixels']} | "
-                f"{r['ns_per_pixel']:.2f} |"
-            )
-        lines += _fit_sentence(
-            rs,
-            _methods_in(rs),
-            "covered_pixels",
-            2,
-            "Frame time per extra covered pixel (linear fit)",
-        )
+        lines += _table(rs, _RESOLUTION)
+        label = "Frame time per extra covered pixel (linear fit)"
+        lines += _fit_sentence(rs, "covered_pixels", 2, label)
     mesh = results.get("mesh")
     if mesh:
         against = mesh[0]["against"]
@@ -319,18 +379,8 @@ def summary_markdown(results: dict) -> str:
             f"Auto-framed, one directional light; errors against `{against}` (a mesh file "
             "has no exact surface, so this is a difference between methods, not an error).",
             "",
-            f"| method | frame ms | / phong | / lee-jen | RMSE vs {against} | max | > 1/255 "
-            "| setup µs | relight µs |",
-            "| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
         ]
-        for r in mesh:
-            lines.append(
-                f"| {r['method']} | {r['frame_ms']:.2f} | "
-                f"{r.get('ratio_phong', float('nan')):.2f} | "
-                f"{r.get('ratio_lee_jen', float('nan')):.2f} | {_e(r['err_rmse'])} | "
-                f"{_e(r['err_max'])} | {r['err_over_step']:.1%} | "
-                f"{r['setup_s'] * 1e6:.0f} | {_us(r.get('relight_s'))} |"
-            )
+        lines += _table(mesh, _mesh_columns(against))
     setup_tables = (
         ("setup", "Numpy setup throughput and memory"),
         ("mesh-setup", "Numpy setup throughput on your mesh"),
@@ -341,17 +391,7 @@ def summary_markdown(results: dict) -> str:
     hl = results.get("highlights")
     if hl:
         lines += ["", "## Pixels that need highlight work (walia-singh, one light)", ""]
-        lines += [
-            "| mesh | shininess | triangles | highlight culled (pixels) | highlight work (pixels) "
-            "| diffuse culled (pixels) | highlight culled (triangles) |",
-            "| --- | ---: | ---: | ---: | ---: | ---: | ---: |",
-        ]
-        for r in hl:
-            lines.append(
-                f"| {r['mesh']} | {r['shininess']:g} | {r['triangles']} | "
-                f"{r['highlight_culled_pixels']:.1%} | {r['highlight_work_pixels']:.1%} | "
-                f"{r['diffuse_culled_pixels']:.1%} | {r['highlight_culled_triangles']:.1%} |"
-            )
+        lines += _table(hl, _HIGHLIGHTS)
         lines += [
             "",
             "Highlight work = covered pixels whose triangle's highlight was not culled (an upper "
@@ -364,23 +404,8 @@ def summary_markdown(results: dict) -> str:
 
 def _setup_table(su: list[dict], title: str) -> list[str]:
     """The setup-throughput table of some setup rows."""
-    lines: list[str] = []
-    lines += ["", f"## {title}", ""]
-    lines += [
-        "| method | camera | triangles | setup M tri/s | relight M tri/s | peak B/tri "
-        "| upload B/tri | prepare (with GL upload) M tri/s | relight (with upload) M tri/s |",
-        "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
-    ]
-    for r in su:
-        applies = r.get("relight_applies", True)
-        rel = f"{r['relight_tri_per_s'] / 1e6:.2f}" if applies else "— (uniforms only)"
-        grel = f"{r['gl_relight_tri_per_s'] / 1e6:.2f}" if applies else "— (uniforms only)"
-        lines.append(
-            f"| {r['method']} | {r.get('camera', 'perspective')} | {r['triangles']} | "
-            f"{r['setup_tri_per_s'] / 1e6:.2f} | {rel} | {r['peak_bytes_per_tri']:.0f} | "
-            f"{r['upload_bytes_per_tri']:.0f} | {r['prepare_tri_per_s'] / 1e6:.2f} | "
-            f"{grel} |"
-        )
+    lines = ["", f"## {title}", ""]
+    lines += _table(su, _SETUP)
     lines += ["", "Targets on the 2-core machine: setup ≥ 2 M tri/s, relight ≥ 20 M tri/s."]
     return lines
 
@@ -438,6 +463,23 @@ def _method_lines(ax, rows: list[dict], order: str, xkey: str) -> None:
             ax.plot(x, y, "o-", ms=3, color=_color(m, methods), label=m)
 
 
+def _time_axes(ax, xlabel: str, title: str) -> None:
+    """Labels, grid and legend of a frame-time plot."""
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("GPU frame time (ms)")
+    ax.set_title(title)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+
+
+def _save(plt, fig, path: Path) -> Path:
+    """``fig`` laid out, written to ``path`` (90 dpi) and closed; returns ``path``."""
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
 def write_plots(results: dict, out: Path) -> list[Path]:
     """The bench plots (needs matplotlib: ``pip install glshade[bench]``) and heat maps."""
     try:
@@ -475,10 +517,7 @@ def write_plots(results: dict, out: Path) -> list[Path]:
             for m in methods:
                 if m == "reference":
                     continue
-                got = sorted(
-                    (r for r in tess if r["surface"] == surface and r["method"] == m),
-                    key=lambda r: r["triangles"],
-                )
+                got = _levels(tess, surface, m)
                 x = [r[xkey] for r in got]
                 y = [max(r["err_rmse"], floor) for r in got]
                 ax.plot(x, y, "o-", ms=3, lw=1.3, color=_color(m, methods), label=m)
@@ -492,11 +531,7 @@ def write_plots(results: dict, out: Path) -> list[Path]:
             axes_err(ax)
         axs[0][0].legend(fontsize=8)
         fig.suptitle(results["meta"]["machine"], fontsize=8)
-        fig.tight_layout()
-        p = out / f"bench-{kind}.png"
-        fig.savefig(p, dpi=90)
-        plt.close(fig)
-        written.append(p)
+        written.append(_save(plt, fig, out / f"bench-{kind}.png"))
     lt = results.get("lights") or []
     if lt:
         fig, ax = plt.subplots(figsize=(5.2, 3.9))
@@ -504,32 +539,17 @@ def write_plots(results: dict, out: Path) -> list[Path]:
         ax.set_xscale("log", base=2)
         ax.set_xticks(sorted({r["lights"] for r in lt}))
         ax.get_xaxis().set_major_formatter(matplotlib.ticker.ScalarFormatter())
-        ax.set_xlabel("directional lights")
-        ax.set_ylabel("GPU frame time (ms)")
-        ax.set_title(f"cost vs lights ({lt[0]['triangles']} triangles, {lt[0]['size']}²)")
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
-        fig.tight_layout()
-        p = out / "bench-lights.png"
-        fig.savefig(p, dpi=90)
-        plt.close(fig)
-        written.append(p)
+        title = f"cost vs lights ({lt[0]['triangles']} triangles, {lt[0]['size']}²)"
+        _time_axes(ax, "directional lights", title)
+        written.append(_save(plt, fig, out / "bench-lights.png"))
     rs = results.get("resolution") or []
     if rs:
         fig, ax = plt.subplots(figsize=(5.2, 3.9))
         _method_lines(ax, rs, "size", "covered_pixels")
         ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.set_xlabel("covered pixels")
-        ax.set_ylabel("GPU frame time (ms)")
-        ax.set_title("cost vs resolution")
-        ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=8)
-        fig.tight_layout()
-        p = out / "bench-resolution.png"
-        fig.savefig(p, dpi=90)
-        plt.close(fig)
-        written.append(p)
+        _time_axes(ax, "covered pixels", "cost vs resolution")
+        written.append(_save(plt, fig, out / "bench-resolution.png"))
     return written
 
 
