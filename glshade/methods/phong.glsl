@@ -1,9 +1,3 @@
-// phong: the vertex normals interpolated and renormalized per pixel (SPEC §3). In screen
-// mode v_normal carries n W; the normalization removes the W.
-smooth VARYING vec3 v_normal;
-#if defined VERTEX_SHADER
-void method_vertex(vec3 position, float W) { v_normal = in_normal * W; }
-#elif defined FRAGMENT_SHADER
-vec3 method_normal(vec3 b, vec3 p, float inv_w) { return normalize(v_normal); }
-vec3 method_shade(vec3 b, vec3 p, float inv_w) { return shade_normal(normalize(v_normal), p); }
-#endif
+// phong: the vertex normals interpolated and renormalized per pixel (SPEC §3), lit by the
+// shared lighting model.
+#include "phong_normal.glsl"
