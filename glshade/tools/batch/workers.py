@@ -51,13 +51,9 @@ def build_scene(job: Job, base=None):
     from glshade.scene import camera as camera_mod
 
     scene = base if base is not None else _load_source(job.source)
-    changes = {}
-    if job.method is not None:
-        changes["method"] = job.method
-    if job.size is not None:
-        changes["size"] = tuple(job.size)
-    if job.samples is not None:
-        changes["samples"] = job.samples
+    given = {"method": job.method, "samples": job.samples}
+    given["size"] = None if job.size is None else tuple(job.size)
+    changes = {key: value for key, value in given.items() if value is not None}
     if changes:
         scene = scene.with_render(**changes)
     if job.lights is not None:
