@@ -10,9 +10,11 @@ import os
 import sys
 import time
 from collections.abc import Callable, Sequence
+from functools import partial
 
 from glshade.tools.batch.planning import Job
 from glshade.tools.batch.workers import Worker, died_record, render_chunk
+from glshade.tools.stopping import uninterrupted
 
 START_METHODS = ("spawn", "forkserver")
 
@@ -150,8 +152,8 @@ def run_pool(
                         broken = True
                         records = [died_record(job, exc) for job in chunk]
                     take(records)
-        except BaseException:
-            _stop(pool)
+        except BaseException:  # every worker gone before the caller settles the manifest
+            uninterrupted(partial(_stop, pool), reraise=False)
             raise
         pool.shutdown(wait=True)
     return f"{workers} processes ({start_method})"

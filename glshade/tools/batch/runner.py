@@ -11,6 +11,7 @@ import os
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from functools import partial
 from pathlib import Path
 
 from glshade.errors import BackendError, GlshadeError, SceneError
@@ -21,6 +22,7 @@ from glshade.tools.batch.manifest import Manifest, last_status
 from glshade.tools.batch.planning import MANIFEST, Job
 from glshade.tools.batch.workers import error_record, now_utc
 from glshade.tools.console import say
+from glshade.tools.stopping import uninterrupted
 
 
 @dataclass
@@ -232,8 +234,9 @@ def run_jobs(
                 else:
                     summary.workers = run_pool(chunks, take, backend, workers, start_method)
             except BaseException as exc:  # the workers are stopped: make the manifest true
-                if not mf.failed:
-                    _settle(todo, recorded, before, fresh, record, exc)
+                if not mf.failed:  # to its end even if another Ctrl-C lands in it
+                    settle = partial(_settle, todo, recorded, before, fresh, record, exc)
+                    uninterrupted(settle, reraise=False)
                 raise
     summary.seconds = time.perf_counter() - t0
     summary.poses = write_poses(jobs, mpath)
@@ -243,7 +246,8 @@ def run_jobs(
 def _settle(todo, recorded, before, fresh, record, exc: BaseException) -> None:
     """After a stop: an ``ok`` line for each unrecorded job whose output this run wrote,
     and an ``error`` line where the manifest's last word was ``ok`` but the file is gone;
-    jobs that never started and have no line keep none."""
+    jobs that never started and have no line keep none. Safe to call again (an output
+    already recorded is left alone)."""
     why = "interrupted" if isinstance(exc, KeyboardInterrupt) else f"stopped ({exc})"
     for j in todo:
         if j.output in recorded:

@@ -20,6 +20,7 @@ from dataclasses import replace
 from glshade.errors import BackendError, GlshadeError, SceneError
 from glshade.tools.batch.dataset import pose_record
 from glshade.tools.batch.planning import Job, Source
+from glshade.tools.stopping import uninterrupted
 
 
 def now_utc() -> str:
@@ -131,20 +132,35 @@ class Worker:
         """Render jobs in order, each one's file written on a background thread while the
         next renders (at most :attr:`WRITES_IN_FLIGHT` writes pending), so the GL does not
         wait for zlib. A record is complete — ``ok`` only once its file is in place — when
-        it is returned."""
+        it is returned.
+
+        However it leaves (Ctrl-C included, wherever it lands: in a render, in starting the
+        writer thread, in waiting for a write), no write is running or can still start
+        once it has left: the caller may read the disk and settle the manifest."""
         from concurrent.futures import ThreadPoolExecutor
 
         out: list[dict] = []
         pending: list = []
-        with ThreadPoolExecutor(max_workers=1, thread_name_prefix="glshade-write") as pool:
+        writes = _Writes()
+        pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="glshade-write")
+        stopping = True
+        try:
             for job in jobs:
                 rec, write, t0 = self._start(job)
-                fut = pool.submit(write) if write is not None else None
+                fut = pool.submit(writes.wrap(write)) if write is not None else None
                 pending.append((rec, t0, fut.result if fut is not None else None))
                 while len(pending) > self.WRITES_IN_FLIGHT:
                     out.append(self._finish(*pending.pop(0)))
             while pending:
                 out.append(self._finish(*pending.pop(0)))
+            stopping = False
+        finally:
+
+            def stop() -> None:
+                writes.stop()  # the one guarantee: no write runs or starts after this
+                pool.shutdown(wait=not stopping, cancel_futures=True)
+
+            uninterrupted(stop, reraise=not stopping)
         return out
 
     WRITES_IN_FLIGHT = 2
@@ -232,6 +248,46 @@ class Worker:
             self.renderer.release()
         self.renderer = None
         self._sources.clear()
+
+
+class _Writes:
+    """The background writes of one :meth:`Worker.run_many`, counted here rather than
+    through the executor's threads: a Ctrl-C that lands in ``Thread.start`` leaves a
+    running writer thread that the executor's ``shutdown(wait=True)`` does not know of."""
+
+    def __init__(self) -> None:
+        self._lock = threading.Condition(threading.Lock())
+        self._running = 0
+        self._stopped = False
+
+    def wrap(self, write):
+        """``write`` as the writer thread runs it: skipped once :meth:`stop` was called."""
+
+        def run() -> None:
+            with self._lock:
+                if self._stopped:
+                    raise _Cancelled("the batch stopped before this write began")
+                self._running += 1
+            try:
+                write()
+            finally:
+                with self._lock:
+                    self._running -= 1
+                    self._lock.notify_all()
+
+        return run
+
+    def stop(self) -> None:
+        """Let no write begin from now on, and return once the running ones are done
+        (safe to call again, e.g. after an interrupt inside it)."""
+        with self._lock:
+            self._stopped = True
+            while self._running:
+                self._lock.wait()
+
+
+class _Cancelled(Exception):
+    """A write skipped because its batch stopped (nobody waits for its result)."""
 
 
 def _failed(rec: dict, exc: Exception) -> None:
