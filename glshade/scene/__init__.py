@@ -1,38 +1,21 @@
 """What to render: the scene description (:mod:`.model`), its TOML reader (:mod:`.loader`)
-and the camera maths (:mod:`.camera`).
+and the camera and pose maths (:mod:`.camera`, :mod:`.poses`).
 
-The dataclasses of :mod:`.model` are re-exported here, so ``from glshade.scene import Scene``
-is the short spelling.
+The names of :mod:`.model` are reachable here too, so ``from glshade.scene import Scene``
+is the short spelling (PEP 562: looked up in :mod:`.model` on first use).
 """
 
-from glshade.scene import model as _model
-from glshade.scene.model import (
-    REFERENCE,
-    Camera,
-    Light,
-    Material,
-    RenderSettings,
-    Scene,
-    SceneMesh,
-    from_mesh,
-)
-
-__all__ = [
-    "ALL_METHODS",
-    "METHODS",
-    "REFERENCE",
-    "Camera",
-    "Light",
-    "Material",
-    "RenderSettings",
-    "Scene",
-    "SceneMesh",
-    "from_mesh",
-]
+from glshade.scene import model
 
 
 def __getattr__(name: str):
-    """``METHODS`` and ``ALL_METHODS`` from the method registry (see :mod:`.model`)."""
-    if name in ("METHODS", "ALL_METHODS"):
-        return getattr(_model, name)
-    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    if name.startswith("__"):
+        raise AttributeError(name)
+    try:
+        return getattr(model, name)
+    except AttributeError:
+        raise AttributeError(f"module 'glshade.scene' has no attribute {name!r}") from None
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | {n for n in vars(model) if not n.startswith("_")})
