@@ -330,3 +330,25 @@ def test_grid_rejects_mismatched_input():
         grid(_tiles(2), ncols=0)
     with pytest.raises(SceneError, match="at least one"):
         grid([])
+
+
+def test_remove_temporaries_takes_only_the_outputs_own_leftovers(tmp_path):
+    from glshade.imaging.image import _temp_name, remove_temporaries
+
+    out = tmp_path / "sphere_v008.png"
+    mine = [
+        tmp_path / _temp_name("sphere_v008.png"),
+        tmp_path / _temp_name("sphere_v008_depth.png"),
+    ]
+    long_out = tmp_path / ("x" * 250 + ".png")
+    cut = tmp_path / _temp_name(long_out.name)  # the name was cut to fit 255 bytes
+    others = [
+        tmp_path / _temp_name("sphere_v009.png"),  # another job's write
+        tmp_path / ".sphere_v008.png.notes.tmp",  # not an 8-hex tag
+        tmp_path / "sphere_v008.png",  # the output itself
+    ]
+    for p in [*mine, cut, *others]:
+        p.write_bytes(b"x")
+    removed = remove_temporaries([out, long_out])
+    assert sorted(removed) == sorted([*mine, cut])
+    assert all(p.exists() for p in others) and not any(p.exists() for p in [*mine, cut])

@@ -227,6 +227,38 @@ def _temp_name(name: str) -> str:
     return "." + name + tag
 
 
+def remove_temporaries(outputs) -> list[Path]:
+    """Remove the temporary files that atomic writes of ``outputs`` (paths) left behind
+    in another process that died mid-write (SIGKILL leaves no time to clean up): the
+    ``.NAME.XXXXXXXX.tmp`` files beside each output whose NAME starts with the output's
+    stem (so a job's extra outputs, ``stem_depth.png``, are covered too). Call it only once
+    no process can still be writing them. Returns what was removed."""
+    removed = []
+    by_dir: dict[Path, set[str]] = {}
+    for out in outputs:
+        out = Path(out)
+        by_dir.setdefault(out.parent, set()).add(out.stem)
+    for folder, stems in by_dir.items():
+        try:
+            names = os.listdir(folder)
+        except OSError:
+            continue
+        for n in names:
+            tag = n[-13:]
+            if not (n.startswith(".") and len(n) > 14 and tag.endswith(".tmp")):
+                continue
+            if not (tag[0] == "." and all(c in "0123456789abcdef" for c in tag[1:9])):
+                continue
+            base = n[1:-13]
+            if any(base.startswith(st) or st.startswith(base) for st in stems):
+                try:
+                    os.unlink(folder / n)
+                    removed.append(folder / n)
+                except OSError:
+                    pass
+    return removed
+
+
 def discard_pending_writes() -> None:
     """Remove the temporary files of the atomic writes in progress in this process.
 

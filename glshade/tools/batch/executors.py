@@ -12,6 +12,7 @@ import time
 from collections.abc import Callable, Sequence
 from functools import partial
 
+from glshade.imaging.image import remove_temporaries
 from glshade.tools.batch.planning import Job
 from glshade.tools.batch.workers import Worker, died_record, render_chunk
 from glshade.tools.stopping import uninterrupted
@@ -149,6 +150,8 @@ def run_pool(
                     except BrokenProcessPool as exc:
                         if not broken:  # no process may still write when the disk is read
                             _stop(pool)
+                            lost = [chunk, *inflight.values()]
+                            remove_temporaries(job.output for c in lost for job in c)
                         broken = True
                         records = [died_record(job, exc) for job in chunk]
                     take(records)
