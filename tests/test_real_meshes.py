@@ -393,6 +393,21 @@ def test_bad_textures_are_one_clear_error_and_nothing_is_written(tmp_path, capsy
     assert not out.exists()
 
 
+def test_a_texture_or_material_library_that_is_a_fifo_or_a_loop_is_named_as_such(tmp_path):
+    # the shared regular-file check, not "no such file" (and never a decoder blocked on
+    # a named pipe)
+    import os
+
+    path = _textured_obj(tmp_path)
+    os.mkfifo(tmp_path / "tex.png")
+    with pytest.raises(MeshError, match=r"map_Kd tex.png: is a named pipe \(FIFO\)"):
+        load_meshes(path)
+    (tmp_path / "m.mtl").unlink()
+    os.symlink(tmp_path / "m.mtl", tmp_path / "m.mtl")
+    with pytest.raises(MeshError, match=r"mtllib m.mtl: is a symbolic link loop"):
+        load_meshes(path)
+
+
 def test_cli_places_each_mesh_and_refuses_bad_placement(tmp_path, capsys):
     path = tmp_path / "tri.obj"
     path.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")

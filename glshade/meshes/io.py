@@ -101,24 +101,28 @@ def _check_obj_textures(path: Path, data: bytes) -> None:
     cannot be decoded (trimesh would log a warning and drop the texture)."""
     for raw in _OBJ_MTLLIB.findall(data):
         name = raw.decode(errors="replace").strip()
-        mtl = path.parent / name
-        if not mtl.is_file():
-            raise MeshError(f"{path}: mtllib {name}: no such file ({mtl})")
-        try:
-            text = mtl.read_text(errors="replace")
-        except OSError as exc:
-            raise MeshError(f"{mtl}: cannot read the file ({exc.strerror or exc})") from None
+        mtl = _regular(path.parent / name, f"{path}: mtllib {name}")
+        text = read_regular_file(mtl, "material library", MeshError).decode(errors="replace")
         for value in _MTL_MAP_KD.findall(text):
             image = value.split()[-1]  # options (-s 1 1 1, -clamp on) come first
             _check_image(mtl.parent / image, f"{mtl}: map_Kd {image}")
+
+
+def _regular(path: Path, what: str) -> Path:
+    """``path`` if it is a regular file, else MeshError naming ``what`` and the reason the
+    shared check gives (no such file, a link loop, a FIFO, ...), then the path."""
+    try:
+        return regular_file(path, "file", MeshError)
+    except MeshError as exc:
+        reason = str(exc).removeprefix(f"{path}: ")
+        raise MeshError(f"{what}: {reason} ({path})") from None
 
 
 def _check_image(path: Path, what: str) -> None:
     """MeshError naming ``what`` if the image at ``path`` is missing or undecodable."""
     from PIL import Image, UnidentifiedImageError
 
-    if not path.is_file():
-        raise MeshError(f"{what}: no such file ({path})")
+    _regular(path, what)  # a FIFO or a device would block the decoder
     try:
         with Image.open(path) as img:
             img.load()
