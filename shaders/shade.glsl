@@ -22,6 +22,11 @@
 //   TRI_TEXTURE        per-triangle data in a texture (the attributes are too few) ...
 //   TRI_VERTEX_FETCH   ... fetched per vertex and passed flat (it fits the varyings);
 //                      without it, fetched per pixel at gl_PrimitiveID
+//   GPU_CONTROLS, SRC_VEC4S   controls = "gpu": SRC_VEC4S per-triangle source vec4s
+//                      (in_src, read with src_float(k)) from which the method's
+//                      method_triangle() forms v_tri and v_flags in the vertex stage ...
+//   SRC_PER_PIXEL      ... or, when those outgrow the varyings, the source is passed flat
+//                      and the method forms its values per pixel (no v_tri, no v_flags)
 //   OUTPUT_FLAGS       write each pixel's culling flags instead of colour (--explain)
 //   OUT_DEPTH, OUT_NORMAL, OUT_ID, OUT_TRIANGLE   extra render targets (their value is
 //                      the attachment's location): eye distance as uint bits, unit
@@ -32,7 +37,7 @@
 #if defined(SHADE_NORMAL) && defined(SPECULAR)
 #define NEEDS_EYE
 #endif
-#if defined(HIGHLIGHT_CULL) || defined(DIFFUSE_CULL)
+#if (defined(HIGHLIGHT_CULL) || defined(DIFFUSE_CULL)) && !defined(SRC_PER_PIXEL)
 #define USE_FLAGS
 #endif
 #ifndef TRI_VEC4S
@@ -80,11 +85,20 @@ in vec3 in_normal;
 #ifdef NEEDS_POSITION
 smooth out vec3 v_position;
 #endif
+#ifdef SRC_VEC4S
+in vec4 in_src[SRC_VEC4S];  // the provoking vertex's: this triangle's source data
+float src_float(int k) { return in_src[k >> 2][k & 3]; }
+vec3 src_vec3(int k) { return vec3(src_float(k), src_float(k + 1), src_float(k + 2)); }
+#ifdef SRC_PER_PIXEL
+flat out vec4 v_src[SRC_VEC4S];
+#endif
+#else
 #if TRI_VEC4S > 0 && !defined(TRI_TEXTURE)
 in vec4 in_tri[TRI_VEC4S];
 #endif
 #if defined(USE_FLAGS) && !defined(TRI_TEXTURE)
 in uint in_flags;
+#endif
 #endif
 #if defined(TRI_TEXTURE) && defined(TRI_VERTEX_FETCH)
 uniform int u_tri_base;
@@ -153,6 +167,12 @@ float tri_float(int k) { return tri_vec4(k >> 2)[k & 3]; }
 vec3 tri_vec3(int k) { return vec3(tri_float(k), tri_float(k + 1), tri_float(k + 2)); }
 #endif
 
+#if defined(SRC_VEC4S) && defined(SRC_PER_PIXEL)
+flat in vec4 v_src[SRC_VEC4S];
+float src_float(int k) { return v_src[k >> 2][k & 3]; }
+vec3 src_vec3(int k) { return vec3(src_float(k), src_float(k + 1), src_float(k + 2)); }
+#endif
+
 #ifdef USE_FLAGS
 #if defined(TRI_TEXTURE) && !defined(TRI_VERTEX_FETCH)
 uniform usampler2D u_flags;
@@ -193,7 +213,11 @@ void main() {
 #ifdef OUT_POSITION
     v_out_position = in_position * W;
 #endif
-#if defined(TRI_TEXTURE) && defined(TRI_VERTEX_FETCH)
+#if defined(SRC_VEC4S) && defined(SRC_PER_PIXEL)
+    for (int k = 0; k < SRC_VEC4S; ++k) v_src[k] = in_src[k];
+#elif defined(SRC_VEC4S)
+    method_triangle();  // v_tri and v_flags from in_src (every vertex; the provoking one counts)
+#elif defined(TRI_TEXTURE) && defined(TRI_VERTEX_FETCH)
     // a non-indexed triangle list: three vertices a triangle; a draw split to fit the
     // texture height (GL_MAX_TEXTURE_SIZE) starts at triangle u_tri_base of the mesh, and
     // its texture at that triangle (gl_PrimitiveID restarts by itself with each draw call)
@@ -229,6 +253,8 @@ void main() {
 #ifdef OUTPUT_FLAGS
 #ifdef USE_FLAGS
     f_flags = uvec2(tri_flags(), 1u);
+#elif defined(SRC_PER_PIXEL) && (defined(HIGHLIGHT_CULL) || defined(DIFFUSE_CULL))
+    f_flags = uvec2(method_flags(), 1u);  // formed per pixel by the method
 #else
     f_flags = uvec2(0u, 1u);
 #endif

@@ -79,3 +79,49 @@ def test_set_camera_then_relight(glshade_gl):
         got = r.read(p).color
     want = r.render(replace(_scene("walia-singh", PERSP[1]), lights=new_lights)).color
     assert got.tobytes() == want.tobytes()
+
+
+def test_a_camera_move_recomputes_only_walia_singhs_specular_values(glshade_gl, monkeypatch):
+    """Per light 12 values: 6 diffuse (untouched by the move) and 6 specular (recomputed);
+    the flags and culling shares end as a fresh setup's."""
+    from glshade.geometry import controls
+    from glshade.methods.walia_singh import WaliaSingh
+
+    r = glshade_gl
+    formed: list[int] = []  # rows of each Equation-1 pass of the directional light
+    real = controls.equation_1_rows
+
+    def spy(rows):
+        formed.append(rows.shape[0])
+        return real(rows)
+
+    with r.prepare(_scene("walia-singh", PERSP[0])) as p:
+        tri, flags = p.draws[0].staging.views
+        before = tri.copy()
+        monkeypatch.setattr(controls, "equation_1_rows", spy)
+        r.set_camera(p, PERSP[1])
+        moved = len(formed)
+        r.relight(p, LIGHTS)  # a full pass, for the count
+        monkeypatch.undo()
+        # the directional light formed its specular rows only: half a full pass's
+        assert moved > 0 and len(formed) - moved == 2 * moved
+        with r.prepare(_scene("walia-singh", PERSP[1])) as fresh:
+            want_tri, want_flags = fresh.draws[0].staging.views
+            r.set_camera(p, PERSP[0])
+            r.set_camera(p, PERSP[1])  # eye-only again, after the relight
+            for i in range(2):  # the diffuse values were not touched by the moves
+                diffuse = slice(12 * i, 12 * i + 6)
+                assert np.array_equal(tri[:, diffuse], before[:, diffuse])
+            assert not np.array_equal(tri, before)
+            assert np.array_equal(tri, want_tri)
+            assert np.array_equal(flags, want_flags)
+            assert p.draws[0].shade.stats == fresh.draws[0].shade.stats
+            assert max(p.draws[0].shade.stats["highlight_culled"]) > 0  # culling in play
+    # a matte walia-singh has nothing that follows the eye: no setup at all
+    with r.prepare(_scene("walia-singh", PERSP[0], specular=0.0)) as matte:
+        monkeypatch.setattr(WaliaSingh, "setup", _refuse)
+        r.set_camera(matte, PERSP[1])
+
+
+def _refuse(self, args):
+    raise AssertionError("the numpy setup ran for a move nothing depends on")

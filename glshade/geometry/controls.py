@@ -390,6 +390,7 @@ def directional_controls(
     specular: bool,
     terms: EyeTerms | None = None,
     out: np.ndarray | None = None,
+    diffuse: bool = True,
 ) -> tuple[np.ndarray, np.ndarray | None]:
     """A directional light's diffuse and specular control values, keypoint-major.
 
@@ -415,6 +416,9 @@ def directional_controls(
     out : (12, k) or (6, k) float64, C-contiguous, optional
         Where to write the diffuse rows 0-5 and the specular rows 6-11 (one array, which
         the caller transposes into its upload record in one copy).
+    diffuse : bool
+        False: the caller only wants the specular values (a camera move): the diffuse rows
+        then hold the raw samples n.L, not control values.
 
     Returns
     -------
@@ -451,7 +455,8 @@ def directional_controls(
             ks, rows = short
             H = half_vector(L, terms.V[:, ks, rows].T)
             sh[ks, rows] = np.einsum("nc,nc->n", normals[:, ks, rows].T, H)
-    equation_1_rows(nl)
+    if diffuse:
+        equation_1_rows(nl)
     if sh is not None:
         equation_1_rows(sh)
     return nl, sh

@@ -165,6 +165,12 @@ class Variant:
     unnormalized: bool = False
     vertex_color: bool = False  # per-corner colours multiply Cm (material.glsl)
     base_texture: bool = False  # a base-colour texture multiplies Cm
+    # controls = "gpu": src_floats per triangle go up (the method's source_floats) and the
+    # shader forms the tri_floats values from them, in the vertex stage or, when they do
+    # not fit the varyings, per pixel
+    gpu_controls: bool = False
+    src_floats: int = 0
+    per_pixel: bool = False
 
     @property
     def impl(self) -> Method:
@@ -176,8 +182,24 @@ class Variant:
         return -(-self.tri_floats // 4)
 
     @property
+    def src_vec4s(self) -> int:
+        return -(-self.src_floats // 4)
+
+    @property
     def uses_flags(self) -> bool:
-        return self.highlight_cull or self.diffuse_cull
+        """Per-triangle culling flags reach the fragment stage (uploaded, or formed in the
+        vertex stage with GPU controls; per-pixel GPU controls form them where used)."""
+        return (self.highlight_cull or self.diffuse_cull) and not self.per_pixel
+
+    @property
+    def upload_flags(self) -> bool:
+        """The culling flags are computed in numpy and uploaded."""
+        return self.uses_flags and not self.gpu_controls
+
+    @property
+    def upload_floats(self) -> int:
+        """Floats uploaded per triangle: the method's values, or its GPU source data."""
+        return self.src_floats if self.gpu_controls else self.tri_floats
 
     @property
     def needs_position(self) -> bool:
@@ -214,8 +236,13 @@ class Variant:
             "BASE_TEXTURE": self.base_texture,
         }
         d.update({k: True for k, v in flags.items() if v})
-        if self.tri_floats:
+        if self.tri_floats and not self.per_pixel:
             d["TRI_VEC4S"] = self.tri_vec4s
+        if self.gpu_controls:
+            d["GPU_CONTROLS"] = True
+            d["SRC_VEC4S"] = self.src_vec4s
+            if self.per_pixel:
+                d["SRC_PER_PIXEL"] = True
         if self.texture:
             d["TRI_TEX_WIDTH"] = self.texture_width
         d.update(impl.defines(self))
@@ -236,6 +263,16 @@ class Variant:
         ]
         if self.lut and self.specular:
             out.append("specular lookup table")
+        if self.gpu_controls and self.per_pixel:
+            out.append(
+                f"control values formed per pixel from {self.src_floats} uploaded floats a "
+                "triangle (controls = gpu; too many for the varyings)"
+            )
+        elif self.gpu_controls:
+            out.append(
+                f"control values formed in the vertex stage from {self.src_floats} uploaded "
+                "floats a triangle (controls = gpu)"
+            )
         if self.highlight_cull:
             out.append("highlight culling")
         if self.diffuse_cull:
@@ -307,13 +344,31 @@ def choose_variant(
     n_dir = sum(li.type == "directional" for li in lights)
     floats = impl.tri_floats(len(lights), f["specular"])
     uses_flags = f["highlight_cull"] or f["diffuse_cull"]
+    gpu = settings.controls == "gpu" and impl.gpu_controls and bool(floats)
+    src = 0
+    if gpu:
+        fields = {"n_dir": n_dir, "n_point": len(lights) - n_dir, **f}
+        src = impl.source_floats(fields)
     # attributes: position, barycentrics, optional normal/flags, then per-triangle vec4s
     fixed = 2 + impl.vertex_normal + uses_flags + sum(surface)
     vec4s = -(-floats // 4)
     # fragment inputs, a vec4 slot each: barycentrics, position, flags, per-triangle data,
     # and the vertex colour and texture coordinates when present
     fragment = 4 * (3 + vec4s + sum(surface))
-    fits_varyings = fragment <= limits.get("max_fragment_input_components", 128)
+    top_varyings = limits.get("max_fragment_input_components", 128)
+    fits_varyings = fragment <= top_varyings
+    per_pixel = False
+    if gpu:  # the source data are attributes; their values flat if they fit, else per pixel
+        texture, vertex_fetch = False, False
+        per_pixel = not fits_varyings
+        src_vec4s = -(-src // 4)
+        if fixed - uses_flags + src_vec4s > limits.get("max_vertex_attribs", 16) or (
+            per_pixel and 4 * (3 + src_vec4s + sum(surface)) > top_varyings
+        ):
+            raise RenderError(
+                f"controls = gpu: {src} floats a triangle do not fit this context's vertex "
+                "attributes and varyings; use controls = cpu"
+            )
     if texture is None:
         texture = bool(floats) and fixed + vec4s > limits.get("max_vertex_attribs", 16)
     if vertex_fetch is None:  # from the texture once per vertex, then flat like attributes
@@ -331,6 +386,9 @@ def choose_variant(
         unnormalized=unnormalized,
         vertex_color=surface[0],
         base_texture=surface[1],
+        gpu_controls=gpu,
+        src_floats=src,
+        per_pixel=per_pixel,
         **f,
     )
 
@@ -353,6 +411,7 @@ def shading(
     cache: dict | None = None,
     on_block: Callable[[slice], object] | None = None,
     scale: float = 1.0,
+    eye_only: bool = False,
 ) -> Shading:
     """Per-triangle data of a draw (the method's :meth:`~glshade.methods.Method.setup`):
     also the relight step for methods whose data depend on the lights.
@@ -378,15 +437,18 @@ def shading(
         written into ``out``, in order, by methods that write block by block
         (:func:`glshade.geometry.parallel.for_blocks`'s ``done``): a relight uploads
         finished blocks while later ones are computed.
+    eye_only : bool
+        Only the eye moved since the last call into ``out`` with this ``cache`` (see
+        :attr:`glshade.methods.base.SetupArgs.eye_only`).
     """
     m = geom.count
-    floats = variant.tri_floats
+    floats = variant.upload_floats
     tri_out, flags_out = out if out is not None else (None, None)
     if floats and tri_out is None:
         tri_out = np.empty((m, floats))
     tri = tri_out[:, :floats] if floats else None
     flags = None
-    if variant.uses_flags:
+    if variant.upload_flags:
         flags = flags_out if flags_out is not None else np.empty(m, dtype=np.uint32)
     args = SetupArgs(
         variant,
@@ -400,6 +462,7 @@ def shading(
         cache if cache is not None else {},
         on_block,
         scale,
+        eye_only,
     )
     return variant.impl.setup(args)
 
@@ -430,21 +493,25 @@ class Staging:
     flag_texels: np.ndarray | None = None  # (rows * width,) uint32 (texture)
     width: int = 0
     m: int = 0
+    attribute: str = "in_tri"  # the shader's name of the per-triangle vec4 array
 
     @classmethod
     def of(cls, variant: Variant, m: int) -> Staging:
-        n4 = variant.tri_vec4s
-        st = cls(n4, variant.tri_floats, None, m=m, width=variant.texture_width)
+        floats = variant.upload_floats
+        n4 = -(-floats // 4)
+        st = cls(n4, floats, None, m=m, width=variant.texture_width)
+        if variant.gpu_controls:
+            st.attribute = "in_src"
         if variant.texture:
             w = variant.texture_width
             st.texels = np.zeros((max(1, -(-m * n4 // w)) * w, 4), dtype=np.float32)
-            if variant.uses_flags:
+            if variant.upload_flags:
                 st.flag_texels = np.zeros(max(1, -(-m // w)) * w, dtype=np.uint32)
             return st
-        words = 4 * n4 + bool(variant.uses_flags)
+        words = 4 * n4 + bool(variant.upload_flags)
         if not words:
             return st
-        if variant.uses_flags:
+        if variant.upload_flags:
             st.flags_word = 4 * n4
         record = 3 * -(-words // 3)
         st.records = np.zeros((m + 1, record), dtype=np.float32)

@@ -385,7 +385,7 @@ class Renderer:
             )
         prepared.lights = lights
         for d in prepared.draws:
-            if not d.method.relights:
+            if not d.method.depends_on_lights(d.variant):
                 continue  # nothing per triangle depends on the lights: uniforms only
             upload = _block_writer(d)
             d.shade = setup.shading(
@@ -413,10 +413,11 @@ class Renderer:
         data are recomputed only where they depend on the eye: ``walia-singh`` with a
         specular term: its specular control values are cosines with the per-keypoint half
         vectors, which follow the viewer (with a perspective camera through per-keypoint
-        eye terms). Those draws (a method's ``eye_dependent``) rerun the control-value pass
-        the way :meth:`relight` does (the diffuse cosines with it: the pass computes both).
-        Every other draw is uniforms only. The image equals :meth:`render` of the scene
-        with this camera, bit for bit.
+        eye terms). Those draws (:meth:`~glshade.methods.Method.depends_on_eye`) recompute
+        only those: the diffuse values and their culling bits stay as they were
+        (``SetupArgs.eye_only``). With ``render.controls = "gpu"`` the shader forms them
+        from the uniforms, so every draw is uniforms only. The image equals :meth:`render`
+        of the scene with this camera, bit for bit.
 
         Raises
         ------
@@ -462,7 +463,8 @@ class Renderer:
             prepared.lights = lights
             prepared.scene = replace(scene, lights=tuple(lights))
         for d in prepared.draws:
-            if not (d.method.eye_dependent or (lights is not None and d.method.relights)):
+            relit = lights is not None and d.method.depends_on_lights(d.variant)
+            if not (relit or d.method.depends_on_eye(d.variant)):
                 continue  # nothing per triangle depends on the eye: uniforms only
             upload = _block_writer(d)
             d.shade = setup.shading(
@@ -476,6 +478,7 @@ class Renderer:
                 cache=d.cache,
                 on_block=upload,
                 scale=frame.scale,
+                eye_only=not relit,
             )
             if upload is None:
                 _write_staging(d)
@@ -591,6 +594,8 @@ class Renderer:
             _set(prog, "u_base_color", 3)
         for name, value in d.uniforms.items():
             _set(prog, name, value)
+        for name, value in d.method.light_uniforms(variant, lights, mat).items():
+            _set(prog, name, value)
         if prepared.outputs != ("color",):
             extra_u = outputs_mod.uniforms(frame, offset, d.index, prepared.normal_space)
             for name, value in extra_u.items():
@@ -647,8 +652,8 @@ class Renderer:
         if d.shading_vbo is None:
             return vao
         stride = st.vertex_stride
-        if st.vec4s and "in_tri" in prog:
-            loc = prog["in_tri"].location
+        if st.vec4s and st.attribute in prog:
+            loc = prog[st.attribute].location
             for k in range(st.vec4s):
                 vao.bind(loc + k, "f", d.shading_vbo, "4f", offset=16 * k, stride=stride)
         if st.flags_word is not None and "in_flags" in prog:

@@ -107,6 +107,9 @@ class SetupArgs:
     cache: dict
     on_block: Callable[[slice], object] | None = None
     scale: float = 1.0  # the rescaling (see offset)
+    #: Only the eye moved since the last setup into these arrays (same lights): a method
+    #: may rewrite only what follows the eye (walia-singh: its specular values).
+    eye_only: bool = False
 
 
 class Method:
@@ -151,6 +154,13 @@ class Method:
         Uses the per-triangle highlight and diffuse culling flags (SPEC §3).
     normal : bool
         The GLSL defines ``method_normal`` (its per-pixel shading normal).
+    gpu_controls : bool
+        The method can form its light- and eye-dependent per-triangle data in the shader
+        (``render.controls = "gpu"``): :meth:`source_floats` per triangle go up once, its
+        GLSL defines ``method_triangle()`` (vertex stage, writing ``v_tri`` and ``v_flags``
+        from ``src_float(k)``) and, for a light count whose values outgrow the varyings,
+        forms them per pixel under ``SRC_PER_PIXEL``; a relight or camera move is then
+        uniforms only (:meth:`light_uniforms`).
     origin : str
         Where it came from (``builtin``, ``entry point <dist>``, ``register_method``); set
         by the registry.
@@ -170,6 +180,7 @@ class Method:
     eye_dependent: bool = False
     culling: bool = False
     normal: bool = False
+    gpu_controls: bool = False
     origin: str = ""
 
     # -- identity --------------------------------------------------------------------------
@@ -215,7 +226,27 @@ class Method:
         shader's positions are ``(world - offset) / scale``."""
         return {}
 
+    def light_uniforms(self, variant, lights: tuple, material) -> dict[str, object]:
+        """Uniforms that follow the lights (set at every draw, so a relight changes them)."""
+        return {}
+
     # -- per-triangle data ----------------------------------------------------------------
+    def depends_on_eye(self, variant) -> bool:
+        """Whether this variant's per-triangle data depend on the eye (a camera move
+        reruns :meth:`setup`); :attr:`eye_dependent` unless a method says more."""
+        return self.eye_dependent and not variant.gpu_controls
+
+    def depends_on_lights(self, variant) -> bool:
+        """Whether this variant's per-triangle data depend on the lights (a relight reruns
+        :meth:`setup`)."""
+        return self.relights and not variant.gpu_controls
+
+    def source_floats(self, variant_fields: dict) -> int:
+        """Per-triangle floats uploaded for ``controls = "gpu"`` (:attr:`gpu_controls`),
+        from the variant's fields (``n_dir``, ``n_point``, ``specular``,
+        ``finite_viewer``)."""
+        return 0
+
     def tri_floats(self, n_lights: int, specular: bool) -> int:
         """Per-triangle float count (0: nothing per triangle)."""
         return 0

@@ -4,20 +4,249 @@
 #ifndef WALIA_STRIDE
 #error "METHOD_WALIA needs WALIA_STRIDE"
 #endif
+
+// Light i, once per light with a constant i: CALL(i) for i < N_LIGHTS (see walia_light
+// below for why the lights are unrolled rather than looped over).
+#define WALIA_LIGHTS(CALL) \
+    WALIA_L0(CALL) WALIA_L1(CALL) WALIA_L2(CALL) WALIA_L3(CALL) WALIA_L4(CALL) \
+    WALIA_L5(CALL) WALIA_L6(CALL) WALIA_L7(CALL) WALIA_L8(CALL) WALIA_L9(CALL) \
+    WALIA_L10(CALL) WALIA_L11(CALL) WALIA_L12(CALL) WALIA_L13(CALL) WALIA_L14(CALL) \
+    WALIA_L15(CALL)
+#if N_LIGHTS > 0
+#define WALIA_L0(CALL) CALL(0)
+#else
+#define WALIA_L0(CALL)
+#endif
+#if N_LIGHTS > 1
+#define WALIA_L1(CALL) CALL(1)
+#else
+#define WALIA_L1(CALL)
+#endif
+#if N_LIGHTS > 2
+#define WALIA_L2(CALL) CALL(2)
+#else
+#define WALIA_L2(CALL)
+#endif
+#if N_LIGHTS > 3
+#define WALIA_L3(CALL) CALL(3)
+#else
+#define WALIA_L3(CALL)
+#endif
+#if N_LIGHTS > 4
+#define WALIA_L4(CALL) CALL(4)
+#else
+#define WALIA_L4(CALL)
+#endif
+#if N_LIGHTS > 5
+#define WALIA_L5(CALL) CALL(5)
+#else
+#define WALIA_L5(CALL)
+#endif
+#if N_LIGHTS > 6
+#define WALIA_L6(CALL) CALL(6)
+#else
+#define WALIA_L6(CALL)
+#endif
+#if N_LIGHTS > 7
+#define WALIA_L7(CALL) CALL(7)
+#else
+#define WALIA_L7(CALL)
+#endif
+#if N_LIGHTS > 8
+#define WALIA_L8(CALL) CALL(8)
+#else
+#define WALIA_L8(CALL)
+#endif
+#if N_LIGHTS > 9
+#define WALIA_L9(CALL) CALL(9)
+#else
+#define WALIA_L9(CALL)
+#endif
+#if N_LIGHTS > 10
+#define WALIA_L10(CALL) CALL(10)
+#else
+#define WALIA_L10(CALL)
+#endif
+#if N_LIGHTS > 11
+#define WALIA_L11(CALL) CALL(11)
+#else
+#define WALIA_L11(CALL)
+#endif
+#if N_LIGHTS > 12
+#define WALIA_L12(CALL) CALL(12)
+#else
+#define WALIA_L12(CALL)
+#endif
+#if N_LIGHTS > 13
+#define WALIA_L13(CALL) CALL(13)
+#else
+#define WALIA_L13(CALL)
+#endif
+#if N_LIGHTS > 14
+#define WALIA_L14(CALL) CALL(14)
+#else
+#define WALIA_L14(CALL)
+#endif
+#if N_LIGHTS > 15
+#define WALIA_L15(CALL) CALL(15)
+#else
+#define WALIA_L15(CALL)
+#endif
+#if N_LIGHTS > 16
+#error "at most 16 lights (two culling bits each in one uint)"
+#endif
+
+#ifdef GPU_CONTROLS
+// controls = "gpu": the six keypoint normals n0..n5 (floats 0-17 of the source) and, with
+// WALIA_POSITIONS (point lights, or a specular term with a perspective eye), the corners
+// P0, P1, P2 (floats 18-26) go up once; the cosines and Equation 1 are formed here from
+// the light and eye uniforms, as glshade/geometry/controls.py forms them in float64.
+#if N_DIR > 0
+uniform vec3 u_light_dir[N_DIR];  // unit, towards the light
+#endif
+#if N_POINT > 0
+uniform vec3 u_light_pos[N_POINT];  // the shader's frame
+#endif
+#ifdef SPECULAR
+#ifdef FINITE_VIEWER
+uniform vec3 u_eye;
+#else
+uniform vec3 u_view_dir;  // unit, towards the eye
+#endif
+#endif
+#ifdef HIGHLIGHT_CULL
+// light i culls its highlight where every specular Bernstein point is below this
+// (controls.highlight_root; 3e38 where the whole highlight stays below the budget)
+uniform float u_cull_root[N_LIGHTS];
+#endif
+
+#if defined(VERTEX_SHADER) || defined(SRC_PER_PIXEL)
+// the keypoint normals and positions of this triangle (positions only where used)
+void walia_source(out vec3 n[6], out vec3 p[6]) {
+    for (int k = 0; k < 6; ++k) n[k] = src_vec3(3 * k);
+#ifdef WALIA_POSITIONS
+    vec3 P0 = src_vec3(18), P1 = src_vec3(21), P2 = src_vec3(24);
+    p[0] = P0; p[1] = P1; p[2] = P2;
+    p[3] = 0.5 * (P1 + P2); p[4] = 0.5 * (P2 + P0); p[5] = 0.5 * (P0 + P1);
+#else
+    for (int k = 0; k < 6; ++k) p[k] = vec3(0.0);
+#endif
+}
+#endif
+
+vec3 walia_to_light(const int i, vec3 p) {
+#if N_POINT > 0
+    if (i >= N_DIR) return safe_normalize(u_light_pos[max(i - N_DIR, 0)] - p);
+#endif
+#if N_DIR > 0
+    return u_light_dir[min(i, N_DIR - 1)];
+#else
+    return vec3(0.0);
+#endif
+}
+
+// Equation 1: (C200, C020, C002) and (C011, C101, C110) from the six samples
+void walia_equation_1(float c[6], out vec3 corner, out vec3 edge) {
+    corner = vec3(c[0], c[1], c[2]);
+    edge = 4.0 * vec3(c[3], c[4], c[5]) - vec3(c[1] + c[2], c[2] + c[0], c[0] + c[1]);
+}
+
+// light i's diffuse (dc, de) and specular (sc, se) control values
+void walia_controls(const int i, vec3 n[6], vec3 p[6], out vec3 dc, out vec3 de,
+                    out vec3 sc, out vec3 se) {
+    float cd[6], cs[6];
+    for (int k = 0; k < 6; ++k) {
+        vec3 L = walia_to_light(i, p[k]);
+        cd[k] = dot(n[k], L);
+#ifdef SPECULAR
+#ifdef FINITE_VIEWER
+        vec3 h = L + safe_normalize(u_eye - p[k]);
+#else
+        vec3 h = L + u_view_dir;
+#endif
+        float hl = length(h);
+        cs[k] = hl > HALF_EPS ? dot(n[k], h) / hl : 0.0;  // H undefined: no highlight
+#else
+        cs[k] = 0.0;
+#endif
+    }
+    walia_equation_1(cd, dc, de);
+    walia_equation_1(cs, sc, se);
+}
+
+float walia_max(vec3 v) { return max(max(v.x, v.y), v.z); }
+
+// light i's culling bits, shifted into place (controls.light_cull_bits: the corners
+// against the bound, the edge coefficients, twice the Bernstein points, against twice it)
+uint walia_bits(const int i, vec3 dc, vec3 de, vec3 sc, vec3 se) {
+    uint bits = 0u;
+#ifdef DIFFUSE_CULL
+    if (walia_max(dc) <= 0.0 && walia_max(de) <= 0.0) bits |= 1u;
+#endif
+#ifdef HIGHLIGHT_CULL
+    float r = u_cull_root[i];
+    if (walia_max(sc) < r && walia_max(se) < 2.0 * r) bits |= 2u;
+#endif
+    return bits << uint(2 * i);
+}
+#endif
+
 #if defined VERTEX_SHADER
 void method_vertex(vec3 position, float W) {}
+#if defined(GPU_CONTROLS) && !defined(SRC_PER_PIXEL)
+void tri_set3(int k, vec3 x) {
+    v_tri[k >> 2][k & 3] = x.x;
+    v_tri[(k + 1) >> 2][(k + 1) & 3] = x.y;
+    v_tri[(k + 2) >> 2][(k + 2) & 3] = x.z;
+}
+vec3 w_n[6], w_p[6];
+uint w_flags;
+void walia_store(const int i) {
+    vec3 dc, de, sc, se;
+    walia_controls(i, w_n, w_p, dc, de, sc, se);
+    int base = i * WALIA_STRIDE;
+    tri_set3(base, dc);
+    tri_set3(base + 3, de);
+#ifdef SPECULAR
+    tri_set3(base + 6, sc);
+    tri_set3(base + 9, se);
+#endif
+    w_flags |= walia_bits(i, dc, de, sc, se);
+}
+// the per-triangle values of the numpy path, formed at each vertex (the provoking one's
+// reach the fragment stage)
+void method_triangle() {
+    walia_source(w_n, w_p);
+    w_flags = 0u;
+#define WALIA_STORE(i) walia_store(i);
+    WALIA_LIGHTS(WALIA_STORE)
+#ifdef USE_FLAGS
+    v_flags = w_flags;
+#endif
+}
+#endif
 #elif defined FRAGMENT_SHADER
+#ifdef SRC_PER_PIXEL
+vec3 w_n[6], w_p[6];  // this triangle's source, read once per pixel
+#endif
 // One light's term. It is called once per light with a constant i (below), so that the
 // compiler inlines it with constant indices: a loop over the lights stays rolled in Mesa
 // beyond a few iterations (or with `continue`), and its per-triangle inputs are then
 // addressed indirectly per pixel (2x to 5x slower on llvmpipe).
 #if N_LIGHTS > 0
 void walia_light(const int i, uint flags, vec3 sq, vec3 mix, inout vec3 I) {
+#ifdef SRC_PER_PIXEL  // controls = "gpu" with more values than the varyings hold
+    vec3 dc, de, sc, se;
+    walia_controls(i, w_n, w_p, dc, de, sc, se);
+    flags = walia_bits(i, dc, de, sc, se);
+#else
     int base = i * WALIA_STRIDE;
+    vec3 dc = tri_vec3(base), de = tri_vec3(base + 3);
+#endif
 #ifdef DIFFUSE_CULL
     if (((flags >> uint(2 * i)) & 1u) != 0u) return;  // all diffuse Bernstein points <= 0
 #endif
-    float d = clamp(biquad(tri_vec3(base), tri_vec3(base + 3), sq, mix), 0.0, 1.0);
+    float d = clamp(biquad(dc, de, sq, mix), 0.0, 1.0);
     vec3 c = u_diffuse * d * material_color();
 #ifdef SPECULAR
 #ifdef HIGHLIGHT_CULL
@@ -26,7 +255,10 @@ void walia_light(const int i, uint flags, vec3 sq, vec3 mix, inout vec3 I) {
     const bool culled = false;
 #endif
     if (d > 0.0 && !culled) {
-        float s = clamp(biquad(tri_vec3(base + 6), tri_vec3(base + 9), sq, mix), 0.0, 1.0);
+#ifndef SRC_PER_PIXEL
+        vec3 sc = tri_vec3(base + 6), se = tri_vec3(base + 9);
+#endif
+        float s = clamp(biquad(sc, se, sq, mix), 0.0, 1.0);
         c += u_specular * specular_term(s) * u_specular_color;
     }
 #endif
@@ -38,62 +270,28 @@ vec3 method_shade(vec3 b, vec3 p, float inv_w) {
     vec3 sq, mix;
     biquad_basis(b, sq, mix);
     vec3 I = material_color() * u_ambient;
+#ifdef SRC_PER_PIXEL
+    walia_source(w_n, w_p);
+#endif
 #ifdef USE_FLAGS
     uint flags = tri_flags();
 #else
     const uint flags = 0u;
 #endif
-#if N_LIGHTS > 0
-    walia_light(0, flags, sq, mix, I);
-#endif
-#if N_LIGHTS > 1
-    walia_light(1, flags, sq, mix, I);
-#endif
-#if N_LIGHTS > 2
-    walia_light(2, flags, sq, mix, I);
-#endif
-#if N_LIGHTS > 3
-    walia_light(3, flags, sq, mix, I);
-#endif
-#if N_LIGHTS > 4
-    walia_light(4, flags, sq, mix, I);
-#endif
-#if N_LIGHTS > 5
-    walia_light(5, flags, sq, mix, I);
-#endif
-#if N_LIGHTS > 6
-    walia_light(6, flags, sq, mix, I);
-#endif
-#if N_LIGHTS > 7
-    walia_light(7, flags, sq, mix, I);
-#endif
-#if N_LIGHTS > 8
-    walia_light(8, flags, sq, mix, I);
-#endif
-#if N_LIGHTS > 9
-    walia_light(9, flags, sq, mix, I);
-#endif
-#if N_LIGHTS > 10
-    walia_light(10, flags, sq, mix, I);
-#endif
-#if N_LIGHTS > 11
-    walia_light(11, flags, sq, mix, I);
-#endif
-#if N_LIGHTS > 12
-    walia_light(12, flags, sq, mix, I);
-#endif
-#if N_LIGHTS > 13
-    walia_light(13, flags, sq, mix, I);
-#endif
-#if N_LIGHTS > 14
-    walia_light(14, flags, sq, mix, I);
-#endif
-#if N_LIGHTS > 15
-    walia_light(15, flags, sq, mix, I);
-#endif
-#if N_LIGHTS > 16
-#error "at most 16 lights (two culling bits each in one uint)"
-#endif
+#define WALIA_LIGHT(i) walia_light(i, flags, sq, mix, I);
+    WALIA_LIGHTS(WALIA_LIGHT)
     return I;
 }
+#ifdef SRC_PER_PIXEL
+// every light's culling bits at this pixel's triangle (the --explain pass)
+uint method_flags() {
+    walia_source(w_n, w_p);
+    uint flags = 0u;
+    vec3 dc, de, sc, se;
+#define WALIA_FLAGS(i) walia_controls(i, w_n, w_p, dc, de, sc, se); \
+    flags |= walia_bits(i, dc, de, sc, se);
+    WALIA_LIGHTS(WALIA_FLAGS)
+    return flags;
+}
+#endif
 #endif

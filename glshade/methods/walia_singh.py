@@ -55,6 +55,10 @@ def eye_blocks(geom, view: controls.View, cache: dict | None) -> EyeBlocks:
     return terms
 
 
+#: Floats of the six keypoint normals (controls = "gpu" uploads them, then the corners).
+KEYPOINT_FLOATS = 18
+
+
 class WaliaSingh(Method):
     name = "walia-singh"
     description = "bi-quadratic interpolation of the diffuse and specular intensities"
@@ -66,9 +70,32 @@ class WaliaSingh(Method):
     relights = True
     eye_dependent = True
     culling = True
+    gpu_controls = True
 
     def defines(self, variant) -> dict[str, object]:
-        return {"WALIA_STRIDE": 12 if variant.specular else 6}
+        d: dict[str, object] = {"WALIA_STRIDE": 12 if variant.specular else 6}
+        if variant.gpu_controls and variant.src_floats > KEYPOINT_FLOATS:
+            d["WALIA_POSITIONS"] = True
+        return d
+
+    def depends_on_eye(self, variant) -> bool:
+        # only the specular control values follow the eye
+        return variant.specular and not variant.gpu_controls
+
+    def source_floats(self, variant_fields: dict) -> int:
+        """The six keypoint normals, and the three corners where L or V varies over the
+        triangle (point lights, or a specular term with a perspective eye)."""
+        f = variant_fields
+        positions = f["n_point"] > 0 or (f["specular"] and f["finite_viewer"])
+        return KEYPOINT_FLOATS + 9 * positions
+
+    def light_uniforms(self, variant, lights: tuple, material) -> dict[str, object]:
+        if not (variant.gpu_controls and variant.highlight_cull):
+            return {}
+        n = len(lights)
+        roots = [controls.highlight_root(li, material, n) for li in lights]
+        # the shader's "cull everywhere" (a root above 1: even P = 1 is below the budget)
+        return {"u_cull_root": np.array([r if r <= 1.0 else 3e38 for r in roots])}
 
     def tri_floats(self, n_lights: int, specular: bool) -> int:
         return n_lights * (12 if specular else 6)
@@ -78,6 +105,8 @@ class WaliaSingh(Method):
         m = geom.count
         if not lights:  # ambient only: nothing per triangle
             return Shading(np.empty((m, 0)), None)
+        if variant.gpu_controls:  # the source only: the shader forms the control values
+            return self._gpu_source(args)
         tri, flags, offset = args.tri, args.flags, args.offset
         view = view_of(args.frame, offset, args.scale)
         terms = None
@@ -86,6 +115,10 @@ class WaliaSingh(Method):
         n = len(lights)
         points = [i for i, li in enumerate(lights) if li.type == "point"]
         stride = 12 if variant.specular else 6
+        # a camera move with the same lights: only the specular values (and highlight bits)
+        # follow the eye; the diffuse ones and their bits in the arrays stay
+        eye_only = args.eye_only and variant.specular and "walia-counts" in args.cache
+        first = 6 if eye_only else 0  # the first value of a light's stride to write
 
         def walia(sl: slice) -> None:
             kn = geom.keypoint_block(sl)
@@ -108,28 +141,47 @@ class WaliaSingh(Method):
             for i, light in enumerate(lights):
                 if light.type == "directional":
                     pairs[i] = controls.directional_controls(
-                        kn, light.to_light, view, variant.specular, t, out=rows
+                        kn,
+                        light.to_light,
+                        view,
+                        variant.specular,
+                        t,
+                        out=rows,
+                        diffuse=not eye_only,
                     )
                 else:
                     rows[:6] = pairs[i][0]
                     if variant.specular:
                         rows[6:] = pairs[i][1]
                 cd, cs = pairs[i]
-                tri[sl, stride * i : stride * (i + 1)] = rows.T  # one transposing copy a light
+                # one transposing copy a light
+                tri[sl, stride * i + first : stride * (i + 1)] = rows[first:].T
                 if flags is not None:
                     bits = controls.light_cull_bits(
-                        cd, cs, light, material, n, variant.highlight_cull, variant.diffuse_cull
+                        cd,
+                        cs,
+                        light,
+                        material,
+                        n,
+                        variant.highlight_cull,
+                        variant.diffuse_cull and not eye_only,
                     )
-                    if i == 0:
+                    if eye_only:  # this light's highlight bit only
+                        flags[sl] &= ~np.uint32(2 << (2 * i))
+                        flags[sl] |= bits.astype(np.uint32) << np.uint32(2 * i)
+                    elif i == 0:
                         flags[sl] = bits.astype(np.uint32)  # a contiguous cast, then the copy
                     else:
                         flags[sl] |= bits.astype(np.uint32) << np.uint32(2 * i)
                     # culled triangles of this block, diffuse and highlight (atomic dict writes)
                     got = np.bincount(bits, minlength=4)  # how many of each bit pattern 0..3
-                    counts[(sl.start, i)] = (int(got[1] + got[3]), int(got[2] + got[3]))
+                    diffuse = old[(sl.start, i)][0] if eye_only else int(got[1] + got[3])
+                    counts[(sl.start, i)] = (diffuse, int(got[2] + got[3]))
 
         counts: dict[tuple[int, int], tuple[int, int]] = {}
+        old = args.cache.get("walia-counts", {})
         parallel.for_blocks(m, walia, done=args.on_block)
+        args.cache["walia-counts"] = counts
         stats: dict = {}
         if flags is not None:  # the share of triangles with each bit set, light by light
 
@@ -141,6 +193,27 @@ class WaliaSingh(Method):
             if variant.highlight_cull:
                 stats["highlight_culled"] = share(1)
         return Shading(tri, flags, stats)
+
+    def _gpu_source(self, args: SetupArgs) -> Shading:
+        """Keypoint normals n0..n5 (and the corners P0, P1, P2) into the upload records,
+        block by block, keypoint-major as the shader reads them."""
+        geom, tri = args.geom, args.tri
+        positions = tri.shape[1] > KEYPOINT_FLOATS
+
+        def block(sl: slice) -> None:
+            kn = geom.keypoint_block(sl)  # (3, 6, k)
+            out = tri[sl]
+            for k in range(6):  # keypoints and components, never triangles
+                for c in range(3):
+                    out[:, 3 * k + c] = kn[c, k]
+            if positions:
+                rows = geom.corners.block(sl)  # (3, 3, k): component, corner, triangle
+                for j in range(3):
+                    for c in range(3):
+                        out[:, KEYPOINT_FLOATS + 3 * j + c] = rows[c, j]
+
+        parallel.for_blocks(geom.count, block, done=args.on_block)
+        return Shading(tri, None, {})
 
     def evaluate(self, px) -> np.ndarray:
         """Six cosines per keypoint, Equation 1, clamp after interpolating; the culling

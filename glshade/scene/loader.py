@@ -159,6 +159,7 @@ CHECKS: dict[str, dict[str, Callable[[str, object], Any]]] = {
         "background": _list_of(4, _number, "numbers [r, g, b, a]"),
         "barycentrics": _text,
         "cull": _text,
+        "controls": _text,
         "highlight_culling": _flag,
         "diffuse_culling": _flag,
         "specular_lut": _flag,

@@ -32,6 +32,9 @@ LIGHT_TYPES = ("directional", "point")
 PROJECTIONS = ("perspective", "orthographic")
 BARYCENTRICS = ("perspective", "screen")
 CULL_MODES = ("none", "back")
+#: Where light- and eye-dependent per-triangle values are formed: numpy at setup (the
+#: default and the oracle) or the vertex stage from the six keypoint normals.
+CONTROLS = ("cpu", "gpu")
 
 
 def __getattr__(name: str) -> tuple[str, ...]:
@@ -237,6 +240,7 @@ class RenderSettings:
     background: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
     barycentrics: str = "perspective"
     cull: str = "none"
+    controls: str = "cpu"
     highlight_culling: bool = True
     diffuse_culling: bool = True
     specular_lut: bool = False
@@ -269,6 +273,7 @@ class RenderSettings:
         s(self, "background", _vector("render.background", self.background, 4, f32=True))
         s(self, "barycentrics", _choice("render.barycentrics", self.barycentrics, BARYCENTRICS))
         s(self, "cull", _choice("render.cull", self.cull, CULL_MODES))
+        s(self, "controls", _choice("render.controls", self.controls, CONTROLS))
         for name in ("highlight_culling", "diffuse_culling", "specular_lut"):
             if not isinstance(getattr(self, name), bool):
                 raise SceneError(f"render.{name} = {getattr(self, name)!r} must be true or false")

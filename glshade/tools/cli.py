@@ -16,7 +16,7 @@ from glshade import __version__, env
 from glshade.errors import GlshadeError, SceneError
 from glshade.files import writable_folder
 from glshade.methods import registry
-from glshade.scene.model import BARYCENTRICS, CULL_MODES, Scene, SceneMesh
+from glshade.scene.model import BARYCENTRICS, CONTROLS, CULL_MODES, Scene, SceneMesh
 from glshade.tools.args import parse_light, parse_param, parse_size
 from glshade.tools.camera_options import add_camera_arguments, apply_camera_options
 from glshade.tools.mesh_options import MeshAction, add_placement_arguments, mesh_items
@@ -67,6 +67,12 @@ def _scene_arguments(p: argparse.ArgumentParser, methods_flag: bool = True) -> N
     )
     p.add_argument("--barycentrics", choices=BARYCENTRICS)
     p.add_argument("--cull", choices=CULL_MODES)
+    p.add_argument(
+        "--controls",
+        choices=CONTROLS,
+        help="walia-singh's control values: numpy at setup (cpu, default) or the vertex "
+        "stage from the keypoint normals (gpu: a relight or camera move is uniforms only)",
+    )
     p.add_argument("--lut", action="store_true", help="specular x^n from a lookup table")
     p.add_argument(
         "--no-culling",
@@ -98,7 +104,7 @@ def build_scene(args: argparse.Namespace) -> Scene:
     else:
         scene = Scene(meshes=(SceneMesh(builtin(args.builtin, **dict(args.param))),))
     changes = {}
-    for key in ("size", "samples", "barycentrics", "cull"):
+    for key in ("size", "samples", "barycentrics", "cull", "controls"):
         value = getattr(args, key, None)
         if value is not None:
             changes[key] = value
