@@ -40,7 +40,13 @@ ROOT = Path(__file__).resolve().parent.parent
 BUNNY = ROOT / "examples" / "bunny.obj"
 FOV = 40.0
 SPHERE = {"segments": 1000, "rings": 501}
-ENGINES = ("glshade:walia-singh", "glshade:phong", "pyrender", "pyvista")
+ENGINES = (
+    "glshade:walia-singh",
+    "glshade:walia-singh:gpu",
+    "glshade:phong",
+    "pyrender",
+    "pyvista",
+)
 
 
 # --- the camera path (plain numpy, shared by every engine) -------------------------------
@@ -92,10 +98,11 @@ def _mesh(job: dict):
 
 
 class GlshadeEngine:
-    def __init__(self, method: str) -> None:
+    def __init__(self, method: str, controls: str = "cpu") -> None:
         from glshade.gpu.renderer import Renderer
 
         self.method = method
+        self.controls = controls
         self.renderer = Renderer()
         self.prepared = None
         self.outputs = None
@@ -111,8 +118,9 @@ class GlshadeEngine:
             Camera(eye=tuple(e), target=tuple(job["target"]), up=(0.0, 1.0, 0.0), fov=FOV)
             for e in job["eyes"]
         ]
+        extra = {"controls": self.controls} if self.controls != "cpu" else {}
         settings = RenderSettings(
-            method=self.method, size=tuple(job["size"]), samples=job["samples"]
+            method=self.method, size=tuple(job["size"]), samples=job["samples"], **extra
         )
         self.scene = Scene(
             meshes=(SceneMesh(mesh),),
@@ -209,8 +217,8 @@ class PyvistaEngine:
 
 
 def make_engine(name: str):
-    if name.startswith("glshade:"):
-        return GlshadeEngine(name.split(":", 1)[1])
+    if name.startswith("glshade:"):  # glshade:METHOD[:CONTROLS]
+        return GlshadeEngine(*name.split(":")[1:3])
     if name == "pyrender":
         return PyrenderEngine()
     if name == "pyvista":

@@ -207,6 +207,19 @@ def test_quick_bench_writes_every_method_and_sweep(quick_run):
             assert r["err_coverage_mismatch"] == 0  # same triangles: same silhouette
     for r in data["highlights"]:
         assert 0.0 <= r["highlight_culled_pixels"] <= 1.0
+    # the controls sweep: numpy and vertex-stage control values at each light count
+    ct = {(r["lights"], r["controls"]): r for r in data["controls"]}
+    assert set(ct) == {(n, c) for n in (1, 4) for c in ("cpu", "gpu")}
+    for n in (1, 4):
+        cpu, gpu = ct[(n, "cpu")], ct[(n, "gpu")]
+        # 36 bytes a triangle of corner positions, then m + 1 records (a spare one at
+        # the end) of 12 values a light + the flags word in whole 3-word groups, or of
+        # 27 source floats in 30 words
+        m = cpu["triangles"]
+        assert cpu["upload_bytes"] == 36 * m + 4 * 3 * -(-(12 * n + 1) // 3) * (m + 1)
+        assert gpu["upload_bytes"] == 36 * m + 120 * (m + 1)
+        assert gpu["where"] == "vertex stage" and cpu["where"] == "numpy"
+        assert gpu["frame_ratio_cpu"] > 0 and cpu["frame_ms"] > 0
 
 
 def test_quick_bench_errors_fall_with_tessellation(quick_run):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import os
 
+from glshade.scene.model import CONTROLS
 from glshade.tools.args import parse_size
 from glshade.tools.batch.distributed import check_address
 from glshade.tools.batch.executors import START_METHODS
@@ -73,6 +74,12 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
     render = parser.add_argument_group("render settings (default: the input's own)")
     render.add_argument("--size", type=parse_size, metavar="WxH")
     render.add_argument("--samples", type=int, metavar="N", help="MSAA samples, 0 = off")
+    render.add_argument(
+        "--controls",
+        choices=CONTROLS,
+        help="walia-singh's control values in numpy (cpu) or the vertex stage (gpu: a new "
+        "view or light set is uniforms only)",
+    )
     render.add_argument(
         "--format",
         choices=FORMATS,
@@ -151,6 +158,7 @@ def run(args: argparse.Namespace) -> int:
         light_frame=args.light_frame,
         size=args.size,
         samples=args.samples,
+        controls=args.controls,
         fmt=args.format,
         encoding=args.encoding,
         compression=args.png_compression,

@@ -62,6 +62,7 @@ class Job:
     light_frame: str = "camera"
     size: tuple[int, int] | None = None
     samples: int | None = None
+    controls: str | None = None  # render.controls (None: the input's own)
     encoding: str = "srgb"
     view_mode: str | None = None  # "turntable" | "sphere" | "poses" when ``view`` is set
     band: tuple[float, float] | None = None  # sphere views: elevations (degrees)
@@ -97,6 +98,8 @@ class Job:
             p["size"] = list(self.size)
         if self.samples is not None:
             p["samples"] = self.samples
+        if self.controls is not None:
+            p["controls"] = self.controls
         return p
 
 
@@ -234,6 +237,7 @@ def plan(
     light_frame: str = "camera",
     size: tuple[int, int] | None = None,
     samples: int | None = None,
+    controls: str | None = None,
     fmt: str = "png",
     encoding: str = "srgb",
     views: int | None = None,
@@ -313,8 +317,12 @@ def plan(
         pose_list = read_transforms(poses)
     if elevation is not None and not -90.0 < float(elevation) < 90.0:
         raise SceneError(f"--elevation {elevation!r} must be between -90 and 90 degrees")
-    if size is not None or samples is not None:  # validate once, here
-        RenderSettings(size=size or (1, 1), samples=samples if samples is not None else 0)
+    if size is not None or samples is not None or controls is not None:  # validate once, here
+        RenderSettings(
+            size=size or (1, 1),
+            samples=samples if samples is not None else 0,
+            controls=controls if controls is not None else "cpu",
+        )
     parsed = [parse_light_set(s) for s in light_sets] if light_sets else None
     if methods and len(set(methods)) < len(methods):
         twice = next(m for m in methods if methods.count(m) > 1)
@@ -364,6 +372,7 @@ def plan(
                             samples=samples
                             if samples is not None or pose is None
                             else pose.samples,
+                            controls=controls,
                             encoding=encoding,
                             view_mode=mode,
                             band=band if mode == "sphere" else None,

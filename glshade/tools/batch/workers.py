@@ -52,7 +52,7 @@ def build_scene(job: Job, base=None):
     from glshade.scene import camera as camera_mod
 
     scene = base if base is not None else _load_source(job.source)
-    given = {"method": job.method, "samples": job.samples}
+    given = {"method": job.method, "samples": job.samples, "controls": job.controls}
     given["size"] = None if job.size is None else tuple(job.size)
     changes = {key: value for key, value in given.items() if value is not None}
     if changes:

@@ -23,7 +23,7 @@ import numpy as np
 from glshade.imaging import metrics
 from glshade.methods import registry
 
-SWEEPS = ("tessellation", "lights", "options", "resolution", "setup", "highlights")
+SWEEPS = ("tessellation", "lights", "options", "resolution", "setup", "highlights", "controls")
 #: the sweeps of ``--mesh FILE``: that mesh's frame time, errors and relight per method, and
 #: its numpy setup throughput
 MESH_SWEEPS = ("mesh", "mesh-setup")
@@ -59,6 +59,7 @@ class Config:
     setup_segments: int  # sphere(segments, segments // 2 + 1): 2 s (s // 2) triangles
     setup_repeats: int
     relight_repeats: int
+    controls_lights: tuple[int, ...] = (1, 4, 16)  # the controls sweep's light counts
 
 
 FULL = Config(
@@ -86,6 +87,7 @@ QUICK = Config(
     setup_segments=100,
     setup_repeats=1,
     relight_repeats=2,
+    controls_lights=(1, 4),
 )
 
 
@@ -227,6 +229,7 @@ class Bench:
             "resolution": len(c.resolutions),
             "setup": len(self._setup_cases()),
             "highlights": len(self._highlight_cases()) if "walia-singh" in self.methods else 0,
+            "controls": len(c.controls_lights) if "walia-singh" in self.methods else 0,
             "mesh": 1,
             "mesh-setup": len(self._mesh_methods()),
         }
@@ -682,6 +685,10 @@ class Bench:
             ("wave 32", _mesh("wave", 32), "wave"),
         ]
 
+    def sweep_controls(self) -> list[dict]:
+        """See :func:`sweep_controls`."""
+        return sweep_controls(self)
+
     def sweep_highlights(self) -> list[dict]:
         """Share of covered pixels whose triangle's highlight work was culled (walia-singh's
         culling: only when it is measured)."""
@@ -717,6 +724,81 @@ class Bench:
                 )
             self.bar.update(label=f"highlights {name}")
         return rows
+
+
+def camera_move_seconds(renderer, prepared, cameras, repeats: int) -> float:
+    """Median time of :meth:`Renderer.set_camera` going round ``cameras`` (the GL work it
+    queues included: each move ends in a finished draw, which is not timed)."""
+    ts = []
+    for k in range(repeats):
+        t = time.perf_counter()
+        renderer.set_camera(prepared, cameras[(k + 1) % len(cameras)])
+        ts.append(time.perf_counter() - t)
+        renderer.draw(prepared, finish=True)
+    renderer.set_camera(prepared, cameras[0])
+    return statistics.median(ts)
+
+
+def sweep_controls(bench) -> list[dict]:
+    """walia-singh's control values in numpy (``controls = "cpu"``) and in the vertex stage
+    (``"gpu"``) on the setup sweep's sphere (1M triangles in the full run), perspective,
+    specular, culling on: upload bytes, prepare, relight and camera-move times, and the
+    frame time, the two settings interleaved, at each of ``controls_lights`` lights."""
+    from glshade.scene.model import Camera
+
+    if "walia-singh" not in bench.methods:
+        return []
+    c = bench.cfg
+    s = c.setup_segments
+    mesh = _mesh("sphere", s) if s != 1000 else _mesh_million()
+    cams = [bench.cams["sphere"], Camera("perspective", eye=(1.6, 1.2, 2.6), fov=40.0)]
+    rows = []
+    for n in c.controls_lights:
+        lights = _lights(n)
+        prepared, timed = [], []
+        try:
+            for controls in ("cpu", "gpu"):
+                scene = scene_for(mesh, "walia-singh", c.size, cams[0], lights, controls=controls)
+                t = time.perf_counter()
+                p = bench.r.prepare(scene)
+                prep_s = time.perf_counter() - t
+                prepared.append(p)
+                d = p.draws[0]
+                upload = d.geometry_vbo.size + sum(
+                    o.size for o in (d.shading_vbo, *d.textures) if o is not None
+                )
+                relight = relight_seconds(bench.r, p, lights, _turned(lights), c.relight_repeats)
+                move = camera_move_seconds(bench.r, p, cams, c.relight_repeats)
+                timed.append((controls, p, prep_s, upload, relight, move))
+            frames = frame_times(bench.r, prepared, c.rounds, c.frames)
+            for (controls, p, prep_s, upload, relight, move), f in zip(timed, frames, strict=True):
+                d = p.draws[0]
+                rows.append(
+                    {
+                        "method": "walia-singh",
+                        "controls": controls,
+                        "lights": n,
+                        "triangles": d.geom.count,
+                        "size": c.size,
+                        "where": "per pixel"
+                        if d.variant.per_pixel
+                        else "vertex stage"
+                        if d.variant.gpu_controls
+                        else "numpy",
+                        "upload_bytes": upload,
+                        "upload_bytes_per_tri": upload / d.geom.count,
+                        "prepare_s": prep_s,
+                        "relight_s": relight,
+                        "camera_move_s": move,
+                        **f,
+                    }
+                )
+            rows[-1]["frame_ratio_cpu"] = rows[-1]["frame_ms"] / rows[-2]["frame_ms"]
+        finally:
+            for p in prepared:
+                p.release()
+        bench.bar.update(label=f"controls {n} lights")
+    return rows
 
 
 def _mesh_million():

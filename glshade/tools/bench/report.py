@@ -309,6 +309,25 @@ _HIGHLIGHTS: tuple[Column, ...] = (
 )
 
 
+_CONTROLS: tuple[Column, ...] = (
+    ("lights", _R, _field("lights")),
+    ("controls", _L, _field("controls")),
+    ("formed", _L, _field("where")),
+    ("triangles", _R, _field("triangles")),
+    ("upload B/tri", _R, _field("upload_bytes_per_tri", ".0f")),
+    ("upload MiB", _R, lambda r: f"{r['upload_bytes'] / 2**20:.0f}"),
+    ("prepare s", _R, _field("prepare_s", ".2f")),
+    ("relight ms", _R, lambda r: f"{1e3 * r['relight_s']:.2f}"),
+    ("camera move ms", _R, lambda r: f"{1e3 * r['camera_move_s']:.2f}"),
+    ("frame ms", _R, lambda r: _ms(r["frame_ms"])),
+    (
+        "frame gpu/cpu",
+        _R,
+        lambda r: f"{r['frame_ratio_cpu']:.2f}" if "frame_ratio_cpu" in r else "",
+    ),
+)
+
+
 def _mesh_columns(against: str) -> tuple[Column, ...]:
     """The columns of the --mesh table (errors against the method ``against``)."""
     rmse = (f"RMSE vs {against}",) + _RMSE[1:]
@@ -388,6 +407,23 @@ def summary_markdown(results: dict) -> str:
     for key, title in setup_tables:
         if results.get(key):
             lines += _setup_table(results[key], title)
+    ct = results.get("controls")
+    if ct:
+        size = ct[0]["size"]
+        lines += [
+            "",
+            f"## Control values in numpy or in the vertex stage ({size}², walia-singh)",
+            "",
+        ]
+        lines += _table(ct, _CONTROLS)
+        lines += [
+            "",
+            '`controls = "gpu"` uploads the six keypoint normals (and the corners, for a '
+            "perspective highlight) once; a relight or camera move is then uniforms only, and "
+            "the vertex stage forms the control values every frame (per pixel where they "
+            "outgrow the varyings). Relight and camera move: the call itself (numpy and "
+            "upload); its draw is in the frame time.",
+        ]
     hl = results.get("highlights")
     if hl:
         lines += ["", "## Pixels that need highlight work (walia-singh, one light)", ""]
