@@ -8,6 +8,7 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from helpers import cli
 
 from glshade import Camera, Light, Material, RenderSettings, Scene, SceneMesh, builtin, cpu
 from glshade.errors import SceneError
@@ -138,3 +139,23 @@ def test_the_setting_in_a_scene_file_and_its_errors():
         parse_scene({**data, "render": {"controls": "vulkan"}})
     with pytest.raises(SceneError, match="render.controls"):
         RenderSettings(controls="shader")
+
+
+def test_the_command_line_option(tmp_path):
+    out = tmp_path / "gpu.png"
+    p = cli(
+        "render",
+        "--builtin",
+        "torus",
+        "--controls",
+        "gpu",
+        "--size",
+        "48x48",
+        "--explain",
+        "-o",
+        out,
+    )
+    assert p.returncode == 0, p.stderr
+    assert "control values formed in the vertex stage" in p.stdout and out.stat().st_size > 0
+    p = cli("render", "--builtin", "torus", "--controls", "shader", "-o", tmp_path / "x.png")
+    assert p.returncode == 2 and "--controls" in p.stderr and not (tmp_path / "x.png").exists()

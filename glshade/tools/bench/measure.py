@@ -764,9 +764,7 @@ def sweep_controls(bench) -> list[dict]:
                 prep_s = time.perf_counter() - t
                 prepared.append(p)
                 d = p.draws[0]
-                upload = d.geometry_vbo.size + sum(
-                    o.size for o in (d.shading_vbo, *d.textures) if o is not None
-                )
+                upload = d.geometry_vbo.size + d.staging.nbytes  # buffers and textures
                 relight = relight_seconds(bench.r, p, lights, _turned(lights), c.relight_repeats)
                 move = camera_move_seconds(bench.r, p, cams, c.relight_repeats)
                 timed.append((controls, p, prep_s, upload, relight, move))
