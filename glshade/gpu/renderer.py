@@ -18,7 +18,9 @@ from glshade.errors import RenderError, SceneError
 from glshade.geometry import prepare as setup
 from glshade.gpu import limits as gl_limits
 from glshade.gpu import outputs as outputs_mod
+from glshade.gpu import readback as readback_mod
 from glshade.gpu.context import GLContext, create_context
+from glshade.gpu.readback import Encoder8, check_color_read
 from glshade.gpu.shaders import ProgramCache
 from glshade.gpu.textures import base_color_texture
 from glshade.gpu.threads import Owner, PerThread
@@ -34,26 +36,41 @@ class RenderResult:
 
     Attributes
     ----------
-    color : (h, w, 4) float32
-        Linear RGBA, row 0 the top, alpha 1 on the surface, background elsewhere.
+    color : (h, w, 4) float32, or None
+        Linear RGBA, row 0 the top, alpha 1 on the surface, background elsewhere. None
+        when the colour was read back as 8 bits only (``Renderer.read(color="srgb8")``).
     depth : (h, w) float32
         Window depth in [0, 1] (1 = background); :meth:`linear_depth` gives distances.
     frame : glshade.scene.camera.Frame
         The camera used (auto-framed when the scene had none).
     info : dict
-        What was compiled and culled, layout bytes, timings (see :meth:`explain`).
+        What was compiled and culled, layout bytes, timings (see :meth:`explain`);
+        ``info["readback"]`` is how the colour was read (``"float"``, ``"srgb8"``,
+        ``"linear8"``).
+    color8 : (h, w, 4) uint8, or None
+        The colour encoded to 8 bits on the GPU (sRGB colour channels for ``"srgb8"``,
+        linear for ``"linear8"``; alpha linear), row 0 the top, contiguous: the bytes
+        :func:`~glshade.imaging.image.to_uint8` gives of the float colour. None after a
+        float read.
     """
 
-    color: np.ndarray
+    color: np.ndarray | None
     depth: np.ndarray
     frame: camera_mod.Frame
     info: dict = field(default_factory=dict)
     outputs: dict = field(default_factory=dict)  # name -> array (glshade.gpu.outputs)
+    color8: np.ndarray | None = None
+    color8_encoding: str | None = None  # "srgb" or "linear": how color8 was encoded
 
     def output(self, name: str) -> np.ndarray:
         """One output by name (:data:`glshade.gpu.outputs.OUTPUTS`): ``color`` always,
         the others when the scene was prepared with them."""
         if name == "color":
+            if self.color is None:
+                raise RenderError(
+                    f"the float colour was not read back (read as {self.color8_encoding} "
+                    "8-bit only); read with color='float'"
+                )
             return self.color
         if name not in self.outputs:
             raise RenderError(
@@ -80,18 +97,20 @@ class RenderResult:
 
     def save(self, path, encoding: str = "srgb") -> None:
         """Write ``.png`` (8-bit, sRGB unless ``encoding="linear"``) or ``.npy`` (float)."""
-        from glshade.imaging.image import save_image
+        from glshade.imaging.outputs_io import save_color
 
-        save_image(path, self.color, encoding=encoding)
+        save_color(path, self, encoding=encoding)
 
     def _repr_png_(self) -> bytes:
         from glshade.imaging.image import png_bytes
 
-        return png_bytes(self.color)
+        if self.color is None and self.color8_encoding == "srgb":
+            return png_bytes(self.color8, encoded=True)
+        return png_bytes(self.output("color"))
 
     def __repr__(self) -> str:
         """One line: size, method, samples, backend and covered pixels (no arrays)."""
-        h, w = self.color.shape[:2]
+        h, w = self.depth.shape[:2]
         parts = [f"{w}x{h}"]
         parts += [
             f"{k}={self.info[k]!r}" for k in ("method", "samples", "backend") if k in self.info
@@ -170,6 +189,7 @@ class Renderer:
         self._luts: dict = {}
         self._target = None
         self._target_key = None
+        self._readback = Encoder8(self.ctx, self.limits)
 
     # -- lifetime --------------------------------------------------------------------------
     def __enter__(self) -> Renderer:
@@ -188,6 +208,7 @@ class Renderer:
             tex.release()
         self._luts.clear()
         self._release_target()
+        self._readback.release()
         if self._owns:
             self.gl.release()
         self.ctx = None
@@ -226,7 +247,8 @@ class Renderer:
 
     def _targets(self, size: tuple[int, int], samples: int, extra: tuple[str, ...] = ()):
         """(draw, resolve) framebuffers: colour, then the ``extra`` output targets
-        (:mod:`glshade.gpu.outputs`), and the depth buffer."""
+        (:mod:`glshade.gpu.outputs`), and the depth buffer. The resolved colour is a
+        texture (its first object), which the 8-bit read-back samples."""
         key = (size, samples, tuple(extra))
         if self._target_key != key:
             self._release_target()
@@ -234,7 +256,12 @@ class Renderer:
             objs: list = []
 
             def colours(n_samples: int) -> list:
-                out = [ctx.renderbuffer(size, 4, samples=n_samples, dtype="f4")]
+                if n_samples == 0:  # the resolved colour: a texture the 8-bit pass reads
+                    tex = ctx.texture(size, 4, dtype="f4")
+                    tex.filter = (ctx.NEAREST, ctx.NEAREST)
+                    out = [tex]
+                else:
+                    out = [ctx.renderbuffer(size, 4, samples=n_samples, dtype="f4")]
                 for name in extra:
                     comps, dtype = outputs_mod.FORMATS[name]
                     out.append(ctx.renderbuffer(size, comps, samples=n_samples, dtype=dtype))
@@ -282,6 +309,7 @@ class Renderer:
         variant_overrides: dict | None = None,
         outputs: str | tuple[str, ...] | None = None,
         normal_space: str = "world",
+        color: str = "float",
     ) -> RenderResult:
         """Render a scene: :meth:`prepare`, :meth:`draw`, :meth:`read`, release.
 
@@ -299,7 +327,10 @@ class Renderer:
             to compile the specular path into a matte scene); for tests and the bench.
         outputs, normal_space
             See :meth:`prepare`; the arrays are in ``result.outputs``.
+        color : {"float", "srgb8", "linear8"}
+            How the colour is read back; see :meth:`read`.
         """
+        check_color_read(color)
         t0 = time.perf_counter()
         prepared = self.prepare(
             scene,
@@ -310,7 +341,7 @@ class Renderer:
         )
         try:
             self.draw(prepared)
-            result = self.read(prepared)
+            result = self.read(prepared, color=color)
             if explain:
                 result.info["pixels"] = self._explain_pass(prepared)
         finally:
@@ -504,22 +535,36 @@ class Renderer:
         if finish:
             ctx.finish()
 
-    def read(self, prepared: Prepared) -> RenderResult:
+    def read(self, prepared: Prepared, color: str = "float") -> RenderResult:
         """The last :meth:`draw` as a :class:`RenderResult`: colour, window depth and the
         outputs the scene was prepared with, each read straight into its array and
-        flipped to row 0 on top as a view (no second full-image copy)."""
+        flipped to row 0 on top as a view (no second full-image copy).
+
+        ``color="float"`` reads the linear float RGBA (``result.color``); ``"srgb8"`` or
+        ``"linear8"`` instead encodes it to 8 bits on the GPU and reads those
+        (``result.color8``, a quarter of the bytes; ``result.color`` is None), equal to
+        :func:`~glshade.imaging.image.to_uint8` of the float read
+        (:mod:`glshade.gpu.readback`). The draw is untouched: it can be read both ways.
+        """
         _expect("prepared", prepared, Prepared, "what Renderer.prepare returned")
+        check_color_read(color)
         self._use()
         settings = prepared.scene.render
         size = settings.size
         w, h = size
         extra = outputs_mod.targets(prepared.outputs)
         _, resolve_fbo = self._targets(size, settings.samples, extra)
-        color = np.empty((h, w, 4), dtype=np.float32)
-        resolve_fbo.read_into(color, components=4, dtype="f4")
+        color8 = None
+        if color == "float":
+            colour = np.empty((h, w, 4), dtype=np.float32)
+            resolve_fbo.read_into(colour, components=4, dtype="f4")
+            colour = colour[::-1]
+        else:
+            colour = None
+            color8 = self._readback.encode(self._target[0], size, color)
         depth = np.empty((h, w), dtype=np.float32)
         resolve_fbo.read_into(depth, components=1, attachment=-1, dtype="f4")
-        color, depth = color[::-1], depth[::-1]
+        depth = depth[::-1]
         mask = depth < 1.0
         out: dict = {}
         for i, name in enumerate(extra):
@@ -539,8 +584,12 @@ class Renderer:
             "setup_seconds": prepared.setup_seconds,
             "outputs": list(prepared.outputs),
             "normal_space": prepared.normal_space,
+            "readback": color,
         }
-        return RenderResult(color, depth, prepared.frame, info, out)
+        result = RenderResult(colour, depth, prepared.frame, info, out, color8)
+        if color8 is not None:
+            result.color8_encoding = readback_mod.ENCODING[color]
+        return result
 
     def _state(self, cull: str) -> None:
         ctx = self.ctx

@@ -164,11 +164,13 @@ class GLObjectTracker:
 
 def renderer_cached_objects(renderer) -> list:
     """The GL objects a Renderer keeps on purpose: compiled programs, lookup-table
-    textures and the current render target's renderbuffers and framebuffers."""
+    textures, the current render target's renderbuffers and framebuffers, and the 8-bit
+    read-back's program, tables and target (:mod:`glshade.gpu.readback`)."""
     return [
         *renderer.programs._programs.values(),
         *renderer._luts.values(),
         *(renderer._target or ()),
+        *renderer._readback.objects(),
     ]
 
 
@@ -179,6 +181,7 @@ def renderer_cache_sizes(renderer) -> dict[str, int]:
         "programs": len(renderer.programs),
         "luts": len(renderer._luts),
         "target": len(renderer._target or ()),
+        "readback": len(renderer._readback.objects()),
     }
 
 

@@ -2,6 +2,13 @@
 
 from __future__ import annotations
 
+#: How each colour read-back (glshade.gpu.readback.COLOR_READS) is described.
+READBACK_TEXT = {
+    "float": "colour as float RGBA (16 B/px), encoded on the CPU when written",
+    "srgb8": "colour as 8-bit sRGB RGBA (4 B/px), encoded on the GPU by table",
+    "linear8": "colour as 8-bit linear RGBA (4 B/px), encoded on the GPU by table",
+}
+
 
 def explain_text(info: dict) -> str:
     lines = [
@@ -32,6 +39,9 @@ def explain_text(info: dict) -> str:
             if key in stats:
                 shares = ", ".join(f"light {i}: {100 * s:.1f}%" for i, s in enumerate(stats[key]))
                 lines.append(f"  triangles culled ({label}): {shares}")
+    readback = info.get("readback")
+    if readback:
+        lines.append("read-back: " + READBACK_TEXT.get(readback, readback))
     px = info.get("pixels")
     if px:
         lines.append(f"shaded pixels: {px['covered']}")

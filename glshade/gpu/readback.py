@@ -1,0 +1,188 @@
+"""8-bit colour read-back: the resolved float colour encoded to RGBA8 on the GPU.
+
+When the only colour a render writes is an 8-bit PNG, reading the float RGBA target back
+(16 bytes a pixel) to encode it with numpy costs more than the draw. Instead one
+full-screen pass samples the resolved float colour (``texelFetch``, no filtering) and
+writes each channel's 8-bit value into an RGBA8UI target, which is read back as
+``(h, w, 4)`` uint8 — 4 bytes a pixel, row 0 on top (the pass flips the rows, so the array
+is contiguous and needs no copy to be written).
+
+The pass encodes by the same tables as the CPU (:mod:`glshade.imaging.encode`): the value
+at the start of the pixel's bin (one of 4096 over [0, 1]) is looked up and raised by one
+where the pixel lies at or past the next threshold. Every step is exact in float32 (the
+multiplication by 4096 is a power of two, the comparisons are of the same floats), so the
+bytes equal :func:`glshade.imaging.image.to_uint8` of the float read bit for bit: the
+colour channels through the sRGB curve (or linear), alpha linear, NaN as 0 and +inf as 1.
+(A blit into an ``SRGB8_ALPHA8`` target with ``GL_FRAMEBUFFER_SRGB`` is faster on Mesa
+llvmpipe but rounds through Mesa's approximate conversion: about 18 % of the pixels of a
+random image come out one step off, so glshade does not use it.)
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from glshade.errors import RenderError
+from glshade.gpu import limits as gl_limits
+
+#: What :meth:`glshade.gpu.renderer.Renderer.read` can hand back as the colour: the float
+#: RGBA (``result.color``), or 8-bit RGBA encoded on the GPU (``result.color8``).
+COLOR_READS = ("float", "srgb8", "linear8")
+#: The PNG encoding of each 8-bit read.
+ENCODING = {"srgb8": "srgb", "linear8": "linear"}
+
+_VERTEX = """#version 330
+void main() {
+    // one triangle covering the viewport: (-1,-1), (3,-1), (-1,3)
+    vec2 p = vec2((gl_VertexID << 1) & 2, gl_VertexID & 2);
+    gl_Position = vec4(2.0 * p - 1.0, 0.0, 1.0);
+}
+"""
+
+_FRAGMENT = """#version 330
+uniform sampler2D u_color;   // the resolved linear float RGBA
+uniform sampler2D u_thr;     // (256, 2) R32F thresholds: row 0 colour, row 1 alpha
+uniform usampler2D u_start;  // (4096, 2) R8UI value at each bin's start
+uniform int u_height;
+out uvec4 o_color;
+
+uint q(float x, int row) {
+    if (isnan(x)) x = 0.0;
+    x = clamp(x, 0.0, 1.0);
+    int i = min(int(x * 4096.0), 4095);
+    uint v = texelFetch(u_start, ivec2(i, row), 0).r;
+    if (x >= texelFetch(u_thr, ivec2(int(v), row), 0).r) v += 1u;
+    return v;
+}
+
+void main() {
+    ivec2 p = ivec2(gl_FragCoord.xy);
+    vec4 c = texelFetch(u_color, ivec2(p.x, u_height - 1 - p.y), 0);  // row 0 on top
+    o_color = uvec4(q(c.r, 0), q(c.g, 0), q(c.b, 0), q(c.a, 1));
+}
+"""
+
+
+def check_color_read(value: object) -> str:
+    """``value`` if it is one of :data:`COLOR_READS`, else a RenderError."""
+    if not isinstance(value, str) or value not in COLOR_READS:
+        raise RenderError(f"color = {value!r}; use one of: {', '.join(COLOR_READS)}")
+    return value
+
+
+def _tables(encoding: str) -> tuple[np.ndarray, np.ndarray]:
+    """(2, 256) float32 thresholds and (2, 4096) uint8 bin starts: row 0 the colour
+    channels' curve, row 1 alpha's (linear)."""
+    from glshade.imaging.encode import tables
+    from glshade.imaging.image import linear_to_srgb
+
+    f32 = np.dtype(np.float32)
+    colour = tables(linear_to_srgb if encoding == "srgb" else None, f32)
+    alpha = tables(None, f32)
+    thr = np.stack([colour[0], alpha[0]]).astype(np.float32)
+    start = np.stack([colour[1], alpha[1]]).astype(np.uint8)
+    return np.ascontiguousarray(thr), np.ascontiguousarray(start)
+
+
+class Encoder8:
+    """The 8-bit pass of one context: its program, table textures (per encoding) and the
+    last size's RGBA8UI target, made on first use and kept (like the renderer's target)."""
+
+    def __init__(self, ctx, limits: dict) -> None:
+        self.ctx = ctx
+        self.limits = limits
+        self._prog = None
+        self._vao = None
+        self._tables: dict[str, tuple] = {}
+        self._target = None  # (renderbuffer, framebuffer)
+        self._size = None
+
+    def objects(self) -> list:
+        """The GL objects it holds."""
+        out = [o for o in (self._prog, self._vao) if o is not None]
+        for texs in self._tables.values():
+            out += list(texs)
+        return out + list(self._target or ())
+
+    def _program(self):
+        if self._prog is None:
+            ctx = self.ctx
+            self._prog = ctx.program(vertex_shader=_VERTEX, fragment_shader=_FRAGMENT)
+            self._vao = ctx.vertex_array(self._prog, [])
+            self._prog["u_color"].value = 0
+            self._prog["u_thr"].value = 1
+            self._prog["u_start"].value = 2
+        return self._prog
+
+    def _table_textures(self, encoding: str) -> tuple:
+        texs = self._tables.get(encoding)
+        if texs is None:
+            thr, start = _tables(encoding)
+            ctx = self.ctx
+            t = ctx.texture((thr.shape[1], 2), 1, thr.tobytes(), dtype="f4")
+            try:
+                s = ctx.texture((start.shape[1], 2), 1, start.tobytes(), dtype="u1")
+            except BaseException:
+                t.release()
+                raise
+            for tex in (t, s):
+                tex.filter = (ctx.NEAREST, ctx.NEAREST)
+            texs = self._tables[encoding] = (t, s)
+        return texs
+
+    def _framebuffer(self, size: tuple[int, int]):
+        if self._size != size:
+            self._release_target()
+            ctx = self.ctx
+            w, h = size
+            with gl_limits.refused(f"a {w}x{h} RGBA8UI target (8-bit read-back)", self.limits):
+                rb = ctx.renderbuffer(size, 4, dtype="u1")
+                try:
+                    fbo = ctx.framebuffer([rb])
+                except BaseException:
+                    rb.release()
+                    raise
+            self._target, self._size = (rb, fbo), size
+        return self._target[1]
+
+    def encode(self, color_texture, size: tuple[int, int], color: str) -> np.ndarray:
+        """(h, w, 4) uint8, row 0 on top: ``color_texture`` (the resolved float RGBA of
+        ``size``) encoded as ``color`` (``"srgb8"`` or ``"linear8"``)."""
+        ctx = self.ctx
+        prog = self._program()
+        thr, start = self._table_textures(ENCODING[color])
+        try:
+            fbo = self._framebuffer(size)
+        except RenderError:
+            ctx.detect_framebuffer(0).use()
+            raise
+        w, h = size
+        fbo.use()
+        ctx.viewport = (0, 0, w, h)
+        ctx.disable(ctx.DEPTH_TEST | ctx.CULL_FACE | ctx.BLEND)
+        color_texture.use(0)
+        thr.use(1)
+        start.use(2)
+        prog["u_height"].value = h
+        self._vao.render(vertices=3)
+        out = np.empty((h, w, 4), dtype=np.uint8)
+        fbo.read_into(out, components=4, dtype="u1")
+        return out
+
+    def _release_target(self) -> None:
+        if self._target is not None:
+            self.ctx.detect_framebuffer(0).use()  # see Renderer._release_target
+            for obj in reversed(self._target):
+                obj.release()
+        self._target, self._size = None, None
+
+    def release(self) -> None:
+        self._release_target()
+        for texs in self._tables.values():
+            for tex in texs:
+                tex.release()
+        self._tables.clear()
+        for obj in (self._vao, self._prog):
+            if obj is not None:
+                obj.release()
+        self._vao = self._prog = None
