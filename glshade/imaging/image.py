@@ -49,6 +49,7 @@ __all__ = [
     "save_image",
     "save_npy",
     "save_png",
+    "save_png8",
     "srgb_to_linear",
     "to_uint8",
 ]
@@ -275,11 +276,28 @@ def discard_pending_writes() -> None:
 
 
 def _pil_image(rgba: np.ndarray, encoding: str):
+    return _pil_uint8(to_uint8(rgba, encoding))
+
+
+def _pil_uint8(u8: np.ndarray):
     from PIL import Image
 
-    u8 = to_uint8(rgba, encoding)
     mode = {1: "L", 2: "LA", 3: "RGB", 4: "RGBA"}[u8.shape[2]]
     return Image.fromarray(u8[:, :, 0] if mode == "L" else u8, mode=mode)
+
+
+def _encoded_array(u8: object) -> np.ndarray:
+    """(h, w, c) uint8 with c in 1..4 (from (h, w) or (h, w, c) uint8), else a SceneError."""
+    a = np.asarray(u8)
+    if a.dtype != np.uint8:
+        raise SceneError(f"an 8-bit image must be uint8, got dtype {a.dtype}")
+    if a.ndim == 2:
+        a = a[:, :, None]
+    if a.ndim != 3 or a.shape[2] not in (1, 2, 3, 4) or a.shape[0] < 1 or a.shape[1] < 1:
+        raise SceneError(
+            f"an image must have shape (h, w), (h, w, 3) or (h, w, 4), got {np.shape(u8)}"
+        )
+    return a
 
 
 def check_compression(level: int | None) -> int | None:
@@ -323,6 +341,23 @@ def save_png(
     return _atomic_write(path, lambda f: image.save(f, format="PNG", **kw))
 
 
+def save_png8(path: str | Path, u8: np.ndarray, compression: int | None = None) -> Path:
+    """Write an image already encoded to 8 bits (e.g. a render's ``color8``, or
+    :func:`to_uint8` of a float image) as a PNG, atomically, bytes as given.
+
+    Parameters
+    ----------
+    path : str or Path
+    u8 : (h, w, 4) uint8
+        (or (h, w, 3), (h, w, 2), (h, w)); row 0 the top.
+    compression : int, optional
+        As :func:`save_png`.
+    """
+    kw = {} if check_compression(compression) is None else {"compress_level": compression}
+    image = _pil_uint8(_encoded_array(u8))
+    return _atomic_write(path, lambda f: image.save(f, format="PNG", **kw))
+
+
 def save_npy(path: str | Path, array: np.ndarray) -> Path:
     """Write an array (e.g. the linear float32 render) as ``.npy``, atomically, no pickle.
 
@@ -363,7 +398,7 @@ def save_image(
     )
 
 
-def png_bytes(rgba: np.ndarray, encoding: str = "srgb") -> bytes:
+def png_bytes(rgba: np.ndarray, encoding: str = "srgb", encoded: bool = False) -> bytes:
     """The PNG file of an image as bytes (for Jupyter's ``_repr_png_``).
 
     Parameters
@@ -371,9 +406,12 @@ def png_bytes(rgba: np.ndarray, encoding: str = "srgb") -> bytes:
     rgba : (h, w, 4) float
         Linear RGBA; see :func:`to_uint8`.
     encoding : {"srgb", "linear"}
+    encoded : bool
+        ``rgba`` is already 8-bit (uint8, e.g. a render's ``color8``): written as given.
     """
     buf = io.BytesIO()
-    _pil_image(rgba, encoding).save(buf, format="PNG")
+    image = _pil_uint8(_encoded_array(rgba)) if encoded else _pil_image(rgba, encoding)
+    image.save(buf, format="PNG")
     return buf.getvalue()
 
 

@@ -33,7 +33,14 @@ from pathlib import Path
 import numpy as np
 
 from glshade.errors import SceneError
-from glshade.imaging.image import _atomic_write, check_compression, save_png
+from glshade.imaging.image import (
+    _atomic_write,
+    _check_encoding,
+    check_compression,
+    save_image,
+    save_png,
+    save_png8,
+)
 
 FORMATS = ("png8", "png16", "npy")
 #: The PNG format each output gets by default when the colour file is a PNG.
@@ -116,6 +123,43 @@ def files(path: str | Path, specs) -> dict[str, tuple[Path, str]]:
     return out
 
 
+def color_read(path: str | Path, specs, encoding: str = "srgb") -> str:
+    """How a render whose outputs ``specs`` go to ``path`` should read its colour back
+    (:data:`glshade.gpu.readback.COLOR_READS`): ``"srgb8"`` (``"linear8"``) when the colour
+    is written as an 8-bit PNG with that encoding and nothing else needs the float colour
+    (no ``.npy``, no ``.npz``), else ``"float"``. Checks nothing: an unusable ``path`` or
+    spec reads float, and the write then says what is wrong."""
+    try:
+        _check_encoding(encoding)
+        plan = files(path, specs)
+    except SceneError:
+        return "float"
+    if plan.get("color", (None, None))[1] != "png8":
+        return "float"
+    return "srgb8" if encoding == "srgb" else "linear8"
+
+
+def _png8_colour(result, encoding: str):
+    """The 8-bit colour of a RenderResult if it was read back so, encoded as asked."""
+    color8 = getattr(result, "color8", None)
+    if color8 is not None and getattr(result, "color8_encoding", None) == encoding:
+        return color8
+    return None
+
+
+def save_color(
+    path: str | Path, result, encoding: str = "srgb", compression: int | None = None
+) -> Path:
+    """Write a RenderResult's colour by extension as :func:`~glshade.imaging.image.save_image`
+    does, a PNG from its 8-bit read-back (``result.color8``) when it has one in
+    ``encoding``."""
+    _check_encoding(encoding)
+    u8 = _png8_colour(result, encoding)
+    if u8 is not None and Path(path).suffix.lower() == ".png":
+        return save_png8(path, u8, compression)
+    return save_image(path, result.output("color"), encoding, compression)
+
+
 def _png16(a: np.ndarray) -> bytes:
     from PIL import Image
 
@@ -185,7 +229,11 @@ def write_outputs(
     if not (isinstance(depth_scale, (int, float)) and depth_scale > 0):
         raise SceneError(f"--depth-scale {depth_scale!r} must be a positive number")
     plan = files(path, specs)
-    arrays = {name: result.output(name) for name, _ in specs}
+    color8 = _png8_colour(result, encoding) if plan.get("color", ("", ""))[1] == "png8" else None
+    arrays = {
+        name: color8 if name == "color" and color8 is not None else result.output(name)
+        for name, _ in specs
+    }
     if any(fmt == "npz" for _, fmt in plan.values()):
         target = next(iter(plan.values()))[0]
         clean = {k: np.ascontiguousarray(v) for k, v in arrays.items()}
@@ -207,6 +255,8 @@ def write_outputs(
         if fmt == "npy":
             data = np.ascontiguousarray(a)
             _atomic_write(target, lambda f, data=data: np.save(f, data, allow_pickle=False))
+        elif name == "color" and color8 is not None:
+            save_png8(target, a, compression)
         elif name == "color":
             save_png(target, a, encoding, compression)
         else:

@@ -131,25 +131,27 @@ def _check_output(path: str, allowed=OUTPUT_EXTENSIONS) -> Path:
 
 def cmd_render(args: argparse.Namespace) -> int:
     from glshade.gpu.renderer import Renderer
-    from glshade.imaging.outputs_io import write_outputs
+    from glshade.imaging.outputs_io import color_read, write_outputs
 
     specs = output_specs(args)
     out = _check_output(args.output, (".png", ".npy", ".npz"))
     if args.dump_shaders:  # before rendering: an unusable folder must not cost the image
         writable_folder(args.dump_shaders, "--dump-shaders")
     scene = build_scene(args)
+    encoding = "linear" if args.linear else "srgb"
     with Renderer(args.backend) as r:
         result = r.render(
             scene,
             explain=args.explain,
             outputs=tuple(name for name, _ in specs),
             normal_space=args.normal_space,
+            color=color_read(out, specs, encoding),
         )
     written = write_outputs(
         result,
         out,
         specs,
-        encoding="linear" if args.linear else "srgb",
+        encoding=encoding,
         compression=args.png_compression,
         depth_scale=args.depth_scale,
     )

@@ -214,6 +214,8 @@ class Worker:
         settings, lights of the same types, the same projection) reuse the last prepared
         scene: :meth:`~glshade.gpu.renderer.Renderer.set_camera` with the view's camera and
         lights instead of a new setup — the same image, bit for bit."""
+        from glshade.imaging.outputs_io import color_read
+
         r = self._renderer()
         cam = scene.camera
         names = tuple(name for name, _ in job.outputs)
@@ -235,7 +237,8 @@ class Worker:
             prepared = r.prepare(scene, outputs=names, normal_space=job.normal_space)
             self._prepared = (key, prepared)
         r.draw(prepared)
-        return r.read(prepared)
+        # an 8-bit PNG colour alone is encoded on the GPU and read as 8 bits (4 B/px)
+        return r.read(prepared, color=color_read(job.output, job.outputs, job.encoding))
 
     def _release_prepared(self) -> None:
         if self._prepared is not None:
@@ -299,11 +302,10 @@ def _failed(rec: dict, exc: Exception) -> None:
 
 
 def _save(job: Job, result) -> None:
-    from glshade.imaging.image import save_image
-    from glshade.imaging.outputs_io import write_outputs
+    from glshade.imaging.outputs_io import save_color, write_outputs
 
     if job.outputs == (("color", None),) and not job.output.endswith(".npz"):
-        save_image(job.output, result.color, encoding=job.encoding, compression=job.compression)
+        save_color(job.output, result, encoding=job.encoding, compression=job.compression)
         return
     write_outputs(
         result,
