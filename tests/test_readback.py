@@ -13,6 +13,7 @@ from PIL import Image
 import glshade
 from glshade.errors import GlshadeError, RenderError
 from glshade.gpu.readback import COLOR_READS
+from glshade.gpu.renderer import Renderer
 from glshade.imaging.encode import tables
 from glshade.imaging.image import linear_to_srgb, save_png, to_uint8
 from glshade.imaging.outputs_io import color_read, parse_specs, save_color, write_outputs
@@ -174,13 +175,20 @@ def _png(path) -> np.ndarray:
 
 
 @pytest.mark.parametrize("samples", ["0", "4"])
-def test_batch_pngs_read_as_8_bits_equal_the_float_path(glshade_gl, tmp_path, samples):
+def test_batch_pngs_read_as_8_bits_equal_the_float_path(glshade_gl, tmp_path, samples, monkeypatch):
     """Batch views (set_camera between them) written as PNG (8-bit read-back) and as npy
     (float): each PNG is to_uint8 of its npy, byte for byte."""
+    reads = []
+    read = Renderer.read
+    monkeypatch.setattr(
+        Renderer, "read", lambda r, p, color="float": reads.append(color) or read(r, p, color)
+    )
     png, npy = tmp_path / "png", tmp_path / "npy"
     common = ["--size", "40x30", "--samples", samples, "--workers", "1", "-q", "--views", "3"]
     assert main(["batch", SPHERE, "-o", str(png), *common]) == 0
+    assert reads == ["srgb8"] * 3  # --workers 1 renders in this process
     assert main(["batch", SPHERE, "-o", str(npy), *common, "--format", "npy"]) == 0
+    assert reads == ["srgb8"] * 3 + ["float"] * 3
     frames = json.loads((npy / "transforms.json").read_text())["frames"]
     assert len(frames) == 3
     for frame in frames:
