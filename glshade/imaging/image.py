@@ -3,7 +3,8 @@
 Pure numpy and pillow; nothing here touches OpenGL. Every image a function here takes or
 returns is **linear** float RGBA, shape (h, w, 4), row 0 at the top, straight (not
 premultiplied) alpha, as the renderer produces (SPEC §4). Encoding to 8-bit sRGB happens
-once, in :func:`to_uint8`, when an image is written or shown.
+once, in :func:`to_uint8`, when an image is written or shown — or on the GPU with the same
+tables (:mod:`glshade.gpu.readback`), whose bytes :func:`save_png8` writes as they are.
 
 Choices:
 

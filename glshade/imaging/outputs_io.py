@@ -19,6 +19,10 @@ triangle   8/16-bit: index + 1, 0 bg        (h, w) int32, -1 background
 mask       8-bit: 255 covered, 0 not        (h, w) bool
 =========  ===============================  =============================================
 
+A colour read back as 8 bits (``result.color8``, :mod:`glshade.gpu.readback`) is written as
+it is when the PNG's encoding matches; :func:`color_read` says when a render should read it
+so (the colour written only as ``png8``).
+
 Everything is checked before the first byte is written: an output a format cannot hold
 (depth in an 8-bit PNG, a depth or index past 16 bits, a 16-bit normal, which pillow cannot
 write) is a :class:`~glshade.errors.SceneError` and no file of the render is written.
