@@ -21,7 +21,11 @@ from pathlib import Path
 import pytest
 
 VIEWS = 240  # enough work that the signal lands mid-run, little enough to resume quickly
-ARGS = ["builtin:sphere", "--turntable", str(VIEWS), "--size", "48x48", "--samples", "0"]
+# a 40k-triangle sphere: each view's relight (the lights turn with the camera) takes a few
+# ms, so the run lasts seconds even where the read-back and the writes are fast, and a
+# parent slowed by a loaded machine still gets the signal before the workers are done
+MESH = "builtin:sphere:segments=200,rings=100"
+ARGS = [MESH, "--turntable", str(VIEWS), "--size", "48x48", "--samples", "0"]
 
 
 def start(*args, out: Path, pipes: bool = True) -> subprocess.Popen:
