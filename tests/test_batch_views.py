@@ -53,6 +53,24 @@ def test_sphere_views_keep_the_lights_fixed_to_the_camera(tmp_path):
     assert batch.build_scene(world[2]).lights == batch.parse_light_set(lights[0])
 
 
+def test_a_view_job_makes_its_own_camera_only(tmp_path, monkeypatch):
+    """A job of N views builds one camera, not the N of sphere_views (which made a batch
+    quadratic in its views: 200 views built 40 000 cameras)."""
+    jobs = batch.plan(batch.expand_inputs([SPHERE]), tmp_path, views=50)
+    want = [batch.build_scene(j).camera for j in jobs[:3]]
+    made = []
+    real = Camera.__post_init__
+
+    def count(self):
+        made.append(self)
+        real(self)
+
+    monkeypatch.setattr(Camera, "__post_init__", count)
+    got = [batch.build_scene(j).camera for j in jobs[:3]]
+    assert got == want
+    assert len(made) < 10  # a handful a job (auto-framing, the view), never 50
+
+
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [

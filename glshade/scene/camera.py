@@ -336,11 +336,11 @@ def rotation_between(a: Camera, b: Camera) -> np.ndarray:
     return camera_to_world(b)[:3, :3] @ camera_to_world(a)[:3, :3].T
 
 
-def sphere_views(
+def sphere_eyes(
     camera: Camera, n: int, elevation: tuple[float, float] = (-90.0, 90.0)
-) -> list[Camera]:
-    """``n`` cameras spread evenly over the sphere (or a band of it) around ``camera``'s
-    target, at its distance, looking at the target, with its up vector.
+) -> np.ndarray:
+    """(n, 3) eyes spread evenly over the sphere (or a band of it) around ``camera``'s
+    target, at its distance (the cameras of :func:`sphere_views` look from them).
 
     The eyes lie on a Fibonacci lattice (the golden-angle spiral, equal area per view)
     between the elevations ``elevation = (lo, hi)`` in degrees above the plane across the
@@ -378,5 +378,20 @@ def sphere_views(
     c = np.sqrt(np.clip(1.0 - s * s, 0.0, 1.0))
     phi = k * math.pi * (3.0 - math.sqrt(5.0))  # the golden angle
     dirs = c[:, None] * (np.cos(phi)[:, None] * x + np.sin(phi)[:, None] * y) + s[:, None] * up
-    eyes = target + dist * dirs
+    return target + dist * dirs
+
+
+def sphere_views(
+    camera: Camera, n: int, elevation: tuple[float, float] = (-90.0, 90.0)
+) -> list[Camera]:
+    """``n`` cameras spread evenly over the sphere (or a band of it) around ``camera``'s
+    target, at its distance, looking at the target, with its up vector (the eyes of
+    :func:`sphere_eyes`)."""
+    eyes = sphere_eyes(camera, n, elevation)
     return [replace(camera, eye=tuple(float(a) for a in e)) for e in eyes]
+
+
+def sphere_view(camera: Camera, n: int, elevation: tuple[float, float], k: int) -> Camera:
+    """View ``k`` of :func:`sphere_views` alone (a batch job makes one camera, not n)."""
+    eye = sphere_eyes(camera, n, elevation)[k]
+    return replace(camera, eye=tuple(float(a) for a in eye))

@@ -70,7 +70,7 @@ def build_scene(job: Job, base=None):
             w, h = scene.render.size
             cam = camera_mod.auto_camera(scene.bounds, w / h, points=scene.points)
         if job.view_mode == "sphere":
-            moved = camera_mod.sphere_views(cam, job.views, job.band)[job.view]
+            moved = camera_mod.sphere_view(cam, job.views, job.band, job.view)
             rot = camera_mod.rotation_between(cam, moved)
         else:
             azimuth = 360.0 * job.view / job.views if job.view is not None else 0.0
