@@ -28,16 +28,25 @@ CASES = {
     "point": ((POINT,), PERSP),
     "mixed": ((DIR, POINT, replace(DIR, direction=(1.0, 0.2, -1.0))), PERSP),
     "12-lights": (MANY, PERSP),  # 144 values a triangle: formed per pixel
+    # 120 values with point lights: per pixel, with the corners for L and V
+    "10-mixed": (
+        MANY[:5]
+        + tuple(
+            replace(POINT, position=(2.0 * np.cos(a), 2.0, 2.0 + np.sin(a)), intensity=0.2)
+            for a in np.linspace(0, 3, 5)
+        ),
+        PERSP,
+    ),
 }
 
 
-def _scene(lights, camera, controls="gpu", specular=0.5, size=(64, 64), **render):
+def _scene(lights, camera, controls="gpu", specular=0.5, size=(64, 64), samples=0, **render):
     mat = Material(color=(0.8, 0.5, 0.3), ambient=0.1, specular=specular, shininess=16.0)
     return Scene(
         (SceneMesh(builtin("icosphere", level=2), material=mat),),
         lights,
         camera,
-        RenderSettings(size=size, samples=0, controls=controls, **render),
+        RenderSettings(size=size, samples=samples, controls=controls, **render),
     )
 
 
@@ -60,8 +69,19 @@ def test_gpu_controls_equal_the_numpy_path_and_the_oracle(glshade_gl, case, spec
     assert np.abs(gpu.color - numpy_path.color).max() < 1e-4
     assert _max_error(gpu, cpu.render(scene)) < 1e-4
     effects = " ".join(gpu.info["draws"][0]["effects"])
-    where = "per pixel" if case == "12-lights" and specular else "in the vertex stage"
+    per_pixel = case in ("12-lights", "10-mixed") and specular
+    where = "per pixel" if per_pixel else "in the vertex stage"
     assert f"control values formed {where}" in effects
+
+
+@pytest.mark.parametrize("case", ["mixed", "10-mixed"])
+def test_gpu_controls_with_msaa_equal_the_numpy_path(glshade_gl, case):
+    lights, camera = CASES[case]
+    scene = _scene(lights, camera, samples=4)
+    gpu = glshade_gl.render(scene)
+    numpy_path = glshade_gl.render(replace(scene, render=replace(scene.render, controls="cpu")))
+    assert np.abs(gpu.color - numpy_path.color).max() < 1e-4
+    assert np.array_equal(gpu.mask, numpy_path.mask)
 
 
 def test_only_what_the_scene_needs_goes_up_and_is_compiled(glshade_gl):
@@ -107,7 +127,7 @@ def test_a_relight_and_a_camera_move_are_uniforms_only(glshade_gl, monkeypatch):
     assert not np.array_equal(got, r.render(scene).color)
 
 
-@pytest.mark.parametrize("case", ["mixed", "12-lights"])
+@pytest.mark.parametrize("case", ["mixed", "12-lights", "10-mixed"])
 def test_the_explain_pass_reports_the_culling_the_shader_formed(glshade_gl, case):
     lights, camera = CASES[case]
     scene = _scene(lights, camera, size=(96, 96))

@@ -367,3 +367,22 @@ def test_failed_render_writes_no_file(glshade_gl, tmp_path):
     with pytest.raises(GlshadeError):
         result.save(tmp_path / "out.unknown-format")
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("name", RENDER_CASES)
+def test_hard_case_with_gpu_controls_renders_finite_and_bounded(glshade_gl, name):
+    """walia-singh's control values formed in float32 in the shader (controls = "gpu")
+    stay finite, bounded and on the oracle for every case."""
+    scene = hard_case_scene(_case(name), "walia-singh", SIZE)
+    scene = dataclasses.replace(scene, render=dataclasses.replace(scene.render, controls="gpu"))
+    result = glshade_gl.render(scene)
+    assert result.mask.any(), "the case must be visible"
+    assert_finite_and_bounded(scene, result.color, result.mask)
+    if name in NOT_ORACLE:
+        return
+    ref = cpu.render(scene)
+    sure = ~ref.ambiguous
+    np.testing.assert_array_equal(result.mask[sure], ref.covered[sure])
+    both = sure & ref.covered
+    err = np.abs(result.color[..., :3] - ref.color[..., :3])[both]
+    assert err.max() < ORACLE_TOL, f"max |gpu - numpy| = {err.max():.3g}"
