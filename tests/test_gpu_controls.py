@@ -50,11 +50,11 @@ def _scene(lights, camera, controls="gpu", specular=0.5, size=(64, 64), samples=
     )
 
 
-def _max_error(gpu, oracle) -> float:
+def _max_error(gpu, oracle, min_pixels: int = 500) -> float:
     ok = ~oracle.ambiguous
     assert np.array_equal(gpu.mask[ok], oracle.covered[ok]), "coverage differs"
     both = gpu.mask & oracle.covered & ok
-    assert both.sum() > 500
+    assert both.sum() > min_pixels
     return float(np.abs(gpu.color[..., :3] - oracle.color[..., :3])[both].max())
 
 
@@ -82,6 +82,26 @@ def test_gpu_controls_with_msaa_equal_the_numpy_path(glshade_gl, case):
     numpy_path = glshade_gl.render(replace(scene, render=replace(scene.render, controls="cpu")))
     assert np.abs(gpu.color - numpy_path.color).max() < 1e-4
     assert np.array_equal(gpu.mask, numpy_path.mask)
+
+
+def test_values_are_formed_per_pixel_where_corners_outnumber_pixels(glshade_gl):
+    """PER_PIXEL_RULE: with two lights or more on a mesh with more corners (3 x 320) than
+    the image has pixels, the fragment stage forms the values; the image is the same."""
+    from glshade.geometry.prepare import PER_PIXEL_RULE
+
+    assert PER_PIXEL_RULE == (2, 1.0)
+    two = (DIR, replace(DIR, direction=(1.0, 0.2, -1.0)))
+    for lights, size, per_pixel in (
+        (two, (30, 30), True),  # 960 corners > 900 pixels
+        (two, (32, 32), False),  # 960 < 1024
+        (two[:1], (30, 30), False),  # one light: at the corners
+    ):
+        scene = _scene(lights, PERSP, size=size)
+        res = glshade_gl.render(scene)
+        assert bool(res.info["draws"][0]["defines"].get("SRC_PER_PIXEL")) == per_pixel
+        other = glshade_gl.render(scene, variant_overrides={"per_pixel": not per_pixel})
+        assert np.abs(res.color - other.color).max() < 1e-5
+        assert _max_error(res, cpu.render(scene), min_pixels=300) < 1e-4
 
 
 def test_only_what_the_scene_needs_goes_up_and_is_compiled(glshade_gl):

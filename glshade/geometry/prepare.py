@@ -266,7 +266,8 @@ class Variant:
         if self.gpu_controls and self.per_pixel:
             out.append(
                 f"control values formed per pixel from {self.src_floats} uploaded floats a "
-                "triangle (controls = gpu; too many for the varyings)"
+                "triangle (controls = gpu: too many for the varyings, or fewer evaluations "
+                "than at every corner)"
             )
         elif self.gpu_controls:
             out.append(
@@ -293,6 +294,14 @@ class Variant:
         return out
 
 
+#: GPU controls form their values per pixel (not at every vertex) from this many lights on
+#: a mesh with more corners than this many times the image's pixels, besides where they
+#: outgrow the varyings. Measured on llvmpipe (2 cores, no MSAA, a 1M-triangle sphere
+#: filling the view): at 1024² vertex 159 / per pixel 195 ms with 1 light, 292 / 247 with
+#: 4; at 256² 133 / 151 and 280 / 150; a 4k-triangle sphere at 1024²: 11 / 17 and 17 / 31.
+PER_PIXEL_RULE = (2, 1.0)
+
+
 def tri_floats(method: str, n_lights: int, specular: bool) -> int:
     """Per-triangle float count of a method (0: nothing per triangle)."""
     return registry.get_method(method).tri_floats(n_lights, specular)
@@ -309,12 +318,16 @@ def choose_variant(
     overrides: dict | None = None,
     *,
     surface: tuple[bool, bool] = (False, False),
+    triangles: int = 0,
 ) -> Variant:
     """The variant one mesh's draw needs, given the context's limits.
 
     ``draw_defines`` are the method's per-mesh defines (:meth:`Method.draw_defines`).
+    ``triangles`` (the mesh's count) lets GPU controls form their values per pixel rather
+    than at every vertex where that is less work (:data:`PER_PIXEL_RULE`).
     ``overrides`` forces fields (``specular``, ``highlight_cull``, ``diffuse_cull``,
-    ``lut``, ``screen``, ``finite_viewer``, ``texture``) before the per-triangle size and
+    ``lut``, ``screen``, ``finite_viewer``, ``texture``, ``vertex_fetch``, and with GPU
+    controls ``per_pixel``) before the per-triangle size and
     the attribute-or-texture choice are derived from them.
     """
     if len(lights) > MAX_LIGHTS:
@@ -335,6 +348,7 @@ def choose_variant(
     overrides = dict(overrides or {})
     texture = overrides.pop("texture", None)
     vertex_fetch = overrides.pop("vertex_fetch", None)
+    force_per_pixel = overrides.pop("per_pixel", None)  # GPU controls formed per pixel
     unknown = set(overrides) - set(f)
     if unknown:
         raise RenderError(f"unknown variant override(s) {sorted(unknown)}; allowed: {sorted(f)}")
@@ -360,7 +374,12 @@ def choose_variant(
     per_pixel = False
     if gpu:  # the source data are attributes; their values flat if they fit, else per pixel
         texture, vertex_fetch = False, False
-        per_pixel = not fits_varyings
+        w, h = settings.size
+        # more corners than pixels and more than one light: fewer evaluations per pixel
+        fewer = len(lights) >= PER_PIXEL_RULE[0] and 3 * triangles > PER_PIXEL_RULE[1] * w * h
+        per_pixel = not fits_varyings or fewer
+        if force_per_pixel is not None:
+            per_pixel = bool(force_per_pixel)
         src_vec4s = -(-src // 4)
         if fixed - uses_flags + src_vec4s > limits.get("max_vertex_attribs", 16) or (
             per_pixel and 4 * (3 + src_vec4s + sum(surface)) > top_varyings
@@ -657,6 +676,7 @@ def plan_scene(
             unnormalized_lee_jen,
             variant_overrides,
             surface=surface.has_surface_color(item.mesh),
+            triangles=len(item.mesh.faces),
         )
         draws.append(DrawPlan(item, method, variant))
     return ScenePlan(scene, frame, offset, mvp, lights, tuple(draws))
