@@ -218,7 +218,10 @@ def test_quick_bench_writes_every_method_and_sweep(quick_run):
         m = cpu["triangles"]
         assert cpu["upload_bytes"] == 36 * m + 4 * 3 * -(-(12 * n + 1) // 3) * (m + 1)
         assert gpu["upload_bytes"] == 36 * m + 120 * (m + 1)
-        assert gpu["where"] == "vertex stage" and cpu["where"] == "numpy"
+        # per pixel from two lights where the corners outnumber the pixels (PER_PIXEL_RULE)
+        per_pixel = n >= 2 and 3 * m > gpu["size"] ** 2
+        assert gpu["where"] == ("per pixel" if per_pixel else "vertex stage")
+        assert cpu["where"] == "numpy"
         assert gpu["frame_ratio_cpu"] > 0 and cpu["frame_ms"] > 0
 
 
