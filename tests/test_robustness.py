@@ -131,8 +131,12 @@ def test_render_gallery_writes_one_labelled_grid(glshade_gl, tmp_path):
 @pytest.mark.parametrize("method", METHODS)
 @pytest.mark.parametrize("name", RENDER_CASES)
 def test_hard_case_renders_finite_and_bounded(glshade_gl, name, method):
-    scene = hard_case_scene(_case(name), method, SIZE)
-    result = glshade_gl.render(scene)
+    _check_hard_case(glshade_gl, name, hard_case_scene(_case(name), method, SIZE))
+
+
+def _check_hard_case(renderer, name: str, scene: Scene) -> None:
+    """Visible, finite and bounded, and on the oracle (but for NOT_ORACLE)."""
+    result = renderer.render(scene)
     assert result.mask.any(), "the case must be visible"
     assert_finite_and_bounded(scene, result.color, result.mask)
     assert np.isfinite(result.depth).all()
@@ -375,14 +379,4 @@ def test_hard_case_with_gpu_controls_renders_finite_and_bounded(glshade_gl, name
     stay finite, bounded and on the oracle for every case."""
     scene = hard_case_scene(_case(name), "walia-singh", SIZE)
     scene = dataclasses.replace(scene, render=dataclasses.replace(scene.render, controls="gpu"))
-    result = glshade_gl.render(scene)
-    assert result.mask.any(), "the case must be visible"
-    assert_finite_and_bounded(scene, result.color, result.mask)
-    if name in NOT_ORACLE:
-        return
-    ref = cpu.render(scene)
-    sure = ~ref.ambiguous
-    np.testing.assert_array_equal(result.mask[sure], ref.covered[sure])
-    both = sure & ref.covered
-    err = np.abs(result.color[..., :3] - ref.color[..., :3])[both]
-    assert err.max() < ORACLE_TOL, f"max |gpu - numpy| = {err.max():.3g}"
+    _check_hard_case(glshade_gl, name, scene)

@@ -125,18 +125,24 @@ def _check_encoding(encoding: str) -> str:
     return encoding
 
 
+def _channels_last(a: np.ndarray, given: object) -> np.ndarray:
+    """``a`` as (h, w, c) with c in 1..4, from (h, w) or (h, w, c); a SceneError naming the
+    shape of ``given`` otherwise."""
+    if a.ndim == 2:
+        a = a[:, :, None]
+    if a.ndim != 3 or a.shape[2] not in (1, 2, 3, 4) or a.shape[0] < 1 or a.shape[1] < 1:
+        raise SceneError(
+            f"an image must have shape (h, w), (h, w, 3) or (h, w, 4), got {np.shape(given)}"
+        )
+    return a
+
+
 def _image_array(rgba: object, keep_float32: bool = False) -> np.ndarray:
     """(h, w, c) float64 (or float32 kept as it is) with c in 1..4, from (h, w) or (h, w, c)."""
     a = np.asarray(rgba)
     if not (keep_float32 and a.dtype == np.float32):
         a = _float_array(rgba)
-    if a.ndim == 2:
-        a = a[:, :, None]
-    if a.ndim != 3 or a.shape[2] not in (1, 2, 3, 4) or a.shape[0] < 1 or a.shape[1] < 1:
-        raise SceneError(
-            f"an image must have shape (h, w), (h, w, 3) or (h, w, 4), got {np.shape(rgba)}"
-        )
-    return a
+    return _channels_last(a, rgba)
 
 
 def to_uint8(rgba: np.ndarray, encoding: str = "srgb") -> np.ndarray:
@@ -292,13 +298,7 @@ def _encoded_array(u8: object) -> np.ndarray:
     a = np.asarray(u8)
     if a.dtype != np.uint8:
         raise SceneError(f"an 8-bit image must be uint8, got dtype {a.dtype}")
-    if a.ndim == 2:
-        a = a[:, :, None]
-    if a.ndim != 3 or a.shape[2] not in (1, 2, 3, 4) or a.shape[0] < 1 or a.shape[1] < 1:
-        raise SceneError(
-            f"an image must have shape (h, w), (h, w, 3) or (h, w, 4), got {np.shape(u8)}"
-        )
-    return a
+    return _channels_last(a, u8)
 
 
 def check_compression(level: int | None) -> int | None:
