@@ -337,10 +337,14 @@ def rotation_between(a: Camera, b: Camera) -> np.ndarray:
 
 
 def sphere_eyes(
-    camera: Camera, n: int, elevation: tuple[float, float] = (-90.0, 90.0)
+    camera: Camera,
+    n: int,
+    elevation: tuple[float, float] = (-90.0, 90.0),
+    views: np.ndarray | None = None,
 ) -> np.ndarray:
     """(n, 3) eyes spread evenly over the sphere (or a band of it) around ``camera``'s
-    target, at its distance (the cameras of :func:`sphere_views` look from them).
+    target, at its distance (the cameras of :func:`sphere_views` look from them); only the
+    eyes of the indices ``views`` (each computed alone, the same floats) when given.
 
     The eyes lie on a Fibonacci lattice (the golden-angle spiral, equal area per view)
     between the elevations ``elevation = (lo, hi)`` in degrees above the plane across the
@@ -372,7 +376,8 @@ def sphere_eyes(
             x = np.cross(up, [0.0, 0.0, 1.0])
     x /= np.linalg.norm(x)
     y = np.cross(up, x)
-    k = np.arange(n, dtype=np.float64)
+    # the views asked for (default all n); each eye depends on its own index only
+    k = np.arange(n, dtype=np.float64) if views is None else np.asarray(views, np.float64)
     s0, s1 = math.sin(math.radians(lo)), math.sin(math.radians(hi))
     s = s0 + (k + 0.5) / n * (s1 - s0)  # sin(elevation): equal steps = equal areas
     c = np.sqrt(np.clip(1.0 - s * s, 0.0, 1.0))
@@ -393,5 +398,5 @@ def sphere_views(
 
 def sphere_view(camera: Camera, n: int, elevation: tuple[float, float], k: int) -> Camera:
     """View ``k`` of :func:`sphere_views` alone (a batch job makes one camera, not n)."""
-    eye = sphere_eyes(camera, n, elevation)[k]
+    (eye,) = sphere_eyes(camera, n, elevation, views=[k])
     return replace(camera, eye=tuple(float(a) for a in eye))
