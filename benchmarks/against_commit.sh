@@ -6,8 +6,7 @@
 #   e.g. benchmarks/against_commit.sh 5ddb75a 2 /tmp/side -- --only lights,setup --rounds 5
 #
 # REV is checked out into OUT/base (a git worktree) and run with this tree's .venv python
-# and PYTHONPATH pointing at it (so REV must find its shaders beside its package, as every
-# commit before the stage layout does). Each round runs base then this tree; the JSON of
+# and PYTHONPATH pointing at it (its shaders linked as glshade/glsl where needed, below). Each round runs base then this tree; the JSON of
 # each run lands in OUT/<tree>-<round>/, and a summary of the setup rows and the
 # frame-time ratios is printed at the end (benchmarks/side_by_side.py).
 set -euo pipefail
@@ -18,6 +17,12 @@ shift 3
 mkdir -p "$out"
 if [ ! -d "$out/base" ]; then
     git worktree add -q --detach "$out/base" "$rev"
+fi
+# a commit whose shaders are the package glshade.glsl only through the installed mapping
+# (shaders/ beside glshade/): link them where its own glshade finds them, so that REV's
+# Python does not run this tree's shaders
+if [ -f "$out/base/shaders/__init__.py" ] && [ ! -e "$out/base/glshade/glsl" ]; then
+    ln -s ../shaders "$out/base/glshade/glsl"
 fi
 py=$PWD/.venv/bin/python
 for r in $(seq 1 "$rounds"); do

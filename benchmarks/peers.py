@@ -18,7 +18,9 @@ Jobs (the same mesh, camera path and light for every engine):
 Each engine runs in its own long-lived subprocess — glshade in this interpreter's
 environment, the peers in ``.venv-peers`` (``--peers-python``) — that loads the mesh and
 builds its renderer once per job, renders one warm-up, and then answers timing requests.
-The parent interleaves the engines (round r asks every engine for job j before round r + 1)
+With ``--base DIR`` (a checkout of an earlier commit) the glshade engines also run with
+that checkout's glshade (``base:walia-singh``, ``base:phong``), in the same rounds: the
+side-by-side with the previous commit. The parent interleaves the engines (round r asks every engine for job j before round r + 1)
 and reports medians over the rounds, and each engine's time relative to glshade
 walia-singh. An engine that is not installed gets "not installed" in its column.
 Timings are wall-clock ``time.perf_counter`` around the work, inside the worker.
@@ -265,14 +267,32 @@ def _installed(python: str, module: str) -> bool:
     return subprocess.run([python, "-c", code], capture_output=True).returncode == 0
 
 
+def base_tree(path: str) -> Path:
+    """A checkout of an earlier commit for ``--base``, made importable on its own: where
+    its shaders are the package ``glshade.glsl`` only through the installed mapping
+    (``shaders/`` beside ``glshade/``), ``glshade/glsl`` is linked to them, so that its
+    Python does not run this tree's shaders."""
+    root = Path(path).resolve()
+    if not (root / "glshade" / "__init__.py").is_file():
+        raise SystemExit(f"--base {path}: not a glshade checkout (no glshade/__init__.py)")
+    link = root / "glshade" / "glsl"
+    if (root / "shaders" / "__init__.py").is_file() and not link.exists():
+        link.symlink_to(Path("..") / "shaders")
+    return root
+
+
 class Client:
-    def __init__(self, name: str, python: str) -> None:
+    def __init__(self, name: str, python: str, base: Path | None = None) -> None:
         env = dict(os.environ)
         if name == "pyrender":
             env["PYOPENGL_PLATFORM"] = "egl"
+        worker_name = name
+        if name.startswith("base:"):  # glshade of the --base checkout, before this one
+            worker_name = "glshade:" + name.split(":", 1)[1]
+            env["PYTHONPATH"] = os.pathsep.join(filter(None, [str(base), env.get("PYTHONPATH")]))
         self.name = name
         self.proc = subprocess.Popen(
-            [python, str(Path(__file__).resolve()), "--worker", name],
+            [python, str(Path(__file__).resolve()), "--worker", worker_name],
             stdin=subprocess.PIPE,
             stdout=subprocess.PIPE,
             text=True,
@@ -358,9 +378,17 @@ def run(args) -> dict:
     import tempfile
 
     peers = _peers_python(args.peers_python)
+    base = base_tree(args.base) if args.base else None
+    names = list(args.engines)
+    if base is not None:  # the earlier commit's glshade beside each numpy-controls engine
+        names += [
+            "base:" + n.split(":", 1)[1]
+            for n in args.engines
+            if n.count(":") == 1 and "glshade" in n
+        ]
     engines = {}
-    for name in args.engines:
-        if name.startswith("glshade:"):
+    for name in names:
+        if name.startswith(("glshade:", "base:")):
             engines[name] = sys.executable
         elif peers is not None and _installed(peers, name):
             engines[name] = peers
@@ -368,7 +396,7 @@ def run(args) -> dict:
             engines[name] = None
     with tempfile.TemporaryDirectory(prefix="glshade-peers-") as tmp:
         jobs = [j for j in _jobs(args, Path(tmp)) if j["key"] in args.jobs]
-        clients = {n: Client(n, py) for n, py in engines.items() if py is not None}
+        clients = {n: Client(n, py, base) for n, py in engines.items() if py is not None}
         samples: dict = {(j["key"], n): [] for j in jobs for n in clients}
         try:
             for _ in range(2 if args.quick else args.rounds):
@@ -423,6 +451,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--engines", nargs="+", default=list(ENGINES), choices=ENGINES)
     ap.add_argument("--jobs", nargs="+", default=["views", "camera", "frame"])
     ap.add_argument("--peers-python", help="default: .venv-peers/bin/python")
+    ap.add_argument(
+        "--base",
+        metavar="DIR",
+        help="also time the glshade of this checkout of an earlier commit (engines base:…), "
+        "interleaved with this tree's, e.g. a `git worktree add --detach DIR REV`",
+    )
     ap.add_argument("--json", metavar="FILE", help="also write the medians and runs as JSON")
     args = ap.parse_args(argv)
     if args.worker:
