@@ -121,6 +121,8 @@ def main(argv: list[str] | None = None) -> int:
         created = tracker.created
     rss2 = rss_bytes()
     cached = {id(o) for o in renderer_cached_objects(renderer)}
+    if worker._prepared is not None:  # the worker keeps its last scene for the next view
+        cached |= {id(o) for d in worker._prepared[1].draws for o in d.gl_objects()}
     leaked = [o for o in live if id(o) not in cached]
     caches_after = renderer_cache_sizes(renderer)
     growth = (rss2 - rss1) / 2**20

@@ -20,9 +20,10 @@ environment, the peers in ``.venv-peers`` (``--peers-python``) — that loads th
 builds its renderer once per job, renders one warm-up, and then answers timing requests.
 With ``--base DIR`` (a checkout of an earlier commit) the glshade engines also run with
 that checkout's glshade (``base:walia-singh``, ``base:phong``), in the same rounds: the
-side-by-side with the previous commit. The parent interleaves the engines (round r asks every engine for job j before round r + 1)
-and reports medians over the rounds, and each engine's time relative to glshade
-walia-singh. An engine that is not installed gets "not installed" in its column.
+side-by-side with the previous commit. The parent interleaves the engines (round r asks
+every engine for job j before round r + 1) and reports medians over the rounds, and each
+engine's time relative to glshade walia-singh. An engine that is not installed gets "not
+installed" in its column.
 Timings are wall-clock ``time.perf_counter`` around the work, inside the worker.
 """
 

@@ -884,16 +884,14 @@ class Draw:
             "mesh_report": self.item.report(),
         }
 
+    def gl_objects(self) -> list:
+        """The GL objects this draw holds (released with it)."""
+        objs = (self.vao, self.geometry_vbo, self.shading_vbo, self.base_texture, *self.textures)
+        return [obj for obj in objs if obj is not None]
+
     def release(self) -> None:
-        for obj in (
-            self.vao,
-            self.geometry_vbo,
-            self.shading_vbo,
-            self.base_texture,
-            *self.textures,
-        ):
-            if obj is not None:
-                obj.release()
+        for obj in self.gl_objects():
+            obj.release()
         self.vao = self.geometry_vbo = self.shading_vbo = None
         self.textures, self.chunks = [], []
         self.base_texture = None
