@@ -296,9 +296,10 @@ class Variant:
 
 #: GPU controls form their values per pixel (not at every vertex) from this many lights on
 #: a mesh with more corners than this many times the image's pixels, besides where they
-#: outgrow the varyings. Measured on llvmpipe (2 cores, no MSAA, a 1M-triangle sphere
-#: filling the view): at 1024² vertex 159 / per pixel 195 ms with 1 light, 292 / 247 with
-#: 4; at 256² 133 / 151 and 280 / 150; a 4k-triangle sphere at 1024²: 11 / 17 and 17 / 31.
+#: outgrow the varyings. From ``python benchmarks/gpu_controls.py --only corners`` on
+#: llvmpipe (2 cores, no MSAA): a 1M-triangle sphere at 1024², at the corners 180 / per
+#: pixel 213 ms with 1 light, 318 / 267 with 4; at 256² 135 / 146 and 261 / 137; a
+#: 4k-triangle sphere at 1024²: 11 / 17 and 17 / 31; the bunny at 256²: 1.7 / 2.1, 2.6 / 2.7.
 PER_PIXEL_RULE = (2, 1.0)
 
 
