@@ -1,8 +1,10 @@
 """Helpers several test modules share: the command line as a subprocess, its one-line
 refusals, and a vertex-coloured PLY ball.
 
-pytest puts this folder on ``sys.path`` (rootdir-relative "prepend" import mode, no
-``__init__.py``), so test modules import it as ``helpers``.
+``tests/conftest.py`` sits in this folder and pytest's default "prepend" import mode (no
+``__init__.py``) puts the folder of a rootdir conftest on ``sys.path``, so a test module in
+any layer (``tests/unit``, ``tests/gpu``, ``tests/cli``, ``tests/docs``) imports it as
+``helpers``.
 """
 
 from __future__ import annotations
@@ -14,6 +16,11 @@ import sys
 from pathlib import Path
 
 import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+"""The repository's root folder."""
+EXAMPLES = ROOT / "examples"
+"""The sample meshes and scripts that ship with the repository."""
 
 
 def cli(*args, env=None, timeout=120, shell_suffix=None, **kw) -> subprocess.CompletedProcess:

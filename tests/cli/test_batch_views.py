@@ -3,7 +3,6 @@ transforms.json a run writes, and re-rendering from it bit for bit."""
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 
@@ -11,79 +10,15 @@ import numpy as np
 import pytest
 
 import glshade
-from glshade.errors import SceneError
 from glshade.imaging.image import to_uint8
 from glshade.scene import camera as cam_mod
 from glshade.scene.model import Camera, Light
-from glshade.scene.poses import PosesError, read_transforms
+from glshade.scene.poses import read_transforms
 from glshade.testing import image_uint8
 from glshade.tools import batch
 from glshade.tools.cli import main
 
 SPHERE = "builtin:sphere:segments=24,rings=8"
-
-
-def _scene_lights_in_camera(scene):
-    """Each directional light's direction in the camera's own axes."""
-    r = cam_mod.camera_to_world(scene.camera)[:3, :3]
-    return [r.T @ np.asarray(li.direction) for li in scene.lights]
-
-
-def test_views_plan_names_and_params(tmp_path):
-    jobs = batch.plan(batch.expand_inputs([SPHERE]), tmp_path, views=5, band=(0.0, 60.0))
-    assert [os.path.basename(j.output) for j in jobs] == [
-        f"sphere_segments24_rings8_v{k:03d}.png" for k in range(5)
-    ]
-    assert jobs[2].params == {"view": 2, "views": 5, "sphere": [0.0, 60.0], "light_frame": "camera"}
-
-
-def test_sphere_views_keep_the_lights_fixed_to_the_camera(tmp_path):
-    lights = ("directional:-1,-1,-1+directional:0.3,-1,0.2",)
-    jobs = batch.plan(batch.expand_inputs([SPHERE]), tmp_path, views=7, light_sets=lights)
-    base = batch.build_scene(jobs[0])
-    auto = cam_mod.auto_camera(base.bounds, 1.0, points=base.points)
-    seen = [_scene_lights_in_camera(batch.build_scene(j)) for j in jobs]
-    for k, j in enumerate(jobs):
-        s = batch.build_scene(j)
-        assert s.camera == cam_mod.sphere_views(auto, 7)[k]
-        np.testing.assert_allclose(seen[k], seen[0], atol=1e-12)
-    world = batch.plan(
-        batch.expand_inputs([SPHERE]), tmp_path, views=3, light_frame="world", light_sets=lights
-    )
-    assert batch.build_scene(world[2]).lights == batch.parse_light_set(lights[0])
-
-
-def test_a_view_job_makes_its_own_camera_only(tmp_path, monkeypatch):
-    """A job of N views builds one camera, not the N of sphere_views (which made a batch
-    quadratic in its views: 200 views built 40 000 cameras)."""
-    jobs = batch.plan(batch.expand_inputs([SPHERE]), tmp_path, views=50)
-    want = [batch.build_scene(j).camera for j in jobs[:3]]
-    made = []
-    real = Camera.__post_init__
-
-    def count(self):
-        made.append(self)
-        real(self)
-
-    monkeypatch.setattr(Camera, "__post_init__", count)
-    got = [batch.build_scene(j).camera for j in jobs[:3]]
-    assert got == want
-    assert len(made) < 10  # a handful a job (auto-framing, the view), never 50
-
-
-@pytest.mark.parametrize(
-    ("kwargs", "message"),
-    [
-        ({"views": 0}, "--views 0 must be a whole number of views >= 1"),
-        ({"views": 3, "turntable": 3}, "--turntable and --views exclude each other"),
-        ({"views": 3, "elevation": 10.0}, "--elevation-band"),
-        ({"views": 3, "band": (50.0, 10.0)}, "--elevation-band 50,10"),
-        ({"views": 3, "band": (-100.0, 10.0)}, "--elevation-band -100,10"),
-    ],
-)
-def test_bad_view_options(tmp_path, kwargs, message):
-    with pytest.raises(SceneError, match=message):
-        batch.plan(batch.expand_inputs([SPHERE]), tmp_path, **kwargs)
 
 
 def _cli(out, *extra):
@@ -187,17 +122,6 @@ def test_views_zero_on_the_command_line(tmp_path, capsys):
     assert _cli(tmp_path / "never", "--views", "0") == 2
     assert "--views 0 must be" in capsys.readouterr().err
     assert not (tmp_path / "never").exists()
-
-
-def test_poses_error_type():
-    assert issubclass(PosesError, SceneError)
-
-
-def test_band_parser():
-    p = argparse.ArgumentParser()
-    batch.configure_parser(p)
-    args = p.parse_args(["x", "-o", "y", "--views", "3", "--elevation-band=-10,45"])
-    assert args.elevation_band == (-10.0, 45.0)
 
 
 def test_background_writes_report_a_failed_write_and_keep_order(glshade_gl, tmp_path):

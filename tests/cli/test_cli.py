@@ -5,13 +5,12 @@ import sys
 
 import numpy as np
 import pytest
+from helpers import EXAMPLES
 from PIL import Image
 
 from glshade import Mesh, MeshError, RenderSettings, Scene, SceneMesh, builtin
 from glshade.imaging.image import to_uint8
 from glshade.tools.cli import main
-
-EXAMPLES = __import__("pathlib").Path(__file__).resolve().parent.parent / "examples"
 
 
 def run_cli(*args):
@@ -93,6 +92,7 @@ def test_compare_writes_a_grid_and_prints_errors(glshade_gl, tmp_path, capsys):
     assert w > 2 * 64 and h > 2 * 64
 
 
+@pytest.mark.gl
 def test_info_prints_backend_renderer_and_limits(capsys):
     assert main(["info", "--json"]) == 0
     import json
@@ -153,6 +153,7 @@ BAD_INPUTS = {
 
 
 @pytest.mark.parametrize("case", list(BAD_INPUTS))
+@pytest.mark.gl
 def test_bad_input_gives_one_clear_line_exit_2_and_no_output(tmp_path, capsys, case):
     make, needle = BAD_INPUTS[case]
     args = [str(a) for a in make(tmp_path)]
@@ -193,6 +194,7 @@ def test_api_errors_are_glshade_errors():
         Mesh(np.zeros((3, 3)), np.zeros((0, 3), int))
 
 
+@pytest.mark.gl
 def test_demo_writes_its_pictures_and_prints_nothing_else(tmp_path, capsys):
     assert main(["demo", "-o", str(tmp_path), "--size", "32x32", "--samples", "0"]) == 0
     out, err = capsys.readouterr()

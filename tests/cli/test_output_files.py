@@ -80,6 +80,7 @@ def test_npy_files(glshade_gl, tmp_path):
         ),
     ],
 )
+@pytest.mark.gl
 def test_refusals_write_nothing(tmp_path, capsys, outputs, extra, message):
     argv = [*ARGS, *extra, "--outputs", outputs, "-o", str(tmp_path / "a.png")]
     if "--builtin" in extra:  # the builtin given twice: keep the last

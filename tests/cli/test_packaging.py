@@ -4,9 +4,11 @@ import subprocess
 import sys
 import zipfile
 
-ROOT = __import__("pathlib").Path(__file__).resolve().parent.parent
+import pytest
+from helpers import ROOT
 
 
+@pytest.mark.slow
 def test_wheel_ships_the_shaders_and_an_installed_copy_reads_them(tmp_path):
     wheels = tmp_path / "wheels"
     subprocess.run(

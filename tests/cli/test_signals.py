@@ -20,6 +20,8 @@ from pathlib import Path
 
 import pytest
 
+pytestmark = pytest.mark.slow  # each test runs a batch or bench to a signal: tens of seconds
+
 VIEWS = 240  # enough work that the signal lands mid-run, little enough to resume quickly
 # a 40k-triangle sphere: each view's relight (the lights turn with the camera) takes a few
 # ms, so the run lasts seconds even where the read-back and the writes are fast, and a

@@ -6,11 +6,10 @@ import os
 import re
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
+from helpers import ROOT
 
-ROOT = Path(__file__).resolve().parent.parent
 GUIDE = ROOT / "docs" / "methods.md"
 FILES = ("pyproject.toml", "glshade_toon/__init__.py", "glshade_toon/toon.glsl")
 
@@ -53,6 +52,8 @@ def _run(site, *args, cwd=None):
     )
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_info_lists_the_installed_method_with_its_entry_point(toon_site):
     done = _run(toon_site, "-m", "glshade", "info", "--json")
     assert done.returncode == 0, done.stderr
@@ -61,6 +62,8 @@ def test_info_lists_the_installed_method_with_its_entry_point(toon_site):
     assert toon["glsl"] == "glshade_toon/toon.glsl" and toon["numpy_evaluation"]
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_compare_and_quick_bench_run_it_through_the_entry_point(toon_site, tmp_path):
     grid = tmp_path / "grid.png"
     done = _run(toon_site, "-m", "glshade", "compare", "--builtin", "sphere", "--size", "64x64",
@@ -85,6 +88,7 @@ def test_compare_and_quick_bench_run_it_through_the_entry_point(toon_site, tmp_p
 ORACLE = """
 import numpy as np, glshade
 from glshade import cpu
+from helpers import ROOT
 scene = glshade.from_mesh(glshade.builtin("icosphere", level=2), method="toon",
                           size=(64, 64), samples=0)
 gpu, ref = glshade.render(scene), cpu.render(scene)
@@ -94,6 +98,8 @@ print(both.sum(), float(np.mean(err < 1e-4)), len(np.unique(np.round(ref.color[b
 """
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_the_installed_method_matches_its_numpy_evaluation(toon_site):
     done = _run(toon_site, "-c", ORACLE)
     assert done.returncode == 0, done.stderr

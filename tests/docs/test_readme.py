@@ -6,9 +6,11 @@ import subprocess
 import sys
 import tomllib
 
+import pytest
+from helpers import ROOT
+
 from glshade import parse_scene
 
-ROOT = __import__("pathlib").Path(__file__).resolve().parent.parent
 README = (ROOT / "README.md").read_text()
 
 
@@ -16,6 +18,8 @@ def _blocks(lang):
     return re.findall(rf"```{lang}\n(.*?)```", README, flags=re.S)
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_the_api_example_runs(glshade_gl, tmp_path):
     (api,) = [b for b in _blocks("python") if "glshade.Renderer(backend" in b]
     shutil.copytree(ROOT / "examples", tmp_path / "examples")

@@ -3,14 +3,13 @@
 from __future__ import annotations
 
 import re
-from pathlib import Path
 
 import numpy as np
+import pytest
+from helpers import ROOT
 from PIL import Image
 
-pytest_plugins = ["pytester"]
-
-DOC = Path(__file__).resolve().parent.parent / "docs" / "testing.md"
+DOC = ROOT / "docs" / "testing.md"
 
 
 def _example() -> str:
@@ -19,6 +18,8 @@ def _example() -> str:
     return blocks[0]
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_the_documented_example_writes_goldens_then_passes(pytester, monkeypatch, glshade_renderer):
     # glshade_renderer: where this machine has no GL, skip here with the reason; the
     # inner runs must then not skip silently either

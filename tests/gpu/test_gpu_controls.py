@@ -181,6 +181,7 @@ def test_the_setting_in_a_scene_file_and_its_errors():
         RenderSettings(controls="shader")
 
 
+@pytest.mark.subprocess
 def test_the_command_line_option(tmp_path):
     out = tmp_path / "gpu.png"
     p = cli(

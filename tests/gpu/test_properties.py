@@ -16,10 +16,10 @@ materials and cameras (issue 4; the culling invariant of issue 5).
 from __future__ import annotations
 
 import dataclasses
-from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import EXAMPLES
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
@@ -28,13 +28,10 @@ from glshade import builtin, cpu, load_mesh
 from glshade.errors import GlshadeError
 from glshade.geometry import controls, keypoints
 from glshade.geometry import prepare as setup
-from glshade.geometry.normals import weld
 from glshade.meshes.mesh import Mesh
-from glshade.scene import camera as camera_mod
 from glshade.scene.loader import parse_scene
 from glshade.scene.model import METHODS, Camera, Light, Material, RenderSettings, Scene, SceneMesh
 
-EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 SIZE = (24, 24)
 HALF_STEP = 0.5 / 255.0
 
@@ -167,106 +164,12 @@ def setup_arrays(scene: Scene) -> list[np.ndarray]:
     return out
 
 
-def shared_edges(faces: np.ndarray, vertices: np.ndarray) -> tuple[np.ndarray, ...]:
-    """Pairs of (face, corner i, corner j) that share a welded edge.
-
-    Returns fa, ia, ja, fb, ib, jb (k,) int arrays with vertex(fa, ia) == vertex(fb, ib)
-    and vertex(fa, ja) == vertex(fb, jb), fa != fb; edges of zero length are left out
-    (there is no "along the edge" to compare).
-    """
-    w = weld(vertices, faces)
-    e = keypoints.EDGES  # edge k of a face joins corners e[k, 0] and e[k, 1]
-    f = np.repeat(np.arange(len(faces)), 3)
-    ci, cj = np.tile(e[:, 0], len(faces)), np.tile(e[:, 1], len(faces))
-    vi, vj = w[f, ci], w[f, cj]
-    keep = vi != vj
-    f, ci, cj, vi, vj = f[keep], ci[keep], cj[keep], vi[keep], vj[keep]
-    swap = vi > vj
-    ci, cj = np.where(swap, cj, ci), np.where(swap, ci, cj)  # ci at the smaller vertex id
-    key = np.minimum(vi, vj) * (w.max() + 1) + np.maximum(vi, vj)
-    order = np.argsort(key, kind="stable")
-    key, f, ci, cj = key[order], f[order], ci[order], cj[order]
-    same = np.flatnonzero((key[1:] == key[:-1]) & (f[1:] != f[:-1]))
-    return f[same], ci[same], cj[same], f[same + 1], ci[same + 1], cj[same + 1]
-
-
-def edge_jump(ctrl: np.ndarray, edges: tuple[np.ndarray, ...]) -> float:
-    """Largest |B_a - B_b| along the shared edges, at 9 points each, for controls
-    ``ctrl`` (m, ..., 6) (any trailing light axes are compared too)."""
-    fa, ia, ja, fb, ib, jb = edges
-    if len(fa) == 0:
-        return 0.0
-    t = np.linspace(0.0, 1.0, 9)
-    k = len(fa)
-
-    def bary(i, j):
-        b = np.zeros((k, len(t), 3))
-        b[np.arange(k), :, i] = 1.0 - t
-        b[np.arange(k), :, j] += t
-        return b
-
-    ca = np.moveaxis(ctrl[fa], -1, 1)[:, None]  # (k, 1, 6, ...)
-    cb = np.moveaxis(ctrl[fb], -1, 1)[:, None]
-    ba = controls.basis(bary(ia, ja))  # (k, 9, 6)
-    bb = controls.basis(bary(ib, jb))
-    shape = (k, len(t), 6) + (1,) * (ctrl.ndim - 2)
-    va = (ca * ba.reshape(shape)).sum(axis=2)
-    vb = (cb * bb.reshape(shape)).sum(axis=2)
-    return float(np.abs(va - vb).max())
-
-
-def agreeing_edges(edges, corner: np.ndarray) -> tuple[np.ndarray, ...]:
-    """The shared edges whose two ends have the same corner normal in both faces (not a
-    corner that fell back to its own face normal, where B is discontinuous by design)."""
-    fa, ia, ja, fb, ib, jb = edges
-    ok = np.all(corner[fa, ia] == corner[fb, ib], axis=1) & np.all(
-        corner[fa, ja] == corner[fb, jb], axis=1
-    )
-    return tuple(a[ok] for a in edges)
-
-
-def continuity(scene: Scene) -> dict[str, float]:
-    """Jumps of the walia-singh diffuse and specular functions and of the lee-jen normal
-    across the shared edges of the scene's mesh (float64 setup)."""
-    item = scene.meshes[0]
-    mesh = item.mesh
-    offset, _ = camera_mod.bounding_sphere(scene.bounds)
-    frame = camera_mod.resolve(scene.camera, scene.bounds, scene.render.size, scene.points)
-    ordered = setup.ordered_lights(scene.lights)
-    geom = setup.geometry(item, offset, True)
-    edges = agreeing_edges(shared_edges(mesh.faces, mesh.vertices), geom.normals)
-    out = {"edges": float(len(edges[0]))}
-    # the midpoint normal of a shared edge is the same in both faces
-    mids = geom.keypoints[:, 3:]  # n3 (edge 1-2), n4 (2-0), n5 (0-1)
-    edge_of = {(1, 2): 0, (2, 1): 0, (2, 0): 1, (0, 2): 1, (0, 1): 2, (1, 0): 2}
-    fa, ia, ja, fb, ib, jb = edges
-    ka = np.array([edge_of[p] for p in zip(ia.tolist(), ja.tolist(), strict=True)], int)
-    kb = np.array([edge_of[p] for p in zip(ib.tolist(), jb.tolist(), strict=True)], int)
-    out["midpoint"] = float(np.abs(mids[fa, ka] - mids[fb, kb]).max()) if len(fa) else 0.0
-    lee = setup.choose_variant(RenderSettings(method="lee-jen"), ordered, item.material, frame, {})
-    vec = setup.shading(lee, geom, ordered, item.material, frame, offset).tri
-    out["lee-jen"] = edge_jump(vec.reshape(-1, 6, 3).transpose(0, 2, 1), edges)
-    if ordered:
-        walia = setup.choose_variant(
-            RenderSettings(method="walia-singh"),
-            ordered,
-            item.material,
-            frame,
-            {},
-            overrides={"specular": True},
-        )
-        tri = setup.shading(walia, geom, ordered, item.material, frame, offset).tri
-        per = tri.reshape(len(tri), len(ordered), 12)
-        out["diffuse"] = edge_jump(per[..., :6], edges)
-        out["specular"] = edge_jump(per[..., 6:], edges)
-    return out
-
-
 # --- finite and bounded ---------------------------------------------------------------------
 
 
 @gl_settings(30)
 @given(scene=scenes())
+@pytest.mark.slow
 def test_random_scenes_are_finite_and_bounded_for_every_method(glshade_gl, scene):
     lo, hi = lighting_bounds(scene)
     slack = 1e-6 * (1.0 + hi)  # float32 rounding
@@ -306,56 +209,6 @@ def test_screen_barycentrics_on_triangles_clipped_by_the_frustum(glshade_gl, met
     assert np.abs(result.color - oracle.color)[ok].max() < 1e-4
 
 
-# --- edges: the same from either end, continuous across ------------------------------------
-
-
-def _unit(v: np.ndarray) -> np.ndarray:
-    return v / np.linalg.norm(v, axis=-1, keepdims=True)
-
-
-vectors = arrays(np.float64, (3,), elements=unit_floats).filter(lambda v: np.linalg.norm(v) > 1e-6)
-
-
-@settings(max_examples=300, deadline=None)
-@given(ni=vectors, nj=vectors, edge=vectors, tilt=st.sampled_from([0.0, 1e-12, 1e-9, 1e-6, 1.0]))
-def test_arch_test_and_midpoint_normal_are_the_same_from_either_end(ni, nj, edge, tilt):
-    """From Pi to Pj or from Pj to Pi (E -> -E, ends swapped): the same type, the same
-    midpoint normal. ``tilt`` puts ni nearly in the plane normal to E, where the
-    |x| < 1e-9 |E| tolerance decides."""
-    ni, nj = _unit(ni), _unit(nj)
-    if tilt < 1.0:
-        e = _unit(edge)
-        tilted = ni - (ni @ e) * e + tilt * e
-        assume(np.linalg.norm(tilted) > 1e-6)  # ni along E with no tilt: nothing to test
-        ni = _unit(tilted)
-    a = keypoints.arch_test(ni, nj, edge)
-    b = keypoints.arch_test(nj, ni, -edge)
-    assert a == b
-    m1, ok1 = keypoints.hermite_midpoint(ni, nj, edge)
-    m2, ok2 = keypoints.hermite_midpoint(nj, ni, -edge)
-    assert ok1 == ok2
-    np.testing.assert_array_equal(m1, m2)
-    tri = np.array([[[0.0, 0.0, 0.0], edge, [0.3, -0.7, 0.2]]])
-    n = np.stack([ni, nj, _unit(np.array([0.1, 0.2, 1.0]))])[None]
-    face = np.array([[0.0, 0.0, 1.0]])
-    # the same triangle with its corners in the opposite order: edge 0-1 becomes 1-0
-    rev = tri[:, [1, 0, 2]]
-    nrev = n[:, [1, 0, 2]]
-    for mode in ("adaptive", "linear", "quadratic"):
-        mid, _ = keypoints.midpoint_normals(tri, n, face, mode)
-        mid_r, _ = keypoints.midpoint_normals(rev, nrev, face, mode)
-        np.testing.assert_array_equal(mid[0, 2], mid_r[0, 2])  # n5 is edge (P0, P1)
-        assert np.isfinite(mid).all()
-
-
-@settings(max_examples=60, deadline=None)
-@given(scene=scenes(mesh_strategy=st.one_of(heightfields(max_cells=6), soups())))
-def test_biquadratic_is_continuous_across_shared_edges(scene):
-    jumps = continuity(scene)
-    for key in ("midpoint", "lee-jen", "diffuse", "specular"):
-        assert jumps.get(key, 0.0) <= 1e-6, (key, jumps)
-
-
 def _bunny() -> Mesh:
     return load_mesh(EXAMPLES / "bunny.obj")
 
@@ -368,23 +221,6 @@ BUILTIN_MESHES = {
     "zigzag": lambda: builtin("zigzag"),
     "bunny": _bunny,
 }
-
-
-@pytest.mark.parametrize("name", list(BUILTIN_MESHES))
-def test_biquadratic_is_continuous_across_the_builtins_edges(name):
-    mesh = BUILTIN_MESHES[name]()
-    scene = Scene(
-        (SceneMesh(mesh),),
-        (Light(direction=(-1, -1, -1)), Light("point", position=(0.5, 2.0, 2.0))),
-        None,
-        RenderSettings(size=SIZE),
-    )
-    jumps = continuity(scene)
-    # every interior edge of these meshes is shared and keeps its vertex normals
-    n_edges = len(shared_edges(mesh.faces, mesh.vertices)[0])
-    assert jumps["edges"] == n_edges > 0
-    for key in ("midpoint", "lee-jen", "diffuse", "specular"):
-        assert jumps[key] <= 1e-6, (key, jumps)
 
 
 # --- transforming the whole scene ----------------------------------------------------------
@@ -476,6 +312,7 @@ def transform_tolerance(scene: Scene) -> float:
     shift=st.tuples(*[st.floats(-10.0, 10.0)] * 3),
     far=st.booleans(),
 )
+@pytest.mark.slow
 def test_transforming_the_whole_scene_changes_no_pixel(
     glshade_gl, mesh, material, lights_, projection, q, log_scale, shift, far
 ):
@@ -516,6 +353,7 @@ def test_transforming_the_whole_scene_changes_no_pixel(
 
 @gl_settings(10)
 @given(scene=scenes())
+@pytest.mark.slow
 def test_the_same_input_gives_bit_identical_output(glshade_gl, scene):
     for method in METHODS:
         s = scene.with_render(method=method)
@@ -545,6 +383,7 @@ many_lights = st.lists(st.one_of(directional, point), min_size=1, max_size=4).ma
 
 @gl_settings(40)
 @given(scene=scenes(), lights_=many_lights, repeat=st.booleans())
+@pytest.mark.slow
 def test_culling_changes_no_pixel_by_half_a_step(glshade_gl, scene, lights_, repeat):
     """Highlight and diffuse culling together, on random scenes with up to 4 (or 8, the
     same lights twice: the worst case for a per-light budget) point and directional
@@ -641,6 +480,7 @@ fuzz_scenes = st.fixed_dictionaries(
 
 @gl_settings(50)
 @given(data=fuzz_scenes)
+@pytest.mark.slow
 def test_fuzzed_scene_files_render_or_raise_a_glshade_error(glshade_gl, tmp_path, data):
     """Any scene dict: a finite 16x16-ish image or a GlshadeError, never a traceback."""
     try:

@@ -197,6 +197,8 @@ def test_batch_pngs_read_as_8_bits_equal_the_float_path(glshade_gl, tmp_path, sa
         np.testing.assert_array_equal(_png(png / name.replace(".npy", ".png")), want)
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_render_cli_explains_its_readback_and_writes_the_same_png(glshade_gl, tmp_path):
     args = ["render", "--builtin", "torus", "--size", "48x32", "--explain"]
     p8 = cli(*args, "-o", tmp_path / "a.png")

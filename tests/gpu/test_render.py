@@ -2,13 +2,12 @@
 
 import numpy as np
 import pytest
+from helpers import EXAMPLES
 
 from glshade import Camera, Light, Material, RenderSettings, Scene, SceneMesh, cpu
 from glshade.gpu.renderer import Renderer
 from glshade.meshes import builtin, load_mesh
 from glshade.methods import all_methods
-
-EXAMPLES = __import__("pathlib").Path(__file__).resolve().parent.parent / "examples"
 
 
 def _oracle_params() -> list:
@@ -148,6 +147,8 @@ def test_highlight_and_diffuse_culling_change_no_pixel_by_half_a_step(glshade_gl
         assert max(share) > 0.3  # culling really happened
 
 
+@pytest.mark.subprocess
+@pytest.mark.slow
 def test_both_backends_render_the_same_image(glshade_gl, tmp_path):
     """EGL and OSMesa give the same pixels. The other backend runs in its own process:
     both are Mesa and share its per-thread current context, so one process should use one

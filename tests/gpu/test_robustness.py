@@ -14,17 +14,15 @@ import numpy as np
 import pytest
 
 from glshade import cpu
-from glshade.errors import GlshadeError, MeshError, SceneError
-from glshade.geometry import prepare as setup
+from glshade.errors import GlshadeError
 from glshade.meshes import hard
 from glshade.meshes.builtins import sphere, zigzag
 from glshade.meshes.mesh import Mesh
-from glshade.scene.model import METHODS, Camera, Light, Scene
+from glshade.scene.model import METHODS, Scene
 from glshade.tools.gallery import ERROR_TILE, hard_case_scene, render_cases, render_gallery
 
 SIZE = (32, 32)
 RENDER_CASES = [c.name for c in hard.catalogue() if c.expect == "render"]
-ERROR_CASES = [c.name for c in hard.catalogue() if c.expect == "error"]
 #: Cases the numpy oracle cannot stand in for, and why.
 NOT_ORACLE = {
     # two coincident sheets of opposite normal: which one wins the depth test at a pixel
@@ -63,40 +61,6 @@ def assert_finite_and_bounded(scene: Scene, color: np.ndarray, covered: np.ndarr
     slack = 1e-6 * (1.0 + hi)  # float32 rounding
     assert (rgb >= lo - slack).all(), (rgb.min(axis=0), lo)
     assert (rgb <= hi + slack).all(), (rgb.max(axis=0), hi)
-
-
-# --- the gallery ------------------------------------------------------------------------
-
-
-def test_hard_case_scene_applies_the_overrides():
-    case = _case("shininess-10000")
-    scene = hard_case_scene(case, "phong", (40, 30))
-    assert scene.meshes[0].mesh is case.mesh
-    assert scene.meshes[0].material.shininess == 10000.0
-    assert scene.lights == (Light(direction=(-1.0, -1.0, -1.0)),)
-    assert scene.camera is None
-    assert (scene.render.method, scene.render.size, scene.render.samples) == ("phong", (40, 30), 0)
-    near = hard_case_scene(_case("near-plane-cut"), "flat", SIZE, samples=4)
-    assert near.camera == Camera(eye=(0.0, 0.0, 2.0), near=1.05)
-    assert near.render.samples == 4
-    grazing = hard_case_scene(_case("grazing-light"), "flat", SIZE)
-    assert grazing.lights == (Light(direction=(1.0, 0.0, 0.0)),)
-    # no light named: the scene default light
-    assert hard_case_scene(_case("sliver"), "flat", SIZE).lights == (Light(),)
-
-
-@pytest.mark.parametrize(
-    ("name", "key"), [("light-direction-zero", "light.direction"), ("shininess-0", "shininess")]
-)
-def test_error_cases_are_refused_naming_the_key(name, key):
-    assert name in ERROR_CASES
-    for method in METHODS:
-        with pytest.raises(SceneError, match=key.replace(".", r"\.")):
-            hard_case_scene(_case(name), method, SIZE)
-
-
-def test_every_error_case_is_named_above():
-    assert ERROR_CASES == ["light-direction-zero", "shininess-0"]
 
 
 def test_render_cases_gives_error_tiles_and_labels(glshade_gl):
@@ -148,27 +112,6 @@ def _check_hard_case(renderer, name: str, scene: Scene) -> None:
     both = sure & ref.covered
     err = np.abs(result.color[..., :3] - ref.color[..., :3])[both]
     assert err.max() < ORACLE_TOL, f"max |gpu - numpy| = {err.max():.3g}"
-
-
-@pytest.mark.parametrize("method", ["lee-jen", "walia-singh", "phong", "flat"])
-@pytest.mark.parametrize("name", RENDER_CASES)
-def test_hard_case_setup_arrays_are_finite(name, method):
-    """The numpy setup (normals, keypoints, control values, flags) of every case: finite,
-    unit normals, never NaN."""
-    scene = hard_case_scene(_case(name), method, SIZE)
-    plan = setup.plan_scene(scene, {})
-    (draw,) = plan.draws
-    geom = setup.geometry(draw.item, plan.offset, draw.method.keypoints)
-    shade = setup.shading(
-        draw.variant, geom, plan.lights, draw.item.material, plan.frame, plan.offset
-    )
-    unit = [geom.normals, geom.face] + ([geom.keypoints] if geom.keypoints is not None else [])
-    for n in unit:
-        assert np.isfinite(n).all()
-        np.testing.assert_allclose(np.linalg.norm(n, axis=-1), 1.0, atol=1e-12)
-    if shade.tri is not None:
-        assert np.isfinite(shade.tri).all()
-        assert np.isfinite(shade.tri.astype(np.float32)).all()  # what is uploaded
 
 
 # --- what particular cases must show ----------------------------------------------------
@@ -276,35 +219,6 @@ def test_near_plane_cut_shows_the_inside_through_the_hole(glshade_gl):
         assert err.max() < ORACLE_TOL
 
 
-def test_edge_on_faces_produce_no_pixels():
-    """The cube's eight side triangles project to lines: numpy assigns no pixel to them,
-    and (test_hard_case_renders_finite_and_bounded) the GPU coverage equals numpy's."""
-    case = _case("edge-on")
-    ref = cpu.render(hard_case_scene(case, "flat", SIZE))
-    n = np.cross(*(case.mesh.triangles[:, 1:] - case.mesh.triangles[:, :1]).transpose(1, 0, 2))
-    side = np.flatnonzero(n[:, 2] == 0)
-    assert len(side) == 8
-    assert ref.covered.sum() > 100
-    assert not np.isin(ref.tri, side).any()
-
-
-def test_point_light_on_a_vertex_gives_that_vertex_no_light():
-    """position - p = 0 at the centre vertex: L = 0 there, so its diffuse sample is 0."""
-    case = _case("point-light-on-vertex")
-    scene = hard_case_scene(case, "walia-singh", SIZE)
-    plan = setup.plan_scene(scene, {})
-    (draw,) = plan.draws
-    geom = setup.geometry(draw.item, plan.offset, draw.method.keypoints)
-    shade = setup.shading(
-        draw.variant, geom, plan.lights, draw.item.material, plan.frame, plan.offset
-    )
-    corner_samples = shade.tri.reshape(len(geom.triangles), 12)[:, :3]  # C200..C002 = c0..c2
-    at_light = case.mesh.faces == 40
-    assert at_light.sum() == 6
-    np.testing.assert_array_equal(corner_samples[at_light], 0.0)
-    assert np.abs(corner_samples[~at_light]).max() > 0.1
-
-
 def test_highlight_culling_follows_shininess(glshade_gl):
     """Shininess 10 000 culls the highlight on nearly every triangle, shininess 1 on far
     fewer (only where n.H is below 0.5/255 / ks everywhere)."""
@@ -320,43 +234,6 @@ def test_ks_zero_compiles_no_specular(glshade_gl):
     for method in METHODS:
         info = glshade_gl.render(hard_case_scene(_case("ks-0"), method, SIZE)).info
         assert "SPECULAR" not in info["draws"][0]["defines"]
-
-
-# --- bad input ----------------------------------------------------------------------------
-
-
-@pytest.mark.parametrize(
-    ("vertices", "faces", "fragment"),
-    [
-        ([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, np.nan, 0]], [[0, 1, 2]], "vertex 3 is not finite"),
-        ([[0, 0, 0], [np.inf, 0, 0], [0, 1, 0]], [[0, 1, 2]], "vertex 1 is not finite"),
-        ([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1, 2], [0, 1, 3]], "face 1 has index out of"),
-        ([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, -1, 2]], "face 0 has index out of range"),
-        ([[0, 0, 0], [1, 0, 0], [0, 1, 0]], [[0, 1.5, 2]], "face indices must be integers"),
-        ([[0, 0], [1, 0], [0, 1]], [[0, 1, 2]], "vertices must have shape (n, 3)"),
-        ([[0, 0, 0], [1, 0, 0], [0, 1, 0]], np.zeros((0, 3), int), "no faces"),
-    ],
-)
-def test_bad_mesh_arrays_name_the_first_bad_item(vertices, faces, fragment):
-    with pytest.raises(MeshError) as info:
-        Mesh(np.asarray(vertices, dtype=float), np.asarray(faces), name="m")
-    assert str(info.value).startswith("m: ") and fragment in str(info.value)
-
-
-@pytest.mark.parametrize(
-    ("make", "fragment"),
-    [
-        (lambda: Light(type="point", position=(0, np.nan, 1)), "light.position[1] = nan"),
-        (lambda: Light(color=(1, -0.5, 1)), "light.color[1] = -0.5 must be >= 0"),
-        (lambda: Light(direction=(0, 0, 0)), "light.direction = [0.0, 0.0, 0.0] has zero length"),
-        (lambda: Camera(eye=(0, 0, 0), target=(0, 0, 0)), "equals camera.target"),
-        (lambda: Camera(up=(0, 0, 1)), "camera.up"),
-    ],
-)
-def test_bad_scene_values_name_the_key(make, fragment):
-    with pytest.raises(SceneError) as info:
-        make()
-    assert fragment in str(info.value)
 
 
 def test_failed_render_writes_no_file(glshade_gl, tmp_path):

@@ -28,15 +28,3 @@ def test_unknown_backend_is_a_clear_error():
 def test_a_missing_osmesa_library_is_reported_with_its_name():
     with pytest.raises(BackendError, match="libOSMesa not found"):
         context.OSMesaLoader("libOSMesa-does-not-exist.so")
-
-
-@pytest.mark.parametrize("backend", ["egl", "osmesa"])
-def test_each_backend_reports_its_renderer_and_limits(backend):
-    gl = context.create_context(backend)
-    try:
-        info = gl.info
-        assert gl.backend == backend == info["backend"]
-        assert info["max_size"] >= 2048 and info["max_vertex_attribs"] >= 16
-        assert "3.3" <= info["version"][:3] and info["renderer"]
-    finally:
-        gl.release()

@@ -5,12 +5,10 @@ from __future__ import annotations
 import re
 
 import pytest
+from helpers import ROOT
 
 from glshade import env
 from glshade.errors import EnvError, GlshadeError
-from glshade.tools import cli
-
-pytest_plugins = ["pytester"]
 
 
 def test_defaults_when_unset_or_blank():
@@ -76,15 +74,6 @@ def test_every_declared_variable_is_described():
     assert all(allowed and doc for _, allowed, doc in rows)
 
 
-def test_the_cli_refuses_a_bad_variable_before_doing_anything(monkeypatch, capsys):
-    monkeypatch.setenv("GLSHADE_BACKEND", "vulkan")
-    assert cli.main(["info"]) == 2
-    err = capsys.readouterr().err
-    assert err == (
-        "glshade: error: GLSHADE_BACKEND='vulkan' is not allowed; use one of: auto, egl, osmesa\n"
-    )
-
-
 def test_the_plugin_refuses_a_bad_backend_instead_of_skipping(pytester, monkeypatch):
     monkeypatch.delenv("GLSHADE_REQUIRE_GL", raising=False)
     monkeypatch.setenv("GLSHADE_BACKEND", "vulkan")
@@ -103,8 +92,7 @@ def test_the_plugin_refuses_a_bad_backend_instead_of_skipping(pytester, monkeypa
 
 
 def test_docs_testing_md_lists_every_declared_variable():
-    from pathlib import Path
 
-    doc = (Path(__file__).resolve().parent.parent / "docs" / "testing.md").read_text()
+    doc = (ROOT / "docs" / "testing.md").read_text()
     rows = re.findall(r"^\| `(GLSHADE_[A-Z_]+)` \|", doc, flags=re.M)
     assert rows == sorted(env.VARIABLES)

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from helpers import EXAMPLES
 
 from glshade import builtin, load_mesh
 from glshade.geometry.controls import bernstein_points, control_values, evaluate
@@ -14,8 +15,6 @@ from glshade.geometry.keypoints import (
     midpoint_normals,
 )
 from glshade.geometry.normals import corner_normals, face_normals, weld
-
-EXAMPLES = __import__("pathlib").Path(__file__).resolve().parent.parent / "examples"
 
 
 def _unit(v):

@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trimesh
+from helpers import EXAMPLES
 
 from glshade.errors import MeshError, SceneError
 from glshade.meshes import (
@@ -22,8 +23,6 @@ from glshade.meshes import (
     zigzag,
 )
 from glshade.meshes.mesh import Mesh
-
-EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
 
 
 def face_normals(mesh: Mesh) -> np.ndarray:

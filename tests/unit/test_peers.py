@@ -4,12 +4,12 @@ peer that is missing says so (the timing itself is a benchmark, never a test).""
 from __future__ import annotations
 
 import importlib.util
-from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import ROOT
 
-PATH = Path(__file__).resolve().parent.parent / "benchmarks" / "peers.py"
+PATH = ROOT / "benchmarks" / "peers.py"
 
 
 @pytest.fixture(scope="module")

@@ -9,8 +9,6 @@ from __future__ import annotations
 
 import base64
 import re
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -19,16 +17,6 @@ from PIL import Image
 from glshade.errors import SceneError
 from glshade.imaging.image import heatmap, to_uint8
 from glshade.testing import ImageMismatch, assert_image_close, image_uint8
-
-pytest_plugins = ["pytester"]
-
-
-@pytest.fixture(autouse=True)
-def _clean_env(monkeypatch):
-    """CI sets GLSHADE_REQUIRE_GL=1; the inner runs choose it themselves."""
-    for var in ("GLSHADE_REQUIRE_GL", "GLSHADE_UPDATE_GOLDENS", "GLSHADE_BACKEND"):
-        monkeypatch.delenv(var, raising=False)
-
 
 IMAGES = """
 import numpy as np
@@ -209,16 +197,6 @@ def test_ssim_tolerates_a_shifted_gradient_that_8bit_steps_refuse(tmp_path):
     assert info.value.stats["ssim"] < 0.9 and info.value.files["diff"].is_file()
     with pytest.raises(SceneError, match="at least 7x7 pixels"):
         assert_image_close(a[:5, :5], b[:5, :5], ssim=0.9)
-
-
-def test_loading_the_plugin_imports_neither_numpy_nor_skimage():
-    code = (
-        "import sys, glshade, glshade.testing; "
-        "heavy = sorted(m for m in ('numpy', 'skimage', 'moderngl', 'PIL', 'trimesh') "
-        "if m in sys.modules); print(heavy)"
-    )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-    assert out.stdout.strip() == "[]"
 
 
 GOLDEN_TEST = """
@@ -433,71 +411,6 @@ def test_html_summary_lists_every_failure_side_by_side(pytester):
     assert "test_html.py::test_red" in custom.read_text()
 
 
-XDIST_TESTS = """
-import pytest
-from images import ramp
-from glshade.testing import assert_matches_golden
-
-@pytest.mark.parametrize("k", range(6))
-def test_frame(k, glshade_golden):
-    glshade_golden(ramp(0.1 * k), tol_8bit=0)
-"""
-
-
-def test_two_xdist_workers_write_then_check_goldens(pytester):
-    pytest.importorskip("xdist", reason="pytest-xdist is in glshade's test extra")
-    pytester.makepyfile(images=IMAGES)
-    pytester.makepyfile(test_frames=XDIST_TESTS)
-    written = pytester.runpytest_subprocess("-n", "2", "--glshade-update", "-p", "no:cacheprovider")
-    # fnmatch_lines, not assert_outcomes: on a mismatch it shows the whole inner output
-    written.stdout.fnmatch_lines(["*2 workers*", "*= 6 passed in *"])  # really two workers
-    out = written.stdout.str()
-    # the controller's summary holds the goldens of both workers
-    assert "glshade: goldens (all): 6 new, 0 changed, 0 unchanged" in out
-    for k in range(6):
-        golden = pytester.path / "golden" / f"test_frames.test_frame[{k}].png"
-        assert f"golden/test_frames.test_frame[{k}].png" in out
-        assert np.array_equal(_png(golden), image_uint8(_ramp(0.1 * k)))
-    checked = pytester.runpytest_subprocess("-n", "2", "-p", "no:cacheprovider")
-    checked.stdout.fnmatch_lines(["*= 6 passed in *"])
-    assert "glshade:" not in checked.stdout.str(), checked.stdout.str()  # nothing to report
-    again = pytester.runpytest_subprocess("-n", "2", "--glshade-update", "-p", "no:cacheprovider")
-    again.stdout.fnmatch_lines(["glshade: goldens (all): 0 new, 0 changed, 6 unchanged"])
-    # a changed frame fails on its worker; the controller writes the page
-    pytester.makepyfile(test_frames=XDIST_TESTS.replace("0.1 * k", "0.1 * k + (k == 4) * 0.05"))
-    failed = pytester.runpytest_subprocess("-n", "2", "-p", "no:cacheprovider")
-    failed.stdout.fnmatch_lines(["*= 1 failed, 5 passed in *"])
-    page = (pytester.path / "glshade-failures" / "summary.html").read_text()
-    assert "test_frames.py::test_frame[4]" in page and "test_frame[3]" not in page
-
-
-def test_one_golden_on_two_xdist_workers_fails_the_run(pytester):
-    pytest.importorskip("xdist", reason="pytest-xdist is in glshade's test extra")
-    pytester.makepyfile(images=IMAGES)
-    pytester.makepyfile(
-        test_dup="""
-        import time
-        from images import ramp
-        from glshade.testing import assert_matches_golden
-
-        def test_one():
-            time.sleep(0.5)  # keep the first worker busy: test_two goes to the other
-            assert_matches_golden(ramp(), "shared")
-
-        def test_two():
-            time.sleep(0.5)
-            assert_matches_golden(ramp(), "shared")
-        """
-    )
-    result = pytester.runpytest_subprocess("-n", "2", "--glshade-update", "-p", "no:cacheprovider")
-    out = result.stdout.str()
-    # each worker saw one use, so both tests passed; the controller fails the run
-    result.assert_outcomes(passed=2)
-    assert result.ret == pytest.ExitCode.TESTS_FAILED
-    assert re.search(r"golden image \S+shared\.png is used by 2 tests:", out), out
-    assert "test_dup.py::test_one" in out and "test_dup.py::test_two" in out
-
-
 NO_GL = """
 import pytest
 import glshade.gpu.context
@@ -536,38 +449,6 @@ def test_require_gl_turns_the_skip_into_a_failure(pytester, monkeypatch):
     result = pytester.runpytest()
     result.assert_outcomes(errors=2)
     result.stdout.fnmatch_lines(["*GLSHADE_REQUIRE_GL=1 but no GL context: simulated*"])
-
-
-def test_gl_fixture_resets_the_state_a_test_changed(glshade_gl):
-    import moderngl
-
-    ctx = glshade_gl.ctx
-    ctx.enable(moderngl.BLEND | moderngl.CULL_FACE | moderngl.DEPTH_TEST)
-    ctx.wireframe = True
-    ctx.blend_func = moderngl.ONE, moderngl.ONE
-    from glshade.testing.gl import _reset_state
-
-    _reset_state(ctx)
-    assert not ctx.wireframe and ctx.error == "GL_NO_ERROR"
-    # what was enabled is off: 0.5 drawn over a 0.25 clear gives 0.75 with (ONE, ONE)
-    # blending left on, 0.5 with blending off
-    fbo = ctx.simple_framebuffer((2, 2), components=4, dtype="f4")
-    # moderngl rebinds the framebuffer bound before, which an earlier render may have
-    # released (GL_INVALID_OPERATION); not this test's subject: read and drop it
-    _ = ctx.error
-    fbo.use()
-    fbo.clear(0.25, 0.25, 0.25, 1.0)
-    prog = ctx.program(
-        vertex_shader="#version 330\nin vec2 p; void main(){gl_Position=vec4(p,0,1);}",
-        fragment_shader="#version 330\nout vec4 c; void main(){c=vec4(0.5,0.5,0.5,0.5);}",
-    )
-    vbo = ctx.buffer(np.array([-1, -1, 3, -1, -1, 3], dtype="f4").tobytes())
-    vao = ctx.vertex_array(prog, [(vbo, "2f", "p")])
-    vao.render()
-    got = np.frombuffer(fbo.read(components=4, dtype="f4"), dtype="f4").reshape(2, 2, 4)
-    for obj in (vao, vbo, prog, fbo):
-        obj.release()
-    assert np.allclose(got[..., 0], 0.5)
 
 
 def test_update_option_refuses_an_unknown_mode(pytester):

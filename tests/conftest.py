@@ -1,0 +1,35 @@
+"""The suite's layers and markers (docs/testing.md, "glshade's own test suite").
+
+    tests/unit   numpy only: no GL context, no moderngl import; runs without Mesa
+    tests/gpu    real rendering through a GL context              marked gl
+    tests/cli    the command line and other child processes      marked subprocess
+    tests/docs   the README's, docs' and guides' examples          marked by what they run
+
+A test anywhere that asks for the plugin's GL fixtures (``glshade_gl``,
+``glshade_renderer``) is marked ``gl`` too; the few tests that run a child process outside
+tests/cli and tests/docs carry ``@pytest.mark.subprocess`` themselves, and the slowest
+``@pytest.mark.slow``. The markers are registered in ``pyproject.toml`` (``--strict-markers``).
+
+This file also puts this folder on ``sys.path`` (pytest's "prepend" import mode, no
+``__init__.py``), so that every layer imports the shared ``helpers`` and ``by_hand``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+TESTS = Path(__file__).resolve().parent
+LAYER_MARKS = {"gpu": ("gl",), "cli": ("subprocess",)}
+GL_FIXTURES = {"glshade_gl", "glshade_renderer"}
+
+
+def pytest_collection_modifyitems(config, items) -> None:
+    for item in items:
+        try:
+            layer = item.path.resolve().relative_to(TESTS).parts[0]
+        except ValueError:  # a test outside this folder (pytester's): not ours to mark
+            continue
+        for name in LAYER_MARKS.get(layer, ()):
+            item.add_marker(name)
+        if GL_FIXTURES & set(item.fixturenames) and "gl" not in item.keywords:
+            item.add_marker("gl")
