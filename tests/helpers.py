@@ -1,5 +1,5 @@
 """Helpers several test modules share: the command line as a subprocess, its one-line
-refusals, and a vertex-coloured PLY ball.
+refusals, a vertex-coloured PLY ball, and the lighting model's bounds.
 
 ``tests/conftest.py`` sits in this folder and pytest's default "prepend" import mode (no
 ``__init__.py``) puts the folder of a rootdir conftest on ``sys.path``, so a test module in
@@ -72,3 +72,32 @@ def vertex_coloured_ball(folder: Path) -> tuple[Path, np.ndarray]:
     path = Path(folder) / "ball.ply"
     ball.export(path)
     return path, rgb
+
+
+def lighting_bounds(scene) -> tuple[np.ndarray, np.ndarray]:
+    """(3,) lower and upper per-channel bound of I for a one-mesh scene (SPEC §3):
+    ``Cm ka <= I <= Cm ka + sum_l Il (kd Cm + ks Cs)``, Il = colour x intensity."""
+    mat = scene.meshes[0].material
+    cm, cs = np.asarray(mat.color), np.asarray(mat.specular_color)
+    lo = cm * mat.ambient
+    hi = lo + sum(
+        (np.asarray(li.color) * li.intensity * (mat.diffuse * cm + mat.specular * cs)
+         for li in scene.lights),
+        np.zeros(3),
+    )  # fmt: skip
+    return lo, hi
+
+
+def assert_finite_and_bounded(scene, color: np.ndarray, covered: np.ndarray) -> None:
+    """Finite everywhere, the background where uncovered, alpha 1 and within
+    :func:`lighting_bounds` where covered (``samples = 0``: every covered pixel is one
+    surface sample)."""
+    assert np.isfinite(color).all()
+    bg = np.asarray(scene.render.background, dtype=np.float32)
+    np.testing.assert_array_equal(color[~covered], np.broadcast_to(bg, color[~covered].shape))
+    np.testing.assert_array_equal(color[covered, 3], 1.0)
+    lo, hi = lighting_bounds(scene)
+    rgb = color[covered, :3].astype(np.float64)
+    slack = 1e-6 * (1.0 + hi)  # float32 rounding
+    assert (rgb >= lo - slack).all(), (rgb.min(axis=0), lo)
+    assert (rgb <= hi + slack).all(), (rgb.max(axis=0), hi)

@@ -115,13 +115,18 @@ def test_quick_bench_writes_every_method_and_sweep(quick_run):
 
 @pytest.mark.slow
 def test_quick_bench_errors_fall_with_tessellation(quick_run):
+    """On both surfaces, every interpolating method's error against the exact normals
+    falls at each step of the tessellation."""
     data = json.loads((quick_run / "bench.json").read_text())
-    for m in ("gouraud", "phong", "lee-jen", "walia-singh"):
-        got = sorted(
-            (r for r in data["tessellation"] if r["surface"] == "sphere" and r["method"] == m),
-            key=lambda r: r["triangles"],
-        )
-        assert got[-1]["err_rmse"] < got[0]["err_rmse"], m
+    for surface in ("sphere", "wave"):
+        for m in ("gouraud", "phong", "lee-jen", "walia-singh"):
+            got = sorted(
+                (r for r in data["tessellation"] if r["surface"] == surface and r["method"] == m),
+                key=lambda r: r["triangles"],
+            )
+            assert len(got) >= 3, (surface, m)
+            errors = [r["err_rmse"] for r in got]
+            assert all(np.diff(errors) < 0), (surface, m, errors)
 
 
 @pytest.mark.slow

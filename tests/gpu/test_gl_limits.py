@@ -3,10 +3,11 @@ the GL's limit, not raw moderngl errors (each failed before its fix)."""
 
 from __future__ import annotations
 
+import by_hand as bh
 import numpy as np
 import pytest
 
-from glshade import RenderError, RenderSettings, Scene, SceneMesh, builtin
+from glshade import Light, Mesh, RenderError, RenderSettings, Scene, SceneMesh, builtin
 from glshade.gpu import limits
 
 
@@ -34,9 +35,32 @@ def test_a_sample_count_the_gl_refuses_is_a_render_error(glshade_gl, samples):
 
 
 def test_every_allowed_sample_count_renders(glshade_gl):
+    """Each count renders the same surface: one large triangle under a point light, whose
+    pixels well inside are the pixel-centre shading of samples = 0, whose edge pixels are
+    partly covered (alpha strictly between 0 and 1) exactly when multisampling is on, and
+    whose alpha sums to the triangle's area in pixels. (A GL may use more samples than
+    asked: llvmpipe resolves samples = 1 and 2 in quarters.)"""
+    tri = bh.plane_triangle()
+    mesh = Mesh(tri, np.array([[0, 1, 2]]))
+    light = Light("point", position=(0.5, 0.3, 1.0))
+
+    def scene(samples):
+        settings = RenderSettings(method="phong", size=bh.SIZE, samples=samples)
+        return Scene((SceneMesh(mesh),), (light,), bh.camera(), settings)
+
+    base = glshade_gl.render(scene(0))
+    inner = bh.inside(bh.barycentrics(tri), margin=0.05)
+    assert inner.sum() > 300 and base.mask[inner].all()
     for samples in limits.sample_counts(glshade_gl.limits["max_samples"]):
-        res = glshade_gl.render(_scene(samples=samples))
-        assert res.mask.any(), samples
+        res = glshade_gl.render(scene(samples))
+        rgb, alpha = res.color[..., :3], res.color[..., 3]
+        np.testing.assert_allclose(rgb[inner], base.color[inner, :3], atol=2e-6, err_msg=samples)
+        np.testing.assert_array_equal(alpha[inner], 1.0)
+        assert ((alpha >= 0) & (alpha <= 1)).all()
+        partial = (alpha > 0) & (alpha < 1)
+        assert partial.any() == (samples > 0), samples  # 0: one sample at each centre
+        covered = alpha.sum()  # about the triangle's area in pixels: 3.4 x 3.2 / 2 world
+        assert abs(covered - 5.44 / (bh.EXTENT / bh.SIZE[1]) ** 2) < 0.01 * covered, samples
 
 
 def test_a_size_over_the_gl_limits_names_each_limit(glshade_gl):

@@ -19,7 +19,7 @@ import dataclasses
 
 import numpy as np
 import pytest
-from helpers import EXAMPLES
+from helpers import EXAMPLES, lighting_bounds
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
@@ -141,16 +141,6 @@ def scenes(draw, mesh_strategy=meshes, method=None) -> Scene:
 
 
 # --- helpers -------------------------------------------------------------------------------
-
-
-def lighting_bounds(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
-    """Per-channel bounds of I (SPEC §3) for a one-mesh scene."""
-    mat = scene.meshes[0].material
-    cm, cs = np.asarray(mat.color), np.asarray(mat.specular_color)
-    lo = cm * mat.ambient
-    hi = lo + sum((li.radiance * (mat.diffuse * cm + mat.specular * cs) for li in scene.lights),
-                  np.zeros(3))  # fmt: skip
-    return lo, hi
 
 
 def setup_arrays(scene: Scene) -> list[np.ndarray]:

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import trimesh
-from helpers import ROOT, vertex_coloured_ball
+from helpers import ROOT, assert_finite_and_bounded, vertex_coloured_ball
 from PIL import Image
 
 from glshade import Camera, Light, Material, RenderSettings, Scene, SceneMesh, builtin, cpu
@@ -110,12 +110,26 @@ def test_orient_repairs_the_inconsistent_winding_case(glshade_gl):
 
 
 def test_every_hard_case_renders_with_the_file_defaults(glshade_gl):
+    """Welded at 1e-6 and oriented as a file's mesh is: each case shows (but edge-on,
+    which projects to lines), every covered pixel is finite, opaque and within the
+    lighting model's bounds, the background elsewhere; where the file defaults change no
+    corner normal (test_the_file_weld_default_changes_no_hard_case_normal) and no winding,
+    the image is the one of the mesh as made in code."""
+    shown = 0
     for case in hard.catalogue():
         if case.expect != "render":
             continue
         item = SceneMesh(case.mesh, orient=True, weld=1e-6)  # the files' defaults
-        got = glshade_gl.render(_scene([item], method="walia-singh", camera=None))
-        assert np.isfinite(got.color).all(), case.name
+        scene = _scene([item], method="walia-singh", camera=None)
+        got = glshade_gl.render(scene)
+        assert_finite_and_bounded(scene, got.color, got.mask)
+        shown += bool(got.mask.any())
+        if np.array_equal(item.mesh.faces, SceneMesh(case.mesh).mesh.faces):
+            plain = glshade_gl.render(_scene([SceneMesh(case.mesh)], "walia-singh", None))
+            np.testing.assert_array_equal(got.mask, plain.mask, err_msg=case.name)
+            diff = np.abs(got.color - plain.color).max()
+            assert diff < 1e-6, f"{case.name}: {diff:.3g}"
+    assert shown >= len([c for c in hard.catalogue() if c.expect == "render"]) - 1
 
 
 def test_two_meshes_placed_apart_in_toml_render_where_they_were_put(glshade_gl, tmp_path):

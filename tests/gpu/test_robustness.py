@@ -12,6 +12,7 @@ import dataclasses
 
 import numpy as np
 import pytest
+from helpers import assert_finite_and_bounded, lighting_bounds
 
 from glshade import cpu
 from glshade.errors import GlshadeError
@@ -37,30 +38,6 @@ ORACLE_TOL = 1e-4
 
 def _case(name: str) -> hard.HardCase:
     return hard.CASES[name]()
-
-
-def lighting_bounds(scene: Scene) -> tuple[np.ndarray, np.ndarray]:
-    """(3,) lower and upper per-channel bound of I for a one-mesh scene (SPEC §3):
-    ``Cm ka <= I <= Cm ka + sum_l Il (kd Cm + ks Cs)``."""
-    mat = scene.meshes[0].material
-    cm, cs = np.asarray(mat.color), np.asarray(mat.specular_color)
-    lo = cm * mat.ambient
-    hi = lo + sum(li.radiance * (mat.diffuse * cm + mat.specular * cs) for li in scene.lights)
-    return lo, hi
-
-
-def assert_finite_and_bounded(scene: Scene, color: np.ndarray, covered: np.ndarray) -> None:
-    """Finite everywhere, the background where uncovered, within the lighting bounds
-    where covered (samples = 0: every covered pixel is one surface sample)."""
-    assert np.isfinite(color).all()
-    bg = np.asarray(scene.render.background, dtype=np.float32)
-    np.testing.assert_array_equal(color[~covered], np.broadcast_to(bg, color[~covered].shape))
-    np.testing.assert_array_equal(color[covered, 3], 1.0)
-    lo, hi = lighting_bounds(scene)
-    rgb = color[covered, :3].astype(np.float64)
-    slack = 1e-6 * (1.0 + hi)  # float32 rounding
-    assert (rgb >= lo - slack).all(), (rgb.min(axis=0), lo)
-    assert (rgb <= hi + slack).all(), (rgb.max(axis=0), hi)
 
 
 def test_render_cases_gives_error_tiles_and_labels(glshade_gl):

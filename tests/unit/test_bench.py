@@ -7,7 +7,7 @@ import argparse
 import numpy as np
 import pytest
 
-from glshade import cpu
+from glshade import builtin, cpu
 from glshade.errors import GlshadeError
 from glshade.imaging import metrics
 from glshade.tools import bench
@@ -111,9 +111,37 @@ def test_headline_picks_the_fewest_triangles_reaching_the_target():
 
 
 def test_exact_normal_of_the_sphere_is_radial():
-    p = np.array([[0.0, 0.0, 2.0], [3.0, 4.0, 0.0]])
+    p = np.array([[0.0, 0.0, 2.0], [3.0, 4.0, 0.0], [1.0, 2.0, 2.0]])
     n = cpu.exact_normal({"kind": "sphere", "center": (0.0, 0.0, 0.0)}, p)
-    assert np.allclose(n, [[0, 0, 1], [0.6, 0.8, 0]])
+    assert np.allclose(n, [[0, 0, 1], [0.6, 0.8, 0], [1 / 3, 2 / 3, 2 / 3]])  # |(1, 2, 2)| = 3
+    moved = cpu.exact_normal({"kind": "sphere", "center": (1.0, -1.0, 0.0)}, p)
+    assert np.allclose(moved[0], np.array([-1.0, 1.0, 2.0]) / np.sqrt(6))
+
+
+def test_exact_normal_of_the_torus_points_away_from_its_core_circle():
+    """Ring of radius 1 around y: the normal is the unit vector from the nearest point of
+    the core circle, on the surface (tube radius 0.35) or off it."""
+    torus = builtin("torus").analytic
+    p = np.array(
+        [
+            [1.35, 0.0, 0.0],  # outer equator
+            [-0.65, 0.0, 0.0],  # inner equator: towards the axis
+            [0.0, 0.35, 1.0],  # top of the tube
+            [0.0, -0.3, -1.4],  # below and outside the tube on -z: (0, -0.3, -0.4) / 0.5
+        ]
+    )
+    n = cpu.exact_normal(torus, p)
+    assert np.allclose(n, [[1, 0, 0], [1, 0, 0], [0, 1, 0], [0, -0.6, -0.8]])
+
+
+def test_exact_normal_of_the_wave_is_minus_its_gradient_and_one():
+    """z = a sin(kx) sin(ky), a = 0.25, k = 3: at kx = pi/2, ky = pi/4 the slope is all
+    in y, dz/dy = a k cos(pi/4) = 0.75/sqrt2; at kx = pi/4, ky = pi/2 all in x."""
+    wave = builtin("wave", amplitude=0.25, frequency=3.0).analytic
+    p = np.array([[np.pi / 6, np.pi / 12, 0.0], [np.pi / 12, np.pi / 6, 0.0]])
+    n = cpu.exact_normal(wave, p)
+    g = 0.75 / np.sqrt(2)
+    assert np.allclose(n, np.array([[0, -g, 1], [-g, 0, 1]]) / np.sqrt(1 + g * g))
 
 
 # -- the quick bench ---------------------------------------------------------------------

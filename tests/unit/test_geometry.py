@@ -23,12 +23,34 @@ def _unit(v):
 
 
 def test_face_normals_unit_area_and_degenerate_mask():
-    tri = np.array([[[0, 0, 0], [2, 0, 0], [0, 3, 0]], [[0, 0, 0], [1, 1, 1], [2, 2, 2]]], float)
+    tri = np.array(
+        [
+            [[0, 0, 0], [2, 0, 0], [0, 3, 0]],  # right triangle in z = 0: area 2 * 3 / 2
+            [[1, 0, 0], [0, 1, 0], [0, 0, 1]],  # the unit corners: normal (1,1,1)/sqrt3
+            [[0, 0, 1], [0, 1, 0], [1, 0, 0]],  # the same, wound the other way
+            [[3, 1, 2], [5, 1, 2], [3, 1, 6]],  # in the plane y = 1, wound towards -y
+            [[0, 0, 0], [1, 1, 1], [2, 2, 2]],  # collinear
+            [[1, 2, 3], [1, 2, 3], [4, 5, 6]],  # two corners at one point
+            [[1, 1, 1], [1, 1, 1], [1, 1, 1]],  # a point
+        ],
+        float,
+    )
     n, area, valid = face_normals(tri)
-    np.testing.assert_allclose(n[0], [0, 0, 1])
-    assert area[0] == pytest.approx(3.0)
-    assert valid.tolist() == [True, False]
-    assert np.all(n[1] == 0) and area[1] == 0
+    s3 = 1 / np.sqrt(3)
+    expected = [
+        [0, 0, 1],
+        [s3, s3, s3],
+        [-s3, -s3, -s3],
+        [0, -1, 0],
+        [0, 0, 0],
+        [0, 0, 0],
+        [0, 0, 0],
+    ]
+    np.testing.assert_allclose(n, expected, atol=1e-15)
+    # areas by hand: legs 2 and 3; an equilateral triangle of side sqrt2 (sqrt3/4 * 2);
+    # legs 2 and 4 in y = 1
+    np.testing.assert_allclose(area, [3.0, np.sqrt(3) / 2, np.sqrt(3) / 2, 4.0, 0, 0, 0])
+    assert valid.tolist() == [True, True, True, True, False, False, False]
 
 
 def test_cube_corner_mean_normal_is_the_diagonal():
@@ -46,17 +68,27 @@ def test_cube_corner_mean_normal_is_the_diagonal():
 
 
 def test_mean_area_angle_weights_differ_as_their_formulas_say():
-    # vertex 0 shared by a big triangle in the z=0 plane and a small one tilted about x
-    v = np.array([[0, 0, 0], [4, 0, 0], [0, 4, 0], [0, -1, 0], [-1, 0, 1.0]])
-    f = np.array([[0, 1, 2], [0, 3, 4]])
-    fn, area, _ = face_normals(v[f])
-    tri = v[f]
-    a = tri[:, [1, 2]] - tri[:, [0, 0]]
-    ang = np.arccos(np.einsum("ij,ij->i", _unit(a[:, 0]), _unit(a[:, 1])))
-    for mode, w in (("mean", [1, 1]), ("area", area), ("angle", ang)):
+    # vertex 0 is shared by a big triangle in z = 0 (normal +z, area 8, a right angle at
+    # vertex 0) and a small tilted one: edges (-1, -1, 1) and (0, -1, 0) from vertex 0, so
+    # normal (1, 0, 1)/sqrt2, area |(1, 0, 1)|/2 = sqrt2/2, angle arccos(1/sqrt3)
+    v = np.array([[0, 0, 0], [4, 0, 0], [0, 4, 0], [0, -1, 0], [-1, -1, 1.0]])
+    f = np.array([[0, 1, 2], [0, 4, 3]])
+    up, tilted = np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 1.0]) / np.sqrt(2)
+    weights = {
+        "mean": (1.0, 1.0),
+        "area": (8.0, np.sqrt(2) / 2),
+        "angle": (np.pi / 2, np.arccos(1 / np.sqrt(3))),
+    }
+    got = {}
+    for mode, (w0, w1) in weights.items():
         cn, _ = corner_normals(v, f, mode)
-        np.testing.assert_allclose(cn[0, 0], _unit(w[0] * fn[0] + w[1] * fn[1]), atol=1e-12)
-        np.testing.assert_allclose(cn[1, 0], cn[0, 0])
+        np.testing.assert_allclose(cn[0, 0], _unit(w0 * up + w1 * tilted), atol=1e-12)
+        np.testing.assert_allclose(cn[1, 0], cn[0, 0])  # one vertex, one normal
+        np.testing.assert_allclose(cn[0, 1], up, atol=1e-12)  # vertex 1: the big face's only
+        got[mode] = cn[0, 0]
+    # the three rules really differ here (by degrees, not rounding)
+    for a, b in (("mean", "area"), ("mean", "angle"), ("area", "angle")):
+        assert np.degrees(np.arccos(np.clip(got[a] @ got[b], -1, 1))) > 1.0, (a, b)
 
 
 def test_welding_makes_split_seams_smooth():
@@ -220,11 +252,48 @@ def test_keypoint_positions_are_vertices_then_edge_midpoints():
     np.testing.assert_allclose(kp[0, 3:], [[1, 2, 0], [0, 2, 0], [1, 0, 0]])
 
 
+def _midpoints_as_the_spec_says(tri, cn):
+    """SPEC §1's edge-midpoint normals written out again from its text: the arch test,
+    then linear or the Hermite rule; and a mask of the edges where no fallback applies."""
+
+    def dot(a, b):
+        return np.einsum("...k,...k->...", a, b)
+
+    i, j = [1, 2, 0], [2, 0, 1]  # edges (P1,P2), (P2,P0), (P0,P1)
+    E = tri[:, j] - tri[:, i]
+    ni, nj = cn[:, i], cn[:, j]
+    tol = 1e-9 * np.linalg.norm(E, axis=-1)
+    a, b = dot(ni, E), dot(nj, -E)
+    a, b = np.where(np.abs(a) < tol, 0, a), np.where(np.abs(b) < tol, 0, b)
+    arch = ((a >= 0) & (b >= 0)) | ((a <= 0) & (b <= 0))
+    s = ni + nj
+    Ti = E - dot(E, ni)[..., None] * ni
+    Tj = E - dot(E, nj)[..., None] * nj
+    D = 1.5 * E - 0.25 * (Ti + Tj)
+    Dn = np.linalg.norm(D, axis=-1)
+    Dh = D / np.where(Dn > 0, Dn, 1)[..., None]
+    m = s - dot(s, Dh)[..., None] * Dh
+    plain = (np.linalg.norm(s, axis=-1) > 1e-6) & (Dn > 1e-9) & (dot(E, E) > 0)
+    plain &= arch | (np.linalg.norm(m, axis=-1) > 1e-6)
+    return np.where(arch[..., None], _unit(s), _unit(m)), plain
+
+
 @pytest.mark.parametrize("name", ["bunny", "teapot"])
-def test_setup_is_finite_and_unit_on_real_meshes(name):
+def test_setup_on_real_meshes_is_what_the_spec_says(name):
+    """Corner normals: trimesh's own angle-weighted vertex normals; midpoint normals: the
+    arch test and the two rules written out from SPEC §1; all finite and unit."""
+    import trimesh
+
     m = load_mesh(EXAMPLES / f"{name}.obj")
-    cn, face = corner_normals(m.vertices, m.faces)
-    kn = keypoint_normals(m.vertices[m.faces], cn, face)
-    assert kn.shape == (len(m.faces), 6, 3)
-    assert np.all(np.isfinite(kn))
+    tm = trimesh.Trimesh(m.vertices, m.faces, process=False)
+    tm.merge_vertices()  # welded by position, as glshade does, before the normals
+    cn, face = corner_normals(tm.vertices, tm.faces, "angle")
+    valid = tm.area_faces > 1e-12 * tm.area
+    np.testing.assert_allclose(cn[valid], tm.vertex_normals[tm.faces][valid], atol=1e-9)
+    kn = keypoint_normals(tm.vertices[tm.faces], cn, face)
+    assert kn.shape == (len(tm.faces), 6, 3) and np.all(np.isfinite(kn))
     np.testing.assert_allclose(np.linalg.norm(kn, axis=2), 1, atol=1e-12)
+    np.testing.assert_array_equal(kn[:, :3], cn)
+    expected, plain = _midpoints_as_the_spec_says(tm.vertices[tm.faces], cn)
+    assert plain.mean() > 0.99
+    np.testing.assert_allclose(kn[:, 3:][plain], expected[plain], atol=1e-9)

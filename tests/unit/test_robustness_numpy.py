@@ -66,7 +66,9 @@ def test_every_error_case_is_named_above():
 @pytest.mark.parametrize("name", RENDER_CASES)
 def test_hard_case_setup_arrays_are_finite(name, method):
     """The numpy setup (normals, keypoints, control values, flags) of every case: finite,
-    unit normals, never NaN."""
+    unit normals, never NaN; the positions are the placed mesh's minus the offset, the
+    face normal of each face with an area is its cross product by hand, the keypoints
+    start with the corner normals, and flat's record is the face normal and centroid."""
     scene = hard_case_scene(_case(name), method, SIZE)
     plan = setup.plan_scene(scene, {})
     (draw,) = plan.draws
@@ -81,6 +83,23 @@ def test_hard_case_setup_arrays_are_finite(name, method):
     if shade.tri is not None:
         assert np.isfinite(shade.tri).all()
         assert np.isfinite(shade.tri.astype(np.float32)).all()  # what is uploaded
+    placed = draw.item.mesh.vertices[draw.item.mesh.faces]
+    tri = geom.triangles
+    np.testing.assert_allclose(tri, placed - plan.offset, rtol=0, atol=1e-12 * np.abs(placed).max())
+    cross = np.cross(placed[:, 1] - placed[:, 0], placed[:, 2] - placed[:, 0])
+    size = np.linalg.norm(cross, axis=1)
+    edges = np.sum((placed - np.roll(placed, 1, axis=1)) ** 2, axis=(1, 2))
+    has_area = size > 1e-6 * edges  # well away from the degenerate threshold
+    assert has_area.any()
+    np.testing.assert_allclose(
+        geom.face[has_area], cross[has_area] / size[has_area, None], atol=1e-9
+    )
+    if geom.keypoints is not None:
+        np.testing.assert_array_equal(geom.keypoints[:, :3], geom.normals)
+    if method == "flat":
+        np.testing.assert_allclose(shade.tri[:, :3], geom.face, atol=1e-15)
+        centroid = (tri[:, 0] + tri[:, 1] + tri[:, 2]) / 3
+        np.testing.assert_allclose(shade.tri[:, 3:6], centroid, rtol=1e-12, atol=1e-300)
 
 
 def test_edge_on_faces_produce_no_pixels():
