@@ -1,0 +1,177 @@
+"""glshade batch: inputs, the sweep plan, turntable cameras, the three executors (this
+process, a spawn pool, a real Dask LocalCluster), the manifest, resuming — and memory and
+GL objects over many renders in one process."""
+
+from __future__ import annotations
+
+import math
+import os
+
+import numpy as np
+import pytest
+
+from glshade.errors import BackendError, SceneError
+from glshade.scene.model import Camera
+from glshade.tools import batch
+
+TETRA = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"
+SCENE = """
+render = { method = "gouraud", size = [24, 16], samples = 0 }
+camera = { projection = "orthographic", eye = [0, 0, 5], height = 3 }
+meshes = [{ builtin = "torus", segments = 12, rings = 6 }]
+"""  # inline tables: the same tables as [render], [camera] and [[meshes]] written out
+
+
+@pytest.fixture
+def inputs(tmp_path):
+    d = tmp_path / "in"
+    (d / "sub").mkdir(parents=True)
+    (d / "tetra.obj").write_text(TETRA)
+    (d / "sub" / "deep.obj").write_text(TETRA)
+    (d / "broken.obj").write_text("v 0 0 0\nv 1 0 0\nf 1 2 9\n")
+    (d / "scene.toml").write_text(SCENE)
+    (d / "notes.txt").write_text("not a mesh")
+    (tmp_path / "empty").mkdir()
+    return d
+
+
+# --- inputs and plan ---------------------------------------------------------------------
+
+
+def test_expand_inputs_kinds_order_and_bad_inputs(inputs, tmp_path):
+    srcs = batch.expand_inputs(
+        [
+            str(inputs),
+            str(inputs / "**" / "*.obj"),
+            "builtin:sphere:segments=17,rings=5",
+            "builtin:cube",
+            str(tmp_path / "missing.obj"),
+            str(tmp_path / "empty"),
+            str(tmp_path / "*.stl"),
+        ]
+    )
+    got = [(s.kind, s.stem) for s in srcs]
+    assert got == [
+        ("mesh", "broken"),  # directory: sorted, mesh and scene files only, top level
+        ("scene", "scene"),
+        ("mesh", "tetra"),
+        ("mesh", "broken"),  # recursive glob
+        ("mesh", "deep"),
+        ("mesh", "tetra"),
+        ("builtin", "sphere_segments17_rings5"),
+        ("invalid", "cube"),
+        ("invalid", "missing"),
+        ("invalid", "empty"),
+        ("invalid", "glob"),
+    ]
+    assert srcs[6].params == (("segments", 17), ("rings", 5))
+    assert "not a builtin mesh" in srcs[7].error
+    assert srcs[8].error.endswith("missing.obj: no such file")
+    assert "no mesh or scene files" in srcs[9].error
+    assert "matches no files" in srcs[10].error
+    deep = batch.expand_inputs([str(inputs)], recursive=True)
+    assert [s.stem for s in deep] == ["broken", "scene", "deep", "tetra"]
+
+
+def test_plan_every_combination_named_apart(tmp_path):
+    srcs = batch.expand_inputs(["builtin:zigzag", "builtin:sphere", "builtin:zigzag"])
+    jobs = batch.plan(
+        srcs,
+        tmp_path,
+        methods=["phong", "flat"],
+        light_sets=["directional:0,0,-1", "point:1,2,3:0.5+dir:-1,-1,-1"],
+        turntable=3,
+        size=(32, 16),
+        samples=0,
+    )
+    assert len(jobs) == 3 * 2 * 2 * 3
+    assert len({j.output for j in jobs}) == len(jobs)
+    names = [os.path.basename(j.output) for j in jobs]
+    assert names[:4] == [
+        "zigzag_phong_l0_v000.png",
+        "zigzag_phong_l0_v001.png",
+        "zigzag_phong_l0_v002.png",
+        "zigzag_phong_l1_v000.png",
+    ]
+    assert names[-1] == "zigzag-2_flat_l1_v002.png"  # a repeated stem is told apart
+    j = jobs[4]
+    assert j.params == {
+        "method": "phong",
+        "light_set": 1,
+        "lights": "point:1,2,3:0.5+dir:-1,-1,-1",
+        "view": 1,
+        "views": 3,
+        "azimuth": 120.0,
+        "light_frame": "camera",
+        "size": [32, 16],
+        "samples": 0,
+    }
+    assert [li.type for li in j.lights] == ["point", "directional"]
+    assert j.lights[0].position == (1.0, 2.0, 3.0) and j.lights[0].intensity == 0.5
+    plain = batch.plan(srcs[:1], tmp_path)
+    assert [os.path.basename(j.output) for j in plain] == ["zigzag.png"]
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"methods": ["phong", "gooroud"]}, "'gooroud' is not a method"),
+        ({"light_sets": ["sun:1,2,3"]}, "--lights 'sun:1,2,3'"),
+        ({"turntable": 0}, "--turntable 0"),
+        ({"elevation": 95.0}, "--elevation"),
+        ({"size": (0, 4)}, "render.size[0] = 0"),
+        ({"fmt": "jpg"}, "--format 'jpg'"),
+    ],
+)
+def test_plan_rejects_bad_options(tmp_path, kwargs, message):
+    with pytest.raises(SceneError) as info:
+        batch.plan(batch.expand_inputs(["builtin:zigzag"]), tmp_path, **kwargs)
+    assert message in str(info.value)
+
+
+def test_orbit_turns_about_the_up_axis_and_sets_elevation():
+    cam = Camera(eye=(1.0, 2.0, 5.0), target=(1.0, 0.0, 1.0), up=(0.0, 0.0, 1.0))
+    v0 = np.subtract(cam.eye, cam.target)
+    for azimuth in (0.0, 90.0, 225.0):
+        moved, rot = batch.orbit(cam, azimuth)
+        v = np.subtract(moved.eye, moved.target)
+        assert moved.target == cam.target and moved.up == cam.up
+        assert np.linalg.norm(v) == pytest.approx(np.linalg.norm(v0))
+        assert v[2] == pytest.approx(v0[2])  # height along up is kept
+        turn = math.degrees(math.atan2(v[1], v[0]) - math.atan2(v0[1], v0[0])) % 360.0
+        assert turn == pytest.approx(azimuth % 360.0, abs=1e-9)
+        assert np.allclose(rot @ v0, v)
+    high, _ = batch.orbit(cam, 0.0, elevation_deg=30.0)
+    v = np.subtract(high.eye, high.target)
+    assert math.degrees(math.asin(v[2] / np.linalg.norm(v))) == pytest.approx(30.0)
+    assert np.linalg.norm(v) == pytest.approx(np.linalg.norm(v0))
+
+
+def test_turntable_lights_follow_the_camera_or_stay(tmp_path):
+    src = batch.expand_inputs(["builtin:sphere"])
+    for frame, follows in (("camera", True), ("world", False)):
+        jobs = batch.plan(src, tmp_path, turntable=4, light_frame=frame, size=(16, 16))
+        first, quarter = (batch.build_scene(j) for j in jobs[:2])
+        for s in (first, quarter):
+            assert s.camera is not None
+        eye0 = np.subtract(first.camera.eye, first.camera.target)
+        eye1 = np.subtract(quarter.camera.eye, quarter.camera.target)
+        assert np.dot(eye0, eye1) == pytest.approx(0.0, abs=1e-9)  # 90 degrees apart
+        d0 = np.asarray(first.lights[0].direction)
+        d1 = np.asarray(quarter.lights[0].direction)
+        if follows:  # same angle to the eye in every view
+            assert np.dot(d1, eye1) == pytest.approx(np.dot(d0, eye0))
+            assert not np.allclose(d0, d1)
+        else:
+            assert np.allclose(d0, d1)
+
+
+def test_no_gl_stops_the_run_with_the_reason(monkeypatch, tmp_path):
+    def no_context(backend="auto"):
+        raise BackendError("simulated: no EGL display")
+
+    monkeypatch.setattr("glshade.gpu.renderer.create_context", no_context)
+    jobs = batch.plan(batch.expand_inputs(["builtin:zigzag"]), tmp_path, turntable=2)
+    with pytest.raises(BackendError, match="simulated: no EGL display"):
+        batch.run_jobs(jobs, workers=1, progress=False)
+    assert not any(os.path.exists(j.output) for j in jobs)
