@@ -338,11 +338,27 @@ def builtin(name: str, **params: object) -> Mesh:
     Returns
     -------
     Mesh
+        ``vertices`` (n, 3) float64 and ``faces`` (m, 3) int64, wound counter-clockwise seen
+        from outside; the analytic builtins carry their exact surface in ``analytic``, which
+        the ``reference`` method shades with.
 
     Raises
     ------
     SceneError
         Unknown name, unknown parameter (the message lists the allowed ones) or a bad value.
+
+    Examples
+    --------
+    >>> import glshade
+    >>> sphere = glshade.builtin("sphere", segments=17, rings=5)  # the paper's Figure 4
+    >>> sphere.vertices.shape, sphere.faces.shape
+    ((70, 3), (136, 3))
+    >>> sphere.analytic["kind"], glshade.builtin("zigzag").faces.shape
+    ('sphere', (8, 3))
+    >>> glshade.builtin("sphere", size=2)
+    Traceback (most recent call last):
+    ...
+    glshade.errors.SceneError: sphere: unknown parameter size; allowed: segments, rings, radius
     """
     func = _lookup(name)
     allowed = builtin_parameters(name)

@@ -198,6 +198,21 @@ def load_mesh(path: str | os.PathLike[str], name: str | None = None) -> Mesh:
     MeshError
         The file is missing, a directory, of an unsupported type, unreadable, has no
         triangles, a face index out of range, or non-finite coordinates.
+
+    See Also
+    --------
+    load_meshes : every part of a file, with its normals, colours and material.
+
+    Examples
+    --------
+    >>> import glshade
+    >>> bunny = glshade.load_mesh("examples/bunny.obj")
+    >>> bunny.name, bunny.vertices.shape, bunny.faces.shape, bunny.faces.dtype
+    ('bunny', (1839, 3), (3674, 3), dtype('int64'))
+    >>> glshade.load_mesh("nothing.obj")
+    Traceback (most recent call last):
+    ...
+    glshade.errors.MeshError: nothing.obj: no such file
     """
     parts = load_meshes(path)
     if len(parts) == 1:
@@ -216,16 +231,38 @@ def load_meshes(path: str | os.PathLike[str]) -> list[Mesh]:
     """Read every mesh of a file, one :class:`Mesh` per scene-graph node (glTF/GLB) or per
     material group (OBJ), with what the file says about it (:mod:`glshade.meshes.attributes`).
 
-    Each part has its node's transform applied to its positions (and to its normals, by
-    the inverse transpose), its vertex normals, colours, texture coordinates, base-colour
-    texture and material keys when the file has them, and ``report`` saying what was used
-    and what was ignored.
+    Parameters
+    ----------
+    path : str or path-like
+        The file; its extension picks the format (:data:`SUPPORTED_EXTENSIONS`).
+
+    Returns
+    -------
+    list of Mesh
+        In the file's node order. Each part has its node's transform applied to its
+        positions (and to its normals, by the inverse transpose), its vertex normals,
+        colours, texture coordinates, base-colour texture and material keys when the file
+        has them, and ``report`` saying what was used and what was ignored. A part's
+        ``name`` is the file's stem, or ``stem:node`` when the file has several.
 
     Raises
     ------
     MeshError
         As :func:`load_mesh`; also for a texture the file names that is missing or cannot
         be decoded, and for NaN/Inf normals or texture coordinates.
+
+    See Also
+    --------
+    load_mesh : the parts concatenated into one mesh of positions.
+
+    Examples
+    --------
+    >>> import glshade
+    >>> parts = glshade.load_meshes("examples/teapot.obj")
+    >>> [(part.name, part.faces.shape) for part in parts]
+    [('teapot', (992, 3))]
+    >>> parts[0].source
+    'examples/teapot.obj'
     """
     path = Path(path)
     ext, data = _checked(path)

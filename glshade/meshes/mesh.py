@@ -41,9 +41,9 @@ def _require_finite(a: np.ndarray, what: str, values: str) -> None:
 
 @dataclass(frozen=True, eq=False)
 class Mesh:
-    """An indexed triangle mesh.
+    """An indexed triangle mesh: float64 vertices, int64 faces, and what a file said.
 
-    Attributes
+    Parameters
     ----------
     vertices : (n, 3) float64
     faces : (m, 3) int64, indices into ``vertices``
@@ -69,6 +69,29 @@ class Mesh:
         The file the mesh was read from (None for builtins and meshes made in code).
     report : dict
         What the file held: ``{"used": [...], "ignored": [...]}`` (``--explain``).
+
+    Raises
+    ------
+    MeshError
+        Arrays of the wrong shape or kind (strings, complex, ragged), no faces, non-finite
+        coordinates or per-vertex values (naming the first bad vertex), a face index out of
+        range (naming the face), or optional data whose length or range does not fit.
+
+    See Also
+    --------
+    glshade.builtin, glshade.load_mesh, glshade.load_meshes : meshes made for you.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import glshade
+    >>> tri = glshade.Mesh(np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]]), np.array([[0, 1, 2]]))
+    >>> tri.vertices.dtype, tri.faces.dtype, tri.bounds.tolist()
+    (dtype('float64'), dtype('int64'), [[0.0, 0.0, 0.0], [1.0, 1.0, 0.0]])
+    >>> glshade.Mesh(np.zeros((3, 3)), np.array([[0, 1, 3]]), name="tri")
+    Traceback (most recent call last):
+    ...
+    glshade.errors.MeshError: tri: face 0 has index out of range ([0, 1, 3]); valid indices are 0..2
     """
 
     vertices: np.ndarray

@@ -112,10 +112,37 @@ def register_method(method: Method, *, replace: bool = False) -> Method:
         Replace an earlier method of the same name that was itself registered at run time
         (a notebook re-running its cell); a built-in or entry-point method is never replaced.
 
+    Returns
+    -------
+    Method
+        The registered instance (``origin`` is ``"register_method"``).
+
     Raises
     ------
     MethodError
-        A bad object or name, or a name already taken.
+        (a :class:`~glshade.errors.SceneError`) A bad object or name, or a name already
+        taken; the message names both origins of a clash.
+
+    See Also
+    --------
+    unregister_method : remove it again.
+
+    Examples
+    --------
+    A method is registered once per process; here a shipped one under a second name:
+
+    >>> import glshade
+    >>> from glshade.methods.related import Schlick
+    >>> class BroadSchlick(Schlick):
+    ...     name = "broad-schlick"
+    ...     description = "Schlick's specular under a second name"
+    ...     package = "glshade.methods"  # where its GLSL file, schlick.glsl, lives
+    >>> method = glshade.register_method(BroadSchlick(), replace=True)
+    >>> method.origin, "broad-schlick" in glshade.METHODS
+    ('register_method', True)
+    >>> glshade.RenderSettings(method="broad-schlick").method
+    'broad-schlick'
+    >>> glshade.methods.registry.unregister_method("broad-schlick")
     """
     _load()
     with _lock:

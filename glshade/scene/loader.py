@@ -465,6 +465,23 @@ def parse_scene(
     SceneError
         For an unknown key, a value of the wrong type or out of range, or a mesh that cannot
         be made; the message starts with ``source`` and the table and key.
+
+    See Also
+    --------
+    load_scene : read and parse a scene file.
+
+    Examples
+    --------
+    >>> import glshade
+    >>> scene = glshade.parse_scene(
+    ...     {"render": {"method": "phong"}, "meshes": [{"builtin": "sphere", "rings": 5}]}
+    ... )
+    >>> scene.render.method, len(scene.meshes[0].mesh.faces), scene.camera is None
+    ('phong', 136, True)
+    >>> glshade.parse_scene({"render": {"size": [0, 4]}, "meshes": [{"builtin": "sphere"}]})
+    Traceback (most recent call last):
+    ...
+    glshade.errors.SceneError: <scene>: [render] size[0] = 0 must be a whole number >= 1
     """
     ctx = _Context(source)
     if not isinstance(data, Mapping):
@@ -486,7 +503,7 @@ def parse_scene(
 
 
 def load_scene(path: str | Path) -> Scene:
-    """Read a TOML scene file (SPEC §5).
+    """Read a TOML scene file (SPEC §5; docs/scenes.md describes every key).
 
     Parameters
     ----------
@@ -496,12 +513,32 @@ def load_scene(path: str | Path) -> Scene:
     Returns
     -------
     Scene
+        The meshes (read and placed), lights, camera (None: framed automatically) and
+        render settings the file describes, with defaults for what it leaves out.
 
     Raises
     ------
     SceneError
         If the file is missing, is a directory, is not UTF-8 TOML (the message gives
-        tomllib's line and column), or describes an invalid scene (see :func:`parse_scene`).
+        tomllib's line and column), describes an invalid scene (see :func:`parse_scene`), or
+        names a mesh file that cannot be read (the message names the mesh's table and file).
+
+    See Also
+    --------
+    parse_scene : the same from an already parsed dict.
+
+    Examples
+    --------
+    >>> import glshade
+    >>> scene = glshade.load_scene("examples/bunny.toml")
+    >>> scene.render.method, scene.render.size, [light.type for light in scene.lights]
+    ('walia-singh', (640, 480), ['directional', 'point'])
+    >>> len(scene.meshes[0].mesh.faces)
+    3674
+    >>> glshade.load_scene("missing.toml")
+    Traceback (most recent call last):
+    ...
+    glshade.errors.SceneError: missing.toml: scene file not found
     """
     path = Path(path)
     if path.is_dir():

@@ -101,7 +101,47 @@ def _vector(
 
 @dataclass(frozen=True)
 class Material:
-    """Phong material: ``I = Cm ka + sum Il (kd Cm d + ks Cs s)``."""
+    """A Phong material: ``I = Cm·ka + Σ Il·(kd·Cm·d + ks·Cs·s)`` (SPEC §3).
+
+    Every method shades with the same model; only how ``d`` and ``s`` are interpolated
+    differs. All values are linear and must fit the float32 range the GPU shades in.
+
+    Parameters
+    ----------
+    color : (3,) float
+        ``Cm``, the linear RGB colour, each >= 0. Vertex colours and a base-colour texture
+        multiply it per pixel.
+    ambient : float
+        ``ka`` >= 0.
+    diffuse : float
+        ``kd`` >= 0.
+    specular : float
+        ``ks`` >= 0; 0 makes the material matte, and a matte scene compiles no specular
+        code.
+    shininess : float
+        The exponent ``n`` of the highlight, in (0, 1e6].
+    specular_color : (3,) float
+        ``Cs``, each >= 0.
+
+    Raises
+    ------
+    SceneError
+        A value of the wrong type, negative, non-finite or beyond float32, naming the key
+        (``material.shininess``).
+
+    Examples
+    --------
+    >>> import glshade
+    >>> blue = glshade.Material(color=(0.2, 0.4, 0.9), shininess=30)
+    >>> blue.color, blue.ambient, blue.diffuse, blue.specular, blue.shininess
+    ((0.2, 0.4, 0.9), 0.1, 0.7, 0.5, 30.0)
+    >>> glshade.Material(specular=0).has_specular
+    False
+    >>> glshade.Material(shininess=0)
+    Traceback (most recent call last):
+    ...
+    glshade.errors.SceneError: material.shininess = 0 must be > 0
+    """
 
     color: tuple[float, float, float] = (0.8, 0.8, 0.8)
     ambient: float = 0.1
@@ -132,7 +172,41 @@ class Material:
 
 @dataclass(frozen=True)
 class Light:
-    """A directional light (``direction`` = where the light travels) or a point light."""
+    """A directional light or a point light.
+
+    Parameters
+    ----------
+    type : {"directional", "point"}
+        A directional light shines along ``direction`` everywhere; a point light from
+        ``position``.
+    direction : (3,) float
+        Where a directional light travels (so ``(-1, -1, -1)``, the default, comes from
+        the upper right front); any non-zero length. Ignored by point lights.
+    position : (3,) float
+        A point light's position in world units. Ignored by directional lights.
+    color : (3,) float
+        Linear RGB, each >= 0.
+    intensity : float
+        >= 0; ``Il = color × intensity`` (SPEC §3).
+
+    Raises
+    ------
+    SceneError
+        An unknown type, a zero direction, a negative or non-finite value, or a
+        ``color × intensity`` beyond float32, naming the key (``light.direction``).
+
+    Examples
+    --------
+    >>> import glshade
+    >>> glshade.Light("point", position=(2, 2, 3), intensity=0.5).radiance
+    array([0.5, 0.5, 0.5])
+    >>> glshade.Light(direction=(-1, -1, -1)).to_light  # unit, from the surface to the light
+    array([0.57735027, 0.57735027, 0.57735027])
+    >>> glshade.Light(direction=(0, 0, 0))  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    glshade.errors.SceneError: light.direction = [0.0, 0.0, 0.0] has zero length; ...
+    """
 
     type: str = "directional"
     direction: tuple[float, float, float] = (-1.0, -1.0, -1.0)
@@ -172,7 +246,46 @@ class Light:
 
 @dataclass(frozen=True)
 class Camera:
-    """A look-at camera; ``fov`` (degrees, vertical) or ``height`` (world units)."""
+    """A look-at camera, perspective or orthographic.
+
+    A scene with ``camera=None`` is framed automatically instead (a perspective camera on
+    the +z axis of the scene's bounding sphere, fov 40°).
+
+    Parameters
+    ----------
+    projection : {"perspective", "orthographic"}
+    eye, target : (3,) float
+        Where the camera is and what it looks at; they must differ.
+    up : (3,) float
+        Any vector across the view direction (not parallel to it).
+    fov : float
+        Perspective: the vertical field of view in degrees, in (0, 179].
+    height : float
+        Orthographic: the vertical extent of the view in world units, > 0.
+    near, far : float or None
+        Clip planes, > 0 with ``far > near``; None takes them from the scene's bounding
+        sphere. A ``near`` in front of the whole scene is moved up to it; one that clips
+        the scene must keep ``near / far >= 1e-5``.
+
+    Raises
+    ------
+    SceneError
+        An unknown projection, a value out of range, ``eye == target``, a zero ``up`` or
+        one parallel to the view, naming the key (``camera.up``).
+
+    Examples
+    --------
+    >>> import glshade
+    >>> camera = glshade.Camera("perspective", eye=(3, 1, 3), target=(0, 0, 0), fov=30)
+    >>> camera.forward  # unit, from the eye towards the target
+    array([-0.6882472 , -0.22941573, -0.6882472 ])
+    >>> glshade.Camera("orthographic", height=2.3).orthographic
+    True
+    >>> glshade.Camera(up=(0, 0, 1))  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    glshade.errors.SceneError: camera.up = [0.0, 0.0, 1.0] is parallel to the view direction ...
+    """
 
     projection: str = "perspective"
     eye: tuple[float, float, float] = (0.0, 0.0, 4.0)
@@ -232,7 +345,56 @@ class Camera:
 
 @dataclass(frozen=True)
 class RenderSettings:
-    """The ``[render]`` table, plus the switches of the optional stages (SPEC §3)."""
+    """How to render: the ``[render]`` table of a scene file (docs/scenes.md).
+
+    Parameters
+    ----------
+    method : str
+        Any registered shading method (``glshade.ALL_METHODS``): ``flat``, ``gouraud``,
+        ``phong``, ``lee-jen``, ``walia-singh``, ``reference`` (analytic builtins only),
+        ``hybrid``, ``schlick`` or one of your own.
+    size : (int, int)
+        Width and height in pixels, each >= 1 (the GL's limits are checked at render).
+    samples : int
+        MSAA samples; 0 shades every pixel at its centre. The GL takes 0 and powers of two
+        up to its ``GL_MAX_SAMPLES``.
+    background : (4,) float
+        Linear RGBA of the pixels no triangle covers.
+    barycentrics : {"perspective", "screen"}
+        Perspective-correct, or screen-linear over the original triangle (the paper's
+        screen-space areas).
+    cull : {"none", "back"}
+        Face culling; lighting is one-sided either way.
+    controls : {"cpu", "gpu"}
+        Where walia-singh's control values are formed: in float64 numpy (the default, the
+        oracle's twin) or in the vertex stage from the keypoint normals (relights and
+        camera moves are then uniforms only).
+    highlight_culling, diffuse_culling : bool
+        The paper's culling of highlight (and diffuse) work that cannot move an 8-bit
+        pixel by half a step.
+    specular_lut : bool
+        Take ``x^n`` from a linear-filtered table of ``lut_size`` entries instead of ``pow``.
+    lut_size : int
+        2 to 16384.
+
+    Raises
+    ------
+    SceneError
+        A value of the wrong type or out of range, naming the key (``render.samples``); an
+        unregistered method is a ``MethodError``, a kind of SceneError, that lists the
+        registered ones.
+
+    Examples
+    --------
+    >>> import glshade
+    >>> settings = glshade.RenderSettings(method="phong", size=(800, 600), samples=0)
+    >>> settings.method, settings.size, settings.controls
+    ('phong', (800, 600), 'cpu')
+    >>> glshade.RenderSettings(samples=-1)  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    glshade.errors.SceneError: render.samples = -1 must be a whole number >= 0 ...
+    """
 
     method: str = "walia-singh"
     size: tuple[int, int] = (512, 512)
@@ -297,6 +459,53 @@ class SceneMesh:
     read from files (``mesh.source``) and keeps that of meshes made in code; ``weld=None``
     is :data:`WELD_DEFAULT` for files and ``"exact"`` for meshes made in code. See
     :mod:`glshade.scene.placement` for ``translate``, ``rotate``, ``scale``, ``matrix``.
+
+    Parameters
+    ----------
+    mesh : Mesh
+        The triangles, as made or read (:func:`glshade.builtin`, :func:`glshade.load_mesh`).
+    normals : {"auto", "file", "mean", "area", "angle"}
+        The vertex-normal rule: ``auto`` takes the file's normals where the mesh has them,
+        else ``mean`` (the paper's rule); ``area`` and ``angle`` weight the faces.
+    midpoints : {"adaptive", "linear", "quadratic"}
+        The edge-midpoint normals of lee-jen and walia-singh: the paper's arch test per
+        edge, or one rule forced.
+    material : Material or None
+        None takes the mesh file's material keys over the defaults.
+    crease_angle : float or None
+        Degrees in [0, 180]: a corner sums only the faces within this angle of its own.
+    weld : float or "exact" or None
+        Vertices closer than this fraction of the bounding-box diagonal (at most 0.1) share
+        a normal; ``"exact"`` welds equal positions only.
+    orient : bool or None
+        Repair inconsistent winding before the normals are computed.
+    translate : (3,) float or None
+    rotate : (4,) float or None
+        Axis and angle in degrees.
+    scale : float or (3,) float or None
+        Every factor > 0.
+    matrix : 4×4 nested sequence or None
+        Rows of an invertible placement matrix, instead of the three above.
+
+    Raises
+    ------
+    SceneError
+        A value out of range, a mesh that is not a :class:`~glshade.Mesh`,
+        ``normals="file"`` for a mesh without normals, or a placement that is not
+        invertible, naming the key (``meshes.normals``).
+
+    Examples
+    --------
+    >>> import glshade
+    >>> torus = glshade.builtin("torus")
+    >>> matte = glshade.Material(specular=0)
+    >>> placed = glshade.SceneMesh(torus, material=matte, translate=(1, 0, 0))
+    >>> placed.mesh.bounds[:, 0], placed.given is torus, placed.normal_rule
+    (array([-0.35,  2.35]), True, 'mean')
+    >>> glshade.SceneMesh(torus, normals="file")  # doctest: +ELLIPSIS
+    Traceback (most recent call last):
+    ...
+    glshade.errors.SceneError: meshes.normals = "file": torus has no vertex normals of its own; ...
     """
 
     mesh: Mesh
@@ -411,7 +620,47 @@ class SceneMesh:
 
 @dataclass(frozen=True, eq=False)
 class Scene:
-    """Everything one render needs. ``camera=None`` frames the scene bounds automatically."""
+    """Everything one render needs: meshes, lights, a camera and the render settings.
+
+    A scene is frozen; :meth:`with_render` and :func:`dataclasses.replace` make changed
+    copies. :func:`glshade.load_scene` reads one from a TOML file and
+    :func:`glshade.from_mesh` makes one around a single mesh.
+
+    Parameters
+    ----------
+    meshes : sequence of SceneMesh or Mesh
+        At least one; a bare :class:`~glshade.Mesh` is wrapped in a default SceneMesh.
+    lights : sequence of Light
+        The default is one directional light; ``()`` gives ambient light only. A render
+        takes at most 16 (more is a ``RenderError``).
+    camera : Camera or None
+        None frames the scene's bounds automatically.
+    render : RenderSettings
+
+    Raises
+    ------
+    SceneError
+        No mesh, something other than a sequence where one belongs, an item of the wrong
+        type, or a scene whose brightest possible pixel
+        ``Cm·ka + Σ Il·(kd·Cm + ks·Cs)`` is beyond float32.
+
+    Examples
+    --------
+    >>> import glshade
+    >>> scene = glshade.Scene(
+    ...     meshes=(glshade.builtin("sphere"),),
+    ...     lights=(glshade.Light(), glshade.Light("point", position=(2, 2, 3))),
+    ...     render=glshade.RenderSettings(size=(64, 64)),
+    ... )
+    >>> type(scene.meshes[0]).__name__, len(scene.lights), scene.camera is None
+    ('SceneMesh', 2, True)
+    >>> scene.with_render(method="phong").render.method
+    'phong'
+    >>> glshade.Scene(meshes=())
+    Traceback (most recent call last):
+    ...
+    glshade.errors.SceneError: meshes: the scene has no mesh; add a [[meshes]] table
+    """
 
     meshes: tuple[SceneMesh, ...]
     lights: tuple[Light, ...] = (Light(),)
@@ -481,5 +730,33 @@ def _check_float32_range(scene: Scene) -> None:
 
 
 def from_mesh(mesh: Mesh, **render: object) -> Scene:
-    """A scene of one mesh, the default material and light, auto-framed."""
+    """A scene of one mesh with the default material and light, framed automatically.
+
+    Parameters
+    ----------
+    mesh : Mesh
+        The triangles (:func:`glshade.builtin`, :func:`glshade.load_mesh`, or made in code).
+    **render
+        Fields of :class:`RenderSettings`: ``method``, ``size``, ``samples``, ...
+
+    Returns
+    -------
+    Scene
+        One :class:`SceneMesh` of ``mesh``, one default directional light, no camera
+        (auto-framed), and those render settings.
+
+    Raises
+    ------
+    SceneError
+        A render setting out of range (``render.size``), or a mesh that is not a Mesh.
+    TypeError
+        A keyword that is not a field of :class:`RenderSettings`.
+
+    Examples
+    --------
+    >>> import glshade
+    >>> scene = glshade.from_mesh(glshade.builtin("torus"), size=(64, 64), samples=0)
+    >>> scene.render.size, scene.render.samples, scene.render.method, scene.camera
+    ((64, 64), 0, 'walia-singh', None)
+    """
     return Scene(meshes=(SceneMesh(mesh),), render=RenderSettings(**render))
