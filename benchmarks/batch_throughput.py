@@ -99,7 +99,7 @@ def main(argv: list[str] | None = None) -> int:
     from glshade.gpu.renderer import Renderer
 
     with Renderer() as r:
-        gl = r.limits["renderer"]
+        gl = r.limits.renderer
     rows = [
         one(args.input, args.views, args.size, args.samples, args.method, w) for w in args.workers
     ]

@@ -109,7 +109,7 @@ def move(r, rounds: int) -> None:
 
 
 def numpy_parts(rounds: int) -> None:
-    from glshade.geometry import controls, prepare
+    from glshade.geometry import controls, setup
     from glshade.meshes import builtin
     from glshade.scene.model import Camera, Light, RenderSettings, Scene, SceneMesh
 
@@ -120,11 +120,11 @@ def numpy_parts(rounds: int) -> None:
         Camera(eye=(0.0, 1.0, 3.0)),
         RenderSettings(size=(1024, 1024)),
     )
-    plan = prepare.plan_scene(scene, {})
-    geom = prepare.geometry(plan.draws[0].item, plan.offset, True, plan.scale)
+    plan = setup.plan_scene(scene)
+    geom = setup.geometry(plan.draws[0].item, plan.offset, True, plan.scale)
     kn = np.ascontiguousarray(geom.keypoints.transpose(2, 1, 0))  # (3, 6, m)
     corners_ = np.ascontiguousarray(geom.triangles.transpose(2, 1, 0))  # (3, 3, m)
-    view = prepare.view_of(plan.frame, plan.offset, plan.scale)
+    view = controls.view_of(plan.frame, plan.offset, plan.scale)
     terms = controls.eye_terms(kn, corners_, view)
     L = np.asarray(scene.lights[0].to_light)
     out = np.empty((12, kn.shape[2]))
@@ -159,7 +159,7 @@ def main(argv: list[str] | None = None) -> int:
     with Renderer() as r:
         import os
 
-        print(f"# {r.limits['renderer']}, {os.cpu_count()} cores, medians of {args.rounds}\n")
+        print(f"# {r.limits.renderer}, {os.cpu_count()} cores, medians of {args.rounds}\n")
         if "corners" in only:
             corners(r, args.rounds)
             print()

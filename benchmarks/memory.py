@@ -128,7 +128,7 @@ def main(argv: list[str] | None = None) -> int:
     growth = (rss2 - rss1) / 2**20
     per_1000 = growth / args.renders * 1000
     out = {
-        "renderer": renderer.limits["renderer"],
+        "renderer": renderer.limits.renderer,
         "backend": renderer.backend,
         "mode": args.mode,
         "renders": args.renders,

@@ -467,7 +467,7 @@ def main(argv: list[str] | None = None) -> int:
     from glshade.gpu.renderer import Renderer
 
     with Renderer() as r:
-        result["machine"] = f"{r.limits['renderer']}, {os.cpu_count()} cores"
+        result["machine"] = f"{r.limits.renderer}, {os.cpu_count()} cores"
     result["command"] = "benchmarks/peers.py " + " ".join(argv or sys.argv[1:])
     print(f"{result['machine']}; {result['command']}; {time.perf_counter() - t0:.0f} s")
     print("ratios: the engine's speed relative to glshade walia-singh (>1 = faster)\n")

@@ -114,7 +114,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--batch-repeats", type=int, default=3)
     args = ap.parse_args(argv)
     with glshade.Renderer() as r:
-        print(f"# {r.limits['renderer']}, samples {args.samples}, medians of {args.repeats}")
+        print(f"# {r.limits.renderer}, samples {args.samples}, medians of {args.repeats}")
         print(f"{'size':>6} {'float + numpy sRGB':>20} {'8-bit read':>12} {'depth alone':>12}")
         for s in args.sizes:
             row = reads(r, s, args.samples, args.repeats)

@@ -41,7 +41,7 @@ def main() -> None:
         res = r.read(prepared)
         d = prepared.draws[0]
         calls = max(1, len(d.chunks))
-        rows = r.limits["max_texture_size"]
+        rows = r.limits.max_texture_size
     seconds = time.perf_counter() - t0
     mat = Material()
     ambient = np.asarray(mat.color) * mat.ambient

@@ -17,7 +17,7 @@ from functools import cached_property
 import numpy as np
 
 from glshade.errors import RenderError
-from glshade.geometry import keypoints, normals, surface
+from glshade.geometry import keypoints, normals, orient, surface
 from glshade.methods import registry
 from glshade.methods.reference import exact_normal
 from glshade.scene import camera as camera_mod
@@ -288,14 +288,15 @@ def render(scene: Scene, edge_tol: float = 1e-3, unnormalized_lee_jen: bool = Fa
     finite = not frame.camera.orthographic
     eye, vdir = frame.eye, -frame.forward
     lights = tuple(scene.lights)
-    tris = [item.mesh.vertices[item.mesh.faces] for item in scene.meshes]
+    items = [orient.oriented(item) for item in scene.meshes]  # as the renderer draws them
+    tris = [item.mesh.vertices[item.mesh.faces] for item in items]
     all_tri = np.concatenate(tris)
     tri, bary, amb = rasterize(all_tri, frame, size, settings.barycentrics == "screen", edge_tol)
     h, w = size[1], size[0]
     color = np.zeros((h, w, 4))
     color[:] = settings.background
     first = 0
-    for item, t in zip(scene.meshes, tris, strict=True):
+    for item, t in zip(items, tris, strict=True):
         m = len(t)
         sel = (tri >= first) & (tri < first + m)
         px = Pixels(

@@ -12,8 +12,7 @@ import numpy as np
 import pytest
 
 from glshade.errors import EnvError
-from glshade.geometry import controls, keypoints, parallel
-from glshade.geometry import prepare as setup
+from glshade.geometry import controls, keypoints, parallel, setup
 from glshade.meshes import builtin
 from glshade.scene.camera import bounding_sphere
 from glshade.scene.model import Camera, Light, Material, RenderSettings, Scene, SceneMesh
@@ -26,7 +25,7 @@ def _scene(mesh, lights, camera, material=None):
 
 
 def _shade(scene, cache=None, out=None):
-    plan = setup.plan_scene(scene, {})
+    plan = setup.plan_scene(scene)
     (draw,) = plan.draws
     item, variant, frame, offset, lights = (
         draw.item,
@@ -44,7 +43,7 @@ def _plain(geom, frame, offset, lights):
     """(m, n, 12) control values with L, V and H formed at every keypoint."""
     kn = geom.keypoints
     kp = keypoints.keypoint_positions(geom.triangles)
-    view = setup.view_of(frame, offset)
+    view = controls.view_of(frame, offset)
     V = controls.to_eye(view, kp)
     out = []
     for light in lights:
@@ -235,7 +234,7 @@ def test_eye_on_a_keypoint_takes_v_zero_there():
     camera = Camera("perspective", eye=tuple(vertex), target=(0.0, 0.0, 0.0), fov=60.0)
     scene = _scene(mesh, (Light(direction=(-1, -0.5, -1)),), camera)
     shade, geom, frame, offset, lights, _ = _shade(scene)
-    view = setup.view_of(frame, offset)
+    view = controls.view_of(frame, offset)
     terms = controls.eye_terms(
         geom.keypoint_block(slice(0, geom.count)), geom.triangles.transpose(2, 1, 0), view
     )

@@ -3,6 +3,8 @@ the GL's limit, not raw moderngl errors (each failed before its fix)."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -27,7 +29,7 @@ def test_sample_counts_are_powers_of_two_up_to_the_limit():
 def test_a_sample_count_the_gl_refuses_is_a_render_error(glshade_gl, samples):
     """samples = 3 passed the old check (3 <= GL_MAX_SAMPLES = 4) and moderngl raised
     'the number of samples is invalid'."""
-    top = glshade_gl.limits["max_samples"]
+    top = glshade_gl.limits.max_samples
     if samples > top:  # the same refusal, via the "exceeds" wording
         fragment = f"render.samples = {samples} exceeds"
     else:
@@ -40,13 +42,13 @@ def test_a_sample_count_the_gl_refuses_is_a_render_error(glshade_gl, samples):
 
 
 def test_every_allowed_sample_count_renders(glshade_gl):
-    for samples in limits.sample_counts(glshade_gl.limits["max_samples"]):
+    for samples in limits.sample_counts(glshade_gl.limits.max_samples):
         res = glshade_gl.render(_scene(samples=samples))
         assert res.mask.any(), samples
 
 
 def test_a_size_over_the_gl_limits_names_each_limit(glshade_gl):
-    top = glshade_gl.limits["max_size"]
+    top = glshade_gl.limits.max_size
     with pytest.raises(RenderError) as info:
         glshade_gl.render(_scene(size=(top + 1, 4)))
     msg = str(info.value)
@@ -126,9 +128,9 @@ def test_a_per_triangle_texture_past_the_height_limit_is_split(glshade_gl, n, ve
     scene = _many_lights_scene(n)
     whole = glshade_gl.render(scene, variant_overrides=overrides)
     assert whole.info["draws"][0]["defines"]["TRI_TEXTURE"]
-    limits_before = dict(glshade_gl.limits)
+    limits_before = glshade_gl.limits
     try:
-        glshade_gl.limits["max_texture_size"] = 16
+        glshade_gl.limits = replace(limits_before, max_texture_size=16)
         with glshade_gl.prepare(scene, variant_overrides=overrides) as prepared:
             d = prepared.draws[0]
             assert d.variant.texture_width == 16
@@ -142,8 +144,7 @@ def test_a_per_triangle_texture_past_the_height_limit_is_split(glshade_gl, n, ve
             glshade_gl.draw(prepared)
             relit = glshade_gl.read(prepared)
     finally:
-        glshade_gl.limits.clear()
-        glshade_gl.limits.update(limits_before)
+        glshade_gl.limits = limits_before
     assert whole.mask.mean() > 0.3
     assert np.array_equal(split.color, whole.color)
     lights = (*scene.lights[::2], *moved[1::2])
@@ -157,14 +158,13 @@ def test_a_lookup_table_wider_than_the_gl_allows_is_a_render_error(glshade_gl):
     settings = RenderSettings(size=(8, 8), samples=0, method="phong", specular_lut=True,
                               lut_size=4096)  # fmt: skip
     scene = Scene((SceneMesh(builtin("sphere")),), render=settings)
-    before = dict(glshade_gl.limits)
+    before = glshade_gl.limits
     try:
-        glshade_gl.limits["max_texture_size"] = 2048
+        glshade_gl.limits = replace(before, max_texture_size=2048)
         with pytest.raises(RenderError, match="lut_size = 4096 exceeds .* = 2048"):
             glshade_gl.render(scene)
     finally:
-        glshade_gl.limits.clear()
-        glshade_gl.limits.update(before)
+        glshade_gl.limits = before
     assert glshade_gl.render(scene).mask.any()
 
 

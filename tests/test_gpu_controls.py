@@ -87,7 +87,7 @@ def test_gpu_controls_with_msaa_equal_the_numpy_path(glshade_gl, case):
 def test_values_are_formed_per_pixel_where_corners_outnumber_pixels(glshade_gl):
     """PER_PIXEL_RULE: with two lights or more on a mesh with more corners (3 x 320) than
     the image has pixels, the fragment stage forms the values; the image is the same."""
-    from glshade.geometry.prepare import PER_PIXEL_RULE
+    from glshade.methods.variant import PER_PIXEL_RULE
 
     assert PER_PIXEL_RULE == (2, 1.0)
     two = (DIR, replace(DIR, direction=(1.0, 0.2, -1.0)))

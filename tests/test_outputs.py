@@ -4,6 +4,8 @@ exactly away from edges, normals within 1e-4."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -231,16 +233,15 @@ def test_triangle_indices_survive_a_chunked_draw(glshade_gl):
     )
     overrides = {"texture": True, "vertex_fetch": False}
     whole = glshade_gl.render(scene, variant_overrides=overrides, outputs="triangle,id")
-    before = dict(glshade_gl.limits)
+    before = glshade_gl.limits
     try:
-        glshade_gl.limits["max_texture_size"] = 16
+        glshade_gl.limits = replace(before, max_texture_size=16)
         with glshade_gl.prepare(scene, variant_overrides=overrides, outputs="triangle,id") as p:
             assert len(p.draws[0].chunks) > 5
             glshade_gl.draw(p)
             split = glshade_gl.read(p)
     finally:
-        glshade_gl.limits.clear()
-        glshade_gl.limits.update(before)
+        glshade_gl.limits = before
     assert whole.outputs["triangle"].max() > 100
     np.testing.assert_array_equal(split.outputs["triangle"], whole.outputs["triangle"])
     np.testing.assert_array_equal(split.color, whole.color)

@@ -15,7 +15,7 @@ import pytest
 
 from glshade import cpu
 from glshade.errors import GlshadeError, MeshError, SceneError
-from glshade.geometry import prepare as setup
+from glshade.geometry import setup
 from glshade.meshes import hard
 from glshade.meshes.builtins import sphere, zigzag
 from glshade.meshes.mesh import Mesh
@@ -156,7 +156,7 @@ def test_hard_case_setup_arrays_are_finite(name, method):
     """The numpy setup (normals, keypoints, control values, flags) of every case: finite,
     unit normals, never NaN."""
     scene = hard_case_scene(_case(name), method, SIZE)
-    plan = setup.plan_scene(scene, {})
+    plan = setup.plan_scene(scene)
     (draw,) = plan.draws
     geom = setup.geometry(draw.item, plan.offset, draw.method.keypoints)
     shade = setup.shading(
@@ -292,7 +292,7 @@ def test_point_light_on_a_vertex_gives_that_vertex_no_light():
     """position - p = 0 at the centre vertex: L = 0 there, so its diffuse sample is 0."""
     case = _case("point-light-on-vertex")
     scene = hard_case_scene(case, "walia-singh", SIZE)
-    plan = setup.plan_scene(scene, {})
+    plan = setup.plan_scene(scene)
     (draw,) = plan.draws
     geom = setup.geometry(draw.item, plan.offset, draw.method.keypoints)
     shade = setup.shading(
@@ -362,7 +362,7 @@ def test_bad_scene_values_name_the_key(make, fragment):
 def test_failed_render_writes_no_file(glshade_gl, tmp_path):
     """A scene that cannot be rendered (over the size limit) raises before anything is
     written; a failed save leaves no partial file."""
-    too_big = glshade_gl.limits["max_size"] + 1
+    too_big = glshade_gl.limits.max_size + 1
     scene = hard_case_scene(_case("single-triangle"), "flat", (too_big, 4))
     out = tmp_path / "out.png"
     with pytest.raises(GlshadeError, match="exceeds this GL's limit"):

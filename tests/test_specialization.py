@@ -4,10 +4,11 @@ import numpy as np
 import pytest
 
 from glshade import Camera, Light, Material, RenderSettings, Scene, SceneMesh, builtin
-from glshade.geometry import prepare as setup
+from glshade.geometry import setup
 from glshade.gpu.preprocess import specialize
 from glshade.gpu.renderer import PROGRAM
 from glshade.gpu.shaders import program_sources
+from glshade.methods import variant as variant_mod
 
 ORTHO = Camera("orthographic", eye=(0, 0, 4), target=(0, 0, 0), up=(0, 1, 0), height=2.5)
 SPECULAR_WORDS = ("u_specular", "u_shininess", "spec_pow", "u_lut", "SPECULAR_LUT")
@@ -63,7 +64,7 @@ def test_matte_setup_computes_no_specular_samples():
     scene = _scene(MATTE)
     frame = resolve(ORTHO, scene.bounds, (64, 64))
     item = scene.meshes[0]
-    var = setup.choose_variant(scene.render, scene.lights, item.material, frame, {})
+    var = variant_mod.choose_variant(scene.render, scene.lights, item.material, frame)
     assert not var.specular and var.tri_floats == 6
     geom = setup.geometry(item, np.zeros(3), True)
     shade = setup.shading(var, geom, scene.lights, item.material, frame, np.zeros(3))
@@ -90,7 +91,7 @@ def test_directional_light_and_orthographic_camera_compute_no_per_keypoint_l_or_
         scene = _scene(SHINY, camera=camera, lights=lights)
         frame = resolve(camera, scene.bounds, (64, 64))
         item = scene.meshes[0]
-        var = setup.choose_variant(scene.render, lights, item.material, frame, {})
+        var = variant_mod.choose_variant(scene.render, lights, item.material, frame)
         geom = setup.geometry(item, np.zeros(3), True)
         calls.clear()
         setup.shading(var, geom, lights, item.material, frame, np.zeros(3))

@@ -1,4 +1,4 @@
 """Geometry in float64 numpy, no OpenGL.
 
-normals -> keypoints -> control values -> per-triangle data (:mod:`.prepare`).
+orient -> normals -> keypoints -> control values -> per-triangle data (:mod:`.setup`).
 """

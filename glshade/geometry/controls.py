@@ -105,6 +105,13 @@ class View:
     finite: bool
 
 
+def view_of(frame, offset: np.ndarray, scale: float = 1.0) -> View:
+    """The eye of a :class:`glshade.scene.camera.Frame` in the recentred (and rescaled)
+    frame ``(p - offset) / scale``."""
+    eye = (frame.eye - offset) / scale
+    return View(eye, -frame.forward, not frame.camera.orthographic)
+
+
 def _normalize(v: np.ndarray, eps: float) -> np.ndarray:
     length = np.sqrt(np.einsum("...k,...k->...", v, v))
     ok = length > eps

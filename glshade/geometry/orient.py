@@ -14,11 +14,54 @@ Only manifold edges (exactly two faces after welding) join faces: a non-manifold
 nothing reliable about orientation. A non-orientable surface (a Moebius strip: both nodes
 of a face in one component) is left as stored. Pure numpy; the components are found by
 repeated label minimisation with pointer jumping.
+
+:func:`oriented` is the geometry stage's entry: a scene mesh as it is drawn, welded and
+re-wound where it orients (the scene itself stays a description).
 """
 
 from __future__ import annotations
 
+import threading
+from dataclasses import replace
+from weakref import WeakKeyDictionary
+
 import numpy as np
+
+from glshade.geometry.normals import weld_faces
+from glshade.scene.model import SceneMesh
+
+_lock = threading.Lock()
+#: each scene mesh's oriented copy (or itself), so that a scene rendered many times
+#: welds and re-winds each mesh once
+_oriented: WeakKeyDictionary[SceneMesh, SceneMesh] = WeakKeyDictionary()
+
+
+def oriented(item: SceneMesh) -> SceneMesh:
+    """``item`` as the geometry stage draws it: where it orients
+    (:attr:`~glshade.scene.model.SceneMesh.orients`), its faces welded with its
+    ``weld`` and their winding made consistent (:func:`orient_faces`).
+
+    Returns ``item`` itself when nothing changes, else a copy whose mesh has the re-wound
+    faces (its :meth:`~glshade.scene.model.SceneMesh.report` says "repaired"). The result
+    is kept per item, so later calls cost nothing.
+    """
+    if not item.orients or getattr(item, "_reoriented", False):
+        return item
+    with _lock:
+        got = _oriented.get(item)
+    if got is not None:
+        return got
+    mesh = item.mesh
+    faces = orient_faces(
+        mesh.vertices, mesh.faces, weld_faces(mesh.vertices, mesh.faces, item.weld)
+    )
+    out = item
+    if faces is not mesh.faces:
+        out = replace(item, mesh=replace(mesh, faces=faces), given=item.given)
+        object.__setattr__(out, "_reoriented", True)
+    with _lock:
+        _oriented[item] = out
+    return out
 
 
 def _components(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -12,6 +12,7 @@ import ctypes.util
 from dataclasses import dataclass
 
 from glshade.errors import BackendError
+from glshade.gpu.limits import GLLimits
 
 BACKENDS = ("auto", "egl", "osmesa")
 GL_REQUIRE = 330
@@ -132,30 +133,14 @@ class GLContext:
     backend: str
 
     @property
-    def info(self) -> dict:
+    def limits(self) -> GLLimits:
         """Renderer, version and the limits glshade cares about."""
-        ctx = self.ctx
-        gi = ctx.info
-        return {
-            "backend": self.backend,
-            "vendor": gi["GL_VENDOR"],
-            "renderer": gi["GL_RENDERER"],
-            "version": gi["GL_VERSION"],
-            "glsl": gi.get("GL_SHADING_LANGUAGE_VERSION") or glsl_version(ctx.version_code),
-            "max_size": int(
-                min(
-                    gi["GL_MAX_TEXTURE_SIZE"],
-                    gi["GL_MAX_RENDERBUFFER_SIZE"],
-                    *gi["GL_MAX_VIEWPORT_DIMS"],
-                )
-            ),
-            "max_texture_size": int(gi["GL_MAX_TEXTURE_SIZE"]),
-            "max_renderbuffer_size": int(gi["GL_MAX_RENDERBUFFER_SIZE"]),
-            "max_viewport": "x".join(str(int(x)) for x in gi["GL_MAX_VIEWPORT_DIMS"]),
-            "max_samples": int(ctx.max_samples),
-            "max_vertex_attribs": int(gi["GL_MAX_VERTEX_ATTRIBS"]),
-            "max_fragment_input_components": int(gi["GL_MAX_FRAGMENT_INPUT_COMPONENTS"]),
-        }
+        return GLLimits.of(self.ctx, self.backend, glsl_version(self.ctx.version_code))
+
+    @property
+    def info(self) -> dict:
+        """:attr:`limits` as a dict (``glshade info``)."""
+        return self.limits.as_dict()
 
     def release(self) -> None:
         self.ctx.release()

@@ -14,11 +14,69 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 from contextlib import contextmanager
+from dataclasses import asdict, dataclass
 
 import numpy as np
 
 from glshade.errors import RenderError
 from glshade.numeric import FLOAT32_MAX, scaled_norm
+
+
+@dataclass(frozen=True)
+class GLLimits:
+    """The renderer, version and the limits glshade cares about, of one context.
+
+    The defaults are Mesa llvmpipe's, for planning a render with no context (tests, the
+    bench's numpy-only timings). :attr:`max_size` is the largest image side: the least of
+    ``GL_MAX_TEXTURE_SIZE``, ``GL_MAX_RENDERBUFFER_SIZE`` and ``GL_MAX_VIEWPORT_DIMS``.
+    """
+
+    backend: str = ""
+    vendor: str = ""
+    renderer: str = ""
+    version: str = ""
+    glsl: str = ""
+    max_size: int = 16384
+    max_texture_size: int = 16384
+    max_renderbuffer_size: int = 16384
+    max_viewport: str = "16384x16384"
+    max_samples: int = 4
+    max_vertex_attribs: int = 16
+    max_fragment_input_components: int = 128
+
+    @classmethod
+    def of(cls, ctx, backend: str, glsl: str) -> GLLimits:
+        """The limits of a moderngl context (``glsl``: its shading-language version)."""
+        gi = ctx.info
+        return cls(
+            backend=backend,
+            vendor=gi["GL_VENDOR"],
+            renderer=gi["GL_RENDERER"],
+            version=gi["GL_VERSION"],
+            glsl=gi.get("GL_SHADING_LANGUAGE_VERSION") or glsl,
+            max_size=int(
+                min(
+                    gi["GL_MAX_TEXTURE_SIZE"],
+                    gi["GL_MAX_RENDERBUFFER_SIZE"],
+                    *gi["GL_MAX_VIEWPORT_DIMS"],
+                )
+            ),
+            max_texture_size=int(gi["GL_MAX_TEXTURE_SIZE"]),
+            max_renderbuffer_size=int(gi["GL_MAX_RENDERBUFFER_SIZE"]),
+            max_viewport="x".join(str(int(x)) for x in gi["GL_MAX_VIEWPORT_DIMS"]),
+            max_samples=int(ctx.max_samples),
+            max_vertex_attribs=int(gi["GL_MAX_VERTEX_ATTRIBS"]),
+            max_fragment_input_components=int(gi["GL_MAX_FRAGMENT_INPUT_COMPONENTS"]),
+        )
+
+    def as_dict(self) -> dict[str, str | int]:
+        """Every field by name (``glshade info``, the bench's metadata)."""
+        return asdict(self)
+
+    @property
+    def gl_name(self) -> str:
+        """The renderer's name for messages (``"this GL"`` when unknown)."""
+        return self.renderer or "this GL"
 
 
 def sample_counts(max_samples: int) -> tuple[int, ...]:
@@ -32,46 +90,45 @@ def sample_counts(max_samples: int) -> tuple[int, ...]:
     return tuple(out)
 
 
-def check_target(limits: dict, size: tuple[int, int], samples: int) -> None:
+def check_target(limits: GLLimits, size: tuple[int, int], samples: int) -> None:
     """Raise RenderError when an image of ``size`` (width, height) with ``samples`` cannot
     be a render target of this GL.
 
     Parameters
     ----------
-    limits : dict
-        :attr:`glshade.gpu.context.GLContext.info`.
+    limits : GLLimits
+        :attr:`glshade.gpu.context.GLContext.limits`.
     size : (int, int)
     samples : int
     """
     w, h = size
-    top = limits["max_size"]
+    top = limits.max_size
     if w > top or h > top:
         named = ", ".join(
-            f"{key} = {limits[k]}"
-            for key, k in (
-                ("GL_MAX_RENDERBUFFER_SIZE", "max_renderbuffer_size"),
-                ("GL_MAX_TEXTURE_SIZE", "max_texture_size"),
-                ("GL_MAX_VIEWPORT_DIMS", "max_viewport"),
+            f"{key} = {value}"
+            for key, value in (
+                ("GL_MAX_RENDERBUFFER_SIZE", limits.max_renderbuffer_size),
+                ("GL_MAX_TEXTURE_SIZE", limits.max_texture_size),
+                ("GL_MAX_VIEWPORT_DIMS", limits.max_viewport),
             )
-            if k in limits
         )
         raise RenderError(
             f"render.size = [{w}, {h}] exceeds this GL's limit of {top} pixels per side "
-            f"({named}; {limits.get('renderer', 'unknown GL')})"
+            f"({named}; {limits.renderer or 'unknown GL'})"
         )
-    allowed = sample_counts(limits["max_samples"])
+    allowed = sample_counts(limits.max_samples)
     if samples not in allowed:
-        what = "exceeds" if samples > limits["max_samples"] else "is not a count allowed by"
+        what = "exceeds" if samples > limits.max_samples else "is not a count allowed by"
         raise RenderError(
-            f"render.samples = {samples} {what} this GL's limit of {limits['max_samples']} "
+            f"render.samples = {samples} {what} this GL's limit of {limits.max_samples} "
             f"MSAA samples (GL_MAX_SAMPLES); use one of: {', '.join(map(str, allowed))}"
         )
 
 
-def check_lut(limits: dict, settings) -> None:
+def check_lut(limits: GLLimits, settings) -> None:
     """A specular lookup table wider than GL_MAX_TEXTURE_SIZE is a RenderError."""
-    top = limits.get("max_texture_size")
-    if settings.specular_lut and top is not None and settings.lut_size > top:
+    top = limits.max_texture_size
+    if settings.specular_lut and settings.lut_size > top:
         raise RenderError(
             f"render.lut_size = {settings.lut_size} exceeds this GL's GL_MAX_TEXTURE_SIZE = "
             f"{top}; use a smaller lookup table"
@@ -80,7 +137,7 @@ def check_lut(limits: dict, settings) -> None:
 
 @contextmanager
 def refused(
-    what: str, limits: dict | None = None, hint: str = "use a smaller size or fewer samples"
+    what: str, limits: GLLimits | None = None, hint: str = "use a smaller size or fewer samples"
 ) -> Iterator[None]:
     """Turn a GL refusal inside the block into a RenderError naming ``what`` (the object
     and its size) and the GL, e.g. ``with refused("a 16384x16384 RGBA32F target (4.0
@@ -90,7 +147,7 @@ def refused(
     try:
         yield
     except moderngl.Error as exc:
-        gl = (limits or {}).get("renderer", "this GL")
+        gl = "this GL" if limits is None else limits.gl_name
         raise RenderError(f"{gl} refused {what}: {exc}; {hint}") from None
 
 

@@ -88,7 +88,7 @@ class Encoder8:
     """The 8-bit pass of one context: its program, table textures (per encoding) and the
     last size's RGBA8UI target, made on first use and kept (like the renderer's target)."""
 
-    def __init__(self, ctx, limits: dict) -> None:
+    def __init__(self, ctx, limits: gl_limits.GLLimits) -> None:
         self.ctx = ctx
         self.limits = limits
         self._prog = None

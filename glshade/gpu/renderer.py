@@ -15,7 +15,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from glshade.errors import RenderError, SceneError
-from glshade.geometry import prepare as setup
+from glshade.geometry import setup
+from glshade.gpu import layout
 from glshade.gpu import limits as gl_limits
 from glshade.gpu import outputs as outputs_mod
 from glshade.gpu import readback as readback_mod
@@ -24,6 +25,8 @@ from glshade.gpu.readback import Encoder8, check_color_read
 from glshade.gpu.shaders import ProgramCache
 from glshade.gpu.textures import base_color_texture
 from glshade.gpu.threads import Owner, PerThread
+from glshade.methods.base import Shading
+from glshade.methods.variant import Variant, ordered_lights
 from glshade.scene import camera as camera_mod
 from glshade.scene.model import Camera, Light, Scene
 
@@ -184,7 +187,7 @@ class Renderer:
         self._owner = Owner()
         self.gl = context if context is not None else create_context(backend)
         self.ctx = self.gl.ctx
-        self.limits = self.gl.info
+        self.limits = self.gl.limits
         self.programs = ProgramCache(self.ctx)
         self._luts: dict = {}
         self._target = None
@@ -323,7 +326,7 @@ class Renderer:
             ``lee-jen`` without its final normalization (tests: it then equals
             ``walia-singh`` for directional lights and an orthographic camera).
         variant_overrides : dict, optional
-            Force fields of :class:`~glshade.geometry.prepare.Variant` (e.g. ``{"specular": True}``
+            Force fields of :class:`~glshade.methods.variant.Variant` (e.g. ``{"specular": True}``
             to compile the specular path into a matte scene); for tests and the bench.
         outputs, normal_space
             See :meth:`prepare`; the arrays are in ``result.outputs``.
@@ -407,7 +410,7 @@ class Renderer:
         _expect("prepared", prepared, Prepared, "what Renderer.prepare returned")
         lights = _light_list(lights)
         self._use()
-        lights = setup.ordered_lights(tuple(lights))
+        lights = ordered_lights(tuple(lights))
         old = prepared.lights
         if [li.type for li in lights] != [li.type for li in old]:
             raise RenderError(
@@ -479,7 +482,7 @@ class Renderer:
                 "scene again to change it"
             )
         if lights is not None:
-            lights = setup.ordered_lights(tuple(lights))
+            lights = ordered_lights(tuple(lights))
             if [li.type for li in lights] != [li.type for li in prepared.lights]:
                 raise RenderError(
                     "set_camera(lights=...) keeps the number and types of lights; prepare "
@@ -576,7 +579,7 @@ class Renderer:
             out["mask"] = mask
         info = {
             "backend": self.backend,
-            "renderer": self.limits["renderer"],
+            "renderer": self.limits.renderer,
             "method": settings.method,
             "size": list(size),
             "samples": settings.samples,
@@ -595,7 +598,7 @@ class Renderer:
         ctx = self.ctx
         ctx.enable(ctx.DEPTH_TEST)
         ctx.disable(ctx.BLEND)
-        # flat per-triangle values come from each triangle's first vertex (see setup.Staging)
+        # flat per-triangle values come from each triangle's first vertex (see layout.Staging)
         ctx.provoking_vertex = _FIRST_VERTEX_CONVENTION
         if cull == "back":
             ctx.enable(ctx.CULL_FACE)
@@ -695,7 +698,7 @@ class Renderer:
     def _vertex_array(self, prog, d: Draw):
         """The VAO of a draw for ``prog``: per-corner geometry, and the per-triangle
         records read at the first (provoking) vertex of each triangle (see
-        :class:`~glshade.geometry.prepare.Staging`)."""
+        :class:`~glshade.gpu.layout.Staging`)."""
         vao = self.ctx.vertex_array(prog, _content(prog, d.buffers))
         st = d.staging
         if d.shading_vbo is None:
@@ -762,7 +765,7 @@ class Renderer:
         return out
 
 
-def _chunk_data(staging: setup.Staging, a: int, b: int) -> tuple:
+def _chunk_data(staging: layout.Staging, a: int, b: int) -> tuple:
     """The texels (and flag texels) of triangles [a, b), padded to whole rows."""
     w, n4 = staging.width, staging.vec4s
     texels = _rows(staging.texels[a * n4 : b * n4], w)
@@ -780,12 +783,14 @@ def _rows(data: np.ndarray, w: int) -> np.ndarray:
     return out
 
 
-def _textures(staging: setup.Staging, ctx, limits: dict) -> list[tuple[int, int, list]]:
+def _textures(
+    staging: layout.Staging, ctx, limits: gl_limits.GLLimits
+) -> list[tuple[int, int, list]]:
     """RGBA32F (and R32UI flags) textures of the texture path: one set per chunk of
     triangles [a, b) whose texture fits GL_MAX_TEXTURE_SIZE rows (one chunk unless the
     mesh is very large; :func:`~glshade.gpu.limits.texture_chunks`)."""
     w = staging.width
-    top = limits.get("max_texture_size", 16384)
+    top = limits.max_texture_size
     out = []
     try:
         for a, b in gl_limits.texture_chunks(staging.m, staging.vec4s, w, top):
@@ -854,9 +859,9 @@ class Draw:
     """One mesh's draw: its variant, numpy setup and GL objects."""
 
     item: object
-    variant: setup.Variant
+    variant: Variant
     geom: setup.Geometry
-    shade: setup.Shading
+    shade: Shading
     prog: object
     defines: dict
     geometry_vbo: object = None
@@ -867,7 +872,7 @@ class Draw:
     vao: object = None
     buffers: list = field(default_factory=list)  # (vbo, [(name, fmt, bytes)])
     layout: dict = field(default_factory=dict)
-    staging: setup.Staging | None = None  # the upload arrays the relights rewrite in place
+    staging: layout.Staging | None = None  # the upload arrays the relights rewrite in place
     cache: dict = field(default_factory=dict)  # what relights reuse (setup.shading)
     method: object = None  # the glshade.methods.Method of the draw
     uniforms: dict = field(default_factory=dict)  # the method's own uniforms
@@ -909,7 +914,7 @@ class Prepared:
     draws: list
     setup_seconds: float
     ctx: object = None  # the moderngl context the draws live in
-    plan: setup.ScenePlan | None = None  # what glshade.geometry.prepare.plan_scene decided
+    plan: setup.ScenePlan | None = None  # what glshade.geometry.setup.plan_scene decided
     framing: tuple | None = None  # (bounds, farthest point): what set_camera frames with
     owner: Owner | None = None  # the thread of the Renderer that made it
     outputs: tuple = ("color",)  # glshade.gpu.outputs names compiled in

@@ -75,9 +75,9 @@ class SetupArgs:
 
     Attributes
     ----------
-    variant : glshade.geometry.prepare.Variant
+    variant : glshade.methods.variant.Variant
         The compiled paths (``specular``, ``finite_viewer``, ``uses_flags`` ...).
-    geom : glshade.geometry.prepare.Geometry
+    geom : glshade.geometry.setup.Geometry
         Positions (recentred), face, vertex and (when asked) keypoint normals.
     lights : tuple of glshade.Light
         Directional first, then point (the shader's order).

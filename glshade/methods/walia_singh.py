@@ -15,7 +15,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from glshade.geometry import controls, keypoints, normals, parallel
-from glshade.geometry.prepare import view_of
 from glshade.methods.base import Method, SetupArgs, Shading
 
 
@@ -108,7 +107,7 @@ class WaliaSingh(Method):
         if variant.gpu_controls:  # the source only: the shader forms the control values
             return self._gpu_source(args)
         tri, flags, offset = args.tri, args.flags, args.offset
-        view = view_of(args.frame, offset, args.scale)
+        view = controls.view_of(args.frame, offset, args.scale)
         terms = None
         if variant.specular and view.finite:
             terms = eye_blocks(geom, view, args.cache)

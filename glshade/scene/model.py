@@ -291,8 +291,9 @@ class RenderSettings:
 class SceneMesh:
     """One mesh in a scene: how its normals are built, its material and its placement.
 
-    ``mesh`` is the mesh as rendered (placed, and re-wound when ``orient``); the mesh
-    given is kept as ``given``. ``material=None`` takes the file's material keys
+    ``mesh`` is the mesh placed; the mesh given is kept as ``given``. The geometry stage
+    welds it and repairs its winding where it :attr:`orients`
+    (:func:`glshade.geometry.orient.oriented`). ``material=None`` takes the file's material keys
     (``mesh.material``) over the defaults. ``orient=None`` repairs the winding of meshes
     read from files (``mesh.source``) and keeps that of meshes made in code; ``weld=None``
     is :data:`WELD_DEFAULT` for files and ``"exact"`` for meshes made in code. See
@@ -350,18 +351,8 @@ class SceneMesh:
         from glshade.scene.placement import place, placement_matrix
 
         model = placement_matrix(self.translate, self.rotate, self.scale, self.matrix)
-        mesh = place(self.mesh, model)
-        if self._orients:
-            from glshade.geometry.normals import weld_faces
-            from glshade.geometry.orient import orient_faces
-
-            welded = weld_faces(mesh.vertices, mesh.faces, self.weld)
-            faces = orient_faces(mesh.vertices, mesh.faces, welded)
-            if faces is not mesh.faces:
-                mesh = replace(mesh, faces=faces)
-                s(self, "_reoriented", True)
         s(self, "given", self.mesh)
-        s(self, "mesh", mesh)
+        s(self, "mesh", place(self.mesh, model))
 
     @property
     def normal_rule(self) -> str:
@@ -390,13 +381,15 @@ class SceneMesh:
         oriented = getattr(self, "_reoriented", False)
         return {
             "normals": normals,
-            "orient": "repaired" if oriented else ("checked" if self._orients else "off"),
+            "orient": "repaired" if oriented else ("checked" if self.orients else "off"),
             "used": used,
             "ignored": ignored,
         }
 
     @property
-    def _orients(self) -> bool:
+    def orients(self) -> bool:
+        """Whether the geometry stage repairs this mesh's winding: ``orient``, or, when
+        None, for meshes read from files."""
         return bool(self.orient or (self.orient is None and self.mesh.source is not None))
 
     @property

@@ -249,7 +249,7 @@ class Bench:
                 results[sweep] = getattr(self, f"sweep_{sweep.replace('-', '_')}")()
         self.bar = None
         results["meta"]["renderer_limits"] = {
-            k: v for k, v in r.limits.items() if isinstance(v, (int, float, str))
+            k: v for k, v in r.limits.as_dict().items() if isinstance(v, (int, float, str))
         }
         return results
 
@@ -257,13 +257,13 @@ class Bench:
         c = self.cfg
         return {
             "glshade_bench": 1,
-            "renderer": self.r.limits.get("renderer", "?"),
+            "renderer": self.r.limits.renderer or "?",
             "backend": self.r.backend,
             "cpu_count": os.cpu_count(),
             "platform": platform.platform(),
             "python": platform.python_version(),
             "numpy": np.__version__,
-            "machine": f"{self.r.limits.get('renderer', '?')}, {os.cpu_count()} cores",
+            "machine": f"{self.r.limits.renderer or '?'}, {os.cpu_count()} cores",
             "config": {k: getattr(c, k) for k in c.__dataclass_fields__},
             "sweeps": list(sweeps),
             "methods": list(self.methods),
@@ -589,8 +589,7 @@ class Bench:
     def _setup_row(self, method: str, cam: str | None = "sphere", mesh=None) -> dict:
         import tracemalloc
 
-        from glshade.geometry import parallel
-        from glshade.geometry import prepare as setup
+        from glshade.geometry import parallel, setup
 
         if mesh is None:
             s = self.cfg.setup_segments

@@ -1,0 +1,363 @@
+"""The numpy setup of a render: scene + GL limits -> per-draw plans -> upload arrays.
+
+No OpenGL here: the renderer, the bench and the tests all call it.
+
+1. :func:`plan_scene`: the frame, the recentring offset, the lights in shader order, and
+   per mesh a :class:`DrawPlan` (its :class:`~glshade.methods.Method` and the
+   :class:`~glshade.methods.variant.Variant` of shader paths it compiles).
+2. :func:`setup_draw`: one draw's arrays — :func:`geometry` (weld and winding, normals,
+   keypoints), :func:`shading` (the method's per-triangle data, written as float32
+   straight into the :class:`~glshade.gpu.layout.Staging` upload arrays) and
+   :func:`~glshade.gpu.layout.corner_records` (per-corner positions and normals).
+   Everything is float64 until that write.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+
+from glshade.geometry import keypoints, normals, orient, parallel, surface
+from glshade.gpu.layout import Staging, corner_records
+from glshade.gpu.limits import GLLimits
+from glshade.methods import registry
+from glshade.methods.base import Method, SetupArgs, Shading
+from glshade.methods.variant import Variant, choose_variant, ordered_lights
+from glshade.scene import camera as camera_mod
+from glshade.scene.camera import Frame
+from glshade.scene.model import Light, Material, Scene, SceneMesh
+
+
+@dataclass(frozen=True, eq=False)
+class Geometry:
+    """A mesh after the normal setup, in the recentred frame.
+
+    Attributes
+    ----------
+    corners : CornerRows
+        Corner positions minus ``offset``, component-major block by block (see
+        :attr:`triangles` for the (m, 3, 3) array).
+    face : (m, 3) float64
+        Unit face normals.
+    corner : (m, 3, 3) float64 or None
+        Unit vertex normals at the corners, when the setup formed them this way; the
+        keypoint methods on a mesh with no degenerate face skip it and gather the vertex
+        normals straight into :attr:`keypoint_rows` (:attr:`normals` gives them either way).
+    serpentine : (m, 3) bool or None
+        Edges where the quadratic midpoint rule was asked for (with the keypoints).
+    keypoint_rows : BlockRows or None
+        The six keypoint normals n0..n5 (only computed for ``lee-jen`` and
+        ``walia-singh``) as the setup keeps them: (3, 6, k) float64 component-major
+        ``[component, keypoint, triangle]`` block by block, the layout the relight kernel
+        reads. See :meth:`keypoint_block`, and :attr:`keypoints` for the (m, 6, 3) array.
+    """
+
+    corners: normals.CornerRows
+    face: np.ndarray
+    corner: np.ndarray | None = None  # (m, 3, 3) vertex normals, when computed that way
+    serpentine: np.ndarray | None = None
+    keypoint_rows: parallel.BlockRows | None = None
+
+    @property
+    def count(self) -> int:
+        return self.corners.count
+
+    @cached_property
+    def triangles(self) -> np.ndarray:
+        """(m, 3, 3) float64 corner positions, triangle-major (assembled from
+        :attr:`corners` on first use; the setup itself reads only the rows)."""
+        return self.corners.triangles()
+
+    @cached_property
+    def normals(self) -> np.ndarray:
+        """(m, 3, 3) float64 unit vertex normals at the corners (from
+        :attr:`keypoint_rows` on first use when the setup wrote them only there)."""
+        if self.corner is not None:
+            return self.corner
+        return self.keypoints[:, :3]
+
+    def keypoint_block(self, sl: slice) -> np.ndarray:
+        """(3, 6, k) keypoint normals of the triangles ``sl``, component-major (the stored
+        block when ``sl`` is one, else a copy)."""
+        return self.keypoint_rows.block(sl)
+
+    @cached_property
+    def keypoints(self) -> np.ndarray | None:
+        """(m, 6, 3) float64 keypoint normals n0..n5 (assembled from :attr:`keypoint_rows`
+        on first use), or None when they were not computed."""
+        return None if self.keypoint_rows is None else self.keypoint_rows.stacked()
+
+
+def geometry(
+    item: SceneMesh, offset: np.ndarray, with_keypoints: bool, scale: float = 1.0
+) -> Geometry:
+    """Normals (and the six keypoint normals when asked) of one scene mesh (welded and
+    re-wound first where it orients, :func:`glshade.geometry.orient.oriented`), in the frame
+    ``(p - offset) / scale`` (the plan's: recentred and rescaled to O(1), so that neither
+    the float64 cross products here nor the float32 shader over- or underflow at 1e±150).
+
+    The per-triangle steps run block by block on the setup's threads
+    (:mod:`glshade.geometry.parallel`); the result is the same as one whole-array pass. The keypoint
+    normals are computed and kept component-major, block by block
+    (:attr:`Geometry.keypoint_rows`).
+    """
+    item = orient.oriented(item)
+    mesh = item.mesh
+    faces = mesh.faces
+    corners = normals.CornerRows.gather(mesh.vertices, faces, offset, scale)
+    rule = item.normal_rule
+    vn = normals.vertex_normals(mesh.vertices, faces, rule, corners, **item.normal_options)
+    if not with_keypoints or not vn.plain:
+        corner, face = normals.corner_normals(mesh.vertices, faces, rule, corners, vn)
+    else:  # the corner normals go straight into the keypoint blocks, component-major
+        corner, face = None, vn.face
+    if not with_keypoints:
+        return Geometry(corners, face, corner)
+    keypoints.check_mode(item.midpoints)
+    m = corners.count
+    serp = np.empty((m, 3), dtype=bool)
+    rows = parallel.BlockRows.empty(m, 6)
+
+    def block(sl: slice) -> None:
+        kn = rows.blocks[(sl.start, sl.stop)]
+        if corner is None:
+            for k in range(3):  # corners and components, never triangles
+                index = vn.welded[sl, k]
+                for c in range(3):
+                    np.take(vn.rows[c], index, out=kn[c, k])
+        else:
+            kn[:, :3] = corner[sl].transpose(2, 1, 0)
+        serp[sl].T[...] = keypoints.midpoint_rows(
+            corners.block(sl), kn[:, :3], face[sl].T, item.midpoints, kn[:, 3:]
+        )
+
+    parallel.for_blocks(m, block)
+    return Geometry(corners, face, corner, serp, rows)
+
+
+def shading(
+    variant: Variant,
+    geom: Geometry,
+    lights: tuple[Light, ...],
+    material: Material,
+    frame: Frame,
+    offset: np.ndarray,
+    *,
+    out: tuple[np.ndarray | None, np.ndarray | None] | None = None,
+    cache: dict | None = None,
+    on_block: Callable[[slice], object] | None = None,
+    scale: float = 1.0,
+    eye_only: bool = False,
+) -> Shading:
+    """Per-triangle data of a draw (the method's :meth:`~glshade.methods.Method.setup`):
+    also the relight step for methods whose data depend on the lights.
+
+    ``flat``: face normal and centroid; ``lee-jen``: the six control *vectors* of
+    Equation 1 applied to the keypoint normals; ``walia-singh``: per light the six diffuse
+    and (when specular) six specular control values, plus culling flags.
+
+    Parameters
+    ----------
+    offset, scale
+        The frame of ``geom``'s positions: ``(p - offset) / scale`` (:func:`geometry`'s).
+    out : (tri, flags), optional
+        Arrays to write into instead of new float64 / uint32 ones: ``tri`` (m, k >=
+        ``variant.tri_floats``), for instance float32 views into the upload buffer, and
+        ``flags`` (m,) uint32. Values are computed in float64 and cast on the write.
+    cache : dict, optional
+        Kept by the caller between calls on the same geometry and frame: what does not
+        depend on the lights (the perspective eye's per-keypoint terms) is computed once
+        and stored here, so a relight only does the per-light work.
+    on_block : callable, optional
+        ``on_block(slice)`` is called in the calling thread as each block of triangles is
+        written into ``out``, in order, by methods that write block by block
+        (:func:`glshade.geometry.parallel.for_blocks`'s ``done``): a relight uploads
+        finished blocks while later ones are computed.
+    eye_only : bool
+        Only the eye moved since the last call into ``out`` with this ``cache`` (see
+        :attr:`glshade.methods.base.SetupArgs.eye_only`).
+    """
+    m = geom.count
+    floats = variant.upload_floats
+    tri_out, flags_out = out if out is not None else (None, None)
+    if floats and tri_out is None:
+        tri_out = np.empty((m, floats))
+    tri = tri_out[:, :floats] if floats else None
+    flags = None
+    if variant.upload_flags:
+        flags = flags_out if flags_out is not None else np.empty(m, dtype=np.uint32)
+    args = SetupArgs(
+        variant,
+        geom,
+        lights,
+        material,
+        frame,
+        offset,
+        tri,
+        flags,
+        cache if cache is not None else {},
+        on_block,
+        scale,
+        eye_only,
+    )
+    return variant.method.setup(args)
+
+
+# -- planning -----------------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class DrawPlan:
+    """One mesh's draw: the mesh (welded and re-wound where it orients,
+    :func:`glshade.geometry.orient.oriented`), its method object and the variant it
+    compiles."""
+
+    item: SceneMesh
+    variant: Variant
+
+    @property
+    def method(self) -> Method:
+        """The draw's method object (its variant's)."""
+        return self.variant.method
+
+    @property
+    def defines(self) -> dict[str, object]:
+        return self.variant.defines
+
+
+@dataclass(frozen=True, eq=False)
+class ScenePlan:
+    """What a render of a scene will do, before any array or GL object exists.
+
+    Attributes
+    ----------
+    scene : Scene
+    frame : glshade.scene.camera.Frame
+        The camera (auto-framed when the scene has none).
+    offset : (3,) float64
+        The recentring: positions go up as ``(p - offset) / scale``.
+    mvp : (4, 4) float64
+        View-projection of the recentred, rescaled positions.
+    lights : tuple of Light
+        Directional first, then point (the shader's order).
+    draws : tuple of DrawPlan
+    """
+
+    scene: Scene
+    frame: Frame
+    offset: np.ndarray
+    mvp: np.ndarray
+    lights: tuple[Light, ...]
+    draws: tuple[DrawPlan, ...]
+
+    @property
+    def scale(self) -> float:
+        """The rescaling: positions go up as ``(p - offset) / scale`` (the scene's radius)."""
+        return self.frame.scale
+
+
+def plan_scene(
+    scene: Scene,
+    limits: GLLimits | None = None,
+    *,
+    unnormalized_lee_jen: bool = False,
+    variant_overrides: dict | None = None,
+) -> ScenePlan:
+    """Plan a render: frame, recentring, lights and one :class:`DrawPlan` per mesh.
+
+    Parameters
+    ----------
+    limits : GLLimits, optional
+        The context's limits (``max_vertex_attribs``, ``max_fragment_input_components``);
+        None takes Mesa llvmpipe's (16 and 128).
+    unnormalized_lee_jen : bool
+        ``lee-jen`` without its final normalization (tests).
+    variant_overrides : dict, optional
+        Force fields of :class:`Variant` (see :func:`choose_variant`).
+    """
+    settings = scene.render
+    size = settings.size
+    bounds = scene.bounds
+    frame = camera_mod.resolve(scene.camera, bounds, size, scene.points)
+    # recentre and rescale: positions go up as (p - offset) / scale, O(1) at any scale,
+    # and the matrix is the camera's in that frame (camera.Frame.normalized)
+    offset = frame.centre
+    mvp = frame.normalized
+    lights = ordered_lights(scene.lights)
+    method = registry.get_method(settings.method, "render.method")
+    draws = []
+    for given in scene.meshes:
+        item = orient.oriented(given)
+        variant = choose_variant(
+            settings,
+            lights,
+            item.material,
+            frame,
+            limits,
+            method.draw_defines(item),
+            unnormalized_lee_jen,
+            variant_overrides,
+            surface=surface.has_surface_color(item.mesh),
+            triangles=len(item.mesh.faces),
+            method=method,
+        )
+        draws.append(DrawPlan(item, variant))
+    return ScenePlan(scene, frame, offset, mvp, lights, tuple(draws))
+
+
+@dataclass(eq=False)
+class DrawArrays:
+    """One draw's numpy setup, ready to upload.
+
+    Attributes
+    ----------
+    geom : Geometry
+    staging : Staging
+        The per-triangle upload arrays (the relights rewrite them in place).
+    shade : Shading
+        The method's per-triangle data (views into ``staging``) and culling stats.
+    corners : (m, 3, k) float32
+        Per-corner records (:func:`glshade.gpu.layout.corner_records`), ``parts`` their attributes.
+    cache : dict
+        What a relight of this draw reuses.
+    """
+
+    geom: Geometry
+    staging: Staging
+    shade: Shading
+    corners: np.ndarray
+    parts: list
+    cache: dict
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes uploaded: the corner records and the per-triangle arrays."""
+        return self.corners.nbytes + self.staging.nbytes
+
+
+def setup_draw(plan: ScenePlan, draw: DrawPlan) -> DrawArrays:
+    """Everything a draw uploads, in numpy: normals (and keypoints when the method asks),
+    the method's per-triangle data written into the float32 upload arrays, and the
+    per-corner records."""
+    geom = geometry(draw.item, plan.offset, draw.method.keypoints, plan.scale)
+    staging = Staging.of(draw.variant, geom.count)
+    cache: dict = {}
+    shade = shading(
+        draw.variant,
+        geom,
+        plan.lights,
+        draw.item.material,
+        plan.frame,
+        plan.offset,
+        out=staging.views,
+        cache=cache,
+        scale=plan.scale,
+    )
+    gv, parts = corner_records(draw.variant, geom)
+    if draw.variant.vertex_color or draw.variant.base_texture:
+        extra, more = surface.corner_attributes(
+            draw.item.mesh, draw.variant.vertex_color, draw.variant.base_texture
+        )
+        gv, parts = np.concatenate([gv, extra], axis=2), parts + more
+    return DrawArrays(geom, staging, shade, gv, parts, cache)

@@ -1,0 +1,299 @@
+"""Shader variants: which paths one draw's program compiles in, decided from the scene.
+
+A :class:`Variant` is a method (a :class:`~glshade.methods.Method` object) together with
+what the scene asks of it: the light counts, a specular term or none, the viewer, the
+barycentrics, culling, and how the per-triangle data reach the shader (attributes, a
+texture, or GPU-formed controls) given the context's :class:`~glshade.gpu.limits.GLLimits`.
+Its :attr:`Variant.defines` are the program cache key and name exactly the shader paths
+compiled in; :attr:`Variant.effects` says the same in words (``--explain``).
+
+It lives with the methods because a method's hooks read it (``defines(variant)``,
+``setup(args)`` with ``args.variant``), and it depends only on what is upstream of the
+geometry: the scene description (:mod:`glshade.scene`), the method registry and the GL
+limits (a plain dataclass). The numpy setup (:mod:`glshade.geometry.setup`) and the upload
+layout (:mod:`glshade.gpu.layout`) import it; it imports neither, so the imports point one
+way: scene -> variant -> setup -> layout -> GPU.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from glshade.errors import RenderError
+from glshade.gpu.limits import GLLimits
+from glshade.methods import registry
+from glshade.methods.base import Method
+from glshade.scene.camera import Frame
+from glshade.scene.model import Light, Material, RenderSettings
+
+#: Most lights a render takes (two culling bits each in one uint32).
+MAX_LIGHTS = 16
+
+
+def ordered_lights(lights: tuple[Light, ...]) -> tuple[Light, ...]:
+    """Directional lights first, then point lights (the shader's order)."""
+    return tuple(li for li in lights if li.type == "directional") + tuple(
+        li for li in lights if li.type == "point"
+    )
+
+
+@dataclass(frozen=True)
+class Variant:
+    """Which shader paths one draw compiles in; ``defines`` is the program cache key."""
+
+    method: Method
+    n_dir: int
+    n_point: int
+    specular: bool
+    finite_viewer: bool
+    screen: bool
+    lut: bool
+    highlight_cull: bool
+    diffuse_cull: bool
+    tri_floats: int
+    texture: bool = False
+    vertex_fetch: bool = False
+    texture_width: int = 4096
+    draw_defines: tuple[tuple[str, object], ...] = ()  # the method's per-mesh defines
+    unnormalized: bool = False
+    vertex_color: bool = False  # per-corner colours multiply Cm (material.glsl)
+    base_texture: bool = False  # a base-colour texture multiplies Cm
+    # controls = "gpu": src_floats per triangle go up (the method's source_floats) and the
+    # shader forms the tri_floats values from them, in the vertex stage or, when they do
+    # not fit the varyings, per pixel
+    gpu_controls: bool = False
+    src_floats: int = 0
+    per_pixel: bool = False
+
+    @property
+    def tri_vec4s(self) -> int:
+        return -(-self.tri_floats // 4)
+
+    @property
+    def src_vec4s(self) -> int:
+        return -(-self.src_floats // 4)
+
+    @property
+    def uses_flags(self) -> bool:
+        """Per-triangle culling flags reach the fragment stage (uploaded, or formed in the
+        vertex stage with GPU controls; per-pixel GPU controls form them where used)."""
+        return (self.highlight_cull or self.diffuse_cull) and not self.per_pixel
+
+    @property
+    def upload_flags(self) -> bool:
+        """The culling flags are computed in numpy and uploaded."""
+        return self.uses_flags and not self.gpu_controls
+
+    @property
+    def upload_floats(self) -> int:
+        """Floats uploaded per triangle: the method's values, or its GPU source data."""
+        return self.src_floats if self.gpu_controls else self.tri_floats
+
+    @property
+    def needs_position(self) -> bool:
+        """Whether the fragment stage gets the interpolated position (the method's
+        ``position``: always, or where L or V vary over the surface)."""
+        pos = self.method.position
+        varies = self.n_point > 0 or (self.specular and self.finite_viewer)
+        return pos == "always" or (pos == "lighting" and varies)
+
+    @property
+    def defines(self) -> dict[str, object]:
+        impl = self.method
+        d: dict[str, object] = {
+            impl.select_define: True,
+            "N_DIR": self.n_dir,
+            "N_POINT": self.n_point,
+        }
+        flags = {
+            "SPECULAR": self.specular,
+            "FINITE_VIEWER": self.finite_viewer,
+            "SCREEN_BARY": self.screen,
+            "SPECULAR_LUT": self.lut and self.specular,
+            "HIGHLIGHT_CULL": self.highlight_cull,
+            "DIFFUSE_CULL": self.diffuse_cull,
+            "TRI_TEXTURE": self.texture,
+            "TRI_VERTEX_FETCH": self.texture and self.vertex_fetch,
+            "SHADE_NORMAL": impl.lighting,
+            "VERTEX_NORMAL": impl.vertex_normal,
+            "NEEDS_POSITION": self.needs_position,
+            "METHOD_DIFFUSE": "diffuse" in impl.replaces,
+            "METHOD_SPECULAR": "specular" in impl.replaces,
+            "MATERIAL_COLOR": self.vertex_color or self.base_texture,
+            "VERTEX_COLOR": self.vertex_color,
+            "BASE_TEXTURE": self.base_texture,
+        }
+        d.update({k: True for k, v in flags.items() if v})
+        if self.tri_floats and not self.per_pixel:
+            d["TRI_VEC4S"] = self.tri_vec4s
+        if self.gpu_controls:
+            d["GPU_CONTROLS"] = True
+            d["SRC_VEC4S"] = self.src_vec4s
+            if self.per_pixel:
+                d["SRC_PER_PIXEL"] = True
+        if self.texture:
+            d["TRI_TEX_WIDTH"] = self.texture_width
+        d.update(impl.defines(self))
+        d.update(self.draw_defines)
+        return d
+
+    @property
+    def effects(self) -> list[str]:
+        """Human-readable list of what is compiled in (for ``--explain``)."""
+        out = [
+            f"method {self.method.name}",
+            f"{self.n_dir} directional + {self.n_point} point light(s)",
+            "specular" if self.specular else "no specular (matte)",
+            "perspective viewer (per-pixel/per-keypoint V)"
+            if self.finite_viewer
+            else "orthographic viewer (constant V)",
+            "screen-space barycentrics" if self.screen else "perspective-correct barycentrics",
+        ]
+        if self.lut and self.specular:
+            out.append("specular lookup table")
+        if self.gpu_controls and self.per_pixel:
+            out.append(
+                f"control values formed per pixel from {self.src_floats} uploaded floats a "
+                "triangle (controls = gpu: too many for the varyings, or fewer evaluations "
+                "than at every corner)"
+            )
+        elif self.gpu_controls:
+            out.append(
+                f"control values formed in the vertex stage from {self.src_floats} uploaded "
+                "floats a triangle (controls = gpu)"
+            )
+        if self.highlight_cull:
+            out.append("highlight culling")
+        if self.diffuse_cull:
+            out.append("diffuse culling")
+        if self.vertex_color:
+            out.append("vertex colours x Cm")
+        if self.base_texture:
+            out.append("base-colour texture x Cm (bilinear, clamped)")
+        if self.texture and self.vertex_fetch:
+            out.append(
+                "per-triangle data in a texture, fetched per vertex (too many for the attributes)"
+            )
+        elif self.texture:
+            out.append(
+                "per-triangle data in a texture, fetched per pixel (too many for the attributes "
+                "and the varyings)"
+            )
+        return out
+
+
+#: GPU controls form their values per pixel (not at every vertex) from this many lights on
+#: a mesh with more corners than this many times the image's pixels, besides where they
+#: outgrow the varyings. From ``python benchmarks/gpu_controls.py --only corners`` on
+#: llvmpipe (2 cores, no MSAA): a 1M-triangle sphere at 1024², at the corners 180 / per
+#: pixel 213 ms with 1 light, 318 / 267 with 4; at 256² 135 / 146 and 261 / 137; a
+#: 4k-triangle sphere at 1024²: 11 / 17 and 17 / 31; the bunny at 256²: 1.7 / 2.1, 2.6 / 2.7.
+PER_PIXEL_RULE = (2, 1.0)
+
+
+def choose_variant(
+    settings: RenderSettings,
+    lights: tuple[Light, ...],
+    material: Material,
+    frame: Frame,
+    limits: GLLimits | None = None,
+    draw_defines: dict | None = None,
+    unnormalized: bool = False,
+    overrides: dict | None = None,
+    *,
+    surface: tuple[bool, bool] = (False, False),
+    triangles: int = 0,
+    method: Method | None = None,
+) -> Variant:
+    """The variant one mesh's draw needs, given the context's limits (None: Mesa
+    llvmpipe's, :class:`~glshade.gpu.limits.GLLimits`).
+
+    ``draw_defines`` are the method's per-mesh defines (:meth:`Method.draw_defines`).
+    ``method`` is the method object of ``settings.method`` (looked up when None).
+    ``triangles`` (the mesh's count) lets GPU controls form their values per pixel rather
+    than at every vertex where that is less work (:data:`PER_PIXEL_RULE`).
+    ``overrides`` forces fields (``specular``, ``highlight_cull``, ``diffuse_cull``,
+    ``lut``, ``screen``, ``finite_viewer``, ``texture``, ``vertex_fetch``, and with GPU
+    controls ``per_pixel``) before the per-triangle size and
+    the attribute-or-texture choice are derived from them.
+    """
+    if len(lights) > MAX_LIGHTS:
+        raise RenderError(f"{len(lights)} lights given; glshade takes at most {MAX_LIGHTS}")
+    limits = GLLimits() if limits is None else limits
+    impl = method if method is not None else registry.get_method(settings.method, "render.method")
+    culls = impl.culling
+    specular = material.has_specular and bool(lights)
+    f = {
+        "specular": specular,
+        "finite_viewer": not frame.camera.orthographic,
+        "screen": settings.barycentrics == "screen",
+        # a method that replaces the specular term has no x^n to tabulate
+        "lut": settings.specular_lut and "specular" not in impl.replaces,
+        "highlight_cull": culls and specular and settings.highlight_culling,
+        "diffuse_cull": culls and bool(lights) and settings.diffuse_culling,
+    }
+    overrides = dict(overrides or {})
+    texture = overrides.pop("texture", None)
+    vertex_fetch = overrides.pop("vertex_fetch", None)
+    force_per_pixel = overrides.pop("per_pixel", None)  # GPU controls formed per pixel
+    unknown = set(overrides) - set(f)
+    if unknown:
+        raise RenderError(f"unknown variant override(s) {sorted(unknown)}; allowed: {sorted(f)}")
+    f.update(overrides)
+    f["highlight_cull"] = f["highlight_cull"] and f["specular"] and culls
+    f["diffuse_cull"] = f["diffuse_cull"] and culls and bool(lights)
+    n_dir = sum(li.type == "directional" for li in lights)
+    floats = impl.tri_floats(len(lights), f["specular"])
+    uses_flags = f["highlight_cull"] or f["diffuse_cull"]
+    gpu = settings.controls == "gpu" and impl.gpu_controls and bool(floats)
+    src = 0
+    if gpu:
+        fields = {"n_dir": n_dir, "n_point": len(lights) - n_dir, **f}
+        src = impl.source_floats(fields)
+    # attributes: position, barycentrics, optional normal/flags, then per-triangle vec4s
+    fixed = 2 + impl.vertex_normal + uses_flags + sum(surface)
+    vec4s = -(-floats // 4)
+    # fragment inputs, a vec4 slot each: barycentrics, position, flags, per-triangle data,
+    # and the vertex colour and texture coordinates when present
+    fragment = 4 * (3 + vec4s + sum(surface))
+    top_varyings = limits.max_fragment_input_components
+    fits_varyings = fragment <= top_varyings
+    per_pixel = False
+    if gpu:  # the source data are attributes; their values flat if they fit, else per pixel
+        texture, vertex_fetch = False, False
+        w, h = settings.size
+        # more corners than pixels and more than one light: fewer evaluations per pixel
+        fewer = len(lights) >= PER_PIXEL_RULE[0] and 3 * triangles > PER_PIXEL_RULE[1] * w * h
+        per_pixel = not fits_varyings or fewer
+        if force_per_pixel is not None:
+            per_pixel = bool(force_per_pixel)
+        src_vec4s = -(-src // 4)
+        if fixed - uses_flags + src_vec4s > limits.max_vertex_attribs or (
+            per_pixel and 4 * (3 + src_vec4s + sum(surface)) > top_varyings
+        ):
+            raise RenderError(
+                f"controls = gpu: {src} floats a triangle do not fit this context's vertex "
+                "attributes and varyings; use controls = cpu"
+            )
+    if texture is None:
+        texture = bool(floats) and fixed + vec4s > limits.max_vertex_attribs
+    if vertex_fetch is None:  # from the texture once per vertex, then flat like attributes
+        vertex_fetch = fits_varyings
+    return Variant(
+        method=impl,
+        n_dir=n_dir,
+        n_point=len(lights) - n_dir,
+        tri_floats=floats,
+        texture=bool(texture) and bool(floats),
+        vertex_fetch=bool(vertex_fetch),
+        # rows of the per-triangle texture: no wider than the GL allows a texture to be
+        texture_width=min(Variant.texture_width, limits.max_texture_size),
+        draw_defines=tuple(sorted((draw_defines or {}).items())),
+        unnormalized=unnormalized,
+        vertex_color=surface[0],
+        base_texture=surface[1],
+        gpu_controls=gpu,
+        src_floats=src,
+        per_pixel=per_pixel,
+        **f,
+    )
