@@ -1,7 +1,8 @@
 // The one lighting model every method shares (SPEC §3):
 //   I = Cm ka + sum_lights Il (kd Cm d + ks Cs s)
 // Lights are ordered directional first, then point. Only what the variant defines is
-// declared: a matte variant has no specular uniform, an orthographic one no eye position.
+// declared: a matte variant has no specular uniform, an orthographic one no eye position
+// (NEEDS_EYE: the interface declares the eye for a specular term lit here).
 // Hooks a method or a material can fill (see docs/methods.md):
 //   material_color()   Cm; u_color unless MATERIAL_COLOR (per-pixel colour) is defined
 //   method_diffuse(x)  the diffuse term from x = clamp(N.L, 0, 1), with METHOD_DIFFUSE
@@ -29,18 +30,9 @@ float method_diffuse(float x);  // defined in the method's file
 float method_specular(float x);  // defined in the method's file
 #endif
 uniform float u_diffuse;
-#if N_LIGHTS > 0
-uniform vec3 u_light_radiance[N_LIGHTS];
-#endif
-#ifdef SHADE_NORMAL
-// walia-singh takes its L and H from the per-triangle control values instead
-#if N_DIR > 0
-uniform vec3 u_light_dir[N_DIR];
-#endif
-#if N_POINT > 0
-uniform vec3 u_light_pos[N_POINT];
-#endif
-#endif
+// the light uniforms (u_light_radiance, u_light_dir, u_light_pos) and the eye (u_eye or
+// u_view_dir) are declared by the generated interface (glshade/gpu/layout.py), as the
+// variant needs them
 
 #ifdef SPECULAR
 uniform vec3 u_specular_color;
@@ -50,14 +42,6 @@ uniform sampler2D u_lut;
 uniform float u_lut_size;
 #else
 uniform float u_shininess;
-#endif
-#endif
-
-#ifdef NEEDS_EYE
-#ifdef FINITE_VIEWER
-uniform vec3 u_eye;
-#else
-uniform vec3 u_view_dir;
 #endif
 #endif
 

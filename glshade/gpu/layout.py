@@ -123,3 +123,304 @@ def corner_records(variant: Variant, geom) -> tuple[np.ndarray, list]:
         parts.append(("in_normal", "3f", 12))
     return gv, parts
 
+
+# -- the GLSL side of the layout -----------------------------------------------------------
+#: How the per-triangle data reach the shader, one name per way (see :class:`Interface`).
+PASSINGS = ("none", "attributes", "texture-vertex", "texture-pixel", "gpu-vertex", "gpu-pixel")
+#: The include under which a program reads its generated interface.
+INTERFACE_INCLUDE = "interface.glsl"
+
+
+@dataclass(frozen=True)
+class Interface:
+    """The GLSL interface of one program variant, written from its defines.
+
+    The one place that knows how data reach the shader: the framework's attributes,
+    varyings, uniforms and render targets, and the per-triangle data in the one way the
+    variant passes them (:attr:`passing`):
+
+    ``attributes``
+        ``in_tri`` (and ``in_flags``) from the :class:`Staging` records at the provoking
+        vertex, copied to flat varyings ``v_tri`` / ``v_flags``;
+    ``texture-vertex``
+        texels of ``u_tri`` (and ``u_flags``) fetched once per vertex at ``gl_VertexID / 3``
+        and passed flat like attributes (too many for the attributes, few enough for the
+        varyings);
+    ``texture-pixel``
+        fetched per pixel at ``gl_PrimitiveID`` (too many for the varyings as well);
+    ``gpu-vertex``
+        ``controls = "gpu"``: the source data ``in_src`` (read with ``src_float``) from which
+        the method's ``method_triangle()`` writes ``v_tri`` / ``v_flags`` per vertex;
+    ``gpu-pixel``
+        the source passed flat as ``v_src`` and the values formed per pixel;
+    ``none``
+        nothing per triangle.
+
+    Whatever the way, the fragment stage reads the values with ``tri_vec4(k)``,
+    ``tri_float(k)``, ``tri_vec3(k)`` and the flags with ``tri_flags()``. The text is
+    included into ``shaders/shade.glsl`` as ``interface.glsl`` (:meth:`glsl`); it has no
+    ``#if`` of its own: Python has decided every path.
+    """
+
+    n_dir: int = 0
+    n_point: int = 0
+    passing: str = "none"
+    tri_vec4s: int = 0
+    src_vec4s: int = 0
+    #: per-triangle culling flags reach the fragment stage (computed or uploaded)
+    flags: bool = False
+    #: the variant culls at all (the --explain pass reads the flags a way or another)
+    culls: bool = False
+    texture_width: int = 4096
+    vertex_normal: bool = False
+    position: bool = False  # the interpolated position reaches the fragment stage
+    screen: bool = False  # screen-space barycentrics
+    light_uniforms: bool = False  # the shader forms L (and H) from the light uniforms
+    specular: bool = False
+    finite_viewer: bool = False
+    output_flags: bool = False  # the --explain pass: flags instead of colour
+    #: extra render targets (name, attachment location): depth, normal, id, triangle
+    outputs: tuple[tuple[str, int], ...] = ()
+    method_normal: bool = False  # the method defines method_normal
+
+    @classmethod
+    def of(cls, defines: dict) -> Interface:
+        """The interface of a variant's ``defines`` (:attr:`Variant.defines` plus the
+        output defines of :mod:`glshade.gpu.outputs`)."""
+        d = defines
+        culls = bool(d.get("HIGHLIGHT_CULL") or d.get("DIFFUSE_CULL"))
+        gpu = bool(d.get("GPU_CONTROLS") and d.get("SRC_VEC4S"))
+        per_pixel = gpu and bool(d.get("SRC_PER_PIXEL"))
+        tri = int(d.get("TRI_VEC4S", 0) or 0)
+        texture = bool(d.get("TRI_TEXTURE"))
+        if gpu:
+            passing = "gpu-pixel" if per_pixel else "gpu-vertex"
+        elif texture:
+            passing = "texture-vertex" if d.get("TRI_VERTEX_FETCH") else "texture-pixel"
+        else:
+            passing = "attributes" if (tri or culls) else "none"
+        outputs = tuple(
+            (name, int(d[key]))
+            for name, key in (
+                ("depth", "OUT_DEPTH"),
+                ("normal", "OUT_NORMAL"),
+                ("id", "OUT_ID"),
+                ("triangle", "OUT_TRIANGLE"),
+            )
+            if d.get(key) is not None and d.get(key) is not False
+        )
+        return cls(
+            n_dir=int(d.get("N_DIR", 0)),
+            n_point=int(d.get("N_POINT", 0)),
+            passing=passing,
+            tri_vec4s=tri,
+            src_vec4s=int(d.get("SRC_VEC4S", 0) or 0) if gpu else 0,
+            flags=culls and not per_pixel,
+            culls=culls,
+            texture_width=int(d.get("TRI_TEX_WIDTH", 4096)),
+            vertex_normal=bool(d.get("VERTEX_NORMAL")),
+            position=bool(d.get("NEEDS_POSITION")),
+            screen=bool(d.get("SCREEN_BARY")),
+            light_uniforms=bool(d.get("SHADE_NORMAL") or gpu),
+            specular=bool(d.get("SPECULAR")),
+            finite_viewer=bool(d.get("FINITE_VIEWER")),
+            output_flags=bool(d.get("OUTPUT_FLAGS")),
+            outputs=() if d.get("OUTPUT_FLAGS") else outputs,
+            method_normal=bool(d.get("METHOD_NORMAL_FN")),
+        )
+
+    @property
+    def n_lights(self) -> int:
+        return self.n_dir + self.n_point
+
+    @property
+    def out_position(self) -> bool:
+        """The position also goes to the depth and face-normal outputs."""
+        names = dict(self.outputs)
+        return "depth" in names or ("normal" in names and not self.method_normal)
+
+    # -- the text ------------------------------------------------------------------------
+    def glsl(self, stage: str) -> str:
+        """The interface text of ``stage`` (``"VERTEX_SHADER"`` or ``"FRAGMENT_SHADER"``)."""
+        vertex = stage == "VERTEX_SHADER"
+        parts = [
+            "// generated by glshade/gpu/layout.py (Interface) for this variant: "
+            f"per-triangle data by {self.passing}",
+            *self._defines(vertex),
+            *self._framework(vertex),
+            *self._lights(),
+            *(self._vertex_data() if vertex else self._fragment_data()),
+        ]
+        return "\n".join(parts) + "\n"
+
+    def _defines(self, vertex: bool) -> list[str]:
+        """Derived defines the shared files and the methods test (decided here)."""
+        out = [f"#define VARYING {'out' if vertex else 'in'}"]
+        out += ["#define SCREEN_W(w) (w)"] if self.screen else ["#define SCREEN_W(w) 1.0"]
+        if self.flags:
+            out.append("#define USE_FLAGS")
+        if self.light_uniforms and self.specular:
+            out.append("#define NEEDS_EYE")
+        if self.out_position:
+            out.append("#define OUT_POSITION")
+        if not self.tri_vec4s:
+            out.append("#define TRI_VEC4S 0")
+        return out
+
+    def _framework(self, vertex: bool) -> list[str]:
+        """Positions, barycentrics, normals and the render targets."""
+        bary = "vec4" if self.screen else "vec3"
+        out = []
+        if self.out_position:  # centroid: never extrapolated past the triangle with MSAA
+            out.append(f"centroid {'out' if vertex else 'in'} vec3 v_out_position;  // p * W")
+        if vertex:
+            out += ["uniform mat4 u_mvp;", "in vec3 in_position;"]
+            out.append(f"smooth out {bary} v_bary;  // b * W and (screen) W = clip w")
+            if self.vertex_normal:
+                out.append("in vec3 in_normal;")
+            if self.position:
+                out.append("smooth out vec3 v_position;")
+            return out
+        out.append(f"smooth in {bary} v_bary;")
+        if self.position:
+            out.append("smooth in vec3 v_position;")
+        if self.output_flags:
+            out.append("out uvec2 f_flags;  // (culling flags, 1) per pixel, for --explain")
+            return out
+        out.append("layout(location = 0) out vec4 f_color;")
+        for name, loc in self.outputs:
+            out += _OUTPUTS[name].format(loc=loc).splitlines()
+        return out
+
+    def _lights(self) -> list[str]:
+        """The light uniforms (directional first, then point) and the eye."""
+        out = []
+        if self.n_lights:
+            out.append(f"uniform vec3 u_light_radiance[{self.n_lights}];")
+        if self.light_uniforms:
+            if self.n_dir:
+                out.append(f"uniform vec3 u_light_dir[{self.n_dir}];  // unit, towards the light")
+            if self.n_point:
+                out.append(f"uniform vec3 u_light_pos[{self.n_point}];  // the shader's frame")
+            if self.specular and self.finite_viewer:
+                out.append("uniform vec3 u_eye;  // the shader's frame")
+            elif self.specular:
+                out.append("uniform vec3 u_view_dir;  // unit, towards the eye")
+        return out
+
+    def _vertex_data(self) -> list[str]:
+        """Vertex stage: the per-triangle inputs and ``tri_pass()``, which hands them on."""
+        n, s, way = self.tri_vec4s, self.src_vec4s, self.passing
+        out: list[str] = []
+        body: list[str] = []
+        if way in ("gpu-vertex", "gpu-pixel"):
+            out.append(f"in vec4 in_src[{s}];  // the provoking vertex's: this triangle's source")
+            out += _SRC_ACCESSORS.format(array="in_src").splitlines()
+        elif way == "attributes":
+            if n:
+                out.append(f"in vec4 in_tri[{n}];")
+            if self.flags:
+                out.append("in uint in_flags;")
+        elif way == "texture-vertex":
+            out.append("uniform int u_tri_base;")
+            if n:
+                out.append("uniform sampler2D u_tri;")
+            if self.flags:
+                out.append("uniform usampler2D u_flags;")
+        if way in ("attributes", "texture-vertex", "gpu-vertex"):
+            if n:
+                out.append(f"flat out vec4 v_tri[{n}];")
+            if self.flags:
+                out.append("flat out uint v_flags;")
+        if way == "gpu-pixel":
+            out.append(f"flat out vec4 v_src[{s}];")
+            body.append(f"    for (int k = 0; k < {s}; ++k) v_src[k] = in_src[k];")
+        elif way == "gpu-vertex":
+            out.append("void method_triangle();  // the method's: writes v_tri and v_flags")
+            body.append("    method_triangle();  // every vertex; the provoking one counts")
+        elif way == "texture-vertex":
+            # a draw split to fit the texture height starts at triangle u_tri_base of the
+            # mesh, and its texture at that triangle
+            w = self.texture_width
+            body.append("    int tri = gl_VertexID / 3 - u_tri_base;")
+            if n:
+                body.append(
+                    f"    for (int k = 0; k < {n}; ++k) v_tri[k] = texelFetch(u_tri, "
+                    f"ivec2((tri * {n} + k) % {w}, (tri * {n} + k) / {w}), 0);"
+                )
+            if self.flags:
+                body.append(
+                    f"    v_flags = texelFetch(u_flags, ivec2((tri) % {w}, (tri) / {w}), 0).r;"
+                )
+        elif way == "attributes":
+            if n:
+                body.append(f"    for (int k = 0; k < {n}; ++k) v_tri[k] = in_tri[k];")
+            if self.flags:
+                body.append("    v_flags = in_flags;")
+        out.append("// hands this triangle's data on to the fragment stage (called by main)")
+        out += ["void tri_pass() {", *body, "}"]
+        return out
+
+    def _fragment_data(self) -> list[str]:
+        """Fragment stage: the accessors ``tri_vec4/tri_float/tri_vec3``, ``tri_flags``,
+        ``src_float/src_vec3`` (GPU controls per pixel) and ``pixel_flags`` (--explain)."""
+        n, s, way, w = self.tri_vec4s, self.src_vec4s, self.passing, self.texture_width
+        out: list[str] = []
+        if n and way == "texture-pixel":
+            out += [
+                "uniform sampler2D u_tri;",
+                "vec4 tri_vec4(int k) {",
+                f"    int i = gl_PrimitiveID * {n} + k;",
+                f"    return texelFetch(u_tri, ivec2(i % {w}, i / {w}), 0);",
+                "}",
+            ]
+        elif n:
+            out += [f"flat in vec4 v_tri[{n}];", "vec4 tri_vec4(int k) { return v_tri[k]; }"]
+        if n:
+            out += [
+                "float tri_float(int k) { return tri_vec4(k >> 2)[k & 3]; }",
+                "vec3 tri_vec3(int k) { return vec3(tri_float(k), tri_float(k + 1), "
+                "tri_float(k + 2)); }",
+            ]
+        if way == "gpu-pixel":
+            out.append(f"flat in vec4 v_src[{s}];")
+            out += _SRC_ACCESSORS.format(array="v_src").splitlines()
+        if self.flags and way == "texture-pixel":
+            out += [
+                "uniform usampler2D u_flags;",
+                "uint tri_flags() {",
+                "    int i = gl_PrimitiveID;",
+                f"    return texelFetch(u_flags, ivec2(i % {w}, i / {w}), 0).r;",
+                "}",
+            ]
+        elif self.flags:
+            out += ["flat in uint v_flags;", "uint tri_flags() { return v_flags; }"]
+        if self.output_flags:  # the flags of this pixel's triangle, for --explain
+            if self.flags:
+                out.append("uint pixel_flags() { return tri_flags(); }")
+            elif self.culls and way == "gpu-pixel":
+                out += [
+                    "uint method_flags();  // the method's: formed per pixel",
+                    "uint pixel_flags() { return method_flags(); }",
+                ]
+            else:
+                out.append("uint pixel_flags() { return 0u; }")
+        return out
+
+
+_SRC_ACCESSORS = """float src_float(int k) {{ return {array}[k >> 2][k & 3]; }}
+vec3 src_vec3(int k) {{ return vec3(src_float(k), src_float(k + 1), src_float(k + 2)); }}"""
+
+#: the declarations of each extra render target (glshade/gpu/outputs.py names them)
+_OUTPUTS = {
+    "depth": """layout(location = {loc}) out uint f_depth;  // floatBitsToUint(distance)
+uniform vec3 u_out_eye;      // the shader's frame: (p - offset) / scale
+uniform vec3 u_out_forward;  // unit view direction
+uniform float u_out_scale;   // back to world units""",
+    "normal": """layout(location = {loc}) out vec4 f_normal;
+uniform mat3 u_out_normal_matrix;  // identity (world) or the view rotation (camera)""",
+    "id": """layout(location = {loc}) out uint f_id;
+uniform uint u_out_id;  // mesh index + 1""",
+    "triangle": """layout(location = {loc}) out uint f_triangle;
+uniform int u_out_tri_base;  // the first triangle of this draw call (a chunked draw)""",
+}

@@ -3,14 +3,21 @@
 One ``.glsl`` file per program holds every stage behind ``#if defined VERTEX_SHADER`` /
 ``#elif defined FRAGMENT_SHADER`` (the moderngl-window layout). For a stage this module
 
-1. resolves ``#include "name.glsl"`` lines recursively, refusing cycles, and brackets each
-   included text with ``#line 1 <n>`` / ``#line <k> <parent>`` so compiler errors point at
-   the right file (source-string number) and line;
-2. keeps ``#version`` as line 1 and inserts the stage define and the variant defines right
+1. expands each file's template loops (:func:`expand_template`: ``$$ for i in
+   range(N_LIGHTS)`` ... ``$$ endfor`` repeats the lines between, ``{{ i }}`` writes a
+   value), the loop bounds taken from the variant's integer defines;
+2. resolves ``#include "name.glsl"`` lines recursively, refusing cycles, and brackets each
+   included text with ``#line 1 <n>`` / ``#line <k> <parent>``; a ``#line`` is also
+   written wherever a loop's repeated lines jump back, so compiler errors point at the
+   right file (source-string number) and line of the file on disk;
+3. keeps ``#version`` as line 1 and inserts the stage define and the variant defines right
    after it, followed by ``#line 2 0`` so line numbers match the file on disk.
 
 Defines are written as ``#define NAME VALUE`` lines; nothing is substituted by text
-replacement.
+replacement. The template language is glshade's own, a few lines here rather than jinja2:
+it must report each output line's source line (jinja2 drops the statement lines and
+repeats loop bodies without saying where they came from, which would break the ``#line``
+mapping), and a loop with integer arithmetic is all the shaders need (docs/design.md).
 """
 
 from __future__ import annotations
@@ -54,6 +61,161 @@ def format_defines(defines: Mapping[str, object]) -> list[str]:
     return lines
 
 
+_STATEMENT = re.compile(r"^\s*\$\$\s*(.*?)\s*$")
+_FOR = re.compile(r"^for\s+([A-Za-z_]\w*)\s+in\s+range\s*\((.*)\)$")
+_VALUE = re.compile(r"\{\{(.*?)\}\}")
+_ARITH = re.compile(r"\s*(?:(\d+)|([A-Za-z_]\w*)|(//|[-+*%(),]))")
+
+
+def _arith(expr: str, names: Mapping[str, int], where: str) -> list[int]:
+    """The comma-separated integer values of ``expr``: integers, names, ``+ - * // %``
+    and parentheses (a small recursive-descent parser, no ``eval``)."""
+    tokens: list[tuple[str, str]] = []
+    pos = 0
+    text = expr.strip()
+    while pos < len(text):
+        m = _ARITH.match(text, pos)
+        if not m or m.end() == pos:
+            raise ShaderSourceError(f"{where}: cannot read {text!r} at {text[pos:]!r}")
+        kind = "int" if m.group(1) else ("name" if m.group(2) else "op")
+        tokens.append((kind, m.group(m.lastindex)))
+        pos = m.end()
+    i = 0
+
+    def peek() -> str | None:
+        return tokens[i][1] if i < len(tokens) else None
+
+    def atom() -> int:
+        nonlocal i
+        if i >= len(tokens):
+            raise ShaderSourceError(f"{where}: {text!r} ends early")
+        kind, tok = tokens[i]
+        i += 1
+        if kind == "int":
+            return int(tok)
+        if kind == "name":
+            if tok not in names:
+                raise ShaderSourceError(f"{where}: {tok!r} is not defined here")
+            return int(names[tok])
+        if tok == "-":
+            return -atom()
+        if tok == "(":
+            value = sum_()
+            if peek() != ")":
+                raise ShaderSourceError(f"{where}: unbalanced parentheses in {text!r}")
+            i += 1
+            return value
+        raise ShaderSourceError(f"{where}: unexpected {tok!r} in {text!r}")
+
+    def product() -> int:
+        nonlocal i
+        value = atom()
+        while peek() in ("*", "//", "%"):
+            op = tokens[i][1]
+            i += 1
+            rhs = atom()
+            value = value * rhs if op == "*" else (value // rhs if op == "//" else value % rhs)
+        return value
+
+    def sum_() -> int:
+        nonlocal i
+        value = product()
+        while peek() in ("+", "-"):
+            op = tokens[i][1]
+            i += 1
+            value = value + product() if op == "+" else value - product()
+        return value
+
+    values = [sum_()]
+    while peek() == ",":
+        i += 1
+        values.append(sum_())
+    if i != len(tokens):
+        raise ShaderSourceError(f"{where}: unexpected {tokens[i][1]!r} in {text!r}")
+    return values
+
+
+def template_names(defines: Mapping[str, object]) -> dict[str, int]:
+    """What a template may read: the variant's integer defines (a bare define is 1) and
+    ``N_LIGHTS`` = ``N_DIR + N_POINT``."""
+    names = {
+        k: int(v)
+        for k, v in defines.items()
+        if isinstance(v, (bool, int)) and not isinstance(v, float) and v is not False
+    }
+    names.setdefault("N_DIR", 0)
+    names.setdefault("N_POINT", 0)
+    names["N_LIGHTS"] = names["N_DIR"] + names["N_POINT"]
+    return names
+
+
+def expand_template(
+    text: str, names: Mapping[str, int], name: str = "<text>"
+) -> list[tuple[int, str]]:
+    """The lines of ``text`` with its template loops unrolled, each with the number of the
+    line of ``text`` it came from.
+
+    A line whose first characters are ``$$`` is a statement: ``$$ for i in range(N)``
+    (or ``range(a, b)``) repeats the lines up to its ``$$ endfor`` once per value of
+    ``i``; loops nest. ``{{ expr }}`` in any other line is replaced by the value of an
+    integer expression of the loop variables and ``names`` (``+ - * // %``, parentheses).
+    Text with no ``$$`` line and no ``{{`` comes back unchanged.
+    """
+    lines = text.splitlines()
+    # parse into nested blocks: a block is a list of (number, line) and (number, var, expr, block)
+    root: list = []
+    stack: list[tuple[list, int]] = [(root, 0)]
+    for number, line in enumerate(lines, start=1):
+        m = _STATEMENT.match(line)
+        if not m:
+            stack[-1][0].append((number, line))
+            continue
+        statement = m.group(1)
+        where = f"{name}:{number}"
+        loop = _FOR.match(statement)
+        if loop:
+            body: list = []
+            stack[-1][0].append((number, loop.group(1), loop.group(2), body))
+            stack.append((body, number))
+        elif statement == "endfor":
+            if len(stack) == 1:
+                raise ShaderSourceError(f"{where}: $$ endfor without a $$ for")
+            stack.pop()
+        else:
+            raise ShaderSourceError(
+                f"{where}: unknown template statement {statement!r}; use "
+                "'$$ for NAME in range(...)' and '$$ endfor'"
+            )
+    if len(stack) > 1:
+        raise ShaderSourceError(f"{name}:{stack[-1][1]}: $$ for without a $$ endfor")
+
+    out: list[tuple[int, str]] = []
+
+    def emit(block: list, scope: Mapping[str, int]) -> None:
+        for node in block:
+            if len(node) == 2:
+                number, line = node
+                if "{{" in line:
+                    where = f"{name}:{number}"
+
+                    def value(m: re.Match, where: str = where) -> str:
+                        (v,) = _arith(m.group(1), scope, where)
+                        return str(v)
+
+                    line = _VALUE.sub(value, line)
+                out.append((number, line))
+            else:
+                number, var, expr, body = node
+                bounds = _arith(expr, scope, f"{name}:{number}")
+                if len(bounds) not in (1, 2):
+                    raise ShaderSourceError(f"{name}:{number}: range takes one or two bounds")
+                for k in range(*bounds):
+                    emit(body, {**scope, var: k})
+
+    emit(root, names)
+    return out
+
+
 #: with ``encode_lines``, file k's line n is written as line ``k * LINE_STRIDE + n``
 LINE_STRIDE = 100000
 
@@ -64,8 +226,10 @@ def resolve_includes(
     _stack: tuple[str, ...] = (),
     _ids: dict | None = None,
     encode_lines: bool = False,
+    names: Mapping[str, int] | None = None,
 ) -> str:
-    """Source of ``name`` with every ``#include`` expanded.
+    """Source of ``name`` with every ``#include`` expanded (and every file's template
+    loops, :func:`expand_template`, with ``names``).
 
     ``read(name)`` returns a file's text (raise KeyError/FileNotFoundError when missing).
     Each file gets a source-string number in order of first inclusion (the main file 0);
@@ -83,13 +247,17 @@ def resolve_includes(
     except (KeyError, FileNotFoundError, OSError) as exc:
         where = f" (included from {_stack[-1]})" if _stack else ""
         raise ShaderSourceError(f"shader file {name!r} not found{where}") from exc
+    base = LINE_STRIDE if encode_lines else 0
     out = []
-    for number, line in enumerate(text.splitlines(), start=1):
+    expected = 1  # the line number the compiler gives the next line
+    for number, line in expand_template(text, names or {}, name):
+        if number != expected:  # a loop's lines repeated: say where they come from
+            out.append(f"#line {base * ids[name] + number} {ids[name]}")
+        expected = number + 1
         m = _INCLUDE.match(line)
         if m:
             child = m.group(1)
-            body = resolve_includes(child, read, (*_stack, name), ids, encode_lines)
-            base = LINE_STRIDE if encode_lines else 0
+            body = resolve_includes(child, read, (*_stack, name), ids, encode_lines, names)
             out.append(f"#line {base * ids[child] + 1} {ids[child]}")
             out.append(body)
             out.append(f"#line {base * ids[name] + number + 1} {ids[name]}")
@@ -115,7 +283,9 @@ def stage_source(
     """
     if stage not in STAGES:
         raise ShaderSourceError(f"unknown stage {stage!r}; use one of {STAGES}")
-    text = resolve_includes(name, read, _ids=ids, encode_lines=encode_lines)
+    text = resolve_includes(
+        name, read, _ids=ids, encode_lines=encode_lines, names=template_names(defines)
+    )
     first, _, rest = text.partition("\n")
     if not _VERSION.match(first):
         raise ShaderSourceError(f"{name}: line 1 must be the #version directive, got {first!r}")

@@ -5,115 +5,12 @@
 #error "METHOD_WALIA needs WALIA_STRIDE"
 #endif
 
-// Light i, once per light with a constant i: CALL(i) for i < N_LIGHTS (see walia_light
-// below for why the lights are unrolled rather than looped over).
-#define WALIA_LIGHTS(CALL) \
-    WALIA_L0(CALL) WALIA_L1(CALL) WALIA_L2(CALL) WALIA_L3(CALL) WALIA_L4(CALL) \
-    WALIA_L5(CALL) WALIA_L6(CALL) WALIA_L7(CALL) WALIA_L8(CALL) WALIA_L9(CALL) \
-    WALIA_L10(CALL) WALIA_L11(CALL) WALIA_L12(CALL) WALIA_L13(CALL) WALIA_L14(CALL) \
-    WALIA_L15(CALL)
-#if N_LIGHTS > 0
-#define WALIA_L0(CALL) CALL(0)
-#else
-#define WALIA_L0(CALL)
-#endif
-#if N_LIGHTS > 1
-#define WALIA_L1(CALL) CALL(1)
-#else
-#define WALIA_L1(CALL)
-#endif
-#if N_LIGHTS > 2
-#define WALIA_L2(CALL) CALL(2)
-#else
-#define WALIA_L2(CALL)
-#endif
-#if N_LIGHTS > 3
-#define WALIA_L3(CALL) CALL(3)
-#else
-#define WALIA_L3(CALL)
-#endif
-#if N_LIGHTS > 4
-#define WALIA_L4(CALL) CALL(4)
-#else
-#define WALIA_L4(CALL)
-#endif
-#if N_LIGHTS > 5
-#define WALIA_L5(CALL) CALL(5)
-#else
-#define WALIA_L5(CALL)
-#endif
-#if N_LIGHTS > 6
-#define WALIA_L6(CALL) CALL(6)
-#else
-#define WALIA_L6(CALL)
-#endif
-#if N_LIGHTS > 7
-#define WALIA_L7(CALL) CALL(7)
-#else
-#define WALIA_L7(CALL)
-#endif
-#if N_LIGHTS > 8
-#define WALIA_L8(CALL) CALL(8)
-#else
-#define WALIA_L8(CALL)
-#endif
-#if N_LIGHTS > 9
-#define WALIA_L9(CALL) CALL(9)
-#else
-#define WALIA_L9(CALL)
-#endif
-#if N_LIGHTS > 10
-#define WALIA_L10(CALL) CALL(10)
-#else
-#define WALIA_L10(CALL)
-#endif
-#if N_LIGHTS > 11
-#define WALIA_L11(CALL) CALL(11)
-#else
-#define WALIA_L11(CALL)
-#endif
-#if N_LIGHTS > 12
-#define WALIA_L12(CALL) CALL(12)
-#else
-#define WALIA_L12(CALL)
-#endif
-#if N_LIGHTS > 13
-#define WALIA_L13(CALL) CALL(13)
-#else
-#define WALIA_L13(CALL)
-#endif
-#if N_LIGHTS > 14
-#define WALIA_L14(CALL) CALL(14)
-#else
-#define WALIA_L14(CALL)
-#endif
-#if N_LIGHTS > 15
-#define WALIA_L15(CALL) CALL(15)
-#else
-#define WALIA_L15(CALL)
-#endif
-#if N_LIGHTS > 16
-#error "at most 16 lights (two culling bits each in one uint)"
-#endif
-
 #ifdef GPU_CONTROLS
 // controls = "gpu": the six keypoint normals n0..n5 (floats 0-17 of the source) and, with
 // WALIA_POSITIONS (point lights, or a specular term with a perspective eye), the corners
 // P0, P1, P2 (floats 18-26) go up once; the cosines and Equation 1 are formed here from
-// the light and eye uniforms, as glshade/geometry/controls.py forms them in float64.
-#if N_DIR > 0
-uniform vec3 u_light_dir[N_DIR];  // unit, towards the light
-#endif
-#if N_POINT > 0
-uniform vec3 u_light_pos[N_POINT];  // the shader's frame
-#endif
-#ifdef SPECULAR
-#ifdef FINITE_VIEWER
-uniform vec3 u_eye;
-#else
-uniform vec3 u_view_dir;  // unit, towards the eye
-#endif
-#endif
+// the light and eye uniforms (declared by the generated interface), as
+// glshade/geometry/controls.py forms them in float64.
 #ifdef HIGHLIGHT_CULL
 // light i culls its highlight where every specular Bernstein point is below this
 // (controls.highlight_root; 3e38 where the whole highlight stays below the budget)
@@ -218,8 +115,9 @@ void walia_store(const int i) {
 void method_triangle() {
     walia_source(w_n, w_p);
     w_flags = 0u;
-#define WALIA_STORE(i) walia_store(i);
-    WALIA_LIGHTS(WALIA_STORE)
+$$ for i in range(N_LIGHTS)
+    walia_store({{ i }});
+$$ endfor
 #ifdef USE_FLAGS
     v_flags = w_flags;
 #endif
@@ -229,10 +127,11 @@ void method_triangle() {
 #ifdef SRC_PER_PIXEL
 vec3 w_n[6], w_p[6];  // this triangle's source, read once per pixel
 #endif
-// One light's term. It is called once per light with a constant i (below), so that the
-// compiler inlines it with constant indices: a loop over the lights stays rolled in Mesa
-// beyond a few iterations (or with `continue`), and its per-triangle inputs are then
-// addressed indirectly per pixel (2x to 5x slower on llvmpipe).
+// One light's term. It is called once per light with a constant i (the template loops
+// below, unrolled by glshade/gpu/preprocess.py), so that the compiler inlines it with
+// constant indices: a GLSL loop over the lights stays rolled in Mesa beyond a few
+// iterations (or with `continue`), and its per-triangle inputs are then addressed
+// indirectly per pixel (2x to 5x slower on llvmpipe).
 #if N_LIGHTS > 0
 void walia_light(const int i, uint flags, vec3 sq, vec3 mix, inout vec3 I) {
 #ifdef SRC_PER_PIXEL  // controls = "gpu" with more values than the varyings hold
@@ -278,8 +177,9 @@ vec3 method_shade(vec3 b, vec3 p, float inv_w) {
 #else
     const uint flags = 0u;
 #endif
-#define WALIA_LIGHT(i) walia_light(i, flags, sq, mix, I);
-    WALIA_LIGHTS(WALIA_LIGHT)
+$$ for i in range(N_LIGHTS)
+    walia_light({{ i }}, flags, sq, mix, I);
+$$ endfor
     return I;
 }
 #ifdef SRC_PER_PIXEL
@@ -288,9 +188,10 @@ uint method_flags() {
     walia_source(w_n, w_p);
     uint flags = 0u;
     vec3 dc, de, sc, se;
-#define WALIA_FLAGS(i) walia_controls(i, w_n, w_p, dc, de, sc, se); \
-    flags |= walia_bits(i, dc, de, sc, se);
-    WALIA_LIGHTS(WALIA_FLAGS)
+$$ for i in range(N_LIGHTS)
+    walia_controls({{ i }}, w_n, w_p, dc, de, sc, se);
+    flags |= walia_bits({{ i }}, dc, de, sc, se);
+$$ endfor
     return flags;
 }
 #endif
