@@ -17,6 +17,7 @@ import numpy as np
 
 from glshade.geometry import keypoints
 from glshade.geometry.normals import dot_rows
+from glshade.scene.camera import Frame
 from glshade.scene.model import Light, Material
 
 #: |L + V| below this means H is undefined and the specular sample is 0 (SPEC §3).
@@ -105,7 +106,7 @@ class View:
     finite: bool
 
 
-def view_of(frame, offset: np.ndarray, scale: float = 1.0) -> View:
+def view_of(frame: Frame, offset: np.ndarray, scale: float = 1.0) -> View:
     """The eye of a :class:`glshade.scene.camera.Frame` in the recentred (and rescaled)
     frame ``(p - offset) / scale``."""
     eye = (frame.eye - offset) / scale
