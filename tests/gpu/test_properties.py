@@ -26,9 +26,12 @@ from hypothesis.extra.numpy import arrays
 
 from glshade import builtin, cpu, load_mesh
 from glshade.errors import GlshadeError
-from glshade.geometry import controls, keypoints
-from glshade.geometry import prepare as setup
+from glshade.geometry import controls, keypoints, setup
+from glshade.geometry.normals import weld
 from glshade.meshes.mesh import Mesh
+from glshade.methods import variant as variant_mod
+from glshade.scene import camera as camera_mod
+from glshade.geometry import controls, keypoints
 from glshade.scene.loader import parse_scene
 from glshade.scene.model import METHODS, Camera, Light, Material, RenderSettings, Scene, SceneMesh
 
@@ -145,7 +148,7 @@ def scenes(draw, mesh_strategy=meshes, method=None) -> Scene:
 
 def setup_arrays(scene: Scene) -> list[np.ndarray]:
     """Every numpy array the renderer's setup makes for the scene's first mesh."""
-    plan = setup.plan_scene(scene, {})
+    plan = setup.plan_scene(scene)
     draw, frame = plan.draws[0], plan.frame
     geom = setup.geometry(draw.item, plan.offset, draw.method.keypoints)
     shade = setup.shading(draw.variant, geom, plan.lights, draw.item.material, frame, plan.offset)

@@ -15,6 +15,8 @@ import pytest
 from helpers import assert_finite_and_bounded, lighting_bounds
 
 from glshade import cpu
+from glshade.errors import GlshadeError, MeshError, SceneError
+from glshade.geometry import setup
 from glshade.errors import GlshadeError
 from glshade.meshes import hard
 from glshade.meshes.builtins import sphere, zigzag
@@ -216,7 +218,7 @@ def test_ks_zero_compiles_no_specular(glshade_gl):
 def test_failed_render_writes_no_file(glshade_gl, tmp_path):
     """A scene that cannot be rendered (over the size limit) raises before anything is
     written; a failed save leaves no partial file."""
-    too_big = glshade_gl.limits["max_size"] + 1
+    too_big = glshade_gl.limits.max_size + 1
     scene = hard_case_scene(_case("single-triangle"), "flat", (too_big, 4))
     out = tmp_path / "out.png"
     with pytest.raises(GlshadeError, match="exceeds this GL's limit"):
