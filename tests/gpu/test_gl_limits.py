@@ -3,9 +3,9 @@ the GL's limit, not raw moderngl errors (each failed before its fix)."""
 
 from __future__ import annotations
 
-import by_hand as bh
 from dataclasses import replace
 
+import by_hand as bh
 import numpy as np
 import pytest
 

@@ -27,11 +27,7 @@ from hypothesis.extra.numpy import arrays
 from glshade import builtin, cpu, load_mesh
 from glshade.errors import GlshadeError
 from glshade.geometry import controls, keypoints, setup
-from glshade.geometry.normals import weld
 from glshade.meshes.mesh import Mesh
-from glshade.methods import variant as variant_mod
-from glshade.scene import camera as camera_mod
-from glshade.geometry import controls, keypoints
 from glshade.scene.loader import parse_scene
 from glshade.scene.model import METHODS, Camera, Light, Material, RenderSettings, Scene, SceneMesh
 

@@ -15,8 +15,6 @@ import pytest
 from helpers import assert_finite_and_bounded, lighting_bounds
 
 from glshade import cpu
-from glshade.errors import GlshadeError, MeshError, SceneError
-from glshade.geometry import setup
 from glshade.errors import GlshadeError
 from glshade.meshes import hard
 from glshade.meshes.builtins import sphere, zigzag

@@ -23,10 +23,10 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 from glshade import builtin, load_mesh
-from glshade.geometry import controls, keypoints
-from glshade.geometry import prepare as setup
+from glshade.geometry import controls, keypoints, setup
 from glshade.geometry.normals import weld
 from glshade.meshes.mesh import Mesh
+from glshade.methods import variant as variant_mod
 from glshade.scene import camera as camera_mod
 from glshade.scene.model import Camera, Light, Material, RenderSettings, Scene, SceneMesh
 
@@ -176,7 +176,7 @@ def continuity(scene: Scene) -> dict[str, float]:
     mesh = item.mesh
     offset, _ = camera_mod.bounding_sphere(scene.bounds)
     frame = camera_mod.resolve(scene.camera, scene.bounds, scene.render.size, scene.points)
-    ordered = setup.ordered_lights(scene.lights)
+    ordered = variant_mod.ordered_lights(scene.lights)
     geom = setup.geometry(item, offset, True)
     edges = agreeing_edges(shared_edges(mesh.faces, mesh.vertices), geom.normals)
     out = {"edges": float(len(edges[0]))}
@@ -187,16 +187,18 @@ def continuity(scene: Scene) -> dict[str, float]:
     ka = np.array([edge_of[p] for p in zip(ia.tolist(), ja.tolist(), strict=True)], int)
     kb = np.array([edge_of[p] for p in zip(ib.tolist(), jb.tolist(), strict=True)], int)
     out["midpoint"] = float(np.abs(mids[fa, ka] - mids[fb, kb]).max()) if len(fa) else 0.0
-    lee = setup.choose_variant(RenderSettings(method="lee-jen"), ordered, item.material, frame, {})
+    lee = variant_mod.choose_variant(
+        RenderSettings(method="lee-jen"), ordered, item.material, frame
+    )
     vec = setup.shading(lee, geom, ordered, item.material, frame, offset).tri
     out["lee-jen"] = edge_jump(vec.reshape(-1, 6, 3).transpose(0, 2, 1), edges)
     if ordered:
-        walia = setup.choose_variant(
+        walia = variant_mod.choose_variant(
             RenderSettings(method="walia-singh"),
             ordered,
             item.material,
             frame,
-            {},
+            None,
             overrides={"specular": True},
         )
         tri = setup.shading(walia, geom, ordered, item.material, frame, offset).tri

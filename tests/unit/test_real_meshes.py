@@ -90,8 +90,11 @@ def test_orient_is_on_for_files_and_off_for_meshes_made_in_code(tmp_path):
     path = tmp_path / "wound.obj"
     trimesh.Trimesh(m.vertices, m.faces, process=False).export(path)
     (part,) = load_meshes(path)
-    assert np.array_equal(SceneMesh(part).mesh.faces, builtin("sphere").faces)
-    assert np.array_equal(SceneMesh(m).mesh.faces, m.faces)
+    from glshade.geometry.orient import oriented
+
+    assert np.array_equal(oriented(SceneMesh(part)).mesh.faces, builtin("sphere").faces)
+    assert np.array_equal(oriented(SceneMesh(m)).mesh.faces, m.faces)
+    assert SceneMesh(part).mesh.faces is part.faces  # the scene stays a description
 
 
 def test_the_file_weld_default_changes_no_hard_case_normal():

@@ -13,7 +13,7 @@ import pytest
 
 from glshade import cpu
 from glshade.errors import MeshError, SceneError
-from glshade.geometry import prepare as setup
+from glshade.geometry import setup
 from glshade.meshes import hard
 from glshade.meshes.mesh import Mesh
 from glshade.scene.model import METHODS, Camera, Light
@@ -70,7 +70,7 @@ def test_hard_case_setup_arrays_are_finite(name, method):
     face normal of each face with an area is its cross product by hand, the keypoints
     start with the corner normals, and flat's record is the face normal and centroid."""
     scene = hard_case_scene(_case(name), method, SIZE)
-    plan = setup.plan_scene(scene, {})
+    plan = setup.plan_scene(scene)
     (draw,) = plan.draws
     geom = setup.geometry(draw.item, plan.offset, draw.method.keypoints)
     shade = setup.shading(
@@ -118,7 +118,7 @@ def test_point_light_on_a_vertex_gives_that_vertex_no_light():
     """position - p = 0 at the centre vertex: L = 0 there, so its diffuse sample is 0."""
     case = _case("point-light-on-vertex")
     scene = hard_case_scene(case, "walia-singh", SIZE)
-    plan = setup.plan_scene(scene, {})
+    plan = setup.plan_scene(scene)
     (draw,) = plan.draws
     geom = setup.geometry(draw.item, plan.offset, draw.method.keypoints)
     shade = setup.shading(
