@@ -60,7 +60,7 @@ def reads(r, size: int, samples: int, repeats: int) -> dict:
 
         def depth_only():
             d = np.empty((h, w), dtype=np.float32)
-            r._targets((w, h), samples)[1].read_into(d, components=1, attachment=-1, dtype="f4")
+            r._targets.get((w, h), samples)[1].read_into(d, components=1, attachment=-1, dtype="f4")
 
         out = {
             "float + numpy sRGB": _median_ms(lambda: to_uint8(r.read(p).color), repeats),

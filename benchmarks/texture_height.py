@@ -39,14 +39,14 @@ def main() -> None:
     with glshade.Renderer() as r, r.prepare(scene) as prepared:
         r.draw(prepared)
         res = r.read(prepared)
-        d = prepared.draws[0]
-        calls = max(1, len(d.chunks))
+        d = prepared.stats().draws[0]
+        calls = d.draw_calls
         rows = r.limits["max_texture_size"]
     seconds = time.perf_counter() - t0
     mat = Material()
     ambient = np.asarray(mat.color) * mat.ambient
     lit = res.color[res.mask][:, :3]
-    print(f"triangles {len(mesh.faces)}, texture path {d.variant.texture}, draw calls {calls} "
+    print(f"triangles {len(mesh.faces)}, texture path {d.texture_path}, draw calls {calls} "
           f"(GL_MAX_TEXTURE_SIZE {rows})")  # fmt: skip
     print(f"covered {int(res.mask.sum())} px, brightest {float(lit.max()):.3f}, "
           f"ambient only {bool(np.allclose(lit, ambient, atol=1e-6))}")  # fmt: skip

@@ -67,7 +67,7 @@ def test_a_target_the_gl_refuses_is_a_render_error(glshade_gl, monkeypatch):
     def refuse(self, *args, **kwargs):
         raise moderngl.Error("the framebuffer is not complete (INCOMPLETE_ATTACHMENT)")
 
-    glshade_gl._release_target()
+    glshade_gl._targets.release()
     monkeypatch.setattr(type(ctx), "framebuffer", refuse)
     with pytest.raises(RenderError) as info:
         glshade_gl.render(_scene(size=(64, 32), samples=2))

@@ -328,16 +328,16 @@ def test_relight_uploading_block_by_block_equals_a_fresh_render(glshade_gl, monk
     scene = _scene(builtin("torus"), "walia-singh", size=(64, 64))
     moved = (Light(direction=(1, -0.5, -1)), LIGHTS[1])
     uploads = []
-    from glshade.gpu import renderer as renderer_mod
+    from glshade.gpu import upload
 
     with glshade_gl.prepare(scene) as p:
-        real = renderer_mod._block_writer
+        real = upload.block_writer
 
         def counting(draw):
             up = real(draw)
             return lambda sl: uploads.append(sl) or up(sl)
 
-        monkeypatch.setattr(renderer_mod, "_block_writer", counting)
+        monkeypatch.setattr(upload, "block_writer", counting)
         glshade_gl.relight(p, moved)
         glshade_gl.draw(p)
         relit = glshade_gl.read(p).color

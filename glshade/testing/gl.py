@@ -169,7 +169,7 @@ def renderer_cached_objects(renderer) -> list:
     return [
         *renderer.programs._programs.values(),
         *renderer._luts.values(),
-        *(renderer._target or ()),
+        *renderer._targets.objects(),
         *renderer._readback.objects(),
     ]
 
@@ -180,7 +180,7 @@ def renderer_cache_sizes(renderer) -> dict[str, int]:
     return {
         "programs": len(renderer.programs),
         "luts": len(renderer._luts),
-        "target": len(renderer._target or ()),
+        "target": len(renderer._targets.objects()),
         "readback": len(renderer._readback.objects()),
     }
 

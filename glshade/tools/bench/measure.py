@@ -319,7 +319,7 @@ class Bench:
             rows = []
             for m, p, t, img in zip(methods, prepared, times, images, strict=True):
                 err, emap = metrics.compare(img, ref)
-                d = p.draws[0]
+                d = p.stats().draws[0]
                 row = {
                     "method": m,
                     "against": against,
@@ -330,8 +330,8 @@ class Bench:
                     "setup_s": p.setup_seconds,
                     "setup_ns_per_tri": p.setup_seconds / p.triangles * 1e9,
                     **{f"err_{k}": v for k, v in err.items()},
-                    "tri_texture": bool(d.variant.texture),
-                    "bytes_per_tri": int(sum(d.layout.values())),
+                    "tri_texture": d.texture_path,
+                    "bytes_per_tri": int(sum(d.bytes_per_triangle.values())),
                 }
                 if relight and m != against:
                     s = relight_seconds(
@@ -491,7 +491,7 @@ class Bench:
                             "net_ms": max(t["frame_ms"] - self._baseline_ms, 0.0),
                             "setup_s": p.setup_seconds,
                             **{f"err_{k}": v for k, v in err.items()},
-                            "effects": p.draws[0].variant.effects,
+                            "effects": p.stats().draws[0].effects,
                         }
                     )
             finally:
@@ -763,28 +763,23 @@ def sweep_controls(bench) -> list[dict]:
                 p = bench.r.prepare(scene)
                 prep_s = time.perf_counter() - t
                 prepared.append(p)
-                d = p.draws[0]
-                upload = d.geometry_vbo.size + d.staging.nbytes  # buffers and textures
+                upload = p.stats().draws[0].upload_bytes  # buffers and textures
                 relight = relight_seconds(bench.r, p, lights, _turned(lights), c.relight_repeats)
                 move = camera_move_seconds(bench.r, p, cams, c.relight_repeats)
                 timed.append((controls, p, prep_s, upload, relight, move))
             frames = frame_times(bench.r, prepared, c.rounds, c.frames)
             for (controls, p, prep_s, upload, relight, move), f in zip(timed, frames, strict=True):
-                d = p.draws[0]
+                d = p.stats().draws[0]
                 rows.append(
                     {
                         "method": "walia-singh",
                         "controls": controls,
                         "lights": n,
-                        "triangles": d.geom.count,
+                        "triangles": d.triangles,
                         "size": c.size,
-                        "where": "per pixel"
-                        if d.variant.per_pixel
-                        else "vertex stage"
-                        if d.variant.gpu_controls
-                        else "numpy",
+                        "where": d.controls,
                         "upload_bytes": upload,
-                        "upload_bytes_per_tri": upload / d.geom.count,
+                        "upload_bytes_per_tri": upload / d.triangles,
                         "prepare_s": prep_s,
                         "relight_s": relight,
                         "camera_move_s": move,

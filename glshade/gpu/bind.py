@@ -1,0 +1,125 @@
+"""Binding: the GL state of a pass and the uniforms and textures of one draw.
+
+Everything here is set before each frame's draw and is cheap (no upload besides the
+uniforms); :mod:`glshade.gpu.upload` made the buffers and textures these point at.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from glshade.gpu import limits as gl_limits
+from glshade.gpu import outputs as outputs_mod
+
+if TYPE_CHECKING:
+    import moderngl
+
+    from glshade.gpu.renderer import Prepared
+    from glshade.gpu.upload import Draw
+
+#: The shading program (``shaders/shade.glsl``), compiled once per variant's defines.
+PROGRAM = "shade.glsl"
+
+#: GL_FIRST_VERTEX_CONVENTION (core since OpenGL 3.2)
+FIRST_VERTEX_CONVENTION = 0x8E4D
+
+#: Texture units: the specular lookup table, the texture path's per-triangle data and
+#: flags (each chunk's, bound as it is drawn), and the mesh's base-colour texture.
+UNIT_LUT, UNIT_TRI, UNIT_FLAGS, UNIT_BASE_COLOR = 0, 1, 2, 3
+
+
+def set_uniform(prog: moderngl.Program, name: str, value: Any) -> None:
+    """Write a uniform if the program kept it (the compiler drops unused ones).
+
+    An array is written as float32 bytes, refused (RenderError) when a value is beyond
+    float32 (:func:`~glshade.gpu.limits.float32_uniform`); anything else is assigned as
+    moderngl's ``Uniform.value``.
+    """
+    u = prog.get(name, None)
+    if u is None:
+        return
+    if isinstance(value, np.ndarray):  # float64 maths: refused if beyond float32
+        u.write(np.ascontiguousarray(gl_limits.float32_uniform(name, value)).tobytes())
+    else:
+        u.value = value
+
+
+def apply_state(ctx: moderngl.Context, cull: str) -> None:
+    """Depth test on, blending off, first-vertex provoking convention, and back-face
+    culling when ``cull == "back"`` (counter-clockwise front faces)."""
+    ctx.enable(ctx.DEPTH_TEST)
+    ctx.disable(ctx.BLEND)
+    # flat per-triangle values come from each triangle's first vertex (see setup.Staging)
+    ctx.provoking_vertex = FIRST_VERTEX_CONVENTION
+    if cull == "back":
+        ctx.enable(ctx.CULL_FACE)
+        ctx.front_face = "ccw"
+        ctx.cull_face = "back"
+    else:
+        ctx.disable(ctx.CULL_FACE)
+
+
+def bind_draw(
+    prog: moderngl.Program,
+    d: Draw,
+    prepared: Prepared,
+    lut: Callable[[float, int], moderngl.Texture],
+) -> None:
+    """Uniforms and textures of one draw for ``prog`` (the draw's own program, or the
+    explain pass's variant of it).
+
+    Parameters
+    ----------
+    prog : moderngl.Program
+    d : Draw
+    prepared : Prepared
+        Its camera, lights and the recentring the positions went up in.
+    lut : callable
+        ``lut(shininess, n)``: the renderer's cached specular lookup texture.
+    """
+    item, variant, lights = d.item, d.variant, prepared.lights
+    offset, frame = prepared.offset, prepared.frame
+    # positions in the shader's frame (p - offset) / scale; a point light or eye that
+    # far is moved in along its own direction to 1e18 scene radii (see gl_limits)
+    to_frame = gl_limits.in_frame(offset, frame.scale)
+    mat = item.material
+    set_uniform(prog, "u_mvp", prepared.mvp.T)
+    set_uniform(prog, "u_color", tuple(mat.color))
+    set_uniform(prog, "u_ambient", mat.ambient)
+    set_uniform(prog, "u_diffuse", mat.diffuse)
+    if lights:
+        set_uniform(prog, "u_light_radiance", np.stack([li.radiance for li in lights]))
+    dirs = [li.to_light for li in lights if li.type == "directional"]
+    points = [to_frame(li.position) for li in lights if li.type == "point"]
+    if dirs:
+        set_uniform(prog, "u_light_dir", np.stack(dirs))
+    if points:
+        set_uniform(prog, "u_light_pos", np.stack(points))
+    if variant.specular:
+        set_uniform(prog, "u_specular_color", tuple(mat.specular_color))
+        set_uniform(prog, "u_specular", mat.specular)
+        set_uniform(prog, "u_shininess", mat.shininess)
+        if variant.lut:
+            lut(mat.shininess, prepared.scene.render.lut_size).use(UNIT_LUT)
+            set_uniform(prog, "u_lut", UNIT_LUT)
+            set_uniform(prog, "u_lut_size", float(prepared.scene.render.lut_size))
+    set_uniform(prog, "u_eye", to_frame(frame.eye))
+    set_uniform(prog, "u_view_dir", tuple(-frame.forward))
+    if variant.texture:  # the chunks' textures are bound as each is drawn (Draw.render)
+        set_uniform(prog, "u_tri", UNIT_TRI)
+        set_uniform(prog, "u_flags", UNIT_FLAGS)
+    base = d.buffers.base_texture
+    if base is not None:
+        base.use(UNIT_BASE_COLOR)
+        set_uniform(prog, "u_base_color", UNIT_BASE_COLOR)
+    for name, value in d.uniforms.items():
+        set_uniform(prog, name, value)
+    for name, value in d.method.light_uniforms(variant, lights, mat).items():
+        set_uniform(prog, name, value)
+    if prepared.outputs != ("color",):
+        extra = outputs_mod.uniforms(frame, offset, d.index, prepared.normal_space)
+        for name, value in extra.items():
+            set_uniform(prog, name, value)

@@ -1,0 +1,421 @@
+"""Uploads: one draw's numpy setup into GL buffers and textures, and back again after a
+relight rewrote it.
+
+A :class:`Draw` is the numpy setup of one mesh (:class:`~glshade.geometry.prepare.DrawArrays`,
+its plan and program) plus the GL objects it went up into (:class:`DrawBuffers`); the
+vertex buffers and their vertex arrays are one :class:`VertexArray`, as moderngl-window's
+``opengl/vao.py`` keeps them. Nothing here sets uniforms (:mod:`glshade.gpu.bind`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from glshade.geometry import prepare as setup
+from glshade.gpu import limits as gl_limits
+from glshade.gpu.bind import UNIT_TRI, set_uniform
+from glshade.gpu.textures import base_color_texture
+
+if TYPE_CHECKING:
+    from collections.abc import Callable
+
+    import moderngl
+
+#: (attribute name, moderngl format, bytes) of one part of a vertex record
+Part = tuple[str, str, int]
+#: texture path: triangles [first, stop) and their (data, flags) textures
+Chunk = tuple[int, int, list["moderngl.Texture"]]
+
+
+class VertexArray:
+    """The vertex buffers of one draw and the moderngl vertex arrays over them, one per
+    program that draws it (made on first use, released with the buffers).
+
+    Per-vertex buffers take a list of parts; a buffer of per-triangle records
+    (:class:`~glshade.geometry.prepare.Staging`) is read at each triangle's first
+    (provoking) vertex. Attributes a program does not have are skipped (padding).
+    """
+
+    def __init__(self, ctx: moderngl.Context) -> None:
+        self._ctx = ctx
+        self.buffers: list[tuple[moderngl.Buffer, list[Part]]] = []
+        self.records: tuple[moderngl.Buffer, setup.Staging] | None = None
+        self._vaos: dict[int, moderngl.VertexArray] = {}
+
+    def buffer(self, vbo: moderngl.Buffer, parts: list[Part]) -> moderngl.Buffer:
+        """Add a per-vertex buffer whose records are ``parts``."""
+        self.buffers.append((vbo, parts))
+        return vbo
+
+    def per_triangle(self, vbo: moderngl.Buffer, staging: setup.Staging) -> moderngl.Buffer:
+        """Add the buffer of per-triangle records laid out as ``staging``."""
+        self.records = (vbo, staging)
+        return vbo
+
+    @property
+    def records_buffer(self) -> moderngl.Buffer | None:
+        """The per-triangle records' buffer (None on the texture path or without any)."""
+        return None if self.records is None else self.records[0]
+
+    def instance(self, prog: moderngl.Program) -> moderngl.VertexArray:
+        """The vertex array of these buffers for ``prog`` (cached per program)."""
+        vao = self._vaos.get(prog.glo)
+        if vao is None:
+            vao = self._make(prog)
+            self._vaos[prog.glo] = vao
+        return vao
+
+    def _make(self, prog: moderngl.Program) -> moderngl.VertexArray:
+        content = []
+        for vbo, parts in self.buffers:
+            fmt, names = _attributes(prog, parts)
+            if names:
+                content.append((vbo, fmt, *names))
+        vao = self._ctx.vertex_array(prog, content)
+        if self.records is None:
+            return vao
+        vbo, st = self.records
+        stride = st.vertex_stride
+        if st.vec4s and st.attribute in prog:
+            loc = prog[st.attribute].location
+            for k in range(st.vec4s):
+                vao.bind(loc + k, "f", vbo, "4f", offset=16 * k, stride=stride)
+        if st.flags_word is not None and "in_flags" in prog:
+            loc = prog["in_flags"].location
+            vao.bind(loc, "i", vbo, "1u", offset=4 * st.flags_word, stride=stride)
+        return vao
+
+    def render(self, prog: moderngl.Program, first: int = 0, vertices: int = -1) -> None:
+        """Draw ``vertices`` vertices (as triangles) from ``first`` with ``prog``."""
+        self.instance(prog).render(first=first, vertices=vertices)
+
+    def objects(self) -> list[Any]:
+        """The GL objects held: the vertex arrays, then the buffers."""
+        out: list[Any] = [*self._vaos.values(), *(vbo for vbo, _ in self.buffers)]
+        if self.records is not None:
+            out.append(self.records[0])
+        return out
+
+    def release(self) -> None:
+        """Release the vertex arrays and the buffers."""
+        for obj in self.objects():
+            obj.release()
+        self._vaos.clear()
+        self.buffers = []
+        self.records = None
+
+
+def _attributes(prog: moderngl.Program, parts: list[Part]) -> tuple[str, list[str]]:
+    """A moderngl buffer format over ``(name, fmt, bytes)`` parts, skipping attributes the
+    program does not have (replaced by padding)."""
+    fmt, names = [], []
+    for name, f, nbytes in parts:
+        if name and name in prog:
+            fmt.append(f)
+            names.append(name)
+        else:
+            fmt.append(f"{nbytes}x")
+    return " ".join(fmt), names
+
+
+@dataclass(eq=False)
+class DrawBuffers:
+    """The GL objects of one draw.
+
+    Attributes
+    ----------
+    vertices : VertexArray
+        The per-corner geometry buffer (and the per-triangle records on the attribute
+        path) with its vertex arrays.
+    chunks : list of (first, stop, textures)
+        Texture path: the RGBA32F (and R32UI flags) textures of triangles [first, stop).
+    base_texture : moderngl.Texture or None
+        The mesh's base-colour texture (``shaders/material.glsl``).
+    """
+
+    vertices: VertexArray
+    chunks: list[Chunk] = field(default_factory=list)
+    base_texture: moderngl.Texture | None = None
+
+    def objects(self) -> list[Any]:
+        """Every GL object held (released with :meth:`release`)."""
+        objs = [*self.vertices.objects(), self.base_texture]
+        objs += [tex for _, _, texs in self.chunks for tex in texs]
+        return [obj for obj in objs if obj is not None]
+
+    def release(self) -> None:
+        """Release every GL object (safe to call twice)."""
+        self.vertices.release()
+        for _, _, texs in self.chunks:
+            for tex in texs:
+                tex.release()
+        if self.base_texture is not None:
+            self.base_texture.release()
+        self.chunks, self.base_texture = [], None
+
+
+@dataclass(frozen=True, eq=False)
+class Draw:
+    """One mesh's draw: its plan, numpy setup, program and the GL objects it went up into.
+
+    Attributes
+    ----------
+    plan : DrawPlan
+        The mesh, its method and the variant compiled.
+    arrays : DrawArrays
+        The numpy setup; a relight rewrites its staging arrays in place and replaces its
+        ``shade``. The per-corner records live on in the vertex buffer only.
+    prog : moderngl.Program
+    defines : dict
+        The program's defines (the variant's, and the outputs').
+    index : int
+        The mesh's index in the scene (the ``id`` output).
+    uniforms : dict
+        The method's own uniforms (:meth:`~glshade.methods.Method.uniforms`).
+    buffers : DrawBuffers
+    """
+
+    plan: setup.DrawPlan
+    arrays: setup.DrawArrays
+    prog: moderngl.Program
+    defines: dict[str, object]
+    index: int
+    uniforms: dict[str, object]
+    buffers: DrawBuffers
+
+    @property
+    def item(self) -> Any:
+        return self.plan.item
+
+    @property
+    def method(self) -> Any:
+        return self.plan.method
+
+    @property
+    def variant(self) -> setup.Variant:
+        return self.plan.variant
+
+    @property
+    def geom(self) -> setup.Geometry:
+        return self.arrays.geom
+
+    @property
+    def staging(self) -> setup.Staging:
+        return self.arrays.staging
+
+    @property
+    def shade(self) -> Any:
+        return self.arrays.shade
+
+    @property
+    def chunks(self) -> list[Chunk]:
+        return self.buffers.chunks
+
+    @property
+    def layout(self) -> dict[str, int]:
+        """Bytes uploaded per triangle: ``geometry`` (three corner records), and
+        ``texture`` or ``shading`` (the per-triangle data) where there are any."""
+        out = {"geometry": self.geometry_bytes // max(1, self.geom.count)}
+        if self.variant.texture:
+            out["texture"] = self.staging.bytes_per_triangle
+        elif self.staging.records is not None:
+            out["shading"] = self.staging.bytes_per_triangle
+        return out
+
+    @property
+    def geometry_bytes(self) -> int:
+        """Bytes of the per-corner geometry buffer."""
+        return int(self.buffers.vertices.buffers[0][0].size)
+
+    def render(self, prog: moderngl.Program | None = None) -> None:
+        """Draw the triangles with ``prog`` (default the draw's own): in one call, or chunk
+        by chunk with each chunk's per-triangle textures bound (units 1 and 2, as
+        :func:`~glshade.gpu.bind.bind_draw` sets)."""
+        prog = self.prog if prog is None else prog
+        vertices = self.buffers.vertices
+        if not self.chunks:
+            set_uniform(prog, "u_out_tri_base", 0)  # the triangle output (gpu.outputs)
+            vertices.render(prog, vertices=3 * self.geom.count)
+            return
+        for a, b, texs in self.chunks:
+            for unit, tex in enumerate(texs, start=UNIT_TRI):
+                tex.use(unit)
+            set_uniform(prog, "u_tri_base", a)
+            set_uniform(prog, "u_out_tri_base", a)
+            vertices.render(prog, first=3 * a, vertices=3 * (b - a))
+
+    def describe(self) -> dict[str, Any]:
+        """What ``RenderResult.info["draws"]`` says of this draw."""
+        return {
+            "mesh": self.item.mesh.name,
+            "triangles": self.geom.count,
+            "effects": self.variant.effects,
+            "defines": self.defines,
+            "bytes_per_triangle": dict(self.layout),
+            "culled_triangles": self.shade.stats,
+            "mesh_report": self.item.report(),
+        }
+
+    def gl_objects(self) -> list[Any]:
+        """The GL objects this draw holds (released with it)."""
+        return self.buffers.objects()
+
+    def release(self) -> None:
+        """Release the GL objects (the numpy setup stays)."""
+        self.buffers.release()
+
+
+def make_draw(
+    ctx: moderngl.Context,
+    limits: dict,
+    plan: setup.ScenePlan,
+    draw: setup.DrawPlan,
+    prog: moderngl.Program,
+    defines: dict[str, object],
+    index: int,
+) -> Draw:
+    """Set up one mesh's draw in numpy and upload it for ``prog``.
+
+    Raises
+    ------
+    RenderError
+        The GL refused a buffer or texture (too large): nothing made stays.
+    """
+    arrays = setup.setup_draw(plan, draw)
+    uniforms = draw.method.uniforms(draw.item, plan.offset, plan.scale)
+    buffers = upload_draw(ctx, limits, draw, arrays, prog)
+    return Draw(draw, _uploaded(arrays), prog, defines, index, uniforms, buffers)
+
+
+def upload_draw(
+    ctx: moderngl.Context,
+    limits: dict,
+    plan: setup.DrawPlan,
+    arrays: setup.DrawArrays,
+    prog: moderngl.Program,
+) -> DrawBuffers:
+    """The buffers (or textures) of one mesh's draw, its base-colour texture and its
+    vertex array for ``prog``.
+
+    Raises
+    ------
+    RenderError
+        The GL refused a buffer or texture (too large): nothing made stays.
+    """
+    variant, staging = plan.variant, arrays.staging
+    name = plan.item.mesh.name
+    hint = "render fewer triangles (or fewer lights) at a time"
+    out = DrawBuffers(VertexArray(ctx))
+    try:
+        gv = arrays.corners
+        what = f"the {gv.nbytes / 2**20:.0f} MiB vertex buffer of {name!r}"
+        with gl_limits.refused(what, limits, hint):
+            out.vertices.buffer(ctx.buffer(gv), arrays.parts)
+        if variant.texture:
+            out.chunks = texture_chunks(staging, ctx, limits)
+        elif staging.records is not None:
+            mib = staging.records.nbytes / 2**20
+            what = f"the {mib:.0f} MiB per-triangle buffer of {name!r}"
+            with gl_limits.refused(what, limits, hint):
+                out.vertices.per_triangle(ctx.buffer(staging.records), staging)
+        if variant.base_texture:
+            out.base_texture = base_color_texture(ctx, plan.item.mesh, limits)
+        out.vertices.instance(prog)
+    except BaseException:  # nothing made so far outlives a failed upload
+        out.release()
+        raise
+    return out
+
+
+def _uploaded(arrays: setup.DrawArrays) -> setup.DrawArrays:
+    """``arrays`` without the host copy of the per-corner records once they are in their
+    vertex buffer (36 to 72 bytes a triangle, never read again)."""
+    return replace(arrays, corners=np.empty((0, *arrays.corners.shape[1:]), np.float32))
+
+
+def _chunk_data(staging: setup.Staging, a: int, b: int) -> tuple[np.ndarray, np.ndarray | None]:
+    """The texels (and flag texels) of triangles [a, b), padded to whole rows."""
+    w, n4 = staging.width, staging.vec4s
+    texels = _rows(staging.texels[a * n4 : b * n4], w)
+    flags = None if staging.flag_texels is None else _rows(staging.flag_texels[a:b], w)
+    return texels, flags
+
+
+def _rows(data: np.ndarray, w: int) -> np.ndarray:
+    """``data`` (n, ...) padded with zeros to a multiple of ``w`` rows (at least one row)."""
+    n = max(1, -(-len(data) // w)) * w
+    if n == len(data):
+        return data
+    out = np.zeros((n, *data.shape[1:]), dtype=data.dtype)
+    out[: len(data)] = data
+    return out
+
+
+def texture_chunks(staging: setup.Staging, ctx: moderngl.Context, limits: dict) -> list[Chunk]:
+    """RGBA32F (and R32UI flags) textures of the texture path: one set per chunk of
+    triangles [a, b) whose texture fits GL_MAX_TEXTURE_SIZE rows (one chunk unless the
+    mesh is very large; :func:`~glshade.gpu.limits.texture_chunks`)."""
+    w = staging.width
+    top = limits.get("max_texture_size", 16384)
+    out: list[Chunk] = []
+    try:
+        for a, b in gl_limits.texture_chunks(staging.m, staging.vec4s, w, top):
+            texels, flags = _chunk_data(staging, a, b)
+            texs: list[moderngl.Texture] = []
+            out.append((a, b, texs))
+            with gl_limits.refused(f"a {w}x{len(texels) // w} RGBA32F texture", limits):
+                texs.append(ctx.texture((w, len(texels) // w), 4, texels, dtype="f4"))
+                if flags is not None:
+                    texs.append(ctx.texture((w, len(flags) // w), 1, flags, dtype="u4"))
+            for tex in texs:
+                tex.filter = (ctx.NEAREST, ctx.NEAREST)
+    except BaseException:
+        for _, _, texs in out:
+            for tex in texs:
+                tex.release()
+        raise
+    return out
+
+
+def block_writer(d: Draw) -> Callable[[slice], None] | None:
+    """``upload(slice)``: upload those triangles' records of the attribute path (a relight
+    calls it as each block is done, overlapping the upload with the next blocks' numpy);
+    None for the texture path, which uploads whole textures after (:func:`write_staging`)."""
+    records, vbo = d.staging.records, d.buffers.vertices.records_buffer
+    if records is None or vbo is None:
+        return None
+    size = records.shape[1] * records.itemsize
+
+    def upload(sl: slice) -> None:
+        vbo.write(records[sl], offset=sl.start * size)
+
+    return upload
+
+
+def write_staging(d: Draw) -> None:
+    """Upload a draw's per-triangle arrays again after a relight rewrote them."""
+    st = d.staging
+    vbo = d.buffers.vertices.records_buffer
+    if st.records is not None and vbo is not None:
+        vbo.write(st.records)
+    elif st.texels is not None:
+        for a, b, texs in d.chunks:
+            texels, flags = _chunk_data(st, a, b)
+            texs[0].write(texels)
+            if flags is not None:
+                texs[1].write(flags)
+
+
+def lut_texture(ctx: moderngl.Context, limits: dict, shininess: float, n: int) -> moderngl.Texture:
+    """The specular lookup table ``x**shininess`` at ``n`` points of [0, 1], an R32F
+    texture sampled linearly and clamped to its ends."""
+    x = np.linspace(0.0, 1.0, n)
+    table = (x**shininess).astype(np.float32)
+    with gl_limits.refused(f"a {n}-texel specular lookup texture", limits):
+        tex = ctx.texture((n, 1), 1, table.tobytes(), dtype="f4")
+    tex.filter = (ctx.LINEAR, ctx.LINEAR)
+    tex.repeat_x = tex.repeat_y = False
+    return tex
