@@ -1,4 +1,5 @@
-"""Reading input files safely: regular files only, and a memory budget checked first.
+"""Files in and out safely: input read from regular files only with a memory budget
+checked first, and output written atomically.
 
 Every reader of a user's file (meshes, scene files, and whatever reads a path the user
 gives) goes through :func:`read_regular_file` or :func:`regular_file`, so that:
@@ -13,25 +14,42 @@ gives) goes through :func:`read_regular_file` or :func:`regular_file`, so that:
   before allocating: :func:`memory_budget` is ``GLSHADE_MAX_MEMORY`` when set (bytes, or
   with a K/M/G/T suffix, powers of 1024), else half the machine's physical memory (at
   least 1 GiB). The error names both numbers and how to raise the budget.
+
+Writes (:func:`atomic_write`, which every image and report writer uses) are atomic: the
+bytes go to a hidden temporary file ``.NAME.XXXXXXXX.tmp`` in the destination directory,
+which then replaces the destination with :func:`os.replace`. On any failure the temporary
+file is removed and an existing destination is left untouched. A missing parent directory
+is created (``mkdir(parents=True)``); a path that cannot be written raises
+:class:`~glshade.errors.GlshadeError` naming it. :func:`tempfile.mkstemp` is not used: it
+creates the file with mode 0600 (an output should get ``0o666`` minus the umask, as
+``open(path, "wb")`` gives, and reading the umask is not thread-safe), and its names
+neither keep within ``NAME_MAX`` for a long destination name nor follow the pattern that
+:func:`remove_temporaries` recognises after a killed process.
 """
 
 from __future__ import annotations
 
 import errno
 import os
+import secrets
 import stat
-from collections.abc import Callable
+import threading
+from collections.abc import Callable, Iterable
 from pathlib import Path
+from typing import BinaryIO
 
 from glshade.errors import GlshadeError
 
 __all__ = [
+    "atomic_write",
     "check_budget",
+    "discard_pending_writes",
     "file_kind",
     "format_bytes",
     "memory_budget",
     "read_regular_file",
     "regular_file",
+    "remove_temporaries",
 ]
 
 #: How much of a file :func:`read_regular_file` shows ``head_check``.
@@ -236,3 +254,136 @@ def writable_folder(path: str | os.PathLike, option: str) -> Path:
     if not os.access(probe, os.W_OK | os.X_OK):
         raise GlshadeError(f"{option} {path}: {probe} is not writable")
     return path
+
+
+# --- atomic writes -----------------------------------------------------------------------
+
+
+def atomic_write(path: str | Path, write: Callable[[BinaryIO], None]) -> Path:
+    """Call ``write(file)`` on a temporary file beside ``path``, then move it into place.
+
+    Parameters
+    ----------
+    path : str or Path
+        The destination; missing parent directories are made.
+    write : callable
+        Writes the file's bytes to the binary file object it is given.
+
+    Returns
+    -------
+    Path
+        ``path``.
+
+    Raises
+    ------
+    GlshadeError
+        ``path`` is not a file name, or its directory or the file cannot be written (an
+        existing file is then left as it was).
+    """
+    path = Path(path)
+    if path.name in ("", ".", ".."):
+        raise GlshadeError(f"cannot write {str(path)!r}: not a file name")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except (OSError, ValueError) as e:
+        raise GlshadeError(
+            f"cannot create the directory {path.parent} for {path}: "
+            f"{getattr(e, 'strerror', None) or e}"
+        ) from None
+    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0)
+    for _ in range(100):
+        tmp = path.with_name(_temp_name(path.name))
+        try:
+            with _PENDING_LOCK:  # a stopping process (discard_pending_writes) makes no more
+                _PENDING.add(tmp)
+                fd = os.open(tmp, flags, 0o666)  # 0o666 minus umask, like open(path, "wb")
+            break
+        except FileExistsError:
+            _PENDING.discard(tmp)
+            continue
+        except OSError as e:
+            _PENDING.discard(tmp)
+            raise GlshadeError(f"cannot write {path}: {e.strerror or e}") from None
+    else:  # pragma: no cover - 100 random name collisions
+        raise GlshadeError(f"cannot write {path}: no free temporary file name")
+    done = False
+    try:
+        with os.fdopen(fd, "wb") as f:
+            write(f)
+        os.replace(tmp, path)
+        done = True
+    except OSError as e:
+        raise GlshadeError(f"cannot write {path}: {e.strerror or e}") from None
+    finally:
+        if not done:
+            try:
+                os.unlink(tmp)
+            except OSError:
+                pass
+        _PENDING.discard(tmp)
+    return path
+
+
+#: Temporary files of the writes in progress in this process (see discard_pending_writes).
+_PENDING: set[Path] = set()
+_PENDING_LOCK = threading.RLock()
+
+#: The longest file name most file systems take (bytes); the temporary name stays within.
+NAME_MAX = 255
+
+
+def _temp_name(name: str) -> str:
+    """A hidden, random temporary name beside ``name``: ``.NAME.XXXXXXXX.tmp``, with NAME
+    cut (at a character) so that the whole stays within :data:`NAME_MAX` bytes even when
+    ``name`` itself is near the limit."""
+    tag = f".{secrets.token_hex(4)}.tmp"
+    while len(os.fsencode("." + name + tag)) > NAME_MAX and name:
+        name = name[:-1]
+    return "." + name + tag
+
+
+def remove_temporaries(outputs: Iterable[str | os.PathLike]) -> list[Path]:
+    """Remove the temporary files that atomic writes of ``outputs`` (paths) left behind
+    in another process that died mid-write (SIGKILL leaves no time to clean up): the
+    ``.NAME.XXXXXXXX.tmp`` files beside each output whose NAME starts with the output's
+    stem (so a job's extra outputs, ``stem_depth.png``, are covered too). Call it only once
+    no process can still be writing them. Returns what was removed."""
+    removed = []
+    by_dir: dict[Path, set[str]] = {}
+    for out in outputs:
+        out = Path(out)
+        by_dir.setdefault(out.parent, set()).add(out.stem)
+    for folder, stems in by_dir.items():
+        try:
+            names = os.listdir(folder)
+        except OSError:
+            continue
+        for n in names:
+            tag = n[-13:]
+            if not (n.startswith(".") and len(n) > 14 and tag.endswith(".tmp")):
+                continue
+            if not (tag[0] == "." and all(c in "0123456789abcdef" for c in tag[1:9])):
+                continue
+            base = n[1:-13]
+            if any(base.startswith(st) or st.startswith(base) for st in stems):
+                try:
+                    os.unlink(folder / n)
+                    removed.append(folder / n)
+                except OSError:
+                    pass
+    return removed
+
+
+def discard_pending_writes() -> None:
+    """Remove the temporary files of the atomic writes in progress in this process.
+
+    For a signal handler that ends the process with :func:`os._exit` (which skips the
+    ``finally`` clauses that normally remove them), as batch's pool workers do on SIGTERM.
+    The lock stays held: no other thread of this process starts a temporary file after.
+    """
+    _PENDING_LOCK.acquire(timeout=2.0)
+    for tmp in list(_PENDING):
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass

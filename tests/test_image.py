@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 from PIL import Image
 
-import glshade.imaging.image as gi
 from glshade.errors import GlshadeError, SceneError
 from glshade.imaging.image import (
     COLORMAPS,
@@ -177,7 +176,7 @@ def test_failed_replace_removes_the_temporary(tmp_path, monkeypatch):
     def broken_replace(src, dst):
         raise PermissionError(13, "Permission denied")
 
-    monkeypatch.setattr(gi.os, "replace", broken_replace)
+    monkeypatch.setattr(os, "replace", broken_replace)
     with pytest.raises(GlshadeError, match="cannot write .*a.npy: Permission denied"):
         save_npy(tmp_path / "a.npy", np.zeros(3))
     assert os.listdir(tmp_path) == []
@@ -333,7 +332,7 @@ def test_grid_rejects_mismatched_input():
 
 
 def test_remove_temporaries_takes_only_the_outputs_own_leftovers(tmp_path):
-    from glshade.imaging.image import _temp_name, remove_temporaries
+    from glshade.files import _temp_name, remove_temporaries
 
     out = tmp_path / "sphere_v008.png"
     mine = [
@@ -352,3 +351,12 @@ def test_remove_temporaries_takes_only_the_outputs_own_leftovers(tmp_path):
     removed = remove_temporaries([out, long_out])
     assert sorted(removed) == sorted([*mine, cut])
     assert all(p.exists() for p in others) and not any(p.exists() for p in [*mine, cut])
+
+
+@pytest.mark.parametrize("name", sorted(COLORMAPS))
+def test_colormap_keys_are_matplotlibs_published_colours(name):
+    # 16 keys evenly spaced over matplotlib's 256-entry list: entries 0, 17, ..., 255
+    mpl = pytest.importorskip("matplotlib", reason="matplotlib (the bench extra) not installed")
+    table = np.asarray(mpl.colormaps[name].colors, dtype=np.float64)
+    assert table.shape == (256, 3)
+    np.testing.assert_array_equal(COLORMAPS[name], table[17 * np.arange(16)])

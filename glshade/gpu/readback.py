@@ -11,7 +11,7 @@ The pass encodes by the same tables as the CPU (:mod:`glshade.imaging.encode`): 
 at the start of the pixel's bin (one of 4096 over [0, 1]) is looked up and raised by one
 where the pixel lies at or past the next threshold. Every step is exact in float32 (the
 multiplication by 4096 is a power of two, the comparisons are of the same floats), so the
-bytes equal :func:`glshade.imaging.image.to_uint8` of the float read bit for bit: the
+bytes equal :func:`glshade.imaging.srgb.to_uint8` of the float read bit for bit: the
 colour channels through the sRGB curve (or linear), alpha linear, NaN as 0 and +inf as 1.
 (A blit into an ``SRGB8_ALPHA8`` target with ``GL_FRAMEBUFFER_SRGB`` is faster on Mesa
 llvmpipe but rounds through Mesa's approximate conversion: about 18 % of the pixels of a
@@ -74,7 +74,7 @@ def _tables(encoding: str) -> tuple[np.ndarray, np.ndarray]:
     """(2, 256) float32 thresholds and (2, 4096) uint8 bin starts: row 0 the colour
     channels' curve, row 1 alpha's (linear)."""
     from glshade.imaging.encode import tables
-    from glshade.imaging.image import linear_to_srgb
+    from glshade.imaging.srgb import linear_to_srgb
 
     f32 = np.dtype(np.float32)
     colour = tables(linear_to_srgb if encoding == "srgb" else None, f32)

@@ -445,7 +445,7 @@ class Renderer:
             ``"float"`` reads the linear float RGBA (``result.color``); ``"srgb8"`` or
             ``"linear8"`` instead encodes it to 8 bits on the GPU and reads those
             (``result.color8``, a quarter of the bytes; ``result.color`` is None), equal to
-            :func:`~glshade.imaging.image.to_uint8` of the float read
+            :func:`~glshade.imaging.srgb.to_uint8` of the float read
             (:mod:`glshade.gpu.readback`).
 
         Returns

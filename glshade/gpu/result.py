@@ -46,7 +46,7 @@ class RenderResult:
     color8 : (h, w, 4) uint8, or None
         The colour encoded to 8 bits on the GPU (sRGB colour channels for ``"srgb8"``,
         linear for ``"linear8"``; alpha linear), row 0 the top, contiguous: the bytes
-        :func:`~glshade.imaging.image.to_uint8` gives of the float colour. None after a
+        :func:`~glshade.imaging.srgb.to_uint8` gives of the float colour. None after a
         float read.
     color8_encoding : {"srgb", "linear"} or None
         How ``color8`` was encoded.
@@ -145,7 +145,7 @@ class RenderResult:
         save_color(path, self, encoding=encoding)
 
     def _repr_png_(self) -> bytes:
-        from glshade.imaging.image import png_bytes
+        from glshade.imaging.save import png_bytes
 
         if self.color is None and self.color8_encoding == "srgb":
             return png_bytes(self.color8, encoded=True)

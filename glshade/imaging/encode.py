@@ -1,4 +1,4 @@
-"""8-bit quantization by table, equal to the formula of :func:`glshade.imaging.image.to_uint8`.
+"""8-bit quantization by table, equal to the formula of :func:`glshade.imaging.srgb.to_uint8`.
 
 ``q(x) = floor(255 * f(clip(x, 0, 1)) + 0.5)`` with ``f`` the sRGB curve (or the identity
 for linear channels) is a monotone step function of ``x``, so it is fixed by its 255

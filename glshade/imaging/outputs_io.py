@@ -37,14 +37,9 @@ from pathlib import Path
 import numpy as np
 
 from glshade.errors import SceneError
-from glshade.imaging.image import (
-    _atomic_write,
-    _check_encoding,
-    check_compression,
-    save_image,
-    save_png,
-    save_png8,
-)
+from glshade.files import atomic_write
+from glshade.imaging.save import check_compression, save_image, save_png, save_png8
+from glshade.imaging.srgb import check_encoding
 
 FORMATS = ("png8", "png16", "npy")
 #: The PNG format each output gets by default when the colour file is a PNG.
@@ -134,7 +129,7 @@ def color_read(path: str | Path, specs, encoding: str = "srgb") -> str:
     (no ``.npy``, no ``.npz``), else ``"float"``. Checks nothing: an unusable ``path`` or
     spec reads float, and the write then says what is wrong."""
     try:
-        _check_encoding(encoding)
+        check_encoding(encoding)
         plan = files(path, specs)
     except SceneError:
         return "float"
@@ -154,10 +149,10 @@ def _png8_colour(result, encoding: str):
 def save_color(
     path: str | Path, result, encoding: str = "srgb", compression: int | None = None
 ) -> Path:
-    """Write a RenderResult's colour by extension as :func:`~glshade.imaging.image.save_image`
+    """Write a RenderResult's colour by extension as :func:`~glshade.imaging.save.save_image`
     does, a PNG from its 8-bit read-back (``result.color8``) when it has one in
     ``encoding``."""
-    _check_encoding(encoding)
+    check_encoding(encoding)
     u8 = _png8_colour(result, encoding)
     if u8 is not None and Path(path).suffix.lower() == ".png":
         return save_png8(path, u8, compression)
@@ -241,7 +236,7 @@ def write_outputs(
     if any(fmt == "npz" for _, fmt in plan.values()):
         target = next(iter(plan.values()))[0]
         clean = {k: np.ascontiguousarray(v) for k, v in arrays.items()}
-        _atomic_write(target, lambda f: np.savez(f, **clean))
+        atomic_write(target, lambda f: np.savez(f, **clean))
         return {name: target for name in arrays}
     encoded: dict[str, bytes | None] = {}
     for name, (_, fmt) in plan.items():  # every check before the first write
@@ -258,12 +253,12 @@ def write_outputs(
         a = arrays[name]
         if fmt == "npy":
             data = np.ascontiguousarray(a)
-            _atomic_write(target, lambda f, data=data: np.save(f, data, allow_pickle=False))
+            atomic_write(target, lambda f, data=data: np.save(f, data, allow_pickle=False))
         elif name == "color" and color8 is not None:
             save_png8(target, a, compression)
         elif name == "color":
             save_png(target, a, encoding, compression)
         else:
-            _atomic_write(target, lambda f, b=encoded[name]: f.write(b))
+            atomic_write(target, lambda f, b=encoded[name]: f.write(b))
         written[name] = target
     return written

@@ -51,7 +51,7 @@ def image_uint8(image, encoding: str = "srgb") -> np.ndarray:
     ----------
     image : RenderResult, CpuImage, ndarray or path
         An object with a ``color`` attribute (linear float RGBA); a float array (linear,
-        quantized with :func:`glshade.imaging.image.to_uint8`); a uint8 array (taken as stored);
+        quantized with :func:`glshade.imaging.srgb.to_uint8`); a uint8 array (taken as stored);
         or the path of an image file (read with pillow).
     encoding : {"srgb", "linear"}
         How float colour is encoded to 8 bits.
@@ -60,7 +60,7 @@ def image_uint8(image, encoding: str = "srgb") -> np.ndarray:
     -------
     (h, w, 4) uint8
     """
-    from glshade.imaging.image import to_uint8
+    from glshade.imaging.srgb import to_uint8
 
     if isinstance(image, (str, os.PathLike)):
         from PIL import Image
@@ -143,10 +143,10 @@ def write_png_u8(path: Path, u8: np.ndarray) -> Path:
     """Write (h, w, 4) uint8 RGBA as a PNG, atomically."""
     from PIL import Image
 
-    from glshade.imaging.image import _atomic_write
+    from glshade.files import atomic_write
 
     image = Image.fromarray(np.ascontiguousarray(u8), mode="RGBA")
-    return _atomic_write(path, lambda f: image.save(f, format="PNG"))
+    return atomic_write(path, lambda f: image.save(f, format="PNG"))
 
 
 def ssim_of(a: np.ndarray, e: np.ndarray) -> tuple[float, np.ndarray]:
@@ -199,7 +199,8 @@ def diff_figure(values: np.ndarray, limit: float, vmax: float, title: str) -> np
     """
     from PIL import Image, ImageDraw, ImageFont
 
-    from glshade.imaging.image import colorbar, heatmap, to_uint8
+    from glshade.imaging.colormap import colorbar, heatmap
+    from glshade.imaging.srgb import to_uint8
 
     h, w = values.shape
     s = max(1, math.ceil(MIN_HEAT_HEIGHT / h))

@@ -74,9 +74,9 @@ tolerance).</p>
 {os.linesep.join(rows)}
 </table></body></html>
 """
-    from glshade.imaging.image import _atomic_write
+    from glshade.files import atomic_write
 
-    return _atomic_write(path, lambda fh: fh.write(page.encode("utf-8")))
+    return atomic_write(path, lambda fh: fh.write(page.encode("utf-8")))
 
 
 def terminal_lines(rec: Record, update: str | None, html_path: Path | None) -> list[str]:

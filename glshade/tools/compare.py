@@ -6,7 +6,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from glshade.imaging.image import grid, heatmap, png_bytes, save_image
+from glshade.imaging.colormap import heatmap
+from glshade.imaging.grid import grid
+from glshade.imaging.save import png_bytes, save_image
 from glshade.methods import registry
 from glshade.scene.model import REFERENCE, Scene
 

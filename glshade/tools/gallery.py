@@ -135,7 +135,8 @@ def render_gallery(
     Path
         ``path``.
     """
-    from glshade.imaging.image import grid, save_image
+    from glshade.imaging.grid import grid
+    from glshade.imaging.save import save_image
 
     cases = catalogue()
     tiles, labels = render_cases(renderer, cases, methods, size, samples, progress)

@@ -40,8 +40,8 @@ def add_output_arguments(parser: argparse.ArgumentParser, png_compression: bool 
 
 def output_specs(args: argparse.Namespace):
     """The parsed ``--outputs`` (checked before anything renders)."""
-    from glshade.imaging.image import check_compression
     from glshade.imaging.outputs_io import parse_specs
+    from glshade.imaging.save import check_compression
 
     check_compression(getattr(args, "png_compression", None))
     return parse_specs(args.outputs)

@@ -12,7 +12,7 @@ import time
 from collections.abc import Callable, Sequence
 from functools import partial
 
-from glshade.imaging.image import remove_temporaries
+from glshade.files import remove_temporaries
 from glshade.tools.batch.planning import Job
 from glshade.tools.batch.workers import Worker, died_record, render_chunk
 from glshade.tools.stopping import uninterrupted
@@ -47,7 +47,7 @@ def _init_worker(parent: int) -> None:
 
 
 def _terminated(signum: int, frame: object) -> None:
-    from glshade.imaging.image import discard_pending_writes
+    from glshade.files import discard_pending_writes
 
     discard_pending_writes()
     os._exit(128 + signum)

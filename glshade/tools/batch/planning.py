@@ -298,7 +298,7 @@ def plan(
                 f"--elevation-band {lo:g},{hi:g} must satisfy -90 <= low <= high <= 90"
             )
         band = (lo, hi)
-    from glshade.imaging.image import check_compression
+    from glshade.imaging.save import check_compression
 
     compression = check_compression(compression)
     from glshade.imaging.outputs_io import parse_specs

@@ -592,7 +592,9 @@ def write_plots(results: dict, out: Path) -> list[Path]:
 def write_heatmaps(heatmaps: dict, out: Path) -> list[Path]:
     """Error heat maps (vmax 8/255) of the mid tessellation levels, one grid per surface
     (``heatmaps``: key -> [(method, error map, image)], :attr:`Bench.heatmaps`)."""
-    from glshade.imaging.image import grid, heatmap, save_png
+    from glshade.imaging.colormap import heatmap
+    from glshade.imaging.grid import grid
+    from glshade.imaging.save import save_png
 
     written = []
     (out / "errors").mkdir(parents=True, exist_ok=True)
