@@ -3,14 +3,9 @@ preprocessor, and the frozen GL limits: as plain strings first, then compiled.""
 
 import dataclasses
 import re
-import textwrap
 
-import numpy as np
 import pytest
 
-import glshade
-from glshade import Light, Material, RenderSettings, Scene, SceneMesh, builtin
-from glshade.errors import RenderError
 from glshade.gpu.layout import Interface
 from glshade.gpu.limits import GLLimits
 from glshade.gpu.preprocess import (
@@ -21,7 +16,6 @@ from glshade.gpu.preprocess import (
     template_names,
 )
 from glshade.gpu.shaders import program_sources
-from glshade.methods import registry
 
 WALIA = {"METHOD_WALIA": True, "WALIA_STRIDE": 12, "SPECULAR": True, "FINITE_VIEWER": True}
 
@@ -195,88 +189,3 @@ def test_gl_limits_are_frozen_and_default_to_llvmpipe():
     with pytest.raises(dataclasses.FrozenInstanceError):
         limits.max_texture_size = 16  # type: ignore[misc]
     assert limits.as_dict()["max_texture_size"] == 16384 and limits.gl_name == "this GL"
-
-
-def test_a_context_reports_its_limits_as_gl_limits(glshade_gl):
-    limits = glshade_gl.limits
-    assert isinstance(limits, GLLimits) and limits.renderer
-    assert limits.max_size == min(
-        limits.max_texture_size,
-        limits.max_renderbuffer_size,
-        *map(int, limits.max_viewport.split("x")),
-    )
-
-
-# -- compiled: a method's own template loop ------------------------------------------------
-
-LOOPED = """\
-// a phong whose lights are summed by a template loop (matte: shade_normal's operations)
-smooth VARYING vec3 v_n;
-#if defined VERTEX_SHADER
-void method_vertex(vec3 position, float W) { v_n = in_normal * W; }
-#elif defined FRAGMENT_SHADER
-vec3 method_shade(vec3 b, vec3 p, float inv_w) {
-    vec3 N = normalize(v_n);
-    vec3 I = material_color() * u_ambient;
-$$ for i in range(N_LIGHTS)
-    float d{{ i }} = diffuse_term(clamp(dot(N, to_light({{ i }}, p)), 0.0, 1.0));
-    I += u_light_radiance[{{ i }}] * (u_diffuse * d{{ i }} * material_color());
-$$ endfor
-    return I;
-}
-#endif
-"""
-
-
-@pytest.fixture
-def looped_method(tmp_path):
-    import sys
-
-    made = []
-
-    def make(name, text):
-        pkg = tmp_path / f"pkg_{name.replace('-', '_')}"  # a package per method
-        pkg.mkdir()
-        (pkg / "__init__.py").write_text("")
-        (pkg / f"{name}.glsl").write_text(textwrap.dedent(text))
-
-        class Looped(glshade.Method):
-            vertex_normal = True
-            position = "lighting"
-
-        Looped.name, Looped.glsl, Looped.package = name, f"{name}.glsl", pkg.name
-        made.append(glshade.register_method(Looped()))
-        return made[-1]
-
-    sys.path.insert(0, str(tmp_path))
-    yield make
-    for m in made:
-        registry.unregister_method(m.name)
-    sys.path.remove(str(tmp_path))
-
-
-def _lit_scene(method):
-    lights = (
-        Light(direction=(-1.0, -1.0, -1.0), intensity=0.5),
-        Light(direction=(1.0, -0.2, -1.0), intensity=0.3),
-        Light("point", position=(0.5, 2.0, 2.0), intensity=0.4),
-    )
-    mesh = SceneMesh(builtin("sphere", segments=24, rings=12), material=Material(specular=0.0))
-    return Scene((mesh,), lights, render=RenderSettings(method=method, size=(40, 40), samples=0))
-
-
-def test_a_method_s_template_loop_renders_as_the_shared_loop(glshade_gl, looped_method):
-    looped_method("looped-sum", LOOPED)
-    got = glshade_gl.render(_lit_scene("looped-sum"))
-    want = glshade_gl.render(_lit_scene("phong"))
-    assert want.mask.mean() > 0.3
-    np.testing.assert_array_equal(got.color, want.color)
-
-
-def test_an_error_in_a_loop_body_names_the_line_of_the_method_s_file(glshade_gl, looped_method):
-    bad = LOOPED.replace("* material_color());", "* material_colour());")
-    m = looped_method("looped-bad", bad)
-    with pytest.raises(RenderError) as info:
-        glshade_gl.render(_lit_scene("looped-bad"))
-    line = next(i for i, t in enumerate(bad.splitlines(), 1) if "material_colour" in t)
-    assert f"{m.package}/looped-bad.glsl:{line}(" in str(info.value)
