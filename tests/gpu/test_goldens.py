@@ -3,7 +3,7 @@ PNGs against the float64 numpy oracle (glshade.cpu), so a golden is never just w
 the renderer produced the day it was written.
 
 Regenerate (after a deliberate change, then look at them and commit):
-``pytest tests/test_goldens.py --glshade-update``.
+``pytest tests/gpu/test_goldens.py --glshade-update``.
 """
 
 from __future__ import annotations
@@ -43,7 +43,7 @@ def test_render_matches_golden(glshade_gl, mesh, method):
 @pytest.mark.parametrize(("mesh", "method"), CASES)
 def test_golden_matches_numpy_oracle(mesh, method):
     path = GOLDEN / f"{mesh}-{method}.png"
-    assert path.is_file(), f"{path} missing: run pytest tests/test_goldens.py --glshade-update"
+    assert path.is_file(), f"{path} missing: run pytest tests/gpu/test_goldens.py --glshade-update"
     golden = image_uint8(path)
     assert golden.shape == (64, 64, 4)
     ref = cpu.render(scene(mesh, method))
