@@ -17,6 +17,14 @@ from PIL import Image
 
 from glshade.testing import image_uint8
 
+
+@pytest.fixture(autouse=True)
+def _clean_env(monkeypatch):
+    """CI sets GLSHADE_REQUIRE_GL=1; the inner runs choose it themselves."""
+    for var in ("GLSHADE_REQUIRE_GL", "GLSHADE_UPDATE_GOLDENS", "GLSHADE_BACKEND"):
+        monkeypatch.delenv(var, raising=False)
+
+
 IMAGES = """
 import numpy as np
 

@@ -88,7 +88,6 @@ def test_compare_and_quick_bench_run_it_through_the_entry_point(toon_site, tmp_p
 ORACLE = """
 import numpy as np, glshade
 from glshade import cpu
-from helpers import ROOT
 scene = glshade.from_mesh(glshade.builtin("icosphere", level=2), method="toon",
                           size=(64, 64), samples=0)
 gpu, ref = glshade.render(scene), cpu.render(scene)

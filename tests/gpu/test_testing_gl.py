@@ -8,6 +8,14 @@ GL" is simulated by monkeypatching :func:`glshade.gpu.context.create_context`.
 from __future__ import annotations
 
 import numpy as np
+import pytest
+
+
+@pytest.fixture(autouse=True)
+def _clean_env(monkeypatch):
+    """CI sets GLSHADE_REQUIRE_GL=1; the inner runs choose it themselves."""
+    for var in ("GLSHADE_REQUIRE_GL", "GLSHADE_UPDATE_GOLDENS", "GLSHADE_BACKEND"):
+        monkeypatch.delenv(var, raising=False)
 
 
 def test_gl_fixture_resets_the_state_a_test_changed(glshade_gl):
