@@ -131,6 +131,7 @@ def test_turntable_view_zero_is_the_auto_framed_render(glshade_gl, tmp_path):
     assert max(areas) - min(areas) < 0.06 * areas[0]
 
 
+@pytest.mark.slow
 def test_spawn_pool_cli_matches_in_process_render(glshade_gl, tmp_path):
     out = tmp_path / "pool"
     args = parse(

@@ -182,6 +182,7 @@ def test_the_setting_in_a_scene_file_and_its_errors():
 
 
 @pytest.mark.subprocess
+@pytest.mark.slow
 def test_the_command_line_option(tmp_path):
     out = tmp_path / "gpu.png"
     p = cli(

@@ -496,6 +496,7 @@ scenes = st.one_of(
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture],
 )
 @given(data=scenes)
+@pytest.mark.slow
 def test_fuzz_parse_scene_returns_scene_or_glshade_error(tmp_path, data):
     (tmp_path / "a.obj").write_text("")
     (tmp_path / "a.ply").write_text("")
