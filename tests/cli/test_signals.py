@@ -74,6 +74,16 @@ def wait_for(condition, timeout: float, what: str):
     pytest.fail(f"timed out after {timeout} s waiting for {what}")
 
 
+def catches(pid: int, sig: int) -> bool:
+    """Whether process ``pid`` has a handler for ``sig`` (its SigCgt mask in /proc)."""
+    try:
+        status = Path(f"/proc/{pid}/status").read_text()
+    except OSError:
+        return False
+    (mask,) = [line.split()[1] for line in status.splitlines() if line.startswith("SigCgt:")]
+    return bool(int(mask, 16) >> (int(sig) - 1) & 1)
+
+
 def manifest_rows(path: Path) -> list[dict]:
     """Every line must parse: a manifest cut mid-line is a failure."""
     return [json.loads(line) for line in path.read_text().splitlines()]
@@ -214,9 +224,12 @@ def test_bench_stops_under_a_signal_and_leaves_no_partial_set(
     out = tmp_path / "bench"
     p = start("bench", "-o", out, "--no-plots", out=out)  # the full bench: minutes
     runs.append(p)
-    time.sleep(3)  # somewhere in the measurements (the outputs come at the end)
+    # the CLI's handlers are in place (its imports can take seconds on a loaded machine),
+    # then a second into the measurements (the outputs come at the end)
+    wait_for(lambda: catches(p.pid, signal.SIGTERM) or p.poll() is not None, 120, "handlers")
+    time.sleep(1)
     if p.poll() is not None:
-        pytest.fail(f"bench ended within 3 s: {p.communicate()[1]}")
+        pytest.fail(f"bench ended before the signal: {p.communicate()[1]}")
     stop_and_check(p, sig, code, line)
     names = sorted(x.name for x in out.iterdir()) if out.exists() else []
     assert names in ([], ["bench.csv", "bench.json", "summary.md"]), names
