@@ -150,7 +150,9 @@ def _check_hard_case(renderer, name: str, scene: Scene) -> None:
     assert err.max() < ORACLE_TOL, f"max |gpu - numpy| = {err.max():.3g}"
 
 
-@pytest.mark.parametrize("method", ["lee-jen", "walia-singh", "phong", "flat"])
+@pytest.mark.parametrize(
+    "method", ["lee-jen", "walia-singh", "phong", "flat", "pn-triangles", "bishop-weimer"]
+)
 @pytest.mark.parametrize("name", RENDER_CASES)
 def test_hard_case_setup_arrays_are_finite(name, method):
     """The numpy setup (normals, keypoints, control values, flags) of every case: finite,

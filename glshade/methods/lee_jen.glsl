@@ -1,5 +1,7 @@
 // lee-jen: Equation 1 applied to the six keypoint normals, renormalized (SPEC §3).
 // Per-triangle data: the six control vectors C200, C020, C002, C011, C101, C110 (tri 0..17).
+// pn-triangles uses this file too: its six coefficients are the vertex normals and the
+// PN edge normals (glshade/methods/pn_triangles.py), the quadratic and normalize the same.
 //   LEEJEN_UNNORMALIZED  without the final normalization (for tests)
 #if defined VERTEX_SHADER
 void method_vertex(vec3 position, float W) {}

@@ -19,7 +19,8 @@ from glshade.methods.base import Method, check_method
 GROUP = "glshade.methods"
 #: the reference method: exact analytic normals (needs an analytic builtin mesh)
 REFERENCE = "reference"
-#: built-in method modules, in the order of SPEC §3 (each defines METHOD, an instance)
+#: built-in method modules, in the order of SPEC §3, then the other built-in ones (each
+#: defines METHOD, an instance)
 BUILTIN_MODULES = (
     "glshade.methods.flat",
     "glshade.methods.gouraud",
@@ -27,6 +28,9 @@ BUILTIN_MODULES = (
     "glshade.methods.lee_jen",
     "glshade.methods.walia_singh",
     "glshade.methods.reference",
+    # from the literature beyond the seed paper
+    "glshade.methods.pn_triangles",
+    "glshade.methods.bishop_weimer",
 )
 
 
@@ -162,8 +166,8 @@ def check_name(name: object, where: str = "method") -> str:
 
 def method_names(reference: bool = True, builtin: bool = False) -> tuple[str, ...]:
     """Names of every registered method, built-in first; without ``reference`` when
-    ``reference=False`` (the methods that shade any mesh); only the built-in six (the five
-    of SPEC §3 and ``reference``) with ``builtin=True``."""
+    ``reference=False`` (the methods that shade any mesh); only the built-in ones (the five
+    of SPEC §3, ``reference``, ``pn-triangles``, ``bishop-weimer``) with ``builtin=True``."""
     _load()
     return tuple(
         n

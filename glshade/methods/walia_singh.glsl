@@ -1,6 +1,8 @@
 // walia-singh: bi-quadratic interpolation of intensity (SPEC §2-§3): B_d and B_s from
 // per-triangle control values, per light WALIA_STRIDE floats (6 matte: diffuse C200..C110;
-// 12 with specular: then the six specular ones), and the culling flags.
+// 12 with specular: then the six specular ones), and the culling flags. bishop-weimer uses
+// this file too, without flags or GPU_CONTROLS: its control values are those of its Taylor
+// expansions (glshade/methods/bishop_weimer.py), evaluated and clamped the same way.
 #ifndef WALIA_STRIDE
 #error "METHOD_WALIA needs WALIA_STRIDE"
 #endif

@@ -1,0 +1,181 @@
+"""``bishop-weimer``: Bishop & Weimer's fast Phong shading (SIGGRAPH 1986).
+
+Phong's cosines with the linearly interpolated normal N(b) = Σ bi ni,
+
+    f(b) = N(b).D / |N(b)|       (D = L for the diffuse term, H for the specular one),
+
+are replaced per triangle by their second-order Taylor expansion about the centroid c,
+evaluated per pixel:
+
+    T(b) = f(c) + g.δ + δᵀ G δ,   δ = b - c.
+
+With a = Nc.D, q = |Nc|², αi = ni.D, βi = Nc.ni and Mij = ni.nj (Nc = N(c)):
+
+    f(c) = a / √q,   g = (α - a β / q) / √q,
+    G = (3 a β βᵀ / (2 q²) - (α βᵀ + β αᵀ) / (2 q) - a M / (2 q)) / √q.
+
+T is exact at the centroid and drifts from Phong toward the corners (third order in δ),
+where walia-singh's interpolation of six exact samples is exact. The lights and the eye
+are taken at the centroid (Bishop & Weimer's lights and viewer at infinity; a point light
+or a perspective eye gives each triangle its centroid's L and H). As in the paper, x^n
+is applied per pixel to the clamped expanded cosine: d = clamp(T_L, 0, 1),
+s = (d > 0) clamp(T_H, 0, 1)^n.
+
+T is a quadratic in b, so its values at the six keypoints determine it exactly: the
+per-triangle data are those six samples turned into Equation 1's control values, in
+walia-singh's layout, and the GLSL is walia-singh's (with no culling flags).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from glshade.geometry import controls, parallel
+from glshade.geometry.prepare import view_of
+from glshade.methods.base import Method, SetupArgs, Shading
+
+#: |Nc|² below this (the vertex normals all but cancel at the centroid, |Nc| < 1e-3, where
+#: the expansion's 1/|Nc|⁵ terms explode): the face normal instead
+CANCEL_EPS = 1e-6
+#: barycentrics of the six keypoints: corners, then the midpoints of P1P2, P2P0, P0P1
+KEYPOINTS = np.array(
+    [[1, 0, 0], [0, 1, 0], [0, 0, 1], [0, 0.5, 0.5], [0.5, 0, 0.5], [0.5, 0.5, 0]], dtype=float
+)
+CENTROID = np.full(3, 1.0 / 3.0)
+
+
+def taylor_terms(
+    normals: np.ndarray, D: np.ndarray, face: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The second-order Taylor expansion of ``N(b).D / |N(b)|`` about the centroid.
+
+    Parameters
+    ----------
+    normals : (m, 3, 3) float64
+        Unit vertex normals at the corners.
+    D : (m, 3) or (3,) float64
+        The direction (unit L or H, or 0) per triangle.
+    face : (m, 3) float64
+        Unit face normals: where the vertex normals cancel at the centroid the expansion
+        is the constant ``face.D``.
+
+    Returns
+    -------
+    f0 : (m,) float64
+        The cosine at the centroid.
+    g : (m, 3) float64
+        Its gradient with respect to the barycentrics.
+    G : (m, 3, 3) float64
+        Half its Hessian (T = f0 + g.δ + δᵀ G δ).
+    """
+    D = np.broadcast_to(D, face.shape)
+    Nc = normals.mean(axis=1)  # (m, 3)
+    q = np.einsum("mc,mc->m", Nc, Nc)
+    ok = q > CANCEL_EPS
+    qs = np.where(ok, q, 1.0)
+    r = np.sqrt(qs)
+    a = np.einsum("mc,mc->m", Nc, D)
+    alpha = np.einsum("mkc,mc->mk", normals, D)
+    beta = np.einsum("mkc,mc->mk", normals, Nc)
+    M = np.einsum("mic,mjc->mij", normals, normals)
+    f0 = np.where(ok, a / r, np.einsum("mc,mc->m", face, D))
+    g = (alpha - (a / qs)[:, None] * beta) / r[:, None]
+    ab = alpha[:, :, None] * beta[:, None, :]
+    G = (
+        (1.5 * a / qs**2)[:, None, None] * beta[:, :, None] * beta[:, None, :]
+        - (ab + ab.transpose(0, 2, 1)) / (2.0 * qs)[:, None, None]
+        - (a / (2.0 * qs))[:, None, None] * M
+    ) / r[:, None, None]
+    g = np.where(ok[:, None], g, 0.0)
+    G = np.where(ok[:, None, None], G, 0.0)
+    return f0, g, G
+
+
+def taylor_at(
+    terms: tuple[np.ndarray, np.ndarray, np.ndarray], b: np.ndarray, idx: np.ndarray | None = None
+) -> np.ndarray:
+    """T at barycentrics ``b`` (n, 3) of triangles ``idx`` (n,) (all, with b (k, 3) the
+    same for each: then (m, k))."""
+    f0, g, G = terms
+    d = b - CENTROID
+    if idx is not None:
+        return f0[idx] + np.einsum("nk,nk->n", g[idx], d) + np.einsum("nj,njk,nk->n", d, G[idx], d)
+    return f0[:, None] + g @ d.T + np.einsum("sj,mjk,sk->ms", d, G, d)
+
+
+def directions(light, centroids: np.ndarray, view, offset, scale, specular: bool):
+    """Unit L and (with ``specular``) H of ``light`` at the triangles' centroids (m, 3),
+    in the frame ``(p - offset) / scale``; H is 0 where L + V ~ 0."""
+    L = np.broadcast_to(controls.to_light(light, centroids, offset, scale), centroids.shape)
+    if not specular:
+        return L, None
+    V = np.broadcast_to(controls.to_eye(view, centroids), centroids.shape)
+    return L, controls.half_vector(L, V)
+
+
+class BishopWeimer(Method):
+    name = "bishop-weimer"
+    description = "fast Phong: Taylor expansion of Phong's cosines about each centroid"
+    glsl = "walia_singh.glsl"  # six control values per term and light: walia-singh's
+    define = "METHOD_BISHOP_WEIMER"
+    position = "never"
+    lighting = False  # L and H are in the per-triangle values
+    relights = True
+    eye_dependent = True
+
+    def defines(self, variant) -> dict[str, object]:
+        return {"WALIA_STRIDE": 12 if variant.specular else 6}
+
+    def depends_on_eye(self, variant) -> bool:
+        return variant.specular  # only H follows the eye
+
+    def tri_floats(self, n_lights: int, specular: bool) -> int:
+        return n_lights * (12 if specular else 6)
+
+    def setup(self, args: SetupArgs) -> Shading:
+        geom, tri, lights = args.geom, args.tri, args.lights
+        specular = args.variant.specular
+        view = view_of(args.frame, args.offset, args.scale)
+        stride = 12 if specular else 6
+        triangles, normals, face = geom.triangles, geom.normals, geom.face
+
+        def block(sl: slice) -> None:
+            n, f = normals[sl], face[sl]
+            centroids = triangles[sl].mean(axis=1)
+            for i, light in enumerate(lights):  # lights, never triangles
+                L, H = directions(light, centroids, view, args.offset, args.scale, specular)
+                for t, D in enumerate((L, H)[: 1 + specular]):
+                    samples = taylor_at(taylor_terms(n, D, f), KEYPOINTS)  # (k, 6)
+                    lo = stride * i + 6 * t
+                    controls.control_values(samples, out=tri[sl, lo : lo + 6])
+
+        parallel.for_blocks(geom.count, block, done=args.on_block)
+        return Shading(tri, None)
+
+    def evaluate(self, px) -> np.ndarray:
+        """T per pixel from the Taylor terms (not through the keypoint samples), clamped,
+        lit as walia-singh lights its interpolated cosines."""
+        mat, idx = px.material, px.idx
+        Cm = px.material_color if px.surface_color else np.asarray(mat.color)
+        Cs = np.asarray(mat.specular_color)
+        n, f = px.vertex_normals, px.face_normals
+        centroids = px.triangles.mean(axis=1)
+        out = np.broadcast_to(Cm * mat.ambient, px.positions.shape).copy()
+        V = px.eye - centroids if px.finite else np.broadcast_to(px.view_dir, centroids.shape)
+        if px.finite:
+            V = V / np.linalg.norm(V, axis=-1, keepdims=True)
+        for light in px.lights:
+            L = px.to_light(light, centroids)
+            d = np.clip(taylor_at(taylor_terms(n, L, f), px.b, idx), 0.0, 1.0)
+            c = mat.diffuse * d[:, None] * Cm
+            if mat.has_specular:
+                hh = L + V
+                hl = np.linalg.norm(hh, axis=-1, keepdims=True)
+                H = np.where(hl > controls.HALF_EPS, hh / np.where(hl > 0, hl, 1), 0.0)
+                s = np.clip(taylor_at(taylor_terms(n, H, f), px.b, idx), 0.0, 1.0)
+                c = c + mat.specular * np.where(d > 0, s**mat.shininess, 0.0)[:, None] * Cs
+            out = out + light.radiance * c
+        return out
+
+
+METHOD = BishopWeimer()
