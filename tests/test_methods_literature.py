@@ -15,7 +15,14 @@ import pytest
 from glshade import Camera, Light, Material, RenderSettings, Scene, SceneMesh, builtin, cpu
 from glshade.meshes.mesh import Mesh
 from glshade.methods import get_method, method_names
-from glshade.methods.bishop_weimer import CENTROID, taylor_at, taylor_terms
+from glshade.methods.bishop_weimer import (
+    CENTROID,
+    KEYPOINTS,
+    corner_dots,
+    keypoint_samples,
+    taylor_at,
+    taylor_terms,
+)
 from glshade.methods.pn_triangles import edge_normals
 from glshade.tools.cli import main
 
@@ -185,6 +192,23 @@ def test_bishop_weimer_cancelling_normals_fall_back_to_the_face_normal():
     f0, g, G = taylor_terms(n, np.array([[0.6, 0, 0.8]]), face)
     np.testing.assert_allclose(f0, [0.8])
     assert not g.any() and not G.any()
+
+
+def test_bishop_weimer_setup_rows_are_the_expansion_at_the_keypoints():
+    """The setup's row form (corner and midpoint offsets folded into a, q, α, β) against
+    the matrix form f0 + g.δ + δᵀGδ at the six keypoints, cancelling normals included."""
+    rng = np.random.default_rng(4)
+    n = _unit(np.array([0, 0, 1.0]) + 0.7 * rng.normal(size=(60, 3, 3)))
+    c, s = np.cos(2 * np.pi / 3), np.sin(2 * np.pi / 3)
+    n[0] = [[1.0, 0, 0], [c, s, 0], [c, -s, 0]]
+    face = _unit(n.mean(axis=1) + [0, 0, 1e-3])
+    for D in (_unit(np.array([0.2, -0.4, 1.0])), _unit(rng.normal(size=(60, 3)))):
+        want = taylor_at(taylor_terms(n, D, face), KEYPOINTS)  # (m, 6)
+        nt = np.ascontiguousarray(n.transpose(1, 2, 0))
+        out = np.empty((6, 60))
+        keypoint_samples(nt, corner_dots(nt), D.T if D.ndim == 2 else D, face.T, out)
+        np.testing.assert_allclose(out.T, want, rtol=1e-9, atol=1e-9)
+        assert out[0, 0] == pytest.approx(face[0] @ (D[0] if D.ndim == 2 else D))
 
 
 @pytest.mark.parametrize("mesh", ["wave", "torus", "icosphere"])

@@ -103,6 +103,72 @@ def taylor_at(
     return f0[:, None] + g @ d.T + np.einsum("sj,mjk,sk->ms", d, G, d)
 
 
+def _dot(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise dot product of component-major (3, k) rows (or a constant (3,))."""
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+def corner_dots(nt: np.ndarray) -> np.ndarray:
+    """(3, 3, k) float64 the dot products ni.nj of the corner normals ``nt`` (3 corners,
+    3 components, k triangles): what the expansion needs of the normals whatever the
+    light, computed once a block."""
+    M = np.empty((3, 3, nt.shape[2]))
+    for i in range(3):  # corners, never triangles
+        for j in range(i, 3):
+            M[i, j] = M[j, i] = _dot(nt[i], nt[j])
+    return M
+
+
+def keypoint_samples(
+    nt: np.ndarray, M: np.ndarray, D: np.ndarray, face: np.ndarray, out: np.ndarray
+) -> np.ndarray:
+    """T (the expansion of :func:`taylor_terms`) at the six keypoints, on rows: the
+    setup's form, every operation over the k triangles of a block at once.
+
+    Parameters
+    ----------
+    nt : (3, 3, k) float64
+        Corner normals, [corner, component, triangle].
+    M : (3, 3, k) float64
+        Their dot products (:func:`corner_dots`).
+    D : (3,) or (3, k) float64
+        The direction (L or H), constant or per triangle, component-major.
+    face : (3, k) float64
+        Face normals (the fallback where the normals cancel).
+    out : (6, k) float64
+        Where the six samples go (keypoint-major).
+
+    With δ a keypoint's offset from the centroid: α·δ = α_k - a and β·δ = β_k - q at
+    corner k, ((α_i + α_j) / 2 - a) and ((β_i + β_j) / 2 - q) at the midpoint of edge
+    (i, j) (Σ αi / 3 = a, Σ βi / 3 = q), δᵀMδ likewise from M; then with u = β·δ / q,
+    T = (a (1 - u + 3 u² / 2) + α·δ (1 - u) - a δᵀMδ / (2 q)) / √q.
+    """
+    alpha = [_dot(nt[i], D) for i in range(3)]
+    beta = M.sum(axis=1) / 3.0  # Nc.ni = Σj ni.nj / 3
+    q = (beta[0] + beta[1] + beta[2]) / 3.0  # |Nc|²
+    a = (alpha[0] + alpha[1] + alpha[2]) / 3.0
+    ok = q > CANCEL_EPS
+    inv_q = 1.0 / np.where(ok, q, 1.0)
+    inv_r = np.sqrt(inv_q)
+    cancel = not ok.all()
+    fallback = _dot(face, D) if cancel else None
+    for k in range(6):  # six keypoints, never triangles
+        if k < 3:  # corner k: δ = e_k - c
+            ad, bd = alpha[k] - a, beta[k] - q
+            md = M[k, k] - 2.0 * beta[k] + q
+        else:  # the midpoint of edge (i, j): δ = (e_i + e_j) / 2 - c
+            i, j = ((1, 2), (2, 0), (0, 1))[k - 3]
+            ad = 0.5 * (alpha[i] + alpha[j]) - a
+            bd = 0.5 * (beta[i] + beta[j]) - q
+            md = 0.25 * (M[i, i] + 2.0 * M[i, j] + M[j, j]) - (beta[i] + beta[j]) + q
+        u = bd * inv_q
+        t = a * (1.0 - u + 1.5 * u * u) + ad * (1.0 - u) - 0.5 * a * md * inv_q
+        np.multiply(t, inv_r, out=out[k])
+        if cancel:
+            np.copyto(out[k], fallback, where=~ok)
+    return out
+
+
 def directions(light, centroids: np.ndarray, view, offset, scale, specular: bool):
     """Unit L and (with ``specular``) H of ``light`` at the triangles' centroids (m, 3),
     in the frame ``(p - offset) / scale``; H is 0 where L + V ~ 0."""
@@ -140,14 +206,18 @@ class BishopWeimer(Method):
         triangles, normals, face = geom.triangles, geom.normals, geom.face
 
         def block(sl: slice) -> None:
-            n, f = normals[sl], face[sl]
+            nt = np.ascontiguousarray(normals[sl].transpose(1, 2, 0))  # corner, comp, tri
+            ft = np.ascontiguousarray(face[sl].T)
+            M = corner_dots(nt)
             centroids = triangles[sl].mean(axis=1)
+            rows = np.empty((6, sl.stop - sl.start))
             for i, light in enumerate(lights):  # lights, never triangles
                 L, H = directions(light, centroids, view, args.offset, args.scale, specular)
                 for t, D in enumerate((L, H)[: 1 + specular]):
-                    samples = taylor_at(taylor_terms(n, D, f), KEYPOINTS)  # (k, 6)
+                    D = D[0] if np.ndim(D) == 2 and D.strides[0] == 0 else D.T
+                    keypoint_samples(nt, M, D, ft, rows)
                     lo = stride * i + 6 * t
-                    controls.control_values(samples, out=tri[sl, lo : lo + 6])
+                    tri[sl, lo : lo + 6] = controls.equation_1_rows(rows).T
 
         parallel.for_blocks(geom.count, block, done=args.on_block)
         return Shading(tri, None)
