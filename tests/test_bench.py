@@ -291,7 +291,7 @@ def test_an_interrupted_write_leaves_the_previous_outputs_whole(tmp_path, monkey
     out = tmp_path / "out"
     report.write_all(_results(), {}, out, plots=False)
     before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
-    assert set(before) == {"bench.json", "bench.csv", "summary.md"}
+    assert set(before) == {"bench.json", "bench.csv", "summary.md", "report.html"}
     newer = _results()
     newer["meta"]["machine"] = "another machine"
 
@@ -303,7 +303,12 @@ def test_an_interrupted_write_leaves_the_previous_outputs_whole(tmp_path, monkey
         report.write_all(newer, {}, out, plots=False)
     after = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
     assert after == before  # no new bench.json beside the old summary
-    assert sorted(p.name for p in out.iterdir()) == ["bench.csv", "bench.json", "summary.md"]
+    assert sorted(p.name for p in out.iterdir()) == [
+        "bench.csv",
+        "bench.json",
+        "report.html",
+        "summary.md",
+    ]
     monkeypatch.undo()
     report.write_all(newer, {}, out, plots=False)
     assert b"another machine" in (out / "bench.json").read_bytes()

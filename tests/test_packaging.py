@@ -28,6 +28,9 @@ def test_wheel_ships_the_shaders_and_an_installed_copy_reads_them(tmp_path):
     names = zipfile.ZipFile(wheel).namelist()
     for glsl in ("shade.glsl", "lighting.glsl", "biquad.glsl"):
         assert f"glshade/glsl/{glsl}" in names
+    # every subpackage, the bench's among them (a fresh install runs `glshade bench`)
+    for module in ("tools/bench/measure.py", "tools/bench/html.py", "methods/pn_triangles.py"):
+        assert f"glshade/{module}" in names, module
     target = tmp_path / "site"
     subprocess.run(
         [

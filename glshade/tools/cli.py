@@ -202,11 +202,13 @@ def cmd_compare(args: argparse.Namespace) -> int:
             against=args.against,
             renderer=r,
             vmax=None if args.vmax is None else args.vmax / 255.0,
+            scale=args.heat_scale,
         )
     res.save(out)
+    width = max(12, *(len(m) for m in res.stats))
     for m, s in res.stats.items():
         print(
-            f"{m:12s} vs {res.against}: RMSE {255 * s['rmse']:7.3f}/255  "
+            f"{m:{width}s} vs {res.against}: RMSE {255 * s['rmse']:7.3f}/255  "
             f"max {255 * s['max']:7.2f}/255"
         )
     print(f"wrote {out}", file=sys.stderr)
@@ -296,8 +298,15 @@ def build_parser() -> argparse.ArgumentParser:
         "--vmax",
         type=float,
         metavar="STEPS",
-        help="heat-map scale in 8-bit "
-        "steps (default: the largest difference shown); larger values clip",
+        help="one heat-map scale for every column, in 8-bit steps (overrides "
+        "--heat-scale); larger differences clip",
+    )
+    p.add_argument(
+        "--heat-scale",
+        choices=("column", "robust", "shared"),
+        default="column",
+        help="heat-map scale: each column up to its own max (default), up to its own 99th "
+        "percentile (robust), or one shared by all (the largest max)",
     )
     p.add_argument("-o", "--output", required=True, metavar="GRID.png")
     p.set_defaults(func=cmd_compare)

@@ -6,9 +6,16 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from glshade.errors import SceneError
 from glshade.imaging.image import grid, heatmap, png_bytes, save_image
 from glshade.methods import registry
 from glshade.scene.model import REFERENCE, Scene
+
+#: heat-map scales: one per column (its own max), one per column at its 99th percentile
+#: (a few outlying pixels clip), or one shared by all (the largest max)
+SCALES = ("column", "robust", "shared")
+#: the percentile of a column's covered pixels that a robust scale reaches
+ROBUST_PERCENTILE = 99.0
 
 
 @dataclass
@@ -23,8 +30,13 @@ class CompareResult:
         max over RGB of |image - image[against]|, linear, on pixels covered in both.
     stats : dict[str, dict]
         ``rmse`` and ``max`` of that difference over covered pixels.
+    vmax : float
+        The largest heat-map scale (the shared one with ``scale = "shared"`` or a given
+        ``vmax``), linear.
     image : (H, W, 4) float32
-        The labelled grid: renders on top, heat maps below (shared scale ``vmax``).
+        The labelled grid: renders on top, heat maps below.
+    scales : dict[str, float]
+        Each column's heat-map scale (linear intensity at the top of the colour map).
     """
 
     images: dict
@@ -33,6 +45,7 @@ class CompareResult:
     stats: dict
     vmax: float
     image: np.ndarray = field(repr=False)
+    scales: dict = field(default_factory=dict)
 
     def save(self, path, encoding: str = "srgb"):
         return save_image(path, self.image, encoding=encoding)
@@ -57,6 +70,7 @@ def compare(
     renderer=None,
     vmax: float | None = None,
     title: str | None = None,
+    scale: str = "column",
 ) -> CompareResult:
     """Render ``scene`` with each method and build the comparison grid.
 
@@ -67,8 +81,14 @@ def compare(
     against : the method the heat maps compare with (default ``reference`` for analytic
         builtins, shown or not, else ``lee-jen``).
     renderer : a :class:`~glshade.gpu.renderer.Renderer` (default: the process-wide one).
-    vmax : heat-map scale in linear intensity (default: the largest difference shown).
+    vmax : one heat-map scale for every column, in linear intensity (overrides ``scale``).
+    scale : ``"column"`` (default: each heat map up to its own largest difference, so a
+        method far off, e.g. one with its own lighting model, leaves the others readable),
+        ``"robust"`` (each up to its own 99th percentile; the worst 1 % clip) or
+        ``"shared"`` (all up to the largest difference shown).
     """
+    if scale not in SCALES:
+        raise SceneError(f"heat-map scale {scale!r}; use one of {', '.join(SCALES)}")
     from glshade.gpu.renderer import default_renderer
 
     analytic = all(m.mesh.analytic.get("kind") for m in scene.meshes)
@@ -93,17 +113,42 @@ def compare(
             "rmse": float(np.sqrt(np.mean(vals**2))) if vals.size else 0.0,
             "max": float(vals.max()) if vals.size else 0.0,
         }
-    scale = vmax if vmax is not None else max([s["max"] for s in stats.values()] + [1e-6])
+    scales = _scales(diffs, stats, images, ref, scale, vmax)
     tiles, labels = [], []
     for m in methods:
         tiles.append(images[m].color)
         labels.append(m)
+    per_column = vmax is None and scale != "shared"
     for m in methods:
         both = images[m].mask & ref.mask
-        tiles.append(heatmap(diffs[m], vmax=scale, mask=both))
+        tiles.append(heatmap(diffs[m], vmax=scales[m], mask=both))
         s = stats[m]
-        labels.append(f"RMSE {255 * s['rmse']:.2f} max {255 * s['max']:.1f} /255")
-    clipped = " clipped" if any(s["max"] > scale for s in stats.values()) else ""
-    rows = [title or "shading", f"|diff| vs {against}, 0..{255 * scale:.1f}/255{clipped}"]
+        top = f", 0..{255 * scales[m]:.1f}" if per_column else ""
+        labels.append(f"RMSE {255 * s['rmse']:.2f} max {255 * s['max']:.1f}{top} /255")
+    clipped = " clipped" if any(s["max"] > scales[m] for m, s in stats.items()) else ""
+    if per_column:
+        which = "99th percentile" if scale == "robust" else "max"
+        heat_title = f"|diff| vs {against}, 0..{which} per column{clipped}"
+    else:
+        heat_title = f"|diff| vs {against}, 0..{255 * max(scales.values()):.1f}/255{clipped}"
+    rows = [title or "shading", heat_title]
     image = grid(tiles, labels, ncols=len(methods), row_titles=rows)
-    return CompareResult(images, against, diffs, stats, scale, image)
+    return CompareResult(images, against, diffs, stats, max(scales.values()), image, scales)
+
+
+def _scales(diffs, stats, images, ref, scale: str, vmax: float | None) -> dict[str, float]:
+    """Each column's heat-map scale (linear; never 0, so a perfect column stays black)."""
+    floor = 1e-6
+    if vmax is not None:
+        return dict.fromkeys(diffs, vmax)
+    if scale == "shared":
+        top = max([s["max"] for s in stats.values()] + [floor])
+        return dict.fromkeys(diffs, top)
+    out = {}
+    for m, d in diffs.items():
+        vals = d[images[m].mask & ref.mask]
+        if scale == "robust" and vals.size:
+            out[m] = max(float(np.percentile(vals, ROBUST_PERCENTILE)), floor)
+        else:
+            out[m] = max(stats[m]["max"], floor)
+    return out

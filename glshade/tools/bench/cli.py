@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import shlex
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -24,7 +25,8 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
     """Add the ``glshade bench`` flags to ``parser``."""
     parser.description = (
         "Measure error and time of every shading method side by side on the same "
-        "scenes; write JSON, CSV, a Markdown summary and plots."
+        "scenes; write report.html (tables and plots in one file), JSON, CSV, a Markdown "
+        "summary and the plots."
     )
     parser.add_argument("-o", "--output", default="bench-out", help="output directory")
     parser.add_argument(
@@ -108,6 +110,31 @@ def parse_methods(text: str | None) -> tuple[str, ...] | None:
     return tuple(registry.check_name(m, "--methods") for m in dict.fromkeys(names))
 
 
+def command_line(args: argparse.Namespace) -> str:
+    """The ``glshade bench`` command that gives this run (the flags that differ from the
+    defaults, in the parser's order), for the report."""
+    parts = ["glshade", "bench"]
+    if getattr(args, "quick", False):
+        parts.append("--quick")
+    for flag, key, default in (
+        ("--only", "only", None),
+        ("--methods", "methods", None),
+        ("--mesh", "mesh", None),
+        ("--against", "against", None),
+        ("--size", "size", None),
+        ("--rounds", "rounds", None),
+        ("--backend", "backend", "auto"),
+    ):
+        value = getattr(args, key, default)
+        if value != default:
+            parts += [flag, str(value)]
+    for flag, key in (("--no-plots", "no_plots"), ("--no-progress", "no_progress")):
+        if getattr(args, key, False):
+            parts.append(flag)
+    parts += ["-o", str(getattr(args, "output", "bench-out"))]
+    return shlex.join(parts)
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the bench with parsed arguments; returns the exit status (0)."""
     from glshade.gpu.renderer import Renderer
@@ -141,7 +168,8 @@ def run(args: argparse.Namespace) -> int:
         )
         results = bench.run(sweeps)
     results["meta"]["wall_seconds"] = time.perf_counter() - t0
+    results["meta"]["command"] = command_line(args)
     add_analysis(results)
     write_all(results, bench.heatmaps, out, plots=not getattr(args, "no_plots", False))
-    print(f"glshade bench: wrote {out}/bench.json, bench.csv, summary.md")
+    print(f"glshade bench: wrote {out}/report.html, bench.json, bench.csv, summary.md")
     return 0

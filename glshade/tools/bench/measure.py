@@ -10,189 +10,43 @@ process so that machine drift cancels), plus the numpy setup and relight times.
 
 from __future__ import annotations
 
-import math
 import os
 import platform
-import statistics
 import time
-from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
 
 from glshade.imaging import metrics
-from glshade.methods import registry
-
-SWEEPS = ("tessellation", "lights", "options", "resolution", "setup", "highlights", "controls")
-#: the sweeps of ``--mesh FILE``: that mesh's frame time, errors and relight per method, and
-#: its numpy setup throughput
-MESH_SWEEPS = ("mesh", "mesh-setup")
-#: the methods the option pairs compare (the per-pixel ones of SPEC §3)
-PER_PIXEL = ("phong", "lee-jen", "walia-singh")
-#: the setup sweep's rows when ``--methods`` is not given: (method, camera)
-DEFAULT_SETUP_ROWS = (
-    ("phong", "sphere"),
-    ("lee-jen", "sphere"),
-    ("walia-singh", "sphere"),
-    ("walia-singh", "sphere-ortho"),
+from glshade.tools.bench import throughput
+from glshade.tools.bench.config import (
+    DEFAULT_SETUP_ROWS,
+    FULL,
+    MESH_SWEEPS,
+    PER_PIXEL,
+    QUICK,
+    SWEEPS,
+    TARGETS,
+    Config,
+    _cameras,
+    _lights,
+    _mesh,
+    default_methods,
+    scene_for,
 )
-TARGETS = (1.0 / 255.0, 4.0 / 255.0)
+from glshade.tools.bench.timing import _turned, frame_times, relight_seconds
 
-
-def default_methods() -> tuple[str, ...]:
-    """Every registered method (built-in first, then entry points and run-time ones)."""
-    return registry.method_names()
-
-
-@dataclass(frozen=True)
-class Config:
-    """Sizes of one bench run (``--quick`` or full)."""
-
-    size: int
-    rounds: int
-    frames: int
-    sphere_levels: tuple[int, ...]  # UV sphere segments (rings = segments // 2)
-    wave_levels: tuple[int, ...]  # wave resolution (2 r^2 triangles)
-    mid_sphere: int
-    lights: tuple[int, ...]
-    resolutions: tuple[int, ...]
-    setup_segments: int  # sphere(segments, segments // 2 + 1): 2 s (s // 2) triangles
-    setup_repeats: int
-    relight_repeats: int
-    controls_lights: tuple[int, ...] = (1, 4, 16)  # the controls sweep's light counts
-
-
-FULL = Config(
-    size=1024,
-    rounds=5,
-    frames=3,
-    sphere_levels=(8, 12, 16, 24, 32, 48, 64, 96, 128, 192, 256, 362),
-    wave_levels=(4, 6, 8, 12, 16, 24, 32, 48, 64, 96, 128, 181, 256),
-    mid_sphere=96,
-    lights=(1, 2, 4, 8),
-    resolutions=(128, 256, 512, 1024),
-    setup_segments=1000,
-    setup_repeats=5,
-    relight_repeats=9,
-)
-QUICK = Config(
-    size=128,
-    rounds=2,
-    frames=1,
-    sphere_levels=(8, 16, 32),
-    wave_levels=(4, 8, 16),
-    mid_sphere=16,
-    lights=(1, 2, 4, 8),
-    resolutions=(64, 128),
-    setup_segments=100,
-    setup_repeats=1,
-    relight_repeats=2,
-    controls_lights=(1, 4),
-)
-
-
-# -- scenes ------------------------------------------------------------------------------
-def _cameras():
-    from glshade.scene.model import Camera
-
-    return {
-        "sphere": Camera("perspective", eye=(0.0, 0.0, 3.2), fov=40.0),
-        "sphere-ortho": Camera("orthographic", eye=(0.0, 0.0, 3.2), height=2.2),
-        "wave": Camera("perspective", eye=(0.0, -2.1, 2.3), fov=42.0, up=(0.0, 0.0, 1.0)),
-        "torus": Camera("perspective", eye=(0.0, 2.2, 2.4), fov=42.0),
-        "icosphere": Camera("perspective", eye=(0.0, 0.0, 3.2), fov=40.0),
-    }
-
-
-KEY_LIGHT = (-1.0, -1.0, -1.0)
-
-
-def _lights(n: int, intensity: float | None = None):
-    """n directional lights spread over the front hemisphere (total intensity 1)."""
-    from glshade.scene.model import Light
-
-    if n == 1:
-        return (Light(direction=KEY_LIGHT, intensity=intensity or 1.0),)
-    out = []
-    for i in range(n):
-        a = 2.0 * math.pi * i / n + 0.3
-        d = (-math.cos(a), -math.sin(a), -1.2)
-        out.append(Light(direction=d, intensity=intensity or 1.0 / n))
-    return tuple(out)
-
-
-def _mesh(surface: str, level: int):
-    from glshade.meshes import builtin
-
-    if surface == "sphere":
-        return builtin("sphere", segments=level, rings=max(2, level // 2))
-    if surface == "wave":
-        return builtin("wave", resolution=level, amplitude=0.25, frequency=3.0)
-    if surface == "torus":
-        return builtin("torus", segments=level, rings=max(3, level // 2))
-    if surface == "icosphere":
-        return builtin("icosphere", level=level)
-    raise ValueError(surface)
-
-
-def scene_for(mesh, method: str, size: int, camera, lights, material=None, **render):
-    """A one-mesh bench scene shaded at pixel centres (``samples = 0``)."""
-    from glshade.scene.model import Material, RenderSettings, Scene, SceneMesh
-
-    mat = material if material is not None else Material()
-    settings = RenderSettings(method=method, size=(size, size), samples=0, **render)
-    return Scene((SceneMesh(mesh, material=mat),), tuple(lights), camera, settings)
-
-
-# -- timing ------------------------------------------------------------------------------
-def frame_times(renderer, prepared: list, rounds: int, frames: int) -> list[dict]:
-    """Median frame time of each prepared scene, methods interleaved A B A B per round.
-
-    One warm-up draw each, then per round each scene draws ``frames`` frames ending in
-    ``ctx.finish()``; the sample is the mean frame time of that draw. Returns one dict per
-    scene: ``frame_ms`` (median), ``frame_ms_min``, ``frame_ms_max``, ``samples``.
-    """
-    for p in prepared:
-        renderer.draw(p, frames=1, finish=True)
-    samples: list[list[float]] = [[] for _ in prepared]
-    for _ in range(rounds):
-        for i, p in enumerate(prepared):
-            t = time.perf_counter()
-            renderer.draw(p, frames=frames, finish=True)
-            samples[i].append((time.perf_counter() - t) / frames * 1e3)
-    return [
-        {
-            "frame_ms": statistics.median(s),
-            "frame_ms_min": min(s),
-            "frame_ms_max": max(s),
-            "samples": len(s),
-        }
-        for s in samples
-    ]
-
-
-def relight_seconds(renderer, prepared, lights_a, lights_b, repeats: int) -> float:
-    """Median time of :meth:`Renderer.relight` alternating two light sets (ends on a)."""
-    ts = []
-    for k in range(repeats):
-        lights = lights_b if k % 2 == 0 else lights_a
-        t = time.perf_counter()
-        renderer.relight(prepared, lights)
-        ts.append(time.perf_counter() - t)
-    if repeats % 2 == 1:
-        renderer.relight(prepared, lights_a)
-    return statistics.median(ts)
-
-
-def _turned(lights):
-    """The same lights turned a little (a relight: same count and types)."""
-    out = []
-    for li in lights:
-        d = np.asarray(li.direction, dtype=np.float64)
-        rot = np.array([[0.96, -0.28, 0.0], [0.28, 0.96, 0.0], [0.0, 0.0, 1.0]])
-        p = np.asarray(li.position, dtype=np.float64)
-        out.append(replace(li, direction=tuple(rot @ d), position=tuple(rot @ p)))
-    return tuple(out)
+__all__ = [
+    "FULL",
+    "MESH_SWEEPS",
+    "QUICK",
+    "SWEEPS",
+    "TARGETS",
+    "Bench",
+    "Config",
+    "default_methods",
+    "scene_for",
+]
 
 
 # -- the bench ---------------------------------------------------------------------------
@@ -219,6 +73,22 @@ class Bench:
         self.methods = tuple(methods) if methods is not None else default_methods()
         self.mesh = mesh  # --mesh FILE
         self.against = against or "lee-jen"
+        #: methods asked for (or registered) that a sweep cannot measure, and why
+        self.skipped: dict[str, str] = {}
+        exact = mesh is None or bool(mesh.analytic.get("kind"))
+        if not exact and "reference" in self.methods:
+            why = (
+                "the exact normals of an analytic builtin surface; a mesh file has none, so "
+                "the mesh sweeps measure the others against --against"
+            )
+            if self.chosen:
+                from glshade.errors import GlshadeError
+
+                raise GlshadeError(
+                    f"--methods reference with --mesh {mesh.name}: reference needs {why} "
+                    f"(default lee-jen); drop reference from --methods"
+                )
+            self.skipped["reference"] = f"needs {why}"
 
     def _steps(self, sweeps) -> int:
         c = self.cfg
@@ -269,6 +139,8 @@ class Bench:
             "methods": list(self.methods),
             "mesh": None if self.mesh is None else self.mesh.name,
             "against": self.against if self.mesh is not None else "reference",
+            "skipped": dict(self.skipped),
+            "started": time.strftime("%Y-%m-%d %H:%M:%S %Z"),
         }
 
     def _baseline(self) -> float:
@@ -586,93 +458,6 @@ class Bench:
             self.bar.update(label=f"mesh setup {m}")
         return rows
 
-    def _setup_row(self, method: str, cam: str | None = "sphere", mesh=None) -> dict:
-        import tracemalloc
-
-        from glshade.geometry import parallel
-        from glshade.geometry import prepare as setup
-
-        if mesh is None:
-            s = self.cfg.setup_segments
-            mesh = _mesh("sphere", s) if s != 1000 else _mesh_million()
-        camera = None if cam is None else self.cams[cam]
-        scene = scene_for(mesh, method, 64, camera, _lights(1))
-        item = scene.meshes[0]
-        plan = setup.plan_scene(scene, self.r.limits)
-        draw = plan.draws[0]
-        variant, frame, offset, lights = draw.variant, plan.frame, plan.offset, plan.lights
-        relights = draw.method.relights  # the others' per-triangle data ignore the lights
-
-        def numpy_setup():
-            """Everything prepare does before the GL calls (:func:`setup.setup_draw`):
-            normals, keypoints, per-triangle data written into the float32 upload
-            arrays, per-corner geometry records."""
-            arrays = setup.setup_draw(plan, draw)
-            return arrays.geom, arrays.staging, arrays.cache, arrays.nbytes
-
-        def numpy_relight(geom, staging, cache, lit):
-            setup.shading(
-                variant,
-                geom,
-                lit,
-                item.material,
-                frame,
-                offset,
-                out=staging.views,
-                cache=cache,
-                scale=plan.scale,
-            )
-
-        geom, staging, cache, nbytes = numpy_setup()  # warm-up (first touch of the memory)
-        m = geom.count
-        ts = []
-        for _ in range(self.cfg.setup_repeats):
-            t = time.perf_counter()
-            got = numpy_setup()
-            ts.append(time.perf_counter() - t)
-            del got  # freeing the result is not part of the setup: after the clock stops
-        rs = []
-        if relights:
-            for k in range(self.cfg.relight_repeats):
-                lit = _turned(lights) if k % 2 == 0 else lights
-                t = time.perf_counter()
-                numpy_relight(geom, staging, cache, lit)
-                rs.append(time.perf_counter() - t)
-        del geom, staging, cache
-        tracemalloc.start()
-        try:
-            numpy_setup()
-            _, peak = tracemalloc.get_traced_memory()
-        finally:
-            tracemalloc.stop()
-        # the whole prepare (numpy + GL upload) and relight through the renderer
-        t = time.perf_counter()
-        with self.r.prepare(scene) as p:
-            prep_s = time.perf_counter() - t
-            gl_relight = relight_seconds(
-                self.r, p, tuple(scene.lights), _turned(scene.lights), self.cfg.relight_repeats
-            )
-        setup_s = statistics.median(ts)
-        relight_s = statistics.median(rs) if rs else None
-        return {
-            "method": method,
-            "camera": "auto" if cam is None else self.cams[cam].projection,
-            "triangles": m,
-            "threads": parallel.threads(),
-            "relight_applies": relights,
-            "numpy_setup_s": setup_s,
-            "setup_tri_per_s": m / setup_s,
-            "numpy_relight_s": relight_s,
-            "relight_tri_per_s": m / relight_s if relight_s else None,
-            "peak_bytes": peak,
-            "peak_bytes_per_tri": peak / m,
-            "upload_bytes_per_tri": nbytes / m,
-            "prepare_s": prep_s,
-            "prepare_tri_per_s": m / prep_s,
-            "gl_relight_s": gl_relight,
-            "gl_relight_tri_per_s": m / gl_relight,
-        }
-
     def _highlight_cases(self) -> list[tuple[str, object, str]]:
         from glshade.meshes import builtin
 
@@ -687,7 +472,10 @@ class Bench:
 
     def sweep_controls(self) -> list[dict]:
         """See :func:`sweep_controls`."""
-        return sweep_controls(self)
+        return throughput.sweep_controls(self)
+
+    def _setup_row(self, method: str, cam: str | None = "sphere", mesh=None) -> dict:
+        return throughput.setup_row(self, method, cam, mesh)
 
     def sweep_highlights(self) -> list[dict]:
         """Share of covered pixels whose triangle's highlight work was culled (walia-singh's
@@ -724,83 +512,3 @@ class Bench:
                 )
             self.bar.update(label=f"highlights {name}")
         return rows
-
-
-def camera_move_seconds(renderer, prepared, cameras, repeats: int) -> float:
-    """Median time of :meth:`Renderer.set_camera` going round ``cameras`` (the GL work it
-    queues included: each move ends in a finished draw, which is not timed)."""
-    ts = []
-    for k in range(repeats):
-        t = time.perf_counter()
-        renderer.set_camera(prepared, cameras[(k + 1) % len(cameras)])
-        ts.append(time.perf_counter() - t)
-        renderer.draw(prepared, finish=True)
-    renderer.set_camera(prepared, cameras[0])
-    return statistics.median(ts)
-
-
-def sweep_controls(bench) -> list[dict]:
-    """walia-singh's control values in numpy (``controls = "cpu"``) and in the vertex stage
-    (``"gpu"``) on the setup sweep's sphere (1M triangles in the full run), perspective,
-    specular, culling on: upload bytes, prepare, relight and camera-move times, and the
-    frame time, the two settings interleaved, at each of ``controls_lights`` lights."""
-    from glshade.scene.model import Camera
-
-    if "walia-singh" not in bench.methods:
-        return []
-    c = bench.cfg
-    s = c.setup_segments
-    mesh = _mesh("sphere", s) if s != 1000 else _mesh_million()
-    cams = [bench.cams["sphere"], Camera("perspective", eye=(1.6, 1.2, 2.6), fov=40.0)]
-    rows = []
-    for n in c.controls_lights:
-        lights = _lights(n)
-        prepared, timed = [], []
-        try:
-            for controls in ("cpu", "gpu"):
-                scene = scene_for(mesh, "walia-singh", c.size, cams[0], lights, controls=controls)
-                t = time.perf_counter()
-                p = bench.r.prepare(scene)
-                prep_s = time.perf_counter() - t
-                prepared.append(p)
-                d = p.draws[0]
-                upload = d.geometry_vbo.size + d.staging.nbytes  # buffers and textures
-                relight = relight_seconds(bench.r, p, lights, _turned(lights), c.relight_repeats)
-                move = camera_move_seconds(bench.r, p, cams, c.relight_repeats)
-                timed.append((controls, p, prep_s, upload, relight, move))
-            frames = frame_times(bench.r, prepared, c.rounds, c.frames)
-            for (controls, p, prep_s, upload, relight, move), f in zip(timed, frames, strict=True):
-                d = p.draws[0]
-                rows.append(
-                    {
-                        "method": "walia-singh",
-                        "controls": controls,
-                        "lights": n,
-                        "triangles": d.geom.count,
-                        "size": c.size,
-                        "where": "per pixel"
-                        if d.variant.per_pixel
-                        else "vertex stage"
-                        if d.variant.gpu_controls
-                        else "numpy",
-                        "upload_bytes": upload,
-                        "upload_bytes_per_tri": upload / d.geom.count,
-                        "prepare_s": prep_s,
-                        "relight_s": relight,
-                        "camera_move_s": move,
-                        **f,
-                    }
-                )
-            rows[-1]["frame_ratio_cpu"] = rows[-1]["frame_ms"] / rows[-2]["frame_ms"]
-        finally:
-            for p in prepared:
-                p.release()
-        bench.bar.update(label=f"controls {n} lights")
-    return rows
-
-
-def _mesh_million():
-    """The 1M-triangle sphere of the setup sweep: 1000 segments x 501 rings."""
-    from glshade.meshes import builtin
-
-    return builtin("sphere", segments=1000, rings=501)
