@@ -169,14 +169,37 @@ def keypoint_samples(
     return out
 
 
+def _unit_rows(v: np.ndarray, eps: np.ndarray | float) -> np.ndarray:
+    """Unit columns of component-major ``v`` (3, k) (or a (3,) constant); 0 where the
+    length is not above ``eps``."""
+    length = np.sqrt(_dot(v, v))
+    ok = length > eps
+    return np.where(ok, v / np.where(ok, length, 1.0), 0.0)
+
+
+def _towards_rows(origin: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Unit ``origin - points`` on rows (3, k), 0 where a point is within POINT_EPS of the
+    origin relative to the scene's scale (as :func:`glshade.geometry.controls.to_light`)."""
+    v = origin[:, None] - points
+    length = np.sqrt(_dot(v, v))
+    scale = max(float(np.abs(origin).max()), float(length.max(initial=0.0)))
+    return _unit_rows(v, controls.POINT_EPS * scale)
+
+
 def directions(light, centroids: np.ndarray, view, offset, scale, specular: bool):
-    """Unit L and (with ``specular``) H of ``light`` at the triangles' centroids (m, 3),
-    in the frame ``(p - offset) / scale``; H is 0 where L + V ~ 0."""
-    L = np.broadcast_to(controls.to_light(light, centroids, offset, scale), centroids.shape)
+    """Unit L and (with ``specular``) H of ``light`` at the triangles' centroids, given
+    component-major (3, k), in the frame ``(p - offset) / scale``: each (3,) where it is
+    the same for every triangle (a directional light, an orthographic eye), else (3, k);
+    H is 0 where L + V ~ 0."""
+    if light.type == "directional":
+        L = np.asarray(light.to_light, dtype=np.float64)
+    else:
+        pos = (np.asarray(light.position, dtype=np.float64) - offset) / scale
+        L = _towards_rows(pos, centroids)
     if not specular:
         return L, None
-    V = np.broadcast_to(controls.to_eye(view, centroids), centroids.shape)
-    return L, controls.half_vector(L, V)
+    V = _towards_rows(view.eye, centroids) if view.finite else view.direction
+    return L, _unit_rows(L + V if np.ndim(L) == np.ndim(V) else (L.T + V.T).T, controls.HALF_EPS)
 
 
 class BishopWeimer(Method):
@@ -203,18 +226,17 @@ class BishopWeimer(Method):
         specular = args.variant.specular
         view = view_of(args.frame, args.offset, args.scale)
         stride = 12 if specular else 6
-        triangles, normals, face = geom.triangles, geom.normals, geom.face
+        normals, face = geom.normals, geom.face
 
         def block(sl: slice) -> None:
             nt = np.ascontiguousarray(normals[sl].transpose(1, 2, 0))  # corner, comp, tri
             ft = np.ascontiguousarray(face[sl].T)
             M = corner_dots(nt)
-            centroids = triangles[sl].mean(axis=1)
+            centroids = geom.corners.block(sl).mean(axis=1)  # (3, k) component-major
             rows = np.empty((6, sl.stop - sl.start))
             for i, light in enumerate(lights):  # lights, never triangles
                 L, H = directions(light, centroids, view, args.offset, args.scale, specular)
                 for t, D in enumerate((L, H)[: 1 + specular]):
-                    D = D[0] if np.ndim(D) == 2 and D.strides[0] == 0 else D.T
                     keypoint_samples(nt, M, D, ft, rows)
                     lo = stride * i + 6 * t
                     tri[sl, lo : lo + 6] = controls.equation_1_rows(rows).T
