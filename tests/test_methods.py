@@ -151,7 +151,8 @@ def test_a_broken_entry_point_is_a_note_in_info_and_an_error_when_used(tmp_path,
     (dist / "entry_points.txt").write_text("[glshade.methods]\nghost = no_such_module:METHOD\n")
     monkeypatch.syspath_prepend(str(tmp_path))
     try:
-        registry.reload()
+        with pytest.warns(registry.PluginWarning, match="'ghost' of package 'brokenplugin'"):
+            registry.reload()
         assert "ghost" not in method_names()
         why = registry.broken_entry_points()["ghost"]
         assert "no_such_module:METHOD (brokenplugin) failed to load: ModuleNotFoundError" in why

@@ -23,7 +23,7 @@ import numpy as np
 from glshade.errors import RenderError
 from glshade.geometry import controls, keypoints, normals, parallel, surface
 from glshade.methods import registry
-from glshade.methods.base import Method, SetupArgs, Shading
+from glshade.methods.base import Method, SetupArgs, Shading, own_defines
 from glshade.scene import camera as camera_mod
 from glshade.scene.camera import Frame
 from glshade.scene.model import Light, Material, RenderSettings, Scene, SceneMesh
@@ -245,8 +245,7 @@ class Variant:
                 d["SRC_PER_PIXEL"] = True
         if self.texture:
             d["TRI_TEX_WIDTH"] = self.texture_width
-        d.update(impl.defines(self))
-        d.update(self.draw_defines)
+        d.update(own_defines(impl, d, impl.defines(self), self.draw_defines))
         return d
 
     @property

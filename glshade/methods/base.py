@@ -46,8 +46,23 @@ from importlib import resources
 
 import numpy as np
 
+from glshade.errors import RenderError
+
 POSITIONS = ("never", "lighting", "always")
 TERMS = ("diffuse", "specular")
+#: the select define of every method that is not built in (``PLUGIN_<NAME>``)
+PLUGIN_PREFIX = "PLUGIN_"
+#: the flag attributes a method declares, each a bool
+FLAGS = (
+    "vertex_normal",
+    "keypoints",
+    "lighting",
+    "relights",
+    "eye_dependent",
+    "culling",
+    "normal",
+    "gpu_controls",
+)
 
 
 @dataclass
@@ -186,8 +201,15 @@ class Method:
     # -- identity --------------------------------------------------------------------------
     @property
     def select_define(self) -> str:
-        """The define that selects this method's GLSL (``METHOD_<NAME>`` by default)."""
-        return self.define or "METHOD_" + re.sub(r"[^A-Z0-9]", "_", self.name.upper())
+        """The define that selects this method's GLSL: ``METHOD_<NAME>`` (or its
+        :attr:`define`) for a built-in method; for any other (an entry point, a run-time
+        registration) ``PLUGIN_<NAME>``, whatever its :attr:`define` says, so that no
+        plugin can select, or be mistaken for, a built-in method (a plugin named
+        ``walia`` is ``PLUGIN_WALIA``, walia-singh is ``METHOD_WALIA``)."""
+        own = re.sub(r"[^A-Z0-9]", "_", self.name.upper())
+        if self.origin and self.origin != "builtin":
+            return PLUGIN_PREFIX + own
+        return self.define or "METHOD_" + own
 
     def __repr__(self) -> str:
         return f"<glshade method {self.name!r} ({self.origin or 'unregistered'})>"
@@ -263,6 +285,28 @@ class Method:
     evaluate: Callable | None = None
 
 
+def own_defines(method: Method, framework: dict, *extra: dict) -> dict[str, object]:
+    """A method's own defines (``defines(variant)``, ``draw_defines(item)``) merged, after
+    checking that a method which is not built in sets none of the framework's (``framework``:
+    those the variant already has) and no method's select define (``METHOD_*``,
+    ``PLUGIN_*``): a plugin's defines are its own, and cannot change another method's
+    program or pass for it. A clash is a RenderError naming the define."""
+    out: dict[str, object] = {}
+    for d in extra:
+        out.update(d)
+    if method.origin == "builtin":
+        return out
+    for key in out:
+        taken = key in framework or key.startswith(("METHOD_", PLUGIN_PREFIX))
+        if taken or not isinstance(key, str):
+            raise RenderError(
+                f"method {method.name!r} ({method.origin}): define {key!r} belongs to "
+                "glshade or another method; give the method's own defines a prefix of its "
+                f"own (e.g. {re.sub(r'[^A-Z0-9]', '_', method.name.upper())}_...)"
+            )
+    return out
+
+
 def check_method(method: object) -> Method:
     """``method`` as a :class:`Method` (a subclass is instantiated), or a ValueError
     saying what is wrong with it."""
@@ -276,11 +320,26 @@ def check_method(method: object) -> Method:
             f"method name {name!r} must be lower-case letters, digits and '-', "
             "starting with a letter"
         )
-    if method.position not in POSITIONS:
+    if not isinstance(method.position, str) or method.position not in POSITIONS:
         raise ValueError(f"method {name!r}: position = {method.position!r}; use one of {POSITIONS}")
-    bad = set(method.replaces) - set(TERMS)
+    replaces = method.replaces
+    if isinstance(replaces, str) or not isinstance(replaces, (set, frozenset, tuple, list)):
+        raise ValueError(
+            f"method {name!r}: replaces = {replaces!r}; use a set of {TERMS} (frozenset() for none)"
+        )
+    bad = set(replaces) - set(TERMS)
     if bad:
         raise ValueError(f"method {name!r}: replaces {sorted(bad)}; allowed: {TERMS}")
+    for flag in FLAGS:
+        if not isinstance(getattr(method, flag), bool):
+            raise ValueError(
+                f"method {name!r}: {flag} = {getattr(method, flag)!r}; use True or False"
+            )
+    for text in ("description", "glsl"):
+        if not isinstance(getattr(method, text), str):
+            raise ValueError(f"method {name!r}: {text} = {getattr(method, text)!r}; use a string")
+    if method.define is not None and not isinstance(method.define, str):
+        raise ValueError(f"method {name!r}: define = {method.define!r}; use a string or None")
     if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", method.select_define):
         raise ValueError(f"method {name!r}: define {method.select_define!r} is not a GLSL name")
     return method

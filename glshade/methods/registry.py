@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import importlib
 import threading
+import warnings
 from importlib import metadata
 
 from glshade.errors import SceneError
@@ -36,6 +37,12 @@ BUILTIN_MODULES = (
 
 class MethodError(SceneError):
     """A method cannot be registered or found (name clash, bad object, unknown name)."""
+
+
+class PluginWarning(UserWarning):
+    """An installed method plugin (an entry point of ``glshade.methods``) was skipped: it
+    does not import, cannot be made into a method, or its method is malformed or clashes.
+    One a plugin; ``glshade info`` lists them with the reason."""
 
 
 _lock = threading.RLock()
@@ -72,25 +79,35 @@ def _load() -> None:
             _add(importlib.import_module(module).METHOD, "builtin")
         for ep in sorted(metadata.entry_points(group=GROUP), key=lambda e: e.name):
             dist = getattr(ep.dist, "name", None) or "?"
-            origin = f"entry point {ep.value} ({dist})"
-            try:
-                obj = ep.load()
-            except Exception as exc:  # a broken plugin must not break glshade
-                _broken[ep.name] = f"{origin} failed to load: {type(exc).__name__}: {exc}"
-                continue
-            if isinstance(obj, type) and issubclass(obj, Method):
-                obj = obj()
-            if isinstance(obj, Method) and obj.name != ep.name:
-                _broken[ep.name] = (
-                    f"{origin} is named {obj.name!r}; the entry-point name must be the "
-                    "method's name"
+            why = _load_entry_point(ep, f"entry point {ep.value} ({dist})")
+            if why is not None:  # a broken plugin must not break glshade: skip it, say why
+                _broken[ep.name] = why
+                warnings.warn(
+                    f"glshade: skipped the method plugin {ep.name!r} of package {dist!r}: {why}",
+                    PluginWarning,
+                    stacklevel=3,
                 )
-                continue
-            try:
-                _add(obj, origin)
-            except MethodError as exc:
-                _broken[ep.name] = str(exc)
         _loaded = True
+
+
+def _load_entry_point(ep, origin: str) -> str | None:
+    """Load and register one entry point; None when it worked, else why not (whatever the
+    plugin's code raises: its import, its constructor, its attributes, its checks)."""
+    try:
+        obj = ep.load()
+    except Exception as exc:
+        return f"{origin} failed to load: {type(exc).__name__}: {exc}"
+    try:
+        if isinstance(obj, type) and issubclass(obj, Method):
+            obj = obj()
+        if isinstance(obj, Method) and obj.name != ep.name:
+            return f"{origin} is named {obj.name!r}; the entry-point name must be the method's name"
+        _add(obj, origin)
+    except MethodError as exc:
+        return str(exc)
+    except Exception as exc:  # a constructor that needs arguments, a property that raises
+        return f"{origin} is not a usable method: {type(exc).__name__}: {exc}"
+    return None
 
 
 def reload() -> None:

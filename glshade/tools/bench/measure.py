@@ -88,7 +88,7 @@ class Bench:
                     f"--methods reference with --mesh {mesh.name}: reference needs {why} "
                     f"(default lee-jen); drop reference from --methods"
                 )
-            self.skipped["reference"] = f"needs {why}"
+            self.skipped["reference on your mesh"] = f"it needs {why}"
 
     def _steps(self, sweeps) -> int:
         c = self.cfg
@@ -109,6 +109,8 @@ class Bench:
         from glshade.tools.progress import Progress
 
         r = self.r
+        self.check_methods()
+        self._note_skips(sweeps)
         results: dict = {"meta": self._meta(sweeps)}
         with Progress(self._steps(sweeps), "bench", enabled=self.progress_enabled) as bar:
             self.bar = bar
@@ -122,6 +124,50 @@ class Bench:
             k: v for k, v in r.limits.items() if isinstance(v, (int, float, str))
         }
         return results
+
+    def check_methods(self) -> None:
+        """Render every method once, small, before measuring anything: a method that
+        cannot render here (its GLSL does not compile, its setup raises) refuses the run
+        with its reason rather than stopping it halfway or being left out."""
+        from glshade.errors import GlshadeError
+        from glshade.meshes import builtin
+
+        failed = []
+        for m in self.methods:
+            scene = scene_for(builtin("icosphere", level=1), m, 16, self.cams["sphere"], _lights(1))
+            try:
+                self.r.render(scene)
+            except GlshadeError as exc:
+                failed.append(f"{m}: {exc}")
+        if failed:
+            raise GlshadeError("--methods: cannot measure " + "; ".join(failed))
+
+    def _note_skips(self, sweeps) -> None:
+        """The requested methods a sweep leaves out, and why (for the report)."""
+        why = {
+            "resolution": (
+                ("flat",),
+                "lit once per triangle, its cost does not grow with the pixels",
+            ),
+            "options": (
+                tuple(m for m in self.methods if m not in PER_PIXEL),
+                f"the option pairs compare {', '.join(PER_PIXEL)}",
+            ),
+            "highlights": (
+                tuple(m for m in self.methods if m != "walia-singh"),
+                "walia-singh's highlight culling",
+            ),
+            "controls": (
+                tuple(m for m in self.methods if m != "walia-singh"),
+                "walia-singh's control values",
+            ),
+        }
+        if self.chosen:
+            why["setup"] = (("reference",), "no setup of its own (the exact normals)")
+        for sweep, (methods, reason) in why.items():
+            left = [m for m in methods if m in self.methods]
+            if sweep in sweeps and left:
+                self.skipped[f"{', '.join(left)} in the {sweep} sweep"] = reason
 
     def _meta(self, sweeps) -> dict:
         c = self.cfg

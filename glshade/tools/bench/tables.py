@@ -247,7 +247,7 @@ def intro(results: dict) -> list[str]:
         "in brackets, the methods interleaved. Fixed cost per frame (clear, nothing "
         f"drawn): {meta.get('baseline_frame_ms', float('nan')):.2f} ms.",
         errors,
-        "Not measured: " + "; ".join(f"`{m}` ({why})" for m, why in skipped.items()) + "."
+        "Not measured: " + "; ".join(f"{what} ({why})" for what, why in skipped.items()) + "."
         if skipped
         else "",
     )
