@@ -30,7 +30,14 @@ Options
     unless a name is given.
 ``--glshade-summary=PATH``
     Where the run's HTML page of image failures goes (default
-    ``<rootdir>/glshade-failures/summary.html``; removed by a run without failures).
+    ``<rootdir>/glshade-failures/summary.html``; removed by a run without failures, only
+    if glshade wrote it).
+
+At the end of a full run (nothing filtered, every test beside a ``golden/`` folder run and
+passed) the goldens no test used are listed; ``--glshade-update`` removes them. A golden
+that is not a readable image (a Git LFS pointer) fails its check saying so, and
+``--glshade-update`` replaces it. Using ``ssim=`` without scikit-image (the extra
+``glshade[ssim]``) is an error when the test module is collected.
 
 Images compare in 8-bit steps (:func:`assert_image_close`) or by SSIM (``ssim=``); on a
 mismatch the actual image, the expected image and a diff (heat map with a colour bar, the
@@ -160,6 +167,37 @@ def pytest_runtest_protocol(item, nextitem):
         state.pop_item()
 
 
+@pytest.hookimpl(wrapper=True)
+def pytest_make_collect_report(collector):
+    """A test module that compares with ``ssim=`` where scikit-image is missing is a
+    collection error saying what to install, not a failure deep in each test."""
+    report = yield
+    if isinstance(collector, pytest.Module) and report.passed:
+        from glshade.testing.needs import ssim_without_skimage
+
+        why = ssim_without_skimage(Path(collector.path))
+        if why:
+            report.outcome = "failed"
+            report.longrepr = why
+            report.result = []
+    return report
+
+
+def pytest_runtest_logreport(report) -> None:
+    """Each test's outcome, on the process that reports (the xdist controller, or the run
+    itself): whether its goldens were surely reached, for the unused-golden check."""
+    cfg = state.config()
+    rec = state.record(cfg)
+    if rec is None or state.is_worker(cfg) or report.when not in ("setup", "call", "teardown"):
+        return
+    if report.failed:
+        rec.note_outcome(report.nodeid, "failed")
+    elif report.skipped:
+        rec.note_outcome(report.nodeid, "skipped")
+    elif report.when == "call" or report.nodeid not in rec.outcomes:
+        rec.note_outcome(report.nodeid, "passed")
+
+
 @pytest.hookimpl(tryfirst=True)
 def pytest_runtest_setup(item) -> None:
     # each run of a test (pytest-rerunfailures runs one item's protocol again) starts with
@@ -195,17 +233,24 @@ def pytest_sessionfinish(session, exitstatus) -> None:
     if state.is_worker(config):
         config.workeroutput["glshade"] = rec.to_wire()
         return
-    from glshade.testing import report
+    from glshade.testing import report, unused
 
     path = report.summary_path(config)
     if rec.failures:
         report.write_html(path, rec.failures)
-    elif path.is_file():
-        path.unlink()  # an earlier run's failures: stale now
+    elif path.is_file() and report.is_summary(path):
+        path.unlink()  # an earlier run's failures: stale now (never a file glshade did not write)
         try:
             path.parent.rmdir()  # only when now empty
         except OSError:
             pass
+    if unused.full_run(config, session) and exitstatus != pytest.ExitCode.INTERRUPTED:
+        found = unused.unused_goldens(rec, config)
+        rec.unused = [str(p) for p in found]
+        if found and state.update_mode() == "all":
+            for p in found:
+                p.unlink(missing_ok=True)
+            rec.removed = True
     if rec.duplicates() and session.exitstatus == pytest.ExitCode.OK:
         session.exitstatus = pytest.ExitCode.TESTS_FAILED
 

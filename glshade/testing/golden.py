@@ -24,6 +24,7 @@ _USED = state.GOLDENS_USED
 
 def _claim(path: Path, explicit: bool) -> None:
     """Note that the running test uses ``path``; fail on a second user."""
+    __tracebackhide__ = True
     it, rec = state.item(), state.record()
     if it is None or rec is None:
         return
@@ -109,6 +110,7 @@ def assert_matches_golden(
         A missing golden (naming the command that writes it), a golden used by two tests
         (naming both), or an :class:`~glshade.testing.ImageMismatch`.
     """
+    __tracebackhide__ = True  # a failure shows the test's line and the message
     images.check_tolerances(tol_8bit, max_share, ssim)
     explicit = name is not None
     if name is None:
@@ -122,6 +124,16 @@ def assert_matches_golden(
     mode = update_mode(update)
     failures = path.parent.parent / images.FAILURE_DIR
     exists = path.is_file()
+    unreadable = _unreadable(path) if exists else None
+    if unreadable is not None and mode is None:
+        raise AssertionError(
+            f"golden image {path} {unreadable}; `pytest --glshade-update` replaces it with "
+            "the current output"
+        )
+    if mode is not None and unreadable is not None:  # replaced, whichever update mode
+        images.write_png_u8(path, images.image_uint8(image, encoding))
+        _note("changed", path)
+        return {"written": path, "outcome": "changed", "replaced": unreadable}
     if mode == "all" and exists:
         a, e = images.image_uint8(image, encoding), images.image_uint8(path)
         if a.shape == e.shape:
@@ -155,11 +167,21 @@ def assert_matches_golden(
     )
 
 
+def _unreadable(path: Path) -> str | None:
+    """Why the golden ``path`` cannot be read as an image, or None when it can."""
+    try:
+        images.image_uint8(path)
+    except images.UnreadableImage as exc:
+        return exc.reason
+    return None
+
+
 def golden_checker(folder: Path):
     """``check(image, name=None, **tolerances)``: :func:`assert_matches_golden` with its
     goldens in ``folder`` (the ``glshade_golden`` fixture)."""
 
     def check(image, name: str | None = None, **kwargs) -> dict:
+        __tracebackhide__ = True
         kwargs.setdefault("golden_dir", folder)
         return assert_matches_golden(image, name, **kwargs)
 

@@ -68,8 +68,11 @@ def image_uint8(image, encoding: str = "srgb") -> np.ndarray:
         path = Path(image)
         if not path.is_file():
             raise SceneError(f"{path}: image file not found")
-        with Image.open(path) as im:
-            return np.asarray(im.convert("RGBA"))
+        try:
+            with Image.open(path) as im:
+                return np.asarray(im.convert("RGBA"))
+        except (OSError, ValueError) as exc:  # PIL.UnidentifiedImageError is an OSError
+            raise UnreadableImage(path, unreadable_reason(path, exc)) from None
     if hasattr(image, "color"):
         image = image.color
     a = np.asarray(image)
@@ -90,6 +93,33 @@ def image_uint8(image, encoding: str = "srgb") -> np.ndarray:
     if c in (2, 4):
         out[:, :, 3] = a[:, :, -1]
     return out
+
+
+#: how a Git LFS pointer file begins (the image itself was never fetched)
+LFS_POINTER = b"version https://git-lfs.github.com/spec/"
+
+
+class UnreadableImage(SceneError):
+    """An image file that exists but is not an image pillow can read (a Git LFS pointer,
+    a truncated or foreign file)."""
+
+    def __init__(self, path: Path, reason: str) -> None:
+        super().__init__(f"{path}: {reason}")
+        self.path = path
+        self.reason = reason
+
+
+def unreadable_reason(path: Path, exc: Exception | None = None) -> str:
+    """Why ``path`` is not a readable image, in words (a Git LFS pointer is named so)."""
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(len(LFS_POINTER))
+    except OSError as err:
+        return f"cannot be read ({err})"
+    if head == LFS_POINTER:
+        return "is a Git LFS pointer, not the image (run `git lfs pull` to fetch it)"
+    what = f" ({type(exc).__name__}: {exc})" if exc is not None else ""
+    return f"is not a readable image{what}"
 
 
 def slug(text: str) -> str:
@@ -161,7 +191,7 @@ def ssim_of(a: np.ndarray, e: np.ndarray) -> tuple[float, np.ndarray]:
         from skimage.metrics import structural_similarity
     except ImportError:
         raise SceneError(
-            "ssim= needs scikit-image (structural_similarity); pip install scikit-image"
+            "ssim= needs scikit-image (structural_similarity): pip install 'glshade[ssim]'"
         ) from None
     if min(a.shape[:2]) < 7:
         raise SceneError(
@@ -280,6 +310,7 @@ def remove_stale(folder: Path, stem: str) -> None:
 
 
 def _fail(name: str, message: str, files: dict[str, Path], stats: dict) -> NoReturn:
+    __tracebackhide__ = True
     it, rec = state.item(), state.record()
     if it is not None and rec is not None:
         rec.pending.setdefault(it.nodeid, []).append(
@@ -345,6 +376,7 @@ def assert_image_close(
         and ``<name>.diff.png`` (a heat map of the difference with a colour bar, the
         tolerance marked on it). Passing removes those files of an earlier failure.
     """
+    __tracebackhide__ = True  # a failure shows the test's line, not this function
     check_tolerances(tol_8bit, max_share, ssim)
     a = image_uint8(actual, encoding)
     e = image_uint8(expected, encoding)

@@ -14,6 +14,19 @@ from pathlib import Path
 from glshade.testing.state import FAILURE_DIR, GOLDEN_OUTCOMES, Record
 
 SUMMARY_NAME = "summary.html"
+#: the mark in every summary page glshade writes: a run removes a stale summary only if
+#: it carries it, never a file of the same name that glshade did not write
+GENERATOR = '<meta name="generator" content="glshade.testing">'
+
+
+def is_summary(path: Path) -> bool:
+    """Whether ``path`` is a summary page glshade wrote (it carries :data:`GENERATOR`)."""
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(4096)
+    except OSError:
+        return False
+    return GENERATOR.encode() in head
 
 
 def summary_path(config) -> Path:
@@ -54,6 +67,7 @@ def write_html(path: Path, failures: list[dict]) -> Path:
     tests = len({f["nodeid"] for f in failures})
     page = f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8">
+{GENERATOR}
 <title>glshade: {n} image failure(s)</title>
 <style>
 body {{ font-family: sans-serif; margin: 1em; }}
@@ -87,6 +101,15 @@ def terminal_lines(rec: Record, update: str | None, html_path: Path | None) -> l
         lines.append(f"glshade: goldens ({update}): {counts}")
         for outcome in ("new", "changed"):
             lines.extend(f"  {outcome:8s}{p}" for p in sorted(rec.goldens[outcome]))
+    if rec.unused:
+        if rec.removed:
+            lines.append(f"glshade: removed {len(rec.unused)} golden(s) no test used:")
+        else:
+            lines.append(
+                f"glshade: {len(rec.unused)} golden(s) no test used "
+                "(`pytest --glshade-update` removes them):"
+            )
+        lines.extend(f"  unused  {p}" for p in rec.unused)
     for path, ids in rec.duplicates().items():
         lines.append(f"glshade: ERROR golden image {path} is used by {len(ids)} tests:")
         lines.extend(f"  {i}" for i in ids)

@@ -41,12 +41,28 @@ class Record:
         ``message``, ``files`` (kind to path), ``stats``.
     pending : dict[str, list[dict]]
         Failures of the test now running, kept only if the test then fails.
+    outcomes : dict[str, str]
+        Test id to ``passed``, ``failed`` or ``skipped`` (the controller's view, from the
+        reports; every phase must pass for ``passed``).
+    unused : list[str]
+        Goldens no test of a full run used (found at the session's end).
+    removed : bool
+        Whether those were removed (``--glshade-update`` on a full run).
     """
 
     goldens: dict[str, list[str]] = field(default_factory=lambda: {k: [] for k in GOLDEN_OUTCOMES})
     users: dict[str, list[str]] = field(default_factory=dict)
     failures: list[dict] = field(default_factory=list)
     pending: dict[str, list[dict]] = field(default_factory=dict)
+    outcomes: dict[str, str] = field(default_factory=dict)
+    unused: list[str] = field(default_factory=list)
+    removed: bool = False
+
+    def note_outcome(self, nodeid: str, outcome: str) -> None:
+        """Keep the worst outcome of a test's phases (failed, then skipped, then passed)."""
+        rank = {"passed": 0, "skipped": 1, "failed": 2}
+        if rank[outcome] >= rank.get(self.outcomes.get(nodeid, "passed"), 0):
+            self.outcomes[nodeid] = outcome
 
     def to_wire(self) -> dict:
         """Plain data for xdist's ``workeroutput``."""
