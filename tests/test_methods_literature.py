@@ -23,7 +23,7 @@ from glshade.methods.bishop_weimer import (
     taylor_at,
     taylor_terms,
 )
-from glshade.methods.pn_triangles import edge_normals
+from glshade.methods.pn_triangles import edge_normal_rows, edge_normals
 from glshade.tools.cli import main
 
 ORTHO = Camera("orthographic", eye=(0.4, 0.3, 4.0), height=2.4)
@@ -118,6 +118,17 @@ def test_pn_edge_normal_of_an_s_curve_leans_toward_the_true_normal():
     mid = _unit(2 * n + got)
     true = _unit([-1.0, 0.0, 1.0])
     assert np.arccos(mid @ true) < np.arccos(_unit(2 * n) @ true)
+
+
+def test_pn_setup_rows_equal_the_triangle_major_edge_normals():
+    rng = np.random.default_rng(8)
+    tris = rng.normal(size=(40, 3, 3))
+    tris[0, 1] = tris[0, 0]  # a collapsed edge
+    n = _unit(rng.normal(size=(40, 3, 3)))
+    n[1, 1] = -n[1, 0]  # opposite normals on an edge
+    face = _unit(rng.normal(size=(40, 3)))
+    rows = edge_normal_rows(tris.transpose(2, 1, 0), n.transpose(2, 1, 0), face.T)
+    np.testing.assert_allclose(rows.transpose(2, 0, 1), edge_normals(tris, n, face), atol=1e-12)
 
 
 def test_pn_degenerate_edges_stay_finite_and_unit():

@@ -67,6 +67,36 @@ def normal_controls(triangles: np.ndarray, normals: np.ndarray, face: np.ndarray
     return np.concatenate([normals, edge_normals(triangles, normals, face)], axis=1)
 
 
+def edge_normal_rows(P: np.ndarray, N: np.ndarray, face: np.ndarray) -> np.ndarray:
+    """:func:`edge_normals` on component-major rows (the setup's form, every operation
+    over a block's k triangles at once).
+
+    Parameters
+    ----------
+    P, N : (3, 3, k) float64
+        Corner positions and unit corner normals, [component, corner, triangle].
+    face : (3, k) float64
+        Unit face normals.
+
+    Returns
+    -------
+    (3, 3, k) float64
+        [edge, component, triangle]: n_12, n_20, n_01.
+    """
+    out = np.empty((3, 3, P.shape[2]))
+    for e, (i, j) in enumerate(EDGES):  # three edges, never triangles
+        E = P[:, j] - P[:, i]
+        s = N[:, i] + N[:, j]
+        ee = E[0] * E[0] + E[1] * E[1] + E[2] * E[2]
+        es = E[0] * s[0] + E[1] * s[1] + E[2] * s[2]
+        v = 2.0 * es / np.where(ee > 0, ee, 1.0) * (ee > 0)
+        h = s - v * E
+        length = np.sqrt(h[0] * h[0] + h[1] * h[1] + h[2] * h[2])
+        ok = length > OPPOSITE_EPS
+        out[e] = np.where(ok, h / np.where(ok, length, 1.0), face)
+    return out
+
+
 class PNTriangles(LeeJen):
     name = "pn-triangles"
     description = "PN triangles' quadratic normal field (Vlachos et al.), lit per pixel"
@@ -79,10 +109,15 @@ class PNTriangles(LeeJen):
 
     def setup(self, args: SetupArgs) -> Shading:
         geom, tri = args.geom, args.tri
-        triangles, normals, face = geom.triangles, geom.normals, geom.face
+        normals, face = geom.normals, geom.face
 
         def block(sl: slice) -> None:
-            tri[sl, :18] = normal_controls(triangles[sl], normals[sl], face[sl]).reshape(-1, 18)
+            n = normals[sl]
+            tri[sl, :9] = n.reshape(-1, 9)  # N0, N1, N2
+            rows = edge_normal_rows(geom.corners.block(sl), n.transpose(2, 1, 0), face[sl].T)
+            for e in range(3):  # edges and components, never triangles
+                for c in range(3):
+                    tri[sl, 9 + 3 * e + c] = rows[e, c]
 
         parallel.for_blocks(geom.count, block)
         return Shading(tri, None)
