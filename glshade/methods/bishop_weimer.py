@@ -186,7 +186,9 @@ def _towards_rows(origin: np.ndarray, points: np.ndarray) -> np.ndarray:
     return _unit_rows(v, controls.POINT_EPS * scale)
 
 
-def directions(light, centroids: np.ndarray, view, offset, scale, specular: bool):
+def directions(
+    light, centroids: np.ndarray, view, offset: np.ndarray, scale: float, specular: bool
+) -> tuple[np.ndarray, np.ndarray | None]:
     """Unit L and (with ``specular``) H of ``light`` at the triangles' centroids, given
     component-major (3, k), in the frame ``(p - offset) / scale``: each (3,) where it is
     the same for every triangle (a directional light, an orthographic eye), else (3, k);
