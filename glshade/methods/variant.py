@@ -22,7 +22,7 @@ from dataclasses import dataclass
 from glshade.errors import RenderError
 from glshade.gpu.limits import GLLimits
 from glshade.methods import registry
-from glshade.methods.base import Method
+from glshade.methods.base import Method, own_defines
 from glshade.scene.camera import Frame
 from glshade.scene.model import Light, Material, RenderSettings
 
@@ -133,8 +133,7 @@ class Variant:
                 d["SRC_PER_PIXEL"] = True
         if self.texture:
             d["TRI_TEX_WIDTH"] = self.texture_width
-        d.update(impl.defines(self))
-        d.update(self.draw_defines)
+        d.update(own_defines(impl, d, impl.defines(self), self.draw_defines))
         return d
 
     @property

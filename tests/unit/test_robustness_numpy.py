@@ -62,7 +62,9 @@ def test_every_error_case_is_named_above():
     assert ERROR_CASES == ["light-direction-zero", "shininess-0"]
 
 
-@pytest.mark.parametrize("method", ["lee-jen", "walia-singh", "phong", "flat"])
+@pytest.mark.parametrize(
+    "method", ["lee-jen", "walia-singh", "phong", "flat", "pn-triangles", "bishop-weimer"]
+)
 @pytest.mark.parametrize("name", RENDER_CASES)
 def test_hard_case_setup_arrays_are_finite(name, method):
     """The numpy setup (normals, keypoints, control values, flags) of every case: finite,
