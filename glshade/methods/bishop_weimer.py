@@ -31,7 +31,7 @@ from __future__ import annotations
 import numpy as np
 
 from glshade.geometry import controls, parallel
-from glshade.geometry.prepare import view_of
+from glshade.geometry.controls import view_of
 from glshade.methods.base import Method, SetupArgs, Shading
 
 #: |Nc|² below this (the vertex normals all but cancel at the centroid, |Nc| < 1e-3, where

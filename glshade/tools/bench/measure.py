@@ -18,7 +18,6 @@ from pathlib import Path
 import numpy as np
 
 from glshade.imaging import metrics
-from glshade.tools.bench import throughput
 from glshade.tools.bench.config import (
     DEFAULT_SETUP_ROWS,
     FULL,
@@ -34,6 +33,7 @@ from glshade.tools.bench.config import (
     default_methods,
     scene_for,
 )
+from glshade.tools.bench.throughput import setup_row, sweep_controls
 from glshade.tools.bench.timing import _turned, frame_times, relight_seconds
 
 __all__ = [
@@ -518,10 +518,10 @@ class Bench:
 
     def sweep_controls(self) -> list[dict]:
         """See :func:`sweep_controls`."""
-        return throughput.sweep_controls(self)
+        return sweep_controls(self)
 
     def _setup_row(self, method: str, cam: str | None = "sphere", mesh=None) -> dict:
-        return throughput.setup_row(self, method, cam, mesh)
+        return setup_row(self, method, cam, mesh)
 
     def sweep_highlights(self) -> list[dict]:
         """Share of covered pixels whose triangle's highlight work was culled (walia-singh's
