@@ -268,6 +268,17 @@ class Pixels:
         )
 
 
+def _alpha_mask(mesh, sel, tri, bary, first, color, background) -> None:
+    """alphaMode MASK: the pixels of ``sel`` whose alpha is below the cutoff show the
+    background and are not covered (``tri`` -1), as the GPU's discard leaves them. What
+    lies behind them is not looked at: the oracle keeps one triangle per pixel."""
+    alpha = surface.pixel_alpha(mesh, tri[sel] - first, bary[sel])
+    drop = np.zeros_like(sel)
+    drop[sel] = alpha < mesh.alpha_cutoff
+    color[drop] = background
+    tri[drop] = -1
+
+
 def render(scene: Scene, edge_tol: float = 1e-3, unnormalized_lee_jen: bool = False) -> CpuImage:
     """Evaluate ``scene.render.method`` in float64 at every pixel centre.
 
@@ -312,6 +323,8 @@ def render(scene: Scene, edge_tol: float = 1e-3, unnormalized_lee_jen: bool = Fa
         )
         color[sel, :3] = method.evaluate(px)
         color[sel, 3] = 1.0
+        if item.mesh.alpha_mode == "MASK" and item.mesh.texture is not None:
+            _alpha_mask(item.mesh, sel, tri, bary, first, color, settings.background)
         first += m
     return CpuImage(color, tri >= 0, amb, tri, bary)
 

@@ -221,6 +221,14 @@ declare(
     "1: tests that need GL fail, instead of being skipped, where no GL context can be made.",
 )
 declare(
+    "GLSHADE_STRICT",
+    _flag,
+    False,
+    _FLAG_ALLOWED,
+    "1: a missing material library or texture, or one outside the model's folder, is an"
+    " error (as --strict does) instead of a warning and the material's colour.",
+)
+declare(
     "GLSHADE_THREADS",
     _positive_int,
     None,

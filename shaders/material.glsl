@@ -1,7 +1,12 @@
 // The per-pixel material colour Cm (MATERIAL_COLOR, compiled in only for a mesh that has
 // vertex colours or a base-colour texture): the material's u_color times the interpolated
 // vertex colour (VERTEX_COLOR) times the base-colour texture (BASE_TEXTURE) sampled at the
-// interpolated texture coordinates, bilinear, clamped to the edge, no mipmaps.
+// interpolated texture coordinates with the file's sampler (glshade/meshes/texture.py):
+// REPEAT and CLAMP_TO_EDGE are the GL sampler's own wrap modes; MIRRORED_REPEAT (which
+// moderngl does not expose) folds the coordinate here, u -> 1 - |mod(u, 2) - 1|, sampled
+// clamped, with the unfolded coordinate's derivatives so the mip level is the same.
+// ALPHA_MASK (glTF alphaMode MASK, compiled in only for such materials): a pixel whose
+// alpha (u_alpha, the factor's, times the texture's) is below u_alpha_cutoff is discarded.
 // Both are interpolated with the barycentrics' own weights and divided by the same sum as
 // b (see main in shade.glsl), so they are the b-weighted means of the corner values, in
 // perspective and in screen mode alike. Lighting computed in the vertex stage (gouraud)
@@ -32,9 +37,20 @@ smooth in vec3 v_vertex_color;
 #ifdef BASE_TEXTURE
 smooth in vec2 v_uv;
 uniform sampler2D u_base_color;
+uniform vec2 u_tex_mirror;  // 1 on an axis whose wrap mode is MIRRORED_REPEAT, else 0
+#endif
+#ifdef ALPHA_MASK
+uniform float u_alpha;
+uniform float u_alpha_cutoff;
 #endif
 vec3 g_material_color;
 vec3 material_color() { return g_material_color; }
+#ifdef BASE_TEXTURE
+vec4 base_color_sample(vec2 uv) {
+    vec2 folded = mix(uv, 1.0 - abs(mod(uv, 2.0) - 1.0), u_tex_mirror);
+    return textureGrad(u_base_color, folded, dFdx(uv), dFdy(uv));
+}
+#endif
 // bary_sum: the interpolated barycentrics' sum (b = v_bary.xyz / bary_sum)
 void material_fragment(float bary_sum) {
     vec3 c = u_color;
@@ -42,7 +58,11 @@ void material_fragment(float bary_sum) {
     c *= v_vertex_color / bary_sum;
 #endif
 #ifdef BASE_TEXTURE
-    c *= texture(u_base_color, v_uv / bary_sum).rgb;
+    vec4 t = base_color_sample(v_uv / bary_sum);
+    c *= t.rgb;
+#ifdef ALPHA_MASK
+    if (u_alpha * t.a < u_alpha_cutoff) discard;
+#endif
 #endif
     g_material_color = c;
 }

@@ -375,19 +375,19 @@ def _textured_obj(tmp_path: Path, image: str = "tex.png", uv: str = "0 0") -> Pa
         (lambda t: _textured_obj(t, image="gone.png"), "map_Kd gone.png: no such file"),
         (lambda t: _textured_obj(t), "map_Kd tex.png: cannot decode"),
         (lambda t: _textured_obj(t, uv="nan 0"), "not finite"),
-        (lambda t: _textured_obj(t, uv="1.5 0"), "out of range"),
     ],
 )
 def test_bad_textures_are_one_clear_error_and_nothing_is_written(tmp_path, capsys, make, named):
+    # strict: a texture that cannot be used is an error (lenient loading: test_model_files)
     (tmp_path / "tex.png").write_bytes(b"not a png")
     path = make(tmp_path)
     if "decode" not in named:
         Image.fromarray(np.zeros((2, 2, 3), dtype=np.uint8)).save(tmp_path / "tex.png")
     with pytest.raises(MeshError) as info:
-        load_meshes(path)
+        load_meshes(path, strict=True)
     assert named in str(info.value) and "\n" not in str(info.value)
     out = tmp_path / "o.png"
-    assert main(["render", "--mesh", str(path), "-o", str(out)]) == 2
+    assert main(["render", "--strict", "--mesh", str(path), "-o", str(out)]) == 2
     err = capsys.readouterr().err
     assert err.startswith("glshade: error: ") and named in err
     assert not out.exists()
@@ -401,11 +401,11 @@ def test_a_texture_or_material_library_that_is_a_fifo_or_a_loop_is_named_as_such
     path = _textured_obj(tmp_path)
     os.mkfifo(tmp_path / "tex.png")
     with pytest.raises(MeshError, match=r"map_Kd tex.png: is a named pipe \(FIFO\)"):
-        load_meshes(path)
+        load_meshes(path, strict=True)
     (tmp_path / "m.mtl").unlink()
     os.symlink(tmp_path / "m.mtl", tmp_path / "m.mtl")
     with pytest.raises(MeshError, match=r"mtllib m.mtl: is a symbolic link loop"):
-        load_meshes(path)
+        load_meshes(path, strict=True)
 
 
 def test_cli_places_each_mesh_and_refuses_bad_placement(tmp_path, capsys):

@@ -165,6 +165,7 @@ class Variant:
     unnormalized: bool = False
     vertex_color: bool = False  # per-corner colours multiply Cm (material.glsl)
     base_texture: bool = False  # a base-colour texture multiplies Cm
+    alpha_mask: bool = False  # glTF alphaMode MASK: discard below the cutoff (material.glsl)
     # controls = "gpu": src_floats per triangle go up (the method's source_floats) and the
     # shader forms the tri_floats values from them, in the vertex stage or, when they do
     # not fit the varyings, per pixel
@@ -234,6 +235,7 @@ class Variant:
             "MATERIAL_COLOR": self.vertex_color or self.base_texture,
             "VERTEX_COLOR": self.vertex_color,
             "BASE_TEXTURE": self.base_texture,
+            "ALPHA_MASK": self.alpha_mask,
         }
         d.update({k: True for k, v in flags.items() if v})
         if self.tri_floats and not self.per_pixel:
@@ -281,7 +283,9 @@ class Variant:
         if self.vertex_color:
             out.append("vertex colours x Cm")
         if self.base_texture:
-            out.append("base-colour texture x Cm (bilinear, clamped)")
+            out.append("base-colour texture x Cm (the file's wrap and filter modes)")
+        if self.alpha_mask:
+            out.append("alpha mask (alphaMode MASK: discarded below the cutoff)")
         if self.texture and self.vertex_fetch:
             out.append(
                 "per-triangle data in a texture, fetched per vertex (too many for the attributes)"
@@ -318,7 +322,7 @@ def choose_variant(
     unnormalized: bool = False,
     overrides: dict | None = None,
     *,
-    surface: tuple[bool, bool] = (False, False),
+    surface: tuple[bool, ...] = (False, False, False),
     triangles: int = 0,
 ) -> Variant:
     """The variant one mesh's draw needs, given the context's limits.
@@ -365,11 +369,11 @@ def choose_variant(
         fields = {"n_dir": n_dir, "n_point": len(lights) - n_dir, **f}
         src = impl.source_floats(fields)
     # attributes: position, barycentrics, optional normal/flags, then per-triangle vec4s
-    fixed = 2 + impl.vertex_normal + uses_flags + sum(surface)
+    fixed = 2 + impl.vertex_normal + uses_flags + sum(surface[:2])
     vec4s = -(-floats // 4)
     # fragment inputs, a vec4 slot each: barycentrics, position, flags, per-triangle data,
     # and the vertex colour and texture coordinates when present
-    fragment = 4 * (3 + vec4s + sum(surface))
+    fragment = 4 * (3 + vec4s + sum(surface[:2]))
     top_varyings = limits.get("max_fragment_input_components", 128)
     fits_varyings = fragment <= top_varyings
     per_pixel = False
@@ -383,7 +387,7 @@ def choose_variant(
             per_pixel = bool(force_per_pixel)
         src_vec4s = -(-src // 4)
         if fixed - uses_flags + src_vec4s > limits.get("max_vertex_attribs", 16) or (
-            per_pixel and 4 * (3 + src_vec4s + sum(surface)) > top_varyings
+            per_pixel and 4 * (3 + src_vec4s + sum(surface[:2])) > top_varyings
         ):
             raise RenderError(
                 f"controls = gpu: {src} floats a triangle do not fit this context's vertex "
@@ -406,6 +410,7 @@ def choose_variant(
         unnormalized=unnormalized,
         vertex_color=surface[0],
         base_texture=surface[1],
+        alpha_mask=len(surface) > 2 and surface[2],
         gpu_controls=gpu,
         src_floats=src,
         per_pixel=per_pixel,

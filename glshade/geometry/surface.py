@@ -2,20 +2,23 @@
 texture (SPEC §7), for the upload and for the numpy oracle.
 
 The GPU interpolates the corner colours and texture coordinates with the barycentrics'
-own weights and samples the texture bilinearly, clamped to the edge, without mipmaps
-(``shaders/material.glsl``). :func:`pixel_colors` is the same in float64: the b-weighted
-mean of the corner values, and :func:`sample_bilinear` with OpenGL's texel centres
-(``(i + 0.5) / w``) and v pointing up (texture row 0 of the image is v = 1).
+own weights and samples the texture with the mesh's sampler (``shaders/material.glsl``).
+:func:`pixel_colors` is the same in float64: the b-weighted mean of the corner values, and
+:func:`glshade.meshes.texture.sample` (wrap modes, filters, OpenGL's texel centres
+``(i + 0.5) / w``, v pointing up: texture row 0 of the image is v = 1).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from glshade.meshes.texture import Sampler, sample
 
-def has_surface_color(mesh) -> tuple[bool, bool]:
-    """(vertex colours, base-colour texture) that a mesh's draw compiles in."""
-    return mesh.colors is not None, mesh.texture is not None
+
+def has_surface_color(mesh) -> tuple[bool, bool, bool]:
+    """(vertex colours, base-colour texture, alpha mask) that a mesh's draw compiles in."""
+    textured = mesh.texture is not None
+    return mesh.colors is not None, textured, textured and mesh.alpha_mode == "MASK"
 
 
 def corner_attributes(mesh, vertex_color: bool, base_texture: bool) -> tuple[np.ndarray, list]:
@@ -37,27 +40,26 @@ def sample_bilinear(texture: np.ndarray, uv: np.ndarray) -> np.ndarray:
 
     Parameters
     ----------
-    texture : (h, w, 3) float
+    texture : (h, w, c) float
         Row 0 the top of the image (v = 1).
     uv : (n, 2) float64
 
     Returns
     -------
-    (n, 3) float64
+    (n, c) float64
     """
-    h, w = texture.shape[:2]
-    tex = np.asarray(texture, dtype=np.float64)[::-1]  # row j <-> v = (j + 0.5) / h
-    x = uv[:, 0] * w - 0.5
-    y = uv[:, 1] * h - 0.5
-    x0, y0 = np.floor(x), np.floor(y)
-    fx, fy = (x - x0)[:, None], (y - y0)[:, None]
-    i0 = np.clip(x0.astype(np.int64), 0, w - 1)
-    i1 = np.clip(x0.astype(np.int64) + 1, 0, w - 1)
-    j0 = np.clip(y0.astype(np.int64), 0, h - 1)
-    j1 = np.clip(y0.astype(np.int64) + 1, 0, h - 1)
-    top = (1 - fx) * tex[j0, i0] + fx * tex[j0, i1]
-    bottom = (1 - fx) * tex[j1, i0] + fx * tex[j1, i1]
-    return (1 - fy) * top + fy * bottom
+    clamped = Sampler("CLAMP_TO_EDGE", "CLAMP_TO_EDGE", "LINEAR", "LINEAR")
+    return sample(texture, uv, clamped)
+
+
+def pixel_alpha(mesh, idx: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(n,) float64 the alpha an ``alpha_mode = "MASK"`` mesh has at pixels of triangles
+    ``idx`` with barycentrics ``b`` (n, 3): its ``alpha`` times the texture's."""
+    alpha = np.full(len(idx), float(mesh.alpha))
+    if mesh.texture is not None and mesh.texture.shape[2] == 4:
+        uv = np.einsum("nk,nkc->nc", b, mesh.uvs[mesh.faces[idx]])
+        alpha *= sample(mesh.texture[..., 3:], uv, mesh.sampler)[:, 0]
+    return alpha
 
 
 def pixel_colors(mesh, base: np.ndarray, idx: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -69,5 +71,5 @@ def pixel_colors(mesh, base: np.ndarray, idx: np.ndarray, b: np.ndarray) -> np.n
         cm *= np.einsum("nk,nkc->nc", b, mesh.colors[corners])
     if mesh.texture is not None:
         uv = np.einsum("nk,nkc->nc", b, mesh.uvs[corners])
-        cm *= sample_bilinear(mesh.texture, uv)
+        cm *= sample(mesh.texture, uv, mesh.sampler)[:, :3]
     return cm

@@ -23,32 +23,16 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-import trimesh
 
-from glshade.errors import MeshError
 from glshade.meshes.mesh import Mesh
+from glshade.meshes.texture import srgb_to_linear
 
 
-def srgb_to_linear(c: np.ndarray) -> np.ndarray:
-    """Decode sRGB values in [0, 1] to linear (IEC 61966-2-1), any shape, float64."""
-    c = np.asarray(c, dtype=np.float64)
-    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
-
-
-def _file_normals(g: trimesh.Trimesh) -> np.ndarray | None:
+def _file_normals(g) -> np.ndarray | None:
     got = g._cache.cache.get("vertex_normals")  # only set when the file had normals
     if got is None or np.shape(got) != np.shape(g.vertices):
         return None
     return np.asarray(got, dtype=np.float64)
-
-
-def _image(img: object, what: str) -> np.ndarray:
-    """(h, w, 3) float32 linear RGB of a PIL image (sRGB-encoded), row 0 the top."""
-    try:
-        rgb = np.asarray(img.convert("RGB"), dtype=np.float64) / 255.0
-    except Exception as exc:  # PIL raises many kinds for a broken image
-        raise MeshError(f"{what}: cannot decode the image ({type(exc).__name__}: {exc})") from None
-    return srgb_to_linear(rgb).astype(np.float32)
 
 
 def _place(transform: np.ndarray, vertices: np.ndarray, normals: np.ndarray | None):
@@ -66,7 +50,13 @@ def _unit(n: np.ndarray) -> np.ndarray:
     return np.where(length > 0.0, n / np.where(length > 0.0, length, 1.0), 0.0)
 
 
-def mesh_from_trimesh(g: trimesh.Trimesh, transform: np.ndarray, name: str, path: Path) -> Mesh:
+def mesh_from_trimesh(
+    g: object,
+    transform: np.ndarray,
+    name: str,
+    path: Path,
+    materials: dict | None = None,
+) -> Mesh:
     """The :class:`Mesh` of one parsed part, with ``report`` = ``{"used", "ignored"}``.
 
     Parameters
@@ -79,6 +69,9 @@ def mesh_from_trimesh(g: trimesh.Trimesh, transform: np.ndarray, name: str, path
         What the part is called in messages.
     path : Path
         The file (for messages and ``Mesh.source``).
+    materials : dict, optional
+        An OBJ's materials by name (:func:`glshade.meshes.mtl.parse_mtl`); the part's
+        trimesh material is looked up by its name.
     """
     used: list[str] = []
     ignored: list[str] = []
@@ -91,69 +84,31 @@ def mesh_from_trimesh(g: trimesh.Trimesh, transform: np.ndarray, name: str, path
     vertices, normals = _place(np.asarray(transform, dtype=np.float64), vertices, normals)
     if normals is not None:
         normals = _unit(normals)
-    colors = uvs = texture = None
+    colors = uvs = texture = sampler = None
     material: dict = {}
     visual = g.visual
     kind = getattr(visual, "kind", None)
-    is_gltf = path.suffix.lower() in (".glb", ".gltf")
     if kind == "vertex":
         raw = np.asarray(visual.vertex_colors, dtype=np.float64)[:, :3] / 255.0
-        colors = raw if is_gltf else srgb_to_linear(raw)
-        used.append("vertex colours (COLOR_0)" if is_gltf else "vertex colours")
+        colors = srgb_to_linear(raw)
+        used.append("vertex colours")
     elif kind == "texture":
-        attrs = getattr(visual, "vertex_attributes", {}) or {}
-        if "color" in attrs and len(attrs["color"]) == len(vertices):
-            raw = np.asarray(attrs["color"], dtype=np.float64)[:, :3]
-            colors = raw / 255.0 if raw.max() > 1.0 else raw
-            used.append("vertex colours (COLOR_0)")
-        mat = visual.material
-        image = None
-        if isinstance(mat, trimesh.visual.material.PBRMaterial):
-            factor = mat.baseColorFactor
-            if factor is not None:
-                material["color"] = tuple(float(x) / 255.0 for x in np.asarray(factor)[:3])
-                used.append("baseColorFactor")
-            image = mat.baseColorTexture
-            if image is not None:
-                used.append("baseColorTexture")
-            for key in (
-                "metallicFactor",
-                "roughnessFactor",
-                "metallicRoughnessTexture",
-                "normalTexture",
-                "occlusionTexture",
-                "emissiveTexture",
-                "emissiveFactor",
-            ):
-                value = getattr(mat, key, None)
-                if value is not None and not (key == "emissiveFactor" and not np.any(value)):
-                    ignored.append(key)
-            if getattr(mat, "alphaMode", None) not in (None, "OPAQUE"):
-                ignored.append(f"alphaMode {mat.alphaMode}")
-        elif isinstance(mat, trimesh.visual.material.SimpleMaterial):
-            given = {k.lower(): v for k, v in (mat.kwargs or {}).items()}
-            if "kd" in given:
-                material["color"] = tuple(float(x) for x in np.asarray(given["kd"])[:3])
-                used.append("Kd")
-            if "ks" in given:
-                material["specular_color"] = tuple(float(x) for x in np.asarray(given["ks"])[:3])
-                used.append("Ks")
-            if "ns" in given and float(np.asarray(given["ns"]).ravel()[0]) > 0.0:
-                material["shininess"] = float(np.asarray(given["ns"]).ravel()[0])
-                used.append("Ns")
-            image = mat.image
-            if image is not None:
-                used.append("map_Kd")
-            for key in sorted(set(given) - {"kd", "ks", "ns"}):
-                ignored.append(key.capitalize() if len(key) == 2 else key)
-        if image is not None:
-            raw_uv = getattr(visual, "uv", None)
-            if raw_uv is None or len(raw_uv) != len(vertices):
-                ignored.append("texture (no texture coordinates)")
-            else:
-                uvs = np.asarray(raw_uv, dtype=np.float64)
-                texture = _image(image, f"{name} texture")
-                used.append("texture coordinates")
+        mat = getattr(visual, "material", None)
+        raw_uv = getattr(visual, "uv", None)
+        if raw_uv is not None and len(raw_uv) == len(vertices):
+            uvs = np.asarray(raw_uv, dtype=np.float64)  # carried; used where a texture is
+        found = (materials or {}).get(getattr(mat, "name", None))
+        if found is not None:
+            material = dict(found.material)
+            used += found.used
+            ignored += found.ignored
+            if found.texture is not None:
+                if uvs is None:
+                    ignored.append("map_Kd (no texture coordinates)")
+                else:
+                    uvs = found.map_uv(uvs)
+                    texture, sampler = found.texture, found.sampler
+                    used.append("texture coordinates")
     report = {"used": used, "ignored": ignored}
     return Mesh(
         vertices,
@@ -163,6 +118,7 @@ def mesh_from_trimesh(g: trimesh.Trimesh, transform: np.ndarray, name: str, path
         colors=colors,
         uvs=uvs,
         texture=texture,
+        sampler=sampler,
         material=material,
         source=str(path),
         report=report,

@@ -25,7 +25,6 @@ import numbers
 from collections.abc import Callable
 
 import numpy as np
-import trimesh
 
 from glshade.errors import SceneError
 from glshade.meshes.mesh import Mesh
@@ -181,6 +180,8 @@ def icosphere(level: int = 2, radius: float = 1.0) -> Mesh:
     """
     level = _whole("icosphere", "level", level, 0, _MAX_LEVEL)
     radius = _real("icosphere", "radius", radius, positive=True)
+    import trimesh.creation  # loaded only here: it brings scipy and networkx
+
     ico = trimesh.creation.icosphere(subdivisions=level, radius=radius)
     vertices = np.array(ico.vertices, dtype=np.float64)
     # project again so every vertex is at ``radius`` to rounding, whatever trimesh did

@@ -37,13 +37,12 @@ from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
-import trimesh
 
-import glshade.meshes.attributes as attributes
 from glshade.errors import MeshError
 from glshade.files import read_regular_file, regular_file
 from glshade.meshes.filechecks import check_declared, file_object, prepare, resolver
 from glshade.meshes.mesh import Mesh
+from glshade.meshes.policy import Loader, current, printable
 
 SUPPORTED_EXTENSIONS: tuple[str, ...] = ("obj", "ply", "stl", "off", "glb", "gltf")
 """File extensions :func:`load_mesh` reads (case-insensitive)."""
@@ -93,55 +92,56 @@ def _line_indices(raw: bytes) -> set[int]:
 
 
 _OBJ_MTLLIB = re.compile(rb"^[ \t]*mtllib[ \t]+([^\r\n#]+)", re.MULTILINE)
-_MTL_MAP_KD = re.compile(r"^[ \t]*map_Kd[ \t]+([^\r\n#]+)", re.MULTILINE | re.IGNORECASE)
+_OBJ_USEMTL = re.compile(rb"^[ \t]*usemtl[ \t]+([^\r\n#]+)", re.MULTILINE)
+#: The material library glshade hands trimesh in place of the file's: only the names (the
+#: materials themselves are read by :mod:`glshade.meshes.mtl`).
+_NAMES_MTL = "glshade-material-names.mtl"
 
 
-def _check_obj_textures(path: Path, data: bytes) -> None:
-    """MeshError if a material library or a ``map_Kd`` image an OBJ names is missing or
-    cannot be decoded (trimesh would log a warning and drop the texture)."""
+def _library_names(raw: str, base: Path) -> list[str]:
+    """The file names of an ``mtllib`` line: the whole rest of the line when that file
+    exists (a name with spaces), else each word (the specification allows a list)."""
+    whole = raw.strip()
+    if (base / whole).exists() or len(whole.split()) == 1:
+        return [whole]
+    return whole.split()
+
+
+def _obj_materials(path: Path, data: bytes, loader: Loader) -> dict:
+    """Material name -> :class:`~glshade.meshes.mtl.MtlMaterial` of every library the OBJ
+    names; a library that is missing, unreadable or outside the folder is dropped under
+    the loader's policy (the parts keep the default material)."""
+    from glshade.meshes.mtl import parse_mtl
+
+    out: dict = {}
     for raw in _OBJ_MTLLIB.findall(data):
-        name = raw.decode(errors="replace").strip()
-        mtl = _regular(path.parent / name, f"{path}: mtllib {name}")
-        text = read_regular_file(mtl, "material library", MeshError).decode(errors="replace")
-        for value in _MTL_MAP_KD.findall(text):
-            image = value.split()[-1]  # options (-s 1 1 1, -clamp on) come first
-            _check_image(mtl.parent / image, f"{mtl}: map_Kd {image}")
+        for name in _library_names(raw.decode(errors="replace"), path.parent):
+            shown = f"mtllib {printable(name)}"
+            target, why = loader.resolve(name)
+            if target is None:
+                loader.drop(shown, why, "the default material is used")
+                continue
+            try:
+                mtl = regular_file(target, "file", MeshError)
+                text = read_regular_file(mtl, "material library", MeshError)
+            except MeshError as exc:
+                reason = str(exc).removeprefix(f"{target}: ")
+                loader.drop(shown, f"{reason} ({target})", "the default material is used")
+                continue
+            out.update(parse_mtl(text.decode(errors="replace"), mtl.parent, loader))
+    return out
 
 
-def _regular(path: Path, what: str) -> Path:
-    """``path`` if it is a regular file, else MeshError naming ``what`` and the reason the
-    shared check gives (no such file, a link loop, a FIFO, ...), then the path."""
-    try:
-        return regular_file(path, "file", MeshError)
-    except MeshError as exc:
-        reason = str(exc).removeprefix(f"{path}: ")
-        raise MeshError(f"{what}: {reason} ({path})") from None
-
-
-def _check_image(path: Path, what: str) -> None:
-    """MeshError naming ``what`` if the image at ``path`` is missing or undecodable."""
-    from PIL import Image, UnidentifiedImageError
-
-    _regular(path, what)  # a FIFO or a device would block the decoder
-    try:
-        with Image.open(path) as img:
-            img.load()
-    except (OSError, UnidentifiedImageError, ValueError) as exc:
-        raise MeshError(f"{what}: cannot decode the image ({exc})") from None
-
-
-def _check_gltf_images(path: Path, data: bytes) -> None:
-    """MeshError if a ``.gltf`` names an external image file that is missing or broken."""
-    import json
-
-    try:
-        doc = json.loads(data)
-    except ValueError:
-        return  # trimesh reports the syntax error
-    for image in doc.get("images", []) if isinstance(doc, dict) else []:
-        uri = image.get("uri") if isinstance(image, dict) else None
-        if isinstance(uri, str) and not uri.startswith("data:"):
-            _check_image(path.parent / uri, f"{path}: image {uri}")
+def _names_only(data: bytes) -> tuple[bytes, bytes]:
+    """The OBJ bytes with its ``mtllib`` lines replaced by one naming
+    :data:`_NAMES_MTL`, and that library's text (a ``newmtl`` per ``usemtl`` name), so
+    trimesh keeps the parts apart by material name and reads no material itself."""
+    names = sorted({n.strip() for n in _OBJ_USEMTL.findall(data)})
+    body = _OBJ_MTLLIB.sub(b"", data)
+    if not names:
+        return body, b""
+    lib = b"".join(b"newmtl " + n + b"\n" for n in names)
+    return b"mtllib " + _NAMES_MTL.encode() + b"\n" + body, lib
 
 
 def _read_error(path: Path, ext: str, exc: Exception) -> MeshError:
@@ -212,7 +212,45 @@ def load_mesh(path: str | os.PathLike[str], name: str | None = None) -> Mesh:
     )
 
 
-def load_meshes(path: str | os.PathLike[str]) -> list[Mesh]:
+class _NamesResolver:
+    """trimesh's file resolver, answering for :data:`_NAMES_MTL` with the names-only
+    library (everything else as the wrapped resolver does)."""
+
+    def __init__(self, inner, names_lib: bytes) -> None:
+        self.inner = inner
+        self.names_lib = names_lib
+        self.parent = getattr(inner, "parent", None)
+        self.file_name = getattr(inner, "file_name", None)
+        self.file_path = getattr(inner, "file_path", None)
+
+    def get(self, name: str) -> bytes:
+        if name.strip() == _NAMES_MTL:
+            return self.names_lib
+        raise MeshError(f"{name}: glshade reads an OBJ's materials itself")
+
+    def __getitem__(self, name: str) -> bytes:
+        return self.get(name)
+
+    def __getattr__(self, key: str):
+        return getattr(self.inner, key)
+
+
+#: The lights and cameras of the last glTF file each path was read from (for a scene
+#: that sets none); see :func:`file_scene`.
+_LAST_SCENE: dict = {}
+
+
+def file_scene(path: str | os.PathLike[str]):
+    """The :class:`~glshade.meshes.gltf.GltfFile` (lights, cameras, notes) of the glTF
+    file ``path`` as :func:`load_meshes` last read it, or None."""
+    return _LAST_SCENE.get(str(Path(path)))
+
+
+def load_meshes(
+    path: str | os.PathLike[str],
+    strict: bool | None = None,
+    allow_outside: bool | None = None,
+) -> list[Mesh]:
     """Read every mesh of a file, one :class:`Mesh` per scene-graph node (glTF/GLB) or per
     material group (OBJ), with what the file says about it (:mod:`glshade.meshes.attributes`).
 
@@ -221,23 +259,51 @@ def load_meshes(path: str | os.PathLike[str]) -> list[Mesh]:
     texture and material keys when the file has them, and ``report`` saying what was used
     and what was ignored.
 
+    ``strict`` and ``allow_outside`` (default: :func:`glshade.meshes.policy.current`)
+    say what happens to a material library or texture that is missing, broken or outside
+    the model's folder: by default it is dropped with a
+    :class:`~glshade.meshes.policy.MeshWarning` and listed under "ignored".
+
     Raises
     ------
     MeshError
-        As :func:`load_mesh`; also for a texture the file names that is missing or cannot
-        be decoded, and for NaN/Inf normals or texture coordinates.
+        As :func:`load_mesh`; for NaN/Inf normals or texture coordinates; under ``strict``
+        for a material library or texture that cannot be used.
     """
     path = Path(path)
+    policy = current(strict, allow_outside)
     ext, data = _checked(path)
+    loader = Loader(path, policy)
+    if ext in ("gltf", "glb"):
+        from glshade.meshes.gltf import read_gltf
+
+        got = read_gltf(path, data, loader)
+        if not got.parts:
+            raise MeshError(
+                f"{path}: the file contains no triangles"
+                + (f" ({'; '.join(got.notes)})" if got.notes else "")
+            )
+        for part in got.parts:
+            part.report["ignored"] = list(part.report["ignored"]) + loader.dropped + got.notes
+        _LAST_SCENE[str(path)] = got
+        return got.parts
+    import trimesh
+
+    import glshade.meshes.attributes as attributes
+
+    materials = {}
     if ext == "obj":
-        _check_obj_textures(path, data)
-    elif ext == "gltf":
-        _check_gltf_images(path, data)
+        materials = _obj_materials(path, data, loader)
+        data, names_lib = _names_only(data)
+        res = resolver(path)
+        res = _NamesResolver(res, names_lib)
+    else:
+        res = resolver(path)
     try:
         loaded = trimesh.load(
             file_object(data, ext),
             file_type=ext,
-            resolver=resolver(path),
+            resolver=res,
             force="scene",
             process=False,
         )
@@ -256,9 +322,13 @@ def load_meshes(path: str | os.PathLike[str]) -> list[Mesh]:
             continue  # points and lines: nothing to shade
         label = path.stem if len(nodes) == 1 else f"{path.stem}:{node}"
         try:
-            parts.append(attributes.mesh_from_trimesh(g, np.asarray(transform), label, path))
+            part = attributes.mesh_from_trimesh(
+                g, np.asarray(transform), printable(label), path, materials
+            )
         except MeshError as exc:
             raise MeshError(f"{path}: {exc}") from None
+        part.report["ignored"] = list(part.report["ignored"]) + loader.dropped
+        parts.append(part)
     if not parts:
         raise MeshError(
             f"{path}: the file contains no triangles (only points or lines, or content "

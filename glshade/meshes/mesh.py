@@ -8,9 +8,11 @@ from functools import cached_property
 import numpy as np
 
 from glshade.errors import MeshError
+from glshade.meshes.texture import Sampler
 
-#: How far outside [0, 1] a texture coordinate may lie (float noise of exporters).
-UV_SLACK = 1e-6
+ALPHA_MODES: tuple[str, ...] = ("OPAQUE", "MASK", "BLEND")
+"""glTF's ``alphaMode`` values; MASK discards below :attr:`Mesh.alpha_cutoff`, BLEND is
+drawn opaque (``docs/files.md``)."""
 
 
 def _require_finite(a: np.ndarray, what: str, values: str) -> None:
@@ -59,9 +61,20 @@ class Mesh:
         Linear RGB vertex colours in [0, 1] (they multiply the material colour ``Cm``).
     uvs : (n, 2) float64 or None
         Texture coordinates, ``(0, 0)`` the bottom-left of :attr:`texture` (glTF's and
-        OBJ's v axis both point up after loading).
-    texture : (h, w, 3) float32 or None
-        Linear RGB base-colour texture, row 0 the top; needs :attr:`uvs`.
+        OBJ's v axis both point up after loading). Any finite value: the
+        :attr:`sampler`'s wrap modes say what lies outside [0, 1]. Without a texture
+        they are carried and unused.
+    texture : (h, w, 3) or (h, w, 4) float32 or None
+        Linear RGB base-colour texture (and linear alpha, for ``alpha_mode = "MASK"``),
+        row 0 the top; needs :attr:`uvs`.
+    sampler : Sampler or None
+        How :attr:`texture` is sampled (None: glTF's defaults, repeat and linear).
+    alpha_mode : str
+        One of :data:`ALPHA_MODES`.
+    alpha : float
+        The material's alpha (glTF ``baseColorFactor[3]``), multiplied by the texture's.
+    alpha_cutoff : float
+        MASK: pixels whose alpha is below it are not drawn.
     material : dict
         Material keys the file set (scene-file names: ``color``, ``specular_color``,
         ``shininess``); the scene's own ``[meshes.material]`` keys win over them.
@@ -79,6 +92,10 @@ class Mesh:
     colors: np.ndarray | None = None
     uvs: np.ndarray | None = None
     texture: np.ndarray | None = None
+    sampler: Sampler | None = None
+    alpha_mode: str = "OPAQUE"
+    alpha: float = 1.0
+    alpha_cutoff: float = 0.5
     material: dict = field(default_factory=dict)
     source: str | None = None
     report: dict = field(default_factory=dict)
@@ -136,24 +153,23 @@ class Mesh:
             raise MeshError(f"{self.name}: vertex colors must lie in [0, 1]")
         if self.texture is not None:
             t = np.asarray(self.texture, dtype=np.float32)
-            if t.ndim != 3 or t.shape[2] != 3 or t.shape[0] < 1 or t.shape[1] < 1:
-                raise MeshError(f"{self.name}: texture must have shape (h, w, 3), got {t.shape}")
+            if t.ndim != 3 or t.shape[2] not in (3, 4) or t.shape[0] < 1 or t.shape[1] < 1:
+                raise MeshError(
+                    f"{self.name}: texture must have shape (h, w, 3) or (h, w, 4), got {t.shape}"
+                )
             if not np.isfinite(t).all() or t.min() < 0.0 or t.max() > 1.0:
                 raise MeshError(f"{self.name}: texture values must be finite, in [0, 1]")
             if self.uvs is None:
                 raise MeshError(f"{self.name}: a texture needs texture coordinates (uvs)")
-            # the sampler clamps to the edge: a coordinate outside [0, 1] would not wrap as
-            # the file's author may have meant (repeat), so it is refused rather than guessed
-            used = self.uvs[self.faces.ravel()]
-            out = (used < -UV_SLACK) | (used > 1.0 + UV_SLACK)
-            if out.any():
-                i = int(self.faces.ravel()[np.flatnonzero(out.any(axis=1))[0]])
-                raise MeshError(
-                    f"{self.name}: texture coordinate of vertex {i} is out of range "
-                    f"({self.uvs[i].tolist()}); glshade samples textures clamped to [0, 1] "
-                    "and does not wrap"
-                )
             s(self, "texture", np.ascontiguousarray(t))
+        if self.sampler is not None and not isinstance(self.sampler, Sampler):
+            raise MeshError(f"{self.name}: sampler must be a glshade.meshes.texture.Sampler")
+        if self.alpha_mode not in ALPHA_MODES:
+            raise MeshError(f"{self.name}: alpha_mode = {self.alpha_mode!r}: one of {ALPHA_MODES}")
+        for key in ("alpha", "alpha_cutoff"):
+            value = getattr(self, key)
+            if not (isinstance(value, (int, float)) and 0.0 <= value <= 1.0):
+                raise MeshError(f"{self.name}: {key} = {value!r} must be a number in [0, 1]")
 
     @property
     def triangles(self) -> np.ndarray:

@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import warnings
 from dataclasses import replace
 from pathlib import Path
 
@@ -80,7 +81,45 @@ def _scene_arguments(p: argparse.ArgumentParser, methods_flag: bool = True) -> N
         help="disable highlight and diffuse culling (walia-singh)",
     )
     p.add_argument("--backend", choices=("auto", "egl", "osmesa"), default="auto")
+    p.add_argument(
+        "--strict",
+        action="store_true",
+        default=None,
+        help="a missing material library or texture, or one outside the model's folder, is "
+        "an error (default: a warning, and the material's colour; also GLSHADE_STRICT=1)",
+    )
+    p.add_argument(
+        "--allow-outside",
+        action="store_true",
+        default=None,
+        help="let a model read files outside its own folder (../, absolute paths, symbolic "
+        "links); only for files you trust",
+    )
     add_camera_arguments(p)
+
+
+def _source_scene(args: argparse.Namespace, load_scene) -> Scene | None:
+    """The scene of a scene file or of mesh files (a mesh file given in the scene file's
+    place is rendered as ``--mesh FILE``); None for a builtin."""
+    from glshade.meshes import SUPPORTED_EXTENSIONS
+    from glshade.tools.file_scene import file_scene
+
+    mesh = args.mesh
+    if args.scene:
+        ext = Path(args.scene).suffix.lower()
+        if ext.lstrip(".") in SUPPORTED_EXTENSIONS:
+            mesh = [{"file": args.scene}]
+        elif ext != ".toml":
+            raise SceneError(
+                f"{args.scene}: neither a scene file (.toml) nor a mesh file ("
+                + ", ".join("." + e for e in SUPPORTED_EXTENSIONS)
+                + ")"
+            )
+        else:
+            return load_scene(args.scene)
+    if mesh:
+        return file_scene(mesh_items(mesh), mesh)
+    return None
 
 
 def build_scene(args: argparse.Namespace) -> Scene:
@@ -93,15 +132,11 @@ def build_scene(args: argparse.Namespace) -> Scene:
         raise SceneError("give exactly one of: a scene file, --mesh FILE or --builtin NAME")
     if args.param and not args.builtin:
         raise SceneError("--param only applies to --builtin meshes")
-    if args.scene:
-        if Path(args.scene).suffix.lower() != ".toml":
-            raise SceneError(
-                f"{args.scene}: a scene file ends in .toml; for a mesh file use --mesh"
-            )
-        scene = load_scene(args.scene)
-    elif args.mesh:
-        scene = Scene(meshes=mesh_items(args.mesh))
-    else:
+    from glshade.meshes.policy import active
+
+    with active(getattr(args, "strict", None), getattr(args, "allow_outside", None)):
+        scene = _source_scene(args, load_scene)
+    if scene is None:
         scene = Scene(meshes=(SceneMesh(builtin(args.builtin, **dict(args.param))),))
     changes = {}
     for key in ("size", "samples", "barycentrics", "cull", "controls"):
@@ -363,9 +398,26 @@ def main(argv: list[str] | None = None) -> int:
 
     def command() -> int:
         env.check()  # a typo'd GLSHADE_* variable or value stops here, naming the allowed ones
-        return int(args.func(args) or 0)
+        with warnings.catch_warnings():
+            warnings.showwarning = _show_warning
+            return int(args.func(args) or 0)
 
     return run_guarded(command, debug=getattr(args, "debug", False) or _env_debug())
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    """A warning glshade raises (a dropped texture, ...) as one line on stderr."""
+    from glshade.meshes.policy import MeshWarning
+
+    if issubclass(category, MeshWarning):
+        text = " ".join(str(message).split("\n"))
+        print(f"glshade: warning: {text}", file=sys.stderr)
+    else:
+        print(
+            warnings.formatwarning(message, category, filename, lineno, line),
+            file=sys.stderr,
+            end="",
+        )
 
 
 def _env_debug() -> bool:

@@ -1,0 +1,277 @@
+"""Base-colour textures as files define them: the sampler (wrap and filter modes), image
+decoding to linear values, ``KHR_texture_transform``, and the numpy sampler the oracle uses.
+
+The GPU side (``glshade/gpu/textures.py``, ``shaders/material.glsl``) samples what
+:func:`sample` computes:
+
+- **Wrap modes** per axis, glTF's names: ``REPEAT`` (glTF's default, and MTL's unless
+  ``-clamp on``), ``MIRRORED_REPEAT``, ``CLAMP_TO_EDGE``. The texel index ``i`` of a
+  coordinate is wrapped as OpenGL 3.3 §3.8.10 does: repeat ``i mod w``; mirrored repeat
+  ``i mod 2w`` folded back (``2w - 1 - i`` on the second half); clamp ``0..w-1``.
+- **Filters**: ``NEAREST`` or ``LINEAR`` magnification; minification may ask for mipmaps
+  (``LINEAR_MIPMAP_LINEAR`` ...), which the GPU builds. The oracle samples the base level
+  with the magnification filter, which is what the GPU does wherever a texel covers at
+  least a pixel (level of detail <= 0); where a texture is minified they differ by the
+  mip filtering, and the tests compare magnified textures only.
+- Texel centres at ``(i + 0.5) / w``; ``v`` points up (``(0, 0)`` is the image's
+  bottom-left; glTF's ``v`` is flipped on reading).
+"""
+
+from __future__ import annotations
+
+import io
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from glshade.errors import MeshError
+
+WRAP_MODES: tuple[str, ...] = ("REPEAT", "MIRRORED_REPEAT", "CLAMP_TO_EDGE")
+"""The wrap modes a sampler may have (glTF 2.0 ``sampler.wrapS/wrapT``)."""
+
+FILTERS: tuple[str, ...] = (
+    "NEAREST",
+    "LINEAR",
+    "NEAREST_MIPMAP_NEAREST",
+    "LINEAR_MIPMAP_NEAREST",
+    "NEAREST_MIPMAP_LINEAR",
+    "LINEAR_MIPMAP_LINEAR",
+)
+"""Filter names; the four ``*_MIPMAP_*`` apply to minification only."""
+
+GL_ENUMS: dict[int, str] = {
+    9728: "NEAREST",
+    9729: "LINEAR",
+    9984: "NEAREST_MIPMAP_NEAREST",
+    9985: "LINEAR_MIPMAP_NEAREST",
+    9986: "NEAREST_MIPMAP_LINEAR",
+    9987: "LINEAR_MIPMAP_LINEAR",
+    10497: "REPEAT",
+    33648: "MIRRORED_REPEAT",
+    33071: "CLAMP_TO_EDGE",
+}
+"""glTF's numeric sampler values (OpenGL enums) -> names."""
+
+
+@dataclass(frozen=True)
+class Sampler:
+    """How a texture is sampled.
+
+    Attributes
+    ----------
+    wrap_s, wrap_t : str
+        One of :data:`WRAP_MODES`, for u and v.
+    mag_filter : str
+        ``"NEAREST"`` or ``"LINEAR"``.
+    min_filter : str
+        Any of :data:`FILTERS`; a ``*_MIPMAP_*`` filter makes the GPU build mipmaps.
+
+    The defaults are glTF's wrap (``REPEAT``) and, for the filters glTF leaves to the
+    implementation, what three.js' and Blender's importers use (linear, trilinear
+    minification).
+    """
+
+    wrap_s: str = "REPEAT"
+    wrap_t: str = "REPEAT"
+    mag_filter: str = "LINEAR"
+    min_filter: str = "LINEAR_MIPMAP_LINEAR"
+
+    def __post_init__(self) -> None:
+        for key in ("wrap_s", "wrap_t"):
+            if getattr(self, key) not in WRAP_MODES:
+                raise MeshError(f"sampler {key} = {getattr(self, key)!r}: one of {WRAP_MODES}")
+        if self.mag_filter not in FILTERS[:2]:
+            raise MeshError(f"sampler mag_filter = {self.mag_filter!r}: NEAREST or LINEAR")
+        if self.min_filter not in FILTERS:
+            raise MeshError(f"sampler min_filter = {self.min_filter!r}: one of {FILTERS}")
+
+    @property
+    def mipmaps(self) -> bool:
+        """Whether the minification filter reads mipmaps."""
+        return "MIPMAP" in self.min_filter
+
+    def describe(self) -> str:
+        """``"wrap REPEAT/CLAMP_TO_EDGE, LINEAR/LINEAR_MIPMAP_LINEAR"`` for reports."""
+        wrap = self.wrap_s if self.wrap_s == self.wrap_t else f"{self.wrap_s}/{self.wrap_t}"
+        return f"wrap {wrap}, filter {self.mag_filter}/{self.min_filter}"
+
+
+#: MTL's sampling: repeat unless ``-clamp on``; bilinear with mipmaps (what Blender does).
+MTL_SAMPLER = Sampler()
+
+
+def gltf_sampler(doc: dict | None) -> Sampler:
+    """The :class:`Sampler` of a glTF ``samplers[i]`` object (None: the defaults).
+
+    Raises
+    ------
+    MeshError
+        A value that is not one of glTF's enums.
+    """
+    doc = doc or {}
+    names = {}
+    for key, field, default in (
+        ("wrapS", "wrap_s", 10497),
+        ("wrapT", "wrap_t", 10497),
+        ("magFilter", "mag_filter", 9729),
+        ("minFilter", "min_filter", 9987),
+    ):
+        value = doc.get(key, default)
+        if value not in GL_ENUMS:
+            raise MeshError(f"sampler {key} = {value!r} is not a glTF sampler value")
+        names[field] = GL_ENUMS[value]
+    return Sampler(**names)
+
+
+# --- images -----------------------------------------------------------------------------------
+
+
+def srgb_to_linear(c: np.ndarray) -> np.ndarray:
+    """Decode sRGB values in [0, 1] to linear (IEC 61966-2-1), any shape, float64."""
+    c = np.asarray(c, dtype=np.float64)
+    return np.where(c <= 0.04045, c / 12.92, ((c + 0.055) / 1.055) ** 2.4)
+
+
+def image_size(data: bytes) -> tuple[int, int] | None:
+    """(width, height) an encoded image declares in its header, without decoding it; None
+    when pillow does not recognize the bytes."""
+    from PIL import Image
+
+    try:
+        with Image.open(io.BytesIO(data)) as img:
+            return int(img.size[0]), int(img.size[1])
+    except Exception:  # pillow raises many kinds for bytes that are not an image
+        return None
+
+
+def decode_image(data: bytes, what: str) -> np.ndarray:
+    """(h, w, 4) float32 of an encoded image: linear RGB (decoded from sRGB) and alpha,
+    row 0 the top, each channel at its real value whatever the storage.
+
+    8- and 16-bit grey (``L``, ``I;16``), grey + alpha (``LA``), palette (``P``, with its
+    transparency), RGB and RGBA images are read as what they hold: a 16-bit grey texel of
+    32768 is 32768 / 65535, not clipped to white. Alpha is linear.
+
+    Raises
+    ------
+    MeshError
+        Naming ``what``: the bytes are not an image pillow decodes, or are truncated.
+    """
+    from PIL import Image
+
+    try:
+        with Image.open(io.BytesIO(data)) as img:
+            img.load()
+            mode = img.mode
+            if mode in ("I;16", "I;16B", "I;16L", "I;16N", "I"):
+                a = np.asarray(img, dtype=np.float64)
+                scale = 65535.0 if mode != "I" or a.max(initial=0) > 255 else 255.0
+                grey = np.clip(a / scale, 0.0, 1.0)
+                rgba = np.stack([grey, grey, grey, np.ones_like(grey)], axis=-1)
+            elif mode == "F":
+                grey = np.clip(np.asarray(img, dtype=np.float64), 0.0, 1.0)
+                rgba = np.stack([grey, grey, grey, np.ones_like(grey)], axis=-1)
+            else:
+                if mode not in ("RGBA", "RGB", "L", "LA"):
+                    img = img.convert("RGBA")  # palette (with its transparency), CMYK, ...
+                a = np.asarray(img, dtype=np.float64) / 255.0
+                if a.ndim == 2:
+                    a = a[..., None]
+                if a.shape[2] in (1, 2):  # grey, grey + alpha
+                    alpha = a[..., 1:2] if a.shape[2] == 2 else np.ones_like(a[..., :1])
+                    a = np.concatenate([a[..., :1].repeat(3, axis=2), alpha], axis=2)
+                elif a.shape[2] == 3:
+                    a = np.concatenate([a, np.ones_like(a[..., :1])], axis=2)
+                rgba = a
+    except MemoryError:
+        raise
+    except Exception as exc:  # pillow raises many kinds for a broken image
+        raise MeshError(f"{what}: cannot decode the image ({type(exc).__name__}: {exc})") from None
+    out = np.empty(rgba.shape, dtype=np.float32)
+    out[..., :3] = srgb_to_linear(rgba[..., :3])
+    out[..., 3] = rgba[..., 3]
+    return out
+
+
+# --- KHR_texture_transform --------------------------------------------------------------------
+
+
+def texture_transform(ext: dict) -> np.ndarray:
+    """The (3, 3) float64 matrix of a ``KHR_texture_transform`` object, in glTF's UV frame
+    (v down): ``T(offset) R(rotation) S(scale)`` with the extension's rotation
+    ``[[cos, sin], [-sin, cos]]``.
+
+    Raises
+    ------
+    MeshError
+        A value of the wrong shape or not finite.
+    """
+    try:
+        off = np.asarray(ext.get("offset", (0.0, 0.0)), dtype=np.float64).reshape(2)
+        scale = np.asarray(ext.get("scale", (1.0, 1.0)), dtype=np.float64).reshape(2)
+        rot = float(ext.get("rotation", 0.0))
+    except (TypeError, ValueError):
+        raise MeshError(
+            f"KHR_texture_transform {ext!r}: offset, rotation, scale must be numbers"
+        ) from None
+    if not (np.isfinite(off).all() and np.isfinite(scale).all() and math.isfinite(rot)):
+        raise MeshError(f"KHR_texture_transform {ext!r}: values must be finite")
+    c, s = math.cos(rot), math.sin(rot)
+    t = np.array([[1.0, 0.0, off[0]], [0.0, 1.0, off[1]], [0.0, 0.0, 1.0]])
+    r = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+    return t @ r @ np.diag([scale[0], scale[1], 1.0])
+
+
+def apply_uv_transform(uv: np.ndarray, matrix: np.ndarray) -> np.ndarray:
+    """(n, 2) float64 ``matrix`` (3, 3) applied to texture coordinates (n, 2). An affine map
+    commutes with the barycentric interpolation, so applying it per vertex is exact."""
+    return uv @ matrix[:2, :2].T + matrix[:2, 2]
+
+
+# --- the numpy sampler ------------------------------------------------------------------------
+
+
+def wrap_index(i: np.ndarray, n: int, mode: str) -> np.ndarray:
+    """Texel indices (any shape, int64) wrapped into ``0..n-1`` as OpenGL does for ``mode``."""
+    if mode == "REPEAT":
+        return np.mod(i, n)
+    if mode == "MIRRORED_REPEAT":
+        k = np.mod(i, 2 * n)
+        return np.where(k < n, k, 2 * n - 1 - k)
+    return np.clip(i, 0, n - 1)
+
+
+def sample(texture: np.ndarray, uv: np.ndarray, sampler: Sampler | None = None) -> np.ndarray:
+    """Samples of a texture at texture coordinates, as the GPU takes them where the
+    texture is magnified (see the module notes).
+
+    Parameters
+    ----------
+    texture : (h, w, c) float
+        Row 0 the top of the image (v = 1).
+    uv : (n, 2) float64
+    sampler : Sampler, optional
+        Default: glTF's (repeat, linear).
+
+    Returns
+    -------
+    (n, c) float64
+    """
+    sampler = sampler or Sampler()
+    h, w = texture.shape[:2]
+    tex = np.asarray(texture, dtype=np.float64)[::-1]  # row j <-> v = (j + 0.5) / h
+    if sampler.mag_filter == "NEAREST":
+        i = wrap_index(np.floor(uv[:, 0] * w).astype(np.int64), w, sampler.wrap_s)
+        j = wrap_index(np.floor(uv[:, 1] * h).astype(np.int64), h, sampler.wrap_t)
+        return tex[j, i]
+    x = uv[:, 0] * w - 0.5
+    y = uv[:, 1] * h - 0.5
+    x0, y0 = np.floor(x), np.floor(y)
+    fx, fy = (x - x0)[:, None], (y - y0)[:, None]
+    x0i, y0i = x0.astype(np.int64), y0.astype(np.int64)
+    i0, i1 = wrap_index(x0i, w, sampler.wrap_s), wrap_index(x0i + 1, w, sampler.wrap_s)
+    j0, j1 = wrap_index(y0i, h, sampler.wrap_t), wrap_index(y0i + 1, h, sampler.wrap_t)
+    top = (1 - fx) * tex[j0, i0] + fx * tex[j0, i1]
+    bottom = (1 - fx) * tex[j1, i0] + fx * tex[j1, i1]
+    return (1 - fy) * top + fy * bottom
