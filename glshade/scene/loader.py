@@ -56,7 +56,7 @@ except ModuleNotFoundError:  # pragma: no cover - Python 3.10
 
 __all__ = ["load_scene", "parse_scene"]
 
-TOP_KEYS = ("render", "camera", "lights", "meshes")
+TOP_KEYS = ("render", "camera", "lights", "meshes", "strict", "allow_outside")
 RENDER_KEYS = tuple(f.name for f in fields(RenderSettings))
 CAMERA_KEYS = tuple(f.name for f in fields(Camera))
 MATERIAL_KEYS = tuple(f.name for f in fields(Material))
@@ -479,7 +479,12 @@ def parse_scene(
     lights = _lights(ctx, data["lights"]) if "lights" in data else (Light(),)
     if "meshes" not in data:
         raise ctx.error("", "the scene has no mesh; add a [[meshes]] table with file or builtin")
-    meshes = _meshes(ctx, data["meshes"], base)
+    # strict / allow_outside: what a mesh file's unusable references do (docs/files.md)
+    policy = {k: _flag(f"{k}", data[k]) for k in ("strict", "allow_outside") if k in data}
+    from glshade.meshes.policy import active
+
+    with active(policy.get("strict"), policy.get("allow_outside")):
+        meshes = _meshes(ctx, data["meshes"], base)
     return _build(
         ctx, "", "scene", Scene, meshes=meshes, lights=lights, camera=camera, render=render
     )
