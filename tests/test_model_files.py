@@ -634,3 +634,37 @@ def test_the_textured_gltf_example_renders(tmp_path):
     covered = img[..., 3] > 0
     # the Cesium logo: blue sky and green hills on the visible faces, not one flat colour
     assert covered.sum() > 300 and np.ptp(img[covered][:, 2].astype(int)) > 60
+
+
+# --- winding and welding at the extremes -------------------------------------------------------
+
+
+def test_orient_keeps_a_consistent_inward_room_beside_a_box_with_one_flipped_face():
+    import trimesh
+
+    from glshade.geometry.normals import weld_faces
+    from glshade.geometry.orient import orient_faces
+
+    room = trimesh.creation.box(extents=(10, 10, 10))
+    box = trimesh.creation.box(extents=(1, 1, 1))
+    room_faces = room.faces[:, ::-1]  # consistent, facing inwards
+    box_faces = box.faces.copy()
+    box_faces[0] = box_faces[0][::-1]  # one flipped face
+    v = np.concatenate([room.vertices, box.vertices])
+    f = np.concatenate([room_faces, box_faces + len(room.vertices)])
+    out = orient_faces(v, f, weld_faces(v, f))
+    assert np.array_equal(out[: len(room_faces)], room_faces)  # the room untouched
+    assert np.array_equal(out[len(room_faces) :], box.faces + len(room.vertices))  # repaired
+
+
+@pytest.mark.parametrize("scale", [1e200, 1e300, 1e-300])
+def test_the_tolerance_weld_does_not_overflow_at_any_scale(scale):
+    from glshade.geometry.normals import weld_faces
+    from glshade.meshes import sphere
+
+    s = sphere()
+    v = s.triangles.reshape(-1, 3)  # three private vertices per face
+    f = np.arange(len(v)).reshape(-1, 3)
+    expect = len(np.unique(weld_faces(v, f, 1e-6)))
+    assert expect == len(s.vertices)
+    assert len(np.unique(weld_faces(v * scale, f, 1e-6))) == expect

@@ -260,6 +260,10 @@ def weld_faces(vertices: np.ndarray, faces: np.ndarray, weld: float | str = "exa
     used = np.zeros(len(v), dtype=bool)
     used[faces.ravel()] = True
     pts = v[used] if not used.all() else v
+    # in a frame scaled by a power of two (exact) to |coordinates| <= 1, so that neither
+    # the diagonal's squares nor hi - lo overflow at any finite scale (1e200, 1e308)
+    _, exponent = np.frexp(float(np.abs(pts).max()))
+    v, pts = np.ldexp(v, -int(exponent)), np.ldexp(pts, -int(exponent))
     lo = pts.min(axis=0)
     diag = float(np.linalg.norm(pts.max(axis=0) - lo))
     eps = float(weld) * diag

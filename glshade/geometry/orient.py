@@ -7,8 +7,9 @@ connected components of that doubled graph come in pairs, one per orientation of
 surface; every face takes the orientation in the pair's first component, so all faces of
 a surface agree. Then a closed surface is turned so that its signed volume is positive
 (normals outwards) and an open one so that most of its area keeps the file's winding. A
-mesh whose winding is consistent already is returned as it is (only the edge sort runs):
-an inside-out but consistent file is the author's choice, not a defect.
+mesh whose winding is consistent already is returned as it is (only the edge sort runs),
+and so is each consistent surface of a mesh whose other surfaces need repair: an
+inside-out but consistent surface is the author's choice, not a defect.
 
 Only manifold edges (exactly two faces after welding) join faces: a non-manifold edge says
 nothing reliable about orientation. A non-orientable surface (a Moebius strip: both nodes
@@ -102,7 +103,13 @@ def orient_faces(vertices: np.ndarray, faces: np.ndarray, welded: np.ndarray) ->
     vol = np.bincount(inverse, volume, minlength=k)
     kept_area = np.bincount(inverse, area * (sign > 0), minlength=k)
     all_area = np.bincount(inverse, area, minlength=k)
-    turn = np.where(closed, vol < 0.0, kept_area < 0.5 * all_area)
+    # a surface with no disagreeing edge is the file's choice (an inward-facing room):
+    # only the surfaces that needed repair are turned
+    disagree = np.zeros(m, dtype=bool)
+    disagree[f[flip == 1]] = True
+    disagree[g[flip == 1]] = True
+    repaired = np.bincount(inverse, disagree, minlength=k) > 0
+    turn = np.where(closed, vol < 0.0, kept_area < 0.5 * all_area) & repaired
     reverse ^= turn[inverse]
     if not reverse.any():
         return faces
