@@ -11,6 +11,12 @@
 // b (see main in shade.glsl), so they are the b-weighted means of the corner values, in
 // perspective and in screen mode alike. Lighting computed in the vertex stage (gouraud)
 // sees Cm = 1 and takes the pixel's Cm in its fragment stage.
+#if defined(EMISSIVE) && defined(FRAGMENT_SHADER)
+// glTF emissiveFactor (EMISSIVE, compiled in only where it is not black): added to the
+// method's intensity, I = emissive + Cm ka + sum ...
+uniform vec3 u_emissive;
+vec3 material_emissive() { return u_emissive; }
+#endif
 #ifdef MATERIAL_COLOR
 #if defined VERTEX_SHADER
 #ifdef VERTEX_COLOR

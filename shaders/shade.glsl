@@ -269,6 +269,9 @@ void main() {
     material_fragment(v_bary.x + v_bary.y + v_bary.z);
 #endif
     f_color = vec4(method_shade(b, p, inv_w), 1.0);
+#ifdef EMISSIVE
+    f_color.rgb += material_emissive();  // glTF emissiveFactor (material.glsl)
+#endif
 #ifdef OUT_POSITION
     vec3 q = v_out_position * inv_w;
 #endif

@@ -668,3 +668,28 @@ def test_the_tolerance_weld_does_not_overflow_at_any_scale(scale):
     expect = len(np.unique(weld_faces(v, f, 1e-6)))
     assert expect == len(s.vertices)
     assert len(np.unique(weld_faces(v * scale, f, 1e-6))) == expect
+
+
+@pytest.mark.parametrize("method", SHADED)
+def test_the_emissive_factor_adds_to_the_intensity(glshade_gl, tmp_path, method):
+    mat = {
+        "emissiveFactor": [0.2, 0.1, 0.0],
+        "extensions": {"KHR_materials_emissive_strength": {"emissiveStrength": 1.5}},
+    }
+    normals = np.tile([0.0, 0.0, 1.0], (4, 1))
+    doc = gltf(QUAD, QUAD_FACES, normals=normals, material=mat)
+    (part,) = load_meshes(write(tmp_path / "e.gltf", doc))
+    assert part.emissive == pytest.approx((0.3, 0.15, 0.0))
+    scene = _scene([SceneMesh(part)], method=method)
+    got = glshade_gl.render(scene)
+    _compare(got, cpu.render(scene))
+    plain = Mesh(part.vertices, part.faces, normals=part.normals)
+    base = glshade_gl.render(
+        _scene([SceneMesh(plain, material=SceneMesh(part).material)], method=method)
+    )
+    both = got.mask & base.mask
+    assert np.allclose(
+        got.color[both][:, :3] - base.color[both][:, :3], (0.3, 0.15, 0.0), atol=1e-5
+    )
+    assert got.info["draws"][0]["defines"].get("EMISSIVE")
+    assert "EMISSIVE" not in base.info["draws"][0]["defines"]

@@ -166,6 +166,7 @@ class Variant:
     vertex_color: bool = False  # per-corner colours multiply Cm (material.glsl)
     base_texture: bool = False  # a base-colour texture multiplies Cm
     alpha_mask: bool = False  # glTF alphaMode MASK: discard below the cutoff (material.glsl)
+    emissive: bool = False  # glTF emissiveFactor added to the intensity (material.glsl)
     # controls = "gpu": src_floats per triangle go up (the method's source_floats) and the
     # shader forms the tri_floats values from them, in the vertex stage or, when they do
     # not fit the varyings, per pixel
@@ -236,6 +237,7 @@ class Variant:
             "VERTEX_COLOR": self.vertex_color,
             "BASE_TEXTURE": self.base_texture,
             "ALPHA_MASK": self.alpha_mask,
+            "EMISSIVE": self.emissive,
         }
         d.update({k: True for k, v in flags.items() if v})
         if self.tri_floats and not self.per_pixel:
@@ -286,6 +288,8 @@ class Variant:
             out.append("base-colour texture x Cm (the file's wrap and filter modes)")
         if self.alpha_mask:
             out.append("alpha mask (alphaMode MASK: discarded below the cutoff)")
+        if self.emissive:
+            out.append("emissive colour added to the intensity")
         if self.texture and self.vertex_fetch:
             out.append(
                 "per-triangle data in a texture, fetched per vertex (too many for the attributes)"
@@ -411,6 +415,7 @@ def choose_variant(
         vertex_color=surface[0],
         base_texture=surface[1],
         alpha_mask=len(surface) > 2 and surface[2],
+        emissive=len(surface) > 3 and surface[3],
         gpu_controls=gpu,
         src_floats=src,
         per_pixel=per_pixel,

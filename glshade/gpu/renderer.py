@@ -22,7 +22,7 @@ from glshade.gpu import readback as readback_mod
 from glshade.gpu.context import GLContext, create_context
 from glshade.gpu.readback import Encoder8, check_color_read
 from glshade.gpu.shaders import ProgramCache
-from glshade.gpu.textures import base_color_texture, bind_base_color
+from glshade.gpu.textures import base_color_texture, bind_material
 from glshade.gpu.threads import Owner, PerThread
 from glshade.scene import camera as camera_mod
 from glshade.scene.model import Camera, Light, Scene
@@ -638,8 +638,7 @@ class Renderer:
         if variant.texture:  # units 1 and 2; :func:`_render` binds each chunk's textures
             _set(prog, "u_tri", 1)
             _set(prog, "u_flags", 2)
-        if d.base_texture is not None:
-            bind_base_color(prog, d.base_texture, item.mesh, 3, _set)
+        bind_material(prog, d.base_texture, item.mesh, 3, _set)
         for name, value in d.uniforms.items():
             _set(prog, name, value)
         for name, value in d.method.light_uniforms(variant, lights, mat).items():

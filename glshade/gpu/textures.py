@@ -33,9 +33,13 @@ def base_color_texture(ctx, mesh, limits: dict):
     return tex
 
 
-def bind_base_color(prog, tex, mesh, unit: int, set_uniform) -> None:
-    """Bind ``tex`` to ``unit`` and set the sampler uniforms of ``shaders/material.glsl``
-    (``set_uniform(prog, name, value)`` skips a uniform the program does not use)."""
+def bind_material(prog, tex, mesh, unit: int, set_uniform) -> None:
+    """The uniforms of ``shaders/material.glsl``: the emissive colour, and with a
+    base-colour texture ``tex`` (or None) bound to ``unit``, its sampler's and the alpha
+    mask's (``set_uniform(prog, name, value)`` skips a uniform the program does not use)."""
+    set_uniform(prog, "u_emissive", tuple(float(x) for x in mesh.emissive))
+    if tex is None:
+        return
     tex.use(unit)
     sampler = mesh.sampler or Sampler()
     set_uniform(prog, "u_base_color", unit)

@@ -42,7 +42,12 @@ from glshade.meshes import texture as tex
 from glshade.meshes.policy import Loader, printable
 
 #: Extensions whose meaning glshade applies (a file may require these).
-SUPPORTED_EXTENSIONS = ("KHR_texture_transform", "KHR_lights_punctual", "KHR_mesh_quantization")
+SUPPORTED_EXTENSIONS = (
+    "KHR_texture_transform",
+    "KHR_lights_punctual",
+    "KHR_mesh_quantization",
+    "KHR_materials_emissive_strength",
+)
 
 _COMPONENTS = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
 _DTYPES = {5120: "i1", 5121: "u1", 5122: "<i2", 5123: "<u2", 5125: "<u4", 5126: "<f4"}

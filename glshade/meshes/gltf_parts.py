@@ -113,12 +113,19 @@ def _material(reader, prim: dict, attrs: dict, what: str) -> dict:
     for key in ("normalTexture", "occlusionTexture", "emissiveTexture"):
         if key in mat:
             ignored.append(key)
-    emissive = mat.get("emissiveFactor", (0.0, 0.0, 0.0))
-    if isinstance(emissive, list) and any(float(x) != 0.0 for x in emissive):
-        ignored.append(f"emissiveFactor {emissive}")
+    emissive = np.asarray(mat.get("emissiveFactor", (0.0, 0.0, 0.0)), dtype=np.float64)
+    if emissive.shape != (3,) or not np.isfinite(emissive).all():
+        raise MeshError(f"{path}: {what}: emissiveFactor must be 3 numbers")
+    strength = ((mat.get("extensions") or {}).get("KHR_materials_emissive_strength") or {}).get(
+        "emissiveStrength", 1.0
+    )
+    emissive = np.clip(emissive, 0.0, None) * float(strength)
+    if emissive.any():
+        out["emissive"] = tuple(float(x) for x in emissive)
+        used.append(f"emissiveFactor {out['emissive']}")
     if mat.get("doubleSided"):
         ignored.append("doubleSided (glshade lights one side, as computed)")
-    for ext in sorted(mat.get("extensions") or {}):
+    for ext in sorted(set(mat.get("extensions") or {}) - {"KHR_materials_emissive_strength"}):
         ignored.append(f"material extension {printable(str(ext))}")
     mode = mat.get("alphaMode", "OPAQUE")
     if mode not in ("OPAQUE", "MASK", "BLEND"):

@@ -75,6 +75,9 @@ class Mesh:
         The material's alpha (glTF ``baseColorFactor[3]``), multiplied by the texture's.
     alpha_cutoff : float
         MASK: pixels whose alpha is below it are not drawn.
+    emissive : (3,) tuple of float
+        Linear RGB light the surface emits (glTF ``emissiveFactor``), added to the
+        intensity I of every method.
     material : dict
         Material keys the file set (scene-file names: ``color``, ``specular_color``,
         ``shininess``); the scene's own ``[meshes.material]`` keys win over them.
@@ -96,6 +99,7 @@ class Mesh:
     alpha_mode: str = "OPAQUE"
     alpha: float = 1.0
     alpha_cutoff: float = 0.5
+    emissive: tuple[float, float, float] = (0.0, 0.0, 0.0)
     material: dict = field(default_factory=dict)
     source: str | None = None
     report: dict = field(default_factory=dict)
@@ -166,6 +170,10 @@ class Mesh:
             raise MeshError(f"{self.name}: sampler must be a glshade.meshes.texture.Sampler")
         if self.alpha_mode not in ALPHA_MODES:
             raise MeshError(f"{self.name}: alpha_mode = {self.alpha_mode!r}: one of {ALPHA_MODES}")
+        e = np.asarray(self.emissive, dtype=np.float64)
+        if e.shape != (3,) or not np.isfinite(e).all() or (e < 0.0).any():
+            raise MeshError(f"{self.name}: emissive = {self.emissive!r} must be 3 numbers >= 0")
+        s(self, "emissive", tuple(float(x) for x in e))
         for key in ("alpha", "alpha_cutoff"):
             value = getattr(self, key)
             if not (isinstance(value, (int, float)) and 0.0 <= value <= 1.0):
