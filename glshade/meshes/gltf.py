@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import base64
 import json
+import math
 import struct
 import urllib.parse
 from dataclasses import dataclass, field
@@ -334,37 +335,44 @@ class _Reader:
         return got
 
 
-def _node_matrix(node: dict, path: Path, index: int) -> np.ndarray:
-    m = node.get("matrix")
-    if m is not None:
-        a = np.asarray(m, dtype=np.float64)
-        if a.shape != (16,) or not np.isfinite(a).all():
+def _numbers(value: object, n: int) -> list[float] | None:
+    """``value`` as n finite floats, or None."""
+    if not isinstance(value, (list, tuple)) or len(value) != n:
+        return None
+    try:
+        got = [float(x) for x in value]
+    except (TypeError, ValueError):
+        return None
+    return got if all(math.isfinite(x) for x in got) else None
+
+
+def _node_matrix(node: dict, path: Path, index: int) -> np.ndarray | None:
+    """(4, 4) float64 the node's local transform, None for the identity (no keys)."""
+    if "matrix" in node:
+        m = _numbers(node["matrix"], 16)
+        if m is None:
             raise MeshError(f"{path}: node {index} matrix must be 16 finite numbers")
-        return a.reshape(4, 4).T  # column-major in the file
-    t = np.asarray(node.get("translation", (0.0, 0.0, 0.0)), dtype=np.float64)
-    q = np.asarray(node.get("rotation", (0.0, 0.0, 0.0, 1.0)), dtype=np.float64)
-    s = np.asarray(node.get("scale", (1.0, 1.0, 1.0)), dtype=np.float64)
-    if (
-        t.shape != (3,)
-        or q.shape != (4,)
-        or s.shape != (3,)
-        or not (np.isfinite(t).all() and np.isfinite(q).all() and np.isfinite(s).all())
-    ):
+        return np.array(m).reshape(4, 4).T  # column-major in the file
+    if not ("translation" in node or "rotation" in node or "scale" in node):
+        return None
+    t = _numbers(node.get("translation", (0.0, 0.0, 0.0)), 3)
+    q = _numbers(node.get("rotation", (0.0, 0.0, 0.0, 1.0)), 4)
+    s = _numbers(node.get("scale", (1.0, 1.0, 1.0)), 3)
+    if t is None or q is None or s is None:
         raise MeshError(
-            f"{path}: node {index} translation/rotation/scale are not finite 3/4/3 numbers"
+            f"{path}: node {index} translation/rotation/scale must be 3/4/3 finite numbers"
         )
-    norm = np.linalg.norm(q)
-    x, y, z, w = q / norm if norm > 0 else (0.0, 0.0, 0.0, 1.0)
-    r = np.array(
-        [
+    out = np.eye(4)
+    out[:3, 3] = t
+    norm = math.sqrt(sum(c * c for c in q))
+    x, y, z, w = (c / norm for c in q) if norm > 0 else (0.0, 0.0, 0.0, 1.0)
+    if (x, y, z) != (0.0, 0.0, 0.0):
+        out[:3, :3] = [
             [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
             [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
             [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
         ]
-    )
-    out = np.eye(4)
-    out[:3, :3] = r * s
-    out[:3, 3] = t
+    out[:3, :3] *= s
     return out
 
 
@@ -395,7 +403,8 @@ def walk_nodes(doc: dict, path: Path) -> list[tuple[int, np.ndarray]]:
         if index in seen:
             raise MeshError(f"{path}: node {index} is reached twice (a cycle or two parents)")
         seen.add(index)
-        world = parent @ _node_matrix(node, path, index)
+        local = _node_matrix(node, path, index)
+        world = parent if local is None else parent @ local
         out.append((index, world))
         stack.extend((c, world) for c in reversed(node.get("children", [])))
     return out

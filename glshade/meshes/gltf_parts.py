@@ -244,6 +244,8 @@ def lights_and_cameras(doc: dict, nodes: list, out) -> None:
     cameras = doc.get("cameras", [])
     for index, world in nodes:
         node = doc["nodes"][index]
+        if "camera" not in node and "extensions" not in node:
+            continue
         pos = tuple(float(x) for x in world[:3, 3])
         forward = _unit(-world[:3, 2])
         ref = ((node.get("extensions") or {}).get("KHR_lights_punctual") or {}).get("light")

@@ -235,8 +235,8 @@ class _NamesResolver:
         return getattr(self.inner, key)
 
 
-#: The lights and cameras of the last glTF file each path was read from (for a scene
-#: that sets none); see :func:`file_scene`.
+#: The lights, cameras and notes of the glTF files read last (at most 16), by path, for a
+#: scene that sets none; see :func:`file_scene`.
 _LAST_SCENE: dict = {}
 
 
@@ -285,7 +285,11 @@ def load_meshes(
             )
         for part in got.parts:
             part.report["ignored"] = list(part.report["ignored"]) + loader.dropped + got.notes
-        _LAST_SCENE[str(path)] = got
+        # only the lights, cameras and notes, for the few files read last
+        _LAST_SCENE.pop(str(path), None)
+        _LAST_SCENE[str(path)] = replace(got, parts=[])
+        while len(_LAST_SCENE) > 16:
+            _LAST_SCENE.pop(next(iter(_LAST_SCENE)))
         return got.parts
     import trimesh
 
