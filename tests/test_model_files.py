@@ -693,3 +693,27 @@ def test_the_emissive_factor_adds_to_the_intensity(glshade_gl, tmp_path, method)
     )
     assert got.info["draws"][0]["defines"].get("EMISSIVE")
     assert "EMISSIVE" not in base.info["draws"][0]["defines"]
+
+
+def test_a_scene_file_without_lights_takes_the_gltf_lights(tmp_path):
+    from glshade.scene.loader import load_scene
+
+    ext = {"KHR_lights_punctual": {"lights": [{"type": "point", "intensity": 8.0}]}}
+    nodes = [
+        {"mesh": 0},
+        {"extensions": {"KHR_lights_punctual": {"light": 0}}, "translation": [0, 0, 2]},
+    ]
+    doc = gltf(
+        QUAD, QUAD_FACES, nodes=nodes, extra={"extensions": ext, "scenes": [{"nodes": [0, 1]}]}
+    )
+    write(tmp_path / "l.gltf", doc)
+    (tmp_path / "a.toml").write_text('[[meshes]]\nfile = "l.gltf"\n')
+    (tmp_path / "b.toml").write_text(
+        '[[lights]]\ntype = "directional"\ndirection = [0, 0, -1]\n[[meshes]]\nfile = "l.gltf"\n'
+    )
+    (light,) = load_scene(tmp_path / "a.toml").lights
+    # a point light 2 from the quad's centre: glTF's inverse square, 8 / 2² = 2 there
+    assert light.type == "point" and light.position == (0.0, 0.0, 2.0)
+    assert light.intensity == pytest.approx(2.0)
+    (light,) = load_scene(tmp_path / "b.toml").lights
+    assert light.type == "directional"  # the scene's own
