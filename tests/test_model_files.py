@@ -717,3 +717,17 @@ def test_a_scene_file_without_lights_takes_the_gltf_lights(tmp_path):
     assert light.intensity == pytest.approx(2.0)
     (light,) = load_scene(tmp_path / "b.toml").lights
     assert light.type == "directional"  # the scene's own
+
+
+def test_the_command_line_loads_trimesh_only_for_a_mesh_file():
+    import subprocess
+    import sys
+
+    code = (
+        "import sys\n"
+        "from glshade.tools.cli import build_parser, build_scene\n"
+        "build_scene(build_parser().parse_args(['render', '--builtin', 'sphere', '-o', 'x.png']))\n"
+        "print(sorted(m for m in ('trimesh', 'scipy', 'networkx') if m in sys.modules))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "[]"
