@@ -731,3 +731,19 @@ def test_the_command_line_loads_trimesh_only_for_a_mesh_file():
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "[]"
+
+
+def test_a_ply_texture_file_is_used_and_trimesh_placeholder_is_not(tmp_path):
+    header = (
+        "ply\nformat ascii 1.0\n{comment}element vertex 3\nproperty float x\nproperty float y\n"
+        "property float z\nproperty float s\nproperty float t\nelement face 1\n"
+        "property list uchar int vertex_indices\nend_header\n"
+        "0 0 0 0 0\n1 0 0 1 0\n0 1 0 0 1\n3 0 1 2\n"
+    )
+    colour = _tex_png(tmp_path / "t.png")
+    (tmp_path / "a.ply").write_text(header.format(comment="comment TextureFile t.png\n"))
+    (tmp_path / "b.ply").write_text(header.format(comment=""))
+    (a,) = load_meshes(tmp_path / "a.ply")
+    assert np.allclose(a.texture[0, 0], colour, atol=1e-6)
+    (b,) = load_meshes(tmp_path / "b.ply")
+    assert b.texture is None and b.uvs is not None

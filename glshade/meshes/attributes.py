@@ -1,15 +1,15 @@
 """What a mesh file says beyond positions: normals, colours, texture, material.
 
-One function, :func:`mesh_from_trimesh`, turns a part that trimesh parsed (one glTF node's
-geometry, one OBJ material group, a PLY, ...) into a :class:`~glshade.meshes.mesh.Mesh`
+One function, :func:`mesh_from_trimesh`, turns a part that trimesh parsed (one OBJ
+material group, a PLY, an STL, an OFF; glTF is read by :mod:`glshade.meshes.gltf`) into a
+:class:`~glshade.meshes.mesh.Mesh`
 with its node transform applied, and records in ``Mesh.report`` what was used and what
 glshade ignores, so nothing in the file is dropped silently (``glshade render --explain``
 prints it).
 
 Colour conventions (glTF 2.0 §3.9, and what OBJ/PLY exporters write):
 
-- ``baseColorFactor`` and ``COLOR_0`` are linear; used as they are.
-- ``baseColorTexture`` and ``map_Kd`` images are sRGB-encoded; decoded to linear here.
+- ``map_Kd`` images (and a PLY's ``TextureFile``) are sRGB-encoded; decoded to linear.
 - PLY/OBJ 8-bit vertex colours are sRGB-encoded; decoded to linear.
 - MTL ``Kd`` / ``Ks`` are taken as linear RGB, ``Ns`` as the Phong exponent.
 
@@ -25,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from glshade.meshes.mesh import Mesh
-from glshade.meshes.texture import srgb_to_linear
+from glshade.meshes.texture import Sampler, decode_pil, srgb_to_linear
 
 
 def _file_normals(g) -> np.ndarray | None:
@@ -56,6 +56,7 @@ def mesh_from_trimesh(
     name: str,
     path: Path,
     materials: dict | None = None,
+    texture_file: bool = False,
 ) -> Mesh:
     """The :class:`Mesh` of one parsed part, with ``report`` = ``{"used", "ignored"}``.
 
@@ -72,6 +73,9 @@ def mesh_from_trimesh(
     materials : dict, optional
         An OBJ's materials by name (:func:`glshade.meshes.mtl.parse_mtl`); the part's
         trimesh material is looked up by its name.
+    texture_file : bool
+        The file (a PLY) names a ``TextureFile``: trimesh's material image is that texture
+        (elsewhere trimesh makes a grey placeholder image, which is not used).
     """
     used: list[str] = []
     ignored: list[str] = []
@@ -98,6 +102,10 @@ def mesh_from_trimesh(
         if raw_uv is not None and len(raw_uv) == len(vertices):
             uvs = np.asarray(raw_uv, dtype=np.float64)  # carried; used where a texture is
         found = (materials or {}).get(getattr(mat, "name", None))
+        image = getattr(mat, "image", None) if texture_file else None
+        if image is not None and uvs is not None:  # a PLY's TextureFile, read by trimesh
+            texture, sampler = decode_pil(image)[..., :3], Sampler()
+            used += ["texture (TextureFile)", "texture coordinates"]
         if found is not None:
             material = dict(found.material)
             used += found.used

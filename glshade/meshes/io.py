@@ -296,6 +296,7 @@ def load_meshes(
     import glshade.meshes.attributes as attributes
 
     materials = {}
+    texture_file = ext == "ply" and b"TextureFile" in data[: data.find(b"end_header") + 1]
     if ext == "obj":
         materials = _obj_materials(path, data, loader)
         data, names_lib = _names_only(data)
@@ -327,7 +328,7 @@ def load_meshes(
         label = path.stem if len(nodes) == 1 else f"{path.stem}:{node}"
         try:
             part = attributes.mesh_from_trimesh(
-                g, np.asarray(transform), printable(label), path, materials
+                g, np.asarray(transform), printable(label), path, materials, texture_file
             )
         except MeshError as exc:
             raise MeshError(f"{path}: {exc}") from None

@@ -22,6 +22,8 @@ from pathlib import Path
 
 import numpy as np
 
+from glshade.errors import MeshError
+from glshade.files import read_regular_file
 from glshade.meshes import texture as tex
 from glshade.meshes.policy import Loader, printable
 
@@ -126,23 +128,14 @@ def _map_kd(m: MtlMaterial, rest: str, base: Path, loader: Loader) -> None:
     target, why = loader.resolve(name, base)
     if target is None:
         loader.drop(f"map_Kd {shown}", why, "the material's colour is used")
-        m.ignored.append(f"map_Kd {shown} (outside the model's folder)")
         return
-    from glshade.errors import MeshError
-    from glshade.files import read_regular_file
 
     try:
         data = read_regular_file(target, "texture", MeshError)
-        image = tex.decode_image(data, f"map_Kd {shown}")
+        image = tex.decode_image(data, "")
     except MeshError as exc:
-        reason = str(exc).split(": ", 1)[-1] if str(exc).startswith(str(target)) else str(exc)
-        reason = reason.removeprefix(f"map_Kd {shown}: ")
-        loader.drop(
-            f"map_Kd {shown}",
-            f"{reason} ({target})" if str(target) not in reason else reason,
-            "the material's colour is used",
-        )
-        m.ignored.append(f"map_Kd {shown} ({reason})")
+        reason = str(exc).removeprefix(f"{target}: ").removeprefix(": ")
+        loader.drop(f"map_Kd {shown}", f"{reason} ({target})", "the material's colour is used")
         return
     m.texture = image[..., :3]
     m.used += ["map_Kd", f"sampler ({m.sampler.describe()})"]

@@ -158,36 +158,43 @@ def decode_image(data: bytes, what: str) -> np.ndarray:
     MeshError
         Naming ``what``: the bytes are not an image pillow decodes, or are truncated.
     """
-    from PIL import Image
+    from PIL import Image, UnidentifiedImageError
 
     try:
         with Image.open(io.BytesIO(data)) as img:
             img.load()
-            mode = img.mode
-            if mode in ("I;16", "I;16B", "I;16L", "I;16N", "I"):
-                a = np.asarray(img, dtype=np.float64)
-                scale = 65535.0 if mode != "I" or a.max(initial=0) > 255 else 255.0
-                grey = np.clip(a / scale, 0.0, 1.0)
-                rgba = np.stack([grey, grey, grey, np.ones_like(grey)], axis=-1)
-            elif mode == "F":
-                grey = np.clip(np.asarray(img, dtype=np.float64), 0.0, 1.0)
-                rgba = np.stack([grey, grey, grey, np.ones_like(grey)], axis=-1)
-            else:
-                if mode not in ("RGBA", "RGB", "L", "LA"):
-                    img = img.convert("RGBA")  # palette (with its transparency), CMYK, ...
-                a = np.asarray(img, dtype=np.float64) / 255.0
-                if a.ndim == 2:
-                    a = a[..., None]
-                if a.shape[2] in (1, 2):  # grey, grey + alpha
-                    alpha = a[..., 1:2] if a.shape[2] == 2 else np.ones_like(a[..., :1])
-                    a = np.concatenate([a[..., :1].repeat(3, axis=2), alpha], axis=2)
-                elif a.shape[2] == 3:
-                    a = np.concatenate([a, np.ones_like(a[..., :1])], axis=2)
-                rgba = a
+            return decode_pil(img)
     except MemoryError:
         raise
     except Exception as exc:  # pillow raises many kinds for a broken image
-        raise MeshError(f"{what}: cannot decode the image ({type(exc).__name__}: {exc})") from None
+        if isinstance(exc, UnidentifiedImageError):
+            detail = "not an image format pillow reads"
+        else:
+            detail = f"{type(exc).__name__}: {exc}"
+        raise MeshError(f"{what}: cannot decode the image ({detail})") from None
+
+
+def decode_pil(img) -> np.ndarray:
+    """(h, w, 4) float32 linear RGB and alpha of a loaded PIL image (see
+    :func:`decode_image`). PNG's 16-bit grey arrives as mode ``I;16`` or ``I`` and is
+    scaled by 65535."""
+    mode = img.mode
+    if mode in ("I;16", "I;16B", "I;16L", "I;16N", "I", "F"):
+        a = np.asarray(img, dtype=np.float64)
+        grey = np.clip(a if mode == "F" else a / 65535.0, 0.0, 1.0)
+        rgba = np.stack([grey, grey, grey, np.ones_like(grey)], axis=-1)
+    else:
+        if mode not in ("RGBA", "RGB", "L", "LA"):
+            img = img.convert("RGBA")  # palette (with its transparency), CMYK, ...
+        a = np.asarray(img, dtype=np.float64) / 255.0
+        if a.ndim == 2:
+            a = a[..., None]
+        if a.shape[2] in (1, 2):  # grey, grey + alpha
+            alpha = a[..., 1:2] if a.shape[2] == 2 else np.ones_like(a[..., :1])
+            a = np.concatenate([a[..., :1].repeat(3, axis=2), alpha], axis=2)
+        elif a.shape[2] == 3:
+            a = np.concatenate([a, np.ones_like(a[..., :1])], axis=2)
+        rgba = a
     out = np.empty(rgba.shape, dtype=np.float32)
     out[..., :3] = srgb_to_linear(rgba[..., :3])
     out[..., 3] = rgba[..., 3]
