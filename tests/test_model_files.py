@@ -747,3 +747,37 @@ def test_a_ply_texture_file_is_used_and_trimesh_placeholder_is_not(tmp_path):
     assert np.allclose(a.texture[0, 0], colour, atol=1e-6)
     (b,) = load_meshes(tmp_path / "b.ply")
     assert b.texture is None and b.uvs is not None
+
+
+def test_a_signal_during_the_late_trimesh_import_is_not_swallowed(tmp_path, monkeypatch):
+    # trimesh guards its optional imports with ``except BaseException``; a SIGTERM that
+    # arrives inside must still reach the command line's handler, after the import
+    import signal
+    import sys
+
+    from glshade.meshes.lazy import import_trimesh
+
+    (tmp_path / "swallowing_module.py").write_text(
+        "import os, signal, time\n"
+        "try:\n"
+        "    os.kill(os.getpid(), signal.SIGTERM)\n"
+        "    time.sleep(0.2)\n"
+        "except BaseException:\n"
+        "    pass\n"
+    )
+    monkeypatch.syspath_prepend(str(tmp_path))
+
+    class Stopped(Exception):
+        pass
+
+    def stop(signum, frame):
+        raise Stopped
+
+    old = signal.signal(signal.SIGTERM, stop)
+    try:
+        with pytest.raises(Stopped):
+            import_trimesh("swallowing_module")
+        assert "swallowing_module" in sys.modules  # the import itself completed
+    finally:
+        signal.signal(signal.SIGTERM, old)
+        sys.modules.pop("swallowing_module", None)

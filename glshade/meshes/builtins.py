@@ -180,9 +180,10 @@ def icosphere(level: int = 2, radius: float = 1.0) -> Mesh:
     """
     level = _whole("icosphere", "level", level, 0, _MAX_LEVEL)
     radius = _real("icosphere", "radius", radius, positive=True)
-    import trimesh.creation  # loaded only here: it brings scipy and networkx
+    from glshade.meshes.lazy import import_trimesh
 
-    ico = trimesh.creation.icosphere(subdivisions=level, radius=radius)
+    creation = import_trimesh("trimesh.creation")  # only here: it brings scipy, networkx
+    ico = creation.icosphere(subdivisions=level, radius=radius)
     vertices = np.array(ico.vertices, dtype=np.float64)
     # project again so every vertex is at ``radius`` to rounding, whatever trimesh did
     vertices *= radius / np.linalg.norm(vertices, axis=1, keepdims=True)

@@ -291,9 +291,10 @@ def load_meshes(
         while len(_LAST_SCENE) > 16:
             _LAST_SCENE.pop(next(iter(_LAST_SCENE)))
         return got.parts
-    import trimesh
-
     import glshade.meshes.attributes as attributes
+    from glshade.meshes.lazy import import_trimesh
+
+    trimesh = import_trimesh()
 
     materials = {}
     texture_file = ext == "ply" and b"TextureFile" in data[: data.find(b"end_header") + 1]
