@@ -13,6 +13,7 @@ import numpy as np
 
 from glshade.gpu import limits as gl_limits
 from glshade.gpu import outputs as outputs_mod
+from glshade.gpu.textures import bind_material
 
 if TYPE_CHECKING:
     import moderngl
@@ -111,10 +112,7 @@ def bind_draw(
     if variant.texture:  # the chunks' textures are bound as each is drawn (Draw.render)
         set_uniform(prog, "u_tri", UNIT_TRI)
         set_uniform(prog, "u_flags", UNIT_FLAGS)
-    base = d.buffers.base_texture
-    if base is not None:
-        base.use(UNIT_BASE_COLOR)
-        set_uniform(prog, "u_base_color", UNIT_BASE_COLOR)
+    bind_material(prog, d.buffers.base_texture, item.mesh, UNIT_BASE_COLOR, set_uniform)
     for name, value in d.uniforms.items():
         set_uniform(prog, name, value)
     for name, value in d.method.light_uniforms(variant, lights, mat).items():

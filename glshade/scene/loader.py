@@ -56,7 +56,7 @@ except ModuleNotFoundError:  # pragma: no cover - Python 3.10
 
 __all__ = ["load_scene", "parse_scene"]
 
-TOP_KEYS = ("render", "camera", "lights", "meshes")
+TOP_KEYS = ("render", "camera", "lights", "meshes", "strict", "allow_outside")
 RENDER_KEYS = tuple(f.name for f in fields(RenderSettings))
 CAMERA_KEYS = tuple(f.name for f in fields(Camera))
 MATERIAL_KEYS = tuple(f.name for f in fields(Material))
@@ -496,7 +496,16 @@ def parse_scene(
     lights = _lights(ctx, data["lights"]) if "lights" in data else (Light(),)
     if "meshes" not in data:
         raise ctx.error("", "the scene has no mesh; add a [[meshes]] table with file or builtin")
-    meshes = _meshes(ctx, data["meshes"], base)
+    # strict / allow_outside: what a mesh file's unusable references do (docs/files.md)
+    policy = {k: _flag(f"{k}", data[k]) for k in ("strict", "allow_outside") if k in data}
+    from glshade.meshes.policy import active
+
+    with active(policy.get("strict"), policy.get("allow_outside")):
+        meshes = _meshes(ctx, data["meshes"], base)
+    if "lights" not in data or "camera" not in data:  # a glTF's own, where the scene has none
+        from glshade.tools.file_scene import scene_file_defaults
+
+        lights, camera = scene_file_defaults(meshes, data, base, lights, camera)
     return _build(
         ctx, "", "scene", Scene, meshes=meshes, lights=lights, camera=camera, render=render
     )

@@ -193,11 +193,11 @@ def test_a_texture_or_material_library_that_is_a_fifo_or_a_loop_is_named_as_such
     path = _textured_obj(tmp_path)
     os.mkfifo(tmp_path / "tex.png")
     with pytest.raises(MeshError, match=r"map_Kd tex.png: is a named pipe \(FIFO\)"):
-        load_meshes(path)
+        load_meshes(path, strict=True)
     (tmp_path / "m.mtl").unlink()
     os.symlink(tmp_path / "m.mtl", tmp_path / "m.mtl")
     with pytest.raises(MeshError, match=r"mtllib m.mtl: is a symbolic link loop"):
-        load_meshes(path)
+        load_meshes(path, strict=True)
 
 
 def test_normals_file_without_file_normals_is_refused():
