@@ -10,9 +10,12 @@ from __future__ import annotations
 import ctypes
 import ctypes.util
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from glshade.errors import BackendError
-from glshade.gpu.limits import GLLimits
+
+if TYPE_CHECKING:  # gpu/limits imports numpy; loading the pytest plugin must not
+    from glshade.gpu.limits import GLLimits
 
 BACKENDS = ("auto", "egl", "osmesa")
 GL_REQUIRE = 330
@@ -135,6 +138,8 @@ class GLContext:
     @property
     def limits(self) -> GLLimits:
         """Renderer, version and the limits glshade cares about."""
+        from glshade.gpu.limits import GLLimits
+
         return GLLimits.of(self.ctx, self.backend, glsl_version(self.ctx.version_code))
 
     @property
