@@ -45,6 +45,7 @@ class Frame:
     scale: float = 1.0
     normalized: np.ndarray | None = None  # (4, 4) float64
     aspect: float = 1.0
+    size: tuple[int, int] | None = None  # (width, height): a calibrated camera's pixels
 
     @property
     def eye(self) -> np.ndarray:
@@ -67,7 +68,13 @@ class Frame:
         cam = self.camera
         eye = (np.asarray(cam.eye, dtype=np.float64) - centre) / scale
         v, p = _matrices(
-            cam, eye, self.near / scale, self.far / scale, self.aspect, cam.height / scale
+            cam,
+            eye,
+            self.near / scale,
+            self.far / scale,
+            self.aspect,
+            cam.height / scale,
+            self.size,
         )
         with np.errstate(over="ignore", invalid="ignore"):
             out = p @ v
@@ -166,14 +173,17 @@ def resolve(
     cam = camera if camera is not None else auto_camera(bounds, aspect, points=points)
     near, far = near_far(cam, bounds, points)
     with np.errstate(over="ignore", invalid="ignore"):  # world units overflow at 1e200 scale
-        view, proj = _matrices(cam, np.asarray(cam.eye, dtype=np.float64), near, far, aspect)
+        eye = np.asarray(cam.eye, dtype=np.float64)
+        view, proj = _matrices(cam, eye, near, far, aspect, size=(int(size[0]), int(size[1])))
     centre, scale = bounding_sphere(bounds)
     if not cam.orthographic:
         # a perspective eye more than 1e6 radii away: the frame's unit grows with the
         # distance, so the projection's depth terms (~ distance² / depth range) stay
         # O(1e12) at most; the scene is then below a pixel, as it is in the world
         scale = max(scale, 1e-6 * float(scaled_norm(np.asarray(cam.eye) - centre)))
-    frame = Frame(cam, view, proj, float(near), float(far), centre, scale, None, aspect)
+    frame = Frame(
+        cam, view, proj, float(near), float(far), centre, scale, None, aspect, tuple(size)
+    )
     return replace(frame, normalized=frame.normalized_in(centre, scale))
 
 
@@ -184,9 +194,11 @@ def _matrices(
     far: float,
     aspect: float,
     height: float | None = None,
+    size: tuple[int, int] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """(view, projection) (4, 4) float64 of ``cam`` seen from ``eye`` with these planes
-    (and orthographic ``height``, the camera's by default)."""
+    (and orthographic ``height``, the camera's by default; a calibrated camera's pixels
+    are those of ``size``)."""
     # the rotation from pyrr with the eye at the origin (its own look-at normalises
     # target - eye by sqrt(x·x), which overflows for an eye at 1e200), then the translation
     view = np.asarray(
@@ -196,9 +208,37 @@ def _matrices(
     if cam.orthographic:
         h = (cam.height if height is None else height) / 2
         proj = matrix44.create_orthogonal_projection(-h * aspect, h * aspect, -h, h, near, far)
+    elif cam.calibrated:
+        if size is None:
+            raise SceneError("a camera with fx, fy, cx, cy needs the render size")
+        return view, calibrated_projection(cam, size, near, far)
     else:
         proj = matrix44.create_perspective_projection(cam.fov, aspect, near, far)
     return view, np.asarray(proj, dtype=np.float64).T
+
+
+def calibrated_projection(
+    cam: Camera, size: tuple[int, int], near: float, far: float
+) -> np.ndarray:
+    """(4, 4) float64 projection of a calibrated camera (``fx, fy, cx, cy`` in pixels of
+    ``size`` = (width, height), SPEC §8's pixel centres at half integers).
+
+    A point at OpenGL eye coordinates (x, y, z), z < 0, lands at window pixel
+    ``u = fx x / -z + cx``, ``v = fy (-y) / -z + cy`` (v down from the top edge): the clip
+    x is ``(2 fx / w) x + (1 - 2 cx / w) z`` (and so on for y), and depth is the standard
+    perspective mapping of [near, far] to [-1, 1]. ``cx = w / 2, cy = h / 2`` and
+    ``fx = fy = (h / 2) / tan(fov / 2)`` give the matrix of a centred ``fov`` camera.
+    """
+    w, h = float(size[0]), float(size[1])
+    p = np.zeros((4, 4))
+    p[0, 0] = 2.0 * cam.fx / w
+    p[0, 2] = 1.0 - 2.0 * cam.cx / w
+    p[1, 1] = 2.0 * cam.fy / h
+    p[1, 2] = 2.0 * cam.cy / h - 1.0
+    p[2, 2] = -(far + near) / (far - near)
+    p[2, 3] = -2.0 * far * near / (far - near)
+    p[3, 2] = -1.0
+    return p
 
 
 def project(frame: Frame, points: np.ndarray, size: tuple[int, int]) -> np.ndarray:
@@ -301,6 +341,10 @@ def camera_from_matrix(
     fov: float | None = None,
     height: float | None = None,
     distance: float = 1.0,
+    fx: float | None = None,
+    fy: float | None = None,
+    cx: float | None = None,
+    cy: float | None = None,
 ) -> Camera:
     """The look-at camera of a (4, 4) camera-to-world matrix (OpenGL axes).
 
@@ -314,6 +358,8 @@ def camera_from_matrix(
         Vertical extent in world units: an orthographic camera (exclusive with ``fov``).
     distance : float
         How far along the view direction the target is put (it changes no image).
+    fx, fy, cx, cy : float, optional
+        A calibrated perspective camera instead (pixels; exclusive with ``fov``).
     """
     m = np.asarray(c2w, dtype=np.float64)
     if m.shape not in ((4, 4), (3, 4)) or not np.all(np.isfinite(m)):
@@ -325,6 +371,8 @@ def camera_from_matrix(
         raise SceneError("the camera-to-world matrix has a zero third (back) column")
     target = eye - distance * back / nb
     kw: dict = {"fov": fov} if fov is not None else {}
+    if fx is not None or fy is not None or cx is not None or cy is not None:
+        kw = {"fov": fov, "fx": fx, "fy": fy, "cx": cx, "cy": cy}
     if height is not None:
         kw = {"projection": "orthographic", "height": height}
     return Camera(eye=tuple(eye), target=tuple(target), up=tuple(up), **kw)

@@ -174,6 +174,10 @@ CHECKS: dict[str, dict[str, Callable[[str, object], Any]]] = {
         "height": _number,
         "near": _number,
         "far": _number,
+        "fx": _number,
+        "fy": _number,
+        "cx": _number,
+        "cy": _number,
     },
     "light": {
         "type": _text,

@@ -170,18 +170,37 @@ class Light:
         return -unit(np.asarray(self.direction, dtype=np.float64))
 
 
+#: The calibration fields of a :class:`Camera` (pixels at the render size).
+INTRINSICS = ("fx", "fy", "cx", "cy")
+
+
 @dataclass(frozen=True)
 class Camera:
-    """A look-at camera; ``fov`` (degrees, vertical) or ``height`` (world units)."""
+    """A look-at camera: perspective with ``fov`` (degrees, vertical; 40 when nothing
+    else is given) or with a calibration ``fx, fy, cx, cy``, or orthographic with
+    ``height`` (world units).
+
+    The calibration is in pixels of the render size: x right, y down, measured from the
+    image's top-left corner, so the pixel of row i and column j has its centre at
+    (j + 0.5, i + 0.5) and ``cx = w / 2`` is the middle of the image (nerfstudio's reading;
+    :func:`glshade.scene.poses.from_opencv` converts OpenCV's integer-centred pixels). A
+    point at camera coordinates (x, y, z) (x right, y down, z forward) lands at
+    ``(fx x / z + cx, fy y / z + cy)``. ``fov`` and the calibration exclude each other;
+    with a calibration ``fov`` is None.
+    """
 
     projection: str = "perspective"
     eye: tuple[float, float, float] = (0.0, 0.0, 4.0)
     target: tuple[float, float, float] = (0.0, 0.0, 0.0)
     up: tuple[float, float, float] = (0.0, 1.0, 0.0)
-    fov: float = 40.0
+    fov: float | None = None
     height: float = 2.5
     near: float | None = None
     far: float | None = None
+    fx: float | None = None
+    fy: float | None = None
+    cx: float | None = None
+    cy: float | None = None
 
     def __post_init__(self) -> None:
         s = object.__setattr__
@@ -189,7 +208,31 @@ class Camera:
         s(self, "eye", _vector("camera.eye", self.eye, 3))
         s(self, "target", _vector("camera.target", self.target, 3))
         s(self, "up", _vector("camera.up", self.up, 3))
-        s(self, "fov", _number("camera.fov", self.fov, 0.0, 179.0, lo_open=True))
+        given = [k for k in INTRINSICS if getattr(self, k) is not None]
+        if given:
+            if len(given) < 4:
+                missing = ", ".join(k for k in INTRINSICS if k not in given)
+                raise SceneError(
+                    f"camera.{given[0]} needs all of fx, fy, cx, cy (pixels at the render "
+                    f"size); {missing} missing"
+                )
+            if self.projection != "perspective":
+                raise SceneError(
+                    "camera.fx, fy, cx, cy describe a perspective camera; remove them or "
+                    'use projection = "perspective"'
+                )
+            if self.fov is not None:
+                raise SceneError(
+                    f"camera.fov = {self.fov!r} and camera.fx, fy, cx, cy exclude each other; "
+                    "give the field of view or the calibration"
+                )
+            for k in ("fx", "fy"):
+                s(self, k, _number(f"camera.{k}", getattr(self, k), 0.0, lo_open=True))
+            for k in ("cx", "cy"):
+                s(self, k, _number(f"camera.{k}", getattr(self, k)))
+        else:
+            fov = 40.0 if self.fov is None else self.fov
+            s(self, "fov", _number("camera.fov", fov, 0.0, 179.0, lo_open=True))
         s(self, "height", _number("camera.height", self.height, 0.0, lo_open=True))
         if self.near is not None:
             s(self, "near", _number("camera.near", self.near, 0.0, lo_open=True))
@@ -228,6 +271,11 @@ class Camera:
     @property
     def orthographic(self) -> bool:
         return self.projection == "orthographic"
+
+    @property
+    def calibrated(self) -> bool:
+        """Whether the camera is given by ``fx, fy, cx, cy`` (else ``fov`` or ``height``)."""
+        return self.fx is not None
 
 
 @dataclass(frozen=True)

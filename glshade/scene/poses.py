@@ -1,21 +1,28 @@
-"""Camera poses in ``transforms.json`` (the instant-ngp / nerfstudio convention, SPEC §7).
+"""Camera poses in ``transforms.json`` (the instant-ngp / nerfstudio convention, SPEC §7),
+and the conversion to and from OpenCV's camera convention (SPEC §8).
 
 A file holds the intrinsics ``fl_x, fl_y, cx, cy, w, h`` (pixels; at the top level when
 every frame shares them, else in each frame) and ``frames``, each with ``file_path`` (the
 colour image, relative to the file's folder) and ``transform_matrix``: the 4x4
 camera-to-world matrix in OpenGL camera axes (x right, y up, looking down -z). Frames
-glshade writes also carry ``depth_file_path``, ``normal_file_path``, ``id_file_path``, ...
-for the other outputs, and a ``glshade`` block with the exact camera (eye, target, up, fov
-or height) and lights, so that re-rendering the file reproduces the images bit for bit: a
-camera rebuilt from the matrix and ``fl_y`` alone can differ from the original in the last
-bits of the view matrix.
+glshade writes also carry ``depth_file_path``, ``normal_file_path``, ``mask_path``, ...
+for the other outputs, and a ``glshade`` block with the exact camera (eye, target, up,
+fov, height or fx, fy, cx, cy) and lights, so that re-rendering the file reproduces the
+images bit for bit: a camera rebuilt from the matrix alone can differ from the original in
+the last bits of the view matrix. The block is used only while it agrees with the
+frame's ``transform_matrix`` and intrinsics; a frame edited since is read from those.
 
-A file written elsewhere needs only the standard fields: the camera is rebuilt from
-``transform_matrix`` and the vertical field of view ``2 atan(h / (2 fl_y))`` (or
-``camera_angle_y`` / ``camera_angle_x``). glshade's cameras have square pixels and a
-centred principal point; a file whose ``fl_x, fl_y, cx, cy`` say otherwise is refused
-rather than rendered with a shifted image. An orthographic camera writes ``fl_x = fl_y``
-as pixels per world unit (and ``glshade.camera.height``); no NeRF tool reads that model.
+``cx, cy`` are measured from the image's top-left corner with pixel centres at half
+integers (pixel (row i, column j) spans [j, j + 1] x [i, i + 1]; ``cx = w / 2`` is the
+middle), as nerfstudio reads them. A frame with ``fl_x != fl_y`` or an off-centre
+principal point is rendered with exactly those numbers (a calibrated
+:class:`~glshade.scene.model.Camera`); square pixels and a centred point give a ``fov``
+camera. An orthographic camera writes ``fl_x = fl_y`` as pixels per world unit (and
+``glshade.camera.height``); no NeRF tool reads that model.
+
+OpenCV puts pixel centres at integers and its camera looks down +z with y down:
+:func:`from_opencv` and :func:`to_opencv` convert, moving the principal point by half a
+pixel (``cx = K[0, 2] + 0.5``).
 """
 
 from __future__ import annotations
@@ -78,6 +85,10 @@ def intrinsics(camera: Camera, size: tuple[int, int]) -> dict:
     point is the image centre. Orthographic: ``fl_x = fl_y = h / height``.
     """
     w, h = int(size[0]), int(size[1])
+    if camera.calibrated:
+        out = {"fl_x": camera.fx, "fl_y": camera.fy, "cx": camera.cx, "cy": camera.cy}
+        out.update(w=w, h=h, camera_angle_x=2.0 * math.atan(w / (2.0 * camera.fx)))
+        return out
     if camera.orthographic:
         fl = h / camera.height
     else:
@@ -86,6 +97,104 @@ def intrinsics(camera: Camera, size: tuple[int, int]) -> dict:
     if not camera.orthographic:
         out["camera_angle_x"] = 2.0 * math.atan(w / (2.0 * fl))
     return out
+
+
+def _check_size(size: object) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in size)  # type: ignore[union-attr]
+    except (TypeError, ValueError):
+        raise SceneError(f"size = {size!r} must be (width, height) in pixels") from None
+    if w < 1 or h < 1 or (w, h) != tuple(size):  # type: ignore[arg-type]
+        raise SceneError(f"size = {size!r} must be whole numbers of pixels >= 1")
+    return w, h
+
+
+#: OpenCV's camera axes (x right, y down, z forward) in OpenGL's (x right, y up, z back).
+_FLIP = np.diag([1.0, -1.0, -1.0])
+
+
+def from_opencv(K, R, t, size: tuple[int, int]) -> Camera:
+    """The calibrated camera of an OpenCV pose.
+
+    Parameters
+    ----------
+    K : (3, 3) array_like
+        ``[[fx, 0, cx], [0, fy, cy], [0, 0, 1]]`` in OpenCV's pixels, whose centres are at
+        integers: the principal point becomes ``(cx + 0.5, cy + 0.5)`` in glshade's
+        (SPEC §8). No skew.
+    R : (3, 3) array_like
+        World-to-camera rotation (``x_cam = R x_world + t``; camera x right, y down, z
+        forward).
+    t : (3,) array_like
+        World-to-camera translation.
+    size : (int, int)
+        The image's width and height in pixels (the size the camera is rendered at).
+
+    Returns
+    -------
+    Camera
+        Perspective, ``fx, fy, cx, cy`` set, eye ``-R^T t``, looking along ``R``'s third
+        row, up ``-R``'s second row.
+
+    Raises
+    ------
+    SceneError
+        A K with skew or not of that form, an R that is not a rotation, a bad size.
+    """
+    _check_size(size)
+    k = np.asarray(K, dtype=np.float64)
+    r = np.asarray(R, dtype=np.float64)
+    tv = np.asarray(t, dtype=np.float64).reshape(-1)
+    if k.shape != (3, 3) or not np.all(np.isfinite(k)):
+        raise SceneError(f"K must be a 3x3 matrix of finite numbers, got shape {k.shape}")
+    if k[0, 1] != 0.0 or k[1, 0] != 0.0 or k[2, 0] != 0.0 or k[2, 1] != 0.0 or k[2, 2] != 1.0:
+        raise SceneError(
+            f"K = {k.tolist()} must be [[fx, 0, cx], [0, fy, cy], [0, 0, 1]] (no skew)"
+        )
+    if (
+        r.shape != (3, 3)
+        or tv.shape != (3,)
+        or not (np.isfinite(r).all() and np.isfinite(tv).all())
+    ):
+        raise SceneError("R must be a 3x3 rotation and t 3 numbers, all finite")
+    if not np.allclose(r @ r.T, np.eye(3), atol=1e-6) or np.linalg.det(r) < 0:
+        raise SceneError("R is not a rotation (R R^T must be the identity, det R = 1)")
+    eye = -r.T @ tv
+    forward, up = r[2], -r[1]
+    return Camera(
+        eye=tuple(float(v) for v in eye),
+        target=tuple(float(v) for v in eye + forward),
+        up=tuple(float(v) for v in up),
+        fx=float(k[0, 0]),
+        fy=float(k[1, 1]),
+        cx=float(k[0, 2]) + 0.5,
+        cy=float(k[1, 2]) + 0.5,
+    )
+
+
+def to_opencv(camera: Camera, size: tuple[int, int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A perspective camera at ``size`` = (width, height) as OpenCV's ``(K, R, t)``.
+
+    ``K`` (3, 3) float64 has OpenCV's integer pixel centres (``K[0, 2] = cx - 0.5``; a
+    ``fov`` camera has ``fx = fy = (h / 2) / tan(fov / 2)`` and its centre at ``w / 2``);
+    ``R`` (3, 3) and ``t`` (3,) float64 are world-to-camera with x right, y down, z
+    forward, so that ``K (R X + t)`` projects a world point X. The inverse of
+    :func:`from_opencv`.
+
+    Raises
+    ------
+    SceneError
+        An orthographic camera (OpenCV's pinhole model has no such camera).
+    """
+    w, h = _check_size(size)
+    if camera.orthographic:
+        raise SceneError("to_opencv: an orthographic camera has no pinhole matrix K")
+    i = intrinsics(camera, (w, h))
+    k = np.array([[i["fl_x"], 0.0, i["cx"] - 0.5], [0.0, i["fl_y"], i["cy"] - 0.5], [0, 0, 1.0]])
+    c2w = camera_to_world(camera)
+    r = _FLIP @ c2w[:3, :3].T
+    t = -r @ c2w[:3, 3]
+    return k, r, t
 
 
 def _light_record(light: Light) -> dict:
@@ -111,7 +220,7 @@ def frame_record(
         rec[f"{name}_file_path"] = path
     rec["transform_matrix"] = camera_to_world(camera).tolist()
     cam = {k: v for k, v in asdict(camera).items() if v is not None}
-    cam.pop("height" if not camera.orthographic else "fov")
+    cam.pop("height" if not camera.orthographic else "fov", None)
     block: dict = {"camera": cam}
     if lights is not None:
         block["lights"] = [_light_record(li) for li in lights]
@@ -173,17 +282,47 @@ def _field(where: str, frame: dict, top: dict, key: str) -> object:
     raise PosesError(f"{where} lacks {key!r} (in the frame or at the top level)")
 
 
-def _pose_camera(where: str, frame: dict, top: dict, size: tuple[int, int]) -> Camera:
+def _block_camera(where: str, frame: dict) -> Camera | None:
+    """The exact camera of a glshade-written frame's ``glshade`` block, if it has one."""
     block = frame.get("glshade")
-    if isinstance(block, dict) and isinstance(block.get("camera"), dict):
-        try:
-            cam = dict(block["camera"])
-            for k in ("eye", "target", "up"):
-                if k in cam:
-                    cam[k] = tuple(cam[k])
-            return Camera(**cam)
-        except (TypeError, SceneError) as exc:
-            raise PosesError(f"{where}.glshade.camera: {exc}") from None
+    if not (isinstance(block, dict) and isinstance(block.get("camera"), dict)):
+        return None
+    try:
+        cam = dict(block["camera"])
+        for k in ("eye", "target", "up"):
+            if k in cam:
+                cam[k] = tuple(cam[k])
+        if any(k in cam for k in ("fx", "fy", "cx", "cy")):
+            cam.setdefault("fov", None)
+        return Camera(**cam)
+    except (TypeError, SceneError) as exc:
+        raise PosesError(f"{where}.glshade.camera: {exc}") from None
+
+
+def _agrees(block: Camera, derived: Camera, m: np.ndarray, size: tuple[int, int]) -> bool:
+    """Whether a frame's ``glshade`` camera is the one its standard fields describe (the
+    same pose to 1e-9 of its scale, the same intrinsics to 1e-9): then it is used, exact."""
+    if block.orthographic != derived.orthographic:
+        return False
+    c2w = camera_to_world(block)
+    ref = camera_to_world(derived)
+    scale = max(1.0, float(np.abs(m[:3, 3]).max()))
+    if not np.allclose(c2w[:3, :3], ref[:3, :3], atol=1e-9):
+        return False
+    if not np.allclose(c2w[:3, 3], m[:3, 3], atol=1e-9 * scale, rtol=0.0):
+        return False
+    if derived.orthographic:
+        return True
+    a, b = intrinsics(block, size), intrinsics(derived, size)
+    return all(math.isclose(a[k], b[k], rel_tol=1e-9, abs_tol=1e-9) for k in INTRINSICS[:4])
+
+
+def _pose_camera(where: str, frame: dict, top: dict, size: tuple[int, int]) -> Camera:
+    """A frame's camera: from ``transform_matrix`` and the intrinsics (the standard fields
+    win), or the frame's exact ``glshade`` camera where it agrees with them."""
+    block = _block_camera(where, frame)
+    if "transform_matrix" not in frame and block is not None:
+        return block
     matrix = _field(where, frame, {}, "transform_matrix")
     try:
         m = np.asarray(matrix, dtype=np.float64)
@@ -191,44 +330,47 @@ def _pose_camera(where: str, frame: dict, top: dict, size: tuple[int, int]) -> C
         raise PosesError(f"{where}.transform_matrix must be a 4x4 list of numbers") from None
     if m.shape != (4, 4):
         raise PosesError(f"{where}.transform_matrix must be 4x4, not shape {m.shape}")
+    if not np.all(np.isfinite(m)):
+        raise PosesError(f"{where}.transform_matrix holds a value that is not a finite number")
     w, h = size
-    if any(k in frame or k in top for k in ("fl_y", "fl_x")):
+    kw: dict = {}
+    if block is not None and block.orthographic:
+        kw = {"height": block.height}
+    elif any(k in frame or k in top for k in ("fl_y", "fl_x")):
         fl_y = _number(
             f"{where}.fl_y",
             frame.get("fl_y", top.get("fl_y", frame.get("fl_x", top.get("fl_x")))),
             True,
         )
         fl_x = _number(f"{where}.fl_x", frame.get("fl_x", top.get("fl_x", fl_y)), True)
-        if abs(fl_x - fl_y) > 1e-6 * fl_y:
-            raise PosesError(
-                f"{where}: fl_x = {fl_x:g} and fl_y = {fl_y:g} differ; glshade renders "
-                "square pixels"
+        centre = {}
+        for key, mid in (("cx", w / 2.0), ("cy", h / 2.0)):
+            given = key in frame or key in top
+            centre[key] = (
+                _number(f"{where}.{key}", _field(where, frame, top, key)) if given else mid
             )
-        for key, centre in (("cx", w / 2.0), ("cy", h / 2.0)):
-            if key in frame or key in top:
-                c = _number(f"{where}.{key}", _field(where, frame, top, key))
-                if abs(c - centre) > 1e-3:
-                    raise PosesError(
-                        f"{where}: {key} = {c:g} is not the image centre {centre:g}; "
-                        "glshade renders a centred principal point"
-                    )
-        fov = math.degrees(2.0 * math.atan(h / (2.0 * fl_y)))
+        if fl_x == fl_y and centre["cx"] == w / 2.0 and centre["cy"] == h / 2.0:
+            kw = {"fov": math.degrees(2.0 * math.atan(h / (2.0 * fl_y)))}
+        else:
+            kw = {"fov": None, "fx": fl_x, "fy": fl_y, **centre}
     elif "camera_angle_y" in frame or "camera_angle_y" in top:
-        fov = math.degrees(
-            _number(f"{where}.camera_angle_y", _field(where, frame, top, "camera_angle_y"), True)
-        )
+        angle = _field(where, frame, top, "camera_angle_y")
+        kw = {"fov": math.degrees(_number(f"{where}.camera_angle_y", angle, True))}
     elif "camera_angle_x" in frame or "camera_angle_x" in top:
         ax = _number(f"{where}.camera_angle_x", _field(where, frame, top, "camera_angle_x"), True)
-        fov = math.degrees(2.0 * math.atan(math.tan(ax / 2.0) * h / w))
+        kw = {"fov": math.degrees(2.0 * math.atan(math.tan(ax / 2.0) * h / w))}
     else:
         raise PosesError(
             f"{where} lacks the focal length: give fl_y (pixels), camera_angle_y or "
             "camera_angle_x (radians)"
         )
     try:
-        return camera_from_matrix(m, fov=fov)
+        derived = camera_from_matrix(m, **kw)
     except SceneError as exc:
-        raise PosesError(f"{where}.transform_matrix: {exc}") from None
+        raise PosesError(f"{where}: {exc}") from None
+    if block is not None and _agrees(block, derived, m, size):
+        return block
+    return derived
 
 
 def _pose_lights(where: str, frame: dict) -> tuple[Light, ...] | None:

@@ -11,6 +11,7 @@ from glshade.tools.batch.distributed import check_address
 from glshade.tools.batch.executors import START_METHODS
 from glshade.tools.batch.planning import FORMATS, LIGHT_FRAMES, expand_inputs, plan
 from glshade.tools.batch.runner import run_jobs
+from glshade.tools.camera_options import add_intrinsics_argument
 from glshade.tools.console import say
 from glshade.tools.output_options import add_output_arguments
 
@@ -73,6 +74,7 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
     )
     render = parser.add_argument_group("render settings (default: the input's own)")
     render.add_argument("--size", type=parse_size, metavar="WxH")
+    add_intrinsics_argument(render)
     render.add_argument("--samples", type=int, metavar="N", help="MSAA samples, 0 = off")
     render.add_argument(
         "--controls",
@@ -165,6 +167,7 @@ def run(args: argparse.Namespace) -> int:
         outputs=args.outputs,
         normal_space=args.normal_space,
         depth_scale=args.depth_scale,
+        intrinsics=args.intrinsics,
     )
     if args.dry_run:
         for j in jobs:  # one line per job: state, input, output (or why it is invalid)

@@ -71,6 +71,7 @@ class Job:
     outputs: tuple = (("color", None),)  # (name, format) specs (glshade.imaging.outputs_io)
     normal_space: str = "world"
     depth_scale: float = 1000.0
+    intrinsics: tuple[float, float, float, float] | None = None  # --intrinsics fx,fy,cx,cy
 
     @property
     def params(self) -> dict:
@@ -100,6 +101,8 @@ class Job:
             p["samples"] = self.samples
         if self.controls is not None:
             p["controls"] = self.controls
+        if self.intrinsics is not None:
+            p["intrinsics"] = list(self.intrinsics)
         return p
 
 
@@ -247,6 +250,7 @@ def plan(
     outputs: str | Sequence[str] | None = None,
     normal_space: str = "world",
     depth_scale: float = 1000.0,
+    intrinsics: Sequence[float] | None = None,
 ) -> list[Job]:
     """Every (source, method, light set, view) combination as a :class:`Job`.
 
@@ -308,6 +312,22 @@ def plan(
         raise SceneError(f"--normal-space {normal_space!r}: use world or camera")
     if isinstance(depth_scale, bool) or not float(depth_scale) > 0:
         raise SceneError(f"--depth-scale {depth_scale!r} must be a positive number")
+    if intrinsics is not None:
+        if poses is not None:
+            raise SceneError(
+                "--intrinsics with --poses: the poses file gives each frame's fl_x, fl_y, "
+                "cx, cy; edit it instead"
+            )
+        from glshade.scene.model import Camera
+
+        intrinsics = tuple(float(v) for v in intrinsics)
+        if len(intrinsics) != 4:
+            raise SceneError(f"--intrinsics {intrinsics!r} must be four numbers fx,fy,cx,cy")
+        fx, fy, cx, cy = intrinsics
+        try:  # checked once, here
+            Camera(fov=None, fx=fx, fy=fy, cx=cx, cy=cy)
+        except SceneError as exc:
+            raise SceneError(f"--intrinsics: {exc}") from None
     if elevation is not None and (views is not None or poses is not None):
         raise SceneError("--elevation applies to --turntable; for --views use --elevation-band")
     pose_list = None
@@ -381,6 +401,7 @@ def plan(
                             outputs=specs,
                             normal_space=normal_space,
                             depth_scale=float(depth_scale),
+                            intrinsics=intrinsics,
                         )
                     )
     if len({j.output for j in jobs}) < len(jobs):  # output_stems makes this impossible

@@ -64,6 +64,14 @@ def build_scene(job: Job, base=None):
         if job.lights is None and job.pose.lights is not None:
             lights = job.pose.lights
         return replace(scene, camera=job.pose.camera, lights=lights)
+    if job.intrinsics is not None:
+        from glshade.tools.camera_options import with_intrinsics
+
+        cam = scene.camera
+        if cam is None:
+            w, h = scene.render.size
+            cam = camera_mod.auto_camera(scene.bounds, w / h, points=scene.points)
+        scene = replace(scene, camera=with_intrinsics(cam, job.intrinsics))
     if job.view is not None or job.elevation is not None:
         cam = scene.camera
         if cam is None:
