@@ -28,11 +28,8 @@
 //   SRC_PER_PIXEL      ... or, when those outgrow the varyings, the source is passed flat
 //                      and the method forms its values per pixel (no v_tri, no v_flags)
 //   OUTPUT_FLAGS       write each pixel's culling flags instead of colour (--explain)
-//   OUT_DEPTH, OUT_NORMAL, OUT_ID, OUT_TRIANGLE   extra render targets (their value is
-//                      the attachment's location): eye distance as uint bits, unit
-//                      normal, mesh id + 1, triangle + 1 (glshade/gpu/outputs.py)
-//   METHOD_NORMAL_FN   the method defines method_normal (else the normal output is the
-//                      face normal from the position's screen derivatives)
+//   OUT_DEPTH, OUT_DISTANCE, OUT_NORMAL, OUT_ID, OUT_TRIANGLE, OUT_VERTEX_NORMAL,
+//   METHOD_NORMAL_FN   the data outputs: see outputs.glsl
 
 #if defined(SHADE_NORMAL) && defined(SPECULAR)
 #define NEEDS_EYE
@@ -62,14 +59,6 @@
 #else
 #define VARYING in
 #endif
-#if !defined(OUTPUT_FLAGS) && (defined(OUT_DEPTH) || (defined(OUT_NORMAL) && !defined(METHOD_NORMAL_FN)))
-#define OUT_POSITION
-#endif
-#ifdef OUT_POSITION
-centroid VARYING vec3 v_out_position;  // p * W (centroid: never extrapolated past the
-// triangle on an edge pixel with MSAA), for the depth and face-normal outputs
-#endif
-
 #include "lighting.glsl"
 #include "material.glsl"
 #include "biquad.glsl"
@@ -130,24 +119,6 @@ smooth in vec3 v_position;
 out uvec2 f_flags;  // (culling flags, 1) per pixel, for --explain
 #else
 layout(location = 0) out vec4 f_color;
-#ifdef OUT_DEPTH
-layout(location = OUT_DEPTH) out uint f_depth;  // floatBitsToUint(distance): resolves exact
-uniform vec3 u_out_eye;      // the shader's frame: (p - offset) / scale
-uniform vec3 u_out_forward;  // unit view direction
-uniform float u_out_scale;   // back to world units
-#endif
-#ifdef OUT_NORMAL
-layout(location = OUT_NORMAL) out vec4 f_normal;
-uniform mat3 u_out_normal_matrix;  // identity (world) or the view rotation (camera)
-#endif
-#ifdef OUT_ID
-layout(location = OUT_ID) out uint f_id;
-uniform uint u_out_id;  // mesh index + 1
-#endif
-#ifdef OUT_TRIANGLE
-layout(location = OUT_TRIANGLE) out uint f_triangle;
-uniform int u_out_tri_base;  // the first triangle of this draw call (a chunked draw)
-#endif
 #endif
 
 #if TRI_VEC4S > 0
@@ -190,6 +161,8 @@ uint tri_flags() { return v_flags; }
 
 // the method: method_vertex (vertex stage), method_shade [, method_normal] (fragment)
 #include "method.glsl"
+// the data outputs: out_vertex (vertex stage), out_fragment (fragment)
+#include "outputs.glsl"
 
 #if defined VERTEX_SHADER
 
@@ -210,9 +183,7 @@ void main() {
 #ifdef NEEDS_POSITION
     v_position = in_position * W;
 #endif
-#ifdef OUT_POSITION
-    v_out_position = in_position * W;
-#endif
+    out_vertex(in_position, W);
 #if defined(SRC_VEC4S) && defined(SRC_PER_PIXEL)
     for (int k = 0; k < SRC_VEC4S; ++k) v_src[k] = in_src[k];
 #elif defined(SRC_VEC4S)
@@ -269,30 +240,7 @@ void main() {
     material_fragment(v_bary.x + v_bary.y + v_bary.z);
 #endif
     f_color = vec4(method_shade(b, p, inv_w), 1.0);
-#ifdef OUT_POSITION
-    vec3 q = v_out_position * inv_w;
-#endif
-#ifdef OUT_DEPTH
-#ifdef FINITE_VIEWER
-    f_depth = floatBitsToUint(length(q - u_out_eye) * u_out_scale);
-#else
-    f_depth = floatBitsToUint(dot(q - u_out_eye, u_out_forward) * u_out_scale);
-#endif
-#endif
-#ifdef OUT_NORMAL
-#ifdef METHOD_NORMAL_FN
-    vec3 n = method_normal(b, p, inv_w);
-#else  // the face normal, outward by the triangle's winding
-    vec3 n = normalize(cross(dFdx(q), dFdy(q))) * (gl_FrontFacing ? 1.0 : -1.0);
-#endif
-    f_normal = vec4(u_out_normal_matrix * n, 1.0);
-#endif
-#ifdef OUT_ID
-    f_id = u_out_id;
-#endif
-#ifdef OUT_TRIANGLE
-    f_triangle = uint(gl_PrimitiveID + u_out_tri_base) + 1u;
-#endif
+    out_fragment(b, p, inv_w);
 #endif
 }
 

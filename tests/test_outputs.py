@@ -54,11 +54,13 @@ def _pixel_rays(frame):
 
 
 @pytest.mark.parametrize("camera", [PERSP, ORTHO], ids=["perspective", "orthographic"])
-def test_depth_is_the_ray_cast_distance(glshade_gl, camera):
+def test_distance_is_the_ray_cast_distance_and_depth_its_z(glshade_gl, camera):
     scene = _two_spheres(camera=camera, segments=192, rings=96)
-    res = glshade_gl.render(scene, outputs="color,depth,mask")
-    depth, mask = res.outputs["depth"], res.outputs["mask"]
+    res = glshade_gl.render(scene, outputs="color,depth,distance,mask")
+    depth, mask = res.outputs["distance"], res.outputs["mask"]
+    zdepth = res.outputs["depth"]
     assert depth.dtype == np.float32 and np.all(np.isinf(depth[~mask]))
+    assert zdepth.dtype == np.float32 and np.all(np.isinf(zdepth[~mask]))
     frame = res.frame
     origin, d = _pixel_rays(frame)
     # the analytic unit sphere at the origin (id 0): nearest root of |o + t d|^2 = 1
@@ -86,6 +88,11 @@ def test_depth_is_the_ray_cast_distance(glshade_gl, camera):
     sagitta = 1 - np.cos(np.pi / 96)
     assert np.all(err > -1e-5) and np.all(err < 1.01 * sagitta / 0.5)
     assert err.max() > 0.2 * sagitta  # the facets are seen
+    # z-depth: the same surface point's distance along the optical axis
+    cos = np.einsum("hwc,c->hw", d, frame.forward)
+    np.testing.assert_allclose(zdepth[sel], depth[sel] * cos[sel], rtol=3e-6)
+    if not camera.orthographic:
+        assert (depth[sel] - zdepth[sel]).max() > 1e-3  # off-axis rays: the two differ
 
 
 @pytest.mark.parametrize("camera", [PERSP, ORTHO], ids=["perspective", "orthographic"])
@@ -108,10 +115,7 @@ def test_depth_ids_and_triangles_at_pixel_centres(glshade_gl, camera):
     # depth of the mesh itself: the surface point of the pixel's barycentrics
     all_tri = np.concatenate(tris)
     p = np.einsum("hwk,hwkc->hwc", bary, all_tri[np.maximum(tri, 0)])
-    if camera.orthographic:
-        want = np.einsum("hwc,c->hw", p - frame.eye, frame.forward)
-    else:
-        want = np.linalg.norm(p - frame.eye, axis=-1)
+    want = np.einsum("hwc,c->hw", p - frame.eye, frame.forward)  # z-depth, both cameras
     np.testing.assert_allclose(out["depth"][ok], want[ok], rtol=2e-6)
 
 
@@ -135,9 +139,10 @@ def _normals_oracle(scene, method_normal):
     [
         ("phong", lambda px: px.phong_normals(), 1e-4),
         ("flat", lambda px: px.face_normals[px.idx], 1e-4),
-        # no per-pixel normal of their own: the face normal, from screen derivatives
-        ("walia-singh", lambda px: px.face_normals[px.idx], 2e-3),
-        ("gouraud", lambda px: px.face_normals[px.idx], 2e-3),
+        # no per-pixel normal of their own: the normalized interpolation of the vertex
+        # normals they are built on (walia-singh's corner keypoints), as phong's
+        ("walia-singh", lambda px: px.phong_normals(), 1e-4),
+        ("gouraud", lambda px: px.phong_normals(), 1e-4),
     ],
 )
 def test_normals_at_pixel_centres(glshade_gl, method, normal, tol, space):
@@ -149,36 +154,25 @@ def test_normals_at_pixel_centres(glshade_gl, method, normal, tol, space):
         want = want @ res.frame.view[:3, :3].T
     assert got.shape == SIZE[::-1] + (3,) and ok.sum() > 500
     err = np.linalg.norm(got[ok] - want[ok], axis=-1)
-    if method in ("walia-singh", "gouraud"):
-        # derivatives come from 2x2 pixel quads: pixels whose quad straddles two
-        # triangles get the neighbour's face normal; most pixels are exact
-        assert np.median(err) < tol and np.mean(err < tol) > 0.6
-    else:
-        assert err.max() < tol
+    assert err.max() < tol
 
 
-def test_outputs_with_msaa_are_never_blended(glshade_gl):
-    """With MSAA the integer targets take one sample: ids and triangles are values that
-    exist, depths lie on the surface (no average of foreground and background)."""
-    scene = _two_spheres(samples=4)
-    out = glshade_gl.render(scene, outputs="depth,id,triangle,mask").outputs
-    m = out["mask"]
-    assert set(np.unique(out["id"][m])) <= {0, 1}
-    n0 = len(scene.meshes[0].mesh.faces)
-    assert np.all((out["triangle"][m] >= 0) & (out["triangle"][m] < n0))
-    frame = cam_mod.resolve(scene.camera, scene.bounds, SIZE, scene.points)
-    # each depth is the fragment's of the triangle the same sample reports: between the
-    # distances of its corners, give or take the half pixel an edge fragment's
-    # interpolation may reach past the triangle (a blend of foreground and background, or
-    # of two surfaces, would be far off)
-    corners = np.stack([it.mesh.vertices[it.mesh.faces] for it in scene.meshes])
-    dist = np.linalg.norm(corners[out["id"][m], out["triangle"][m]] - frame.eye, axis=-1)
-    d = out["depth"][m]
-    half_px = 0.5 * 2 * np.linalg.norm(frame.eye) * np.tan(np.radians(35 / 2)) / SIZE[1]
-    lo, hi = dist.min(axis=1) - half_px, dist.max(axis=1) + half_px
-    assert np.all(d >= lo) and np.all(d <= hi)
-    inside = (d >= dist.min(axis=1) - 1e-5) & (d <= dist.max(axis=1) + 1e-5)
-    assert inside.mean() > 0.95
+@pytest.mark.parametrize("method", ["walia-singh", "phong"])
+def test_outputs_with_msaa_are_those_of_the_pixel_centres(glshade_gl, method):
+    """With MSAA every output but colour is the pixel centre's value, bit for bit what a
+    render without MSAA gives (no sample of a neighbour, no blend with the background),
+    while the colour is anti-aliased."""
+    names = "color,depth,distance,normal,id,triangle,mask"
+    aa = glshade_gl.render(_two_spheres(method=method, samples=4), outputs=names)
+    centre = glshade_gl.render(_two_spheres(method=method, samples=0), outputs=names)
+    for name in names.split(",")[1:]:
+        assert aa.outputs[name].tobytes() == centre.outputs[name].tobytes(), name
+    np.testing.assert_array_equal(aa.mask, centre.outputs["mask"])
+    # the colour is not: edge pixels carry partial coverage in alpha
+    alpha = aa.color[..., 3]
+    assert np.count_nonzero((alpha > 0.05) & (alpha < 0.95)) > 50
+    n = aa.outputs["normal"][aa.outputs["mask"]]
+    np.testing.assert_allclose(np.linalg.norm(n, axis=-1), 1.0, atol=1e-5)
 
 
 def test_set_camera_moves_the_outputs_too(glshade_gl):

@@ -171,6 +171,14 @@ class Variant:
     gpu_controls: bool = False
     src_floats: int = 0
     per_pixel: bool = False
+    # the normal output of a method without a per-pixel normal: its vertex normals go up
+    # per corner (in_normal) for the output alone (glshade/gpu/outputs.py)
+    normal_output: bool = False
+
+    @property
+    def vertex_normals(self) -> bool:
+        """Per-corner vertex normals are uploaded (``in_normal``)."""
+        return self.impl.vertex_normal or self.normal_output
 
     @property
     def impl(self) -> Method:
@@ -227,7 +235,7 @@ class Variant:
             "TRI_TEXTURE": self.texture,
             "TRI_VERTEX_FETCH": self.texture and self.vertex_fetch,
             "SHADE_NORMAL": impl.lighting,
-            "VERTEX_NORMAL": impl.vertex_normal,
+            "VERTEX_NORMAL": self.vertex_normals,
             "NEEDS_POSITION": self.needs_position,
             "METHOD_DIFFUSE": "diffuse" in impl.replaces,
             "METHOD_SPECULAR": "specular" in impl.replaces,
@@ -350,6 +358,7 @@ def choose_variant(
     texture = overrides.pop("texture", None)
     vertex_fetch = overrides.pop("vertex_fetch", None)
     force_per_pixel = overrides.pop("per_pixel", None)  # GPU controls formed per pixel
+    normal_output = bool(overrides.pop("normal_output", False))
     unknown = set(overrides) - set(f)
     if unknown:
         raise RenderError(f"unknown variant override(s) {sorted(unknown)}; allowed: {sorted(f)}")
@@ -365,7 +374,7 @@ def choose_variant(
         fields = {"n_dir": n_dir, "n_point": len(lights) - n_dir, **f}
         src = impl.source_floats(fields)
     # attributes: position, barycentrics, optional normal/flags, then per-triangle vec4s
-    fixed = 2 + impl.vertex_normal + uses_flags + sum(surface)
+    fixed = 2 + (impl.vertex_normal or normal_output) + uses_flags + sum(surface)
     vec4s = -(-floats // 4)
     # fragment inputs, a vec4 slot each: barycentrics, position, flags, per-triangle data,
     # and the vertex colour and texture coordinates when present
@@ -409,6 +418,7 @@ def choose_variant(
         gpu_controls=gpu,
         src_floats=src,
         per_pixel=per_pixel,
+        normal_output=normal_output,
         **f,
     )
 
@@ -574,7 +584,7 @@ def corner_records(variant: Variant, geom: Geometry) -> tuple[np.ndarray, list]:
     """(m, 3, k) float32 per-corner records — the position, and the vertex normal for
     methods that take it — and their attribute parts [(name, format, bytes)]. The
     barycentric corner is not uploaded: the vertex shader takes it from ``gl_VertexID % 3``."""
-    with_normal = variant.impl.vertex_normal
+    with_normal = variant.vertex_normals
     gv = np.empty((geom.count, 3, 6 if with_normal else 3), dtype=np.float32)
 
     def block(sl: slice) -> None:  # positions from the setup's component-major rows

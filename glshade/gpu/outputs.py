@@ -1,30 +1,33 @@
-"""The render's outputs besides colour: what each is, how it is compiled in, read back and
-resolved (SPEC §7).
+"""The render's outputs besides colour: what each is, how it is compiled in, drawn, read
+back and decoded (SPEC §7).
 
 =========  =====================================================================  ==========
 name       value (background)                                                     dtype
 =========  =====================================================================  ==========
 color      linear RGBA (the render's colour; the background colour)               float32
-depth      eye distance: ``|p - eye|`` with a perspective camera, the distance    float32
-           along the view axis with an orthographic one (``inf``)
-normal     the unit shading normal the method interpolates (``method_normal``;    float32
-           methods without one, gouraud and walia-singh, give the face normal),
-           world or camera axes (``0``); shape (h, w, 3)
+depth      z-depth: the distance along the optical axis from the eye (pyrender's  float32
+           and RGB-D sensors' depth) (``inf``)
+distance   the ray length ``|p - eye|`` (perspective); an orthographic camera's   float32
+           rays are parallel, so there it is the z-depth (``inf``)
+normal     the method's unit shading normal: its own per-pixel normal             float32
+           (``method_normal``: phong, lee-jen, ...), for methods built on vertex
+           normals without one (gouraud, walia-singh) the normalized
+           interpolation of their vertex (corner keypoint) normals, for flat the
+           face normal; world or camera axes (``0``); shape (h, w, 3)
 id         the mesh's index in the scene (``-1``)                                 int32
 triangle   the face's index in its mesh (``-1``)                                  int32
-mask       the surface covers the pixel                                           bool
+mask       the surface covers the pixel centre                                    bool
 =========  =====================================================================  ==========
 
-Each extra output is one more render target of the same pass, compiled in only when asked
-(the ``OUT_*`` defines of shaders/shade.glsl; the value of each define is its attachment's
-location). Resolve rules with MSAA: colour and normal are averaged over the pixel's samples
-like any colour; depth, id and triangle are written as unsigned integers (depth as the bits
-of its float32) and GL resolves integer targets by taking one sample's value, so they are
-never blended — each pixel holds the value of the fragment that covered one of its samples
-(Mesa llvmpipe: sample 0), evaluated at the fragment's centroid (on Mesa llvmpipe, an edge
-fragment's value may reach up to half a pixel past its triangle). Without MSAA every output
-is the exact value at the pixel centre. The mask is where the resolved depth buffer is
-nearer than the far plane.
+Each extra output is one more render target, compiled in only when asked (the ``OUT_*``
+defines of shaders/outputs.glsl; the value of each define is its attachment's location).
+Every output but colour is the exact value at the pixel centre, never blended across an
+edge: without MSAA the one pass draws colour and data together; with MSAA the colour is
+drawn multisampled (and resolved, anti-aliased) and the data targets are drawn in a second
+pass of the same program without multisampling (:func:`build_targets`). The mask, and
+``RenderResult.depth`` then, are that pass's depth buffer. depth, distance, id and triangle
+are unsigned-integer targets (the float32's bits for depth and distance): what the shader
+wrote, bit for bit.
 """
 
 from __future__ import annotations
@@ -35,11 +38,17 @@ import numpy as np
 
 from glshade.errors import SceneError
 
-OUTPUTS = ("color", "depth", "normal", "id", "triangle", "mask")
+OUTPUTS = ("color", "depth", "distance", "normal", "id", "triangle", "mask")
 #: The outputs that are a render target of their own, in attachment order after colour.
-TARGETS = ("depth", "normal", "id", "triangle")
+TARGETS = ("depth", "distance", "normal", "id", "triangle")
 #: (components, moderngl dtype) of each target.
-FORMATS = {"depth": (1, "u4"), "normal": (4, "f4"), "id": (1, "u4"), "triangle": (1, "u4")}
+FORMATS = {
+    "depth": (1, "u4"),
+    "distance": (1, "u4"),
+    "normal": (4, "f4"),
+    "id": (1, "u4"),
+    "triangle": (1, "u4"),
+}
 NORMAL_SPACES = ("world", "camera")
 
 
@@ -70,11 +79,29 @@ def targets(outputs: Sequence[str]) -> tuple[str, ...]:
     return tuple(t for t in TARGETS if t in outputs)
 
 
-def defines(outputs: Sequence[str], method_normal: bool) -> dict[str, object]:
-    """The ``OUT_*`` defines (attachment locations) of a draw."""
+def smooth_vertex_normal(method) -> bool:
+    """Whether the normal output of ``method`` (a :class:`~glshade.methods.Method`) is the
+    interpolation of its vertex normals: a method built on them (``vertex_normal``, or the
+    keypoint normals, whose corners they are) without a per-pixel normal of its own."""
+    return not method.normal and bool(method.vertex_normal or method.keypoints)
+
+
+def variant_overrides(outputs: Sequence[str], method, given: dict | None) -> dict | None:
+    """The variant overrides of a draw with ``outputs``: the vertex normals uploaded for the
+    normal output of a method that would not otherwise upload them (walia-singh)."""
+    if "normal" in outputs and smooth_vertex_normal(method) and not method.vertex_normal:
+        return {**(given or {}), "normal_output": True}
+    return given
+
+
+def defines(outputs: Sequence[str], method) -> dict[str, object]:
+    """The ``OUT_*`` defines (attachment locations) of a draw of ``method``."""
     d: dict[str, object] = {f"OUT_{t.upper()}": i + 1 for i, t in enumerate(targets(outputs))}
-    if "normal" in outputs and method_normal:
-        d["METHOD_NORMAL_FN"] = True
+    if "normal" in outputs:
+        if method.normal:
+            d["METHOD_NORMAL_FN"] = True
+        elif smooth_vertex_normal(method):
+            d["OUT_VERTEX_NORMAL"] = True
     return d
 
 
@@ -95,10 +122,60 @@ def uniforms(frame, offset: np.ndarray, mesh_index: int, normal_space: str) -> d
 
 def decode(name: str, raw: np.ndarray, mask: np.ndarray) -> np.ndarray:
     """A target's read-back pixels (already flipped to row 0 on top) as the output array."""
-    if name == "depth":
+    if name in ("depth", "distance"):
         d = raw.view(np.float32)
         return np.where(mask, d, np.float32(np.inf))
     if name == "normal":
         return np.where(mask[..., None], raw[..., :3], np.float32(0.0))
     # id and triangle: value + 1, 0 where nothing was drawn
     return np.where(mask, raw.astype(np.int64) - 1, -1).astype(np.int32)
+
+
+def data_pass(samples: int, outputs: Sequence[str]) -> bool:
+    """Whether the data outputs get a pass of their own: with MSAA, when any is asked for
+    (the mask included), so that each is the value at the pixel centre."""
+    return samples > 0 and any(o != "color" for o in outputs)
+
+
+def build_targets(ctx, size: tuple[int, int], samples: int, outputs: Sequence[str]):
+    """The framebuffers of a render: ``(objects, draw, resolve, data)``.
+
+    ``objects`` lists every GL object made (the resolved colour texture first, which the
+    8-bit read-back samples); ``draw`` is where the colour pass draws (multisampled with
+    ``samples > 0``), ``resolve`` the single-sampled colour (and window depth) it is
+    resolved into, and ``data`` the single-sampled framebuffer holding the extra targets
+    (:data:`TARGETS`) after location 0 and the depth buffer the mask is read from:
+    ``resolve`` itself without MSAA, a second pass's own with it (:func:`data_pass`).
+    The caller releases the objects (on a failure here they are released already).
+    """
+    extra = targets(outputs)
+    objs: list = []
+
+    def add(obj):
+        objs.append(obj)
+        return obj
+
+    try:
+        tex = add(ctx.texture(size, 4, dtype="f4"))
+        tex.filter = (ctx.NEAREST, ctx.NEAREST)
+        single = [] if data_pass(samples, outputs) else extra
+        cols = [tex] + [
+            add(ctx.renderbuffer(size, FORMATS[n][0], dtype=FORMATS[n][1])) for n in single
+        ]
+        resolve = add(ctx.framebuffer(cols, add(ctx.depth_renderbuffer(size))))
+        draw = data = resolve
+        if samples > 0:
+            colour = add(ctx.renderbuffer(size, 4, samples=samples, dtype="f4"))
+            depth = add(ctx.depth_renderbuffer(size, samples=samples))
+            draw = add(ctx.framebuffer([colour], depth))
+        if data_pass(samples, outputs):
+            # location 0 (the colour the program also writes) into a small throwaway target
+            cols = [add(ctx.renderbuffer(size, 1, dtype="f1"))]
+            cols += [add(ctx.renderbuffer(size, FORMATS[n][0], dtype=FORMATS[n][1])) for n in extra]
+            data = add(ctx.framebuffer(cols, add(ctx.depth_renderbuffer(size))))
+    except BaseException:
+        ctx.detect_framebuffer(0).use()
+        for obj in objs:
+            obj.release()
+        raise
+    return objs, draw, resolve, data

@@ -24,6 +24,7 @@ from glshade.gpu.readback import Encoder8, check_color_read
 from glshade.gpu.shaders import ProgramCache
 from glshade.gpu.textures import base_color_texture
 from glshade.gpu.threads import Owner, PerThread
+from glshade.methods.registry import get_method
 from glshade.scene import camera as camera_mod
 from glshade.scene.model import Camera, Light, Scene
 
@@ -245,46 +246,17 @@ class Renderer:
         self._target = None
         self._target_key = None
 
-    def _targets(self, size: tuple[int, int], samples: int, extra: tuple[str, ...] = ()):
-        """(draw, resolve) framebuffers: colour, then the ``extra`` output targets
-        (:mod:`glshade.gpu.outputs`), and the depth buffer. The resolved colour is a
-        texture (its first object), which the 8-bit read-back samples."""
-        key = (size, samples, tuple(extra))
+    def _targets(self, size: tuple[int, int], samples: int, outputs: tuple[str, ...] = ()):
+        """(draw, resolve, data) framebuffers of :func:`glshade.gpu.outputs.build_targets`
+        for these outputs (cached while the size, samples and outputs stay)."""
+        key = (size, samples, outputs_mod.targets(outputs), "mask" in outputs)
         if self._target_key != key:
             self._release_target()
-            ctx = self.ctx
-            objs: list = []
-
-            def colours(n_samples: int) -> list:
-                if n_samples == 0:  # the resolved colour: a texture the 8-bit pass reads
-                    tex = ctx.texture(size, 4, dtype="f4")
-                    tex.filter = (ctx.NEAREST, ctx.NEAREST)
-                    out = [tex]
-                else:
-                    out = [ctx.renderbuffer(size, 4, samples=n_samples, dtype="f4")]
-                for name in extra:
-                    comps, dtype = outputs_mod.FORMATS[name]
-                    out.append(ctx.renderbuffer(size, comps, samples=n_samples, dtype=dtype))
-                return out
-
-            try:
-                with gl_limits.refused(gl_limits.describe_target(size, samples), self.limits):
-                    cols = colours(0)
-                    objs += [*cols, ctx.depth_renderbuffer(size)]
-                    objs.append(ctx.framebuffer(cols, objs[len(cols)]))
-                    self._resolve_index = len(objs) - 1
-                    if samples > 0:
-                        mcols = colours(samples)
-                        objs += [*mcols, ctx.depth_renderbuffer(size, samples=samples)]
-                        objs.append(ctx.framebuffer(mcols, objs[-1]))
-            except RenderError:
-                ctx.detect_framebuffer(0).use()
-                for obj in objs:
-                    obj.release()
-                raise
-            self._target = objs
+            with gl_limits.refused(gl_limits.describe_target(size, samples), self.limits):
+                objs, *fbos = outputs_mod.build_targets(self.ctx, size, samples, outputs)
+            self._target, self._fbos = objs, tuple(fbos)
             self._target_key = key
-        return self._target[-1], self._target[self._resolve_index]  # (draw, resolve)
+        return self._fbos
 
     def _lut(self, shininess: float, n: int):
         key = (float(shininess), int(n))
@@ -375,11 +347,12 @@ class Renderer:
         self._use()
         self.check(scene)
         t0 = time.perf_counter()
+        method = get_method(scene.render.method, "render.method")
         plan = setup.plan_scene(
             scene,
             self.limits,
             unnormalized_lee_jen=unnormalized_lee_jen,
-            variant_overrides=variant_overrides,
+            variant_overrides=outputs_mod.variant_overrides(outputs, method, variant_overrides),
         )
         prepared = Prepared(
             scene, plan.frame, plan.offset, plan.mvp, plan.lights, [], 0.0, self.ctx, plan
@@ -388,7 +361,7 @@ class Renderer:
         prepared.outputs, prepared.normal_space = outputs, normal_space
         try:
             for index, draw in enumerate(plan.draws):
-                defines = {**draw.defines, **outputs_mod.defines(outputs, draw.method.normal)}
+                defines = {**draw.defines, **outputs_mod.defines(outputs, draw.method)}
                 prog = self.programs.get(PROGRAM, defines)  # compile errors first
                 arrays = setup.setup_draw(plan, draw)
                 d = self._upload(draw, prog, arrays, plan.offset, plan.scale)
@@ -519,19 +492,21 @@ class Renderer:
         _expect("prepared", prepared, Prepared, "what Renderer.prepare returned")
         self._use()
         settings = prepared.scene.render
-        extra = outputs_mod.targets(prepared.outputs)
-        draw_fbo, resolve_fbo = self._targets(settings.size, settings.samples, extra)
+        draw_fbo, resolve_fbo, data_fbo = self._targets(
+            settings.size, settings.samples, prepared.outputs
+        )
         ctx = self.ctx
-        draw_fbo.use()
         ctx.viewport = (0, 0, *settings.size)
         self._state(settings.cull)
-        for _ in range(frames):
-            draw_fbo.clear(*settings.background, depth=1.0)
-            for d in prepared.draws:
-                self._bind(d, prepared)
-                _render(d, d.vao, d.prog)
-        if draw_fbo is not resolve_fbo:
-            ctx.copy_framebuffer(resolve_fbo, draw_fbo)
+        for fbo in (draw_fbo, data_fbo) if data_fbo is not resolve_fbo else (draw_fbo,):
+            fbo.use()
+            for _ in range(frames):
+                fbo.clear(*settings.background, depth=1.0)
+                for d in prepared.draws:
+                    self._bind(d, prepared)
+                    _render(d, d.vao, d.prog)
+            if fbo is draw_fbo and draw_fbo is not resolve_fbo:
+                ctx.copy_framebuffer(resolve_fbo, draw_fbo)
         if finish:
             ctx.finish()
 
@@ -553,7 +528,7 @@ class Renderer:
         size = settings.size
         w, h = size
         extra = outputs_mod.targets(prepared.outputs)
-        _, resolve_fbo = self._targets(size, settings.samples, extra)
+        _, resolve_fbo, data_fbo = self._targets(size, settings.samples, prepared.outputs)
         color8 = None
         if color == "float":
             colour = np.empty((h, w, 4), dtype=np.float32)
@@ -562,15 +537,15 @@ class Renderer:
         else:
             colour = None
             color8 = self._readback.encode(self._target[0], size, color)
-        depth = np.empty((h, w), dtype=np.float32)
-        resolve_fbo.read_into(depth, components=1, attachment=-1, dtype="f4")
+        depth = np.empty((h, w), dtype=np.float32)  # the data pass's, at pixel centres
+        data_fbo.read_into(depth, components=1, attachment=-1, dtype="f4")
         depth = depth[::-1]
         mask = depth < 1.0
         out: dict = {}
         for i, name in enumerate(extra):
             comps, dtype = outputs_mod.FORMATS[name]
             raw = np.empty((h, w, comps) if comps > 1 else (h, w), dtype=np.dtype(dtype))
-            resolve_fbo.read_into(raw, components=comps, attachment=i + 1, dtype=dtype)
+            data_fbo.read_into(raw, components=comps, attachment=i + 1, dtype=dtype)
             out[name] = outputs_mod.decode(name, raw[::-1], mask)
         if "mask" in prepared.outputs:
             out["mask"] = mask

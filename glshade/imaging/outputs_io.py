@@ -2,7 +2,8 @@
 ``.npz`` holding them all under their names.
 
 Files of one render are named from its colour file: ``out.png`` (colour), ``out_depth.png``,
-``out_normal.png``, ``out_id.png``, ``out_triangle.png``, ``out_mask.png``; ``out.npy`` gives
+``out_distance.png``, ``out_normal.png``, ``out_id.png``, ``out_triangle.png``,
+``out_mask.png``; ``out.npy`` gives
 ``.npy`` files the same way; ``out.npz`` one archive. A spec ``name:format`` picks an
 output's format (``png8``, ``png16``, ``npy``). Encodings:
 
@@ -10,8 +11,9 @@ output's format (``png8``, ``png16``, ``npy``). Encodings:
 output     PNG                              ``.npy`` / ``.npz``
 =========  ===============================  =============================================
 color      8-bit RGBA, sRGB (or linear)     (h, w, 4) float32 linear
-depth      16-bit: round(depth x scale),    (h, w) float32 distance, inf background
+depth      16-bit: round(depth x scale),    (h, w) float32 z-depth, inf background
            0 background (scale 1000 = mm)
+distance   as depth                         (h, w) float32 ray length, inf background
 normal     8-bit RGB: round(255 (n+1)/2),   (h, w, 3) float32, 0 background
            0 background
 id         8/16-bit: id + 1, 0 background   (h, w) int32, -1 background
@@ -51,6 +53,7 @@ FORMATS = ("png8", "png16", "npy")
 PNG_DEFAULT = {
     "color": "png8",
     "depth": "png16",
+    "distance": "png16",
     "normal": "png8",
     "id": "png16",
     "triangle": "png16",
@@ -59,6 +62,7 @@ PNG_DEFAULT = {
 _ALLOWED = {
     "color": ("png8", "npy"),
     "depth": ("png16", "npy"),
+    "distance": ("png16", "npy"),
     "normal": ("png8", "npy"),
     "id": ("png8", "png16", "npy"),
     "triangle": ("png8", "png16", "npy"),
@@ -99,6 +103,7 @@ def check_format(name: str, fmt: str) -> str:
     if fmt not in _ALLOWED[name]:
         why = {
             "depth": "an 8-bit PNG cannot hold distances; use png16 (scaled) or npy",
+            "distance": "an 8-bit PNG cannot hold distances; use png16 (scaled) or npy",
             "normal": "pillow writes 16-bit PNGs in grey only; use png8 or npy",
             "color": "colour is 8-bit sRGB in a PNG; use png8, or npy for float",
             "mask": "a mask is one bit; use png8 or npy",
@@ -182,13 +187,13 @@ def _png8_grey(a: np.ndarray) -> bytes:
 
 def _encode(name: str, fmt: str, a: np.ndarray, depth_scale: float) -> np.ndarray:
     """The integer pixels of a non-colour PNG, or a SceneError when they do not fit."""
-    if name == "depth":
+    if name in ("depth", "distance"):
         finite = np.isfinite(a)
         v = np.where(finite, np.rint(a.astype(np.float64) * depth_scale), 0.0)
         top = float(v.max()) if v.size else 0.0
         if top > 65535:
             raise SceneError(
-                f"depth up to {float(a[finite].max()):.6g} at --depth-scale {depth_scale:g} "
+                f"{name} up to {float(a[finite].max()):.6g} at --depth-scale {depth_scale:g} "
                 f"is {top:.0f}, past a 16-bit PNG's 65535; use a smaller --depth-scale or npy"
             )
         return v.astype(np.uint16)
