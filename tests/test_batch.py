@@ -126,7 +126,7 @@ def test_plan_every_combination_named_apart(tmp_path):
         "view": 1,
         "views": 3,
         "azimuth": 120.0,
-        "light_frame": "camera",
+        "light_frame": "world",
         "size": [32, 16],
         "samples": 0,
     }

@@ -34,12 +34,13 @@ def test_views_plan_names_and_params(tmp_path):
     assert [os.path.basename(j.output) for j in jobs] == [
         f"sphere_segments24_rings8_v{k:03d}.png" for k in range(5)
     ]
-    assert jobs[2].params == {"view": 2, "views": 5, "sphere": [0.0, 60.0], "light_frame": "camera"}
+    assert jobs[2].params == {"view": 2, "views": 5, "sphere": [0.0, 60.0], "light_frame": "world"}
 
 
-def test_sphere_views_keep_the_lights_fixed_to_the_camera(tmp_path):
+def test_sphere_views_can_keep_the_lights_fixed_to_the_camera(tmp_path):
     lights = ("directional:-1,-1,-1+directional:0.3,-1,0.2",)
-    jobs = batch.plan(batch.expand_inputs([SPHERE]), tmp_path, views=7, light_sets=lights)
+    src = batch.expand_inputs([SPHERE])
+    jobs = batch.plan(src, tmp_path, views=7, light_sets=lights, light_frame="camera")
     base = batch.build_scene(jobs[0])
     auto = cam_mod.auto_camera(base.bounds, 1.0, points=base.points)
     seen = [_scene_lights_in_camera(batch.build_scene(j)) for j in jobs]

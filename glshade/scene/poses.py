@@ -230,25 +230,37 @@ def frame_record(
     return rec
 
 
-def transforms(frames: Sequence[dict]) -> dict:
-    """The file's content: each intrinsic that all frames share lifted to the top level
-    (and removed from the frames; nerfstudio reads a frame's own value first), and the
-    frames."""
+def transforms(frames: Sequence[dict], top: dict | None = None) -> dict:
+    """The file's content: ``top`` (keys of the file to carry over, e.g. a poses file's
+    ``aabb_scale``), each intrinsic that all frames share lifted to the top level (and
+    removed from the frames; nerfstudio reads a frame's own value first), the lights when
+    every frame has the same (world) lights, once, under the top-level ``glshade`` block,
+    and the frames."""
     frames = [dict(f) for f in frames]
-    shared = {}
+    shared: dict = {}
     for key in (*INTRINSICS, "camera_angle_x"):
         values = [f.get(key) for f in frames]
         if frames and values[0] is not None and all(v == values[0] for v in values):
             shared[key] = values[0]
             for f in frames:
                 del f[key]
-    return {**shared, "frames": frames}
+    blocks = [f.get("glshade") if isinstance(f.get("glshade"), dict) else {} for f in frames]
+    lights = [b.get("lights") for b in blocks]
+    if frames and lights[0] is not None and all(li == lights[0] for li in lights):
+        shared["glshade"] = {"lights": lights[0]}
+        for f, b in zip(frames, blocks, strict=True):
+            f["glshade"] = {k: v for k, v in b.items() if k != "lights"}
+    out = {k: v for k, v in (top or {}).items() if k != "frames" and k not in shared}
+    return {**out, **shared, "frames": frames}
 
 
-def write_transforms(path: str | os.PathLike, frames: Sequence[dict]) -> Path:
-    """Write ``transforms.json`` atomically (a temporary file renamed into place)."""
+def write_transforms(
+    path: str | os.PathLike, frames: Sequence[dict], top: dict | None = None
+) -> Path:
+    """Write ``transforms.json`` atomically (a temporary file renamed into place); ``top``
+    as :func:`transforms` takes it."""
     path = Path(path)
-    text = json.dumps(transforms(frames), indent=2) + "\n"
+    text = json.dumps(transforms(frames, top), indent=2) + "\n"
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
@@ -373,8 +385,12 @@ def _pose_camera(where: str, frame: dict, top: dict, size: tuple[int, int]) -> C
     return derived
 
 
-def _pose_lights(where: str, frame: dict) -> tuple[Light, ...] | None:
+def _pose_lights(where: str, frame: dict, top: dict) -> tuple[Light, ...] | None:
+    """A frame's recorded lights: its own, else the file's (the top-level ``glshade``)."""
     block = frame.get("glshade")
+    if not isinstance(block, dict) or "lights" not in block:
+        block = top.get("glshade")
+        where = where.split(": frames[")[0] + ": glshade"
     if not isinstance(block, dict) or "lights" not in block:
         return None
     try:
@@ -442,5 +458,5 @@ def read_transforms(path: str | os.PathLike) -> list[Pose]:
         ):
             raise PosesError(f"{where}.glshade.samples = {samples!r} must be a whole number >= 0")
         fp = fp if isinstance(fp, str) else None
-        poses.append(Pose(camera, size, fp, _pose_lights(where, frame), extra, samples))
+        poses.append(Pose(camera, size, fp, _pose_lights(where, frame, top), extra, samples))
     return poses

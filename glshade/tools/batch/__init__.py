@@ -34,13 +34,14 @@ mesh, bad scene) gives an ``error`` line and the run goes on; the command then e
 Turntable: ``N`` views of the scene's camera (the auto-framed one when the input has none)
 orbiting its target about its up axis (:func:`glshade.scene.camera.orbit`), view k at
 azimuth ``360 k / N`` degrees from the camera's own position; ``elevation`` (degrees above
-the plane across the up axis) replaces the camera's own elevation. With
-``light_frame = "camera"`` (default) the lights orbit with the camera — the object turns on
-a turntable under fixed studio lights; ``"world"`` keeps them where they are.
+the plane across the up axis) replaces the camera's own elevation. The lights stay fixed
+in the world by default (``light_frame = "world"``: every view sees one lighting, as a
+NeRF-style dataset needs); ``"camera"`` makes them orbit with the camera — the object
+turns on a turntable under studio lights that stay with the viewer.
 
 Views over a sphere: ``views = N`` spreads N eyes evenly (a Fibonacci lattice) over the
 sphere around the camera's target at its distance, or over a band of elevations
-(:func:`glshade.scene.camera.sphere_views`); the lights follow the camera as above.
+(:func:`glshade.scene.camera.sphere_views`); the lights as above.
 ``poses = FILE`` renders the frames of a ``transforms.json`` instead (camera, size, and the
 recorded lights and samples unless ``--lights`` / ``--samples`` say otherwise). A run with
 views writes ``transforms.json`` beside the images (:mod:`~glshade.tools.batch.dataset`):

@@ -69,8 +69,9 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
     sweep.add_argument(
         "--light-frame",
         choices=LIGHT_FRAMES,
-        default="camera",
-        help="turntable lights orbit with the camera (default) or stay in the world",
+        default="world",
+        help="the lights of --views and --turntable stay fixed in the world (default: one "
+        "lighting for every view, as NeRF-style training expects) or orbit with the camera",
     )
     render = parser.add_argument_group("render settings (default: the input's own)")
     render.add_argument("--size", type=parse_size, metavar="WxH")

@@ -59,7 +59,7 @@ class Job:
     view: int | None = None
     views: int | None = None
     elevation: float | None = None
-    light_frame: str = "camera"
+    light_frame: str = "world"
     size: tuple[int, int] | None = None
     samples: int | None = None
     controls: str | None = None  # render.controls (None: the input's own)
@@ -237,7 +237,7 @@ def plan(
     light_sets: Sequence[str] | None = None,
     turntable: int | None = None,
     elevation: float | None = None,
-    light_frame: str = "camera",
+    light_frame: str = "world",
     size: tuple[int, int] | None = None,
     samples: int | None = None,
     controls: str | None = None,
