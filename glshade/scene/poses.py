@@ -44,6 +44,11 @@ from glshade.scene.model import Camera, Light
 
 TRANSFORMS = "transforms.json"
 INTRINSICS = ("fl_x", "fl_y", "cx", "cy", "w", "h")
+#: Keys glshade reads (or writes) in a frame or at the top level; any other is carried over.
+KNOWN = (*INTRINSICS, "camera_angle_x", "camera_angle_y", "transform_matrix", "file_path")
+KNOWN += ("frames", "glshade", "mask_path", "depth_unit_scale_factor")
+#: Lens distortion, which glshade does not render: not carried over.
+DISTORTION = ("k1", "k2", "k3", "k4", "p1", "p2")
 
 
 class PosesError(SceneError):
@@ -67,6 +72,13 @@ class Pose:
         The frame's other ``*_file_path`` entries (depth, normal, id, ...).
     samples : int or None
         The MSAA samples the frame was rendered with, when recorded.
+    frame_keys : dict
+        The frame's keys glshade does not read (e.g. ``colmap_im_id``), carried over into a
+        transforms.json written from this pose.
+    file_keys : dict
+        The same for the file's top level (e.g. ``aabb_scale``, ``camera_model``; the same
+        dict for every pose of one file). Distortion coefficients are left out: glshade
+        renders none.
     """
 
     camera: Camera
@@ -75,6 +87,8 @@ class Pose:
     lights: tuple[Light, ...] | None = None
     extra: dict = field(default_factory=dict)
     samples: int | None = None
+    frame_keys: dict = field(default_factory=dict)
+    file_keys: dict = field(default_factory=dict)
 
 
 def intrinsics(camera: Camera, size: tuple[int, int]) -> dict:
@@ -206,18 +220,20 @@ def _light_record(light: Light) -> dict:
 def frame_record(
     camera: Camera,
     size: tuple[int, int],
-    file_path: str,
+    file_path: str | None,
     *,
     lights: Sequence[Light] | None = None,
     paths: dict[str, str] | None = None,
     extra: dict | None = None,
 ) -> dict:
-    """One ``frames[]`` entry: intrinsics, ``file_path``, ``transform_matrix``, the other
-    outputs' ``<name>_file_path`` and the exact camera and lights under ``glshade``."""
+    """One ``frames[]`` entry: intrinsics, ``file_path`` (the colour image; none without
+    one), ``transform_matrix``, the other outputs' ``<name>_file_path`` (``mask_path`` for
+    the mask, as nerfstudio names it) and the exact camera and lights under ``glshade``."""
     rec = intrinsics(camera, size)
-    rec["file_path"] = file_path
+    if file_path is not None:  # a dataset without colour images has none
+        rec["file_path"] = file_path
     for name, path in (paths or {}).items():
-        rec[f"{name}_file_path"] = path
+        rec["mask_path" if name == "mask" else f"{name}_file_path"] = path
     rec["transform_matrix"] = camera_to_world(camera).tolist()
     cam = {k: v for k, v in asdict(camera).items() if v is not None}
     cam.pop("height" if not camera.orthographic else "fov", None)
@@ -436,6 +452,7 @@ def read_transforms(path: str | os.PathLike) -> list[Pose]:
     frames = top.get("frames")
     if not isinstance(frames, list) or not frames:
         raise PosesError(f"--poses {path}: lacks a non-empty 'frames' list")
+    file_keys = {k: v for k, v in top.items() if k not in KNOWN and k not in DISTORTION}
     poses = []
     for i, frame in enumerate(frames):
         where = f"--poses {path}: frames[{i}]"
@@ -444,13 +461,14 @@ def read_transforms(path: str | os.PathLike) -> list[Pose]:
         size = []
         for key in ("w", "h"):
             v = _field(where, frame, top, key)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or v < 1 or v != int(v):
+            bad = isinstance(v, bool) or not isinstance(v, (int, float))
+            if bad or not math.isfinite(v) or v < 1 or v != int(v):
                 raise PosesError(f"{where}.{key} = {v!r} must be a whole number of pixels >= 1")
             size.append(int(v))
         size = (size[0], size[1])
         camera = _pose_camera(where, frame, top, size)
         fp = frame.get("file_path")
-        extra = {k: v for k, v in frame.items() if k.endswith("_file_path")}
+        extra = {k: v for k, v in frame.items() if k.endswith("_file_path") or k == "mask_path"}
         block = frame.get("glshade") if isinstance(frame.get("glshade"), dict) else {}
         samples = block.get("samples")
         if samples is not None and (
@@ -458,5 +476,7 @@ def read_transforms(path: str | os.PathLike) -> list[Pose]:
         ):
             raise PosesError(f"{where}.glshade.samples = {samples!r} must be a whole number >= 0")
         fp = fp if isinstance(fp, str) else None
-        poses.append(Pose(camera, size, fp, _pose_lights(where, frame, top), extra, samples))
+        keys = {k: v for k, v in frame.items() if k not in KNOWN and k not in extra}
+        lights = _pose_lights(where, frame, top)
+        poses.append(Pose(camera, size, fp, lights, extra, samples, keys, file_keys))
     return poses

@@ -7,7 +7,18 @@ from __future__ import annotations
 import argparse
 
 
-def add_output_arguments(parser: argparse.ArgumentParser, png_compression: bool = True) -> None:
+def _scale_or_auto(text: str) -> float | str:
+    if text == "auto":
+        return text
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} must be a number or auto") from None
+
+
+def add_output_arguments(
+    parser: argparse.ArgumentParser, png_compression: bool = True, auto_scale: bool = False
+) -> None:
     g = parser.add_argument_group("outputs")
     g.add_argument(
         "--outputs",
@@ -24,10 +35,16 @@ def add_output_arguments(parser: argparse.ArgumentParser, png_compression: bool 
     )
     g.add_argument(
         "--depth-scale",
-        type=float,
+        type=_scale_or_auto if auto_scale else float,
         default=1000.0,
         metavar="S",
-        help="16-bit depth PNG value per world unit (default 1000: millimetres for metres)",
+        help="16-bit depth PNG value per world unit (default 1000: millimetres for metres)"
+        + (
+            "; auto: the largest round scale at which the batch's farthest depth fits, "
+            "checked or chosen before the first view"
+            if auto_scale
+            else ""
+        ),
     )
     if png_compression:
         g.add_argument(

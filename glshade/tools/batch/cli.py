@@ -96,7 +96,7 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
         metavar="0-9",
         help="PNG zlib level (default 6; 1 is several times faster, files a little larger)",
     )
-    add_output_arguments(parser, png_compression=False)
+    add_output_arguments(parser, png_compression=False, auto_scale=True)
     run = parser.add_argument_group("execution")
     run.add_argument(
         "--workers",
@@ -119,7 +119,7 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
     run.add_argument("--manifest", metavar="PATH", help="default: DIR/manifest.jsonl")
     run.add_argument("--recursive", action="store_true", help="search directories recursively")
     run.add_argument("--start-method", choices=START_METHODS, default="spawn")
-    run.add_argument("--chunk-size", type=int, metavar="N", help="jobs per task")
+    run.add_argument("--chunk-size", type=int, metavar="N", help="jobs per task (>= 1)")
     run.add_argument("--dry-run", action="store_true", help="list the outputs, render nothing")
     run.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
 
@@ -171,12 +171,13 @@ def run(args: argparse.Namespace) -> int:
         intrinsics=args.intrinsics,
     )
     if args.dry_run:
-        for j in jobs:  # one line per job: state, input, output (or why it is invalid)
+        for j in jobs:  # one line per file: state, input, file (or why it is invalid)
             if j.source.kind == "invalid":
                 print(f"invalid\t{j.source.spec}\t{j.source.error}")
-            else:
-                state = "exists" if os.path.exists(j.output) else "todo"
-                print(f"{state}\t{j.source.spec}\t{j.output}")
+                continue
+            for path in dict.fromkeys(str(p) for p, _ in j.files.values()):
+                state = "exists" if os.path.exists(path) else "todo"
+                print(f"{state}\t{j.source.spec}\t{path}")
         return 0
     s = run_jobs(
         jobs,

@@ -30,6 +30,11 @@ def last_status(path: str | os.PathLike) -> dict[str, str]:
     GlshadeError
         The manifest exists but cannot be read.
     """
+    return {k: str(rec.get("status")) for k, rec in last_records(path).items()}
+
+
+def last_records(path: str | os.PathLike) -> dict[str, dict]:
+    """Output path -> its last record in the manifest at ``path`` (as :func:`last_status`)."""
     _not_a_folder(Path(path))
     try:
         if not stat.S_ISREG(os.stat(path).st_mode):
@@ -39,14 +44,14 @@ def last_status(path: str | os.PathLike) -> dict[str, str]:
         return {}
     except OSError as e:
         raise GlshadeError(f"--manifest {path}: cannot read it ({e.strerror or e})") from None
-    out: dict[str, str] = {}
+    out: dict[str, dict] = {}
     for line in data.splitlines():
         try:
             rec = json.loads(line)
         except ValueError:
             continue
         if isinstance(rec, dict) and isinstance(rec.get("output"), str):
-            out[rec["output"]] = str(rec.get("status"))
+            out[rec["output"]] = rec
     return out
 
 

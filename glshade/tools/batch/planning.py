@@ -70,7 +70,7 @@ class Job:
     compression: int | None = None  # PNG zlib level (None: pillow's default)
     outputs: tuple = (("color", None),)  # (name, format) specs (glshade.imaging.outputs_io)
     normal_space: str = "world"
-    depth_scale: float = 1000.0
+    depth_scale: float | str = 1000.0  # "auto" until the runner settles it
     intrinsics: tuple[float, float, float, float] | None = None  # --intrinsics fx,fy,cx,cy
 
     @property
@@ -104,6 +104,45 @@ class Job:
         if self.intrinsics is not None:
             p["intrinsics"] = list(self.intrinsics)
         return p
+
+    @property
+    def files(self) -> dict:
+        """{output name: (path, format)} of every file this job writes
+        (:func:`glshade.imaging.outputs_io.files`)."""
+        from glshade.imaging.outputs_io import files
+
+        return files(self.output, self.outputs)
+
+    @property
+    def done_file(self) -> str:
+        """The file whose presence means the job is finished: the one written last (the
+        colour when there is one; writes are atomic)."""
+        try:
+            plan = self.files
+        except SceneError:
+            return self.output
+        order = sorted(plan, key=lambda n: n == "color")  # the order write_outputs keeps
+        return str(plan[order[-1]][0]) if order else self.output
+
+    @property
+    def fingerprint(self) -> dict:
+        """What makes this job's files what they are (the manifest keeps it, and a resumed
+        run compares it): input, sweep point, camera of a pose, outputs and encodings."""
+        import json
+        from dataclasses import asdict
+
+        d: dict = {
+            "input": self.source.spec,
+            "params": self.params,
+            "outputs": [list(o) for o in self.outputs],
+            "encoding": self.encoding,
+            "normal_space": self.normal_space,
+            "depth_scale": self.depth_scale,
+        }
+        if self.pose is not None:
+            d["camera"] = asdict(self.pose.camera)
+            d["size"] = list(self.pose.size)
+        return json.loads(json.dumps(d))  # tuples as lists: as it reads back
 
 
 def _is_glob(text: str) -> bool:
@@ -249,7 +288,7 @@ def plan(
     compression: int | None = None,
     outputs: str | Sequence[str] | None = None,
     normal_space: str = "world",
-    depth_scale: float = 1000.0,
+    depth_scale: float | str = 1000.0,
     intrinsics: Sequence[float] | None = None,
 ) -> list[Job]:
     """Every (source, method, light set, view) combination as a :class:`Job`.
@@ -301,6 +340,12 @@ def plan(
             raise SceneError(
                 f"--elevation-band {lo:g},{hi:g} must satisfy -90 <= low <= high <= 90"
             )
+        if lo == hi and abs(lo) == 90.0:
+            raise SceneError(
+                f"--elevation-band {lo:g},{hi:g} puts every view at the pole, looking along "
+                "the up axis (no view direction across it); give a band of some width, "
+                f"e.g. {'60,90' if lo > 0 else '-90,-60'}"
+            )
         band = (lo, hi)
     from glshade.imaging.image import check_compression
 
@@ -310,8 +355,10 @@ def plan(
     specs = parse_specs(outputs)
     if normal_space not in ("world", "camera"):
         raise SceneError(f"--normal-space {normal_space!r}: use world or camera")
-    if isinstance(depth_scale, bool) or not float(depth_scale) > 0:
-        raise SceneError(f"--depth-scale {depth_scale!r} must be a positive number")
+    if depth_scale != "auto" and (
+        isinstance(depth_scale, (bool, str)) or not float(depth_scale) > 0
+    ):
+        raise SceneError(f"--depth-scale {depth_scale!r} must be a positive number or auto")
     if intrinsics is not None:
         if poses is not None:
             raise SceneError(
@@ -400,13 +447,44 @@ def plan(
                             compression=compression,
                             outputs=specs,
                             normal_space=normal_space,
-                            depth_scale=float(depth_scale),
+                            depth_scale=depth_scale
+                            if depth_scale == "auto"
+                            else float(depth_scale),
                             intrinsics=intrinsics,
                         )
                     )
     if len({j.output for j in jobs}) < len(jobs):  # output_stems makes this impossible
         raise SceneError("two jobs of this batch would write the same output file")
+    if poses is not None:
+        _keep_input(Path(poses), out, jobs)
     return jobs
+
+
+def _keep_input(poses: Path, out: Path, jobs: Sequence[Job]) -> None:
+    """Refuse a run that would overwrite its own ``--poses`` file with a different one: the
+    file may be rewritten only where it is this job's own (every frame glshade's, naming
+    the colour file this run writes for it)."""
+    from glshade.scene.poses import TRANSFORMS
+
+    try:
+        same = poses.resolve() == (out / TRANSFORMS).resolve()
+    except OSError:
+        return
+    if not same:
+        return
+    views = [j for j in jobs if j.pose is not None]
+    if not views:
+        return
+    mine = all(
+        j.pose.file_path == os.path.relpath(j.output, out) and j.pose.samples is not None
+        for j in views
+    )
+    if not mine:
+        raise SceneError(
+            f"--poses {poses} is the transforms.json this run would write into -o {out}, "
+            "and its frames are not this run's images: write into another folder (-o) so "
+            "that the input stays as it is"
+        )
 
 
 def _name_max(folder: Path) -> int:

@@ -6,6 +6,7 @@ a resumed run appends, and the last line for an output is its state.
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import time
@@ -16,9 +17,10 @@ from pathlib import Path
 
 from glshade.errors import BackendError, GlshadeError, SceneError
 from glshade.files import writable_folder
-from glshade.tools.batch.dataset import write_poses
+from glshade.tools.batch.dataset import Frames, write_poses
+from glshade.tools.batch.depthrange import settle_depth_scale
 from glshade.tools.batch.executors import START_METHODS, run_in_process, run_pool
-from glshade.tools.batch.manifest import Manifest, last_status
+from glshade.tools.batch.manifest import Manifest, last_records
 from glshade.tools.batch.planning import MANIFEST, Job
 from glshade.tools.batch.workers import error_record, now_utc
 from glshade.tools.console import say
@@ -127,13 +129,19 @@ def run_jobs(
     workers = usable_cpus() if workers is None else int(workers)
     if workers < 1:
         raise SceneError(f"--workers {workers} must be >= 1")
+    if chunk_size is not None and (
+        isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1
+    ):
+        raise SceneError(f"--chunk-size {chunk_size!r} must be a whole number of jobs >= 1")
     summary = Summary(planned=len(jobs))
     if not jobs:
         return summary
+    jobs = settle_depth_scale(jobs)  # a depth PNG that cannot hold the range: refused now
     mpath = Path(manifest) if manifest is not None else Path(jobs[0].output).parent / MANIFEST
     summary.manifest = str(mpath)
     _check_output_folder(Path(jobs[0].output).parent)
-    before = last_status(mpath) if resume else {}
+    records = last_records(mpath) if resume else {}
+    before = {k: str(rec.get("status")) for k, rec in records.items()}
     if workers > usable_cpus() and scheduler is None:
         say(
             f"batch: --workers {workers} capped at {usable_cpus()}, the CPUs this process "
@@ -145,21 +153,26 @@ def run_jobs(
     found: dict[str, tuple[int, int]] = {}  # output -> (inode, mtime) before this run
     todo: list[Job] = []
     done_before: list[Job] = []
+    done_file = {j.output: j.done_file for j in jobs if j.source.kind != "invalid"}
     for j in jobs:
         if j.source.kind == "invalid":
             continue
-        st = _stat(j.output)
+        st = _stat(done_file[j.output])
         if st is not None:
             found[j.output] = st
         (done_before if st is not None and resume else todo).append(j)
+    _same_job(done_before, records, Path(jobs[0].output).parent)
     summary.skipped = len(jobs) - len(todo) - len(invalid)
     t0 = time.perf_counter()
     told: set = set()
     recorded: set[str] = set()
+    frames = Frames()
+    by_output = {j.output: j for j in jobs}
 
     def fresh(output: str) -> bool:
-        """Whether ``output`` was written by this run (atomic writes: then it is whole)."""
-        st = _stat(output)
+        """Whether the job of ``output`` was finished by this run (its last file is one
+        this run wrote; atomic writes: then it is whole)."""
+        st = _stat(done_file.get(output, output))
         return st is not None and st != found.get(output)
 
     with Manifest(mpath, append=resume) as mf:
@@ -167,6 +180,8 @@ def run_jobs(
         def record(rec: dict, count: bool = True) -> None:
             if rec["status"] == "error" and rec.get("output") and fresh(rec["output"]):
                 rec = _written(rec, f"the output was written before this error: {rec['error']}")
+            if rec.get("output") in by_output:  # every ok line of a view carries its frame
+                rec = frames.add(rec, by_output[rec["output"]])
             mf.write(rec)
             if rec.get("output"):
                 recorded.add(rec["output"])
@@ -208,7 +223,7 @@ def run_jobs(
             )
         if not todo:
             summary.seconds = time.perf_counter() - t0
-            summary.poses = write_poses(jobs, mpath)
+            summary.poses = write_poses(jobs, mpath, frames)
             return summary
         size = chunk_size or _chunk_size(len(todo), workers)
         chunks = _chunks(todo, size)
@@ -239,7 +254,7 @@ def run_jobs(
                     uninterrupted(settle, reraise=False)
                 raise
     summary.seconds = time.perf_counter() - t0
-    summary.poses = write_poses(jobs, mpath)
+    summary.poses = write_poses(jobs, mpath, frames)
     return summary
 
 
@@ -258,6 +273,32 @@ def _settle(todo, recorded, before, fresh, record, exc: BaseException) -> None:
         elif before.get(j.output) == "ok":
             why_error = f"the run was {why} before this output was made"
             record(error_record(j, why_error), count=False)
+
+
+def _same_job(done: Sequence[Job], records: dict, folder: Path) -> None:
+    """Refuse to resume into outputs that another job made: an output on disk whose last
+    ok record names a different job (another sweep, camera, size, outputs or method)."""
+    differ = []
+    for j in done:
+        rec = records.get(j.output, {})
+        old = rec.get("job") if rec.get("status") == "ok" else None
+        if old is not None and old != j.fingerprint:
+            differ.append((j, old))
+    if not differ:
+        return
+    j, old = differ[0]
+    new = j.fingerprint
+    keys = sorted(set(old) | set(new), key=lambda k: (k != "params", k))
+    key = next(k for k in keys if old.get(k) != new.get(k))
+    a, b = old.get(key), new.get(key)
+    if key == "params" and isinstance(a, dict) and isinstance(b, dict):
+        sub = next(k for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k))
+        key, a, b = f"params.{sub}", a.get(sub), b.get(sub)
+    raise GlshadeError(
+        f"-o {folder}: {len(differ)} of the outputs there are from a different job "
+        f"({Path(j.output).name}: {key} = {json.dumps(a)} there, {json.dumps(b)} in this run); "
+        "--no-resume renders this job afresh with a new manifest, or write into another folder"
+    )
 
 
 def _written(rec: dict, note: str) -> dict:

@@ -184,6 +184,7 @@ class Worker:
             "output": job.output,
             "status": "ok",
             "error": None,
+            "job": job.fingerprint,
         }
         write = None
         try:
@@ -194,7 +195,7 @@ class Worker:
             rec["render"] = {"method": s.method, "size": list(s.size), "samples": s.samples}
             rec["triangles"] = sum(d["triangles"] for d in result.info["draws"])
             if job.view is not None:
-                rec["frame"] = pose_record(job, scene, result)
+                rec["frame"] = pose_record(job, replace(scene, camera=result.frame.camera))
 
             def write() -> None:
                 _save(job, result)
@@ -363,6 +364,7 @@ def error_record(job: Job, error: str | None = None) -> dict:
         "output": job.output,
         "status": "error",
         "error": error,
+        "job": job.fingerprint,
         "seconds": 0.0,
         "finished": now_utc(),
         "worker": None,
