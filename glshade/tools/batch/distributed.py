@@ -79,6 +79,41 @@ def client_for(scheduler: str | None = None, workers: int = 2):
     return distributed.Client(cluster), cluster
 
 
+#: How often (seconds) the submitting loop looks up from its futures at the scheduler.
+POLL_SECONDS = 0.5
+#: How long (seconds) the client may be without its scheduler before the run ends.
+LOST_AFTER = 3.0
+
+
+class _Watch:
+    """Whether the client still has its scheduler: the run ends (a GlshadeError naming the
+    scheduler) once the connection has been down for :data:`LOST_AFTER` seconds, rather than
+    submitting to a closed client forever."""
+
+    def __init__(self, client, name: str) -> None:
+        self.client, self.name, self.since = client, name, None
+
+    def check(self, exc: BaseException | None = None) -> None:
+        import time
+
+        if self.client.status == "running":
+            self.since = None
+            if exc is None or "Cancelled" not in type(exc).__name__:
+                return
+        now = time.monotonic()
+        if self.since is None:
+            self.since = now
+        if exc is None and now - self.since < LOST_AFTER:
+            return
+        why = f": {type(exc).__name__}" if exc is not None else ""
+        # closing a client without its scheduler logs tracebacks: the one line below says it
+        logging.getLogger("distributed").setLevel(logging.CRITICAL + 1)
+        raise GlshadeError(
+            f"the Dask scheduler {self.name} was lost mid-job (client {self.client.status}"
+            f"{why}); the manifest has what finished, and a rerun resumes from it"
+        )
+
+
 def run_chunks(
     chunks: Sequence[list],
     take: Callable[[list[dict]], None],
@@ -102,6 +137,11 @@ def run_chunks(
 
     distributed = _import()
     client, cluster = client_for(scheduler, workers)
+    # the client logs each failed reconnection with a traceback; a lost scheduler is said
+    # in one line by _Watch, and a worker's failure comes back with its chunk
+    quiet = logging.getLogger("distributed.client")
+    level = quiet.level
+    quiet.setLevel(logging.CRITICAL)
     try:
         nworkers = max(1, len(client.scheduler_info().get("workers", {})) or workers)
         where = (
@@ -112,31 +152,49 @@ def run_chunks(
         pending = list(reversed(chunks))
         window = 2 * nworkers
         inflight: dict = {}
-        queue = distributed.as_completed()
+        lost = _Watch(client, scheduler or "of the LocalCluster")
 
         def submit() -> None:
             while pending and len(inflight) < window:
+                lost.check()
                 chunk = pending.pop()
                 fut = client.submit(render_chunk, chunk, backend, pure=False)
-                inflight[fut.key] = chunk
-                queue.add(fut)
+                inflight[fut] = chunk
 
         submit()
-        for fut in queue:
-            chunk = inflight.pop(fut.key)
-            try:
-                records = fut.result()
-            except (ImportError, AttributeError) as exc:
-                raise GlshadeError(
-                    "the Dask workers cannot run glshade.tools.batch.workers.render_chunk "
-                    f"({exc}); install the same glshade on every worker"
-                ) from None
-            except Exception as exc:  # KilledWorker, CommClosedError, ...
-                records = [died_record(job, exc) for job in chunk]
-            take(records)
+        while inflight:
+            try:  # short waits: a scheduler that went away is noticed within seconds
+                done, _ = distributed.wait(
+                    list(inflight), timeout=POLL_SECONDS, return_when="FIRST_COMPLETED"
+                )
+            except (TimeoutError, OSError):
+                done = set()
+            except Exception as exc:  # FuturesCancelledError: the connection is gone
+                lost.check(exc)
+                raise
+            if not done:
+                lost.check()
+                continue
+            for fut in done:
+                chunk = inflight.pop(fut)
+                try:
+                    records = fut.result()
+                except (ImportError, AttributeError) as exc:
+                    raise GlshadeError(
+                        "the Dask workers cannot run glshade.tools.batch.workers.render_chunk "
+                        f"({exc}); install the same glshade on every worker"
+                    ) from None
+                except Exception as exc:  # KilledWorker, CommClosedError, cancelled, ...
+                    lost.check(exc)  # the scheduler gone: not a worker's fault
+                    records = [died_record(job, exc) for job in chunk]
+                take(records)
             submit()
         return where
     finally:
-        client.close()
+        try:
+            client.close(timeout=5)
+        except Exception:  # a client whose scheduler is gone may fail to close cleanly
+            pass
+        quiet.setLevel(level)
         if cluster is not None:
             cluster.close()
