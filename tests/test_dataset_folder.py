@@ -267,3 +267,15 @@ def test_dry_run_lists_every_file(tmp_path, capsys):
     assert names == sorted(
         f"{stem}{k}{suffix}.png" for k in range(2) for suffix in ("", "_depth", "_mask")
     )
+
+
+def test_the_worker_count_follows_the_jobs_size(glshade_gl, tmp_path):
+    from glshade.tools.batch.runner import JOBS_PER_WORKER, default_workers
+
+    assert default_workers(100, 2) == 1  # a pool's start costs more than 100 views take
+    assert default_workers(2 * JOBS_PER_WORKER, 2) == 2
+    assert default_workers(100 * JOBS_PER_WORKER, 16) == 16
+    assert default_workers(3 * JOBS_PER_WORKER - 1, 16) == 2
+    jobs = batch.plan(batch.expand_inputs([SPHERE]), tmp_path, views=3, size=(16, 16))
+    s = batch.run_jobs(jobs, progress=False, renderer=glshade_gl)  # workers not given
+    assert s.ok == 3 and s.workers == "1 (in process)"

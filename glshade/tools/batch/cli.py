@@ -102,7 +102,8 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
         "--workers",
         type=int,
         metavar="N",
-        help="worker processes (default: all cores; 1 = this process); with --dask the "
+        help="worker processes (default: from the job's size: this process alone unless "
+        "each worker of a pool would have 500 jobs, at most all cores); with --dask the "
         "LocalCluster size",
     )
     run.add_argument("--scheduler", metavar="ADDR", help="Dask scheduler, e.g. tcp://10.0.0.5:8786")

@@ -50,6 +50,21 @@ def _chunks(jobs: Sequence[Job], size: int) -> list[list[Job]]:
     return [list(jobs[i : i + size]) for i in range(0, len(jobs), size)]
 
 
+#: Jobs each worker of a local pool must have before a pool pays for its start: spawning a
+#: process, importing glshade and making its GL context took about 16 s per pool on Mesa
+#: llvmpipe (LLVM 15.0.6) with 2 busy cores, where one process renders 11-16 views/s of a
+#: 128x128 sphere (benchmarks/batch_workers.py: 100 views 6.7 s in one process, 25.1 s on
+#: 2 workers; 400 views 25.6 s against 35.4 s), so a worker must take on several
+#: hundred views before it gives back its start.
+JOBS_PER_WORKER = 500
+
+
+def default_workers(jobs: int, cpus: int) -> int:
+    """The worker processes a run of ``jobs`` gets by default: one (this process) unless
+    every worker of a pool would have :data:`JOBS_PER_WORKER` jobs, at most ``cpus``."""
+    return max(1, min(cpus, jobs // JOBS_PER_WORKER))
+
+
 def _chunk_size(n: int, workers: int) -> int:
     return max(1, min(16, math.ceil(n / max(1, 4 * workers))))
 
@@ -76,8 +91,10 @@ def run_jobs(
     jobs : sequence of Job
         From :func:`plan`.
     workers : int, optional
-        Processes (default ``os.cpu_count()``); ``1`` renders in this process. With
-        ``dask`` and no ``scheduler``: the number of ``LocalCluster`` workers.
+        Processes; ``1`` renders in this process. Default: from the work left
+        (:func:`default_workers`: one process unless each worker of a pool would have
+        :data:`JOBS_PER_WORKER` jobs, at most the usable CPUs). With ``dask`` and no
+        ``scheduler``: the number of ``LocalCluster`` workers (default the usable CPUs).
     scheduler : str, optional
         A Dask scheduler address (``tcp://HOST:PORT``): render on that cluster.
     dask : bool
@@ -126,6 +143,7 @@ def run_jobs(
             f"start method {start_method!r} is not allowed; use one of: {', '.join(START_METHODS)}"
             " (fork would copy a GL context into the child)"
         )
+    chosen = workers is None  # from the job's size, once the work left is known
     workers = usable_cpus() if workers is None else int(workers)
     if workers < 1:
         raise SceneError(f"--workers {workers} must be >= 1")
@@ -225,6 +243,8 @@ def run_jobs(
             summary.seconds = time.perf_counter() - t0
             summary.poses = write_poses(jobs, mpath, frames)
             return summary
+        if chosen and scheduler is None and not dask:
+            workers = default_workers(len(todo), workers)
         size = chunk_size or _chunk_size(len(todo), workers)
         chunks = _chunks(todo, size)
         with Progress(len(todo), "batch", enabled=progress) as bar:
