@@ -165,6 +165,13 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _index(text: str) -> int:
+    value = int(text)  # ValueError for "one", "1.5"
+    if value < 0:
+        raise ValueError(text)
+    return value
+
+
 def _update_mode(text: str) -> str | None:
     modes = {"1": "all", "all": "all", "missing": "missing", "0": None}
     try:
@@ -204,6 +211,13 @@ declare(
     False,
     _FLAG_ALLOWED,
     "1: the command line prints the Python traceback of an error (as --debug does).",
+)
+declare(
+    "GLSHADE_EGL_DEVICE",
+    _index,
+    None,
+    "a whole number from 0 up (unset: the EGL driver's first device)",
+    "The EGL device (GPU) glshade renders on, as --device N; `glshade info` lists them.",
 )
 declare(
     "GLSHADE_MAX_MEMORY",

@@ -3,17 +3,28 @@
 Nothing here runs at import. :func:`create_context` is the one function that makes a
 context; ``backend="auto"`` tries EGL, then OSMesa, and when neither works raises one
 :class:`~glshade.errors.BackendError` listing what each attempt said and what to install.
+
+The EGL device (a GPU of a node with several, pyrender's ``EGL_DEVICE_ID``) is picked by
+``device=N`` or, when not given, the environment variable ``GLSHADE_EGL_DEVICE`` read at
+the call (never at import); :func:`egl_devices` lists them with their renderer strings.
+An index that does not exist is one BackendError naming how many there are.
 """
 
 from __future__ import annotations
 
 import ctypes
 import ctypes.util
+import re
 from dataclasses import dataclass
 
 from glshade.errors import BackendError
 
 BACKENDS = ("auto", "egl", "osmesa")
+#: The environment variable that picks the EGL device when no ``device`` is given.
+DEVICE_ENV = "GLSHADE_EGL_DEVICE"
+#: The most EGL devices :func:`egl_devices` looks for.
+MAX_DEVICES = 64
+_NO_DEVICE = re.compile(r"requested device index (\d+), but found (\d+) devices")
 GL_REQUIRE = 330
 
 INSTALL_HINT = (
@@ -130,6 +141,7 @@ class GLContext:
 
     ctx: object  # moderngl.Context
     backend: str
+    device: int | None = None  # the EGL device index asked for (None: the driver's first)
 
     @property
     def info(self) -> dict:
@@ -138,6 +150,7 @@ class GLContext:
         gi = ctx.info
         return {
             "backend": self.backend,
+            "device": self.device,
             "vendor": gi["GL_VENDOR"],
             "renderer": gi["GL_RENDERER"],
             "version": gi["GL_VERSION"],
@@ -161,11 +174,41 @@ class GLContext:
         self.ctx.release()
 
 
-def _create(backend: str):
+def device_index(device: int | str | None = None) -> int | None:
+    """The EGL device to use: ``device``, else ``$GLSHADE_EGL_DEVICE``, else None (the
+    driver's first); a BackendError for anything but a whole number >= 0."""
+    if device is None:
+        from glshade import env
+
+        return env.get(DEVICE_ENV)  # read now; an EnvError for a value that is not an index
+    where = "device"
+    try:
+        n = int(device)
+        ok = n >= 0 and not isinstance(device, bool) and str(device).strip().lstrip("+") == str(n)
+    except (TypeError, ValueError):
+        ok = False
+    if not ok:
+        raise BackendError(f"{where} = {device!r} must be an EGL device index 0, 1, ...")
+    return n
+
+
+def _create(backend: str, device: int | None = None):
     import moderngl
 
     if backend == "egl":
-        return moderngl.create_context(standalone=True, backend="egl", require=GL_REQUIRE)
+        kw = {} if device is None else {"device_index": device}
+        try:
+            return moderngl.create_context(standalone=True, backend="egl", require=GL_REQUIRE, **kw)
+        except Exception as exc:
+            m = _NO_DEVICE.search(str(exc))
+            if m is None:
+                raise
+            n = int(m.group(2))
+            which = "device 0" if n == 1 else f"0 to {n - 1}"
+            raise _DeviceMissing(
+                f"EGL device {m.group(1)} does not exist: this machine has {n} EGL "
+                f"device{'s' * (n != 1)} ({which}); `glshade info` lists them"
+            ) from None
     loader = OSMesaLoader()
     try:
         return moderngl.create_context(standalone=True, require=GL_REQUIRE, context=loader)
@@ -174,7 +217,12 @@ def _create(backend: str):
         raise
 
 
-def create_context(backend: str = "auto") -> GLContext:
+class _DeviceMissing(Exception):
+    """An EGL device index beyond the devices there are (said as is, not as a backend
+    failure with an install hint)."""
+
+
+def create_context(backend: str = "auto", device: int | None = None) -> GLContext:
     """Make a headless OpenGL 3.3 core context.
 
     Parameters
@@ -182,21 +230,36 @@ def create_context(backend: str = "auto") -> GLContext:
     backend : {"auto", "egl", "osmesa"}
         ``auto`` tries EGL (a GPU where a driver exists, Mesa llvmpipe otherwise), then
         OSMesa.
+    device : int, optional
+        The EGL device (default ``$GLSHADE_EGL_DEVICE``, else the driver's first); a
+        device is EGL's alone, so ``auto`` then tries EGL only.
 
     Raises
     ------
     BackendError
-        Naming each backend tried, what it said, and what to install.
+        Naming each backend tried, what it said, and what to install; or the device index
+        that does not exist and how many there are.
     """
     if backend not in BACKENDS:
         raise BackendError(
             f"backend = {backend!r} is not allowed; use one of: " + ", ".join(BACKENDS)
         )
-    order = ("egl", "osmesa") if backend == "auto" else (backend,)
+    index = device_index(device)
+    if index is not None and backend == "osmesa":
+        raise BackendError(
+            f"EGL device {index} asked for (device or {DEVICE_ENV}) with backend osmesa, "
+            "which has no devices; use backend egl or auto"
+        )
+    order = ("egl", "osmesa") if backend == "auto" and index is None else (backend,)
+    if index is not None:
+        order = ("egl",)
     failures = []
     for name in order:
         try:
-            return GLContext(_create(name), name)
+            made = _create(name) if index is None else _create(name, index)
+            return GLContext(made, name, index)
+        except _DeviceMissing as exc:
+            raise BackendError(str(exc)) from None
         except ImportError as exc:
             failures.append(f"{name}: {exc}")
         except Exception as exc:  # moderngl/glcontext raise bare Exception subclasses
@@ -206,3 +269,26 @@ def create_context(backend: str = "auto") -> GLContext:
         + " | ".join(failures)
         + f". To fix: {INSTALL_HINT}"
     )
+
+
+def egl_devices() -> list[dict]:
+    """The EGL devices of this machine, each ``{"device", "vendor", "renderer", "version"}``
+    as a context on it reports (one context made and released per device); ``[]`` without
+    EGL."""
+    out: list[dict] = []
+    for k in range(MAX_DEVICES):
+        try:
+            gl = GLContext(_create("egl", k), "egl", k)
+        except _DeviceMissing:
+            return out
+        except Exception:  # no EGL at all, or a device that cannot make a 3.3 context
+            if k == 0:
+                return out
+            out.append({"device": k, "vendor": "", "renderer": "(no 3.3 context)", "version": ""})
+            continue
+        try:
+            info = gl.info
+        finally:
+            gl.release()
+        out.append({key: info[key] for key in ("device", "vendor", "renderer", "version")})
+    return out

@@ -172,6 +172,9 @@ class Renderer:
     backend : {"auto", "egl", "osmesa"}
     context : GLContext, optional
         An existing context to share (then ``backend`` is ignored and it is not released).
+    device : int, optional
+        The EGL device (:func:`glshade.gpu.context.create_context`; default
+        ``$GLSHADE_EGL_DEVICE``).
 
     Examples
     --------
@@ -180,10 +183,12 @@ class Renderer:
     ...     result.save("out.png")
     """
 
-    def __init__(self, backend: str = "auto", context: GLContext | None = None) -> None:
+    def __init__(
+        self, backend: str = "auto", context: GLContext | None = None, device: int | None = None
+    ) -> None:
         self._owns = context is None
         self._owner = Owner()
-        self.gl = context if context is not None else create_context(backend)
+        self.gl = context if context is not None else create_context(backend, device)
         self.ctx = self.gl.ctx
         self.limits = self.gl.info
         self.programs = ProgramCache(self.ctx)

@@ -80,6 +80,12 @@ def _scene_arguments(p: argparse.ArgumentParser, methods_flag: bool = True) -> N
         help="disable highlight and diffuse culling (walia-singh)",
     )
     p.add_argument("--backend", choices=("auto", "egl", "osmesa"), default="auto")
+    p.add_argument(
+        "--device",
+        type=int,
+        metavar="N",
+        help="EGL device index (default $GLSHADE_EGL_DEVICE, else the first; see `glshade info`)",
+    )
     add_camera_arguments(p)
 
 
@@ -139,7 +145,7 @@ def cmd_render(args: argparse.Namespace) -> int:
         writable_folder(args.dump_shaders, "--dump-shaders")
     scene = build_scene(args)
     encoding = "linear" if args.linear else "srgb"
-    with Renderer(args.backend) as r:
+    with Renderer(args.backend, device=args.device) as r:
         result = r.render(
             scene,
             explain=args.explain,
@@ -195,7 +201,7 @@ def cmd_compare(args: argparse.Namespace) -> int:
     out = _check_output(args.output, (".png",))
     scene = build_scene(args)
     methods = [m.strip() for m in args.methods.split(",")] if args.methods else None
-    with Renderer(args.backend) as r:
+    with Renderer(args.backend, device=args.device) as r:
         res = compare(
             scene,
             methods=methods,
@@ -214,19 +220,22 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 
 def cmd_info(args: argparse.Namespace) -> int:
-    from glshade.gpu.context import create_context
+    from glshade.gpu.context import create_context, egl_devices
     from glshade.tools.methods_info import methods_info, methods_text
 
-    gl = create_context(args.backend)
+    gl = create_context(args.backend, getattr(args, "device", None))
     try:
         info = gl.info
     finally:
         gl.release()
+    devices = egl_devices() if args.backend != "osmesa" else []
     if args.json:
-        print(json.dumps({**info, "methods": methods_info()}, indent=2))
+        print(json.dumps({**info, "egl_devices": devices, "methods": methods_info()}, indent=2))
     else:
         for key, value in info.items():
             print(f"{key:32s} {value}")
+        for d in devices:  # every EGL device, for --device / GLSHADE_EGL_DEVICE
+            print(f"{'egl device ' + str(d['device']):32s} {d['renderer']} ({d['vendor']})")
         print(methods_text())
     return 0
 
@@ -328,6 +337,12 @@ def build_parser() -> argparse.ArgumentParser:
         "info", help="the GL backend, renderer, version and limits; every shading method"
     )
     p.add_argument("--backend", choices=("auto", "egl", "osmesa"), default="auto")
+    p.add_argument(
+        "--device",
+        type=int,
+        metavar="N",
+        help="EGL device index (default $GLSHADE_EGL_DEVICE, else the first; see `glshade info`)",
+    )
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_info)
 

@@ -111,6 +111,16 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
         "--dask", action="store_true", help="use an in-process Dask LocalCluster of --workers"
     )
     run.add_argument("--backend", choices=("auto", "egl", "osmesa"), default="auto")
+    gpus = run.add_mutually_exclusive_group()
+    gpus.add_argument(
+        "--device", type=int, metavar="N", help="render on EGL device N (`glshade info` lists them)"
+    )
+    gpus.add_argument(
+        "--devices",
+        type=_devices,
+        metavar="A,B",
+        help="spread the worker processes over these EGL devices (GPUs of this node)",
+    )
     run.add_argument(
         "--resume",
         action=argparse.BooleanOptionalAction,
@@ -123,6 +133,16 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
     run.add_argument("--chunk-size", type=int, metavar="N", help="jobs per task (>= 1)")
     run.add_argument("--dry-run", action="store_true", help="list the outputs, render nothing")
     run.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+
+
+def _devices(text: str) -> tuple[int, ...]:
+    try:
+        out = tuple(int(x) for x in text.split(","))
+    except ValueError:
+        out = ()
+    if not out or min(out) < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be EGL device indices, e.g. 0,1")
+    return out
 
 
 def _band(text: str) -> tuple[float, float]:
@@ -191,6 +211,7 @@ def run(args: argparse.Namespace) -> int:
         progress=not args.quiet,
         start_method=args.start_method,
         chunk_size=args.chunk_size,
+        devices=args.devices or ((args.device,) if args.device is not None else None),
     )
     say(
         f"batch: {s.ok} rendered, {s.skipped} skipped (done before), {s.failed} failed "

@@ -21,11 +21,16 @@ START_METHODS = ("spawn", "forkserver")
 
 
 def run_in_process(
-    chunks: Sequence[list[Job]], take: Callable[[list[dict]], None], backend: str, renderer=None
+    chunks: Sequence[list[Job]],
+    take: Callable[[list[dict]], None],
+    backend: str,
+    renderer=None,
+    device: int | None = None,
 ) -> str:
     """Render every chunk here with one :class:`Worker` (released at the end unless it was
-    given ``renderer``). Returns the summary's description of the executor."""
-    w = Worker(backend, renderer)
+    given ``renderer``), on EGL ``device`` when given. Returns the summary's description of
+    the executor."""
+    w = Worker(backend, renderer, device=device)
     try:
         for chunk in chunks:
             take(w.run_many(chunk))
@@ -34,10 +39,20 @@ def run_in_process(
     return "1 (in process)"
 
 
-def _init_worker(parent: int) -> None:
+def _init_worker(parent: int, devices: Sequence[int] = (), started=None) -> None:
     """Pool-process initializer: die with the parent, leave Ctrl-C to the parent, and on
-    SIGTERM remove the temporary file of a write in progress before exiting."""
+    SIGTERM remove the temporary file of a write in progress before exiting. With
+    ``devices``, the k-th process started (``started``, a shared counter) renders on EGL
+    device ``devices[k % len(devices)]``."""
     import signal
+
+    if devices and started is not None:
+        from glshade.gpu.context import DEVICE_ENV
+
+        with started.get_lock():
+            k = started.value
+            started.value += 1
+        os.environ[DEVICE_ENV] = str(devices[k % len(devices)])
 
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the parent stops the pool on Ctrl-C
     signal.signal(signal.SIGTERM, _terminated)
@@ -110,6 +125,7 @@ def run_pool(
     backend: str,
     workers: int,
     start_method: str,
+    devices: Sequence[int] = (),
 ) -> str:
     """Chunks over a spawn/forkserver process pool, at most 2 per worker in flight.
 
@@ -125,13 +141,14 @@ def run_pool(
     from concurrent.futures.process import BrokenProcessPool
 
     ctx = mp.get_context(start_method)
+    started = ctx.Value("i", 0) if devices else None  # which device the next process takes
     pending = list(reversed(chunks))
     while pending:
         pool = ProcessPoolExecutor(
             max_workers=min(workers, len(pending)),
             mp_context=ctx,
             initializer=_init_worker,
-            initargs=(os.getpid(),),
+            initargs=(os.getpid(), tuple(devices), started),
         )
         inflight: dict = {}
         broken = False
@@ -159,4 +176,5 @@ def run_pool(
             uninterrupted(partial(_stop, pool), reraise=False)
             raise
         pool.shutdown(wait=True)
-    return f"{workers} processes ({start_method})"
+    on = f", EGL devices {','.join(map(str, devices))}" if devices else ""
+    return f"{workers} processes ({start_method}{on})"

@@ -83,6 +83,7 @@ def run_jobs(
     chunk_size: int | None = None,
     renderer=None,
     on_record: Callable[[dict], None] | None = None,
+    devices: Sequence[int] | None = None,
 ) -> Summary:
     """Render jobs and write their manifest.
 
@@ -115,6 +116,10 @@ def run_jobs(
         With ``workers = 1``: render with this one (not released) instead of a new one.
     on_record : callable, optional
         Called with every manifest record as it is written.
+    devices : sequence of int, optional
+        EGL devices to render on (``--device N``, ``--devices 0,1``): the pool's workers
+        take them in turn, one process renders on the first. Checked before any work (an
+        index that does not exist is one BackendError naming how many there are).
 
     Raises
     ------
@@ -152,6 +157,7 @@ def run_jobs(
     ):
         raise SceneError(f"--chunk-size {chunk_size!r} must be a whole number of jobs >= 1")
     summary = Summary(planned=len(jobs))
+    devices = _check_devices(devices, backend, scheduler is not None or dask)
     if not jobs:
         return summary
     jobs = settle_depth_scale(jobs)  # a depth PNG that cannot hold the range: refused now
@@ -265,9 +271,12 @@ def run_jobs(
                         chunks, take, backend=backend, scheduler=scheduler, workers=workers
                     )
                 elif workers == 1:
-                    summary.workers = run_in_process(chunks, take, backend, renderer)
+                    first = devices[0] if devices else None
+                    summary.workers = run_in_process(chunks, take, backend, renderer, first)
                 else:
-                    summary.workers = run_pool(chunks, take, backend, workers, start_method)
+                    summary.workers = run_pool(
+                        chunks, take, backend, workers, start_method, devices
+                    )
             except BaseException as exc:  # the workers are stopped: make the manifest true
                 if not mf.failed:  # to its end even if another Ctrl-C lands in it
                     settle = partial(_settle, todo, recorded, before, fresh, record, exc)
@@ -293,6 +302,22 @@ def _settle(todo, recorded, before, fresh, record, exc: BaseException) -> None:
         elif before.get(j.output) == "ok":
             why_error = f"the run was {why} before this output was made"
             record(error_record(j, why_error), count=False)
+
+
+def _check_devices(devices, backend: str, dask: bool) -> tuple[int, ...]:
+    """The EGL devices of a run, each checked to exist (one context on the highest)."""
+    if not devices:
+        return ()
+    from glshade.gpu.context import create_context, device_index
+
+    out = tuple(device_index(d) for d in devices)
+    if dask:
+        raise SceneError(
+            "--devices applies to this machine's workers; on Dask give each worker its "
+            "device with GLSHADE_EGL_DEVICE=N in its environment"
+        )
+    create_context("egl" if backend == "auto" else backend, max(out)).release()
+    return out
 
 
 def _same_job(done: Sequence[Job], records: dict, folder: Path) -> None:

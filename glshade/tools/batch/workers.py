@@ -98,8 +98,9 @@ class Worker:
 
     CACHE = 4
 
-    def __init__(self, backend: str = "auto", renderer=None) -> None:
+    def __init__(self, backend: str = "auto", renderer=None, device: int | None = None) -> None:
         self.backend = backend
+        self.device = device  # the EGL device (None: $GLSHADE_EGL_DEVICE, else the first)
         self.renderer = renderer
         self._owns = renderer is None
         self._sources: OrderedDict = OrderedDict()
@@ -110,7 +111,7 @@ class Worker:
         if self.renderer is None:
             from glshade.gpu.renderer import Renderer
 
-            self.renderer = Renderer(self.backend)
+            self.renderer = Renderer(self.backend, device=self.device)
         return self.renderer
 
     def _base(self, src: Source):
