@@ -279,3 +279,22 @@ def test_the_worker_count_follows_the_jobs_size(glshade_gl, tmp_path):
     jobs = batch.plan(batch.expand_inputs([SPHERE]), tmp_path, views=3, size=(16, 16))
     s = batch.run_jobs(jobs, progress=False, renderer=glshade_gl)  # workers not given
     assert s.ok == 3 and s.workers == "1 (in process)"
+
+
+def test_a_view_recorded_as_an_error_but_written_is_ok_with_its_frame_on_resume(
+    glshade_gl, tmp_path
+):
+    """A chunk reported failed (its worker lost) whose images were written after all: the
+    next run records them ok, with their frames, and transforms.json lists them."""
+    jobs, _ = _run(tmp_path, glshade_gl, views=3)
+    manifest = tmp_path / "manifest.jsonl"
+    recs = [json.loads(x) for x in manifest.read_text().splitlines()]
+    recs[1] = {**recs[1], "status": "error", "error": "the worker process died", "job": None}
+    recs[1].pop("frame")
+    manifest.write_text("".join(json.dumps(r) + "\n" for r in recs))
+    jobs, s = _run(tmp_path, glshade_gl, views=3)
+    assert s.skipped == 3
+    last = [json.loads(x) for x in manifest.read_text().splitlines()][-1]
+    assert last["output"] == jobs[1].output and last["status"] == "ok" and "frame" in last
+    doc = json.loads((tmp_path / "transforms.json").read_text())
+    assert len(doc["frames"]) == 3
