@@ -298,3 +298,24 @@ def test_a_view_recorded_as_an_error_but_written_is_ok_with_its_frame_on_resume(
     assert last["output"] == jobs[1].output and last["status"] == "ok" and "frame" in last
     doc = json.loads((tmp_path / "transforms.json").read_text())
     assert len(doc["frames"]) == 3
+
+
+def test_views_written_before_a_ctrl_c_keep_their_frames(glshade_gl, tmp_path):
+    """Ctrl-C lands after a chunk's files are written but before all its records are: the
+    settled ok lines carry their frames, and the resumed run's transforms.json has every
+    view (it lost the last few for good)."""
+    jobs = batch.plan(batch.expand_inputs([SPHERE]), tmp_path, views=6, size=(24, 24))
+
+    def stop(rec):
+        raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        batch.run_jobs(
+            jobs, workers=1, progress=False, renderer=glshade_gl, chunk_size=3, on_record=stop
+        )
+    recs = [json.loads(x) for x in (tmp_path / "manifest.jsonl").read_text().splitlines()]
+    assert len(recs) == 3 and all(r["status"] == "ok" and "frame" in r for r in recs)
+    s = batch.run_jobs(jobs, workers=1, progress=False, renderer=glshade_gl)
+    assert (s.skipped, s.ok) == (3, 3)
+    doc = json.loads((tmp_path / "transforms.json").read_text())
+    assert len(doc["frames"]) == 6
