@@ -188,7 +188,9 @@ class Renderer:
     ) -> None:
         self._owns = context is None
         self._owner = Owner()
-        self.gl = context if context is not None else create_context(backend, device)
+        if context is None:  # a device only where one is asked for (else $GLSHADE_EGL_DEVICE)
+            context = create_context(backend) if device is None else create_context(backend, device)
+        self.gl = context
         self.ctx = self.gl.ctx
         self.limits = self.gl.info
         self.programs = ProgramCache(self.ctx)
