@@ -31,7 +31,12 @@
 //   MATERIAL_COLOR     Cm per pixel (material.glsl): VERTEX_COLOR, BASE_TEXTURE
 //   HIGHLIGHT_CULL, DIFFUSE_CULL   per-triangle culling flags (walia-singh)
 //   OUTPUT_FLAGS       write each pixel's culling flags instead of colour (--explain)
-//   OUT_DEPTH, OUT_NORMAL, OUT_ID, OUT_TRIANGLE   extra render targets (glshade/gpu/outputs.py)
+//   OUT_DEPTH, OUT_DISTANCE, OUT_NORMAL, OUT_ID, OUT_TRIANGLE   extra render targets
+//                      (glshade/gpu/outputs.py): z-depth and ray length as uint bits, the
+//                      unit shading normal, mesh id + 1, triangle + 1
+//   METHOD_NORMAL_FN   the normal output is the method's method_normal; else, with
+//                      OUT_VERTEX_NORMAL, the normalized interpolation of the vertex normals
+//                      (gouraud, walia-singh), else the face normal
 //
 // Screen-space (SCREEN_BARY) interpolation is done as smooth(a w) / smooth(w) rather than
 // GLSL noperspective: perspective-correct interpolation is unchanged by clipping, so this
@@ -69,6 +74,9 @@ void main() {
 #ifdef OUT_POSITION
     v_out_position = in_position * W;
 #endif
+#ifdef OUT_SMOOTH_NORMAL
+    v_out_normal = in_normal * W;
+#endif
     tri_pass();
 }
 
@@ -103,20 +111,25 @@ void main() {
 #ifdef OUT_POSITION
     vec3 q = v_out_position * inv_w;
 #endif
-#ifdef OUT_DEPTH
-#ifdef FINITE_VIEWER
-    f_depth = floatBitsToUint(length(q - u_out_eye) * u_out_scale);
-#else
+#ifdef OUT_DEPTH  // along the optical axis
     f_depth = floatBitsToUint(dot(q - u_out_eye, u_out_forward) * u_out_scale);
+#endif
+#ifdef OUT_DISTANCE
+#ifdef FINITE_VIEWER
+    f_distance = floatBitsToUint(length(q - u_out_eye) * u_out_scale);
+#else  // an orthographic camera's rays are parallel: the distance from the eye's plane
+    f_distance = floatBitsToUint(dot(q - u_out_eye, u_out_forward) * u_out_scale);
 #endif
 #endif
 #ifdef OUT_NORMAL
 #ifdef METHOD_NORMAL_FN
     vec3 n = method_normal(b, p, inv_w);
+#elif defined(OUT_SMOOTH_NORMAL)
+    vec3 n = v_out_normal * inv_w;
 #else  // the face normal, outward by the triangle's winding
-    vec3 n = normalize(cross(dFdx(q), dFdy(q))) * (gl_FrontFacing ? 1.0 : -1.0);
+    vec3 n = cross(dFdx(q), dFdy(q)) * (gl_FrontFacing ? 1.0 : -1.0);
 #endif
-    f_normal = vec4(u_out_normal_matrix * n, 1.0);
+    f_normal = vec4(normalize(u_out_normal_matrix * n), 1.0);
 #endif
 #ifdef OUT_ID
     f_id = u_out_id;

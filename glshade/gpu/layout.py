@@ -107,7 +107,7 @@ def corner_records(variant: Variant, geom) -> tuple[np.ndarray, list]:
     :class:`glshade.geometry.setup.Geometry`) — the position, and the vertex normal for
     methods that take it — and their attribute parts [(name, format, bytes)]. The
     barycentric corner is not uploaded: the vertex shader takes it from ``gl_VertexID % 3``."""
-    with_normal = variant.method.vertex_normal
+    with_normal = variant.vertex_normals
     gv = np.empty((geom.count, 3, 6 if with_normal else 3), dtype=np.float32)
 
     def block(sl: slice) -> None:  # positions from the setup's component-major rows
@@ -182,6 +182,7 @@ class Interface:
     #: extra render targets (name, attachment location): depth, normal, id, triangle
     outputs: tuple[tuple[str, int], ...] = ()
     method_normal: bool = False  # the method defines method_normal
+    smooth_normal: bool = False  # the normal output interpolates the vertex normals
 
     @classmethod
     def of(cls, defines: dict) -> Interface:
@@ -203,6 +204,7 @@ class Interface:
             (name, int(d[key]))
             for name, key in (
                 ("depth", "OUT_DEPTH"),
+                ("distance", "OUT_DISTANCE"),
                 ("normal", "OUT_NORMAL"),
                 ("id", "OUT_ID"),
                 ("triangle", "OUT_TRIANGLE"),
@@ -227,6 +229,7 @@ class Interface:
             output_flags=bool(d.get("OUTPUT_FLAGS")),
             outputs=() if d.get("OUTPUT_FLAGS") else outputs,
             method_normal=bool(d.get("METHOD_NORMAL_FN")),
+            smooth_normal=bool(d.get("OUT_VERTEX_NORMAL")) and not d.get("OUTPUT_FLAGS"),
         )
 
     @property
@@ -237,7 +240,8 @@ class Interface:
     def out_position(self) -> bool:
         """The position also goes to the depth and face-normal outputs."""
         names = dict(self.outputs)
-        return "depth" in names or ("normal" in names and not self.method_normal)
+        face_normal = "normal" in names and not (self.method_normal or self.smooth_normal)
+        return "depth" in names or "distance" in names or face_normal
 
     # -- the text ------------------------------------------------------------------------
     def glsl(self, stage: str) -> str:
@@ -263,6 +267,8 @@ class Interface:
             out.append("#define NEEDS_EYE")
         if self.out_position:
             out.append("#define OUT_POSITION")
+        if self.smooth_normal:
+            out.append("#define OUT_SMOOTH_NORMAL")
         if not self.tri_vec4s:
             out.append("#define TRI_VEC4S 0")
         return out
@@ -273,6 +279,8 @@ class Interface:
         out = []
         if self.out_position:  # centroid: never extrapolated past the triangle with MSAA
             out.append(f"centroid {'out' if vertex else 'in'} vec3 v_out_position;  // p * W")
+        if self.smooth_normal:  # the vertex normal * W, for the normal output
+            out.append(f"smooth {'out' if vertex else 'in'} vec3 v_out_normal;")
         if vertex:
             out += ["uniform mat4 u_mvp;", "in vec3 in_position;"]
             out.append(f"smooth out {bary} v_bary;  // b * W and (screen) W = clip w")
@@ -290,6 +298,8 @@ class Interface:
         out.append("layout(location = 0) out vec4 f_color;")
         for name, loc in self.outputs:
             out += _OUTPUTS[name].format(loc=loc).splitlines()
+        if {"depth", "distance"} & set(dict(self.outputs)):
+            out += _EYE_UNIFORMS.splitlines()
         return out
 
     def _lights(self) -> list[str]:
@@ -411,12 +421,15 @@ class Interface:
 _SRC_ACCESSORS = """float src_float(int k) {{ return {array}[k >> 2][k & 3]; }}
 vec3 src_vec3(int k) {{ return vec3(src_float(k), src_float(k + 1), src_float(k + 2)); }}"""
 
+#: the uniforms of the depth and distance outputs
+_EYE_UNIFORMS = """uniform vec3 u_out_eye;      // the shader's frame: (p - offset) / scale
+uniform vec3 u_out_forward;  // unit view direction
+uniform float u_out_scale;   // back to world units"""
+
 #: the declarations of each extra render target (glshade/gpu/outputs.py names them)
 _OUTPUTS = {
-    "depth": """layout(location = {loc}) out uint f_depth;  // floatBitsToUint(distance)
-uniform vec3 u_out_eye;      // the shader's frame: (p - offset) / scale
-uniform vec3 u_out_forward;  // unit view direction
-uniform float u_out_scale;   // back to world units""",
+    "depth": "layout(location = {loc}) out uint f_depth;  // floatBitsToUint(z-depth)",
+    "distance": "layout(location = {loc}) out uint f_distance;  // floatBitsToUint(ray length)",
     "normal": """layout(location = {loc}) out vec4 f_normal;
 uniform mat3 u_out_normal_matrix;  // identity (world) or the view rotation (camera)""",
     "id": """layout(location = {loc}) out uint f_id;

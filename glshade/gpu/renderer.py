@@ -32,6 +32,7 @@ from glshade.gpu.result import RenderResult, read_planes
 from glshade.gpu.shaders import ProgramCache
 from glshade.gpu.targets import RenderTargets
 from glshade.gpu.threads import Owner, PerThread
+from glshade.methods.registry import get_method
 from glshade.methods.variant import ordered_lights
 from glshade.scene.model import Camera, Light, Scene
 
@@ -51,6 +52,9 @@ class Renderer:
     context : GLContext, optional
         An existing context to share (then ``backend`` is ignored and the context is not
         released with the renderer).
+    device : int, optional
+        The EGL device (:func:`glshade.gpu.context.create_context`; default
+        ``$GLSHADE_EGL_DEVICE``).
 
     Attributes
     ----------
@@ -79,10 +83,14 @@ class Renderer:
     ...         frames.append(r.read(p, color="srgb8").color8)
     """
 
-    def __init__(self, backend: str = "auto", context: GLContext | None = None) -> None:
+    def __init__(
+        self, backend: str = "auto", context: GLContext | None = None, device: int | None = None
+    ) -> None:
         self._owns = context is None
         self._owner = Owner()
-        self.gl = context if context is not None else create_context(backend)
+        if context is None:  # a device only where one is asked for (else $GLSHADE_EGL_DEVICE)
+            context = create_context(backend) if device is None else create_context(backend, device)
+        self.gl = context
         self.ctx = self.gl.ctx
         self.limits = self.gl.limits
         self.programs = ProgramCache(self.ctx)
@@ -270,12 +278,14 @@ class Renderer:
             scene,
             self.limits,
             unnormalized_lee_jen=unnormalized_lee_jen,
-            variant_overrides=variant_overrides,
+            variant_overrides=outputs_mod.variant_overrides(
+                outputs, get_method(scene.render.method, "render.method"), variant_overrides
+            ),
         )
         prepared = Prepared.of_plan(plan, self.ctx, self._owner, outputs, normal_space)
         try:
             for index, draw in enumerate(plan.draws):
-                defines = {**draw.defines, **outputs_mod.defines(outputs, draw.method.normal)}
+                defines = {**draw.defines, **outputs_mod.defines(outputs, draw.method)}
                 prog = self.programs.get(PROGRAM, defines)  # compile errors first
                 d = upload_mod.make_draw(self.ctx, self.limits, plan, draw, prog, defines, index)
                 prepared.draws.append(d)
@@ -416,19 +426,23 @@ class Renderer:
         expect("prepared", prepared, Prepared, "what Renderer.prepare returned")
         self._use()
         settings = prepared.scene.render
-        extra = outputs_mod.targets(prepared.outputs)
-        draw_fbo, resolve_fbo = self._targets.get(settings.size, settings.samples, extra)
+        draw_fbo, resolve_fbo, data_fbo = self._targets.get(
+            settings.size, settings.samples, prepared.outputs
+        )
         ctx = self.ctx
-        draw_fbo.use()
         ctx.viewport = (0, 0, *settings.size)
         apply_state(ctx, settings.cull)
-        for _ in range(frames):
-            draw_fbo.clear(*settings.background, depth=1.0)
-            for d in prepared.draws:
-                bind_draw(d.prog, d, prepared, self._lut)
-                d.render()
-        if draw_fbo is not resolve_fbo:
-            ctx.copy_framebuffer(resolve_fbo, draw_fbo)
+        # with MSAA and data outputs, a second single-sampled pass takes them at the pixel
+        # centres (glshade.gpu.outputs.build_targets)
+        for fbo in (draw_fbo, data_fbo) if data_fbo is not resolve_fbo else (draw_fbo,):
+            fbo.use()
+            for _ in range(frames):
+                fbo.clear(*settings.background, depth=1.0)
+                for d in prepared.draws:
+                    bind_draw(d.prog, d, prepared, self._lut)
+                    d.render()
+            if fbo is draw_fbo and draw_fbo is not resolve_fbo:
+                ctx.copy_framebuffer(resolve_fbo, draw_fbo)
         if finish:
             ctx.finish()
 
@@ -464,11 +478,11 @@ class Renderer:
         settings = prepared.scene.render
         size = settings.size
         extra = outputs_mod.targets(prepared.outputs)
-        _, resolve_fbo = self._targets.get(size, settings.samples, extra)
+        _, resolve_fbo, data_fbo = self._targets.get(size, settings.samples, prepared.outputs)
         color8 = None
         if color != "float":
             color8 = self._readback.encode(self._targets.resolved_color, size, color)
-        colour, depth, out = read_planes(resolve_fbo, size, extra, color == "float")
+        colour, depth, out = read_planes(resolve_fbo, data_fbo, size, extra, color == "float")
         if "mask" in prepared.outputs:
             out["mask"] = depth < 1.0
         info = {

@@ -177,6 +177,7 @@ class RenderResult:
 
 def read_planes(
     fbo: moderngl.Framebuffer,
+    data: moderngl.Framebuffer,
     size: tuple[int, int],
     extra: Sequence[str],
     float_color: bool,
@@ -187,7 +188,10 @@ def read_planes(
     Parameters
     ----------
     fbo : moderngl.Framebuffer
-        Colour at attachment 0, the ``extra`` outputs after it, and depth.
+        The resolved colour at attachment 0.
+    data : moderngl.Framebuffer
+        The ``extra`` outputs after attachment 0, and the depth (``fbo`` itself without
+        MSAA; the single-sampled data pass's target with it).
     size : (w, h)
     extra : sequence of str
         The output targets (:data:`glshade.gpu.outputs.TARGETS`) in attachment order.
@@ -198,7 +202,7 @@ def read_planes(
     -------
     color : (h, w, 4) float32 or None
     depth : (h, w) float32
-        Window depth.
+        Window depth, at the pixel centres.
     outputs : dict of str to ndarray
         Each extra output decoded (:func:`glshade.gpu.outputs.decode`).
     """
@@ -209,13 +213,13 @@ def read_planes(
         fbo.read_into(colour, components=4, dtype="f4")
         colour = colour[::-1]
     depth = np.empty((h, w), dtype=np.float32)
-    fbo.read_into(depth, components=1, attachment=-1, dtype="f4")
+    data.read_into(depth, components=1, attachment=-1, dtype="f4")
     depth = depth[::-1]
     mask = depth < 1.0
     out: dict[str, np.ndarray] = {}
     for i, name in enumerate(extra):
         comps, dtype = outputs_mod.FORMATS[name]
         raw = np.empty((h, w, comps) if comps > 1 else (h, w), dtype=np.dtype(dtype))
-        fbo.read_into(raw, components=comps, attachment=i + 1, dtype=dtype)
+        data.read_into(raw, components=comps, attachment=i + 1, dtype=dtype)
         out[name] = outputs_mod.decode(name, raw[::-1], mask)
     return colour, depth, out

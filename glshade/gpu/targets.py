@@ -8,7 +8,6 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING, Any
 
-from glshade.errors import RenderError
 from glshade.gpu import limits as gl_limits
 from glshade.gpu import outputs as outputs_mod
 
@@ -22,10 +21,11 @@ class RenderTargets:
     """The cached (draw, resolve) framebuffers of one context.
 
     The resolve target holds the colour as an RGBA32F texture (:attr:`resolved_color`,
-    which the 8-bit read-back samples), then one renderbuffer per extra output
-    (:mod:`glshade.gpu.outputs`) and the depth buffer. With MSAA (``samples > 0``) the
-    pass draws into multisampled renderbuffers of the same layout that are resolved into
-    it; without, the draw and resolve targets are one.
+    which the 8-bit read-back samples) and the depth buffer. Without MSAA the one pass
+    draws into it, with the extra outputs (:mod:`glshade.gpu.outputs`) after the colour;
+    with MSAA (``samples > 0``) the colour pass draws into multisampled renderbuffers
+    resolved into it, and the outputs come from a second, single-sampled pass into a
+    data target of their own (every value at the pixel centre, never blended).
     """
 
     def __init__(self, ctx: moderngl.Context, limits: dict) -> None:
@@ -33,25 +33,28 @@ class RenderTargets:
         self._limits = limits
         self._objects: list[Any] = []
         self._key: tuple | None = None
-        self._resolve_index = 0
+        self._fbos: tuple = ()
 
     def get(
-        self, size: Size, samples: int, extra: tuple[str, ...] = ()
-    ) -> tuple[moderngl.Framebuffer, moderngl.Framebuffer]:
-        """(draw, resolve) framebuffers of ``size`` with ``samples`` (0: no MSAA) and the
-        ``extra`` output targets, made anew only when one of them changed.
+        self, size: Size, samples: int, outputs: tuple[str, ...] = ()
+    ) -> tuple[moderngl.Framebuffer, moderngl.Framebuffer, moderngl.Framebuffer]:
+        """(draw, resolve, data) framebuffers of ``size`` with ``samples`` (0: no MSAA)
+        for ``outputs`` (:func:`glshade.gpu.outputs.build_targets`), made anew only when
+        one of them changed.
 
         Raises
         ------
         RenderError
             The GL refused a target (none is kept).
         """
-        key = (size, samples, tuple(extra))
+        key = (size, samples, outputs_mod.targets(outputs), "mask" in outputs)
         if self._key != key:
             self.release()
-            self._objects = self._make(size, samples, extra)
+            with gl_limits.refused(gl_limits.describe_target(size, samples), self._limits):
+                objs, *fbos = outputs_mod.build_targets(self._ctx, size, samples, outputs)
+            self._objects, self._fbos = objs, tuple(fbos)
             self._key = key
-        return self._objects[-1], self._objects[self._resolve_index]
+        return self._fbos
 
     @property
     def resolved_color(self) -> moderngl.Texture:
@@ -61,37 +64,6 @@ class RenderTargets:
     def objects(self) -> list[Any]:
         """The GL objects of the current targets (none before the first :meth:`get`)."""
         return list(self._objects)
-
-    def _make(self, size: Size, samples: int, extra: tuple[str, ...]) -> list[Any]:
-        ctx = self._ctx
-        objs: list[Any] = []
-
-        def colours(n_samples: int) -> list[Any]:
-            if n_samples == 0:  # the resolved colour: a texture the 8-bit pass reads
-                tex = ctx.texture(size, 4, dtype="f4")
-                tex.filter = (ctx.NEAREST, ctx.NEAREST)
-                out = [tex]
-            else:
-                out = [ctx.renderbuffer(size, 4, samples=n_samples, dtype="f4")]
-            for name in extra:
-                comps, dtype = outputs_mod.FORMATS[name]
-                out.append(ctx.renderbuffer(size, comps, samples=n_samples, dtype=dtype))
-            return out
-
-        try:
-            with gl_limits.refused(gl_limits.describe_target(size, samples), self._limits):
-                cols = colours(0)
-                objs += [*cols, ctx.depth_renderbuffer(size)]
-                objs.append(ctx.framebuffer(cols, objs[len(cols)]))
-                self._resolve_index = len(objs) - 1
-                if samples > 0:
-                    mcols = colours(samples)
-                    objs += [*mcols, ctx.depth_renderbuffer(size, samples=samples)]
-                    objs.append(ctx.framebuffer(mcols, objs[-1]))
-        except RenderError:
-            release_objects(ctx, objs)
-            raise
-        return objs
 
     def release(self) -> None:
         """Release the current targets (the next :meth:`get` makes new ones)."""

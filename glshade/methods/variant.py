@@ -66,6 +66,14 @@ class Variant:
     gpu_controls: bool = False
     src_floats: int = 0
     per_pixel: bool = False
+    # the normal output of a method without a per-pixel normal: its vertex normals go up
+    # per corner (in_normal) for the output alone (glshade/gpu/outputs.py)
+    normal_output: bool = False
+
+    @property
+    def vertex_normals(self) -> bool:
+        """Per-corner vertex normals are uploaded (``in_normal``)."""
+        return self.method.vertex_normal or self.normal_output
 
     @property
     def tri_vec4s(self) -> int:
@@ -117,7 +125,7 @@ class Variant:
             "TRI_TEXTURE": self.texture,
             "TRI_VERTEX_FETCH": self.texture and self.vertex_fetch,
             "SHADE_NORMAL": impl.lighting,
-            "VERTEX_NORMAL": impl.vertex_normal,
+            "VERTEX_NORMAL": self.vertex_normals,
             "NEEDS_POSITION": self.needs_position,
             "METHOD_DIFFUSE": "diffuse" in impl.replaces,
             "METHOD_SPECULAR": "specular" in impl.replaces,
@@ -243,6 +251,7 @@ def choose_variant(
     texture = overrides.pop("texture", None)
     vertex_fetch = overrides.pop("vertex_fetch", None)
     force_per_pixel = overrides.pop("per_pixel", None)  # GPU controls formed per pixel
+    normal_output = bool(overrides.pop("normal_output", False))
     unknown = set(overrides) - set(f)
     if unknown:
         raise RenderError(f"unknown variant override(s) {sorted(unknown)}; allowed: {sorted(f)}")
@@ -258,7 +267,7 @@ def choose_variant(
         fields = {"n_dir": n_dir, "n_point": len(lights) - n_dir, **f}
         src = impl.source_floats(fields)
     # attributes: position, barycentrics, optional normal/flags, then per-triangle vec4s
-    fixed = 2 + impl.vertex_normal + uses_flags + sum(surface[:2])
+    fixed = 2 + (impl.vertex_normal or normal_output) + uses_flags + sum(surface[:2])
     vec4s = -(-floats // 4)
     # fragment inputs, a vec4 slot each: barycentrics, position, flags, per-triangle data,
     # and the vertex colour and texture coordinates when present
@@ -304,5 +313,6 @@ def choose_variant(
         gpu_controls=gpu,
         src_floats=src,
         per_pixel=per_pixel,
+        normal_output=normal_output,
         **f,
     )

@@ -29,23 +29,7 @@ def test_views_plan_names_and_params(tmp_path):
     assert [os.path.basename(j.output) for j in jobs] == [
         f"sphere_segments24_rings8_v{k:03d}.png" for k in range(5)
     ]
-    assert jobs[2].params == {"view": 2, "views": 5, "sphere": [0.0, 60.0], "light_frame": "camera"}
-
-
-def test_sphere_views_keep_the_lights_fixed_to_the_camera(tmp_path):
-    lights = ("directional:-1,-1,-1+directional:0.3,-1,0.2",)
-    jobs = batch.plan(batch.expand_inputs([SPHERE]), tmp_path, views=7, light_sets=lights)
-    base = batch.build_scene(jobs[0])
-    auto = cam_mod.auto_camera(base.bounds, 1.0, points=base.points)
-    seen = [_scene_lights_in_camera(batch.build_scene(j)) for j in jobs]
-    for k, j in enumerate(jobs):
-        s = batch.build_scene(j)
-        assert s.camera == cam_mod.sphere_views(auto, 7)[k]
-        np.testing.assert_allclose(seen[k], seen[0], atol=1e-12)
-    world = batch.plan(
-        batch.expand_inputs([SPHERE]), tmp_path, views=3, light_frame="world", light_sets=lights
-    )
-    assert batch.build_scene(world[2]).lights == batch.parse_light_set(lights[0])
+    assert jobs[2].params == {"view": 2, "views": 5, "sphere": [0.0, 60.0], "light_frame": "world"}
 
 
 def test_a_view_job_makes_its_own_camera_only(tmp_path, monkeypatch):
@@ -90,3 +74,20 @@ def test_band_parser():
     batch.configure_parser(p)
     args = p.parse_args(["x", "-o", "y", "--views", "3", "--elevation-band=-10,45"])
     assert args.elevation_band == (-10.0, 45.0)
+
+
+def test_sphere_views_can_keep_the_lights_fixed_to_the_camera(tmp_path):
+    lights = ("directional:-1,-1,-1+directional:0.3,-1,0.2",)
+    src = batch.expand_inputs([SPHERE])
+    jobs = batch.plan(src, tmp_path, views=7, light_sets=lights, light_frame="camera")
+    base = batch.build_scene(jobs[0])
+    auto = cam_mod.auto_camera(base.bounds, 1.0, points=base.points)
+    seen = [_scene_lights_in_camera(batch.build_scene(j)) for j in jobs]
+    for k, j in enumerate(jobs):
+        s = batch.build_scene(j)
+        assert s.camera == cam_mod.sphere_views(auto, 7)[k]
+        np.testing.assert_allclose(seen[k], seen[0], atol=1e-12)
+    world = batch.plan(
+        batch.expand_inputs([SPHERE]), tmp_path, views=3, light_frame="world", light_sets=lights
+    )
+    assert batch.build_scene(world[2]).lights == batch.parse_light_set(lights[0])

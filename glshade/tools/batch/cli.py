@@ -11,6 +11,7 @@ from glshade.tools.batch.distributed import check_address
 from glshade.tools.batch.executors import START_METHODS
 from glshade.tools.batch.planning import FORMATS, LIGHT_FRAMES, expand_inputs, plan
 from glshade.tools.batch.runner import run_jobs
+from glshade.tools.camera_options import add_intrinsics_argument
 from glshade.tools.console import say
 from glshade.tools.output_options import add_output_arguments
 
@@ -68,11 +69,13 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
     sweep.add_argument(
         "--light-frame",
         choices=LIGHT_FRAMES,
-        default="camera",
-        help="turntable lights orbit with the camera (default) or stay in the world",
+        default="world",
+        help="the lights of --views and --turntable stay fixed in the world (default: one "
+        "lighting for every view, as NeRF-style training expects) or orbit with the camera",
     )
     render = parser.add_argument_group("render settings (default: the input's own)")
     render.add_argument("--size", type=parse_size, metavar="WxH")
+    add_intrinsics_argument(render)
     render.add_argument("--samples", type=int, metavar="N", help="MSAA samples, 0 = off")
     render.add_argument(
         "--controls",
@@ -93,13 +96,14 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
         metavar="0-9",
         help="PNG zlib level (default 6; 1 is several times faster, files a little larger)",
     )
-    add_output_arguments(parser, png_compression=False)
+    add_output_arguments(parser, png_compression=False, auto_scale=True)
     run = parser.add_argument_group("execution")
     run.add_argument(
         "--workers",
         type=int,
         metavar="N",
-        help="worker processes (default: all cores; 1 = this process); with --dask the "
+        help="worker processes (default: from the job's size: this process alone unless "
+        "each worker of a pool would have 500 jobs, at most all cores); with --dask the "
         "LocalCluster size",
     )
     run.add_argument("--scheduler", metavar="ADDR", help="Dask scheduler, e.g. tcp://10.0.0.5:8786")
@@ -107,6 +111,16 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
         "--dask", action="store_true", help="use an in-process Dask LocalCluster of --workers"
     )
     run.add_argument("--backend", choices=("auto", "egl", "osmesa"), default="auto")
+    gpus = run.add_mutually_exclusive_group()
+    gpus.add_argument(
+        "--device", type=int, metavar="N", help="render on EGL device N (`glshade info` lists them)"
+    )
+    gpus.add_argument(
+        "--devices",
+        type=_devices,
+        metavar="A,B",
+        help="spread the worker processes over these EGL devices (GPUs of this node)",
+    )
     run.add_argument(
         "--resume",
         action=argparse.BooleanOptionalAction,
@@ -116,9 +130,19 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
     run.add_argument("--manifest", metavar="PATH", help="default: DIR/manifest.jsonl")
     run.add_argument("--recursive", action="store_true", help="search directories recursively")
     run.add_argument("--start-method", choices=START_METHODS, default="spawn")
-    run.add_argument("--chunk-size", type=int, metavar="N", help="jobs per task")
+    run.add_argument("--chunk-size", type=int, metavar="N", help="jobs per task (>= 1)")
     run.add_argument("--dry-run", action="store_true", help="list the outputs, render nothing")
     run.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+
+
+def _devices(text: str) -> tuple[int, ...]:
+    try:
+        out = tuple(int(x) for x in text.split(","))
+    except ValueError:
+        out = ()
+    if not out or min(out) < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be EGL device indices, e.g. 0,1")
+    return out
 
 
 def _band(text: str) -> tuple[float, float]:
@@ -165,14 +189,16 @@ def run(args: argparse.Namespace) -> int:
         outputs=args.outputs,
         normal_space=args.normal_space,
         depth_scale=args.depth_scale,
+        intrinsics=args.intrinsics,
     )
     if args.dry_run:
-        for j in jobs:  # one line per job: state, input, output (or why it is invalid)
+        for j in jobs:  # one line per file: state, input, file (or why it is invalid)
             if j.source.kind == "invalid":
                 print(f"invalid\t{j.source.spec}\t{j.source.error}")
-            else:
-                state = "exists" if os.path.exists(j.output) else "todo"
-                print(f"{state}\t{j.source.spec}\t{j.output}")
+                continue
+            for path in dict.fromkeys(str(p) for p, _ in j.files.values()):
+                state = "exists" if os.path.exists(path) else "todo"
+                print(f"{state}\t{j.source.spec}\t{path}")
         return 0
     s = run_jobs(
         jobs,
@@ -185,6 +211,7 @@ def run(args: argparse.Namespace) -> int:
         progress=not args.quiet,
         start_method=args.start_method,
         chunk_size=args.chunk_size,
+        devices=args.devices or ((args.device,) if args.device is not None else None),
     )
     say(
         f"batch: {s.ok} rendered, {s.skipped} skipped (done before), {s.failed} failed "

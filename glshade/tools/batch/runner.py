@@ -6,6 +6,7 @@ a resumed run appends, and the last line for an output is its state.
 
 from __future__ import annotations
 
+import json
 import math
 import os
 import time
@@ -16,9 +17,10 @@ from pathlib import Path
 
 from glshade.errors import BackendError, GlshadeError, SceneError
 from glshade.files import writable_folder
-from glshade.tools.batch.dataset import write_poses
+from glshade.tools.batch.dataset import Frames, write_poses
+from glshade.tools.batch.depthrange import settle_depth_scale
 from glshade.tools.batch.executors import START_METHODS, run_in_process, run_pool
-from glshade.tools.batch.manifest import Manifest, last_status
+from glshade.tools.batch.manifest import Manifest, last_records
 from glshade.tools.batch.planning import MANIFEST, Job
 from glshade.tools.batch.workers import error_record, now_utc
 from glshade.tools.console import say
@@ -48,6 +50,21 @@ def _chunks(jobs: Sequence[Job], size: int) -> list[list[Job]]:
     return [list(jobs[i : i + size]) for i in range(0, len(jobs), size)]
 
 
+#: Jobs each worker of a local pool must have before a pool pays for its start: spawning a
+#: process, importing glshade and making its GL context took about 16 s per pool on Mesa
+#: llvmpipe (LLVM 15.0.6) with 2 busy cores, where one process renders 11-16 views/s of a
+#: 128x128 sphere (benchmarks/batch_workers.py: 100 views 6.7 s in one process, 25.1 s on
+#: 2 workers; 400 views 25.6 s against 35.4 s), so a worker must take on several
+#: hundred views before it gives back its start.
+JOBS_PER_WORKER = 500
+
+
+def default_workers(jobs: int, cpus: int) -> int:
+    """The worker processes a run of ``jobs`` gets by default: one (this process) unless
+    every worker of a pool would have :data:`JOBS_PER_WORKER` jobs, at most ``cpus``."""
+    return max(1, min(cpus, jobs // JOBS_PER_WORKER))
+
+
 def _chunk_size(n: int, workers: int) -> int:
     return max(1, min(16, math.ceil(n / max(1, 4 * workers))))
 
@@ -66,6 +83,7 @@ def run_jobs(
     chunk_size: int | None = None,
     renderer=None,
     on_record: Callable[[dict], None] | None = None,
+    devices: Sequence[int] | None = None,
 ) -> Summary:
     """Render jobs and write their manifest.
 
@@ -74,8 +92,10 @@ def run_jobs(
     jobs : sequence of Job
         From :func:`plan`.
     workers : int, optional
-        Processes (default ``os.cpu_count()``); ``1`` renders in this process. With
-        ``dask`` and no ``scheduler``: the number of ``LocalCluster`` workers.
+        Processes; ``1`` renders in this process. Default: from the work left
+        (:func:`default_workers`: one process unless each worker of a pool would have
+        :data:`JOBS_PER_WORKER` jobs, at most the usable CPUs). With ``dask`` and no
+        ``scheduler``: the number of ``LocalCluster`` workers (default the usable CPUs).
     scheduler : str, optional
         A Dask scheduler address (``tcp://HOST:PORT``): render on that cluster.
     dask : bool
@@ -96,6 +116,10 @@ def run_jobs(
         With ``workers = 1``: render with this one (not released) instead of a new one.
     on_record : callable, optional
         Called with every manifest record as it is written.
+    devices : sequence of int, optional
+        EGL devices to render on (``--device N``, ``--devices 0,1``): the pool's workers
+        take them in turn, one process renders on the first. Checked before any work (an
+        index that does not exist is one BackendError naming how many there are).
 
     Raises
     ------
@@ -124,16 +148,24 @@ def run_jobs(
             f"start method {start_method!r} is not allowed; use one of: {', '.join(START_METHODS)}"
             " (fork would copy a GL context into the child)"
         )
+    chosen = workers is None  # from the job's size, once the work left is known
     workers = usable_cpus() if workers is None else int(workers)
     if workers < 1:
         raise SceneError(f"--workers {workers} must be >= 1")
+    if chunk_size is not None and (
+        isinstance(chunk_size, bool) or not isinstance(chunk_size, int) or chunk_size < 1
+    ):
+        raise SceneError(f"--chunk-size {chunk_size!r} must be a whole number of jobs >= 1")
     summary = Summary(planned=len(jobs))
+    devices = _check_devices(devices, backend, scheduler is not None or dask)
     if not jobs:
         return summary
+    jobs = settle_depth_scale(jobs)  # a depth PNG that cannot hold the range: refused now
     mpath = Path(manifest) if manifest is not None else Path(jobs[0].output).parent / MANIFEST
     summary.manifest = str(mpath)
     _check_output_folder(Path(jobs[0].output).parent)
-    before = last_status(mpath) if resume else {}
+    records = last_records(mpath) if resume else {}
+    before = {k: str(rec.get("status")) for k, rec in records.items()}
     if workers > usable_cpus() and scheduler is None:
         say(
             f"batch: --workers {workers} capped at {usable_cpus()}, the CPUs this process "
@@ -145,21 +177,26 @@ def run_jobs(
     found: dict[str, tuple[int, int]] = {}  # output -> (inode, mtime) before this run
     todo: list[Job] = []
     done_before: list[Job] = []
+    done_file = {j.output: j.done_file for j in jobs if j.source.kind != "invalid"}
     for j in jobs:
         if j.source.kind == "invalid":
             continue
-        st = _stat(j.output)
+        st = _stat(done_file[j.output])
         if st is not None:
             found[j.output] = st
         (done_before if st is not None and resume else todo).append(j)
+    _same_job(done_before, records, Path(jobs[0].output).parent)
     summary.skipped = len(jobs) - len(todo) - len(invalid)
     t0 = time.perf_counter()
     told: set = set()
     recorded: set[str] = set()
+    frames = Frames()
+    by_output = {j.output: j for j in jobs}
 
     def fresh(output: str) -> bool:
-        """Whether ``output`` was written by this run (atomic writes: then it is whole)."""
-        st = _stat(output)
+        """Whether the job of ``output`` was finished by this run (its last file is one
+        this run wrote; atomic writes: then it is whole)."""
+        st = _stat(done_file.get(output, output))
         return st is not None and st != found.get(output)
 
     with Manifest(mpath, append=resume) as mf:
@@ -167,6 +204,8 @@ def run_jobs(
         def record(rec: dict, count: bool = True) -> None:
             if rec["status"] == "error" and rec.get("output") and fresh(rec["output"]):
                 rec = _written(rec, f"the output was written before this error: {rec['error']}")
+            if rec.get("output") in by_output:  # every ok line of a view carries its frame
+                rec = frames.add(rec, by_output[rec["output"]])
             mf.write(rec)
             if rec.get("output"):
                 recorded.add(rec["output"])
@@ -208,8 +247,10 @@ def run_jobs(
             )
         if not todo:
             summary.seconds = time.perf_counter() - t0
-            summary.poses = write_poses(jobs, mpath)
+            summary.poses = write_poses(jobs, mpath, frames)
             return summary
+        if chosen and scheduler is None and not dask:
+            workers = default_workers(len(todo), workers)
         size = chunk_size or _chunk_size(len(todo), workers)
         chunks = _chunks(todo, size)
         with Progress(len(todo), "batch", enabled=progress) as bar:
@@ -230,16 +271,19 @@ def run_jobs(
                         chunks, take, backend=backend, scheduler=scheduler, workers=workers
                     )
                 elif workers == 1:
-                    summary.workers = run_in_process(chunks, take, backend, renderer)
+                    first = devices[0] if devices else None
+                    summary.workers = run_in_process(chunks, take, backend, renderer, first)
                 else:
-                    summary.workers = run_pool(chunks, take, backend, workers, start_method)
+                    summary.workers = run_pool(
+                        chunks, take, backend, workers, start_method, devices
+                    )
             except BaseException as exc:  # the workers are stopped: make the manifest true
                 if not mf.failed:  # to its end even if another Ctrl-C lands in it
                     settle = partial(_settle, todo, recorded, before, fresh, record, exc)
                     uninterrupted(settle, reraise=False)
                 raise
     summary.seconds = time.perf_counter() - t0
-    summary.poses = write_poses(jobs, mpath)
+    summary.poses = write_poses(jobs, mpath, frames)
     return summary
 
 
@@ -258,6 +302,48 @@ def _settle(todo, recorded, before, fresh, record, exc: BaseException) -> None:
         elif before.get(j.output) == "ok":
             why_error = f"the run was {why} before this output was made"
             record(error_record(j, why_error), count=False)
+
+
+def _check_devices(devices, backend: str, dask: bool) -> tuple[int, ...]:
+    """The EGL devices of a run, each checked to exist (one context on the highest)."""
+    if not devices:
+        return ()
+    from glshade.gpu.context import create_context, device_index
+
+    out = tuple(device_index(d) for d in devices)
+    if dask:
+        raise SceneError(
+            "--devices applies to this machine's workers; on Dask give each worker its "
+            "device with GLSHADE_EGL_DEVICE=N in its environment"
+        )
+    create_context("egl" if backend == "auto" else backend, max(out)).release()
+    return out
+
+
+def _same_job(done: Sequence[Job], records: dict, folder: Path) -> None:
+    """Refuse to resume into outputs that another job made: an output on disk whose last
+    ok record names a different job (another sweep, camera, size, outputs or method)."""
+    differ = []
+    for j in done:
+        rec = records.get(j.output, {})
+        old = rec.get("job") if rec.get("status") == "ok" else None
+        if old is not None and old != j.fingerprint:
+            differ.append((j, old))
+    if not differ:
+        return
+    j, old = differ[0]
+    new = j.fingerprint
+    keys = sorted(set(old) | set(new), key=lambda k: (k != "params", k))
+    key = next(k for k in keys if old.get(k) != new.get(k))
+    a, b = old.get(key), new.get(key)
+    if key == "params" and isinstance(a, dict) and isinstance(b, dict):
+        sub = next(k for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k))
+        key, a, b = f"params.{sub}", a.get(sub), b.get(sub)
+    raise GlshadeError(
+        f"-o {folder}: {len(differ)} of the outputs there are from a different job "
+        f"({Path(j.output).name}: {key} = {json.dumps(a)} there, {json.dumps(b)} in this run); "
+        "--no-resume renders this job afresh with a new manifest, or write into another folder"
+    )
 
 
 def _written(rec: dict, note: str) -> dict:

@@ -64,6 +64,14 @@ def build_scene(job: Job, base=None):
         if job.lights is None and job.pose.lights is not None:
             lights = job.pose.lights
         return replace(scene, camera=job.pose.camera, lights=lights)
+    if job.intrinsics is not None:
+        from glshade.tools.camera_options import with_intrinsics
+
+        cam = scene.camera
+        if cam is None:
+            w, h = scene.render.size
+            cam = camera_mod.auto_camera(scene.bounds, w / h, points=scene.points)
+        scene = replace(scene, camera=with_intrinsics(cam, job.intrinsics))
     if job.view is not None or job.elevation is not None:
         cam = scene.camera
         if cam is None:
@@ -90,8 +98,9 @@ class Worker:
 
     CACHE = 4
 
-    def __init__(self, backend: str = "auto", renderer=None) -> None:
+    def __init__(self, backend: str = "auto", renderer=None, device: int | None = None) -> None:
         self.backend = backend
+        self.device = device  # the EGL device (None: $GLSHADE_EGL_DEVICE, else the first)
         self.renderer = renderer
         self._owns = renderer is None
         self._sources: OrderedDict = OrderedDict()
@@ -102,7 +111,7 @@ class Worker:
         if self.renderer is None:
             from glshade.gpu.renderer import Renderer
 
-            self.renderer = Renderer(self.backend)
+            self.renderer = Renderer(self.backend, device=self.device)
         return self.renderer
 
     def _base(self, src: Source):
@@ -176,6 +185,7 @@ class Worker:
             "output": job.output,
             "status": "ok",
             "error": None,
+            "job": job.fingerprint,
         }
         write = None
         try:
@@ -186,7 +196,7 @@ class Worker:
             rec["render"] = {"method": s.method, "size": list(s.size), "samples": s.samples}
             rec["triangles"] = sum(d["triangles"] for d in result.info["draws"])
             if job.view is not None:
-                rec["frame"] = pose_record(job, scene, result)
+                rec["frame"] = pose_record(job, replace(scene, camera=result.frame.camera))
 
             def write() -> None:
                 _save(job, result)
@@ -355,6 +365,7 @@ def error_record(job: Job, error: str | None = None) -> dict:
         "output": job.output,
         "status": "error",
         "error": error,
+        "job": job.fingerprint,
         "seconds": 0.0,
         "finished": now_utc(),
         "worker": None,
