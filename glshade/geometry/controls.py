@@ -138,6 +138,8 @@ def to_light(
     """
     if light.type == "directional":
         return light.to_light
+    if points is None:
+        raise ValueError("a point light's L varies: give the points to evaluate it at")
     pos = (np.asarray(light.position, dtype=np.float64) - offset) / scale
     return _towards(pos, points)
 
@@ -178,7 +180,7 @@ class EyeTerms:
 
     V: np.ndarray
     nv: np.ndarray
-    at_eye: tuple[np.ndarray, np.ndarray] | None = None
+    at_eye: tuple[np.ndarray, ...] | None = None  # np.nonzero of a (6, k) mask: two arrays
 
 
 def eye_terms(
@@ -267,9 +269,11 @@ def per_light_controls(
     out = []
     for light in lights:  # a handful of lights, never triangles
         if light.type == "directional":  # the relight kernel, keypoint-major
+            assert major is not None  # made above: there is a directional light
             cd, cs = directional_controls(major, light.to_light, view, specular, terms)
             out.append((cd.T, None if cs is None else cs.T))
             continue
+        assert positions is not None  # made above: there is a point light
         L = to_light(light, positions, offset, scale)
         nl = np.einsum("mkc,mkc->mk", normals, L)
         sh = None
@@ -448,6 +452,8 @@ def directional_controls(
     if specular:
         sh = out[6:]
     if specular and view.finite:
+        if terms is None:
+            raise ValueError("a perspective view's specular values need its eye_terms")
         den = ((2.0 * L) @ terms.V.reshape(3, 6 * k)).reshape(6, k)  # 2 L.V
         den += 2.0
         if terms.at_eye is not None:
@@ -460,9 +466,9 @@ def directional_controls(
             np.add(nl, terms.nv, out=sh)
             sh /= den
         if short is not None:  # L + V (nearly) cancels: H itself, or 0 where undefined
-            ks, rows = short
-            H = half_vector(L, terms.V[:, ks, rows].T)
-            sh[ks, rows] = np.einsum("nc,nc->n", normals[:, ks, rows].T, H)
+            ks, cols = short
+            H = half_vector(L, terms.V[:, ks, cols].T)
+            sh[ks, cols] = np.einsum("nc,nc->n", normals[:, ks, cols].T, H)
     if diffuse:
         equation_1_rows(nl)
     if sh is not None:

@@ -130,22 +130,24 @@ class BlockRows:
         if got is not None:
             return got
         start, stop, _ = sl.indices(self.count)
-        out = None
+        out: np.ndarray | None = None
         for (a, b), rows in self.blocks.items():  # blocks, never triangles
             if out is None:
                 out = np.empty(rows.shape[:2] + (max(0, stop - start),))
             lo, hi = max(a, start), min(b, stop)
             if lo < hi:
                 out[:, :, lo - start : hi - start] = rows[:, :, lo - a : hi - a]
+        assert out is not None, "rows of a mesh: it has faces (Mesh refuses none)"
         return out
 
     def stacked(self) -> np.ndarray:
         """(m, p, 3) float64, triangle-major (a new array)."""
-        out = None
+        out: np.ndarray | None = None
         for (a, b), rows in self.blocks.items():
             if out is None:
                 out = np.empty((self.count,) + rows.shape[1::-1])
             out[a:b] = rows.transpose(2, 1, 0)
+        assert out is not None, "rows of a mesh: it has faces (Mesh refuses none)"
         return out
 
 

@@ -77,11 +77,14 @@ class Geometry:
         :attr:`keypoint_rows` on first use when the setup wrote them only there)."""
         if self.corner is not None:
             return self.corner
-        return self.keypoints[:, :3]
+        kn = self.keypoints
+        assert kn is not None, "the setup writes the vertex normals to one or the other"
+        return kn[:, :3]
 
     def keypoint_block(self, sl: slice) -> np.ndarray:
         """(3, 6, k) keypoint normals of the triangles ``sl``, component-major (the stored
         block when ``sl`` is one, else a copy)."""
+        assert self.keypoint_rows is not None, "keypoint normals are only set up when asked"
         return self.keypoint_rows.block(sl)
 
     @cached_property
@@ -185,7 +188,7 @@ def shading(
     tri_out, flags_out = out if out is not None else (None, None)
     if floats and tri_out is None:
         tri_out = np.empty((m, floats))
-    tri = tri_out[:, :floats] if floats else None
+    tri = tri_out[:, :floats] if floats and tri_out is not None else None
     flags = None
     if variant.upload_flags:
         flags = flags_out if flags_out is not None else np.empty(m, dtype=np.uint32)
@@ -284,11 +287,13 @@ def plan_scene(
     # and the matrix is the camera's in that frame (camera.Frame.normalized)
     offset = frame.centre
     mvp = frame.normalized
+    assert mvp is not None, "camera.resolve gives the matrix in the recentred frame"
     lights = ordered_lights(scene.lights)
     method = registry.get_method(settings.method, "render.method")
     draws = []
     for given in scene.meshes:
         item = orient.oriented(given)
+        assert item.material is not None, "SceneMesh fills a missing material from the file"
         variant = choose_variant(
             settings,
             lights,
@@ -342,6 +347,7 @@ def setup_draw(plan: ScenePlan, draw: DrawPlan) -> DrawArrays:
     per-corner records."""
     geom = geometry(draw.item, plan.offset, draw.method.keypoints, plan.scale)
     staging = Staging.of(draw.variant, geom.count)
+    assert draw.item.material is not None, "SceneMesh fills a missing material from the file"
     cache: dict = {}
     shade = shading(
         draw.variant,

@@ -7,7 +7,7 @@ uniforms); :mod:`glshade.gpu.upload` made the buffers and textures these point a
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
@@ -31,6 +31,12 @@ FIRST_VERTEX_CONVENTION = 0x8E4D
 UNIT_LUT, UNIT_TRI, UNIT_FLAGS, UNIT_BASE_COLOR = 0, 1, 2, 3
 
 
+def uniform(prog: moderngl.Program, name: str) -> moderngl.Uniform:
+    """``prog[name]`` as the plain uniform it is: glshade's shaders declare no uniform
+    blocks, and names no attribute or varying this way (a KeyError if ``prog`` lacks it)."""
+    return cast("moderngl.Uniform", prog[name])
+
+
 def set_uniform(prog: moderngl.Program, name: str, value: Any) -> None:
     """Write a uniform if the program kept it (the compiler drops unused ones).
 
@@ -38,7 +44,7 @@ def set_uniform(prog: moderngl.Program, name: str, value: Any) -> None:
     float32 (:func:`~glshade.gpu.limits.float32_uniform`); anything else is assigned as
     moderngl's ``Uniform.value``.
     """
-    u = prog.get(name, None)
+    u = cast("moderngl.Uniform | None", prog.get(name, None))  # see uniform()
     if u is None:
         return
     if isinstance(value, np.ndarray):  # float64 maths: refused if beyond float32

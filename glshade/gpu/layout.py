@@ -73,6 +73,7 @@ class Staging:
         """(tri (m, floats) float32, flags (m,) uint32) views for
         :func:`glshade.geometry.setup.shading`."""
         m, k = self.m, self.floats
+        tri: np.ndarray | None
         if self.texels is not None:
             tri = self.texels[: m * self.vec4s].reshape(m, 4 * self.vec4s)[:, :k]
             flags = None if self.flag_texels is None else self.flag_texels[:m]
@@ -87,6 +88,8 @@ class Staging:
 
     @property
     def vertex_stride(self) -> int:
+        """Bytes from one vertex's record to the next (the attribute path only)."""
+        assert self.records is not None, "the texture path has no vertex records"
         return self.records.shape[1] * 4 // 3
 
     @property

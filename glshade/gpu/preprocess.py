@@ -78,7 +78,7 @@ def _arith(expr: str, names: Mapping[str, int], where: str) -> list[int]:
         if not m or m.end() == pos:
             raise ShaderSourceError(f"{where}: cannot read {text!r} at {text[pos:]!r}")
         kind = "int" if m.group(1) else ("name" if m.group(2) else "op")
-        tokens.append((kind, m.group(m.lastindex)))
+        tokens.append((kind, m.group(1) or m.group(2) or m.group(3)))  # the one that matched
         pos = m.end()
     i = 0
 

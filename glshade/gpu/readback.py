@@ -20,10 +20,16 @@ random image come out one step off, so glshade does not use it.)
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 import numpy as np
 
 from glshade.errors import RenderError
 from glshade.gpu import limits as gl_limits
+from glshade.gpu.bind import uniform
+
+if TYPE_CHECKING:
+    import moderngl
 
 #: What :meth:`glshade.gpu.renderer.Renderer.read` can hand back as the colour: the float
 #: RGBA (``result.color``), or 8-bit RGBA encoded on the GPU (``result.color8``).
@@ -88,33 +94,34 @@ class Encoder8:
     """The 8-bit pass of one context: its program, table textures (per encoding) and the
     last size's RGBA8UI target, made on first use and kept (like the renderer's target)."""
 
-    def __init__(self, ctx, limits: gl_limits.GLLimits) -> None:
+    def __init__(self, ctx: moderngl.Context, limits: gl_limits.GLLimits) -> None:
         self.ctx = ctx
         self.limits = limits
-        self._prog = None
-        self._vao = None
-        self._tables: dict[str, tuple] = {}
-        self._target = None  # (renderbuffer, framebuffer)
-        self._size = None
+        self._prog: moderngl.Program | None = None
+        self._vao: moderngl.VertexArray | None = None
+        self._tables: dict[str, tuple[moderngl.Texture, moderngl.Texture]] = {}
+        self._target: tuple[moderngl.Renderbuffer, moderngl.Framebuffer] | None = None
+        self._size: tuple[int, int] | None = None
 
-    def objects(self) -> list:
+    def objects(self) -> list[Any]:
         """The GL objects it holds."""
-        out = [o for o in (self._prog, self._vao) if o is not None]
+        out: list[Any] = [o for o in (self._prog, self._vao) if o is not None]
         for texs in self._tables.values():
             out += list(texs)
         return out + list(self._target or ())
 
-    def _program(self):
-        if self._prog is None:
+    def _program(self) -> tuple[moderngl.Program, moderngl.VertexArray]:
+        """The pass's program and its (attribute-less) vertex array, made on first use."""
+        if self._prog is None or self._vao is None:
             ctx = self.ctx
-            self._prog = ctx.program(vertex_shader=_VERTEX, fragment_shader=_FRAGMENT)
-            self._vao = ctx.vertex_array(self._prog, [])
-            self._prog["u_color"].value = 0
-            self._prog["u_thr"].value = 1
-            self._prog["u_start"].value = 2
-        return self._prog
+            self._prog = prog = ctx.program(vertex_shader=_VERTEX, fragment_shader=_FRAGMENT)
+            self._vao = ctx.vertex_array(prog, [])
+            uniform(prog, "u_color").value = 0
+            uniform(prog, "u_thr").value = 1
+            uniform(prog, "u_start").value = 2
+        return self._prog, self._vao
 
-    def _table_textures(self, encoding: str) -> tuple:
+    def _table_textures(self, encoding: str) -> tuple[moderngl.Texture, moderngl.Texture]:
         texs = self._tables.get(encoding)
         if texs is None:
             thr, start = _tables(encoding)
@@ -130,7 +137,7 @@ class Encoder8:
             texs = self._tables[encoding] = (t, s)
         return texs
 
-    def _framebuffer(self, size: tuple[int, int]):
+    def _framebuffer(self, size: tuple[int, int]) -> moderngl.Framebuffer:
         if self._size != size:
             self._release_target()
             ctx = self.ctx
@@ -143,13 +150,14 @@ class Encoder8:
                     rb.release()
                     raise
             self._target, self._size = (rb, fbo), size
+        assert self._target is not None  # made above for this size, or kept from the last
         return self._target[1]
 
     def encode(self, color_texture, size: tuple[int, int], color: str) -> np.ndarray:
         """(h, w, 4) uint8, row 0 on top: ``color_texture`` (the resolved float RGBA of
         ``size``) encoded as ``color`` (``"srgb8"`` or ``"linear8"``)."""
         ctx = self.ctx
-        prog = self._program()
+        prog, vao = self._program()
         thr, start = self._table_textures(ENCODING[color])
         try:
             fbo = self._framebuffer(size)
@@ -163,8 +171,8 @@ class Encoder8:
         color_texture.use(0)
         thr.use(1)
         start.use(2)
-        prog["u_height"].value = h
-        self._vao.render(vertices=3)
+        uniform(prog, "u_height").value = h
+        vao.render(vertices=3)
         out = np.empty((h, w, 4), dtype=np.uint8)
         fbo.read_into(out, components=4, dtype="u1")
         return out

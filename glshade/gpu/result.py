@@ -147,7 +147,7 @@ class RenderResult:
     def _repr_png_(self) -> bytes:
         from glshade.imaging.save import png_bytes
 
-        if self.color is None and self.color8_encoding == "srgb":
+        if self.color is None and self.color8 is not None and self.color8_encoding == "srgb":
             return png_bytes(self.color8, encoded=True)
         return png_bytes(self.output("color"))
 

@@ -28,7 +28,7 @@ class RenderTargets:
     it; without, the draw and resolve targets are one.
     """
 
-    def __init__(self, ctx: moderngl.Context, limits: dict) -> None:
+    def __init__(self, ctx: moderngl.Context, limits: gl_limits.GLLimits) -> None:
         self._ctx = ctx
         self._limits = limits
         self._objects: list[Any] = []
@@ -66,7 +66,8 @@ class RenderTargets:
         ctx = self._ctx
         objs: list[Any] = []
 
-        def colours(n_samples: int) -> list[Any]:
+        def colours(n_samples: int) -> list[moderngl.Texture | moderngl.Renderbuffer]:
+            out: list[moderngl.Texture | moderngl.Renderbuffer]
             if n_samples == 0:  # the resolved colour: a texture the 8-bit pass reads
                 tex = ctx.texture(size, 4, dtype="f4")
                 tex.filter = (ctx.NEAREST, ctx.NEAREST)

@@ -10,7 +10,7 @@ vertex buffers and their vertex arrays are one :class:`VertexArray`, as moderngl
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
@@ -83,11 +83,11 @@ class VertexArray:
         vbo, st = self.records
         stride = st.vertex_stride
         if st.vec4s and st.attribute in prog:
-            loc = prog[st.attribute].location
+            loc = _attribute(prog, st.attribute).location
             for k in range(st.vec4s):
                 vao.bind(loc + k, "f", vbo, "4f", offset=16 * k, stride=stride)
         if st.flags_word is not None and "in_flags" in prog:
-            loc = prog["in_flags"].location
+            loc = _attribute(prog, "in_flags").location
             vao.bind(loc, "i", vbo, "1u", offset=4 * st.flags_word, stride=stride)
         return vao
 
@@ -339,9 +339,15 @@ def _uploaded(arrays: setup.DrawArrays) -> setup.DrawArrays:
     return replace(arrays, corners=np.empty((0, *arrays.corners.shape[1:]), np.float32))
 
 
+def _attribute(prog: moderngl.Program, name: str) -> moderngl.Attribute:
+    """The vertex input ``name`` of ``prog`` (the caller checked that the program has it)."""
+    return cast("moderngl.Attribute", prog[name])
+
+
 def _chunk_data(staging: layout.Staging, a: int, b: int) -> tuple[np.ndarray, np.ndarray | None]:
     """The texels (and flag texels) of triangles [a, b), padded to whole rows."""
     w, n4 = staging.width, staging.vec4s
+    assert staging.texels is not None, "chunks of the texture path only"
     texels = _rows(staging.texels[a * n4 : b * n4], w)
     flags = None if staging.flag_texels is None else _rows(staging.flag_texels[a:b], w)
     return texels, flags

@@ -130,7 +130,7 @@ def grid(
         r, c = divmod(i, ncols)
         return tw + padding + c * (w + padding), padding + r * (lh + h + padding)
 
-    if lh:
+    if labels is not None and lh:
         for i, label in enumerate(labels):
             x0, y0 = origin(i)
             text = _fit_text(draw, str(label), font, w)

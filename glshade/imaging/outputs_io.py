@@ -32,7 +32,9 @@ from __future__ import annotations
 
 import io
 from collections.abc import Sequence
+from functools import partial
 from pathlib import Path
+from typing import BinaryIO
 
 import numpy as np
 
@@ -159,6 +161,10 @@ def save_color(
     return save_image(path, result.output("color"), encoding, compression)
 
 
+def _write_bytes(data: bytes, f: BinaryIO) -> None:
+    f.write(data)
+
+
 def _png16(a: np.ndarray) -> bytes:
     from PIL import Image
 
@@ -236,7 +242,7 @@ def write_outputs(
     if any(fmt == "npz" for _, fmt in plan.values()):
         target = next(iter(plan.values()))[0]
         clean = {k: np.ascontiguousarray(v) for k, v in arrays.items()}
-        atomic_write(target, lambda f: np.savez(f, **clean))
+        atomic_write(target, lambda f: np.savez(f, allow_pickle=True, **clean))
         return {name: target for name in arrays}
     encoded: dict[str, bytes | None] = {}
     for name, (_, fmt) in plan.items():  # every check before the first write
@@ -253,12 +259,14 @@ def write_outputs(
         a = arrays[name]
         if fmt == "npy":
             data = np.ascontiguousarray(a)
-            atomic_write(target, lambda f, data=data: np.save(f, data, allow_pickle=False))
+            atomic_write(target, partial(np.save, arr=data, allow_pickle=False))
         elif name == "color" and color8 is not None:
             save_png8(target, a, compression)
         elif name == "color":
             save_png(target, a, encoding, compression)
         else:
-            atomic_write(target, lambda f, b=encoded[name]: f.write(b))
+            data_bytes = encoded[name]
+            assert data_bytes is not None  # encoded above: neither the colour nor .npy
+            atomic_write(target, partial(_write_bytes, data_bytes))
         written[name] = target
     return written

@@ -96,9 +96,8 @@ def channels_last(a: np.ndarray, given: object) -> np.ndarray:
     if a.ndim == 2:
         a = a[:, :, None]
     if a.ndim != 3 or a.shape[2] not in (1, 2, 3, 4) or a.shape[0] < 1 or a.shape[1] < 1:
-        raise SceneError(
-            f"an image must have shape (h, w), (h, w, 3) or (h, w, 4), got {np.shape(given)}"
-        )
+        shape = np.asarray(given).shape
+        raise SceneError(f"an image must have shape (h, w), (h, w, 3) or (h, w, 4), got {shape}")
     return a
 
 

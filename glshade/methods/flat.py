@@ -21,6 +21,7 @@ class Flat(Method):
 
     def setup(self, args: SetupArgs) -> Shading:
         geom, tri = args.geom, args.tri
+        assert tri is not None, "flat writes 6 floats a triangle"
         tri[:, :3] = geom.face
         for sl in parallel.slices(geom.count):  # blocks, never triangles: the centroids
             tri[sl, 3:] = geom.corners.block(sl).mean(axis=1).T

@@ -25,6 +25,7 @@ class LeeJen(Method):
 
     def setup(self, args: SetupArgs) -> Shading:
         geom, tri = args.geom, args.tri
+        assert tri is not None, "lee-jen writes 18 floats a triangle"
 
         def block(sl: slice) -> None:
             cv = controls.control_values(geom.keypoint_block(sl), axis=1)  # (3, 6, k)

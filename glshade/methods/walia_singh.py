@@ -107,6 +107,7 @@ class WaliaSingh(Method):
         if variant.gpu_controls:  # the source only: the shader forms the control values
             return self._gpu_source(args)
         tri, flags, offset = args.tri, args.flags, args.offset
+        assert tri is not None, "walia-singh writes 6 or 12 floats a light, and has lights"
         view = controls.view_of(args.frame, offset, args.scale)
         terms = None
         if variant.specular and view.finite:
@@ -173,9 +174,9 @@ class WaliaSingh(Method):
                     else:
                         flags[sl] |= bits.astype(np.uint32) << np.uint32(2 * i)
                     # culled triangles of this block, diffuse and highlight (atomic dict writes)
-                    got = np.bincount(bits, minlength=4)  # how many of each bit pattern 0..3
-                    diffuse = old[(sl.start, i)][0] if eye_only else int(got[1] + got[3])
-                    counts[(sl.start, i)] = (diffuse, int(got[2] + got[3]))
+                    tally = np.bincount(bits, minlength=4)  # how many of each bit pattern 0..3
+                    diffuse = old[(sl.start, i)][0] if eye_only else int(tally[1] + tally[3])
+                    counts[(sl.start, i)] = (diffuse, int(tally[2] + tally[3]))
 
         counts: dict[tuple[int, int], tuple[int, int]] = {}
         old = args.cache.get("walia-counts", {})
@@ -197,6 +198,7 @@ class WaliaSingh(Method):
         """Keypoint normals n0..n5 (and the corners P0, P1, P2) into the upload records,
         block by block, keypoint-major as the shader reads them."""
         geom, tri = args.geom, args.tri
+        assert tri is not None, "the GPU-controls source is at least the six keypoint normals"
         positions = tri.shape[1] > KEYPOINT_FLOATS
 
         def block(sl: slice) -> None:

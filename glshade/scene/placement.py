@@ -94,6 +94,7 @@ def placement_matrix(
             shown = f"{scale!r}"
         else:
             s = _numbers(f"{where}.scale", scale, 3)
+            assert isinstance(scale, (Sequence, np.ndarray))  # _numbers refuses anything else
             shown = f"{list(scale)!r}"
         if not (s > 0.0).all():
             raise SceneError(
@@ -132,5 +133,5 @@ def place(mesh: Mesh, matrix: np.ndarray | None) -> Mesh:
         length = np.linalg.norm(normals, axis=1, keepdims=True)
         normals = np.where(length > 0.0, normals / np.where(length > 0.0, length, 1.0), 0.0)
     faces = mesh.faces if np.linalg.det(linear) > 0.0 else mesh.faces[:, ::-1].copy()
-    analytic = {}  # the exact surface no longer matches unless moved with it; keep none
+    analytic: dict = {}  # the exact surface no longer matches unless moved with it; keep none
     return replace(mesh, vertices=vertices, faces=faces, normals=normals, analytic=analytic)

@@ -60,7 +60,8 @@ def hard_case_scene(
     lights = tuple(Light(**light) for light in case.lights) if case.lights else (Light(),)
     material = Material(**case.material)
     camera = Camera(**case.camera) if case.camera is not None else None
-    render = RenderSettings(method=method, size=tuple(size), samples=samples)
+    w, h = size
+    render = RenderSettings(method=method, size=(w, h), samples=samples)
     return Scene(
         meshes=(SceneMesh(case.mesh, material=material),),
         lights=lights,

@@ -94,9 +94,12 @@ def describe_os_error(exc: OSError) -> str:
 def prepare_streams() -> None:
     """Write file names that are not UTF-8 back as their bytes instead of failing."""
     for stream in (sys.stdout, sys.stderr):
+        reconfigure = getattr(stream, "reconfigure", None)  # None, or not a TextIOWrapper
+        if reconfigure is None:
+            continue
         try:
-            stream.reconfigure(errors="surrogateescape")
-        except (AttributeError, ValueError, OSError):  # None, closed, or not a TextIOWrapper
+            reconfigure(errors="surrogateescape")
+        except (ValueError, OSError):  # closed
             pass
 
 

@@ -8,6 +8,8 @@ number needs the ``=`` form (``--translate=-2,0,0``): argparse reads ``-2,0,0`` 
 from __future__ import annotations
 
 import argparse
+from collections.abc import Sequence
+from typing import Any
 
 from glshade.errors import SceneError
 from glshade.scene.model import SceneMesh
@@ -27,7 +29,14 @@ class PlaceAction(argparse.Action):
 
     sizes = {"translate": (3,), "rotate": (4,), "scale": (1, 3)}
 
-    def __call__(self, parser, namespace, values, option_string=None) -> None:
+    def __call__(
+        self,
+        parser: argparse.ArgumentParser,
+        namespace: argparse.Namespace,
+        values: str | Sequence[Any] | None,
+        option_string: str | None = None,
+    ) -> None:
+        assert isinstance(values, str)  # nargs=None: one string, never a list
         entries = getattr(namespace, "mesh", None)
         if not entries:
             parser.error(f"{option_string} must follow the --mesh FILE it places")
