@@ -30,6 +30,8 @@ def test_wheel_ships_the_shaders_and_an_installed_copy_reads_them(tmp_path):
     names = zipfile.ZipFile(wheel).namelist()
     for glsl in ("shade.glsl", "lighting.glsl", "biquad.glsl"):
         assert f"glshade/glsl/{glsl}" in names
+    assert "glshade/py.typed" in names  # PEP 561: users' type checkers read the annotations
+    assert "glshade/tools/bench/__init__.py" in names  # ``glshade bench`` from a wheel
     target = tmp_path / "site"
     subprocess.run(
         [
