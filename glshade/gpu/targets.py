@@ -28,7 +28,7 @@ class RenderTargets:
     data target of their own (every value at the pixel centre, never blended).
     """
 
-    def __init__(self, ctx: moderngl.Context, limits: dict) -> None:
+    def __init__(self, ctx: moderngl.Context, limits: gl_limits.GLLimits) -> None:
         self._ctx = ctx
         self._limits = limits
         self._objects: list[Any] = []

@@ -33,6 +33,8 @@ def test_wheel_ships_the_shaders_and_an_installed_copy_reads_them(tmp_path):
     # every subpackage, the bench's among them (a fresh install runs `glshade bench`)
     for module in ("tools/bench/measure.py", "tools/bench/html.py", "methods/pn_triangles.py"):
         assert f"glshade/{module}" in names, module
+    assert "glshade/py.typed" in names  # PEP 561: users' type checkers read the annotations
+    assert "glshade/tools/bench/__init__.py" in names  # ``glshade bench`` from a wheel
     target = tmp_path / "site"
     subprocess.run(
         [
