@@ -9,6 +9,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
 from helpers import cli
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -20,8 +21,9 @@ def _block(text: str, marker: str, lang: str) -> str:
     return m.group(1)
 
 
-def test_the_dataset_command_and_its_numpy_check(tmp_path):
-    doc = (ROOT / "docs" / "batch.md").read_text()
+@pytest.mark.parametrize("page", ["README.md", "docs/batch.md"])
+def test_the_dataset_command_and_its_numpy_check(tmp_path, page):
+    doc = (ROOT / page).read_text()
     command = _block(doc, "dataset-command", "sh").replace("\\\n", " ")
     argv = shlex.split(command)
     assert argv[:2] == ["glshade", "batch"]
@@ -37,8 +39,11 @@ def test_the_dataset_command_and_its_numpy_check(tmp_path):
         [sys.executable, str(script)], cwd=tmp_path, capture_output=True, text=True, timeout=120
     )
     assert run.returncode == 0, run.stderr
-    share = int(re.match(r"(\d+)% of view a's pixels land", run.stdout).group(1))
-    assert share >= 80, run.stdout
+    if page == "docs/batch.md":
+        share = int(re.match(r"(\d+)% of view a's pixels land", run.stdout).group(1))
+        assert share >= 80, run.stdout
+    else:  # one pixel, reprojected: the script asserts it lands on view b's surface
+        assert run.stdout.startswith("view b: pixel"), run.stdout
 
 
 def test_the_python_example_imports_what_it_uses():
