@@ -17,8 +17,7 @@ import numpy as np
 
 from glshade.geometry import keypoints
 from glshade.geometry.normals import dot_rows
-from glshade.scene.camera import Frame
-from glshade.scene.model import Light, Material
+from glshade.methods.base import FrameView, LightView, MaterialView
 
 #: |L + V| below this means H is undefined and the specular sample is 0 (SPEC §3).
 HALF_EPS = 1e-12
@@ -106,7 +105,7 @@ class View:
     finite: bool
 
 
-def view_of(frame: Frame, offset: np.ndarray, scale: float = 1.0) -> View:
+def view_of(frame: FrameView, offset: np.ndarray, scale: float = 1.0) -> View:
     """The eye of a :class:`glshade.scene.camera.Frame` in the recentred (and rescaled)
     frame ``(p - offset) / scale``."""
     eye = (frame.eye - offset) / scale
@@ -130,7 +129,7 @@ def _towards(origin: np.ndarray, points: np.ndarray) -> np.ndarray:
 
 
 def to_light(
-    light: Light, points: np.ndarray | None, offset: np.ndarray, scale: float = 1.0
+    light: LightView, points: np.ndarray | None, offset: np.ndarray, scale: float = 1.0
 ) -> np.ndarray:
     """Unit L (towards the light) for a light, at points (..., 3) or as a constant (3,).
 
@@ -233,7 +232,7 @@ KEYPOINTS = np.array(
 def per_light_controls(
     normals: np.ndarray,
     triangles: np.ndarray,
-    lights: tuple[Light, ...],
+    lights: tuple[LightView, ...],
     view: View,
     specular: bool,
     offset: np.ndarray,
@@ -287,8 +286,8 @@ def per_light_controls(
 def cull_flags(
     diffuse_controls: np.ndarray,
     specular_controls: np.ndarray | None,
-    lights: tuple[Light, ...],
-    material: Material,
+    lights: tuple[LightView, ...],
+    material: MaterialView,
     highlight: bool = True,
     diffuse: bool = True,
 ) -> np.ndarray:
@@ -329,8 +328,8 @@ def cull_flags(
 def light_cull_bits(
     cd: np.ndarray,
     cs: np.ndarray | None,
-    light: Light,
-    material: Material,
+    light: LightView,
+    material: MaterialView,
     n_lights: int,
     highlight: bool = True,
     diffuse: bool = True,
@@ -358,7 +357,7 @@ def light_cull_bits(
 
 
 @functools.lru_cache(maxsize=256)
-def highlight_root(light: Light, material: Material, n_lights: int) -> float:
+def highlight_root(light: LightView, material: MaterialView, n_lights: int) -> float:
     """The highlight-culling bound of a light: a triangle whose specular Bernstein points P
     all satisfy ``P < root`` skips the light's specular term (``ks max(Il Cs) P^n <
     0.5/255 / n_lights``); above 1 when even ``P = 1`` stays below the budget."""

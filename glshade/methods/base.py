@@ -33,7 +33,10 @@ per-triangle accessors, and defines
   its unit shading normal (for normal outputs).
 
 Nothing here imports GL or the rest of glshade: the registry and the scene model can
-depend on this module without a cycle.
+depend on this module without a cycle. That is why :class:`SetupArgs` types what it holds
+with protocols (:class:`VariantView`, :class:`GeometryView`, :class:`LightView`,
+:class:`MaterialView`, :class:`FrameView`) rather than with the classes glshade passes
+(see :class:`SetupArgs`).
 """
 
 from __future__ import annotations
@@ -43,10 +46,14 @@ import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from importlib import resources
+from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
 from glshade.errors import RenderError
+
+if TYPE_CHECKING:  # numpy-only modules that import nothing of glshade's methods or scene
+    from glshade.geometry.normals import CornerRows
 
 POSITIONS = ("never", "lighting", "always")
 TERMS = ("diffuse", "specular")
@@ -84,20 +91,145 @@ class Shading:
     stats: dict = field(default_factory=dict)
 
 
+# -- what a setup reads ---------------------------------------------------------------------
+# Protocols, not the classes themselves: Variant (glshade.methods.variant) and Geometry
+# (glshade.geometry.setup) are built on Method, and Light, Material and Frame live in the
+# scene model, which imports the registry, which imports this module; importing any of
+# them here, even for type checking only, would close an import cycle. Each protocol names
+# what the methods read; the classes glshade passes satisfy them, as any stand-in a plugin's
+# tests build may.
+
+
+class VariantView(Protocol):
+    """What a setup reads of its :class:`glshade.methods.variant.Variant`."""
+
+    @property
+    def method(self) -> Method: ...
+    @property
+    def n_dir(self) -> int: ...
+    @property
+    def n_point(self) -> int: ...
+    @property
+    def specular(self) -> bool: ...
+    @property
+    def finite_viewer(self) -> bool: ...
+    @property
+    def highlight_cull(self) -> bool: ...
+    @property
+    def diffuse_cull(self) -> bool: ...
+    @property
+    def tri_floats(self) -> int: ...
+    @property
+    def gpu_controls(self) -> bool: ...
+    @property
+    def src_floats(self) -> int: ...
+    @property
+    def unnormalized(self) -> bool: ...
+    @property
+    def uses_flags(self) -> bool: ...
+
+
+class GeometryView(Protocol):
+    """What a setup reads of its :class:`glshade.geometry.setup.Geometry` (shapes there)."""
+
+    @property
+    def corners(self) -> CornerRows: ...
+    @property
+    def face(self) -> np.ndarray: ...
+    @property
+    def count(self) -> int: ...
+    @property
+    def normals(self) -> np.ndarray: ...
+    @property
+    def triangles(self) -> np.ndarray: ...
+    @property
+    def keypoints(self) -> np.ndarray | None: ...
+    def keypoint_block(self, sl: slice) -> np.ndarray: ...
+
+
+class LightView(Protocol):
+    """What a setup reads of a :class:`glshade.Light` (hashable: the highlight-culling
+    bound is cached per light and material)."""
+
+    def __hash__(self) -> int: ...
+
+    @property
+    def type(self) -> str: ...
+    @property
+    def direction(self) -> tuple[float, float, float]: ...
+    @property
+    def position(self) -> tuple[float, float, float]: ...
+    @property
+    def color(self) -> tuple[float, float, float]: ...
+    @property
+    def intensity(self) -> float: ...
+    @property
+    def radiance(self) -> np.ndarray: ...
+    @property
+    def to_light(self) -> np.ndarray: ...
+
+
+class MaterialView(Protocol):
+    """What a setup reads of a :class:`glshade.Material` (hashable, as :class:`LightView`)."""
+
+    def __hash__(self) -> int: ...
+
+    @property
+    def color(self) -> tuple[float, float, float]: ...
+    @property
+    def ambient(self) -> float: ...
+    @property
+    def diffuse(self) -> float: ...
+    @property
+    def specular(self) -> float: ...
+    @property
+    def shininess(self) -> float: ...
+    @property
+    def specular_color(self) -> tuple[float, float, float]: ...
+
+
+class CameraView(Protocol):
+    """What a setup reads of a :class:`glshade.Camera`."""
+
+    @property
+    def orthographic(self) -> bool: ...
+
+
+class FrameView(Protocol):
+    """What a setup reads of a :class:`glshade.scene.camera.Frame`."""
+
+    @property
+    def camera(self) -> CameraView: ...
+    @property
+    def eye(self) -> np.ndarray: ...
+    @property
+    def forward(self) -> np.ndarray: ...
+    @property
+    def centre(self) -> np.ndarray: ...
+    @property
+    def scale(self) -> float: ...
+
+
 @dataclass
 class SetupArgs:
     """Everything :meth:`Method.setup` may read for one draw (numpy, float64 in).
 
+    :func:`glshade.geometry.setup.shading` fills it with glshade's own classes (named
+    below); the fields are typed with the protocols above, which say what of them a
+    method reads, because this module sits below those classes: the registry and the
+    scene model import it. Moving this class beside them would not help, since
+    :meth:`Method.setup` names it and a method's override cannot narrow that type.
+
     Attributes
     ----------
-    variant : glshade.methods.variant.Variant
+    variant : glshade.methods.variant.Variant (a VariantView)
         The compiled paths (``specular``, ``finite_viewer``, ``uses_flags`` ...).
-    geom : glshade.geometry.setup.Geometry
+    geom : glshade.geometry.setup.Geometry (a GeometryView)
         Positions (recentred), face, vertex and (when asked) keypoint normals.
-    lights : tuple of glshade.Light
+    lights : tuple of glshade.Light (LightView)
         Directional first, then point (the shader's order).
-    material : glshade.Material
-    frame : glshade.scene.camera.Frame
+    material : glshade.Material (a MaterialView)
+    frame : glshade.scene.camera.Frame (a FrameView)
     offset : (3,) float64
         The recentring: world = position * scale + offset.
     tri : (m, k) array or None
@@ -111,11 +243,11 @@ class SetupArgs:
         that a relight can upload finished blocks early (optional to honour).
     """
 
-    variant: object
-    geom: object
-    lights: tuple
-    material: object
-    frame: object
+    variant: VariantView
+    geom: GeometryView
+    lights: tuple[LightView, ...]
+    material: MaterialView
+    frame: FrameView
     offset: np.ndarray
     tri: np.ndarray | None
     flags: np.ndarray | None
