@@ -32,7 +32,7 @@ import numpy as np
 
 from glshade.geometry import controls, parallel
 from glshade.geometry.controls import view_of
-from glshade.methods.base import Method, SetupArgs, Shading
+from glshade.methods.base import LightView, Method, SetupArgs, Shading
 
 #: |Nc|² below this (the vertex normals all but cancel at the centroid, |Nc| < 1e-3, where
 #: the expansion's 1/|Nc|⁵ terms explode): the face normal instead
@@ -164,7 +164,7 @@ def keypoint_samples(
         u = bd * inv_q
         t = a * (1.0 - u + 1.5 * u * u) + ad * (1.0 - u) - 0.5 * a * md * inv_q
         np.multiply(t, inv_r, out=out[k])
-        if cancel:
+        if fallback is not None:  # some normals cancel: their face's sample instead
             np.copyto(out[k], fallback, where=~ok)
     return out
 
@@ -187,7 +187,12 @@ def _towards_rows(origin: np.ndarray, points: np.ndarray) -> np.ndarray:
 
 
 def directions(
-    light, centroids: np.ndarray, view, offset: np.ndarray, scale: float, specular: bool
+    light: LightView,
+    centroids: np.ndarray,
+    view: controls.View,
+    offset: np.ndarray,
+    scale: float,
+    specular: bool,
 ) -> tuple[np.ndarray, np.ndarray | None]:
     """Unit L and (with ``specular``) H of ``light`` at the triangles' centroids, given
     component-major (3, k), in the frame ``(p - offset) / scale``: each (3,) where it is
@@ -237,8 +242,9 @@ class BishopWeimer(Method):
             centroids = geom.corners.block(sl).mean(axis=1)  # (3, k) component-major
             rows = np.empty((6, sl.stop - sl.start))
             for i, light in enumerate(lights):  # lights, never triangles
+                assert tri is not None, "bishop-weimer writes 6 or 12 floats a light"
                 L, H = directions(light, centroids, view, args.offset, args.scale, specular)
-                for t, D in enumerate((L, H)[: 1 + specular]):
+                for t, D in enumerate((L,) if H is None else (L, H)):  # H with specular
                     keypoint_samples(nt, M, D, ft, rows)
                     lo = stride * i + 6 * t
                     tri[sl, lo : lo + 6] = controls.equation_1_rows(rows).T

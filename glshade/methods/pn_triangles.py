@@ -109,6 +109,7 @@ class PNTriangles(LeeJen):
 
     def setup(self, args: SetupArgs) -> Shading:
         geom, tri = args.geom, args.tri
+        assert tri is not None, "pn-triangles writes 18 floats a triangle"
         normals, face = geom.normals, geom.face
 
         def block(sl: slice) -> None:
