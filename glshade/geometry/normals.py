@@ -7,6 +7,7 @@ positions are read component-major, block by block (:class:`CornerRows`).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -47,7 +48,7 @@ class CornerRows(parallel.BlockRows):
         if scale != 1.0:
             v = v / scale
         rows = np.ascontiguousarray(v.T)  # (3, n): a few MB for any mesh we draw
-        out = cls.empty(len(faces), 3)
+        out = cls(parallel.block_views(len(faces), (3, 3)), len(faces))  # BlockRows.empty
 
         def block(sl: slice) -> None:
             got = out.blocks[(sl.start, sl.stop)]
@@ -94,22 +95,25 @@ def face_normals(
     valid : (m,) bool
         False for zero-area faces (see :data:`AREA_EPS`).
     """
-    corners = triangles if isinstance(triangles, CornerRows) else None
-    if corners is None:
-        triangles = np.asarray(triangles, dtype=np.float64)
-    m = corners.count if corners is not None else len(triangles)
+    # component-major rows [component, corner, triangle] of a block: every operation runs
+    # over the block's triangles contiguously (the (k, 3) layout's length-3 loops are slow)
+    rows_of: Callable[[slice], np.ndarray]
+    if isinstance(triangles, CornerRows):
+        m, rows_of = triangles.count, triangles.block
+    else:
+        arr = np.asarray(triangles, dtype=np.float64)
+        m = len(arr)
+
+        def rows_of(sl: slice) -> np.ndarray:
+            return np.ascontiguousarray(arr[sl].transpose(2, 1, 0))
+
     rows = np.empty((3, m))  # component-major; the (m, 3) result is its transposed view
     normals = rows.T
     areas = np.empty(m)
     valid = np.empty(m, dtype=bool)
 
     def block(sl: slice) -> None:
-        # component-major rows [component, corner, triangle]: every operation runs over the
-        # block's triangles contiguously (the (k, 3) layout's length-3 inner loops are slow)
-        if corners is not None:
-            p = corners.block(sl)
-        else:
-            p = np.ascontiguousarray(triangles[sl].transpose(2, 1, 0))
+        p = rows_of(sl)
         e1 = p[:, 1] - p[:, 0]
         e2 = p[:, 2] - p[:, 0]
         e3 = p[:, 2] - p[:, 1]
@@ -480,8 +484,9 @@ def vertex_normals(
     for c in range(3):  # components and corners, never vertices
         sums[c] = 0.0
         for k in range(3):
-            weights = fnc[c] if unit else wc[k] * fnc[c]
+            weights = fnc[c] if wc is None else wc[k] * fnc[c]  # wc is None when unit
             sums[c] += np.bincount(cols[k], weights, minlength=n_unique)
+    wsum: np.ndarray
     if unit:
         wsum = np.bincount(welded.ravel(), minlength=n_unique).astype(np.float64)
     else:
@@ -501,7 +506,10 @@ def corner_normals(
     mode: str = "mean",
     triangles: np.ndarray | CornerRows | None = None,
     vn: VertexNormals | None = None,
-    **options: object,
+    *,
+    file_normals: np.ndarray | None = None,
+    crease_angle: float | None = None,
+    weld: float | str = "exact",
 ) -> tuple[np.ndarray, np.ndarray]:
     """Unit vertex normals at every face corner, and the face normals.
 
@@ -522,8 +530,8 @@ def corner_normals(
         caller has it already; the face normals are computed from it.
     vn : VertexNormals, optional
         :func:`vertex_normals` of the same arguments, when the caller has it already.
-    **options
-        ``file_normals``, ``crease_angle``, ``weld``: as for :func:`vertex_normals`.
+    file_normals, crease_angle, weld
+        As for :func:`vertex_normals` (unused when ``vn`` is given).
 
     Returns
     -------
@@ -533,7 +541,15 @@ def corner_normals(
         Unit face normals, with degenerate faces given the fallback described above.
     """
     if vn is None:
-        vn = vertex_normals(vertices, faces, mode, triangles, **options)
+        vn = vertex_normals(
+            vertices,
+            faces,
+            mode,
+            triangles,
+            file_normals=file_normals,
+            crease_angle=crease_angle,
+            weld=weld,
+        )
     rows = np.ascontiguousarray(vn.rows.T)
     welded = vn.welded.ravel()
     corner = np.empty(faces.shape + (3,))
