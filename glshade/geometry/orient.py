@@ -53,6 +53,7 @@ def oriented(item: SceneMesh) -> SceneMesh:
     if got is not None:
         return got
     mesh = item.mesh
+    assert item.weld is not None, "SceneMesh fills a missing weld (by the mesh's source)"
     faces = orient_faces(
         mesh.vertices, mesh.faces, weld_faces(mesh.vertices, mesh.faces, item.weld)
     )

@@ -184,8 +184,10 @@ def unregister_method(name: str) -> None:
         del _methods[name]
 
 
-def get_method(name: str, where: str = "method") -> Method:
-    """The method called ``name``, or a MethodError naming ``where`` and what is allowed."""
+def get_method(name: object, where: str = "method") -> Method:
+    """The method called ``name`` (or ``name`` itself, a registered Method), or a
+    MethodError naming ``where`` and what is allowed (``name`` may be any value a user
+    wrote)."""
     _load()
     if isinstance(name, Method):
         if _methods.get(name.name) is not name:

@@ -145,7 +145,7 @@ class Variant:
                 d["SRC_PER_PIXEL"] = True
         if self.texture:
             d["TRI_TEX_WIDTH"] = self.texture_width
-        d.update(own_defines(impl, d, impl.defines(self), self.draw_defines))
+        d.update(own_defines(impl, d, impl.defines(self), dict(self.draw_defines)))
         return d
 
     @property
