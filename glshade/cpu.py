@@ -21,7 +21,7 @@ from glshade.geometry import keypoints, normals, orient, surface
 from glshade.methods import registry
 from glshade.methods.reference import exact_normal
 from glshade.scene import camera as camera_mod
-from glshade.scene.model import Light, Material, Scene
+from glshade.scene.model import Light, Material, RenderSettings, Scene, SceneMesh
 
 HALF_EPS = 1e-6  # the shader's HALF_EPS
 
@@ -192,21 +192,23 @@ class Pixels:
         The render option of the same name.
     """
 
-    item: object
+    item: SceneMesh
     triangles: np.ndarray
     idx: np.ndarray
     b: np.ndarray
-    lights: tuple
+    lights: tuple[Light, ...]
     eye: np.ndarray
     view_dir: np.ndarray
     finite: bool
-    settings: object
+    settings: RenderSettings
     unnormalized_lee_jen: bool = False
     _cache: dict = field(default_factory=dict, repr=False)
 
     @property
     def material(self) -> Material:
-        return self.item.material
+        material = self.item.material
+        assert material is not None, "SceneMesh fills a missing material from the file"
+        return material
 
     @cached_property
     def positions(self) -> np.ndarray:
@@ -255,7 +257,8 @@ class Pixels:
     def material_color(self) -> np.ndarray:
         """(n, 3) float64 Cm at each pixel: the material colour times the interpolated
         vertex colour and the bilinear texture sample (:mod:`glshade.geometry.surface`)."""
-        return surface.pixel_colors(self.item.mesh, self.material.color, self.idx, self.b)
+        color = np.asarray(self.material.color, dtype=np.float64)
+        return surface.pixel_colors(self.item.mesh, color, self.idx, self.b)
 
     def lighting(self, N: np.ndarray, p: np.ndarray, **terms) -> np.ndarray:
         """SPEC §3's I for normals N (..., 3) at points p (..., 3) with this mesh's
