@@ -7,18 +7,19 @@ uniforms); :mod:`glshade.gpu.upload` made the buffers and textures these point a
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any, cast
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from glshade.gpu import limits as gl_limits
 from glshade.gpu import outputs as outputs_mod
 from glshade.gpu.textures import bind_material
+from glshade.gpu.uniforms import UNIT_BASE_COLOR, UNIT_FLAGS, UNIT_LUT, UNIT_TRI, set_uniform
 
 if TYPE_CHECKING:
     import moderngl
 
-    from glshade.gpu.renderer import Prepared
+    from glshade.gpu.prepared import Prepared
     from glshade.gpu.upload import Draw
 
 #: The shading program (``shaders/shade.glsl``), compiled once per variant's defines.
@@ -26,32 +27,6 @@ PROGRAM = "shade.glsl"
 
 #: GL_FIRST_VERTEX_CONVENTION (core since OpenGL 3.2)
 FIRST_VERTEX_CONVENTION = 0x8E4D
-
-#: Texture units: the specular lookup table, the texture path's per-triangle data and
-#: flags (each chunk's, bound as it is drawn), and the mesh's base-colour texture.
-UNIT_LUT, UNIT_TRI, UNIT_FLAGS, UNIT_BASE_COLOR = 0, 1, 2, 3
-
-
-def uniform(prog: moderngl.Program, name: str) -> moderngl.Uniform:
-    """``prog[name]`` as the plain uniform it is: glshade's shaders declare no uniform
-    blocks, and names no attribute or varying this way (a KeyError if ``prog`` lacks it)."""
-    return cast("moderngl.Uniform", prog[name])
-
-
-def set_uniform(prog: moderngl.Program, name: str, value: Any) -> None:
-    """Write a uniform if the program kept it (the compiler drops unused ones).
-
-    An array is written as float32 bytes, refused (RenderError) when a value is beyond
-    float32 (:func:`~glshade.gpu.limits.float32_uniform`); anything else is assigned as
-    moderngl's ``Uniform.value``.
-    """
-    u = cast("moderngl.Uniform | None", prog.get(name, None))  # see uniform()
-    if u is None:
-        return
-    if isinstance(value, np.ndarray):  # float64 maths: refused if beyond float32
-        u.write(np.ascontiguousarray(gl_limits.float32_uniform(name, value)).tobytes())
-    else:
-        u.value = value
 
 
 def apply_state(ctx: moderngl.Context, cull: str) -> None:

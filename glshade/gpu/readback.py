@@ -26,7 +26,7 @@ import numpy as np
 
 from glshade.errors import RenderError
 from glshade.gpu import limits as gl_limits
-from glshade.gpu.bind import uniform
+from glshade.gpu.uniforms import uniform
 
 if TYPE_CHECKING:
     import moderngl

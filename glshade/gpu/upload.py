@@ -17,9 +17,9 @@ import numpy as np
 from glshade.geometry import setup
 from glshade.gpu import layout
 from glshade.gpu import limits as gl_limits
-from glshade.gpu.bind import UNIT_TRI, set_uniform
 from glshade.gpu.limits import GLLimits
 from glshade.gpu.textures import base_color_texture
+from glshade.gpu.uniforms import UNIT_TRI, set_uniform
 from glshade.methods.variant import Variant
 
 if TYPE_CHECKING:
