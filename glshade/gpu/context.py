@@ -16,11 +16,13 @@ import ctypes
 import ctypes.util
 import re
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from glshade.errors import BackendError
 
 if TYPE_CHECKING:  # gpu/limits imports numpy; loading the pytest plugin must not
+    import moderngl
+
     from glshade.gpu.limits import GLLimits
 
 BACKENDS = ("auto", "egl", "osmesa")
@@ -62,16 +64,16 @@ class OSMesaLoader:
         if found and not libname:
             names.append(found)
         errors = []
-        self.lib = None
+        found_lib: ctypes.CDLL | None = None
         for name in names:
             try:
-                self.lib = ctypes.CDLL(name)
+                found_lib = ctypes.CDLL(name)
                 break
             except OSError as exc:
                 errors.append(str(exc))
-        if self.lib is None:
+        if found_lib is None:
             raise BackendError("libOSMesa not found (" + "; ".join(errors) + ")")
-        lib = self.lib
+        self.lib = lib = found_lib
         lib.OSMesaCreateContextAttribs.restype = ctypes.c_void_p
         lib.OSMesaCreateContextAttribs.argtypes = [ctypes.POINTER(ctypes.c_int), ctypes.c_void_p]
         lib.OSMesaMakeCurrent.restype = ctypes.c_ubyte
@@ -143,7 +145,7 @@ def glsl_version(version_code: int) -> str:
 class GLContext:
     """A moderngl context and which backend made it."""
 
-    ctx: object  # moderngl.Context
+    ctx: moderngl.Context
     backend: str
     device: int | None = None  # the EGL device index asked for (None: the driver's first)
 
@@ -181,13 +183,18 @@ def device_index(device: int | str | None = None) -> int | None:
     return n
 
 
-def _create(backend: str, device: int | None = None):
+def _create(backend: str, device: int | None = None) -> moderngl.Context:
     import moderngl
 
+    # moderngl's stubs declare every keyword setting of create_context as a dict; the
+    # settings are glcontext's (a backend name, a device index, a loader object)
+    settings: dict[str, Any]
     if backend == "egl":
-        kw = {} if device is None else {"device_index": device}
+        settings = {"backend": "egl"}
+        if device is not None:
+            settings["device_index"] = device
         try:
-            return moderngl.create_context(standalone=True, backend="egl", require=GL_REQUIRE, **kw)
+            return moderngl.create_context(standalone=True, require=GL_REQUIRE, **settings)
         except Exception as exc:
             m = _NO_DEVICE.search(str(exc))
             if m is None:
@@ -200,7 +207,8 @@ def _create(backend: str, device: int | None = None):
             ) from None
     loader = OSMesaLoader()
     try:
-        return moderngl.create_context(standalone=True, require=GL_REQUIRE, context=loader)
+        settings = {"context": loader}
+        return moderngl.create_context(standalone=True, require=GL_REQUIRE, **settings)
     except Exception:
         loader.release()
         raise

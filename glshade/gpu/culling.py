@@ -7,6 +7,7 @@ each fragment writing its triangle's culling flags, and the shares are counted i
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -20,12 +21,28 @@ if TYPE_CHECKING:
     import moderngl
 
     from glshade.gpu.prepared import Prepared
-    from glshade.gpu.renderer import Renderer
+    from glshade.gpu.shaders import ProgramCache
 
 
-def explain_pass(renderer: Renderer, prepared: Prepared) -> dict[str, Any]:
-    """Per-pixel culling shares of a prepared scene (see :func:`culled_shares`)."""
-    ctx = renderer.ctx
+def explain_pass(
+    ctx: moderngl.Context,
+    programs: ProgramCache,
+    lut: Callable[[float, int], moderngl.Texture],
+    prepared: Prepared,
+) -> dict[str, Any]:
+    """Per-pixel culling shares of a prepared scene (see :func:`culled_shares`).
+
+    Parameters
+    ----------
+    ctx : moderngl.Context
+        The renderer's context, current on this thread.
+    programs : ProgramCache
+        The renderer's programs (the pass compiles each draw's with ``OUTPUT_FLAGS``).
+    lut : callable
+        ``lut(shininess, n)``: the renderer's cached specular lookup texture.
+    prepared : Prepared
+        Drawn with the renderer these parts are of.
+    """
     settings = prepared.scene.render
     size = settings.size
     tex, depth, fbo = flags_target(ctx, size)
@@ -36,8 +53,8 @@ def explain_pass(renderer: Renderer, prepared: Prepared) -> dict[str, Any]:
         fbo.clear(0, 0, 0, 0, depth=1.0)
         apply_state(ctx, settings.cull)
         for d in prepared.draws:
-            prog = renderer.programs.get(PROGRAM, {**d.defines, **extra})
-            bind_draw(prog, d, prepared, renderer._lut)
+            prog = programs.get(PROGRAM, {**d.defines, **extra})
+            bind_draw(prog, d, prepared, lut)
             d.render(prog)
         raw = np.frombuffer(fbo.read(components=2, dtype="u4"), dtype=np.uint32)
     finally:

@@ -15,7 +15,7 @@ from __future__ import annotations
 import time
 from collections.abc import Iterable
 from dataclasses import replace
-from typing import Any
+from typing import TYPE_CHECKING
 
 from glshade.errors import RenderError
 from glshade.geometry import setup
@@ -35,6 +35,9 @@ from glshade.gpu.threads import Owner, PerThread
 from glshade.methods.registry import get_method
 from glshade.methods.variant import ordered_lights
 from glshade.scene.model import Camera, Light, Scene
+
+if TYPE_CHECKING:
+    import moderngl
 
 
 class Renderer:
@@ -91,12 +94,13 @@ class Renderer:
         if context is None:  # a device only where one is asked for (else $GLSHADE_EGL_DEVICE)
             context = create_context(backend) if device is None else create_context(backend, device)
         self.gl = context
-        self.ctx = self.gl.ctx
+        #: The moderngl context; None once :meth:`release` ran.
+        self.ctx: moderngl.Context | None = context.ctx
         self.limits = self.gl.limits
-        self.programs = ProgramCache(self.ctx)
-        self._luts: dict[tuple[float, int], Any] = {}
-        self._targets = RenderTargets(self.ctx, self.limits)
-        self._readback = Encoder8(self.ctx, self.limits)
+        self.programs = ProgramCache(context.ctx)
+        self._luts: dict[tuple[float, int], moderngl.Texture] = {}
+        self._targets = RenderTargets(context.ctx, self.limits)
+        self._readback = Encoder8(context.ctx, self.limits)
 
     # -- lifetime --------------------------------------------------------------------------
     def __enter__(self) -> Renderer:
@@ -128,15 +132,22 @@ class Renderer:
         """The headless backend in use: ``"egl"`` or ``"osmesa"``."""
         return self.gl.backend
 
-    def _use(self) -> None:
-        """Make this renderer's context current on the calling thread: a second Renderer
-        made in the same thread takes the thread over, and GL calls (and releases) would
-        otherwise go to its context. A released renderer, or a call from a thread other
-        than its creator's (see :mod:`glshade.gpu.threads`), is a RenderError."""
+    def _live(self) -> moderngl.Context:
+        """The context, a RenderError once the renderer was released."""
         if self.ctx is None:
             raise RenderError("this Renderer was released; make a new one")
+        return self.ctx
+
+    def _use(self) -> moderngl.Context:
+        """Make this renderer's context current on the calling thread, and return it: a
+        second Renderer made in the same thread takes the thread over, and GL calls (and
+        releases) would otherwise go to its context. A released renderer, or a call from a
+        thread other than its creator's (see :mod:`glshade.gpu.threads`), is a
+        RenderError."""
+        ctx = self._live()
         self._owner.check()
-        self.ctx.__enter__()
+        ctx.__enter__()
+        return ctx
 
     # -- checks ----------------------------------------------------------------------------
     def check(self, scene: Scene) -> None:
@@ -154,12 +165,12 @@ class Renderer:
         gl_limits.check_target(self.limits, scene.render.size, scene.render.samples)
         gl_limits.check_lut(self.limits, scene.render)
 
-    def _lut(self, shininess: float, n: int) -> Any:
+    def _lut(self, shininess: float, n: int) -> moderngl.Texture:
         """The specular lookup texture of ``(shininess, n)``, made once and cached."""
         key = (float(shininess), int(n))
         tex = self._luts.get(key)
         if tex is None:
-            tex = self._luts[key] = upload_mod.lut_texture(self.ctx, self.limits, shininess, n)
+            tex = self._luts[key] = upload_mod.lut_texture(self._live(), self.limits, shininess, n)
         return tex
 
     # -- rendering -------------------------------------------------------------------------
@@ -224,7 +235,9 @@ class Renderer:
             self.draw(prepared)
             result = self.read(prepared, color=color)
             if explain:
-                result.info["pixels"] = culling.explain_pass(self, prepared)
+                result.info["pixels"] = culling.explain_pass(
+                    self._live(), self.programs, self._lut, prepared
+                )
         finally:
             prepared.release()
         result.info["total_seconds"] = time.perf_counter() - t0
@@ -271,7 +284,7 @@ class Renderer:
                 f"normal_space = {normal_space!r}; use one of: "
                 + ", ".join(outputs_mod.NORMAL_SPACES)
             )
-        self._use()
+        ctx = self._use()
         self.check(scene)
         t0 = time.perf_counter()
         plan = setup.plan_scene(
@@ -282,12 +295,12 @@ class Renderer:
                 outputs, get_method(scene.render.method, "render.method"), variant_overrides
             ),
         )
-        prepared = Prepared.of_plan(plan, self.ctx, self._owner, outputs, normal_space)
+        prepared = Prepared.of_plan(plan, ctx, self._owner, outputs, normal_space)
         try:
             for index, draw in enumerate(plan.draws):
                 defines = {**draw.defines, **outputs_mod.defines(outputs, draw.method)}
                 prog = self.programs.get(PROGRAM, defines)  # compile errors first
-                d = upload_mod.make_draw(self.ctx, self.limits, plan, draw, prog, defines, index)
+                d = upload_mod.make_draw(ctx, self.limits, plan, draw, prog, defines, index)
                 prepared.draws.append(d)
         except BaseException:
             prepared.release()
@@ -375,6 +388,7 @@ class Renderer:
                     "set_camera(lights=...) keeps the number and types of lights; prepare "
                     "the scene again to change them"
                 )
+        assert frame.normalized is not None, "Prepared._frame_for sets the normalized matrix"
         prepared.scene, prepared.frame, prepared.mvp = scene, frame, frame.normalized
         if lights is not None:
             prepared.lights = lights
@@ -424,12 +438,11 @@ class Renderer:
             The GL refused the render target.
         """
         expect("prepared", prepared, Prepared, "what Renderer.prepare returned")
-        self._use()
+        ctx = self._use()
         settings = prepared.scene.render
         draw_fbo, resolve_fbo, data_fbo = self._targets.get(
             settings.size, settings.samples, prepared.outputs
         )
-        ctx = self.ctx
         ctx.viewport = (0, 0, *settings.size)
         apply_state(ctx, settings.cull)
         # with MSAA and data outputs, a second single-sampled pass takes them at the pixel
@@ -504,7 +517,7 @@ class Renderer:
 
 
 #: One process-wide renderer per thread (a GL context belongs to one thread at a time).
-_defaults: PerThread[Renderer] = PerThread(
+_defaults: PerThread[Renderer, str] = PerThread(
     Renderer, lambda r, backend: r.ctx is None or (backend != "auto" and r.backend != backend)
 )
 

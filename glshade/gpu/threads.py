@@ -22,6 +22,7 @@ from typing import Generic, TypeVar
 from glshade.errors import RenderError
 
 T = TypeVar("T")
+K = TypeVar("K")
 
 
 class Owner:
@@ -41,17 +42,17 @@ class Owner:
             )
 
 
-class PerThread(Generic[T]):
+class PerThread(Generic[T, K]):
     """One object per thread, made on first use there by ``factory(key)`` and made again
     when ``stale(obj, key)`` says the one held no longer serves (released, or another
     backend asked for)."""
 
-    def __init__(self, factory: Callable[[object], T], stale: Callable[[T, object], bool]):
+    def __init__(self, factory: Callable[[K], T], stale: Callable[[T, K], bool]) -> None:
         self._factory = factory
         self._stale = stale
         self._local = threading.local()
 
-    def get(self, key: object) -> T:
+    def get(self, key: K) -> T:
         obj = getattr(self._local, "obj", None)
         if obj is None or self._stale(obj, key):
             old, self._local.obj = obj, None
