@@ -21,11 +21,15 @@ they are read from the cache only.
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from glshade.meshes.mesh import Mesh
 from glshade.meshes.texture import Sampler, decode_pil, srgb_to_linear
+
+if TYPE_CHECKING:
+    import trimesh
 
 
 def _file_normals(g) -> np.ndarray | None:
@@ -51,7 +55,7 @@ def _unit(n: np.ndarray) -> np.ndarray:
 
 
 def mesh_from_trimesh(
-    g: object,
+    g: trimesh.Trimesh,
     transform: np.ndarray,
     name: str,
     path: Path,
@@ -77,6 +81,8 @@ def mesh_from_trimesh(
         The file (a PLY) names a ``TextureFile``: trimesh's material image is that texture
         (elsewhere trimesh makes a grey placeholder image, which is not used).
     """
+    from trimesh.visual import ColorVisuals
+
     used: list[str] = []
     ignored: list[str] = []
     vertices = np.asarray(g.vertices, dtype=np.float64)
@@ -92,7 +98,8 @@ def mesh_from_trimesh(
     material: dict = {}
     visual = g.visual
     kind = getattr(visual, "kind", None)
-    if kind == "vertex":
+    if kind == "vertex":  # trimesh's ColorVisuals with colours per vertex
+        assert isinstance(visual, ColorVisuals), "only trimesh's ColorVisuals have kind vertex"
         raw = np.asarray(visual.vertex_colors, dtype=np.float64)[:, :3] / 255.0
         colors = srgb_to_linear(raw)
         used.append("vertex colours")

@@ -37,29 +37,21 @@ _MAX_LEVEL = 7
 
 def _whole(mesh: str, name: str, value: object, lo: int, hi: int) -> int:
     """``value`` as an int in ``[lo, hi]``, or SceneError."""
-    ok = (
-        isinstance(value, numbers.Real)
-        and not isinstance(value, bool)
-        and math.isfinite(value)
-        and float(value).is_integer()
-        and lo <= value <= hi
-    )
-    if not ok:
+    x = float(value) if isinstance(value, numbers.Real) and not isinstance(value, bool) else None
+    if x is None or not (math.isfinite(x) and x.is_integer() and lo <= x <= hi):
         raise SceneError(
             f"{mesh}: {name} = {value!r} must be a whole number >= {lo} (and at most {hi})"
         )
-    return int(value)
+    return int(x)
 
 
 def _real(mesh: str, name: str, value: object, positive: bool = False) -> float:
     """``value`` as a finite float (``> 0`` when ``positive``), or SceneError."""
-    ok = isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
-    if ok and positive:
-        ok = value > 0
-    if not ok:
+    x = float(value) if isinstance(value, numbers.Real) and not isinstance(value, bool) else None
+    if x is None or not math.isfinite(x) or (positive and not x > 0):
         what = "a finite number > 0" if positive else "a finite number"
         raise SceneError(f"{mesh}: {name} = {value!r} must be {what}")
-    return float(value)
+    return x
 
 
 def _grid_faces(rows: int, cols: int, wrap_rows: bool, wrap_cols: bool) -> np.ndarray:
@@ -75,8 +67,8 @@ def _grid_faces(rows: int, cols: int, wrap_rows: bool, wrap_cols: bool) -> np.nd
     """
     nr = rows if wrap_rows else rows - 1
     nc = cols if wrap_cols else cols - 1
-    r, c = np.meshgrid(np.arange(nr), np.arange(nc), indexing="ij")
-    r, c = r.ravel(), c.ravel()
+    rg, cg = np.meshgrid(np.arange(nr), np.arange(nc), indexing="ij")
+    r, c = rg.ravel(), cg.ravel()
     r1 = (r + 1) % rows
     c1 = (c + 1) % cols
     a, b, cc, d = r * cols + c, r * cols + c1, r1 * cols + c1, r1 * cols + c

@@ -102,7 +102,7 @@ def _check_ply(path: Path, data: bytes, budget: int | None) -> None:
     end = data.find(b"end_header", 0, 1 << 16)
     if not data.startswith(b"ply") or end < 0:
         return  # not a PLY header: trimesh's parse error says so
-    counts = {}
+    counts: dict[bytes, int] = {}
     for name, count in _PLY_ELEMENT.findall(data[:end]):
         try:
             n = int(count)
@@ -124,7 +124,7 @@ def _check_stl(path: Path, head: bytes, size: int, budget: int | None) -> None:
             _price(path, 3 * n, n, budget)
 
 
-def _prepare_obj(path: Path, data: bytes, budget: int | None) -> bytes | str:
+def _prepare_obj(path: Path, data: bytes, budget: int | None) -> bytes:
     _price(path, len(_OBJ_V.findall(data)), len(_OBJ_F.findall(data)), budget)
     big = _OBJ_BIG.search(data)
     if big:

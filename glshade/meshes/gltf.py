@@ -37,9 +37,9 @@ from pathlib import Path
 
 import numpy as np
 
+import glshade.meshes.texture as tex
 from glshade.errors import MeshError
 from glshade.files import check_budget, read_regular_file
-from glshade.meshes import texture as tex
 from glshade.meshes.policy import Loader, printable
 
 #: Extensions whose meaning glshade applies (a file may require these).
@@ -126,13 +126,18 @@ def _list(doc: dict, key: str) -> list:
 
 
 def _get(items: list, index: object, what: str, path: Path) -> dict:
+    return items[_index(items, index, what, path)]
+
+
+def _index(items: list, index: object, what: str, path: Path) -> int:
+    """``index`` (a value from the JSON) when it names an object of ``items``; else MeshError."""
     if (
         not isinstance(index, int)
         or not 0 <= index < len(items)
         or not isinstance(items[index], dict)
     ):
         raise MeshError(f"{path}: {what} {index!r} does not exist ({len(items)} defined)")
-    return items[index]
+    return index
 
 
 class _Reader:
@@ -171,7 +176,8 @@ class _Reader:
         for acc in _list(self.doc, "accessors"):
             if isinstance(acc, dict):
                 count = acc.get("count", 0)
-                comps = _COMPONENTS.get(acc.get("type"), 1)
+                kind = acc.get("type")
+                comps = _COMPONENTS.get(kind, 1) if isinstance(kind, str) else 1
                 if isinstance(count, int) and count > 0:
                     need += count * comps * BYTES_PER_COMPONENT
         n = len(_list(self.doc, "accessors"))
@@ -203,29 +209,32 @@ class _Reader:
             self.loader.drop(f"{what} {printable(uri)}", f"{reason} ({target})", "not read")
             return None
 
-    def buffer(self, index: int) -> bytes:
-        if index not in self.buffers:
-            buf = _get(_list(self.doc, "buffers"), index, "buffer", self.path)
+    def buffer(self, index: object) -> bytes:
+        """The bytes of buffer ``index`` (a value from the JSON), read once."""
+        i = _index(_list(self.doc, "buffers"), index, "buffer", self.path)
+        if i not in self.buffers:
+            buf = _list(self.doc, "buffers")[i]
             uri = buf.get("uri")
             if uri is None:
                 if self.binary is None:
                     raise MeshError(f"{self.path}: buffer {index} has no uri and no GLB BIN chunk")
                 data = self.binary
             else:
-                data = self._uri_bytes(str(uri), "buffer")
-                if data is None:  # geometry cannot be replaced: always an error
+                read = self._uri_bytes(str(uri), "buffer")
+                if read is None:  # geometry cannot be replaced: always an error
                     raise MeshError(
                         f"{self.path}: buffer {index} ({printable(str(uri))}) cannot be read"
                     )
+                data = read
             length = buf.get("byteLength", len(data))
             if not isinstance(length, int) or len(data) < length:
                 raise MeshError(
                     f"{self.path}: buffer {index} declares {length} bytes but holds {len(data)}"
                 )
-            self.buffers[index] = data
-        return self.buffers[index]
+            self.buffers[i] = data
+        return self.buffers[i]
 
-    def view(self, index: int) -> tuple[bytes, int, int, int | None]:
+    def view(self, index: object) -> tuple[bytes, int, int, int | None]:
         """(buffer bytes, start, length, byteStride) of a bufferView."""
         bv = _get(_list(self.doc, "bufferViews"), index, "bufferView", self.path)
         data = self.buffer(bv.get("buffer"))

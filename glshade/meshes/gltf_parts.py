@@ -7,8 +7,8 @@ import math
 
 import numpy as np
 
+import glshade.meshes.texture as tex
 from glshade.errors import MeshError
-from glshade.meshes import texture as tex
 from glshade.meshes.mesh import Mesh
 from glshade.meshes.policy import printable
 

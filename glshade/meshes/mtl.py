@@ -22,9 +22,9 @@ from pathlib import Path
 
 import numpy as np
 
+import glshade.meshes.texture as tex
 from glshade.errors import MeshError
 from glshade.files import read_regular_file
-from glshade.meshes import texture as tex
 from glshade.meshes.policy import Loader, printable
 
 #: MTL map options and how many numbers (or words) each takes: (least, most).
@@ -165,7 +165,8 @@ def parse_mtl(text: str, base: Path, loader: Loader) -> dict[str, MtlMaterial]:
             continue
         words = rest.split()
         if low in ("kd", "ks"):
-            got = _floats(words, 3) or (_floats(words, 1) * 3 if _floats(words, 1) else None)
+            one = _floats(words, 1)
+            got = _floats(words, 3) or (one * 3 if one else None)
             target = "color" if low == "kd" else "specular_color"
             if got is None or min(got) < 0.0:
                 m.ignored.append(f"{key} {rest} (not three numbers >= 0)")
