@@ -259,7 +259,7 @@ def writable_folder(path: str | os.PathLike, option: str) -> Path:
 # --- atomic writes -----------------------------------------------------------------------
 
 
-def atomic_write(path: str | Path, write: Callable[[BinaryIO], None]) -> Path:
+def atomic_write(path: str | Path, write: Callable[[BinaryIO], object]) -> Path:
     """Call ``write(file)`` on a temporary file beside ``path``, then move it into place.
 
     Parameters

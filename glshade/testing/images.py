@@ -408,6 +408,7 @@ def assert_image_close(
     write_png_u8(files["actual"], a)
     write_png_u8(files["expected"], e)
     if ssim is not None:
+        assert ssim_map is not None, "measure() returns the SSIM map when ssim is given"
         dissim = np.clip(1.0 - ssim_map, 0.0, None)
         limit = 1.0 - float(ssim)
         vmax = max(float(dissim.max()), limit * 1.25, 1e-6)
@@ -422,11 +423,11 @@ def assert_image_close(
     else:
         vmax = float(max(stats["max_diff"], tol_8bit + 1))
         write_png_u8(files["diff"], diff_figure(diff, tol_8bit, vmax, "8-bit steps"))
-        ys, xs = np.nonzero(diff > tol_8bit)
+        bad_ys, bad_xs = np.nonzero(diff > tol_8bit)
         rule = (
             f"{nbad} of {diff.size} pixels ({share:.3%}) differ by more than "
-            f"{tol_8bit} 8-bit steps (largest {stats['max_diff']}, first at x={xs[0]} "
-            f"y={ys[0]}); allowed share {max_share:.3%}"
+            f"{tol_8bit} 8-bit steps (largest {stats['max_diff']}, first at x={bad_xs[0]} "
+            f"y={bad_ys[0]}); allowed share {max_share:.3%}"
         )
     return _fail(
         name,

@@ -107,7 +107,7 @@ def compare(
     for m in methods:
         img = images[m]
         both = img.mask & ref.mask
-        d = np.abs(img.color[..., :3] - ref.color[..., :3]).max(axis=2)
+        d = np.abs(img.output("color")[..., :3] - ref.output("color")[..., :3]).max(axis=2)
         d = np.where(both, d, 0.0).astype(np.float32)
         diffs[m] = d
         vals = d[both]
@@ -118,7 +118,7 @@ def compare(
     scales = _scales(diffs, stats, images, ref, scale, vmax)
     tiles, labels = [], []
     for m in methods:
-        tiles.append(images[m].color)
+        tiles.append(images[m].output("color"))
         labels.append(m)
     per_column = vmax is None and scale != "shared"
     for m in methods:

@@ -14,6 +14,7 @@ import os
 import platform
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -35,6 +36,9 @@ from glshade.tools.bench.config import (
 )
 from glshade.tools.bench.throughput import setup_row, sweep_controls
 from glshade.tools.bench.timing import _turned, frame_times, relight_seconds
+
+if TYPE_CHECKING:
+    from glshade.tools.progress import Progress
 
 __all__ = [
     "FULL",
@@ -67,6 +71,8 @@ class Bench:
         self.cfg = cfg
         self.out = out
         self.progress_enabled = progress
+        #: the progress bar while :meth:`run` runs (the sweeps advance it with :meth:`step`)
+        self.bar: Progress | None = None
         self.cams = _cameras()
         self.heatmaps: dict[str, list] = {}
         self.chosen = methods is not None  # --methods given: the setup rows follow it
@@ -104,6 +110,11 @@ class Bench:
             "mesh-setup": len(self._mesh_methods()),
         }
         return 1 + sum(n[s] for s in sweeps)
+
+    def step(self, label: str) -> None:
+        """Advance the progress bar by one step, showing ``label`` (during :meth:`run`)."""
+        assert self.bar is not None, "Bench.step is called by the sweeps inside run()"
+        self.bar.update(label=label)
 
     def run(self, sweeps) -> dict:
         from glshade.tools.progress import Progress
@@ -298,7 +309,7 @@ class Bench:
                 for row in got:
                     row.update(surface=surface, level=level)
                 rows += got
-                self.bar.update(label=f"tessellation {surface} {level}")
+                self.step(f"tessellation {surface} {level}")
         return rows
 
     def sweep_lights(self) -> list[dict]:
@@ -309,7 +320,7 @@ class Bench:
             for row in got:
                 row.update(surface="sphere", level=self.cfg.mid_sphere)
             rows += got
-            self.bar.update(label=f"lights {n}")
+            self.step(f"lights {n}")
         return rows
 
     def _option_pairs(self) -> list[tuple]:
@@ -416,7 +427,7 @@ class Bench:
                 for p in preps:
                     p.release()
             for _ in variants:
-                self.bar.update(label=f"options {option}")
+                self.step(f"options {option}")
         # time saved: first variant of each option against the second, per method
         for option, variants in groups.items():
             a, b = variants[0][1], variants[1][1]
@@ -447,7 +458,7 @@ class Bench:
                 row["covered_pixels"] = px
                 row["ns_per_pixel"] = row["frame_ms"] * 1e6 / px if px else float("nan")
             rows += got
-            self.bar.update(label=f"resolution {s}")
+            self.step(f"resolution {s}")
         return rows
 
     def sweep_setup(self) -> list[dict]:
@@ -455,7 +466,7 @@ class Bench:
         rows = []
         for m, cam in self._setup_cases():
             rows.append(self._setup_row(m, cam))
-            self.bar.update(label=f"setup {m}")
+            self.step(f"setup {m}")
         return rows
 
     def _setup_cases(self) -> list[tuple[str, str]]:
@@ -493,7 +504,7 @@ class Bench:
         )
         for row in rows:
             row.update(surface=self.mesh.name)
-        self.bar.update(label="mesh")
+        self.step("mesh")
         return rows
 
     def sweep_mesh_setup(self) -> list[dict]:
@@ -501,7 +512,7 @@ class Bench:
         rows = []
         for m in self._mesh_methods():
             rows.append(self._setup_row(m, None, self.mesh))
-            self.bar.update(label=f"mesh setup {m}")
+            self.step(f"mesh setup {m}")
         return rows
 
     def _highlight_cases(self) -> list[tuple[str, object, str]]:
@@ -526,7 +537,7 @@ class Bench:
     def sweep_highlights(self) -> list[dict]:
         """Share of covered pixels whose triangle's highlight work was culled (walia-singh's
         culling: only when it is measured)."""
-        rows = []
+        rows: list[dict] = []
         if "walia-singh" not in self.methods:
             return rows
         for name, mesh, cam in self._highlight_cases():
@@ -556,5 +567,5 @@ class Bench:
                         "highlight_culled_triangles": culled.get("highlight_culled", [0.0])[0],
                     }
                 )
-            self.bar.update(label=f"highlights {name}")
+            self.step(f"highlights {name}")
         return rows

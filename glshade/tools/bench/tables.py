@@ -378,7 +378,8 @@ def sections(results: dict, heatmaps: tuple[str, ...] = ()) -> list[Section]:
 
 def table_markdown(rows: list[dict], columns: tuple[Column, ...]) -> list[str]:
     """A Markdown table: the header and alignment lines of ``columns``, then a line per row."""
-    lines = ["| " + " | ".join(c[i] for c in columns) + " |" for i in (0, 1)]
+    heads = ([c[0] for c in columns], [c[1] for c in columns])  # the names, the alignments
+    lines = ["| " + " | ".join(cells) + " |" for cells in heads]
     return lines + ["| " + " | ".join(c[2](r) for c in columns) + " |" for r in rows]
 
 

@@ -153,5 +153,5 @@ def sweep_controls(bench) -> list[dict]:
         finally:
             for p in prepared:
                 p.release()
-        bench.bar.update(label=f"controls {n} lights")
+        bench.step(f"controls {n} lights")
     return rows
