@@ -376,6 +376,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--python", action="append", help="interpreter per tree, in --tree order")
     ap.add_argument("--only", action="append", help="glob of case names (repeatable)")
     ap.add_argument("--size", type=int, default=64, help="image width = height (default 64)")
+    ap.add_argument(
+        "--arrays",
+        action="append",
+        help="compare only the arrays whose names match this glob (repeatable; e.g. "
+        "'*color*'); cases only one tree has are left out then",
+    )
     ap.add_argument("--list", action="store_true", help="list the case names and exit")
     ap.add_argument("--worker", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--out", help=argparse.SUPPRESS)
@@ -400,6 +406,13 @@ def main(argv: list[str] | None = None) -> int:
         for i, tree in enumerate(trees):
             _run_tree(tree, _python_of(tree, pythons[i]), outs[i], args.only, args.size, None)
         a, b = (json.loads(o.read_text()) for o in outs)
+        if args.arrays:
+
+            def keep(d: dict) -> dict:
+                return {k: v for k, v in d.items() if k == "error" or _selected(k, args.arrays)}
+
+            a = {n: keep(v) for n, v in a.items() if n in b}
+            b = {n: keep(v) for n, v in b.items() if n in a}
         names = sorted(set(a) | set(b))
         differ = [n for n in names if a.get(n) != b.get(n)]
         print(
