@@ -145,7 +145,7 @@ def test_error_time_plot_labels_a_range_under_a_decade():
 
 def test_heat_map_tiles_are_titled_by_method_so_no_title_is_cut(tmp_path, monkeypatch):
     got = {}
-    import glshade.imaging.image as image
+    import glshade.imaging.grid as image
 
     real = image.grid
 

@@ -14,6 +14,7 @@ from PIL import Image
 
 from glshade import Camera, Light, Material, RenderSettings, Scene, SceneMesh, builtin, cpu
 from glshade.geometry import normals as N
+from glshade.geometry.orient import oriented
 from glshade.meshes import hard, load_meshes
 from glshade.meshes.mesh import Mesh
 from glshade.methods.registry import get_method, method_names
@@ -124,7 +125,7 @@ def test_every_hard_case_renders_with_the_file_defaults(glshade_gl):
         got = glshade_gl.render(scene)
         assert_finite_and_bounded(scene, got.color, got.mask)
         shown += bool(got.mask.any())
-        if np.array_equal(item.mesh.faces, SceneMesh(case.mesh).mesh.faces):
+        if np.array_equal(oriented(item).mesh.faces, case.mesh.faces):  # winding kept
             plain = glshade_gl.render(_scene([SceneMesh(case.mesh)], "walia-singh", None))
             np.testing.assert_array_equal(got.mask, plain.mask, err_msg=case.name)
             diff = np.abs(got.color - plain.color).max()
