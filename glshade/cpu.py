@@ -21,6 +21,7 @@ from glshade.geometry import keypoints, normals, orient, surface
 from glshade.methods import registry
 from glshade.methods.reference import exact_normal
 from glshade.scene import camera as camera_mod
+from glshade.scene import spot
 from glshade.scene.model import Light, Material, Scene
 
 HALF_EPS = 1e-6  # the shader's HALF_EPS
@@ -45,7 +46,7 @@ class CpuImage:
 
 def to_light(light: Light, points: np.ndarray) -> np.ndarray:
     """Unit L at points (..., 3): constant for a directional light, 0 exactly at a point
-    light's position."""
+    or spot light's position."""
     if light.type == "directional":
         return np.broadcast_to(light.to_light, points.shape)
     L = np.asarray(light.position) - points
@@ -99,6 +100,8 @@ def lighting(
             s = x**material.shininess if specular_term is None else specular_term(x)
             s = np.where((d > 0) & (hl[..., 0] > HALF_EPS), s, 0.0)
             c = c + material.specular * s[..., None] * Cs
+        if light.type == "spot":  # the cone (and falloff) scales both terms
+            c = c * spot.light_factor(light, p)[..., None]
         out = out + light.radiance * c
     return out
 

@@ -1,6 +1,8 @@
 // The one lighting model every method shares (SPEC §3):
 //   I = Cm ka + sum_lights Il (kd Cm d + ks Cs s)
-// Lights are ordered directional first, then point. Only what the variant defines is
+// Lights are ordered directional first, then point, then spot (N_SPOT, defined only where
+// the scene has spot lights: their cone factor light_factor() multiplies a light's diffuse
+// and specular terms together, in every method). Only what the variant defines is
 // declared: a matte variant has no specular uniform, an orthographic one no eye position
 // (NEEDS_EYE: the interface declares the eye for a specular term lit here).
 // Hooks a method or a material can fill (see docs/methods.md):
@@ -13,7 +15,11 @@
 #ifndef N_POINT
 #define N_POINT 0
 #endif
+#ifdef N_SPOT
+#define N_LIGHTS (N_DIR + N_POINT + N_SPOT)
+#else
 #define N_LIGHTS (N_DIR + N_POINT)
+#endif
 #define HALF_EPS 1e-6
 
 uniform vec3 u_color;
@@ -30,7 +36,7 @@ float method_diffuse(float x);  // defined in the method's file
 float method_specular(float x);  // defined in the method's file
 #endif
 uniform float u_diffuse;
-// the light uniforms (u_light_radiance, u_light_dir, u_light_pos) and the eye (u_eye or
+// the light uniforms (u_light_radiance, u_light_dir, u_light_pos, u_spot_*) and the eye (u_eye or
 // u_view_dir) are declared by the generated interface (glshade/gpu/layout.py), as the
 // variant needs them
 
@@ -91,8 +97,37 @@ vec3 to_eye(vec3 p) {
 }
 #endif
 
+#ifdef N_SPOT
+// Spot light j's factor at p (glshade/scene/spot.py): glTF KHR_lights_punctual's cone
+// clamp(cd * scale + offset, 0, 1)^2, cd the cosine between the axis and p - position,
+// times 1 / d^2 (world units) where asked and the range window clamp(1 - (d/range)^4, 0, 1).
+float spot_factor(int j, vec3 p) {
+    vec3 v = p - u_spot_pos[j];
+    float d2 = dot(v, v);
+    float cd = d2 > 0.0 ? dot(v, u_spot_axis[j]) * inversesqrt(d2) : 0.0;
+    float f = clamp(cd * u_spot_cone[j].x + u_spot_cone[j].y, 0.0, 1.0);
+    f *= f;
+    vec3 fo = u_spot_falloff[j];
+    if (fo.y > 0.0) f *= d2 > 0.0 ? fo.z / d2 : 0.0;
+    if (fo.x > 0.0) {
+        float r2 = d2 * fo.x * fo.x;
+        f *= clamp(1.0 - r2 * r2, 0.0, 1.0);
+    }
+    return f;
+}
+
+// What multiplies light i's diffuse and specular terms at p: 1 but for a spot light.
+float light_factor(int i, vec3 p) {
+    return i < N_DIR + N_POINT ? 1.0 : spot_factor(max(i - N_DIR - N_POINT, 0), p);
+}
+#endif
+
 #if N_LIGHTS > 0 && defined(SHADE_NORMAL)
 vec3 to_light(int i, vec3 p) {
+#ifdef N_SPOT
+    if (i >= N_DIR + N_POINT) return safe_normalize(u_spot_pos[max(i - N_DIR - N_POINT, 0)] - p);
+#endif
+#if N_DIR + N_POINT > 0
 #if N_POINT > 0
 #if N_DIR > 0
     if (i < N_DIR) return u_light_dir[i];
@@ -100,6 +135,9 @@ vec3 to_light(int i, vec3 p) {
     return safe_normalize(u_light_pos[i - N_DIR] - p);
 #else
     return u_light_dir[i];
+#endif
+#else
+    return vec3(0.0);
 #endif
 }
 #endif
@@ -125,6 +163,9 @@ vec3 shade_normal(vec3 N, vec3 p) {
             c += u_specular * specular_term(clamp(dot(N, h / hl), 0.0, 1.0)) * u_specular_color;
         }
 #endif
+#ifdef N_SPOT
+        c *= light_factor(i, p);
+#endif
         I += u_light_radiance[i] * c;
     }
 #endif
@@ -142,6 +183,9 @@ vec3 shade_diffuse(vec3 N, vec3 p) {
         vec3 L = to_light(i, p);
         float d = diffuse_term(clamp(dot(N, L), 0.0, 1.0));
         vec3 c = u_diffuse * d * material_color();
+#ifdef N_SPOT
+        c *= light_factor(i, p);
+#endif
         I += u_light_radiance[i] * c;
     }
 #endif
@@ -159,8 +203,13 @@ vec3 shade_specular(vec3 N, vec3 p) {
         vec3 h = L + V;
         float hl = length(h);
         if (d > 0.0 && hl > HALF_EPS) {
+#ifdef N_SPOT
+            I += u_light_radiance[i] * light_factor(i, p)
+               * (u_specular * specular_term(clamp(dot(N, h / hl), 0.0, 1.0)) * u_specular_color);
+#else
             I += u_light_radiance[i]
                * (u_specular * specular_term(clamp(dot(N, h / hl), 0.0, 1.0)) * u_specular_color);
+#endif
         }
     }
 #endif

@@ -10,6 +10,8 @@ to these values, ``tests/gpu/test_analytic_render.py`` the GPU.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from glshade import Camera, Light, Material, RenderSettings, Scene, SceneMesh
@@ -254,3 +256,52 @@ def assert_peak_at(image: np.ndarray, peak, tol: float = 1.0) -> None:
     at = (np.average(cols + 0.5, weights=weights), np.average(rows + 0.5, weights=weights))
     off = np.hypot(at[0] - peak[0], at[1] - peak[1])
     assert off < tol, f"the highlight's centre {at} is {off:.2f} pixels from {peak}"
+
+
+# -- a spot light straight down at the plane (KHR_lights_punctual's cone) ---------------------
+SPOT_HEIGHT = 1.5  # the spot light above the plane z = 0, pointing straight down
+SPOT_INNER, SPOT_OUTER = 15.0, 35.0
+
+
+def khr_factor(cd, inner=SPOT_INNER, outer=SPOT_OUTER):
+    """KHR_lights_punctual: lightAngleScale = 1 / max(0.001, cos(inner) - cos(outer)),
+    lightAngleOffset = -cos(outer) * lightAngleScale, (cd * scale + offset) clamped to
+    [0, 1] and squared."""
+    ci, co = math.cos(math.radians(inner)), math.cos(math.radians(outer))
+    scale = 1.0 / max(0.001, ci - co)
+    offset = -co * scale
+    return np.clip(np.asarray(cd) * scale + offset, 0.0, 1.0) ** 2
+
+
+def down_spot(**kw) -> Light:
+    return Light(
+        "spot",
+        position=(0.0, 0.0, SPOT_HEIGHT),
+        direction=(0.0, 0.0, -2.0),
+        inner_angle=SPOT_INNER,
+        outer_angle=SPOT_OUTER,
+        **kw,
+    )
+
+
+def spot_plane(method: str, light: Light | None = None):
+    """A plane z = 0 seen from straight above, a matte material and a spot light straight
+    down: (scene, expected (h, w, 3) by hand, angle from the axis (h, w) in degrees,
+    pixels well inside the triangle, ambient (3,))."""
+    light = down_spot(intensity=0.9) if light is None else light
+    mat = Material(color=(0.7, 0.6, 0.5), ambient=0.05, diffuse=0.9, specular=0.0)
+    tri = plane_triangle()
+    xy = pixel_xy()
+    r = np.hypot(xy[..., 0], xy[..., 1])
+    angle = np.degrees(np.arctan2(r, SPOT_HEIGHT))
+    cd = SPOT_HEIGHT / np.hypot(r, SPOT_HEIGHT)  # the cosine from the axis; N.L too (N = +z)
+    ambient = np.asarray(mat.color) * mat.ambient
+    b = barycentrics(tri)
+    d = cd
+    if method == "walia-singh":  # B_d of the six keypoint cosines; the cone per pixel
+        keys = np.concatenate([tri, 0.5 * (tri[[1, 2, 0]] + tri[[2, 0, 1]])])  # c3, c4, c5
+        samples = SPOT_HEIGHT / np.linalg.norm(np.array(light.position) - keys, axis=1)
+        d = np.clip(equation1(samples, b), 0.0, 1.0)
+    Il = light.intensity * np.asarray(light.color)
+    expected = ambient + Il * mat.diffuse * (d * khr_factor(cd))[..., None] * mat.color
+    return scene(tri, [light], mat, method), expected, angle, inside(b), ambient

@@ -134,7 +134,8 @@ def to_light(
 ) -> np.ndarray:
     """Unit L (towards the light) for a light, at points (..., 3) or as a constant (3,).
 
-    A point light's position goes into the setup's frame: ``(position - offset) / scale``.
+    A point (or spot) light's position goes into the setup's frame: ``(position - offset) /
+    scale``.
     """
     if light.type == "directional":
         return light.to_light
@@ -242,7 +243,8 @@ def per_light_controls(
     wanted).
 
     Directional lights go through the relight kernel :func:`directional_controls` (on
-    component-major copies); point lights take Lk (and Hk) at every keypoint position, with
+    component-major copies); point and spot lights take Lk (and Hk) at every keypoint
+    position (a spot light's cone is not in these values: it multiplies per pixel), with
     Equation 1 applied as a matrix product (``EQUATION_1``).
 
     Parameters
@@ -256,7 +258,7 @@ def per_light_controls(
         frame ``(position - offset) / scale`` that point-light positions go into.
     """
     positions = None
-    if any(li.type == "point" for li in lights):
+    if any(li.type != "directional" for li in lights):
         positions = keypoints.keypoint_positions(triangles)
     major = terms = None
     if any(li.type == "directional" for li in lights):

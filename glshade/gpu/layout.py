@@ -164,6 +164,7 @@ class Interface:
 
     n_dir: int = 0
     n_point: int = 0
+    n_spot: int = 0
     passing: str = "none"
     tri_vec4s: int = 0
     src_vec4s: int = 0
@@ -212,6 +213,7 @@ class Interface:
         return cls(
             n_dir=int(d.get("N_DIR", 0)),
             n_point=int(d.get("N_POINT", 0)),
+            n_spot=int(d.get("N_SPOT", 0)),
             passing=passing,
             tri_vec4s=tri,
             src_vec4s=int(d.get("SRC_VEC4S", 0) or 0) if gpu else 0,
@@ -231,7 +233,7 @@ class Interface:
 
     @property
     def n_lights(self) -> int:
-        return self.n_dir + self.n_point
+        return self.n_dir + self.n_point + self.n_spot
 
     @property
     def out_position(self) -> bool:
@@ -293,10 +295,18 @@ class Interface:
         return out
 
     def _lights(self) -> list[str]:
-        """The light uniforms (directional first, then point) and the eye."""
+        """The light uniforms (directional first, then point, then spot) and the eye."""
         out = []
         if self.n_lights:
             out.append(f"uniform vec3 u_light_radiance[{self.n_lights}];")
+        if self.n_spot:  # every method forms the spot factor (lighting.glsl: light_factor)
+            n = self.n_spot
+            out += [
+                f"uniform vec3 u_spot_pos[{n}];  // the shader's frame",
+                f"uniform vec3 u_spot_axis[{n}];  // unit, where the light travels",
+                f"uniform vec2 u_spot_cone[{n}];  // KHR_lights_punctual's scale, offset",
+                f"uniform vec3 u_spot_falloff[{n}];  // 1/range (0: none), 1/d^2 on, 1/scale^2",
+            ]
         if self.light_uniforms:
             if self.n_dir:
                 out.append(f"uniform vec3 u_light_dir[{self.n_dir}];  // unit, towards the light")

@@ -28,6 +28,7 @@ from glshade.gpu.threads import Owner, PerThread
 from glshade.methods.base import Shading
 from glshade.methods.variant import Variant, ordered_lights
 from glshade.scene import camera as camera_mod
+from glshade.scene import spot
 from glshade.scene.model import Camera, Light, Scene
 
 PROGRAM = "shade.glsl"
@@ -628,6 +629,8 @@ class Renderer:
             _set(prog, "u_light_dir", np.stack(dirs))
         if points:
             _set(prog, "u_light_pos", np.stack(points))
+        for name, value in spot.uniforms(lights, to_frame, frame.scale).items():
+            _set(prog, name, value)
         if variant.specular:
             _set(prog, "u_specular_color", tuple(mat.specular_color))
             _set(prog, "u_specular", mat.specular)

@@ -24,17 +24,16 @@ from glshade.gpu.limits import GLLimits
 from glshade.methods import registry
 from glshade.methods.base import Method
 from glshade.scene.camera import Frame
-from glshade.scene.model import Light, Material, RenderSettings
+from glshade.scene.model import LIGHT_TYPES, Light, Material, RenderSettings
 
 #: Most lights a render takes (two culling bits each in one uint32).
 MAX_LIGHTS = 16
 
 
 def ordered_lights(lights: tuple[Light, ...]) -> tuple[Light, ...]:
-    """Directional lights first, then point lights (the shader's order)."""
-    return tuple(li for li in lights if li.type == "directional") + tuple(
-        li for li in lights if li.type == "point"
-    )
+    """Directional lights first, then point lights, then spot lights (the shader's
+    order)."""
+    return tuple(li for kind in LIGHT_TYPES for li in lights if li.type == kind)
 
 
 @dataclass(frozen=True)
@@ -64,6 +63,7 @@ class Variant:
     gpu_controls: bool = False
     src_floats: int = 0
     per_pixel: bool = False
+    n_spot: int = 0  # spot lights (after the point lights)
 
     @property
     def tri_vec4s(self) -> int:
@@ -94,8 +94,11 @@ class Variant:
         """Whether the fragment stage gets the interpolated position (the method's
         ``position``: always, or where L or V vary over the surface)."""
         pos = self.method.position
-        varies = self.n_point > 0 or (self.specular and self.finite_viewer)
-        return pos == "always" or (pos == "lighting" and varies)
+        varies = self.n_point > 0 or self.n_spot > 0 or (self.specular and self.finite_viewer)
+        # a spot light's cone factor is formed at the pixel also for a method that lights
+        # from its own per-triangle values (walia-singh)
+        spot = self.n_spot > 0 and not self.method.lighting
+        return pos == "always" or (pos == "lighting" and varies) or spot
 
     @property
     def defines(self) -> dict[str, object]:
@@ -105,6 +108,8 @@ class Variant:
             "N_DIR": self.n_dir,
             "N_POINT": self.n_point,
         }
+        if self.n_spot:  # absent, not 0, without spot lights: the same program as before
+            d["N_SPOT"] = self.n_spot
         flags = {
             "SPECULAR": self.specular,
             "FINITE_VIEWER": self.finite_viewer,
@@ -142,7 +147,8 @@ class Variant:
         """Human-readable list of what is compiled in (for ``--explain``)."""
         out = [
             f"method {self.method.name}",
-            f"{self.n_dir} directional + {self.n_point} point light(s)",
+            f"{self.n_dir} directional + {self.n_point} point light(s)"
+            + (f" + {self.n_spot} spot light(s)" if self.n_spot else ""),
             "specular" if self.specular else "no specular (matte)",
             "perspective viewer (per-pixel/per-keypoint V)"
             if self.finite_viewer
@@ -243,12 +249,14 @@ def choose_variant(
     f["highlight_cull"] = f["highlight_cull"] and f["specular"] and culls
     f["diffuse_cull"] = f["diffuse_cull"] and culls and bool(lights)
     n_dir = sum(li.type == "directional" for li in lights)
+    n_spot = sum(li.type == "spot" for li in lights)
+    n_point = len(lights) - n_dir - n_spot
     floats = impl.tri_floats(len(lights), f["specular"])
     uses_flags = f["highlight_cull"] or f["diffuse_cull"]
     gpu = settings.controls == "gpu" and impl.gpu_controls and bool(floats)
     src = 0
     if gpu:
-        fields = {"n_dir": n_dir, "n_point": len(lights) - n_dir, **f}
+        fields = {"n_dir": n_dir, "n_point": n_point, "n_spot": n_spot, **f}
         src = impl.source_floats(fields)
     # attributes: position, barycentrics, optional normal/flags, then per-triangle vec4s
     fixed = 2 + impl.vertex_normal + uses_flags + sum(surface)
@@ -282,7 +290,8 @@ def choose_variant(
     return Variant(
         method=impl,
         n_dir=n_dir,
-        n_point=len(lights) - n_dir,
+        n_point=n_point,
+        n_spot=n_spot,
         tri_floats=floats,
         texture=bool(texture) and bool(floats),
         vertex_fetch=bool(vertex_fetch),

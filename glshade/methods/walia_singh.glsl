@@ -7,7 +7,7 @@
 
 #ifdef GPU_CONTROLS
 // controls = "gpu": the six keypoint normals n0..n5 (floats 0-17 of the source) and, with
-// WALIA_POSITIONS (point lights, or a specular term with a perspective eye), the corners
+// WALIA_POSITIONS (point or spot lights, or a specular term with a perspective eye), the corners
 // P0, P1, P2 (floats 18-26) go up once; the cosines and Equation 1 are formed here from
 // the light and eye uniforms (declared by the generated interface), as
 // glshade/geometry/controls.py forms them in float64.
@@ -32,6 +32,9 @@ void walia_source(out vec3 n[6], out vec3 p[6]) {
 #endif
 
 vec3 walia_to_light(const int i, vec3 p) {
+#ifdef N_SPOT  // a spot light's L is a point light's; its cone multiplies per pixel
+    if (i >= N_DIR + N_POINT) return safe_normalize(u_spot_pos[max(i - N_DIR - N_POINT, 0)] - p);
+#endif
 #if N_POINT > 0
     if (i >= N_DIR) return safe_normalize(u_light_pos[max(i - N_DIR, 0)] - p);
 #endif
@@ -127,6 +130,9 @@ $$ endfor
 #ifdef SRC_PER_PIXEL
 vec3 w_n[6], w_p[6];  // this triangle's source, read once per pixel
 #endif
+#ifdef N_SPOT
+vec3 w_pixel;  // the pixel's position, for the spot factor
+#endif
 // One light's term. It is called once per light with a constant i (the template loops
 // below, unrolled by glshade/gpu/preprocess.py), so that the compiler inlines it with
 // constant indices: a GLSL loop over the lights stays rolled in Mesa beyond a few
@@ -161,6 +167,9 @@ void walia_light(const int i, uint flags, vec3 sq, vec3 mix, inout vec3 I) {
         c += u_specular * specular_term(s) * u_specular_color;
     }
 #endif
+#ifdef N_SPOT  // the spot factor at the pixel multiplies the Bezier intensities
+    c *= light_factor(i, w_pixel);
+#endif
     I += u_light_radiance[i] * c;
 }
 #endif
@@ -169,6 +178,9 @@ vec3 method_shade(vec3 b, vec3 p, float inv_w) {
     vec3 sq, mix;
     biquad_basis(b, sq, mix);
     vec3 I = material_color() * u_ambient;
+#ifdef N_SPOT
+    w_pixel = p;
+#endif
 #ifdef SRC_PER_PIXEL
     walia_source(w_n, w_p);
 #endif

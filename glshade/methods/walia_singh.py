@@ -16,6 +16,7 @@ import numpy as np
 
 from glshade.geometry import controls, keypoints, normals, parallel
 from glshade.methods.base import Method, SetupArgs, Shading
+from glshade.scene import spot
 
 
 @dataclass
@@ -83,9 +84,10 @@ class WaliaSingh(Method):
 
     def source_floats(self, variant_fields: dict) -> int:
         """The six keypoint normals, and the three corners where L or V varies over the
-        triangle (point lights, or a specular term with a perspective eye)."""
+        triangle (point or spot lights, or a specular term with a perspective eye)."""
         f = variant_fields
-        positions = f["n_point"] > 0 or (f["specular"] and f["finite_viewer"])
+        lit = f["n_point"] > 0 or f.get("n_spot", 0) > 0
+        positions = lit or (f["specular"] and f["finite_viewer"])
         return KEYPOINT_FLOATS + 9 * positions
 
     def light_uniforms(self, variant, lights: tuple, material) -> dict[str, object]:
@@ -112,7 +114,8 @@ class WaliaSingh(Method):
         if variant.specular and view.finite:
             terms = eye_blocks(geom, view, args.cache)
         n = len(lights)
-        points = [i for i, li in enumerate(lights) if li.type == "point"]
+        # point and spot lights: L at every keypoint (a spot's cone multiplies per pixel)
+        points = [i for i, li in enumerate(lights) if li.type != "directional"]
         stride = 12 if variant.specular else 6
         # a camera move with the same lights: only the specular values (and highlight bits)
         # follow the eye; the diffuse ones and their bits in the arrays stay
@@ -216,7 +219,7 @@ class WaliaSingh(Method):
 
     def evaluate(self, px) -> np.ndarray:
         """Six cosines per keypoint, Equation 1, clamp after interpolating; the culling
-        as the setup does it."""
+        as the setup does it; a spot light's cone factor at the pixel's position."""
         mat, settings, lights = px.material, px.settings, px.lights
         kn = px.keypoint_normals
         kp = keypoints.keypoint_positions(px.triangles)
@@ -247,6 +250,8 @@ class WaliaSingh(Method):
                 c = c + mat.specular * np.where(d > 0, s, 0.0)[:, None] * Cs
             if settings.diffuse_culling:
                 c = np.where(dark[idx][:, None], 0.0, c)
+            if light.type == "spot":  # per pixel: the cone multiplies B_d and B_s's terms
+                c = c * spot.light_factor(light, px.positions)[:, None]
             out = out + light.radiance * c
         return out
 

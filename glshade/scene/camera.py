@@ -270,9 +270,13 @@ def orbit_lights(lights, rot: np.ndarray, target) -> tuple:
         if li.type == "directional":
             d = rot @ np.asarray(li.direction, dtype=np.float64)
             out.append(replace(li, direction=tuple(float(x) for x in d)))
-        else:
+        else:  # a spot light's axis turns with it
             p = target + rot @ (np.asarray(li.position, dtype=np.float64) - target)
-            out.append(replace(li, position=tuple(float(x) for x in p)))
+            moved = {"position": tuple(float(x) for x in p)}
+            if li.type == "spot":
+                d = rot @ np.asarray(li.direction, dtype=np.float64)
+                moved["direction"] = tuple(float(x) for x in d)
+            out.append(replace(li, **moved))
     return tuple(out)
 
 

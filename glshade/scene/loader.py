@@ -17,7 +17,9 @@ Choices the SPEC leaves open:
 - No ``[[lights]]`` means the default single :class:`~glshade.scene.model.Light`; ``lights = []``
   means no light at all (ambient only).
 - A light's ``type`` defaults to ``"directional"``. A point light must give ``position``
-  and may not give ``direction``; a directional light may not give ``position``.
+  and may not give ``direction``; a directional light may not give ``position``; a spot
+  light must give ``position``, ``direction`` and ``outer_angle`` (``inner_angle``
+  defaults to 0, glTF's).
 - ``[camera]`` accepts both ``fov`` and ``height`` whatever the projection (the SPEC's own
   example lists both); the one the projection does not use is ignored.
 - Integers are accepted where a number is expected; floats are rejected where a whole
@@ -63,6 +65,17 @@ MATERIAL_KEYS = tuple(f.name for f in fields(Material))
 LIGHT_KEYS = {
     "directional": ("type", "direction", "color", "intensity"),
     "point": ("type", "position", "color", "intensity"),
+    "spot": (
+        "type",
+        "position",
+        "direction",
+        "inner_angle",
+        "outer_angle",
+        "color",
+        "intensity",
+        "attenuation",
+        "range",
+    ),
 }
 MESH_KEYS = (
     "file",
@@ -181,6 +194,10 @@ CHECKS: dict[str, dict[str, Callable[[str, object], Any]]] = {
         "position": _vec3,
         "color": _vec3,
         "intensity": _number,
+        "inner_angle": _number,
+        "outer_angle": _number,
+        "attenuation": _text,
+        "range": _number,
     },
     "material": {
         "color": _vec3,
@@ -284,6 +301,14 @@ def _light(ctx: _Context, table: str, value: object) -> Light:
     _check_keys(ctx, table, value, LIGHT_KEYS[kind], f" for a {kind} light")
     if kind == "point" and "position" not in value:
         raise ctx.error(table, "a point light needs position = [x, y, z]")
+    if kind == "spot":
+        for key in ("position", "direction", "outer_angle"):
+            if key not in value:
+                raise ctx.error(
+                    table,
+                    f"a spot light needs {key} (position = [x, y, z], direction = [dx, dy, "
+                    "dz] where it shines, outer_angle = degrees from the axis)",
+                )
     kwargs = _typed(ctx, table, value, "light")
     return _build(ctx, table, "light", Light, **kwargs)
 

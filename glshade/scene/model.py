@@ -18,6 +18,8 @@ from glshade.errors import SceneError
 from glshade.meshes.mesh import Mesh
 from glshade.methods import registry
 from glshade.numeric import FLOAT32_MAX, scaled_norm, unit
+from glshade.scene import spot
+from glshade.scene.spot import ATTENUATIONS
 
 #: ``reference``: exact analytic normals of a builtin surface (for the bench).
 REFERENCE = registry.REFERENCE
@@ -28,7 +30,7 @@ NORMAL_MODES = ("auto", "mean", "area", "angle", "file")
 #: computed, not stored.
 WELD_DEFAULT = 1e-6
 MIDPOINT_MODES = ("adaptive", "linear", "quadratic")
-LIGHT_TYPES = ("directional", "point")
+LIGHT_TYPES = ("directional", "point", "spot")
 PROJECTIONS = ("perspective", "orthographic")
 BARYCENTRICS = ("perspective", "screen")
 CULL_MODES = ("none", "back")
@@ -172,18 +174,29 @@ class Material:
 
 @dataclass(frozen=True)
 class Light:
-    """A directional light or a point light.
+    """A directional, point or spot light.
 
     Parameters
     ----------
-    type : {"directional", "point"}
+    type : {"directional", "point", "spot"}
         A directional light shines along ``direction`` everywhere; a point light from
-        ``position``.
+        ``position``; a spot light from ``position`` along ``direction``, within a cone
+        (glTF's ``KHR_lights_punctual``, see :mod:`glshade.scene.spot`).
     direction : (3,) float
-        Where a directional light travels (so ``(-1, -1, -1)``, the default, comes from
-        the upper right front); any non-zero length. Ignored by point lights.
+        Where a directional or spot light travels (so ``(-1, -1, -1)``, the default,
+        comes from the upper right front); any non-zero length. Ignored by point lights.
     position : (3,) float
-        A point light's position in world units. Ignored by directional lights.
+        A point or spot light's position in world units. Ignored by directional lights.
+    inner_angle, outer_angle : float
+        A spot light's cone: half-angles from its axis in degrees, ``0 <= inner < outer
+        <= 90``; fully lit inside ``inner_angle``, dark outside ``outer_angle``, glTF's
+        smooth falloff between (defaults 0 and 45, glTF's). Ignored by other lights.
+    attenuation : {"none", "inverse-square"}
+        A spot light's distance falloff: none (the default, as for point lights) or
+        1 / d² with d in world units (glTF's physical falloff).
+    range : float or None
+        A spot light's range (> 0, world units): glTF's window
+        ``clamp(1 - (d / range)^4, 0, 1)`` multiplies it; None (default) for none.
     color : (3,) float
         Linear RGB, each >= 0.
     intensity : float
@@ -213,10 +226,26 @@ class Light:
     position: tuple[float, float, float] = (0.0, 0.0, 5.0)
     color: tuple[float, float, float] = (1.0, 1.0, 1.0)
     intensity: float = 1.0
+    inner_angle: float = 0.0
+    outer_angle: float = 45.0
+    attenuation: str = "none"
+    range: float | None = None
 
     def __post_init__(self) -> None:
         s = object.__setattr__
         s(self, "type", _choice("light.type", self.type, LIGHT_TYPES))
+        s(self, "inner_angle", _number("light.inner_angle", self.inner_angle))
+        s(self, "outer_angle", _number("light.outer_angle", self.outer_angle))
+        s(self, "attenuation", _choice("light.attenuation", self.attenuation, ATTENUATIONS))
+        if self.range is not None:
+            s(self, "range", _number("light.range", self.range, 0.0, lo_open=True, f32=True))
+        if self.type == "spot":
+            spot.check_cone(self.inner_angle, self.outer_angle)
+        elif self.attenuation != "none" or self.range is not None:
+            raise SceneError(
+                f"light.attenuation and light.range apply to spot lights only, not to a "
+                f'{self.type} light; remove them or use type = "spot"'
+            )
         s(self, "direction", _vector("light.direction", self.direction, 3))
         s(self, "position", _vector("light.position", self.position, 3))
         s(self, "color", _vector("light.color", self.color, 3, 0.0, f32=True))
@@ -227,7 +256,7 @@ class Light:
                 f"light.color × light.intensity = {radiance:.4g} is beyond the float32 range "
                 f"(±{FLOAT32_MAX:.4g}) the GPU shades in; lower the intensity"
             )
-        if self.type == "directional" and not scaled_norm(np.asarray(self.direction)) > 0.0:
+        if self.type != "point" and not scaled_norm(np.asarray(self.direction)) > 0.0:
             raise SceneError(
                 f"light.direction = {list(self.direction)!r} has zero length; "
                 "give the direction the light travels, e.g. [-1, -1, -1]"
@@ -242,6 +271,11 @@ class Light:
     def to_light(self) -> np.ndarray:
         """(3,) float64 unit L of a directional light (surface towards the light)."""
         return -unit(np.asarray(self.direction, dtype=np.float64))
+
+    @property
+    def axis(self) -> np.ndarray:
+        """(3,) float64 unit ``direction``: a spot light's axis, where it travels."""
+        return unit(np.asarray(self.direction, dtype=np.float64))
 
 
 @dataclass(frozen=True)

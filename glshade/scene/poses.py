@@ -90,7 +90,12 @@ def intrinsics(camera: Camera, size: tuple[int, int]) -> dict:
 
 def _light_record(light: Light) -> dict:
     rec = asdict(light)
-    rec.pop("position" if light.type == "directional" else "direction")
+    if light.type != "spot":  # a spot light keeps both, and its cone
+        rec.pop("position" if light.type == "directional" else "direction")
+        for key in ("inner_angle", "outer_angle", "attenuation", "range"):
+            rec.pop(key)
+    elif light.range is None:
+        rec.pop("range")
     return rec
 
 

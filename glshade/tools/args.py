@@ -26,27 +26,48 @@ def parse_size(text: str) -> tuple[int, int]:
     raise argparse.ArgumentTypeError(f"size {text!r} must be WxH, e.g. 512x512")
 
 
+#: How ``--light`` is written, for the messages and the help texts.
+LIGHT_SYNTAX = "directional:X,Y,Z[:I], point:X,Y,Z[:I] or spot:X,Y,Z:DX,DY,DZ:INNER,OUTER[:I]"
+
+
 def parse_light(text: str) -> Light:
-    """``directional:X,Y,Z[:INTENSITY]`` (direction the light travels) or
-    ``point:X,Y,Z[:INTENSITY]`` (position)."""
+    """``directional:X,Y,Z[:INTENSITY]`` (direction the light travels),
+    ``point:X,Y,Z[:INTENSITY]`` (position) or
+    ``spot:X,Y,Z:DX,DY,DZ:INNER,OUTER[:INTENSITY]`` (position, the direction it shines,
+    the cone's half-angles in degrees)."""
     parts = text.split(":")
     kind = parts[0].strip().lower()
-    kind = {"dir": "directional", "d": "directional", "p": "point"}.get(kind, kind)
-    if kind not in ("directional", "point") or len(parts) not in (2, 3):
-        raise argparse.ArgumentTypeError(
-            f"light {text!r}: use directional:X,Y,Z[:INTENSITY] or point:X,Y,Z[:INTENSITY]"
-        )
-    try:
-        xyz = tuple(float(v) for v in parts[1].split(","))
-        intensity = float(parts[2]) if len(parts) == 3 else 1.0
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(f"light {text!r}: numbers expected ({exc})") from None
-    if len(xyz) != 3:
-        raise argparse.ArgumentTypeError(f"light {text!r}: give three coordinates X,Y,Z")
+    kind = {"dir": "directional", "d": "directional", "p": "point", "s": "spot"}.get(kind, kind)
+    counts = (4, 5) if kind == "spot" else (2, 3)
+    if kind not in ("directional", "point", "spot") or len(parts) not in counts:
+        raise argparse.ArgumentTypeError(f"light {text!r}: use {LIGHT_SYNTAX}")
+
+    def numbers(i: int, n: int, what: str) -> tuple[float, ...]:
+        try:
+            got = tuple(float(v) for v in parts[i].split(","))
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(f"light {text!r}: numbers expected ({exc})") from None
+        if len(got) != n:
+            raise argparse.ArgumentTypeError(f"light {text!r}: give {what}")
+        return got
+
+    xyz = numbers(1, 3, "three coordinates X,Y,Z")
+    intensity = numbers(len(parts) - 1, 1, "one intensity")[0] if len(parts) == counts[1] else 1.0
     try:
         if kind == "directional":
             return Light("directional", direction=xyz, intensity=intensity)
-        return Light("point", position=xyz, intensity=intensity)
+        if kind == "point":
+            return Light("point", position=xyz, intensity=intensity)
+        axis = numbers(2, 3, "three direction components DX,DY,DZ")
+        inner, outer = numbers(3, 2, "the cone's two half-angles INNER,OUTER in degrees")
+        return Light(
+            "spot",
+            position=xyz,
+            direction=axis,
+            inner_angle=inner,
+            outer_angle=outer,
+            intensity=intensity,
+        )
     except SceneError as exc:
         raise argparse.ArgumentTypeError(f"light {text!r}: {exc}") from None
 

@@ -63,7 +63,8 @@ def _scene_arguments(p: argparse.ArgumentParser, methods_flag: bool = True) -> N
         action="append",
         type=parse_light,
         metavar="SPEC",
-        help="replace the lights: directional:X,Y,Z[:I] or point:X,Y,Z[:I] (repeatable)",
+        help="replace the lights: directional:X,Y,Z[:I], point:X,Y,Z[:I] or "
+        "spot:X,Y,Z:DX,DY,DZ:INNER,OUTER[:I] (cone half-angles in degrees; repeatable)",
     )
     p.add_argument("--barycentrics", choices=BARYCENTRICS)
     p.add_argument("--cull", choices=CULL_MODES)

@@ -246,7 +246,7 @@ ERRORS = [
     ({"camera": {"projection": "fisheye"}}, ["[camera] projection = 'fisheye'", "orthographic"]),
     ({"camera": {"zoom": 2}}, ["[camera] unknown key 'zoom'", "allowed: projection, eye"]),
     ({"lights": {"type": "point"}}, ["lights = {'type': 'point'}", "array of tables"]),
-    ({"lights": [{"type": "spot"}]}, ["[[lights]] #1 type = 'spot'", "directional, point"]),
+    ({"lights": [{"type": "area"}]}, ["[[lights]] #1 type = 'area'", "directional, point, spot"]),
     ({"lights": [{"type": "point"}]}, ["[[lights]] #1", "point light needs position"]),
     (
         {"lights": [{}, {"type": "point", "position": [0, 0, 1], "direction": [0, 0, -1]}]},

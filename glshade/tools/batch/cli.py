@@ -35,8 +35,9 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
         "--lights",
         nargs="+",
         metavar="SET",
-        help="light sets, each LIGHT[+LIGHT...] with LIGHT = directional:X,Y,Z[:I] or "
-        "point:X,Y,Z[:I]; give them after the inputs (default: the input's lights)",
+        help="light sets, each LIGHT[+LIGHT...] with LIGHT = directional:X,Y,Z[:I], "
+        "point:X,Y,Z[:I] or spot:X,Y,Z:DX,DY,DZ:INNER,OUTER[:I]; give them after the inputs "
+        "(default: the input's lights)",
     )
     sweep.add_argument("--turntable", type=int, metavar="N", help="N views orbiting the target")
     sweep.add_argument(

@@ -213,8 +213,9 @@ def expand_inputs(specs: Iterable[str], recursive: bool = False) -> list[Source]
 
 
 def parse_light_set(text: str) -> tuple:
-    """``LIGHT[+LIGHT...]``, each ``directional:X,Y,Z[:I]`` or ``point:X,Y,Z[:I]`` (the
-    syntax of ``glshade render --light``) -> tuple of Light."""
+    """``LIGHT[+LIGHT...]``, each ``directional:X,Y,Z[:I]``, ``point:X,Y,Z[:I]`` or
+    ``spot:X,Y,Z:DX,DY,DZ:INNER,OUTER[:I]`` (the syntax of ``glshade render --light``) ->
+    tuple of Light."""
     from glshade.tools.args import parse_light
 
     lights = []
