@@ -399,6 +399,9 @@ class Bench:
         from glshade.scene.model import Light
 
         point = (Light("point", position=(3.0, 3.0, 4.0)),)
+        # from the point light's place at the sphere: the falloff (4-10 degrees) crosses it
+        spot = (Light("spot", position=(3.0, 3.0, 4.0), direction=(-3.0, -3.0, -4.0),
+                      inner_angle=4.0, outer_angle=10.0),)  # fmt: skip
         cam, ortho = "sphere", "sphere-ortho"
         L = None
         pp = tuple(m for m in PER_PIXEL if m in self.methods)
@@ -412,6 +415,7 @@ class Bench:
             ("barycentrics", "screen", pp, {"barycentrics": "screen"}, None, cam, L, False),
             ("light", "directional", pp, {}, None, cam, L, False),
             ("light", "point", pp, {}, None, cam, point, False),
+            ("light", "spot", pp, {}, None, cam, spot, False),
             ("camera", "orthographic", pp, {}, None, ortho, L, False),
             ("camera", "perspective", pp, {}, None, cam, L, False),
             # issue 5: what each specialization saves (forced off with variant_overrides)
