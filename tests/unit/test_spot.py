@@ -176,6 +176,9 @@ def test_a_turned_spot_turns_its_axis_and_a_pose_record_keeps_its_cone():
     assert rec["inner_angle"] == INNER and rec["outer_angle"] == OUTER
     assert "position" in rec and "direction" in rec and "range" not in rec
     assert "outer_angle" not in poses._light_record(Light())
+    ranged = down_spot(range=5.0, attenuation="inverse-square")
+    for li in (light, ranged):  # read back as transforms.json's reader does
+        assert Light(**poses._light_record(li)) == li
 
 
 # -- the oracle under a spot light ------------------------------------------------------------
