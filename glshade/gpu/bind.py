@@ -15,6 +15,7 @@ from glshade.gpu import limits as gl_limits
 from glshade.gpu import outputs as outputs_mod
 from glshade.gpu.textures import bind_material
 from glshade.gpu.uniforms import UNIT_BASE_COLOR, UNIT_FLAGS, UNIT_LUT, UNIT_TRI, set_uniform
+from glshade.scene import spot
 
 if TYPE_CHECKING:
     import moderngl
@@ -80,6 +81,8 @@ def bind_draw(
         set_uniform(prog, "u_light_dir", np.stack(dirs))
     if points:
         set_uniform(prog, "u_light_pos", np.stack(points))
+    for name, value in spot.uniforms(lights, to_frame, frame.scale).items():
+        set_uniform(prog, name, value)
     if variant.specular:
         set_uniform(prog, "u_specular_color", tuple(mat.specular_color))
         set_uniform(prog, "u_specular", mat.specular)

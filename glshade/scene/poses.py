@@ -213,7 +213,12 @@ def to_opencv(camera: Camera, size: tuple[int, int]) -> tuple[np.ndarray, np.nda
 
 def _light_record(light: Light) -> dict:
     rec = asdict(light)
-    rec.pop("position" if light.type == "directional" else "direction")
+    if light.type != "spot":  # a spot light keeps both, and its cone
+        rec.pop("position" if light.type == "directional" else "direction")
+        for key in ("inner_angle", "outer_angle", "attenuation", "range"):
+            rec.pop(key)
+    elif light.range is None:
+        rec.pop("range")
     return rec
 
 
