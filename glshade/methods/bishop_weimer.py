@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from glshade.errors import SceneError
 from glshade.geometry import controls, parallel
 from glshade.geometry.controls import view_of
 from glshade.methods.base import LightView, Method, SetupArgs, Shading
@@ -230,6 +231,11 @@ class BishopWeimer(Method):
 
     def setup(self, args: SetupArgs) -> Shading:
         geom, tri, lights = args.geom, args.tri, args.lights
+        if any(light.type == "spot" for light in lights):
+            raise SceneError(
+                "method bishop-weimer takes directional and point lights, not spot lights "
+                "(its Taylor terms have no cone yet); use walia-singh, phong or lee-jen"
+            )
         specular = args.variant.specular
         view = view_of(args.frame, args.offset, args.scale)
         stride = 12 if specular else 6

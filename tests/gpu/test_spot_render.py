@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from glshade import Camera, Light, Material, RenderSettings, Scene, SceneMesh, builtin, cpu
+from glshade.errors import SceneError
 from glshade.methods import all_methods
 
 SPOT = Light(
@@ -24,7 +25,10 @@ SPOT = Light(
 MIXED = (Light(direction=(-1, -0.8, -2), intensity=0.4), Light("point", position=(2, 2, 3)), SPOT)
 ORTHO = Camera("orthographic", eye=(0.4, 0.3, 4.0), target=(0, 0, 0), height=2.4)
 PERSP = Camera("perspective", eye=(0.4, 0.3, 4.0), target=(0, 0, 0), fov=38)
-ORACLE_METHODS = [m.name for m in all_methods() if m.evaluate is not None]
+#: bishop-weimer refuses spot lights (test_bishop_weimer_refuses_a_spot_light)
+ORACLE_METHODS = [
+    m.name for m in all_methods() if m.evaluate is not None and m.name != "bishop-weimer"
+]
 
 
 def _scene(method, lights=(SPOT,), camera=ORTHO, mesh=None, **render):
@@ -135,3 +139,8 @@ def test_relight_to_and_between_spot_lights_equals_a_fresh_render(glshade_gl, me
     fresh = glshade_gl.render(Scene(scene.meshes, moved, scene.camera, scene.render)).color
     assert np.array_equal(relit, fresh)
     assert not np.array_equal(relit, glshade_gl.render(scene).color)
+
+
+def test_bishop_weimer_refuses_a_spot_light(glshade_gl):
+    with pytest.raises(SceneError, match="bishop-weimer takes directional and point lights"):
+        glshade_gl.render(_scene("bishop-weimer"))
