@@ -14,11 +14,11 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+import glshade.scene.spot as spot
 from glshade.errors import SceneError
 from glshade.meshes.mesh import Mesh
 from glshade.methods import registry
 from glshade.numeric import FLOAT32_MAX, scaled_norm, unit
-from glshade.scene import spot
 from glshade.scene.spot import ATTENUATIONS
 
 #: ``reference``: exact analytic normals of a builtin surface (for the bench).

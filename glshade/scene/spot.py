@@ -20,14 +20,34 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterable
-from typing import TYPE_CHECKING
+from typing import Protocol
 
 import numpy as np
 
 from glshade.errors import SceneError
 
-if TYPE_CHECKING:  # the model imports this module
-    from glshade.scene.model import Light
+
+class Light(Protocol):
+    """What this module reads of a :class:`glshade.scene.model.Light` (which imports this
+    module: a protocol keeps the imports one way)."""
+
+    @property
+    def type(self) -> str: ...
+    @property
+    def position(self) -> tuple[float, float, float]: ...
+    @property
+    def direction(self) -> tuple[float, float, float]: ...
+    @property
+    def inner_angle(self) -> float: ...
+    @property
+    def outer_angle(self) -> float: ...
+    @property
+    def attenuation(self) -> str: ...
+    @property
+    def range(self) -> float | None: ...
+    @property
+    def axis(self) -> np.ndarray: ...
+
 
 #: ``Light.attenuation`` values.
 ATTENUATIONS = ("none", "inverse-square")
