@@ -8,6 +8,7 @@ upload writes ``M.T`` bytes, which is the column-major layout GLSL expects.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -106,6 +107,29 @@ def bounding_sphere(
     return centre, radius if radius > 0 else max(1.0, float(np.abs(centre).max()) * 1e-6)
 
 
+def vec3(v: np.ndarray) -> tuple[float, float, float]:
+    """A (3,) array as the tuple of three Python floats a Camera or Light holds."""
+    x, y, z = (float(a) for a in v)
+    return x, y, z
+
+
+def calibration(camera: Camera) -> tuple[float, float, float, float]:
+    """``(fx, fy, cx, cy)`` of a calibrated camera (pixels of the render size); a
+    SceneError for a camera given by ``fov`` or ``height``."""
+    fx, fy, cx, cy = camera.fx, camera.fy, camera.cx, camera.cy
+    if fx is None or fy is None or cx is None or cy is None:
+        raise SceneError("the camera has no calibration fx, fy, cx, cy (it has a fov or height)")
+    return fx, fy, cx, cy
+
+
+def field_of_view(camera: Camera) -> float:
+    """The vertical field of view in degrees of a perspective camera given by ``fov``; a
+    SceneError for a calibrated camera, whose ``fov`` is None."""
+    if camera.fov is None:
+        raise SceneError("a calibrated camera (fx, fy, cx, cy) has no fov")
+    return camera.fov
+
+
 def auto_camera(
     bounds: np.ndarray, aspect: float, fov: float = 40.0, points: np.ndarray | None = None
 ) -> Camera:
@@ -182,7 +206,7 @@ def resolve(
         # O(1e12) at most; the scene is then below a pixel, as it is in the world
         scale = max(scale, 1e-6 * float(scaled_norm(np.asarray(cam.eye) - centre)))
     frame = Frame(
-        cam, view, proj, float(near), float(far), centre, scale, None, aspect, tuple(size)
+        cam, view, proj, float(near), float(far), centre, scale, None, aspect, (size[0], size[1])
     )
     return replace(frame, normalized=frame.normalized_in(centre, scale))
 
@@ -213,7 +237,7 @@ def _matrices(
             raise SceneError("a camera with fx, fy, cx, cy needs the render size")
         return view, calibrated_projection(cam, size, near, far)
     else:
-        proj = matrix44.create_perspective_projection(cam.fov, aspect, near, far)
+        proj = matrix44.create_perspective_projection(field_of_view(cam), aspect, near, far)
     return view, np.asarray(proj, dtype=np.float64).T
 
 
@@ -230,11 +254,12 @@ def calibrated_projection(
     ``fx = fy = (h / 2) / tan(fov / 2)`` give the matrix of a centred ``fov`` camera.
     """
     w, h = float(size[0]), float(size[1])
+    fx, fy, cx, cy = calibration(cam)
     p = np.zeros((4, 4))
-    p[0, 0] = 2.0 * cam.fx / w
-    p[0, 2] = 1.0 - 2.0 * cam.cx / w
-    p[1, 1] = 2.0 * cam.fy / h
-    p[1, 2] = 2.0 * cam.cy / h - 1.0
+    p[0, 0] = 2.0 * fx / w
+    p[0, 2] = 1.0 - 2.0 * cx / w
+    p[1, 1] = 2.0 * fy / h
+    p[1, 2] = 2.0 * cy / h - 1.0
     p[2, 2] = -(far + near) / (far - near)
     p[2, 3] = -2.0 * far * near / (far - near)
     p[3, 2] = -1.0
@@ -298,7 +323,7 @@ def orbit(
         v = dist * (math.cos(e) * horiz + math.sin(e) * up)
     rot = rotation(up, math.radians(azimuth_deg))
     eye = target + rot @ v
-    return replace(camera, eye=tuple(float(x) for x in eye)), rot
+    return replace(camera, eye=vec3(eye)), rot
 
 
 def orbit_lights(lights, rot: np.ndarray, target) -> tuple:
@@ -388,7 +413,7 @@ def sphere_eyes(
     camera: Camera,
     n: int,
     elevation: tuple[float, float] = (-90.0, 90.0),
-    views: np.ndarray | None = None,
+    views: Sequence[int] | np.ndarray | None = None,
 ) -> np.ndarray:
     """(n, 3) eyes spread evenly over the sphere (or a band of it) around ``camera``'s
     target, at its distance (the cameras of :func:`sphere_views` look from them); only the
@@ -441,10 +466,10 @@ def sphere_views(
     target, at its distance, looking at the target, with its up vector (the eyes of
     :func:`sphere_eyes`)."""
     eyes = sphere_eyes(camera, n, elevation)
-    return [replace(camera, eye=tuple(float(a) for a in e)) for e in eyes]
+    return [replace(camera, eye=vec3(e)) for e in eyes]
 
 
 def sphere_view(camera: Camera, n: int, elevation: tuple[float, float], k: int) -> Camera:
     """View ``k`` of :func:`sphere_views` alone (a batch job makes one camera, not n)."""
     (eye,) = sphere_eyes(camera, n, elevation, views=[k])
-    return replace(camera, eye=tuple(float(a) for a in eye))
+    return replace(camera, eye=vec3(eye))

@@ -509,7 +509,7 @@ def parse_scene(
     if "lights" not in data or "camera" not in data:  # a glTF's own, where the scene has none
         from glshade.tools.file_scene import scene_file_defaults
 
-        lights, camera = scene_file_defaults(meshes, data, base, lights, camera)
+        lights, camera = scene_file_defaults(meshes, dict(data), base, lights, camera)
     return _build(
         ctx, "", "scene", Scene, meshes=meshes, lights=lights, camera=camera, render=render
     )

@@ -11,6 +11,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field, replace
+from typing import TypedDict, Unpack
 
 import numpy as np
 
@@ -499,6 +500,23 @@ class RenderSettings:
             )
 
 
+class RenderChanges(TypedDict, total=False):
+    """Keyword arguments that set :class:`RenderSettings` fields (``Scene.with_render``,
+    :func:`from_mesh`); each is checked by ``RenderSettings`` as usual."""
+
+    method: str
+    size: tuple[int, int]
+    samples: int
+    background: tuple[float, float, float, float]
+    barycentrics: str
+    cull: str
+    controls: str
+    highlight_culling: bool
+    diffuse_culling: bool
+    specular_lut: bool
+    lut_size: int
+
+
 @dataclass(frozen=True, eq=False)
 class SceneMesh:
     """One mesh in a scene: how its normals are built, its material and its placement.
@@ -727,7 +745,7 @@ class Scene:
             raise SceneError("render must be glshade.RenderSettings")
         _check_float32_range(self)
 
-    def with_render(self, **changes: object) -> Scene:
+    def with_render(self, **changes: Unpack[RenderChanges]) -> Scene:
         """A copy with some render settings changed, e.g. ``scene.with_render(method="phong")``."""
         return replace(self, render=replace(self.render, **changes))
 
@@ -762,6 +780,7 @@ def _check_float32_range(scene: Scene) -> None:
     total = radiance.sum(axis=0)
     for i, item in enumerate(scene.meshes):
         mat = item.material
+        assert mat is not None, "SceneMesh.__post_init__ fills in a missing material"
         cm, cs = np.asarray(mat.color), np.asarray(mat.specular_color)
         top = float(np.max(cm * mat.ambient + total * (mat.diffuse * cm + mat.specular * cs)))
         if not top <= FLOAT32_MAX:
@@ -772,7 +791,7 @@ def _check_float32_range(scene: Scene) -> None:
             )
 
 
-def from_mesh(mesh: Mesh, **render: object) -> Scene:
+def from_mesh(mesh: Mesh, **render: Unpack[RenderChanges]) -> Scene:
     """A scene of one mesh with the default material and light, framed automatically.
 
     Parameters

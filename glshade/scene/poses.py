@@ -31,7 +31,7 @@ import json
 import math
 import os
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -39,13 +39,25 @@ import numpy as np
 
 from glshade.errors import GlshadeError, SceneError
 from glshade.files import read_regular_file
-from glshade.scene.camera import camera_from_matrix, camera_to_world
+from glshade.scene.camera import (
+    calibration,
+    camera_from_matrix,
+    camera_to_world,
+    field_of_view,
+    vec3,
+)
 from glshade.scene.model import Camera, Light
 
 TRANSFORMS = "transforms.json"
 INTRINSICS = ("fl_x", "fl_y", "cx", "cy", "w", "h")
 #: Keys glshade reads (or writes) in a frame or at the top level; any other is carried over.
-KNOWN = (*INTRINSICS, "camera_angle_x", "camera_angle_y", "transform_matrix", "file_path")
+KNOWN: tuple[str, ...] = (
+    *INTRINSICS,
+    "camera_angle_x",
+    "camera_angle_y",
+    "transform_matrix",
+    "file_path",
+)
 KNOWN += ("frames", "glshade", "mask_path", "depth_unit_scale_factor")
 #: Lens distortion, which glshade does not render: not carried over.
 DISTORTION = ("k1", "k2", "k3", "k4", "p1", "p2")
@@ -100,13 +112,14 @@ def intrinsics(camera: Camera, size: tuple[int, int]) -> dict:
     """
     w, h = int(size[0]), int(size[1])
     if camera.calibrated:
-        out = {"fl_x": camera.fx, "fl_y": camera.fy, "cx": camera.cx, "cy": camera.cy}
-        out.update(w=w, h=h, camera_angle_x=2.0 * math.atan(w / (2.0 * camera.fx)))
+        fx, fy, cx, cy = calibration(camera)
+        out = {"fl_x": fx, "fl_y": fy, "cx": cx, "cy": cy}
+        out.update(w=w, h=h, camera_angle_x=2.0 * math.atan(w / (2.0 * fx)))
         return out
     if camera.orthographic:
         fl = h / camera.height
     else:
-        fl = (h / 2.0) / math.tan(math.radians(camera.fov) / 2.0)
+        fl = (h / 2.0) / math.tan(math.radians(field_of_view(camera)) / 2.0)
     out = {"fl_x": fl, "fl_y": fl, "cx": w / 2.0, "cy": h / 2.0, "w": w, "h": h}
     if not camera.orthographic:
         out["camera_angle_x"] = 2.0 * math.atan(w / (2.0 * fl))
@@ -115,10 +128,12 @@ def intrinsics(camera: Camera, size: tuple[int, int]) -> dict:
 
 def _check_size(size: object) -> tuple[int, int]:
     try:
-        w, h = (int(v) for v in size)  # type: ignore[union-attr]
+        if not isinstance(size, Iterable):
+            raise TypeError(size)
+        w, h = (int(v) for v in size)
     except (TypeError, ValueError):
         raise SceneError(f"size = {size!r} must be (width, height) in pixels") from None
-    if w < 1 or h < 1 or (w, h) != tuple(size):  # type: ignore[arg-type]
+    if w < 1 or h < 1 or (w, h) != tuple(size):
         raise SceneError(f"size = {size!r} must be whole numbers of pixels >= 1")
     return w, h
 
@@ -176,9 +191,9 @@ def from_opencv(K, R, t, size: tuple[int, int]) -> Camera:
     eye = -r.T @ tv
     forward, up = r[2], -r[1]
     return Camera(
-        eye=tuple(float(v) for v in eye),
-        target=tuple(float(v) for v in eye + forward),
-        up=tuple(float(v) for v in up),
+        eye=vec3(eye),
+        target=vec3(eye + forward),
+        up=vec3(up),
         fx=float(k[0, 0]),
         fy=float(k[1, 1]),
         cx=float(k[0, 2]) + 0.5,
@@ -260,7 +275,7 @@ def transforms(frames: Sequence[dict], top: dict | None = None) -> dict:
             shared[key] = values[0]
             for f in frames:
                 del f[key]
-    blocks = [f.get("glshade") if isinstance(f.get("glshade"), dict) else {} for f in frames]
+    blocks = [g if isinstance(g := f.get("glshade"), dict) else {} for f in frames]
     lights = [b.get("lights") for b in blocks]
     if frames and lights[0] is not None and all(li == lights[0] for li in lights):
         shared["glshade"] = {"lights": lights[0]}
@@ -458,18 +473,24 @@ def read_transforms(path: str | os.PathLike) -> list[Pose]:
         where = f"--poses {path}: frames[{i}]"
         if not isinstance(frame, dict):
             raise PosesError(f"{where} must be an object")
-        size = []
+        dims = []
         for key in ("w", "h"):
             v = _field(where, frame, top, key)
-            bad = isinstance(v, bool) or not isinstance(v, (int, float))
-            if bad or not math.isfinite(v) or v < 1 or v != int(v):
+            if (
+                isinstance(v, bool)
+                or not isinstance(v, (int, float))
+                or not math.isfinite(v)
+                or v < 1
+                or v != int(v)
+            ):
                 raise PosesError(f"{where}.{key} = {v!r} must be a whole number of pixels >= 1")
-            size.append(int(v))
-        size = (size[0], size[1])
+            dims.append(int(v))
+        size = (dims[0], dims[1])
         camera = _pose_camera(where, frame, top, size)
         fp = frame.get("file_path")
         extra = {k: v for k, v in frame.items() if k.endswith("_file_path") or k == "mask_path"}
-        block = frame.get("glshade") if isinstance(frame.get("glshade"), dict) else {}
+        g = frame.get("glshade")
+        block = g if isinstance(g, dict) else {}
         samples = block.get("samples")
         if samples is not None and (
             isinstance(samples, bool) or not isinstance(samples, int) or samples < 0

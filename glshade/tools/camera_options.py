@@ -39,7 +39,7 @@ def parse_intrinsics(text: str) -> tuple[float, float, float, float]:
         raise argparse.ArgumentTypeError(
             f"{text!r} must be four numbers FX,FY,CX,CY in pixels, e.g. 500,500,320,240"
         )
-    return values  # type: ignore[return-value]
+    return values
 
 
 def add_intrinsics_argument(parser) -> None:
@@ -108,7 +108,7 @@ def apply_camera_options(args: argparse.Namespace, scene):
     if "ortho" in given:
         changes.update(projection="orthographic", height=given["ortho"], **no_calibration)
     if "intrinsics" in given:
-        fx, fy, cx, cy = given["intrinsics"]
+        fx, fy, cx, cy = args.intrinsics
         changes.update(projection="perspective", fov=None, fx=fx, fy=fy, cx=cx, cy=cy)
     try:
         cam = replace(cam, **changes)
