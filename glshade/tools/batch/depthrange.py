@@ -102,7 +102,7 @@ def settle_depth_scale(jobs: Sequence) -> list:
         if far > top:
             top, where = far, j
     if where is None:
-        return jobs
+        return list(jobs)
     fit = PNG16_TOP / top if top > 0 else 1e6
     if auto:
         scale = round_scale(fit)

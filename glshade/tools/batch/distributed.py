@@ -91,7 +91,8 @@ class _Watch:
     submitting to a closed client forever."""
 
     def __init__(self, client, name: str) -> None:
-        self.client, self.name, self.since = client, name, None
+        self.client, self.name = client, name
+        self.since: float | None = None  # when the scheduler was first seen gone
 
     def check(self, exc: BaseException | None = None) -> None:
         import time

@@ -14,8 +14,12 @@ import os
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from glshade.errors import SceneError
+
+if TYPE_CHECKING:
+    from glshade.scene.poses import Pose
 
 MESH_EXTENSIONS = ("obj", "ply", "stl", "off", "glb", "gltf")
 SCENE_EXTENSIONS = ("toml",)
@@ -66,7 +70,7 @@ class Job:
     encoding: str = "srgb"
     view_mode: str | None = None  # "turntable" | "sphere" | "poses" when ``view`` is set
     band: tuple[float, float] | None = None  # sphere views: elevations (degrees)
-    pose: object | None = None  # glshade.scene.poses.Pose of a --poses view
+    pose: Pose | None = None  # the frame of a --poses view
     compression: int | None = None  # PNG zlib level (None: pillow's default)
     outputs: tuple = (("color", None),)  # (name, format) specs (glshade.imaging.outputs_io)
     normal_space: str = "world"
@@ -86,10 +90,13 @@ class Job:
             p["view"] = self.view
             p["views"] = self.views
             if self.view_mode == "sphere":
+                assert self.band is not None, "a sphere view has its elevation band"
                 p["sphere"] = list(self.band)
             elif self.view_mode == "poses":
+                assert self.pose is not None, "a poses view has its pose"
                 p["pose"] = self.pose.file_path
             else:
+                assert self.views is not None, "a turntable view knows how many views there are"
                 p["azimuth"] = 360.0 * self.view / self.views
             if self.view_mode != "poses":
                 p["light_frame"] = self.light_frame
@@ -413,7 +420,7 @@ def plan(
                     "turntable" if turntable else "sphere" if views else "poses" if poses else None
                 )
                 for view in range(count) if count else (None,):
-                    pose = pose_list[view] if pose_list else None
+                    pose = pose_list[view] if pose_list and view is not None else None
                     name = stem
                     if method is not None:
                         name += f"_{method}"
@@ -428,12 +435,14 @@ def plan(
                             method=method,
                             lights=lights,
                             light_set=k,
-                            light_spec=light_sets[k] if k is not None else None,
+                            light_spec=light_sets[k]
+                            if light_sets is not None and k is not None
+                            else None,
                             view=view,
                             views=count if view is not None else None,
                             elevation=float(elevation) if elevation is not None else None,
                             light_frame=light_frame,
-                            size=tuple(size)
+                            size=(size[0], size[1])
                             if size is not None
                             else (pose.size if pose is not None else None),
                             samples=samples
@@ -472,12 +481,12 @@ def _keep_input(poses: Path, out: Path, jobs: Sequence[Job]) -> None:
         return
     if not same:
         return
-    views = [j for j in jobs if j.pose is not None]
+    views = [(j, j.pose) for j in jobs if j.pose is not None]
     if not views:
         return
     mine = all(
-        j.pose.file_path == os.path.relpath(j.output, out) and j.pose.samples is not None
-        for j in views
+        pose.file_path == os.path.relpath(j.output, out) and pose.samples is not None
+        for j, pose in views
     )
     if not mine:
         raise SceneError(

@@ -310,7 +310,12 @@ def _check_devices(devices, backend: str, dask: bool) -> tuple[int, ...]:
         return ()
     from glshade.gpu.context import create_context, device_index
 
-    out = tuple(device_index(d) for d in devices)
+    indices = []
+    for d in devices:
+        n = device_index(d)
+        assert n is not None, "device_index of a given device is its number"
+        indices.append(n)
+    out = tuple(indices)
     if dask:
         raise SceneError(
             "--devices applies to this machine's workers; on Dask give each worker its "

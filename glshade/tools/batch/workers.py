@@ -16,11 +16,15 @@ import time
 from collections import OrderedDict
 from collections.abc import Sequence
 from dataclasses import replace
+from typing import TYPE_CHECKING
 
 from glshade.errors import BackendError, GlshadeError, SceneError
 from glshade.tools.batch.dataset import pose_record
 from glshade.tools.batch.planning import Job, Source
 from glshade.tools.stopping import uninterrupted
+
+if TYPE_CHECKING:
+    from glshade.scene.model import RenderChanges
 
 
 def now_utc() -> str:
@@ -36,11 +40,14 @@ def _load_source(src: Source):
 
     if src.kind == "invalid":
         raise SceneError(src.error)
+    if src.kind == "builtin":
+        assert src.builtin is not None, "a builtin source has its name"
+        mesh = builtin(src.builtin, **dict(src.params))
+        return Scene(meshes=(SceneMesh(mesh),))
+    assert src.path is not None, f"a {src.kind} source has its path"
     if src.kind == "scene":
         return load_scene(src.path)
-    mesh = (
-        builtin(src.builtin, **dict(src.params)) if src.kind == "builtin" else load_mesh(src.path)
-    )
+    mesh = load_mesh(src.path)
     return Scene(meshes=(SceneMesh(mesh),))
 
 
@@ -52,14 +59,21 @@ def build_scene(job: Job, base=None):
     from glshade.scene import camera as camera_mod
 
     scene = base if base is not None else _load_source(job.source)
-    given = {"method": job.method, "samples": job.samples, "controls": job.controls}
-    given["size"] = None if job.size is None else tuple(job.size)
-    changes = {key: value for key, value in given.items() if value is not None}
+    changes: RenderChanges = {}
+    if job.method is not None:
+        changes["method"] = job.method
+    if job.samples is not None:
+        changes["samples"] = job.samples
+    if job.controls is not None:
+        changes["controls"] = job.controls
+    if job.size is not None:
+        changes["size"] = (job.size[0], job.size[1])
     if changes:
         scene = scene.with_render(**changes)
     if job.lights is not None:
         scene = replace(scene, lights=tuple(job.lights))
     if job.view_mode == "poses":
+        assert job.pose is not None, "a poses view has its pose"
         lights = scene.lights
         if job.lights is None and job.pose.lights is not None:
             lights = job.pose.lights
@@ -78,10 +92,16 @@ def build_scene(job: Job, base=None):
             w, h = scene.render.size
             cam = camera_mod.auto_camera(scene.bounds, w / h, points=scene.points)
         if job.view_mode == "sphere":
+            assert job.views is not None and job.band is not None and job.view is not None, (
+                "a sphere view has its index, count and band"
+            )
             moved = camera_mod.sphere_view(cam, job.views, job.band, job.view)
             rot = camera_mod.rotation_between(cam, moved)
         else:
-            azimuth = 360.0 * job.view / job.views if job.view is not None else 0.0
+            azimuth = 0.0
+            if job.view is not None:
+                assert job.views is not None, "a turntable view knows how many views there are"
+                azimuth = 360.0 * job.view / job.views
             moved, rot = camera_mod.orbit(cam, azimuth, job.elevation)
         lights = scene.lights
         if job.light_frame == "camera":
@@ -178,7 +198,7 @@ class Worker:
         """Render a job: ``(record, write, t0)`` with ``write`` the callable that writes
         its files (None when the render failed; the record then says why)."""
         t0 = time.perf_counter()
-        rec = {
+        rec: dict[str, object] = {
             "input": job.source.spec,
             "kind": job.source.kind,
             "params": job.params,
@@ -317,13 +337,16 @@ def _save(job: Job, result) -> None:
     if job.outputs == (("color", None),) and not job.output.endswith(".npz"):
         save_color(job.output, result, encoding=job.encoding, compression=job.compression)
         return
+    depth_scale = job.depth_scale  # "auto" is settled by the runner before jobs render
+    if isinstance(depth_scale, str):
+        raise SceneError(f"--depth-scale {depth_scale!r} must be a positive number")
     write_outputs(
         result,
         job.output,
         job.outputs,
         encoding=job.encoding,
         compression=job.compression,
-        depth_scale=job.depth_scale,
+        depth_scale=depth_scale,
     )
 
 
