@@ -31,10 +31,11 @@ from __future__ import annotations
 
 import math
 import os
+import tomllib
 from collections.abc import Callable, Mapping
 from dataclasses import fields
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeGuard
 
 from glshade.errors import GlshadeError, SceneError
 from glshade.files import read_regular_file
@@ -48,11 +49,6 @@ from glshade.scene.model import (
     Scene,
     SceneMesh,
 )
-
-try:  # Python >= 3.11
-    import tomllib
-except ModuleNotFoundError:  # pragma: no cover - Python 3.10
-    import tomli as tomllib  # type: ignore[no-redef]
 
 __all__ = ["load_scene", "parse_scene"]
 
@@ -86,7 +82,7 @@ MESH_OPTIONS = MESH_KEYS[2:4] + MESH_KEYS[5:]
 # Each takes the full key path ("[render] size") for its message and returns the value.
 
 
-def _is_number(value: object) -> bool:
+def _is_number(value: object) -> TypeGuard[int | float]:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
@@ -94,12 +90,12 @@ def _number(where: str, value: object) -> float | int:
     if not _is_number(value):
         raise SceneError(f"{where} = {value!r} must be a number")
     try:
-        finite = math.isfinite(float(value))  # type: ignore[arg-type]
+        finite = math.isfinite(float(value))
     except OverflowError:
         finite = False
     if not finite:
         raise SceneError(f"{where} = {value!r} must be a finite number")
-    return value  # type: ignore[return-value]
+    return value
 
 
 def _whole(where: str, value: object) -> int:
