@@ -65,7 +65,8 @@ from glshade.tools.batch.planning import (
     plan,
 )
 from glshade.tools.batch.runner import Summary, run_jobs
-from glshade.tools.batch.workers import Worker, build_scene, render_chunk, worker_state
+from glshade.tools.batch.scenes import build_scene
+from glshade.tools.batch.workers import Worker, render_chunk, worker_state
 
 __all__ = [
     "FORMATS",

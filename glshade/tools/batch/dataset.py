@@ -23,6 +23,7 @@ from pathlib import Path
 
 from glshade.errors import GlshadeError
 from glshade.scene.poses import TRANSFORMS, frame_record, write_transforms
+from glshade.tools.batch.scenes import build_scene, load_source
 
 
 def pose_record(job, scene) -> dict:
@@ -60,7 +61,6 @@ class Frames:
     def of(self, job) -> dict | None:
         """The ``frames[]`` entry of ``job``'s view (None for a job without a view, or one
         whose input no longer loads)."""
-        from glshade.tools.batch.workers import _load_source, build_scene
 
         if job.view is None or job.source.kind == "invalid":
             return None
@@ -68,7 +68,7 @@ class Frames:
         key = (src.kind, src.path, src.builtin, src.params)
         if key not in self._bases:
             try:
-                self._bases[key] = _load_source(src)
+                self._bases[key] = load_source(src)
             except GlshadeError:
                 self._bases[key] = None
         if self._bases[key] is None:

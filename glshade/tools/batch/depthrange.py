@@ -20,6 +20,7 @@ from dataclasses import replace
 import numpy as np
 
 from glshade.errors import GlshadeError, SceneError
+from glshade.tools.batch.scenes import build_scene, load_source
 
 #: The largest value of a 16-bit PNG.
 PNG16_TOP = 65535
@@ -76,7 +77,6 @@ def settle_depth_scale(jobs: Sequence) -> list:
         A given ``--depth-scale`` at which the farthest depth of some view would pass
         65535: the message names the farthest depth and the largest scale that fits.
     """
-    from glshade.tools.batch.workers import _load_source, build_scene
 
     wanted = [(j, png_depths(j)) for j in jobs]
     wanted = [(j, names) for j, names in wanted if names]
@@ -90,7 +90,7 @@ def settle_depth_scale(jobs: Sequence) -> list:
         key = (j.source.kind, j.source.path, j.source.builtin, j.source.params)
         if key not in bases:
             try:
-                bases[key] = _load_source(j.source)
+                bases[key] = load_source(j.source)
             except GlshadeError:  # the job reports its own failure when it runs
                 bases[key] = None
         if bases[key] is None:

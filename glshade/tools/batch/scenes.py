@@ -1,0 +1,91 @@
+"""A batch job's scene: its input loaded (:func:`load_source`) and its sweep point applied
+(:func:`build_scene`).
+
+The workers render these scenes; the depth range and the dataset folder build the same
+scenes without rendering, so they live here, apart from the workers.
+"""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+from glshade.errors import SceneError
+from glshade.scene.model import RenderChanges, Scene, SceneMesh
+from glshade.tools.batch.planning import Job, Source
+
+
+def load_source(src: Source) -> Scene:
+    """The Scene an input describes, before the job's overrides."""
+    from glshade.meshes import builtin, load_mesh
+    from glshade.scene.loader import load_scene
+
+    if src.kind == "invalid":
+        raise SceneError(src.error)
+    if src.kind == "builtin":
+        assert src.builtin is not None, "a builtin source has its name"
+        mesh = builtin(src.builtin, **dict(src.params))
+        return Scene(meshes=(SceneMesh(mesh),))
+    assert src.path is not None, f"a {src.kind} source has its path"
+    if src.kind == "scene":
+        return load_scene(src.path)
+    mesh = load_mesh(src.path)
+    return Scene(meshes=(SceneMesh(mesh),))
+
+
+def build_scene(job: Job, base: Scene | None = None) -> Scene:
+    """The Scene of one job: its source with the sweep point applied.
+
+    ``base`` is the source's Scene when already loaded (the worker caches them).
+    """
+    from glshade.scene import camera as camera_mod
+
+    scene = base if base is not None else load_source(job.source)
+    changes: RenderChanges = {}
+    if job.method is not None:
+        changes["method"] = job.method
+    if job.samples is not None:
+        changes["samples"] = job.samples
+    if job.controls is not None:
+        changes["controls"] = job.controls
+    if job.size is not None:
+        changes["size"] = (job.size[0], job.size[1])
+    if changes:
+        scene = scene.with_render(**changes)
+    if job.lights is not None:
+        scene = replace(scene, lights=tuple(job.lights))
+    if job.view_mode == "poses":
+        assert job.pose is not None, "a poses view has its pose"
+        lights = scene.lights
+        if job.lights is None and job.pose.lights is not None:
+            lights = job.pose.lights
+        return replace(scene, camera=job.pose.camera, lights=lights)
+    if job.intrinsics is not None:
+        from glshade.tools.camera_options import with_intrinsics
+
+        cam = scene.camera
+        if cam is None:
+            w, h = scene.render.size
+            cam = camera_mod.auto_camera(scene.bounds, w / h, points=scene.points)
+        scene = replace(scene, camera=with_intrinsics(cam, job.intrinsics))
+    if job.view is not None or job.elevation is not None:
+        cam = scene.camera
+        if cam is None:
+            w, h = scene.render.size
+            cam = camera_mod.auto_camera(scene.bounds, w / h, points=scene.points)
+        if job.view_mode == "sphere":
+            assert job.views is not None and job.band is not None and job.view is not None, (
+                "a sphere view has its index, count and band"
+            )
+            moved = camera_mod.sphere_view(cam, job.views, job.band, job.view)
+            rot = camera_mod.rotation_between(cam, moved)
+        else:
+            azimuth = 0.0
+            if job.view is not None:
+                assert job.views is not None, "a turntable view knows how many views there are"
+                azimuth = 360.0 * job.view / job.views
+            moved, rot = camera_mod.orbit(cam, azimuth, job.elevation)
+        lights = scene.lights
+        if job.light_frame == "camera":
+            lights = camera_mod.orbit_lights(lights, rot, moved.target)
+        scene = replace(scene, camera=moved, lights=lights)
+    return scene
