@@ -33,10 +33,11 @@ from __future__ import annotations
 
 import math
 import os
+import tomllib
 from collections.abc import Callable, Mapping
 from dataclasses import fields
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeGuard
 
 from glshade.errors import GlshadeError, SceneError
 from glshade.files import read_regular_file
@@ -50,11 +51,6 @@ from glshade.scene.model import (
     Scene,
     SceneMesh,
 )
-
-try:  # Python >= 3.11
-    import tomllib
-except ModuleNotFoundError:  # pragma: no cover - Python 3.10
-    import tomli as tomllib  # type: ignore[no-redef]
 
 __all__ = ["load_scene", "parse_scene"]
 
@@ -99,7 +95,7 @@ MESH_OPTIONS = MESH_KEYS[2:4] + MESH_KEYS[5:]
 # Each takes the full key path ("[render] size") for its message and returns the value.
 
 
-def _is_number(value: object) -> bool:
+def _is_number(value: object) -> TypeGuard[int | float]:
     return isinstance(value, (int, float)) and not isinstance(value, bool)
 
 
@@ -107,12 +103,12 @@ def _number(where: str, value: object) -> float | int:
     if not _is_number(value):
         raise SceneError(f"{where} = {value!r} must be a number")
     try:
-        finite = math.isfinite(float(value))  # type: ignore[arg-type]
+        finite = math.isfinite(float(value))
     except OverflowError:
         finite = False
     if not finite:
         raise SceneError(f"{where} = {value!r} must be a finite number")
-    return value  # type: ignore[return-value]
+    return value
 
 
 def _whole(where: str, value: object) -> int:
@@ -534,7 +530,7 @@ def parse_scene(
     if "lights" not in data or "camera" not in data:  # a glTF's own, where the scene has none
         from glshade.tools.file_scene import scene_file_defaults
 
-        lights, camera = scene_file_defaults(meshes, data, base, lights, camera)
+        lights, camera = scene_file_defaults(meshes, dict(data), base, lights, camera)
     return _build(
         ctx, "", "scene", Scene, meshes=meshes, lights=lights, camera=camera, render=render
     )

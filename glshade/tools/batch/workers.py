@@ -1,5 +1,5 @@
-"""Batch workers: build a job's scene, render it with this process's one GL context, write
-the image, and return the manifest record.
+"""Batch workers: render a job's scene (:mod:`glshade.tools.batch.scenes`) with this
+process's one GL context, write the image, and return the manifest record.
 
 The local pool and Dask both run :func:`render_chunk`; each worker keeps its Renderer in a
 module global (one per thread, since a GL context is current on one thread) and the last
@@ -20,74 +20,13 @@ from dataclasses import replace
 from glshade.errors import BackendError, GlshadeError, SceneError
 from glshade.tools.batch.dataset import pose_record
 from glshade.tools.batch.planning import Job, Source
+from glshade.tools.batch.scenes import build_scene, load_source
 from glshade.tools.stopping import uninterrupted
 
 
 def now_utc() -> str:
     """The current UTC time as the manifest writes it (ISO 8601, milliseconds)."""
     return _dt.datetime.now(_dt.UTC).isoformat(timespec="milliseconds")
-
-
-def _load_source(src: Source):
-    """The Scene an input describes, before the job's overrides."""
-    from glshade.meshes import builtin, load_mesh
-    from glshade.scene.loader import load_scene
-    from glshade.scene.model import Scene, SceneMesh
-
-    if src.kind == "invalid":
-        raise SceneError(src.error)
-    if src.kind == "scene":
-        return load_scene(src.path)
-    mesh = (
-        builtin(src.builtin, **dict(src.params)) if src.kind == "builtin" else load_mesh(src.path)
-    )
-    return Scene(meshes=(SceneMesh(mesh),))
-
-
-def build_scene(job: Job, base=None):
-    """The Scene of one job: its source with the sweep point applied.
-
-    ``base`` is the source's Scene when already loaded (the worker caches them).
-    """
-    from glshade.scene import camera as camera_mod
-
-    scene = base if base is not None else _load_source(job.source)
-    given = {"method": job.method, "samples": job.samples, "controls": job.controls}
-    given["size"] = None if job.size is None else tuple(job.size)
-    changes = {key: value for key, value in given.items() if value is not None}
-    if changes:
-        scene = scene.with_render(**changes)
-    if job.lights is not None:
-        scene = replace(scene, lights=tuple(job.lights))
-    if job.view_mode == "poses":
-        lights = scene.lights
-        if job.lights is None and job.pose.lights is not None:
-            lights = job.pose.lights
-        return replace(scene, camera=job.pose.camera, lights=lights)
-    if job.intrinsics is not None:
-        from glshade.tools.camera_options import with_intrinsics
-
-        cam = scene.camera
-        if cam is None:
-            w, h = scene.render.size
-            cam = camera_mod.auto_camera(scene.bounds, w / h, points=scene.points)
-        scene = replace(scene, camera=with_intrinsics(cam, job.intrinsics))
-    if job.view is not None or job.elevation is not None:
-        cam = scene.camera
-        if cam is None:
-            w, h = scene.render.size
-            cam = camera_mod.auto_camera(scene.bounds, w / h, points=scene.points)
-        if job.view_mode == "sphere":
-            moved = camera_mod.sphere_view(cam, job.views, job.band, job.view)
-            rot = camera_mod.rotation_between(cam, moved)
-        else:
-            azimuth = 360.0 * job.view / job.views if job.view is not None else 0.0
-            moved, rot = camera_mod.orbit(cam, azimuth, job.elevation)
-        lights = scene.lights
-        if job.light_frame == "camera":
-            lights = camera_mod.orbit_lights(lights, rot, moved.target)
-        scene = replace(scene, camera=moved, lights=lights)
-    return scene
 
 
 # --- the worker side ---------------------------------------------------------------------
@@ -120,7 +59,7 @@ class Worker:
         hit = self._sources.get(key)
         if hit is None or hit[0] != mtime:
             try:
-                hit = (mtime, _load_source(src), None)
+                hit = (mtime, load_source(src), None)
             except GlshadeError as exc:  # a bad input fails once per worker, not per view
                 hit = (mtime, None, exc)
             self._sources[key] = hit
@@ -178,7 +117,7 @@ class Worker:
         """Render a job: ``(record, write, t0)`` with ``write`` the callable that writes
         its files (None when the render failed; the record then says why)."""
         t0 = time.perf_counter()
-        rec = {
+        rec: dict[str, object] = {
             "input": job.source.spec,
             "kind": job.source.kind,
             "params": job.params,
@@ -317,13 +256,16 @@ def _save(job: Job, result) -> None:
     if job.outputs == (("color", None),) and not job.output.endswith(".npz"):
         save_color(job.output, result, encoding=job.encoding, compression=job.compression)
         return
+    depth_scale = job.depth_scale  # "auto" is settled by the runner before jobs render
+    if isinstance(depth_scale, str):
+        raise SceneError(f"--depth-scale {depth_scale!r} must be a positive number")
     write_outputs(
         result,
         job.output,
         job.outputs,
         encoding=job.encoding,
         compression=job.compression,
-        depth_scale=job.depth_scale,
+        depth_scale=depth_scale,
     )
 
 
