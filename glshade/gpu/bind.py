@@ -81,8 +81,8 @@ def bind_draw(
         set_uniform(prog, "u_light_dir", np.stack(dirs))
     if points:
         set_uniform(prog, "u_light_pos", np.stack(points))
-    for name, value in spot.uniforms(lights, to_frame, frame.scale).items():
-        set_uniform(prog, name, value)
+    for spot_name, spot_value in spot.uniforms(lights, to_frame, frame.scale).items():
+        set_uniform(prog, spot_name, spot_value)
     if variant.specular:
         set_uniform(prog, "u_specular_color", tuple(mat.specular_color))
         set_uniform(prog, "u_specular", mat.specular)

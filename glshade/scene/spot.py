@@ -109,12 +109,12 @@ def distance_factor(light: Light, points: np.ndarray) -> np.ndarray | float:
     return out
 
 
-def light_factor(light: Light, points: np.ndarray) -> np.ndarray | float:
-    """What multiplies a light's diffuse and specular terms at world points (..., 3):
-    1 for directional and point lights, cone × distance falloff for a spot light."""
+def light_factor(light: Light, points: np.ndarray) -> np.ndarray:
+    """(...) float64: what multiplies a light's diffuse and specular terms at world points
+    (..., 3): 1 for directional and point lights, cone × distance falloff for a spot light."""
     if light.type != "spot":
-        return 1.0
-    return cone_factor(light, points) * distance_factor(light, points)
+        return np.ones(np.shape(points)[:-1])
+    return np.asarray(cone_factor(light, points) * distance_factor(light, points))
 
 
 def falloff_uniform(light: Light, scale: float) -> tuple[float, float, float]:

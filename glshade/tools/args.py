@@ -51,14 +51,16 @@ def parse_light(text: str) -> Light:
             raise argparse.ArgumentTypeError(f"light {text!r}: give {what}")
         return got
 
-    xyz = numbers(1, 3, "three coordinates X,Y,Z")
+    x, y, z = numbers(1, 3, "three coordinates X,Y,Z")
+    xyz = (x, y, z)
     intensity = numbers(len(parts) - 1, 1, "one intensity")[0] if len(parts) == counts[1] else 1.0
     try:
         if kind == "directional":
             return Light("directional", direction=xyz, intensity=intensity)
         if kind == "point":
             return Light("point", position=xyz, intensity=intensity)
-        axis = numbers(2, 3, "three direction components DX,DY,DZ")
+        dx, dy, dz = numbers(2, 3, "three direction components DX,DY,DZ")
+        axis = (dx, dy, dz)
         inner, outer = numbers(3, 2, "the cone's two half-angles INNER,OUTER in degrees")
         return Light(
             "spot",
