@@ -43,7 +43,7 @@ _EXPORTS = {
     "Prepared": "gpu.prepared",
     "Renderer": "gpu.renderer",
     "RenderResult": "gpu.result",
-    "render": "gpu.renderer",
+    "render": "gpu.defaults",
     "ALL_METHODS": "scene.model",
     "METHODS": "scene.model",
     "Camera": "scene.model",

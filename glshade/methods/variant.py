@@ -24,7 +24,8 @@ from glshade.gpu.limits import GLLimits
 from glshade.methods import registry
 from glshade.methods.base import Method, own_defines
 from glshade.scene.camera import Frame
-from glshade.scene.model import LIGHT_TYPES, Light, Material, RenderSettings
+from glshade.scene.lighting import LIGHT_TYPES
+from glshade.scene.model import Light, Material, RenderSettings
 
 #: Most lights a render takes (two culling bits each in one uint32).
 MAX_LIGHTS = 16

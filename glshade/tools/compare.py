@@ -91,7 +91,7 @@ def compare(
     """
     if scale not in SCALES:
         raise SceneError(f"heat-map scale {scale!r}; use one of {', '.join(SCALES)}")
-    from glshade.gpu.renderer import default_renderer
+    from glshade.gpu.defaults import default_renderer
 
     analytic = all(m.mesh.analytic.get("kind") for m in scene.meshes)
     if methods is None:

@@ -10,7 +10,7 @@ import pytest
 
 import glshade
 from glshade import Light, RenderError, RenderSettings, Scene, SceneMesh, builtin
-from glshade.gpu import renderer as renderer_mod
+from glshade.gpu import defaults as defaults_mod
 from glshade.gpu.threads import Owner, PerThread
 
 
@@ -55,7 +55,7 @@ def test_glshade_render_works_from_many_threads_at_once(glshade_gl):
             barrier.wait(timeout=60)
             for _ in range(3):
                 results[i] = glshade.render(_scene()).color
-            renderer_mod.release_default()  # this thread's renderer, in this thread
+            defaults_mod.release_default()  # this thread's renderer, in this thread
         except BaseException as exc:
             errors.append(exc)
 
