@@ -42,8 +42,8 @@ from typing import Any, TypeGuard
 from glshade.errors import GlshadeError, SceneError
 from glshade.files import read_regular_file
 from glshade.meshes.mesh import Mesh
+from glshade.scene.lighting import LIGHT_TYPES
 from glshade.scene.model import (
-    LIGHT_TYPES,
     Camera,
     Light,
     Material,
