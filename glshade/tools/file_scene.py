@@ -3,11 +3,11 @@ and the lights and camera a glTF file carries (``KHR_lights_punctual``, ``camera
 nothing else sets them.
 
 glshade's point lights do not fall off with distance, glTF's do (inverse square, the
-intensity in candela at 1 m); a file's point or spot light is therefore given the
-intensity it has at the centre of the scene's bounds (``intensity / d²``), which is what
-a surface there receives from it. Directional lights keep their intensity (lux). A spot
-light becomes a point light at its position (glshade draws no cone yet): the part's
-report says so. The first camera of the first file that has one is used.
+intensity in candela at 1 m); a file's point light is therefore given the intensity it has
+at the centre of the scene's bounds (``intensity / d²``), which is what a surface there
+receives from it. A spot light is a glshade spot light with the file's cone and
+``attenuation = "inverse-square"``, as KHR_lights_punctual defines it. Directional lights
+keep their intensity (lux). The first camera of the first file that has one is used.
 """
 
 from __future__ import annotations
@@ -62,8 +62,6 @@ def file_lights_camera(
             continue
         for li in got.lights if want_lights else ():
             lights.append(_light(li, centre))
-            if li["type"] == "spot":
-                notes.append(f"{name}: spot light {li['name']} drawn as a point light (no cone)")
         if want_lights and got.lights:
             used.append(f"{len(got.lights)} KHR_lights_punctual light(s) of {name} (none given)")
         if want_camera and camera is None and got.cameras:
@@ -81,6 +79,17 @@ def _light(li: dict, centre: np.ndarray) -> Light:
     if li["type"] == "directional":
         return Light(
             "directional", direction=li["direction"], color=li["color"], intensity=li["intensity"]
+        )
+    if li["type"] == "spot":  # glTF's cone and inverse-square falloff, as the file means
+        return Light(
+            "spot",
+            position=li["position"],
+            direction=li["direction"],
+            inner_angle=li["inner_angle"],
+            outer_angle=li["outer_angle"],
+            color=li["color"],
+            intensity=li["intensity"],
+            attenuation="inverse-square",
         )
     d2 = float(np.sum((np.asarray(li["position"]) - centre) ** 2))
     intensity = li["intensity"] / d2 if d2 > 0.0 else li["intensity"]

@@ -781,3 +781,27 @@ def test_a_signal_during_the_late_trimesh_import_is_not_swallowed(tmp_path, monk
     finally:
         signal.signal(signal.SIGTERM, old)
         sys.modules.pop("swallowing_module", None)
+
+
+def test_a_gltf_spot_light_is_a_spot_light_with_its_cone_and_falloff(tmp_path):
+    import math
+
+    from glshade.scene.loader import load_scene
+
+    cone = {"innerConeAngle": math.radians(10.0), "outerConeAngle": math.radians(30.0)}
+    spot = {"type": "spot", "intensity": 8.0, "spot": cone}
+    nodes = [
+        {"mesh": 0},  # glTF lights shine along the node's -z: straight down at the quad
+        {"extensions": {"KHR_lights_punctual": {"light": 0}}, "translation": [0, 0, 2]},
+    ]
+    ext = {"KHR_lights_punctual": {"lights": [spot]}}
+    doc = gltf(
+        QUAD, QUAD_FACES, nodes=nodes, extra={"extensions": ext, "scenes": [{"nodes": [0, 1]}]}
+    )
+    write(tmp_path / "s.gltf", doc)
+    (tmp_path / "s.toml").write_text('[[meshes]]\nfile = "s.gltf"\n')
+    (light,) = load_scene(tmp_path / "s.toml").lights
+    assert light.type == "spot" and light.position == (0.0, 0.0, 2.0)
+    assert light.inner_angle == pytest.approx(10.0) and light.outer_angle == pytest.approx(30.0)
+    np.testing.assert_allclose(light.axis, (0.0, 0.0, -1.0), atol=1e-12)
+    assert light.attenuation == "inverse-square" and light.intensity == pytest.approx(8.0)
