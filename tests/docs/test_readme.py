@@ -316,8 +316,13 @@ def test_the_changelog_keeps_a_changelog():
     text = _text(CHANGELOG)
     head, _, rest = text.partition("## [Unreleased]\n")
     assert rest, "CHANGELOG.md needs an [Unreleased] section"
-    assert rest.lstrip().startswith("<!-- unreleased entries -->")
-    assert f"## [{glshade.__version__}]" in rest
+    unreleased, _, released = rest.partition(f"## [{glshade.__version__}]")
+    assert released, f"CHANGELOG.md needs a [{glshade.__version__}] section after [Unreleased]"
+    # what changed since, in headed groups of bullets (Keep a Changelog), none of them empty
+    groups = re.split(r"^### .+$", unreleased, flags=re.M)
+    assert groups[0].strip() == "" and len(groups) > 1, "group [Unreleased] under ### headings"
+    for group in groups[1:]:
+        assert re.search(r"^- \S", group, re.M), "an empty ### group under [Unreleased]"
 
 
 # --- the public API's docstrings ----------------------------------------------------------
