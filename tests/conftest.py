@@ -18,6 +18,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
+
 TESTS = Path(__file__).resolve().parent
 LAYER_MARKS = {"gpu": ("gl",), "cli": ("subprocess",)}
 GL_FIXTURES = {"glshade_gl", "glshade_renderer"}
@@ -33,3 +35,48 @@ def pytest_collection_modifyitems(config, items) -> None:
             item.add_marker(name)
         if GL_FIXTURES & set(item.fixturenames) and "gl" not in item.keywords:
             item.add_marker("gl")
+
+
+@pytest.fixture
+def scratch_method():
+    """A method registered at run time for one test (a copy of phong's setup with its own
+    GLSL written to a temporary package), removed after."""
+    import textwrap
+
+    import glshade
+    from glshade.methods import registry
+
+    made = []
+
+    def make(name, glsl_text, evaluate=True, tmp_path=None, **attrs):
+        pkg = tmp_path / f"pkg_{name.replace('-', '_')}"
+        pkg.mkdir()
+        (pkg / "__init__.py").write_text("")
+        (pkg / f"{name}.glsl").write_text(textwrap.dedent(glsl_text))
+
+        class Scratch(glshade.Method):
+            vertex_normal = True
+            position = "lighting"
+
+        Scratch.name = name
+        Scratch.description = "a test method"
+        Scratch.glsl = f"{name}.glsl"
+        Scratch.package = pkg.name
+        for k, v in attrs.items():
+            setattr(Scratch, k, v)
+        if evaluate:
+            Scratch.evaluate = lambda self, px: px.lighting(px.phong_normals(), px.positions)
+        import sys
+
+        sys.path.insert(0, str(tmp_path))
+        m = glshade.register_method(Scratch())
+        made.append((m, str(tmp_path)))
+        return m
+
+    yield make
+    import sys
+
+    for m, path in made:
+        registry.unregister_method(m.name)
+        sys.path.remove(path)
+        sys.modules.pop(m.package, None)

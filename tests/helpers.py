@@ -101,3 +101,16 @@ def assert_finite_and_bounded(scene, color: np.ndarray, covered: np.ndarray) -> 
     slack = 1e-6 * (1.0 + hi)  # float32 rounding
     assert (rgb >= lo - slack).all(), (rgb.min(axis=0), lo)
     assert (rgb <= hi + slack).all(), (rgb.max(axis=0), hi)
+
+
+#: phong's GLSL, for methods the tests register at run time (the scratch_method fixture)
+PHONG_GLSL = """
+smooth VARYING vec3 v_n;
+#if defined VERTEX_SHADER
+void method_vertex(vec3 position, float W) { v_n = in_normal * W; }
+#elif defined FRAGMENT_SHADER
+vec3 method_shade(vec3 b, vec3 p, float inv_w) {
+    return shade_normal(normalize(v_n), p);
+}
+#endif
+"""

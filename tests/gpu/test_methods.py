@@ -2,16 +2,15 @@
 errors of a method that is wrong (name clash, bad GLSL, no numpy evaluation)."""
 
 import json
-import textwrap
 
 import numpy as np
 import pytest
-from helpers import vertex_coloured_ball
+from helpers import PHONG_GLSL, vertex_coloured_ball
 
 import glshade
 from glshade import Camera, Light, Material, RenderSettings, Scene, SceneMesh, builtin, cpu
 from glshade.errors import RenderError
-from glshade.methods import get_method, registry
+from glshade.methods import get_method
 from glshade.tools.cli import main
 
 ORTHO = Camera("orthographic", eye=(0.4, 0.3, 4.0), height=2.4)
@@ -27,58 +26,6 @@ def _scene(method, material=SHINY, camera=PERSP, mesh=None, **render):
     mesh = mesh if mesh is not None else builtin("icosphere", level=1)
     settings = RenderSettings(method=method, size=(64, 64), samples=0, **render)
     return Scene((SceneMesh(mesh, material=material),), LIGHTS, camera, settings)
-
-
-@pytest.fixture
-def scratch_method():
-    """A method registered at run time for one test (a copy of phong's setup with its own
-    GLSL written to a temporary package), removed after."""
-    made = []
-
-    def make(name, glsl_text, evaluate=True, tmp_path=None, **attrs):
-        pkg = tmp_path / f"pkg_{name.replace('-', '_')}"
-        pkg.mkdir()
-        (pkg / "__init__.py").write_text("")
-        (pkg / f"{name}.glsl").write_text(textwrap.dedent(glsl_text))
-
-        class Scratch(glshade.Method):
-            vertex_normal = True
-            position = "lighting"
-
-        Scratch.name = name
-        Scratch.description = "a test method"
-        Scratch.glsl = f"{name}.glsl"
-        Scratch.package = pkg.name
-        for k, v in attrs.items():
-            setattr(Scratch, k, v)
-        if evaluate:
-            Scratch.evaluate = lambda self, px: px.lighting(px.phong_normals(), px.positions)
-        import sys
-
-        sys.path.insert(0, str(tmp_path))
-        m = glshade.register_method(Scratch())
-        made.append((m, str(tmp_path)))
-        return m
-
-    yield make
-    import sys
-
-    for m, path in made:
-        registry.unregister_method(m.name)
-        sys.path.remove(path)
-        sys.modules.pop(m.package, None)
-
-
-PHONG_GLSL = """
-smooth VARYING vec3 v_n;
-#if defined VERTEX_SHADER
-void method_vertex(vec3 position, float W) { v_n = in_normal * W; }
-#elif defined FRAGMENT_SHADER
-vec3 method_shade(vec3 b, vec3 p, float inv_w) {
-    return shade_normal(normalize(v_n), p);
-}
-#endif
-"""
 
 
 def test_a_registered_method_is_accepted_everywhere_and_renders_as_phong(

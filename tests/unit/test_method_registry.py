@@ -1,68 +1,14 @@
 """Shading methods as objects: the registry, hybrid and schlick (SPEC §6), and the clear
 errors of a method that is wrong (name clash, bad GLSL, no numpy evaluation)."""
 
-import textwrap
-
 import numpy as np
 import pytest
+from helpers import PHONG_GLSL
 
 import glshade
 from glshade import Light, Material, RenderSettings, cpu
 from glshade.errors import SceneError
 from glshade.methods import MethodError, get_method, method_names, registry
-
-
-@pytest.fixture
-def scratch_method():
-    """A method registered at run time for one test (a copy of phong's setup with its own
-    GLSL written to a temporary package), removed after."""
-    made = []
-
-    def make(name, glsl_text, evaluate=True, tmp_path=None, **attrs):
-        pkg = tmp_path / f"pkg_{name.replace('-', '_')}"
-        pkg.mkdir()
-        (pkg / "__init__.py").write_text("")
-        (pkg / f"{name}.glsl").write_text(textwrap.dedent(glsl_text))
-
-        class Scratch(glshade.Method):
-            vertex_normal = True
-            position = "lighting"
-
-        Scratch.name = name
-        Scratch.description = "a test method"
-        Scratch.glsl = f"{name}.glsl"
-        Scratch.package = pkg.name
-        for k, v in attrs.items():
-            setattr(Scratch, k, v)
-        if evaluate:
-            Scratch.evaluate = lambda self, px: px.lighting(px.phong_normals(), px.positions)
-        import sys
-
-        sys.path.insert(0, str(tmp_path))
-        m = glshade.register_method(Scratch())
-        made.append((m, str(tmp_path)))
-        return m
-
-    yield make
-    import sys
-
-    for m, path in made:
-        registry.unregister_method(m.name)
-        sys.path.remove(path)
-        sys.modules.pop(m.package, None)
-
-
-PHONG_GLSL = """
-smooth VARYING vec3 v_n;
-#if defined VERTEX_SHADER
-void method_vertex(vec3 position, float W) { v_n = in_normal * W; }
-#elif defined FRAGMENT_SHADER
-vec3 method_shade(vec3 b, vec3 p, float inv_w) {
-    return shade_normal(normalize(v_n), p);
-}
-#endif
-"""
-
 
 # -- the registry -------------------------------------------------------------------------
 
