@@ -85,6 +85,12 @@ POLL_SECONDS = 0.5
 LOST_AFTER = 3.0
 
 
+def _distributed_loggers() -> list[logging.Logger]:
+    """The ``distributed`` logger and every one of its children made so far."""
+    names = [n for n in logging.Logger.manager.loggerDict if n.startswith("distributed.")]
+    return [logging.getLogger("distributed"), *map(logging.getLogger, sorted(names))]
+
+
 class _Watch:
     """Whether the client still has its scheduler: the run ends (a GlshadeError naming the
     scheduler) once the connection has been down for :data:`LOST_AFTER` seconds, rather than
@@ -138,11 +144,15 @@ def run_chunks(
 
     distributed = _import()
     client, cluster = client_for(scheduler, workers)
-    # the client logs each failed reconnection with a traceback; a lost scheduler is said
-    # in one line by _Watch, and a worker's failure comes back with its chunk
-    quiet = logging.getLogger("distributed.client")
-    level = quiet.level
-    quiet.setLevel(logging.CRITICAL)
+    # distributed logs a lost connection from several of its modules (the client's failed
+    # reconnections, the batched comm closing, tracebacks from tornado), each with its own
+    # level from dask's config: a lost scheduler is said in one line by _Watch, and a
+    # worker's failure comes back with its chunk, so all of them are quiet while it runs
+    quiet = _distributed_loggers()
+    levels = [q.level for q in quiet]
+    for q in quiet:
+        q.setLevel(logging.CRITICAL)
+    ended = False
     try:
         nworkers = max(1, len(client.scheduler_info().get("workers", {})) or workers)
         where = (
@@ -190,12 +200,15 @@ def run_chunks(
                     records = [died_record(job, exc) for job in chunk]
                 take(records)
             submit()
+        ended = True
         return where
     finally:
         try:
             client.close(timeout=5)
         except Exception:  # a client whose scheduler is gone may fail to close cleanly
             pass
-        quiet.setLevel(level)
+        if ended:  # after an error the comm threads may still log on the way out: quiet
+            for q, level in zip(quiet, levels, strict=True):
+                q.setLevel(level)
         if cluster is not None:
             cluster.close()
