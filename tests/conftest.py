@@ -80,3 +80,28 @@ def scratch_method():
         registry.unregister_method(m.name)
         sys.path.remove(path)
         sys.modules.pop(m.package, None)
+
+
+@pytest.fixture
+def clean_testing_env(monkeypatch):
+    """For the test plugin's own tests (``pytestmark = pytest.mark.usefixtures(...)``): CI
+    sets GLSHADE_REQUIRE_GL=1; the inner runs choose it themselves."""
+    for var in ("GLSHADE_REQUIRE_GL", "GLSHADE_UPDATE_GOLDENS", "GLSHADE_BACKEND"):
+        monkeypatch.delenv(var, raising=False)
+
+
+@pytest.fixture
+def inputs(tmp_path):
+    """A folder of batch inputs: two meshes (one in a subfolder), a broken one, a scene
+    file and a file that is not a mesh; an empty folder beside it."""
+    from helpers import SCENE, TETRA
+
+    d = tmp_path / "in"
+    (d / "sub").mkdir(parents=True)
+    (d / "tetra.obj").write_text(TETRA)
+    (d / "sub" / "deep.obj").write_text(TETRA)
+    (d / "broken.obj").write_text("v 0 0 0\nv 1 0 0\nf 1 2 9\n")
+    (d / "scene.toml").write_text(SCENE)
+    (d / "notes.txt").write_text("not a mesh")
+    (tmp_path / "empty").mkdir()
+    return d

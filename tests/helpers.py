@@ -114,3 +114,31 @@ vec3 method_shade(vec3 b, vec3 p, float inv_w) {
 }
 #endif
 """
+
+
+#: the test plugin's tests: an image module the inner runs import
+IMAGES = """
+import numpy as np
+
+def ramp(shift=0.0):
+    rgba = np.ones((8, 10, 4), dtype=np.float32)
+    rgba[..., 0] = np.linspace(0.0, 1.0, 10)[None, :]
+    rgba[2, 3, 1] = 1.0 - shift
+    return rgba
+"""
+
+
+def ramp(shift=0.0):
+    """The ramp of :data:`IMAGES`, in this process."""
+    ns: dict = {}
+    exec(IMAGES, ns)
+    return ns["ramp"](shift)
+
+
+#: a closed tetrahedron, and a scene file in inline tables, for the batch's inputs
+TETRA = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"
+SCENE = """
+render = { method = "gouraud", size = [24, 16], samples = 0 }
+camera = { projection = "orthographic", eye = [0, 0, 5], height = 3 }
+meshes = [{ builtin = "torus", segments = 12, rings = 6 }]
+"""  # inline tables: the same tables as [render], [camera] and [[meshes]] written out

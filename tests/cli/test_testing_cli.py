@@ -13,33 +13,12 @@ import sys
 
 import numpy as np
 import pytest
+from helpers import IMAGES, ramp
 from PIL import Image
 
 from glshade.testing import image_uint8
 
-
-@pytest.fixture(autouse=True)
-def _clean_env(monkeypatch):
-    """CI sets GLSHADE_REQUIRE_GL=1; the inner runs choose it themselves."""
-    for var in ("GLSHADE_REQUIRE_GL", "GLSHADE_UPDATE_GOLDENS", "GLSHADE_BACKEND"):
-        monkeypatch.delenv(var, raising=False)
-
-
-IMAGES = """
-import numpy as np
-
-def ramp(shift=0.0):
-    rgba = np.ones((8, 10, 4), dtype=np.float32)
-    rgba[..., 0] = np.linspace(0.0, 1.0, 10)[None, :]
-    rgba[2, 3, 1] = 1.0 - shift
-    return rgba
-"""
-
-
-def _ramp(shift=0.0):
-    ns: dict = {}
-    exec(IMAGES, ns)
-    return ns["ramp"](shift)
+pytestmark = pytest.mark.usefixtures("clean_testing_env")
 
 
 def _png(path) -> np.ndarray:
@@ -82,7 +61,7 @@ def test_two_xdist_workers_write_then_check_goldens(pytester):
     for k in range(6):
         golden = pytester.path / "golden" / f"test_frames.test_frame[{k}].png"
         assert f"golden/test_frames.test_frame[{k}].png" in out
-        assert np.array_equal(_png(golden), image_uint8(_ramp(0.1 * k)))
+        assert np.array_equal(_png(golden), image_uint8(ramp(0.1 * k)))
     checked = pytester.runpytest_subprocess("-n", "2", "-p", "no:cacheprovider")
     checked.stdout.fnmatch_lines(["*= 6 passed in *"])
     assert "glshade:" not in checked.stdout.str(), checked.stdout.str()  # nothing to report

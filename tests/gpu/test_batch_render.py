@@ -26,26 +26,6 @@ from glshade.testing import (
 )
 from glshade.tools import batch
 
-TETRA = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n"
-SCENE = """
-render = { method = "gouraud", size = [24, 16], samples = 0 }
-camera = { projection = "orthographic", eye = [0, 0, 5], height = 3 }
-meshes = [{ builtin = "torus", segments = 12, rings = 6 }]
-"""  # inline tables: the same tables as [render], [camera] and [[meshes]] written out
-
-
-@pytest.fixture
-def inputs(tmp_path):
-    d = tmp_path / "in"
-    (d / "sub").mkdir(parents=True)
-    (d / "tetra.obj").write_text(TETRA)
-    (d / "sub" / "deep.obj").write_text(TETRA)
-    (d / "broken.obj").write_text("v 0 0 0\nv 1 0 0\nf 1 2 9\n")
-    (d / "scene.toml").write_text(SCENE)
-    (d / "notes.txt").write_text("not a mesh")
-    (tmp_path / "empty").mkdir()
-    return d
-
 
 def parse(argv: list[str]) -> argparse.Namespace:
     p = argparse.ArgumentParser()

@@ -12,35 +12,14 @@ import re
 
 import numpy as np
 import pytest
+from helpers import IMAGES, ramp
 from PIL import Image
 
 from glshade.errors import SceneError
 from glshade.imaging.image import heatmap, to_uint8
 from glshade.testing import ImageMismatch, assert_image_close, image_uint8
 
-
-@pytest.fixture(autouse=True)
-def _clean_env(monkeypatch):
-    """CI sets GLSHADE_REQUIRE_GL=1; the inner runs choose it themselves."""
-    for var in ("GLSHADE_REQUIRE_GL", "GLSHADE_UPDATE_GOLDENS", "GLSHADE_BACKEND"):
-        monkeypatch.delenv(var, raising=False)
-
-
-IMAGES = """
-import numpy as np
-
-def ramp(shift=0.0):
-    rgba = np.ones((8, 10, 4), dtype=np.float32)
-    rgba[..., 0] = np.linspace(0.0, 1.0, 10)[None, :]
-    rgba[2, 3, 1] = 1.0 - shift
-    return rgba
-"""
-
-
-def _ramp(shift=0.0):
-    ns: dict = {}
-    exec(IMAGES, ns)
-    return ns["ramp"](shift)
+pytestmark = pytest.mark.usefixtures("clean_testing_env")
 
 
 def _png(path) -> np.ndarray:
@@ -233,7 +212,7 @@ def test_update_option_writes_goldens_then_compares(pytester):
     written.stdout.fnmatch_lines(["glshade: goldens (all): 2 new, 0 changed, 0 unchanged"])
     golden = pytester.path / "golden" / "ramp.png"
     assert golden.is_file() and (pytester.path / "golden" / "ramp-fixture.png").is_file()
-    assert np.array_equal(_png(golden), image_uint8(_ramp()))
+    assert np.array_equal(_png(golden), image_uint8(ramp()))
 
     pytester.runpytest().assert_outcomes(passed=2)
     pytester.makepyfile(test_gold=GOLDEN_TEST.replace("SHIFT", "0.5"))
@@ -286,7 +265,7 @@ def test_update_reports_new_changed_and_unchanged_and_keeps_matching_goldens(pyt
     assert "glshade: goldens (all): 1 new, 1 changed, 1 unchanged" in out
     assert re.search(r"new +\S+golden/c\.png", out) and re.search(r"changed +\S+a\.png", out)
     assert golden_b.read_bytes() == before
-    assert np.array_equal(_png(pytester.path / "golden" / "a.png"), image_uint8(_ramp(0.5)))
+    assert np.array_equal(_png(pytester.path / "golden" / "a.png"), image_uint8(ramp(0.5)))
 
 
 def test_update_missing_writes_only_absent_goldens(pytester, monkeypatch):
@@ -299,7 +278,7 @@ def test_update_missing_writes_only_absent_goldens(pytester, monkeypatch):
     # ramp is written anew from the shifted image; ramp-fixture still compares and fails
     result.assert_outcomes(passed=1, failed=1)
     result.stdout.fnmatch_lines(["glshade: goldens (missing): 1 new, 0 changed, 0 unchanged"])
-    assert np.array_equal(_png(pytester.path / "golden" / "ramp.png"), image_uint8(_ramp(0.5)))
+    assert np.array_equal(_png(pytester.path / "golden" / "ramp.png"), image_uint8(ramp(0.5)))
     # the environment variable does the same (an explicit value checked by glshade.env)
     (pytester.path / "golden" / "ramp.png").unlink()
     monkeypatch.setenv("GLSHADE_UPDATE_GOLDENS", "missing")
@@ -339,7 +318,7 @@ def test_golden_names_default_to_the_test_id(pytester):
         "test_names.test_param[flat].png",
     ]
     twice = pytester.path / "golden" / "test_names.TestGroup.test_twice.1.png"
-    assert np.array_equal(_png(twice), image_uint8(_ramp(0.5)))
+    assert np.array_equal(_png(twice), image_uint8(ramp(0.5)))
     pytester.runpytest().assert_outcomes(passed=4)
 
 
@@ -372,7 +351,7 @@ def test_one_golden_name_in_two_tests_fails_with_both_ids(pytester):
     )
     # the first user's golden was written, the second did not overwrite it
     golden = pytester.path / "golden" / "shared.png"
-    assert np.array_equal(_png(golden), image_uint8(_ramp()))
+    assert np.array_equal(_png(golden), image_uint8(ramp()))
 
 
 HTML_TESTS = """

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import IMAGES, ramp
 from PIL import Image
 
 from glshade.testing import image_uint8
@@ -19,22 +20,8 @@ pytest_plugins = ["pytester"]
 ROOT = Path(__file__).resolve().parents[2]
 
 
-@pytest.fixture(autouse=True)
-def _clean_env(monkeypatch):
-    """CI sets GLSHADE_REQUIRE_GL=1; the inner runs choose it themselves."""
-    for var in ("GLSHADE_REQUIRE_GL", "GLSHADE_UPDATE_GOLDENS", "GLSHADE_BACKEND"):
-        monkeypatch.delenv(var, raising=False)
+pytestmark = pytest.mark.usefixtures("clean_testing_env")
 
-
-IMAGES = """
-import numpy as np
-
-def ramp(shift=0.0):
-    rgba = np.ones((8, 10, 4), dtype=np.float32)
-    rgba[..., 0] = np.linspace(0.0, 1.0, 10)[None, :]
-    rgba[2, 3, 1] = 1.0 - shift
-    return rgba
-"""
 
 TWO = """
 from images import ramp
@@ -46,12 +33,6 @@ def test_a():
 def test_b():
     assert_matches_golden(ramp(), "b")
 """
-
-
-def _ramp(shift=0.0):
-    ns: dict = {}
-    exec(IMAGES, ns)
-    return ns["ramp"](shift)
 
 
 def test_a_failing_golden_shows_the_tests_line_not_the_plugins_source(pytester):
@@ -167,7 +148,7 @@ def test_a_git_lfs_pointer_golden_is_reported_and_replaced_by_update(pytester):
     updated.assert_outcomes(passed=1)
     updated.stdout.fnmatch_lines(["glshade: goldens (all): 0 new, 1 changed, 0 unchanged"])
     with Image.open(golden) as im:
-        assert np.array_equal(np.asarray(im.convert("RGBA")), image_uint8(_ramp()))
+        assert np.array_equal(np.asarray(im.convert("RGBA")), image_uint8(ramp()))
     pytester.runpytest().assert_outcomes(passed=1)
 
 
