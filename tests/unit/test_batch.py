@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 
 from glshade.errors import BackendError, SceneError
+from glshade.gpu import context
 from glshade.scene.model import Camera
 from glshade.tools import batch
 
@@ -146,10 +147,13 @@ def test_turntable_lights_follow_the_camera_or_stay(tmp_path):
 
 
 def test_no_gl_stops_the_run_with_the_reason(monkeypatch, tmp_path):
-    def no_context(backend="auto"):
-        raise BackendError("simulated: no EGL display")
+    def no_context(*args, **kwargs):
+        raise RuntimeError("simulated: no EGL display")
 
-    monkeypatch.setattr("glshade.gpu.renderer.create_context", no_context)
+    # the context module, not the renderer's name for its function: a pytester run in
+    # this session (tests/unit/test_testing.py) drops and re-imports glshade.gpu.renderer,
+    # while glshade.gpu.context stays the one module every copy looks up at call time
+    monkeypatch.setattr(context, "_create", no_context)
     jobs = batch.plan(batch.expand_inputs(["builtin:zigzag"]), tmp_path, turntable=2)
     with pytest.raises(BackendError, match="simulated: no EGL display"):
         batch.run_jobs(jobs, workers=1, progress=False)
