@@ -193,8 +193,18 @@ def eye_terms(
     (3, 3, k) (``[component, corner, triangle]``), written into ``out`` = (V (3, 6, k),
     nv (6, k)) C-contiguous float64 arrays when given."""
     V, nv = out if out is not None else (None, None)
-    V = np.matmul(KEYPOINTS.T, corners, out=V)  # (3, 6, k) keypoint positions
-    np.subtract(view.eye[:, None, None], V, out=V)
+    if V is None:
+        V = np.empty((3, 6) + corners.shape[2:])
+    # eye - pk, row by row: the corners, then eye - 0.5 (Pi + Pj) at the midpoints (the
+    # same roundings as KEYPOINTS.T @ corners subtracted from the eye; several times faster
+    # than that broadcast matmul, whose stacked (6, 3) @ (3, k) products skip BLAS)
+    eye = view.eye[:, None, None]
+    np.subtract(eye, corners, out=V[:, :3])
+    for e, (i, j) in enumerate(keypoints.EDGES):  # three edges, never triangles
+        np.add(corners[:, i], corners[:, j], out=V[:, 3 + e])
+    mid = V[:, 3:]
+    mid *= -0.5
+    mid += eye
     dist = np.sqrt(dot_rows(V, V))
     eps = POINT_EPS * max(float(np.abs(view.eye).max()), float(dist.max(initial=0.0)))
     at_eye = None

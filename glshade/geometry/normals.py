@@ -481,16 +481,22 @@ def vertex_normals(
     fnc = np.ascontiguousarray(fn.T)  # a view: face_normals keeps them component-major
     wc = None if unit else np.ascontiguousarray(np.transpose(w))
     sums = np.empty((3, n_unique))
-    for c in range(3):  # components and corners, never vertices
+    wsum = np.empty(n_unique)
+
+    def component(c: int) -> None:  # one component's sums, corner column by corner column
         sums[c] = 0.0
         for k in range(3):
             weights = fnc[c] if wc is None else wc[k] * fnc[c]  # wc is None when unit
             sums[c] += np.bincount(cols[k], weights, minlength=n_unique)
-    wsum: np.ndarray
-    if unit:
-        wsum = np.bincount(welded.ravel(), minlength=n_unique).astype(np.float64)
-    else:
-        wsum = np.bincount(welded.ravel(), np.ravel(w), minlength=n_unique)
+
+    def weight_sums() -> None:
+        if unit:
+            wsum[:] = np.bincount(welded.ravel(), minlength=n_unique)
+        else:
+            wsum[:] = np.bincount(welded.ravel(), np.ravel(w), minlength=n_unique)
+
+    # np.bincount releases the GIL: the components and the weight sums run side by side
+    parallel.run_all([lambda c=c: component(c) for c in range(3)] + [weight_sums])
     length = np.sqrt(sums[0] * sums[0] + sums[1] * sums[1] + sums[2] * sums[2])
     ok = length > NORMAL_EPS * np.maximum(wsum, np.finfo(float).tiny)
     if ok.all():

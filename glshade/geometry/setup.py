@@ -183,6 +183,25 @@ def shading(
         Only the eye moved since the last call into ``out`` with this ``cache`` (see
         :attr:`glshade.methods.base.SetupArgs.eye_only`).
     """
+    with parallel.kept_memory():
+        return _shading(
+            variant, geom, lights, material, frame, offset, out, cache, on_block, scale, eye_only
+        )
+
+
+def _shading(
+    variant: Variant,
+    geom: Geometry,
+    lights: tuple[Light, ...],
+    material: Material,
+    frame: Frame,
+    offset: np.ndarray,
+    out: tuple[np.ndarray | None, np.ndarray | None] | None,
+    cache: dict | None,
+    on_block: Callable[[slice], object] | None,
+    scale: float,
+    eye_only: bool,
+) -> Shading:
     m = geom.count
     floats = variant.upload_floats
     tri_out, flags_out = out if out is not None else (None, None)
@@ -345,6 +364,11 @@ def setup_draw(plan: ScenePlan, draw: DrawPlan) -> DrawArrays:
     """Everything a draw uploads, in numpy: normals (and keypoints when the method asks),
     the method's per-triangle data written into the float32 upload arrays, and the
     per-corner records."""
+    with parallel.kept_memory():
+        return _setup_draw(plan, draw)
+
+
+def _setup_draw(plan: ScenePlan, draw: DrawPlan) -> DrawArrays:
     geom = geometry(draw.item, plan.offset, draw.method.keypoints, plan.scale)
     staging = Staging.of(draw.variant, geom.count)
     assert draw.item.material is not None, "SceneMesh fills a missing material from the file"

@@ -21,18 +21,24 @@ from glshade.scene import spot
 
 @dataclass
 class EyeBlocks:
-    """A perspective eye's :class:`~glshade.geometry.controls.EyeTerms`, block by block: the V and
-    n.V arrays of every block (views of one allocation each, see
-    :func:`glshade.geometry.parallel.block_views`), filled as the relight kernel first meets the
-    block, and the terms of the blocks done so far (``(start, stop)`` -> terms)."""
+    """A perspective eye's :class:`~glshade.geometry.controls.EyeTerms`, block by block.
 
-    V: dict[tuple[int, int], np.ndarray]
-    nv: dict[tuple[int, int], np.ndarray]
+    Kept (``keep``): the V and n.V arrays of every block (views of one allocation each, see
+    :func:`glshade.geometry.parallel.block_views`), filled as the relight kernel first meets
+    the block, and the terms of the blocks done so far (``(start, stop)`` -> terms). Not
+    kept: each block's terms are computed into temporaries of the block's size and
+    dropped with them (no whole-mesh arrays: 24 floats a triangle)."""
+
+    V: dict[tuple[int, int], np.ndarray] = field(default_factory=dict)
+    nv: dict[tuple[int, int], np.ndarray] = field(default_factory=dict)
     terms: dict[tuple[int, int], controls.EyeTerms] = field(default_factory=dict)
+    keep: bool = False
 
     def of(
         self, sl: slice, kn: np.ndarray, corners: normals.CornerRows, view: controls.View
     ) -> controls.EyeTerms:
+        if not self.keep:
+            return controls.eye_terms(kn, corners.block(sl), view)
         key = (sl.start, sl.stop)
         got = self.terms.get(key)
         if got is None:  # first use of this eye here: compute and keep (dict writes are atomic)
@@ -42,17 +48,26 @@ class EyeBlocks:
 
 
 def eye_blocks(geom, view: controls.View, cache: dict | None) -> EyeBlocks:
-    """Where the perspective eye's terms of ``geom`` are kept: from ``cache`` when it holds
-    those of this eye, else new, empty :class:`EyeBlocks` (stored there, replacing another
-    eye's)."""
+    """Where the perspective eye's terms of ``geom`` come from.
+
+    The first setup with an eye (a prepare, a camera move) computes them block by block
+    and keeps nothing; a second one with the same eye (a relight) keeps them in ``cache``
+    for itself and every later relight (replacing nothing: another eye's were never
+    kept, or are dropped here)."""
     key = tuple(view.eye.tolist())
-    if cache is not None and cache.get("eye") == key:
-        return cache["eye-terms"]
-    m = geom.count
-    terms = EyeBlocks(parallel.block_views(m, (3, 6)), parallel.block_views(m, (6,)))
-    if cache is not None:
-        cache["eye"], cache["eye-terms"] = key, terms
-    return terms
+    if cache is None:
+        return EyeBlocks()
+    if cache.get("eye") != key:  # a new eye: keep nothing (and free another eye's terms)
+        cache["eye"] = key
+        cache.pop("eye-terms", None)
+        return EyeBlocks()
+    kept = cache.get("eye-terms")
+    if kept is None:  # the same eye again: a relight; keep them from now on
+        m = geom.count
+        kept = cache["eye-terms"] = EyeBlocks(
+            parallel.block_views(m, (3, 6)), parallel.block_views(m, (6,)), keep=True
+        )
+    return kept
 
 
 #: Floats of the six keypoint normals (controls = "gpu" uploads them, then the corners).

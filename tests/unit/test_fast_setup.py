@@ -99,13 +99,20 @@ def test_relight_from_the_cache_equals_a_fresh_setup():
     a = (Light(direction=(-1, -1, -1)),)
     b = (Light(direction=(1, -0.3, -1)),)
     cache: dict = {}
-    _shade(_scene(mesh, a, PERSPECTIVE), cache=cache)
-    assert cache["eye"] == PERSPECTIVE.eye and len(cache["eye-terms"].terms) == 1  # one block
-    shade_a, geom, frame, offset, lights, variant = _shade(_scene(mesh, a, PERSPECTIVE))
-    relit = setup.shading(variant, geom, b, Material(shininess=30.0), frame, offset, cache=cache)
+    shade_a, geom, frame, offset, lights, variant = _shade(
+        _scene(mesh, a, PERSPECTIVE), cache=cache
+    )
+    # the first setup with an eye keeps no eye terms; the first relight with it does
+    assert cache["eye"] == PERSPECTIVE.eye and "eye-terms" not in cache
+    mat = Material(shininess=30.0)
+    relit = setup.shading(variant, geom, b, mat, frame, offset, cache=cache)
+    assert len(cache["eye-terms"].terms) == 1  # one block
     fresh = _shade(_scene(mesh, b, PERSPECTIVE))[0]
     np.testing.assert_array_equal(relit.tri, fresh.tri)
     np.testing.assert_array_equal(relit.flags, fresh.flags)
+    again = setup.shading(variant, geom, a, mat, frame, offset, cache=cache)  # from the kept
+    np.testing.assert_array_equal(again.tri, shade_a.tri)
+    np.testing.assert_array_equal(again.flags, shade_a.flags)
 
 
 def test_float32_output_is_the_float64_result_cast():

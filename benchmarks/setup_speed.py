@@ -1,0 +1,191 @@
+"""Numpy setup throughput: ``Renderer.prepare``'s numpy part, and walia-singh's camera move.
+
+    python benchmarks/setup_speed.py                       # this tree
+    python benchmarks/setup_speed.py --tree /work/main --tree .   # trees interleaved
+    python benchmarks/setup_speed.py --rounds 3 --repeats 5 --sizes 100k,1M
+
+For each mesh size (spheres of about 100k and 1M triangles) and method (phong, walia-singh
+with a perspective eye and one directional light, the bench's key light), it times
+:func:`glshade.geometry.setup.setup_draw` — everything ``Renderer.prepare`` does before its
+GL calls: normals, keypoints, per-triangle data written into the float32 upload arrays and
+the per-corner records — and, for walia-singh, the numpy camera move (``eye_only``
+relight after an orbit step). It prints M triangles/s of the median of ``--repeats`` runs
+(wall clock) and the median CPU seconds of the process (``time.process_time``: both cores),
+per tree.
+
+With several ``--tree``, every round runs one subprocess per tree in turn (each with
+that tree's ``.venv/bin/python``), so the load of a shared machine falls on all of them
+alike: compare the trees' figures as ratios within one run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+SIZES = {"100k": 224, "1M": 1000}  # sphere(s, s // 2 + 1): 2 s (s // 2) triangles
+METHODS = ("phong", "walia-singh")
+
+
+def measure(sizes: list[str], repeats: int) -> list[dict]:
+    """The figures of this process's glshade (one dict a size and method)."""
+    import numpy as np
+
+    from glshade.geometry import setup
+    from glshade.meshes import builtin
+    from glshade.scene.camera import resolve
+    from glshade.scene.model import Camera
+    from glshade.tools.bench.config import _lights, scene_for
+
+    rows = []
+    for size in sizes:
+        s = SIZES[size]
+        mesh = builtin("sphere", segments=s, rings=s // 2 + 1)
+        m = len(mesh.faces)
+        for method in METHODS:
+            scene = scene_for(mesh, method, 64, Camera(eye=(0.0, 0.3, 3.2)), _lights(1))
+            plan = setup.plan_scene(scene)
+            draw = plan.draws[0]
+            setup.setup_draw(plan, draw)  # warm-up
+            wall, cpu = [], []
+            for _ in range(repeats):
+                t, c = time.perf_counter(), time.process_time()
+                arrays = setup.setup_draw(plan, draw)
+                wall.append(time.perf_counter() - t)
+                cpu.append(time.process_time() - c)
+                del arrays  # freeing is not part of the setup
+            row = {
+                "size": size,
+                "triangles": m,
+                "method": method,
+                "setup_mtri_s": m / statistics.median(wall) / 1e6,
+                "setup_cpu_s": statistics.median(cpu),
+            }
+            if method == "walia-singh":
+                arrays = setup.setup_draw(plan, draw)
+                move = []
+                for k in range(repeats + 1):
+                    a = 0.2 * (k + 1)  # an orbit step about the y axis
+                    eye = (3.2 * np.sin(a), 0.3, 3.2 * np.cos(a))
+                    frame = resolve(Camera(eye=eye), scene.bounds, (64, 64), scene.points)
+                    t = time.perf_counter()
+                    setup.shading(
+                        draw.variant,
+                        arrays.geom,
+                        plan.lights,
+                        draw.item.material,
+                        frame,
+                        plan.offset,
+                        out=arrays.staging.views,
+                        cache=arrays.cache,
+                        scale=plan.scale,
+                        eye_only=True,
+                    )
+                    if k:  # the first fills the cache's diffuse counts
+                        move.append(time.perf_counter() - t)
+                row["move_ms"] = 1e3 * statistics.median(move)
+                del arrays
+            rows.append(row)
+    return rows
+
+
+def peak_rss(method: str, segments: int = 1150) -> dict:
+    """Peak RSS of one 1024² MSAA-4 render of sphere(segments, segments // 2 + 1) (1150:
+    1.32M triangles) in this process, and the RSS once the mesh is built (MiB)."""
+    import resource
+
+    import glshade
+    from glshade.meshes import builtin
+
+    mesh = builtin("sphere", segments=segments, rings=segments // 2 + 1)
+    scene = glshade.from_mesh(mesh, size=(1024, 1024), samples=4, method=method)
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    glshade.Renderer().render(scene)
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    return {"method": method, "triangles": len(mesh.faces), "mesh_mib": before, "peak_mib": peak}
+
+
+def _child(tree: str, call: str, *args: str):
+    """``call`` of this module run by ``tree``'s python in a fresh process: its JSON."""
+    python = Path(tree) / ".venv" / "bin" / "python"
+    code = (
+        "import json, sys; sys.path.insert(0, sys.argv[1]);"
+        "import setup_speed as s;"
+        f"print(json.dumps(s.{call}))"
+    )
+    here = str(Path(__file__).resolve().parent)
+    out = subprocess.run(
+        [str(python), "-c", code, here, *args],
+        cwd=tree,
+        check=True,
+        capture_output=True,
+        text=True,
+    )
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--tree", action="append", help="a glshade checkout with a .venv (repeat)")
+    ap.add_argument("--rounds", type=int, default=1, help="interleaved rounds (with --tree)")
+    ap.add_argument("--repeats", type=int, default=5, help="runs a median is taken of")
+    ap.add_argument("--sizes", default="100k,1M", help="comma-separated: 100k, 1M")
+    ap.add_argument(
+        "--memory",
+        action="store_true",
+        help="instead: peak RSS of one 1024² MSAA-4 render of a 1.32M-triangle sphere, "
+        "a fresh process per tree and method",
+    )
+    args = ap.parse_args(argv)
+    sizes = args.sizes.split(",")
+    if args.memory:
+        trees = args.tree or [str(Path(__file__).resolve().parent.parent)]
+        print("| tree | method | triangles | RSS with the mesh MiB | peak RSS MiB |")
+        print("| --- | --- | ---: | ---: | ---: |")
+        got: dict = {}
+        for _ in range(args.rounds):
+            for method in METHODS:
+                for t in trees:
+                    got.setdefault((t, method), []).append(
+                        _child(t, "peak_rss(sys.argv[2])", method)
+                    )
+        for (t, method), runs in got.items():
+            base = statistics.median(r["mesh_mib"] for r in runs)
+            peak = statistics.median(r["peak_mib"] for r in runs)
+            print(f"| {t} | {method} | {runs[0]['triangles']} | {base:.0f} | {peak:.0f} |")
+        return 0
+    if not args.tree:
+        results = {"this tree": [measure(sizes, args.repeats)]}
+    else:
+        results = {t: [] for t in args.tree}
+        for _ in range(args.rounds):
+            for t in args.tree:
+                results[t].append(
+                    _child(
+                        t,
+                        "measure(sys.argv[2].split(','), int(sys.argv[3]))",
+                        args.sizes,
+                        str(args.repeats),
+                    )
+                )
+    print("| tree | triangles | method | setup M tri/s | setup CPU s | camera move ms |")
+    print("| --- | ---: | --- | ---: | ---: | ---: |")
+    for tree, runs in results.items():
+        for i, row in enumerate(runs[0]):
+            rate = statistics.median(r[i]["setup_mtri_s"] for r in runs)
+            cpu = statistics.median(r[i]["setup_cpu_s"] for r in runs)
+            move = row.get("move_ms")
+            mv = f"{statistics.median(r[i]['move_ms'] for r in runs):.1f}" if move else ""
+            print(
+                f"| {tree} | {row['triangles']} | {row['method']} | {rate:.2f} | {cpu:.3f} | {mv} |"
+            )
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
