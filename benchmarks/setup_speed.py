@@ -52,12 +52,14 @@ def measure(sizes: list[str], repeats: int) -> list[dict]:
             plan = setup.plan_scene(scene)
             draw = plan.draws[0]
             setup.setup_draw(plan, draw)  # warm-up
-            wall, cpu = [], []
+            wall, cpu, faults = [], [], []
             for _ in range(repeats):
+                f = _faults()
                 t, c = time.perf_counter(), time.process_time()
                 arrays = setup.setup_draw(plan, draw)
                 wall.append(time.perf_counter() - t)
                 cpu.append(time.process_time() - c)
+                faults.append(_faults() - f)
                 del arrays  # freeing is not part of the setup
             row = {
                 "size": size,
@@ -65,6 +67,7 @@ def measure(sizes: list[str], repeats: int) -> list[dict]:
                 "method": method,
                 "setup_mtri_s": m / statistics.median(wall) / 1e6,
                 "setup_cpu_s": statistics.median(cpu),
+                "setup_faults": statistics.median(faults),
             }
             if method == "walia-singh":
                 arrays = setup.setup_draw(plan, draw)
@@ -92,6 +95,13 @@ def measure(sizes: list[str], repeats: int) -> list[dict]:
                 del arrays
             rows.append(row)
     return rows
+
+
+def _faults() -> int:
+    """Minor page faults of this process so far (first touches of fresh memory)."""
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_minflt
 
 
 def peak_rss(method: str, segments: int = 1150) -> dict:
@@ -173,16 +183,20 @@ def main(argv: list[str] | None = None) -> int:
                         str(args.repeats),
                     )
                 )
-    print("| tree | triangles | method | setup M tri/s | setup CPU s | camera move ms |")
-    print("| --- | ---: | --- | ---: | ---: | ---: |")
+    print(
+        "| tree | triangles | method | setup M tri/s | setup CPU s | page faults | camera move ms |"
+    )
+    print("| --- | ---: | --- | ---: | ---: | ---: | ---: |")
     for tree, runs in results.items():
         for i, row in enumerate(runs[0]):
             rate = statistics.median(r[i]["setup_mtri_s"] for r in runs)
             cpu = statistics.median(r[i]["setup_cpu_s"] for r in runs)
+            faults = statistics.median(r[i]["setup_faults"] for r in runs)
             move = row.get("move_ms")
             mv = f"{statistics.median(r[i]['move_ms'] for r in runs):.1f}" if move else ""
             print(
-                f"| {tree} | {row['triangles']} | {row['method']} | {rate:.2f} | {cpu:.3f} | {mv} |"
+                f"| {tree} | {row['triangles']} | {row['method']} | {rate:.2f} | {cpu:.3f} "
+                f"| {faults:.0f} | {mv} |"
             )
     return 0
 

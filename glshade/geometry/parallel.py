@@ -73,64 +73,6 @@ def _blas_serial():
     return _controller.limit(limits=1, user_api="blas")
 
 
-#: glibc's mallopt parameters (malloc.h) and the values :func:`kept_memory` sets: while
-#: the setup runs, freed blocks up to 64 MB stay in the heap and are handed out again,
-#: afterwards glibc's own end state for a process that has freed big arrays (its dynamic
-#: threshold stops at 32 MB, the trim threshold at twice that).
-_M_TRIM_THRESHOLD, _M_MMAP_THRESHOLD = -1, -3
-_KEEP = {_M_MMAP_THRESHOLD: 64 << 20, _M_TRIM_THRESHOLD: 1 << 30}
-_AFTER = {_M_MMAP_THRESHOLD: 32 << 20, _M_TRIM_THRESHOLD: 64 << 20}
-_libc = None  # ctypes' libc with mallopt and malloc_trim; False elsewhere (not glibc)
-_kept = 0  # nesting depth of kept_memory()
-
-
-def _glibc():
-    global _libc
-    if _libc is None:
-        _libc = False
-        try:
-            import ctypes
-
-            libc = ctypes.CDLL(None)
-            if hasattr(libc, "mallopt") and hasattr(libc, "malloc_trim"):
-                _libc = libc
-        except OSError:  # no C library to open: keep the allocator as it is
-            pass
-    return _libc
-
-
-@contextlib.contextmanager
-def kept_memory():
-    """While the setup runs, glibc keeps freed temporaries for reuse (nothing elsewhere).
-
-    Every block's temporaries are a few MB: glibc's defaults hand such blocks back to the
-    kernel when they are freed and fault them in again, page by page, when the next block
-    asks (on the 2-core bench VM, half the time of a sqrt over a block went to the page
-    faults). Inside, freed blocks stay in the heap and are reused; on leaving the
-    outermost one, ``malloc_trim(0)`` returns what is free to the kernel and the
-    thresholds are left at glibc's own dynamic maxima. Nestable; a no-op without glibc.
-    """
-    global _kept
-    libc = _glibc()
-    if not libc:
-        yield
-        return
-    with _lock:
-        _kept += 1
-        if _kept == 1:
-            for key, value in _KEEP.items():
-                libc.mallopt(key, value)
-    try:
-        yield
-    finally:
-        with _lock:
-            _kept -= 1
-            if _kept == 0:
-                for key, value in _AFTER.items():
-                    libc.mallopt(key, value)
-                libc.malloc_trim(0)
-
-
 def blocks(n: int, block: int | None = None) -> list[slice]:
     """Consecutive slices covering range(n), ``block`` long (the last may be shorter)."""
     block = block or BLOCK

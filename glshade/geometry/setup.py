@@ -183,25 +183,6 @@ def shading(
         Only the eye moved since the last call into ``out`` with this ``cache`` (see
         :attr:`glshade.methods.base.SetupArgs.eye_only`).
     """
-    with parallel.kept_memory():
-        return _shading(
-            variant, geom, lights, material, frame, offset, out, cache, on_block, scale, eye_only
-        )
-
-
-def _shading(
-    variant: Variant,
-    geom: Geometry,
-    lights: tuple[Light, ...],
-    material: Material,
-    frame: Frame,
-    offset: np.ndarray,
-    out: tuple[np.ndarray | None, np.ndarray | None] | None,
-    cache: dict | None,
-    on_block: Callable[[slice], object] | None,
-    scale: float,
-    eye_only: bool,
-) -> Shading:
     m = geom.count
     floats = variant.upload_floats
     tri_out, flags_out = out if out is not None else (None, None)
@@ -364,11 +345,6 @@ def setup_draw(plan: ScenePlan, draw: DrawPlan) -> DrawArrays:
     """Everything a draw uploads, in numpy: normals (and keypoints when the method asks),
     the method's per-triangle data written into the float32 upload arrays, and the
     per-corner records."""
-    with parallel.kept_memory():
-        return _setup_draw(plan, draw)
-
-
-def _setup_draw(plan: ScenePlan, draw: DrawPlan) -> DrawArrays:
     geom = geometry(draw.item, plan.offset, draw.method.keypoints, plan.scale)
     staging = Staging.of(draw.variant, geom.count)
     assert draw.item.material is not None, "SceneMesh fills a missing material from the file"
@@ -391,3 +367,12 @@ def _setup_draw(plan: ScenePlan, draw: DrawPlan) -> DrawArrays:
         )
         gv, parts = np.concatenate([gv, extra], axis=2), parts + more
     return DrawArrays(geom, staging, shade, gv, parts, cache)
+
+
+def forget_reuse(arrays: DrawArrays) -> None:
+    """Drop what only a relight or camera move of an uploaded draw reads: the float64
+    geometry (corner rows, keypoint normals: 24 to 72 floats a triangle) and the relight
+    cache. A render that draws once (:meth:`glshade.Renderer.render`) keeps the
+    triangle count only, so that those arrays are freed before the draw."""
+    arrays.geom = Geometry(normals.CornerRows({}, arrays.geom.count), np.empty((0, 3)))
+    arrays.cache = {}

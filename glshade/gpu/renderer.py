@@ -232,6 +232,8 @@ class Renderer:
             normal_space=normal_space,
         )
         try:
+            for d in prepared.draws:  # drawn once: the relights' float64 arrays go now
+                setup.forget_reuse(d.arrays)
             self.draw(prepared)
             result = self.read(prepared, color=color)
             if explain:
