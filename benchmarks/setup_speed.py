@@ -120,6 +120,51 @@ def peak_rss(method: str, segments: int = 1150) -> dict:
     return {"method": method, "triangles": len(mesh.faces), "mesh_mib": before, "peak_mib": peak}
 
 
+def controls_case(segments: int, n_lights: int, size: int, rounds: int) -> list[dict]:
+    """walia-singh with ``controls`` "cpu" and "gpu", interleaved: the first image (prepare
+    and one draw, MSAA 4, at ``size``²) and a camera move with its draw, medians of
+    ``rounds`` (seconds)."""
+    import numpy as np
+
+    import glshade
+    from glshade.meshes import builtin
+    from glshade.scene.model import Camera
+    from glshade.tools.bench.config import _lights, scene_for
+
+    mesh = builtin("sphere", segments=segments, rings=segments // 2 + 1)
+    r = glshade.Renderer()
+    got: dict = {"cpu": ([], []), "gpu": ([], [])}
+    for k in range(rounds + 1):
+        for controls in ("cpu", "gpu"):
+            scene = scene_for(
+                mesh, "walia-singh", size, Camera(eye=(0.0, 0.3, 3.2)), _lights(n_lights)
+            )
+            scene = scene.with_render(samples=4, controls=controls)
+            t = time.perf_counter()
+            with r.prepare(scene) as p:
+                r.draw(p)
+                first = time.perf_counter() - t
+                a = 0.3 * (k + 1)
+                t = time.perf_counter()
+                r.set_camera(p, Camera(eye=(3.2 * np.sin(a), 0.3, 3.2 * np.cos(a))))
+                r.draw(p)
+                move = time.perf_counter() - t
+            if k:  # the first round compiles the programs
+                got[controls][0].append(first)
+                got[controls][1].append(move)
+    return [
+        {
+            "controls": c,
+            "triangles": len(mesh.faces),
+            "lights": n_lights,
+            "size": size,
+            "first_s": statistics.median(v[0]),
+            "move_s": statistics.median(v[1]),
+        }
+        for c, v in got.items()
+    ]
+
+
 def _child(tree: str, call: str, *args: str):
     """``call`` of this module run by ``tree``'s python in a fresh process: its JSON."""
     python = Path(tree) / ".venv" / "bin" / "python"
@@ -151,8 +196,28 @@ def main(argv: list[str] | None = None) -> int:
         help="instead: peak RSS of one 1024² MSAA-4 render of a 1.32M-triangle sphere, "
         "a fresh process per tree and method",
     )
+    ap.add_argument(
+        "--controls",
+        action="store_true",
+        help="instead: walia-singh's first image and camera move with numpy and GPU control "
+        "values, interleaved in one process per case",
+    )
     args = ap.parse_args(argv)
     sizes = args.sizes.split(",")
+    if args.controls:
+        tree = (args.tree or [str(Path(__file__).resolve().parent.parent)])[0]
+        print("| triangles | lights | size | controls | first image s | camera move + draw s |")
+        print("| ---: | ---: | ---: | --- | ---: | ---: |")
+        for segments, size in ((64, 256), (64, 1024), (250, 1024), (1000, 1024)):
+            for n in (1, 4):
+                call = "controls_case(*map(int, sys.argv[2:]))"
+                rows = _child(tree, call, str(segments), str(n), str(size), str(args.rounds))
+                for row in rows:
+                    print(
+                        f"| {row['triangles']} | {n} | {size}² | {row['controls']} "
+                        f"| {row['first_s']:.3f} | {row['move_s']:.3f} |"
+                    )
+        return 0
     if args.memory:
         trees = args.tree or [str(Path(__file__).resolve().parent.parent)]
         print("| tree | method | triangles | RSS with the mesh MiB | peak RSS MiB |")

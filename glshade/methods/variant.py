@@ -213,6 +213,21 @@ class Variant:
 PER_PIXEL_RULE = (2, 1.0)
 
 
+#: ``controls = "auto"`` forms the control values on the GPU for a mesh of at least this
+#: many triangles, or with at least this many lights (where the method can and the source
+#: fits the context; numpy otherwise). From ``python benchmarks/setup_speed.py --controls``
+#: on llvmpipe (2 cores, loaded; MSAA 4, GPU time over numpy's for the first image and a
+#: camera move with its draw): a 62.5k-triangle sphere at 1024² 0.75 / 0.75 with 1 light,
+#: 0.85 / 0.89 with 4; 1M triangles 0.93 / 0.72 with 1; a 4k-triangle sphere at 1024²
+#: 1.15 / 1.23 with 1 light but 0.86 / 1.02 with 4, at 256² 0.90 / 0.89 and 0.90 / 0.73.
+AUTO_GPU_RULE = (50_000, 4)
+
+
+def auto_gpu(triangles: int, n_lights: int) -> bool:
+    """Whether ``controls = "auto"`` asks for GPU control values (:data:`AUTO_GPU_RULE`)."""
+    return triangles >= AUTO_GPU_RULE[0] or n_lights >= AUTO_GPU_RULE[1]
+
+
 def choose_variant(
     settings: RenderSettings,
     lights: tuple[Light, ...],
@@ -270,7 +285,9 @@ def choose_variant(
     n_point = len(lights) - n_dir - n_spot
     floats = impl.tri_floats(len(lights), f["specular"])
     uses_flags = f["highlight_cull"] or f["diffuse_cull"]
-    gpu = settings.controls == "gpu" and impl.gpu_controls and bool(floats)
+    auto = settings.controls == "auto"
+    wanted = settings.controls == "gpu" or (auto and auto_gpu(triangles, len(lights)))
+    gpu = wanted and impl.gpu_controls and bool(floats)
     src = 0
     if gpu:
         fields = {"n_dir": n_dir, "n_point": n_point, "n_spot": n_spot, **f}
@@ -284,6 +301,7 @@ def choose_variant(
     top_varyings = limits.max_fragment_input_components
     fits_varyings = fragment <= top_varyings
     per_pixel = False
+    given = texture, vertex_fetch
     if gpu:  # the source data are attributes; their values flat if they fit, else per pixel
         texture, vertex_fetch = False, False
         w, h = settings.size
@@ -293,9 +311,13 @@ def choose_variant(
         if force_per_pixel is not None:
             per_pixel = bool(force_per_pixel)
         src_vec4s = -(-src // 4)
-        if fixed - uses_flags + src_vec4s > limits.max_vertex_attribs or (
+        unfit = fixed - uses_flags + src_vec4s > limits.max_vertex_attribs or (
             per_pixel and 4 * (3 + src_vec4s + sum(surface[:2])) > top_varyings
-        ):
+        )
+        if unfit and auto:  # "auto": numpy where the GPU source does not fit
+            gpu, src, per_pixel = False, 0, False
+            texture, vertex_fetch = given
+        elif unfit:
             raise RenderError(
                 f"controls = gpu: {src} floats a triangle do not fit this context's vertex "
                 "attributes and varyings; use controls = cpu"

@@ -35,7 +35,7 @@ BARYCENTRICS = ("perspective", "screen")
 CULL_MODES = ("none", "back")
 #: Where light- and eye-dependent per-triangle values are formed: numpy at setup (the
 #: default and the oracle) or the vertex stage from the six keypoint normals.
-CONTROLS = ("cpu", "gpu")
+CONTROLS = ("cpu", "gpu", "auto")
 
 
 def __getattr__(name: str) -> tuple[str, ...]:
@@ -71,10 +71,12 @@ class RenderSettings:
         screen-space areas).
     cull : {"none", "back"}
         Face culling; lighting is one-sided either way.
-    controls : {"cpu", "gpu"}
+    controls : {"cpu", "gpu", "auto"}
         Where walia-singh's control values are formed: in float64 numpy (the default, the
         oracle's twin) or in the vertex stage from the keypoint normals (relights and
-        camera moves are then uniforms only).
+        camera moves are then uniforms only); ``auto`` takes the GPU where it measured
+        faster and the source fits the context
+        (:data:`glshade.methods.variant.AUTO_GPU_RULE`), else numpy.
     highlight_culling, diffuse_culling : bool
         The paper's culling of highlight (and diffuse) work that cannot move an 8-bit
         pixel by half a step.

@@ -1,0 +1,59 @@
+"""``controls = "auto"``: GPU control values where the rule says (a big mesh or many
+lights) and the source fits the context, numpy elsewhere; never an error of its own."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from glshade.errors import RenderError
+from glshade.gpu.limits import GLLimits
+from glshade.methods import variant as variant_mod
+from glshade.scene.camera import resolve
+from glshade.scene.model import Camera, Light, Material, RenderSettings
+
+CAMERA = Camera(eye=(0.0, 0.3, 3.2))
+BOUNDS = np.array([[-1.0, -1.0, -1.0], [1.0, 1.0, 1.0]])
+
+
+def _variant(controls, n_lights, triangles, method="walia-singh", limits=None):
+    settings = RenderSettings(method=method, size=(64, 64), controls=controls)
+    lights = tuple(Light(direction=(-1.0, -0.2 * i, -1.0)) for i in range(n_lights))
+    frame = resolve(CAMERA, BOUNDS, settings.size)
+    return variant_mod.choose_variant(
+        settings, lights, Material(), frame, limits, triangles=triangles
+    )
+
+
+@pytest.mark.parametrize(
+    ("n_lights", "triangles", "gpu"),
+    [
+        (1, 3_000, False),  # small mesh, one light: numpy
+        (1, variant_mod.AUTO_GPU_RULE[0] - 1, False),
+        (1, variant_mod.AUTO_GPU_RULE[0], True),  # big mesh
+        (variant_mod.AUTO_GPU_RULE[1] - 1, 3_000, False),
+        (variant_mod.AUTO_GPU_RULE[1], 3_000, True),  # many lights
+    ],
+)
+def test_auto_follows_the_rule(n_lights, triangles, gpu):
+    v = _variant("auto", n_lights, triangles)
+    assert v.gpu_controls is gpu
+    assert variant_mod.auto_gpu(triangles, n_lights) is gpu
+    # and it is then the same variant as naming the choice
+    named = _variant("gpu" if gpu else "cpu", n_lights, triangles)
+    assert replace(v, method=named.method) == named
+
+
+def test_auto_takes_numpy_where_the_gpu_source_does_not_fit():
+    tight = replace(GLLimits(), max_vertex_attribs=4)  # the 7-vec4 source cannot go up
+    with pytest.raises(RenderError, match="use controls = cpu"):
+        _variant("gpu", 1, 1_000_000, limits=tight)
+    v = _variant("auto", 1, 1_000_000, limits=tight)
+    assert not v.gpu_controls and v.src_floats == 0
+    assert v == _variant("cpu", 1, 1_000_000, limits=tight)
+
+
+def test_auto_on_a_method_without_gpu_controls_is_numpy():
+    assert not _variant("auto", 8, 1_000_000, method="phong").gpu_controls
