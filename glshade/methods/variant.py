@@ -214,12 +214,14 @@ PER_PIXEL_RULE = (2, 1.0)
 
 
 #: ``controls = "auto"`` forms the control values on the GPU for a mesh of at least this
-#: many triangles, or with at least this many lights (where the method can and the source
-#: fits the context; numpy otherwise). From ``python benchmarks/setup_speed.py --controls``
-#: on llvmpipe (2 cores, loaded; MSAA 4, GPU time over numpy's for the first image and a
-#: camera move with its draw): a 62.5k-triangle sphere at 1024² 0.75 / 0.75 with 1 light,
-#: 0.85 / 0.89 with 4; 1M triangles 0.93 / 0.72 with 1; a 4k-triangle sphere at 1024²
-#: 1.15 / 1.23 with 1 light but 0.86 / 1.02 with 4, at 256² 0.90 / 0.89 and 0.90 / 0.73.
+#: many triangles, or with at least this many lights, where the method can, the source fits
+#: the context and the values are formed at the corners (not per pixel); numpy otherwise.
+#: From ``python benchmarks/setup_speed.py --controls`` on llvmpipe (2 cores, loaded; MSAA
+#: 4; GPU time over numpy's for the first image / a camera move with its draw): a
+#: 62.5k-triangle sphere at 1024² 0.75 / 0.75 with 1 light, 0.85 / 0.89 with 4; 1M
+#: triangles 0.93 / 0.72 with 1 light, but 0.80 / 1.54 with 4 (formed per pixel); a
+#: 4k-triangle sphere at 1024² 1.15 / 1.23 with 1 light, 0.86 / 1.02 with 4, at 256²
+#: 0.90 / 0.89 and 0.90 / 0.73.
 AUTO_GPU_RULE = (50_000, 4)
 
 
@@ -314,8 +316,8 @@ def choose_variant(
         unfit = fixed - uses_flags + src_vec4s > limits.max_vertex_attribs or (
             per_pixel and 4 * (3 + src_vec4s + sum(surface[:2])) > top_varyings
         )
-        if unfit and auto:  # "auto": numpy where the GPU source does not fit
-            gpu, src, per_pixel = False, 0, False
+        if auto and (unfit or per_pixel):  # "auto": numpy where the source does not fit,
+            gpu, src, per_pixel = False, 0, False  # and where values would be per pixel
             texture, vertex_fetch = given
         elif unfit:
             raise RenderError(

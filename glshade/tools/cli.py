@@ -73,7 +73,8 @@ def _scene_arguments(p: argparse.ArgumentParser, methods_flag: bool = True) -> N
         "--controls",
         choices=CONTROLS,
         help="walia-singh's control values: numpy at setup (cpu, default) or the vertex "
-        "stage from the keypoint normals (gpu: a relight or camera move is uniforms only)",
+        "stage from the keypoint normals (gpu: a relight or camera move is uniforms only); "
+        "auto: gpu where it measured faster (a big mesh or many lights)",
     )
     p.add_argument("--lut", action="store_true", help="specular x^n from a lookup table")
     p.add_argument(

@@ -18,8 +18,8 @@ CAMERA = Camera(eye=(0.0, 0.3, 3.2))
 BOUNDS = np.array([[-1.0, -1.0, -1.0], [1.0, 1.0, 1.0]])
 
 
-def _variant(controls, n_lights, triangles, method="walia-singh", limits=None):
-    settings = RenderSettings(method=method, size=(64, 64), controls=controls)
+def _variant(controls, n_lights, triangles, method="walia-singh", limits=None, size=64):
+    settings = RenderSettings(method=method, size=(size, size), controls=controls)
     lights = tuple(Light(direction=(-1.0, -0.2 * i, -1.0)) for i in range(n_lights))
     frame = resolve(CAMERA, BOUNDS, settings.size)
     return variant_mod.choose_variant(
@@ -33,17 +33,26 @@ def _variant(controls, n_lights, triangles, method="walia-singh", limits=None):
         (1, 3_000, False),  # small mesh, one light: numpy
         (1, variant_mod.AUTO_GPU_RULE[0] - 1, False),
         (1, variant_mod.AUTO_GPU_RULE[0], True),  # big mesh
-        (variant_mod.AUTO_GPU_RULE[1] - 1, 3_000, False),
-        (variant_mod.AUTO_GPU_RULE[1], 3_000, True),  # many lights
+        (variant_mod.AUTO_GPU_RULE[1] - 1, 1_000, False),
+        (variant_mod.AUTO_GPU_RULE[1], 1_000, True),  # many lights
     ],
 )
 def test_auto_follows_the_rule(n_lights, triangles, gpu):
-    v = _variant("auto", n_lights, triangles)
+    v = _variant("auto", n_lights, triangles, size=1024)
     assert v.gpu_controls is gpu
     assert variant_mod.auto_gpu(triangles, n_lights) is gpu
     # and it is then the same variant as naming the choice
-    named = _variant("gpu" if gpu else "cpu", n_lights, triangles)
+    named = _variant("gpu" if gpu else "cpu", n_lights, triangles, size=1024)
     assert replace(v, method=named.method) == named
+
+
+def test_auto_takes_numpy_where_the_gpu_would_form_the_values_per_pixel():
+    # 4 lights on more corners than pixels: "gpu" forms them per pixel, "auto" takes numpy
+    assert _variant("gpu", 4, 1_000_000, size=256).per_pixel
+    v = _variant("auto", 4, 1_000_000, size=256)
+    assert not v.gpu_controls and not v.per_pixel
+    assert v == _variant("cpu", 4, 1_000_000, size=256)
+    assert _variant("auto", 4, 1_000, size=256).gpu_controls  # at the corners: the GPU
 
 
 def test_auto_takes_numpy_where_the_gpu_source_does_not_fit():

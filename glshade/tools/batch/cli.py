@@ -82,7 +82,7 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
         "--controls",
         choices=CONTROLS,
         help="walia-singh's control values in numpy (cpu) or the vertex stage (gpu: a new "
-        "view or light set is uniforms only)",
+        "view or light set is uniforms only); auto: gpu for a big mesh or many lights",
     )
     render.add_argument(
         "--format",
