@@ -28,7 +28,7 @@ import sys
 import time
 from pathlib import Path
 
-SIZES = {"100k": 224, "1M": 1000}  # sphere(s, s // 2 + 1): 2 s (s // 2) triangles
+SIZES = {"100k": 316, "1M": 1000}  # sphere(s, s // 2 + 1): 2 s (s // 2) triangles
 METHODS = ("phong", "walia-singh")
 
 
