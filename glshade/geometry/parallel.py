@@ -151,6 +151,23 @@ class BlockRows:
         return out
 
 
+def run_all(tasks: list[Callable[[], object]]) -> None:
+    """Call every task, on the thread pool when there are several and several threads
+    (for whole-array numpy calls that release the GIL, such as ``np.bincount``); each must
+    write only its own outputs. The first exception is re-raised after all have finished."""
+    workers = threads()
+    if len(tasks) < 2 or workers == 1:
+        for task in tasks:
+            task()
+        return
+    with _blas_serial():
+        futures = [_executor(workers).submit(task) for task in tasks]
+        errors = [f.exception() for f in futures]
+    for exc in errors:
+        if exc is not None:
+            raise exc
+
+
 def for_blocks(
     n: int,
     fn: Callable[[slice], object],

@@ -367,3 +367,12 @@ def setup_draw(plan: ScenePlan, draw: DrawPlan) -> DrawArrays:
         )
         gv, parts = np.concatenate([gv, extra], axis=2), parts + more
     return DrawArrays(geom, staging, shade, gv, parts, cache)
+
+
+def forget_reuse(arrays: DrawArrays) -> None:
+    """Drop what only a relight or camera move of an uploaded draw reads: the float64
+    geometry (corner rows, keypoint normals: 24 to 72 floats a triangle) and the relight
+    cache. A render that draws once (:meth:`glshade.Renderer.render`) keeps the
+    triangle count only, so that those arrays are freed before the draw."""
+    arrays.geom = Geometry(normals.CornerRows({}, arrays.geom.count), np.empty((0, 3)))
+    arrays.cache = {}
