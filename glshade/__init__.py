@@ -56,6 +56,8 @@ _EXPORTS = {
     "load_scene": "scene.loader",
     "parse_scene": "scene.loader",
     "Method": "methods.base",
+    "LightingModel": "methods.lighting",
+    "ModelMaterial": "methods.lighting",
     "register_method": "methods.registry",
 }
 #: looked up anew on every access (the method registry can grow)

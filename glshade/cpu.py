@@ -11,7 +11,7 @@ This module rasterizes and lights; each method's own numpy (its ``evaluate``, se
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 
 import numpy as np
@@ -19,6 +19,7 @@ import numpy as np
 from glshade.errors import RenderError
 from glshade.geometry import keypoints, normals, orient, surface
 from glshade.methods import registry
+from glshade.methods.lighting import ModelMaterial
 from glshade.methods.reference import exact_normal
 from glshade.scene import camera as camera_mod
 from glshade.scene import spot
@@ -68,6 +69,7 @@ def lighting(
     specular_term=None,
     diffuse_term=None,
     cm=None,
+    model=None,
 ):
     """I of SPEC §3 for normals N (..., 3) at points p (..., 3), float64.
 
@@ -76,8 +78,14 @@ def lighting(
     replaces ``x**n`` for x = clamp(N.H, 0, 1) in [0, 1] and ``diffuse_term(x)`` replaces
     d = x = clamp(N.L, 0, 1) (the gate then reads the replaced d), as the GLSL hooks
     ``method_specular`` and ``method_diffuse`` do; ``cm`` (..., 3) replaces the
-    material colour (a per-pixel Cm: vertex colours, texture).
+    material colour (a per-pixel Cm: vertex colours, texture). ``model``: a method's own
+    :class:`~glshade.methods.lighting.LightingModel`, whose ``evaluate`` gives each light's
+    term instead of SPEC §3's (``diffuse=False`` then sets kd and ka to 0, ``specular=False``
+    ks, as ``shade_specular`` / ``shade_diffuse`` of ``shaders/model.glsl``).
     """
+    if model is not None and not model.stock:
+        return _model_lighting(N, p, lights, material, view_eye, view_dir, finite, model,
+                               diffuse=diffuse, specular=specular, cm=cm)  # fmt: skip
     Cm = np.asarray(material.color) if cm is None else np.asarray(cm)
     Cs = np.asarray(material.specular_color)
     out = np.broadcast_to(Cm * material.ambient * diffuse, N.shape).copy()
@@ -101,6 +109,32 @@ def lighting(
             s = np.where((d > 0) & (hl[..., 0] > HALF_EPS), s, 0.0)
             c = c + material.specular * s[..., None] * Cs
         if light.type == "spot":  # the cone (and falloff) scales both terms
+            c = c * spot.light_factor(light, p)[..., None]
+        out = out + light.radiance * c
+    return out
+
+
+def _view(p, N, view_eye, view_dir, finite) -> np.ndarray:
+    """Unit V at points p (..., 3): towards the eye, or the orthographic camera's constant."""
+    if finite:
+        V = view_eye - p
+        return V / np.maximum(np.linalg.norm(V, axis=-1, keepdims=True), 1e-300)
+    return np.broadcast_to(view_dir, np.shape(N))
+
+
+def _model_lighting(N, p, lights, material, view_eye, view_dir, finite, model, *,
+                    diffuse: bool, specular: bool, cm) -> np.ndarray:  # fmt: skip
+    """:func:`lighting` with a method's own model: ``Cm ka + sum Il factor model(...)``."""
+    if model.evaluate is None:
+        raise RenderError(f"lighting model {model.name!r} has no numpy evaluation")
+    m = ModelMaterial.of(material, cm)
+    m = replace(m, diffuse=m.diffuse * diffuse, specular=m.specular * specular)
+    out = np.broadcast_to(m.color * material.ambient * diffuse, np.shape(N)).copy()
+    V = _view(p, N, view_eye, view_dir, finite)
+    for light in lights:  # a handful of lights, each vectorized over the points
+        L = np.broadcast_to(to_light(light, p), np.shape(N))
+        c = np.asarray(model.evaluate(N, L, V, light, m), dtype=np.float64)
+        if light.type == "spot":
             c = c * spot.light_factor(light, p)[..., None]
         out = out + light.radiance * c
     return out
@@ -251,6 +285,11 @@ class Pixels:
         """Unit L of ``light`` at points (..., 3) (see :func:`to_light`)."""
         return to_light(light, points)
 
+    def to_eye(self, points: np.ndarray) -> np.ndarray:
+        """Unit V at points (..., 3): towards the eye, or the orthographic camera's constant
+        (the GLSL ``to_eye(p)``)."""
+        return np.array(_view(points, points, self.eye, self.view_dir, self.finite))
+
     @property
     def surface_color(self) -> bool:
         """Whether Cm varies per pixel (vertex colours or a base-colour texture)."""
@@ -269,6 +308,7 @@ class Pixels:
         pixels (N of shape (n, 3)) Cm is the per-pixel :attr:`material_color`."""
         if self.surface_color and "cm" not in terms and np.shape(N) == (len(self.idx), 3):
             terms["cm"] = self.material_color
+        terms.setdefault("model", registry.get_method(self.settings.method).lighting_model)
         return lighting(
             N, p, self.lights, self.material, self.eye, self.view_dir, self.finite, **terms
         )

@@ -144,8 +144,9 @@ vec3 to_light(int i, vec3 p) {
 
 // Lighting with a normal N at point p: flat, gouraud, phong, lee-jen and reference.
 // d = clamp(N.L, 0, 1) is max(0, N.L) for a unit N; the clamp also makes lee-jen without
-// its final normalization match walia-singh's clamp exactly.
-#ifdef SHADE_NORMAL
+// its final normalization match walia-singh's clamp exactly. A method's own lighting
+// model (LIGHTING_MODEL) gets these three from model.glsl instead.
+#if defined(SHADE_NORMAL) && !defined(LIGHTING_MODEL)
 vec3 shade_normal(vec3 N, vec3 p) {
     vec3 I = material_color() * u_ambient;
 #if N_LIGHTS > 0

@@ -28,6 +28,8 @@
 //   SHADE_NORMAL       the method lights with shade_normal()
 //   VERTEX_NORMAL      per-corner unit vertex normals as the attribute in_normal
 //   NEEDS_POSITION     the interpolated position p reaches the fragment stage
+//   VIEW_VECTOR        the method needs to_eye(p) in every variant (its needs)
+//   LIGHTING_MODEL     the method's own lighting model (model.glsl) replaces SPEC §3's
 //   MATERIAL_COLOR     Cm per pixel (material.glsl): VERTEX_COLOR, BASE_TEXTURE
 //   HIGHLIGHT_CULL, DIFFUSE_CULL   per-triangle culling flags (walia-singh)
 //   OUTPUT_FLAGS       write each pixel's culling flags instead of colour (--explain)
@@ -49,6 +51,7 @@
 #include "interface.glsl"
 #include "lighting.glsl"
 #include "material.glsl"
+#include "model.glsl"
 #include "biquad.glsl"
 #include "method.glsl"
 

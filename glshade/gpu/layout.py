@@ -182,6 +182,8 @@ class Interface:
     light_uniforms: bool = False  # the shader forms L (and H) from the light uniforms
     specular: bool = False
     finite_viewer: bool = False
+    #: the method needs the eye in every variant (its needs, or a lighting model of its own)
+    view_vector: bool = False
     output_flags: bool = False  # the --explain pass: flags instead of colour
     #: extra render targets (name, attachment location): depth, normal, id, triangle
     outputs: tuple[tuple[str, int], ...] = ()
@@ -231,11 +233,18 @@ class Interface:
             light_uniforms=bool(d.get("SHADE_NORMAL") or gpu),
             specular=bool(d.get("SPECULAR")),
             finite_viewer=bool(d.get("FINITE_VIEWER")),
+            view_vector=bool(d.get("VIEW_VECTOR")),
             output_flags=bool(d.get("OUTPUT_FLAGS")),
             outputs=() if d.get("OUTPUT_FLAGS") else outputs,
             method_normal=bool(d.get("METHOD_NORMAL_FN")),
             smooth_normal=bool(d.get("OUT_VERTEX_NORMAL")) and not d.get("OUTPUT_FLAGS"),
         )
+
+    @property
+    def eye(self) -> bool:
+        """``to_eye(p)`` and its uniform (``u_eye`` or ``u_view_dir``) are declared: for a
+        specular term lit with the shared model, or where the method needs the eye."""
+        return (self.light_uniforms and self.specular) or self.view_vector
 
     @property
     def n_lights(self) -> int:
@@ -268,7 +277,7 @@ class Interface:
         out += ["#define SCREEN_W(w) (w)"] if self.screen else ["#define SCREEN_W(w) 1.0"]
         if self.flags:
             out.append("#define USE_FLAGS")
-        if self.light_uniforms and self.specular:
+        if self.eye:
             out.append("#define NEEDS_EYE")
         if self.out_position:
             out.append("#define OUT_POSITION")
@@ -325,10 +334,10 @@ class Interface:
                 out.append(f"uniform vec3 u_light_dir[{self.n_dir}];  // unit, towards the light")
             if self.n_point:
                 out.append(f"uniform vec3 u_light_pos[{self.n_point}];  // the shader's frame")
-            if self.specular and self.finite_viewer:
-                out.append("uniform vec3 u_eye;  // the shader's frame")
-            elif self.specular:
-                out.append("uniform vec3 u_view_dir;  // unit, towards the eye")
+        if self.eye and self.finite_viewer:
+            out.append("uniform vec3 u_eye;  // the shader's frame")
+        elif self.eye:
+            out.append("uniform vec3 u_view_dir;  // unit, towards the eye")
         return out
 
     def _vertex_data(self) -> list[str]:

@@ -12,6 +12,7 @@ writing one.
 """
 
 from glshade.methods.base import Method, SetupArgs, Shading
+from glshade.methods.lighting import BLINN_PHONG, LightingModel, ModelMaterial
 from glshade.methods.registry import (
     GROUP,
     REFERENCE,
@@ -20,21 +21,26 @@ from glshade.methods.registry import (
     check_name,
     get_method,
     method_names,
+    reference_for,
     register_method,
     unregister_method,
 )
 
 __all__ = [
+    "BLINN_PHONG",
     "GROUP",
     "REFERENCE",
+    "LightingModel",
     "Method",
     "MethodError",
+    "ModelMaterial",
     "SetupArgs",
     "Shading",
     "all_methods",
     "check_name",
     "get_method",
     "method_names",
+    "reference_for",
     "register_method",
     "unregister_method",
 ]

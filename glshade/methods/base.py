@@ -44,19 +44,36 @@ from __future__ import annotations
 import re
 import sys
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from importlib import resources
 from typing import TYPE_CHECKING, Protocol
 
 import numpy as np
 
 from glshade.errors import RenderError
+from glshade.methods.lighting import BLINN_PHONG, LightingModel
 
 if TYPE_CHECKING:  # numpy-only modules that import nothing of glshade's methods or scene
     from glshade.geometry.normals import CornerRows
 
 POSITIONS = ("never", "lighting", "always")
 TERMS = ("diffuse", "specular")
+#: what a method may declare it needs (:attr:`Method.needs`); each reaches its GLSL in every
+#: variant: ``to_eye(p)`` (the eye uniforms), the interpolated position ``p`` (always, not
+#: only where the lighting varies), the vertex normal ``in_normal``
+NEEDS = ("eye", "position", "normal")
+#: defines the generated interface derives from the variant (glshade/gpu/layout.py) and the
+#: lighting-model switch: a method's own defines may not set them, and the hint says what to
+#: declare instead
+DERIVED_DEFINES = {
+    "NEEDS_EYE": "declare needs = frozenset({'eye'}) instead",
+    "LIGHTING_MODEL": "declare lighting_model = LightingModel(...) instead",
+    "VARYING": "",
+    "SCREEN_W": "",
+    "USE_FLAGS": "",
+    "OUT_POSITION": "",
+    "OUT_SMOOTH_NORMAL": "",
+}
 #: the select define of every method that is not built in (``PLUGIN_<NAME>``)
 PLUGIN_PREFIX = "PLUGIN_"
 #: the flag attributes a method declares, each a bool
@@ -308,6 +325,15 @@ class Method:
         from ``src_float(k)``) and, for a light count whose values outgrow the varyings,
         forms them per pixel under ``SRC_PER_PIXEL``; a relight or camera move is then
         uniforms only (:meth:`light_uniforms`).
+    needs : frozenset of {"eye", "position", "normal"}
+        What the method's GLSL reads, in every variant (matte or specular, directional or
+        point, orthographic or perspective): ``to_eye(p)`` and the eye uniforms, the
+        interpolated position ``p`` (as ``position = "always"``), the vertex normal
+        ``in_normal`` (as ``vertex_normal = True``).
+    lighting_model : LightingModel
+        The lighting model its GLSL and its numpy evaluation light with (default
+        :data:`~glshade.methods.lighting.BLINN_PHONG`, SPEC §3); its errors are measured
+        against the same model on exact normals (``reference-<model>``).
     origin : str
         Where it came from (``builtin``, ``entry point <dist>``, ``register_method``); set
         by the registry.
@@ -328,7 +354,21 @@ class Method:
     culling: bool = False
     normal: bool = False
     gpu_controls: bool = False
+    needs: frozenset = frozenset()
+    lighting_model: LightingModel = BLINN_PHONG
     origin: str = ""
+
+    def uses(self, need: str) -> bool:
+        """Whether the method's GLSL gets ``need`` (one of :data:`NEEDS`) in every variant:
+        declared in :attr:`needs`, or implied (``vertex_normal``, ``position = "always"``,
+        a lighting model of its own reads the eye)."""
+        if need == "normal":
+            return self.vertex_normal or need in self.needs
+        if need == "position":
+            return self.position == "always" or need in self.needs
+        if need == "eye":
+            return not self.lighting_model.stock or need in self.needs
+        raise ValueError(f"unknown need {need!r}; use one of {NEEDS}")
 
     # -- identity --------------------------------------------------------------------------
     @property
@@ -365,6 +405,16 @@ class Method:
         path = resources.files(self._package()) / self.glsl
         if not self.glsl or not path.is_file():
             raise FileNotFoundError(self.glsl_name)
+        return path.read_text()
+
+    def lighting_source(self) -> str:
+        """The text of the lighting model's GLSL file (a stock model has none: a comment)."""
+        model = self.lighting_model
+        if model.stock:
+            return "// the stock lighting model: shade_normal of lighting.glsl\n"
+        path = resources.files(model.package or self._package()) / model.glsl
+        if not path.is_file():
+            raise FileNotFoundError(model.glsl_name)
         return path.read_text()
 
     def defines(self, variant) -> dict[str, object]:
@@ -429,6 +479,12 @@ def own_defines(method: Method, framework: dict, *extra: dict) -> dict[str, obje
     if method.origin == "builtin":
         return out
     for key in out:
+        if key in DERIVED_DEFINES:
+            hint = DERIVED_DEFINES[key] or "glshade writes it from the variant"
+            raise RenderError(
+                f"method {method.name!r} ({method.origin}): define {key!r} belongs to "
+                f"glshade; {hint}"
+            )
         taken = key in framework or key.startswith(("METHOD_", PLUGIN_PREFIX))
         if taken or not isinstance(key, str):
             raise RenderError(
@@ -470,6 +526,21 @@ def check_method(method: object) -> Method:
     for text in ("description", "glsl"):
         if not isinstance(getattr(method, text), str):
             raise ValueError(f"method {name!r}: {text} = {getattr(method, text)!r}; use a string")
+    needs = method.needs
+    if isinstance(needs, str) or not isinstance(needs, (set, frozenset, tuple, list)):
+        raise ValueError(f"method {name!r}: needs = {needs!r}; use a set of {NEEDS}")
+    if set(needs) - set(NEEDS):
+        raise ValueError(
+            f"method {name!r}: needs {sorted(set(needs) - set(NEEDS))}; allowed: {NEEDS}"
+        )
+    model = method.lighting_model
+    if not isinstance(model, LightingModel):
+        raise ValueError(
+            f"method {name!r}: lighting_model = {model!r}; use a glshade.LightingModel"
+        )
+    model.check(f"method {name!r}")
+    if not model.stock and model.package is None:  # the model's file beside the method's
+        method.lighting_model = replace(model, package=method._package())
     if method.define is not None and not isinstance(method.define, str):
         raise ValueError(f"method {name!r}: define = {method.define!r}; use a string or None")
     if not re.fullmatch(r"[A-Za-z_][A-Za-z0-9_]*", method.select_define):

@@ -9,6 +9,7 @@ module without importing the methods' numpy setup.
 
 from __future__ import annotations
 
+import copy
 import importlib
 import threading
 import warnings
@@ -48,6 +49,9 @@ class PluginWarning(UserWarning):
 _lock = threading.RLock()
 _methods: dict[str, Method] = {}
 _broken: dict[str, str] = {}  # entry-point name -> why it could not be loaded
+# ``reference-<model>``: the reference lit with a method's own lighting model, made on
+# first use (reference_for) and not listed among the methods
+_derived: dict[str, Method] = {}
 _loaded = False
 
 
@@ -118,6 +122,7 @@ def reload() -> None:
     with _lock:
         _methods.clear()
         _broken.clear()
+        _derived.clear()
         _loaded = False
     _load()
 
@@ -199,6 +204,10 @@ def get_method(name: object, where: str = "method") -> Method:
     m = _methods.get(name) if isinstance(name, str) else None
     if m is not None:
         return m
+    if isinstance(name, str) and name.startswith(REFERENCE + "-"):
+        m = _derived_reference(name)
+        if m is not None:
+            return m
     if isinstance(name, str) and name in _broken:
         raise MethodError(f"{where} = {name!r}: {_broken[name]}")
     raise MethodError(f"{where} = {name!r} is not allowed; use one of: {', '.join(_methods)}")
@@ -237,9 +246,53 @@ def broken_entry_points() -> dict[str, str]:
 def method_for_defines(defines: dict) -> Method:
     """The method whose selecting define is in a variant's ``defines``."""
     _load()
-    found = [m for m in _methods.values() if defines.get(m.select_define)]
+    found = [m for m in (*_methods.values(), *_derived.values()) if defines.get(m.select_define)]
     if len(found) != 1:
         raise MethodError(
             f"defines {sorted(defines)} select {len(found)} methods; exactly one is needed"
         )
     return found[0]
+
+
+def reference_for(method: object) -> str:
+    """The name of the method that ``method``'s errors are measured against: ``reference``
+    (the exact normals) lit with ``method``'s lighting model — ``reference`` itself for
+    the stock model (SPEC §3), else ``reference-<model name>``, made here on first use.
+
+    Raises
+    ------
+    MethodError
+        ``method`` is not registered, or ``reference-<model name>`` is already the name
+        of a method of its own.
+    """
+    m = get_method(method, "--methods")
+    model = m.lighting_model
+    if model.stock:
+        return REFERENCE
+    name = f"{REFERENCE}-{model.name}"
+    with _lock:
+        if name in _methods:
+            raise MethodError(
+                f"method {m.name!r}: the reference of its lighting model {model.name!r} would be "
+                f"{name!r}, the name of another method ({_methods[name].origin}); rename the "
+                "lighting model"
+            )
+        have = _derived.get(name)
+        if have is None or have.lighting_model != model:  # new, or re-registered changed
+            ref = copy.copy(get_method(REFERENCE))
+            ref.name, ref.define = name, None
+            ref.description = f"exact analytic normals lit with the lighting model {model.name!r}"
+            ref.lighting_model = model
+            ref.origin = f"the reference of {m.name!r}'s lighting model"
+            _derived[name] = ref
+    return name
+
+
+def _derived_reference(name: str) -> Method | None:
+    """``reference-<model>`` for a model some registered method declares, or None."""
+    if name in _derived:
+        return _derived[name]
+    for m in list(_methods.values()):
+        if f"{REFERENCE}-{m.lighting_model.name}" == name and not m.lighting_model.stock:
+            return get_method(reference_for(m))
+    return None

@@ -74,7 +74,7 @@ class Variant:
     @property
     def vertex_normals(self) -> bool:
         """Per-corner vertex normals are uploaded (``in_normal``)."""
-        return self.method.vertex_normal or self.normal_output
+        return self.method.uses("normal") or self.normal_output
 
     @property
     def tri_vec4s(self) -> int:
@@ -105,11 +105,12 @@ class Variant:
         """Whether the fragment stage gets the interpolated position (the method's
         ``position``: always, or where L or V vary over the surface)."""
         pos = self.method.position
-        varies = self.n_point > 0 or self.n_spot > 0 or (self.specular and self.finite_viewer)
+        eye = self.specular or self.method.uses("eye")  # V enters the lighting
+        varies = self.n_point > 0 or self.n_spot > 0 or (eye and self.finite_viewer)
         # a spot light's cone factor is formed at the pixel also for a method that lights
         # from its own per-triangle values (walia-singh)
         spot = self.n_spot > 0 and not self.method.lighting
-        return pos == "always" or (pos == "lighting" and varies) or spot
+        return self.method.uses("position") or (pos == "lighting" and varies) or spot
 
     @property
     def defines(self) -> dict[str, object]:
@@ -133,6 +134,8 @@ class Variant:
             "SHADE_NORMAL": impl.lighting,
             "VERTEX_NORMAL": self.vertex_normals,
             "NEEDS_POSITION": self.needs_position,
+            "VIEW_VECTOR": impl.uses("eye"),  # to_eye(p) in every variant (the method's needs)
+            "LIGHTING_MODEL": not impl.lighting_model.stock,
             "METHOD_DIFFUSE": "diffuse" in impl.replaces,
             "METHOD_SPECULAR": "specular" in impl.replaces,
             "MATERIAL_COLOR": self.vertex_color or self.base_texture,
@@ -151,7 +154,8 @@ class Variant:
                 d["SRC_PER_PIXEL"] = True
         if self.texture:
             d["TRI_TEX_WIDTH"] = self.texture_width
-        d.update(own_defines(impl, d, impl.defines(self), dict(self.draw_defines)))
+        model = dict(impl.lighting_model.defines)
+        d.update(own_defines(impl, d, model, impl.defines(self), dict(self.draw_defines)))
         return d
 
     @property
@@ -167,6 +171,8 @@ class Variant:
             else "orthographic viewer (constant V)",
             "screen-space barycentrics" if self.screen else "perspective-correct barycentrics",
         ]
+        if not self.method.lighting_model.stock:
+            out.append(f"lighting model {self.method.lighting_model.name} (the method's own)")
         if self.lut and self.specular:
             out.append("specular lookup table")
         if self.gpu_controls and self.per_pixel:
@@ -249,8 +255,10 @@ def choose_variant(
         "specular": specular,
         "finite_viewer": not frame.camera.orthographic,
         "screen": settings.barycentrics == "screen",
-        # a method that replaces the specular term has no x^n to tabulate
-        "lut": settings.specular_lut and "specular" not in impl.replaces,
+        # a method that replaces the specular term (or the whole model) has no x^n to tabulate
+        "lut": settings.specular_lut
+        and "specular" not in impl.replaces
+        and impl.lighting_model.stock,
         "highlight_cull": culls and specular and settings.highlight_culling,
         "diffuse_cull": culls and bool(lights) and settings.diffuse_culling,
     }
@@ -276,7 +284,7 @@ def choose_variant(
         fields = {"n_dir": n_dir, "n_point": n_point, "n_spot": n_spot, **f}
         src = impl.source_floats(fields)
     # attributes: position, barycentrics, optional normal/flags, then per-triangle vec4s
-    fixed = 2 + (impl.vertex_normal or normal_output) + uses_flags + sum(surface[:2])
+    fixed = 2 + (impl.uses("normal") or normal_output) + uses_flags + sum(surface[:2])
     vec4s = -(-floats // 4)
     # fragment inputs, a vec4 slot each: barycentrics, position, flags, per-triangle data,
     # and the vertex colour and texture coordinates when present

@@ -249,8 +249,9 @@ def cmd_compare(args: argparse.Namespace) -> int:
     res.save(out)
     width = max(12, *(len(m) for m in res.stats))
     for m, s in res.stats.items():
+        against = res.references.get(m, res.against)
         print(
-            f"{m:{width}s} vs {res.against}: RMSE {255 * s['rmse']:7.3f}/255  "
+            f"{m:{width}s} vs {against}: RMSE {255 * s['rmse']:7.3f}/255  "
             f"max {255 * s['max']:7.2f}/255"
         )
     print(f"wrote {out}", file=sys.stderr)

@@ -39,6 +39,11 @@ class CompareResult:
         The labelled grid: renders on top, heat maps below.
     scales : dict[str, float]
         Each column's heat-map scale (linear intensity at the top of the colour map).
+    references : dict[str, str]
+        The method each one's difference is taken against: ``against``, but for
+        ``against = "reference"`` and a method with a lighting model of its own, the
+        reference lit with that model (``reference-<model>``,
+        :func:`glshade.methods.registry.reference_for`).
     """
 
     images: dict
@@ -48,6 +53,7 @@ class CompareResult:
     vmax: float
     image: np.ndarray = field(repr=False)
     scales: dict = field(default_factory=dict)
+    references: dict = field(default_factory=dict)
 
     def save(self, path, encoding: str = "srgb"):
         return save_image(path, self.image, encoding=encoding)
@@ -81,7 +87,8 @@ def compare(
     methods : methods to show, any registered ones (default: the five of SPEC §3, plus
         ``reference`` when the scene's meshes are analytic builtins).
     against : the method the heat maps compare with (default ``reference`` for analytic
-        builtins, shown or not, else ``lee-jen``).
+        builtins, shown or not, else ``lee-jen``). ``reference`` is the exact normals lit
+        with each method's own lighting model (SPEC §3's unless the method brings one).
     renderer : a :class:`~glshade.gpu.renderer.Renderer` (default: the process-wide one).
     vmax : one heat-map scale for every column, in linear intensity (overrides ``scale``).
     scale : ``"column"`` (default: each heat map up to its own largest difference, so a
@@ -101,11 +108,12 @@ def compare(
         against = REFERENCE if analytic else "lee-jen"
     against = registry.check_name(against, "--against")
     r = renderer if renderer is not None else default_renderer()
-    images = {m: r.render(scene.with_render(method=m)) for m in dict.fromkeys([*methods, against])}
-    ref = images[against]
+    refs = {m: registry.reference_for(m) if against == REFERENCE else against for m in methods}
+    wanted = dict.fromkeys([*methods, against, *refs.values()])
+    images = {m: r.render(scene.with_render(method=m)) for m in wanted}
     diffs, stats = {}, {}
     for m in methods:
-        img = images[m]
+        img, ref = images[m], images[refs[m]]
         both = img.mask & ref.mask
         d = np.abs(img.output("color")[..., :3] - ref.output("color")[..., :3]).max(axis=2)
         d = np.where(both, d, 0.0).astype(np.float32)
@@ -115,30 +123,35 @@ def compare(
             "rmse": float(np.sqrt(np.mean(vals**2))) if vals.size else 0.0,
             "max": float(vals.max()) if vals.size else 0.0,
         }
-    scales = _scales(diffs, stats, images, ref, scale, vmax)
+    scales = _scales(diffs, stats, images, refs, scale, vmax)
     tiles, labels = [], []
     for m in methods:
         tiles.append(images[m].output("color"))
         labels.append(m)
     per_column = vmax is None and scale != "shared"
     for m in methods:
-        both = images[m].mask & ref.mask
+        both = images[m].mask & images[refs[m]].mask
         tiles.append(heatmap(diffs[m], vmax=scales[m], mask=both))
         s = stats[m]
         top = f", 0..{255 * scales[m]:.1f}" if per_column else ""
         labels.append(f"RMSE {255 * s['rmse']:.2f} max {255 * s['max']:.1f}{top} /255")
     clipped = " clipped" if any(s["max"] > scales[m] for m, s in stats.items()) else ""
+    # each method against its own model's reference where some bring their own
+    own = " (own models)" if any(refs[m] != against for m in methods) else ""
     if per_column:
         which = "99th percentile" if scale == "robust" else "max"
-        heat_title = f"|diff| vs {against}, 0..{which} per column{clipped}"
+        heat_title = f"|diff| vs {against}{own}, 0..{which} per column{clipped}"
     else:
-        heat_title = f"|diff| vs {against}, 0..{255 * max(scales.values()):.1f}/255{clipped}"
+        shared = 255 * max(scales.values())
+        heat_title = f"|diff| vs {against}{own}, 0..{shared:.1f}/255{clipped}"
     rows = [title or "shading", heat_title]
     image = grid(tiles, labels, ncols=len(methods), row_titles=rows)
-    return CompareResult(images, against, diffs, stats, max(scales.values()), image, scales)
+    return CompareResult(
+        images, against, diffs, stats, max(scales.values()), image, scales, references=refs
+    )
 
 
-def _scales(diffs, stats, images, ref, scale: str, vmax: float | None) -> dict[str, float]:
+def _scales(diffs, stats, images, refs, scale: str, vmax: float | None) -> dict[str, float]:
     """Each column's heat-map scale (linear; never 0, so a perfect column stays black)."""
     floor = 1e-6
     if vmax is not None:
@@ -148,7 +161,7 @@ def _scales(diffs, stats, images, ref, scale: str, vmax: float | None) -> dict[s
         return dict.fromkeys(diffs, top)
     out = {}
     for m, d in diffs.items():
-        vals = d[images[m].mask & ref.mask]
+        vals = d[images[m].mask & images[refs[m]].mask]
         if scale == "robust" and vals.size:
             out[m] = max(float(np.percentile(vals, ROBUST_PERCENTILE)), floor)
         else:

@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from glshade.imaging import metrics
+from glshade.methods.registry import reference_for
 from glshade.tools.bench.config import (
     DEFAULT_SETUP_ROWS,
     FULL,
@@ -244,14 +245,21 @@ class Bench:
             for p in prepared:
                 r.draw(p, frames=1, finish=True)
                 images.append(r.read(p).color)
-            ref = images[methods.index(against)]
+            # a method with a lighting model of its own is measured against the reference
+            # lit with that model (rendered here, not timed)
+            refs = {m: reference_for(m) if against == "reference" else against for m in methods}
+            ref_images = {against: images[methods.index(against)]}
+            for name in dict.fromkeys(refs.values()):
+                if name not in ref_images:
+                    sc = scene_for(mesh, name, size, camera, lights, material, **render)
+                    ref_images[name] = r.render(sc).color
             rows = []
             for m, p, t, img in zip(methods, prepared, times, images, strict=True):
-                err, emap = metrics.compare(img, ref)
+                err, emap = metrics.compare(img, ref_images[refs[m]])
                 d = p.stats().draws[0]
                 row = {
                     "method": m,
-                    "against": against,
+                    "against": refs[m],
                     "triangles": p.triangles,
                     "size": size,
                     "lights": len(lights),
@@ -405,11 +413,10 @@ class Bench:
                 for p, (name, m, cam, lights, material, _render), t in zip(
                     preps, meta, times, strict=True
                 ):
-                    key = (cam, lights, material is not None)
+                    own = reference_for(m)  # the reference lit with m's lighting model
+                    key = (cam, lights, material is not None, own)
                     if key not in refs:
-                        sc = scene_for(
-                            mesh, "reference", self.cfg.size, self.cams[cam], lights, material
-                        )
+                        sc = scene_for(mesh, own, self.cfg.size, self.cams[cam], lights, material)
                         refs[key] = self.r.render(sc).color
                     self.r.draw(p, frames=1, finish=True)
                     err, _ = metrics.compare(self.r.read(p).color, refs[key])
