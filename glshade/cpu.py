@@ -285,6 +285,14 @@ class Pixels:
         """Unit L of ``light`` at points (..., 3) (see :func:`to_light`)."""
         return to_light(light, points)
 
+    def texcoords(self) -> np.ndarray:
+        """(n, 2) float64 the mesh's texture coordinates at the pixels (b-weighted, as the
+        GLSL ``surface_uv()``)."""
+        uvs = self.item.mesh.uvs
+        if uvs is None:
+            raise RenderError(f"{self.item.mesh.name}: no texture coordinates")
+        return np.einsum("nk,nkc->nc", self.b, uvs[self.item.mesh.faces[self.idx]])
+
     def to_eye(self, points: np.ndarray) -> np.ndarray:
         """Unit V at points (..., 3): towards the eye, or the orthographic camera's constant
         (the GLSL ``to_eye(p)``)."""

@@ -4,7 +4,8 @@
 // (light `light`'s reflected radiance per unit of its radiance) and shade_normal,
 // shade_diffuse and shade_specular below light with it instead of lighting.glsl's SPEC §3
 // terms: I = Cm ka + sum_lights Il * factor * lighting_model(N, L, V, i, m). Without
-// LIGHTING_MODEL nothing here is compiled (the included file is then a comment).
+// LIGHTING_MODEL none of that is compiled (the included file is then a comment). Last,
+// surface_uv() for a method that needs the texture coordinates (TEXCOORDS).
 #ifdef LIGHTING_MODEL
 // What a lighting model reads of the material (ks = 0 in a matte variant).
 struct Material {
@@ -75,4 +76,9 @@ vec3 shade_specular(vec3 N, vec3 p) {
     m.diffuse = 0.0;
     return model_sum(N, p, m, 0.0);
 }
+#endif
+#if defined(TEXCOORDS) && defined(FRAGMENT_SHADER)
+// The texture coordinates at the pixel (a method that needs "uv"): the b-weighted mean of
+// the corners', divided by the same sum as b (main in shade.glsl).
+vec2 surface_uv() { return v_uv / (v_bary.x + v_bary.y + v_bary.z); }
 #endif

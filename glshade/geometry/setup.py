@@ -306,6 +306,7 @@ def plan_scene(
             surface=surface.has_surface_color(item.mesh),
             triangles=len(item.mesh.faces),
             method=method,
+            uvs=item.mesh.uvs is not None,
         )
         draws.append(DrawPlan(item, variant))
     return ScenePlan(scene, frame, offset, mvp, lights, tuple(draws))
@@ -361,9 +362,9 @@ def setup_draw(plan: ScenePlan, draw: DrawPlan) -> DrawArrays:
         scale=plan.scale,
     )
     gv, parts = corner_records(draw.variant, geom)
-    if draw.variant.vertex_color or draw.variant.base_texture:
+    if draw.variant.vertex_color or draw.variant.texcoords:
         extra, more = surface.corner_attributes(
-            draw.item.mesh, draw.variant.vertex_color, draw.variant.base_texture
+            draw.item.mesh, draw.variant.vertex_color, draw.variant.texcoords
         )
         gv, parts = np.concatenate([gv, extra], axis=2), parts + more
     return DrawArrays(geom, staging, shade, gv, parts, cache)

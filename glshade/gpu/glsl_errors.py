@@ -49,6 +49,8 @@ INPUTS: dict[str, tuple[str, str]] = {
     "to_eye": ("eye", "to_eye(p)"),
     "u_eye": ("eye", "the eye u_eye"),
     "u_view_dir": ("eye", "the view direction u_view_dir"),
+    "in_uv": ("uv", "the texture coordinates in_uv"),
+    "surface_uv": ("uv", "surface_uv()"),
 }
 _QUALIFIERS = {"in", "out", "inout", "const", "highp", "mediump", "lowp", "precise"}
 _DEFINITION = re.compile(r"^[ \t]*(\w+)[ \t]+(" + "|".join(HOOKS) + r")[ \t]*\(([^)]*)\)", re.M)

@@ -184,6 +184,9 @@ class Interface:
     finite_viewer: bool = False
     #: the method needs the eye in every variant (its needs, or a lighting model of its own)
     view_vector: bool = False
+    #: the texture coordinates are declared here (in_uv, v_uv): the method needs them and no
+    #: base-colour texture declares them (shaders/material.glsl)
+    uv: bool = False
     output_flags: bool = False  # the --explain pass: flags instead of colour
     #: extra render targets (name, attachment location): depth, normal, id, triangle
     outputs: tuple[tuple[str, int], ...] = ()
@@ -234,6 +237,7 @@ class Interface:
             specular=bool(d.get("SPECULAR")),
             finite_viewer=bool(d.get("FINITE_VIEWER")),
             view_vector=bool(d.get("VIEW_VECTOR")),
+            uv=bool(d.get("TEXCOORDS")) and not d.get("BASE_TEXTURE"),
             output_flags=bool(d.get("OUTPUT_FLAGS")),
             outputs=() if d.get("OUTPUT_FLAGS") else outputs,
             method_normal=bool(d.get("METHOD_NORMAL_FN")),
@@ -295,6 +299,9 @@ class Interface:
             out.append(f"centroid {'out' if vertex else 'in'} vec3 v_out_position;  // p * W")
         if self.smooth_normal:  # the vertex normal * W, for the normal output
             out.append(f"smooth {'out' if vertex else 'in'} vec3 v_out_normal;")
+        if self.uv:  # the method's texture coordinates (uv * W; surface_uv() divides)
+            out += ["in vec2 in_uv;"] if vertex else []
+            out.append(f"smooth {'out' if vertex else 'in'} vec2 v_uv;")
         if vertex:
             out += ["uniform mat4 u_mvp;", "in vec3 in_position;"]
             out.append(f"smooth out {bary} v_bary;  // b * W and (screen) W = clip w")
@@ -389,6 +396,8 @@ class Interface:
                 body.append(f"    for (int k = 0; k < {n}; ++k) v_tri[k] = in_tri[k];")
             if self.flags:
                 body.append("    v_flags = in_flags;")
+        if self.uv:  # called after gl_Position is set: W as main's
+            body.append("    v_uv = in_uv * SCREEN_W(gl_Position.w);")
         out.append("// hands this triangle's data on to the fragment stage (called by main)")
         out += ["void tri_pass() {", *body, "}"]
         return out

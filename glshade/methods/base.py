@@ -60,8 +60,9 @@ POSITIONS = ("never", "lighting", "always")
 TERMS = ("diffuse", "specular")
 #: what a method may declare it needs (:attr:`Method.needs`); each reaches its GLSL in every
 #: variant: ``to_eye(p)`` (the eye uniforms), the interpolated position ``p`` (always, not
-#: only where the lighting varies), the vertex normal ``in_normal``
-NEEDS = ("eye", "position", "normal")
+#: only where the lighting varies), the vertex normal ``in_normal``, the mesh's texture
+#: coordinates (``in_uv``, ``surface_uv()``; a mesh without them is refused)
+NEEDS = ("eye", "position", "normal", "uv")
 #: defines the generated interface derives from the variant (glshade/gpu/layout.py) and the
 #: lighting-model switch: a method's own defines may not set them, and the hint says what to
 #: declare instead
@@ -325,11 +326,12 @@ class Method:
         from ``src_float(k)``) and, for a light count whose values outgrow the varyings,
         forms them per pixel under ``SRC_PER_PIXEL``; a relight or camera move is then
         uniforms only (:meth:`light_uniforms`).
-    needs : frozenset of {"eye", "position", "normal"}
+    needs : frozenset of {"eye", "position", "normal", "uv"}
         What the method's GLSL reads, in every variant (matte or specular, directional or
         point, orthographic or perspective): ``to_eye(p)`` and the eye uniforms, the
         interpolated position ``p`` (as ``position = "always"``), the vertex normal
-        ``in_normal`` (as ``vertex_normal = True``).
+        ``in_normal`` (as ``vertex_normal = True``), the texture coordinates (``in_uv`` in
+        the vertex stage, ``surface_uv()`` in the fragment stage).
     lighting_model : LightingModel
         The lighting model its GLSL and its numpy evaluation light with (default
         :data:`~glshade.methods.lighting.BLINN_PHONG`, SPEC §3); its errors are measured
@@ -368,6 +370,8 @@ class Method:
             return self.position == "always" or need in self.needs
         if need == "eye":
             return not self.lighting_model.stock or need in self.needs
+        if need == "uv":
+            return need in self.needs
         raise ValueError(f"unknown need {need!r}; use one of {NEEDS}")
 
     # -- identity --------------------------------------------------------------------------

@@ -70,6 +70,14 @@ class Variant:
     # the normal output of a method without a per-pixel normal: its vertex normals go up
     # per corner (in_normal) for the output alone (glshade/gpu/outputs.py)
     normal_output: bool = False
+    # the method needs the texture coordinates (in_uv), uploaded without a base texture too
+    uv: bool = False
+
+    @property
+    def texcoords(self) -> bool:
+        """The mesh's texture coordinates go up per corner (``in_uv``): for the base-colour
+        texture, or because the method needs them."""
+        return self.base_texture or self.uv
 
     @property
     def vertex_normals(self) -> bool:
@@ -141,6 +149,7 @@ class Variant:
             "MATERIAL_COLOR": self.vertex_color or self.base_texture,
             "VERTEX_COLOR": self.vertex_color,
             "BASE_TEXTURE": self.base_texture,
+            "TEXCOORDS": self.texcoords,
             "ALPHA_MASK": self.alpha_mask,
             "EMISSIVE": self.emissive,
         }
@@ -232,6 +241,7 @@ def choose_variant(
     surface: tuple[bool, ...] = (False, False, False),
     triangles: int = 0,
     method: Method | None = None,
+    uvs: bool = False,
 ) -> Variant:
     """The variant one mesh's draw needs, given the context's limits (None: Mesa
     llvmpipe's, :class:`~glshade.gpu.limits.GLLimits`).
@@ -239,7 +249,8 @@ def choose_variant(
     ``draw_defines`` are the method's per-mesh defines (:meth:`Method.draw_defines`).
     ``method`` is the method object of ``settings.method`` (looked up when None).
     ``triangles`` (the mesh's count) lets GPU controls form their values per pixel rather
-    than at every vertex where that is less work (:data:`PER_PIXEL_RULE`).
+    than at every vertex where that is less work (:data:`PER_PIXEL_RULE`). ``uvs``: the
+    mesh has texture coordinates (a method that needs them refuses a mesh without).
     ``overrides`` forces fields (``specular``, ``highlight_cull``, ``diffuse_cull``,
     ``lut``, ``screen``, ``finite_viewer``, ``texture``, ``vertex_fetch``, and with GPU
     controls ``per_pixel``) before the per-triangle size and
@@ -250,6 +261,12 @@ def choose_variant(
     limits = GLLimits() if limits is None else limits
     impl = method if method is not None else registry.get_method(settings.method, "render.method")
     culls = impl.culling
+    uv = impl.uses("uv")
+    if uv and not uvs:
+        raise RenderError(
+            f"method {impl.name!r} needs texture coordinates (needs 'uv'); this mesh has none"
+        )
+    uv_only = uv and not surface[1]  # the coordinates without a base-colour texture
     specular = material.has_specular and bool(lights)
     f = {
         "specular": specular,
@@ -284,11 +301,11 @@ def choose_variant(
         fields = {"n_dir": n_dir, "n_point": n_point, "n_spot": n_spot, **f}
         src = impl.source_floats(fields)
     # attributes: position, barycentrics, optional normal/flags, then per-triangle vec4s
-    fixed = 2 + (impl.uses("normal") or normal_output) + uses_flags + sum(surface[:2])
+    fixed = 2 + (impl.uses("normal") or normal_output) + uses_flags + sum(surface[:2]) + uv_only
     vec4s = -(-floats // 4)
     # fragment inputs, a vec4 slot each: barycentrics, position, flags, per-triangle data,
     # and the vertex colour and texture coordinates when present
-    fragment = 4 * (3 + vec4s + sum(surface[:2]))
+    fragment = 4 * (3 + vec4s + sum(surface[:2]) + uv_only)
     top_varyings = limits.max_fragment_input_components
     fits_varyings = fragment <= top_varyings
     per_pixel = False
@@ -332,5 +349,6 @@ def choose_variant(
         src_floats=src,
         per_pixel=per_pixel,
         normal_output=normal_output,
+        uv=uv,
         **f,
     )

@@ -199,3 +199,49 @@ def test_its_errors_are_against_its_own_model_on_exact_normals(glshade_gl, minna
     shared = compare(scene, ["phong", "minn"], against="reference", renderer=glshade_gl,
                      scale="shared")  # fmt: skip
     assert shared.vmax == pytest.approx(max(own["max"], phong["max"]))  # a sane shared scale
+
+
+# -- texture coordinates ------------------------------------------------------------------
+
+UV_GLSL = """
+#if defined VERTEX_SHADER
+void method_vertex(vec3 position, float W) {}
+#elif defined FRAGMENT_SHADER
+vec3 method_shade(vec3 b, vec3 p, float inv_w) { return vec3(surface_uv(), 0.25); }
+#endif
+"""
+
+
+def _uv_evaluate(self, px):
+    uv = px.texcoords()
+    return np.concatenate([uv, np.full((len(uv), 1), 0.25)], axis=1)
+
+
+def _with_uvs(mesh, texture=False):
+    v = mesh.vertices
+    uvs = np.stack([0.5 + 0.4 * v[:, 0], 0.5 + 0.3 * v[:, 1] + 0.1 * v[:, 2]], axis=1)
+    image = np.full((4, 4, 3), 0.5) if texture else None
+    return replace(mesh, uvs=uvs, texture=image)
+
+
+@pytest.mark.parametrize("texture", [False, True], ids=["uvs", "uvs+texture"])
+@pytest.mark.parametrize("camera", [ORTHO, PERSP], ids=["ortho", "persp"])
+def test_a_method_that_needs_texture_coordinates_gets_the_meshs(
+    glshade_gl, scratch_method, tmp_path, texture, camera
+):
+    m = scratch_method("uvs", UV_GLSL, evaluate=False, tmp_path=tmp_path,
+                       vertex_normal=False, needs=frozenset({"uv"}))  # fmt: skip
+    type(m).evaluate = _uv_evaluate
+    mesh = _with_uvs(builtin("icosphere", level=2), texture)
+    settings = RenderSettings(method="uvs", size=(64, 64), samples=0)
+    scene = Scene((SceneMesh(mesh, material=MATTE),), DIRECTIONAL, camera, settings)
+    err, pixels = _oracle_error(glshade_gl, scene)
+    assert pixels > 1000 and err < 1e-4  # float32 interpolation of the corners' values
+    image = glshade_gl.render(scene)
+    assert np.ptp(image.color[..., 0][image.mask]) > 0.3  # the coordinates vary: it can fail
+
+
+def test_a_mesh_without_texture_coordinates_is_refused_for_it(glshade_gl, scratch_method, tmp_path):
+    scratch_method("uvless", UV_GLSL, tmp_path=tmp_path, needs=frozenset({"uv"}))
+    with pytest.raises(RenderError, match="'uvless' needs texture coordinates .* has none"):
+        glshade_gl.render(_scene("uvless"))

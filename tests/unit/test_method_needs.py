@@ -65,6 +65,25 @@ def test_without_the_need_a_matte_variant_has_no_eye():
     assert "NEEDS_EYE" not in Interface.of(d).glsl("FRAGMENT_SHADER")
 
 
+def test_texture_coordinates_are_declared_once_whoever_needs_them():
+    class Uv(ViewDiffuse):
+        name = "uv"
+        needs = frozenset({"uv"})
+
+    m = check_method(Uv())
+    frame = resolve(ORTHO, np.array([[-1.0, -1.0, -1.0], [1.0, 1.0, 1.0]]), (64, 64))
+    for texture in (False, True):
+        v = choose_variant(RenderSettings(), DIRECTIONAL, MATTE, frame, method=m, uvs=True,
+                           surface=(False, texture, False))  # fmt: skip
+        assert v.texcoords and v.defines["TEXCOORDS"]
+        vertex = Interface.of(v.defines).glsl("VERTEX_SHADER")
+        # with a base-colour texture shaders/material.glsl declares them
+        assert ("in vec2 in_uv;" in vertex) == (not texture)
+        assert ("v_uv = in_uv * SCREEN_W(gl_Position.w);" in vertex) == (not texture)
+    with pytest.raises(RenderError, match="'uv' needs texture coordinates"):
+        choose_variant(RenderSettings(), DIRECTIONAL, MATTE, frame, method=m, uvs=False)
+
+
 def test_a_position_need_is_position_always():
     class Positioned(ViewDiffuse):
         name = "positioned"
