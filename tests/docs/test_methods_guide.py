@@ -66,6 +66,7 @@ def test_info_lists_the_installed_method_with_its_entry_point(site):
     method = json.loads(done.stdout)["methods"]["minnaert"]
     assert method["origin"] == "entry point glshade_minnaert:METHOD (glshade-minnaert)"
     assert method["glsl"] == "glshade_minnaert/minnaert.glsl" and method["numpy_evaluation"]
+    assert method["lighting_model"] == "minnaert" and method["needs"] == ["eye", "normal"]
 
 
 METHODS = ("minnaert", "phong")

@@ -143,7 +143,10 @@ def test_cli_takes_registered_methods_and_info_lists_them(tmp_path, capsys):
         "origin": "builtin",
         "glsl": "glshade.methods/walia_singh.glsl",
         "numpy_evaluation": True,
+        "lighting_model": "blinn-phong",
+        "needs": [],
     }
+    assert info["phong"]["needs"] == ["normal"] and info["reference"]["needs"] == ["position"]
 
 
 def test_dump_shaders_of_a_registered_method_holds_its_glsl(tmp_path, capsys):
