@@ -245,3 +245,23 @@ def test_a_mesh_without_texture_coordinates_is_refused_for_it(glshade_gl, scratc
     scratch_method("uvless", UV_GLSL, tmp_path=tmp_path, needs=frozenset({"uv"}))
     with pytest.raises(RenderError, match="'uvless' needs texture coordinates .* has none"):
         glshade_gl.render(_scene("uvless"))
+
+
+def test_a_mistake_in_the_lighting_models_file_is_placed_there(glshade_gl, minnaert, tmp_path):
+    model = tmp_path / minnaert.package / "minnaert_model.glsl"
+    model.write_text(MINNAERT_GLSL.replace("int light, Material m", "Material m"))
+    with pytest.raises(RenderError) as info:
+        glshade_gl.render(_scene("minn"))
+    head = str(info.value).splitlines()[0]
+    where = f"{minnaert.package}/minnaert_model.glsl:2"
+    assert head.startswith(
+        f"method 'minn' (register_method): GLSL compile failed: {where}: vec3 lighting_model("
+    )
+    assert head.endswith(
+        "define vec3 lighting_model(vec3 N, vec3 L, vec3 V, int light, Material m)"
+    )
+    model.write_text(MINNAERT_GLSL.replace("float nv =", "float nv = undefined_thing +"))
+    with pytest.raises(RenderError) as info:
+        glshade_gl.render(_scene("minn", MATTE))
+    text = str(info.value)
+    assert f"{minnaert.package}/minnaert_model.glsl:4(" in text and "undefined_thing" in text
