@@ -30,7 +30,7 @@
 //   NEEDS_POSITION     the interpolated position p reaches the fragment stage
 //   VIEW_VECTOR        the method needs to_eye(p) in every variant (its needs)
 //   LIGHTING_MODEL     the method's own lighting model (model.glsl) replaces SPEC §3's
-//   TEXCOORDS          the texture coordinates in_uv / v_uv (base texture or the method's needs)
+//   TEXCOORDS          the method needs the texture coordinates: surface_uv() (model.glsl)
 //   MATERIAL_COLOR     Cm per pixel (material.glsl): VERTEX_COLOR, BASE_TEXTURE
 //   HIGHLIGHT_CULL, DIFFUSE_CULL   per-triangle culling flags (walia-singh)
 //   OUTPUT_FLAGS       write each pixel's culling flags instead of colour (--explain)

@@ -149,7 +149,7 @@ class Variant:
             "MATERIAL_COLOR": self.vertex_color or self.base_texture,
             "VERTEX_COLOR": self.vertex_color,
             "BASE_TEXTURE": self.base_texture,
-            "TEXCOORDS": self.texcoords,
+            "TEXCOORDS": self.uv,  # surface_uv() for the method (material.glsl has its own)
             "ALPHA_MASK": self.alpha_mask,
             "EMISSIVE": self.emissive,
         }

@@ -75,7 +75,7 @@ def test_texture_coordinates_are_declared_once_whoever_needs_them():
     for texture in (False, True):
         v = choose_variant(RenderSettings(), DIRECTIONAL, MATTE, frame, method=m, uvs=True,
                            surface=(False, texture, False))  # fmt: skip
-        assert v.texcoords and v.defines["TEXCOORDS"]
+        assert v.texcoords and v.defines["TEXCOORDS"]  # uploaded, surface_uv() compiled in
         vertex = Interface.of(v.defines).glsl("VERTEX_SHADER")
         # with a base-colour texture shaders/material.glsl declares them
         assert ("in vec2 in_uv;" in vertex) == (not texture)
