@@ -11,6 +11,7 @@ method.
 
 from __future__ import annotations
 
+import re
 from functools import cache
 from importlib import resources
 
@@ -77,10 +78,33 @@ def program_sources(
     for key, stage in (("vertex_shader", "VERTEX_SHADER"), ("fragment_shader", "FRAGMENT_SHADER")):
         numbers: dict[str, int] = {}
         read = _reader(defines, stage)
-        out[key] = stage_source(name, stage, defines, read, numbers, encode_lines)
+        try:
+            out[key] = stage_source(name, stage, defines, read, numbers, encode_lines)
+        except ShaderSourceError as exc:
+            raise _placed(exc, defines) from None
         if ids is not None:
             ids[key] = numbers
     return out
+
+
+def _own_files(method) -> dict[str, str]:
+    """The include names of a method's own files -> how messages name them."""
+    return {METHOD_INCLUDE: method.glsl_name, MODEL_INCLUDE: method.lighting_model.glsl_name}
+
+
+def _placed(exc: ShaderSourceError, defines: dict) -> ShaderSourceError:
+    """A preprocessing error (a template mistake) in a method's own file, naming the method
+    and the file instead of its include name."""
+    text = str(exc)
+    try:
+        method = registry.method_for_defines(defines)
+    except registry.MethodError:
+        return exc
+    if text.startswith(f"method {method.name!r}"):
+        return exc
+    for include, file in _own_files(method).items():
+        text = re.sub(rf"(?<![\w/.]){re.escape(include)}:", f"{file}:", text)
+    return ShaderSourceError(f"method {method.name!r} ({method.origin}): {text}")
 
 
 def compile_error(ctx, name: str, defines: dict) -> RenderError:
@@ -95,7 +119,7 @@ def compile_error(ctx, name: str, defines: dict) -> RenderError:
     try:
         method = registry.method_for_defines(defines)
         who = f"method {method.name!r} ({method.origin})"
-        files = {METHOD_INCLUDE: method.glsl_name, MODEL_INCLUDE: method.lighting_model.glsl_name}
+        files = _own_files(method)
         try:
             own[method.glsl_name] = method.glsl_source()
             if not method.lighting_model.stock:

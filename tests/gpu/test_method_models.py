@@ -265,3 +265,13 @@ def test_a_mistake_in_the_lighting_models_file_is_placed_there(glshade_gl, minna
         glshade_gl.render(_scene("minn", MATTE))
     text = str(info.value)
     assert f"{minnaert.package}/minnaert_model.glsl:4(" in text and "undefined_thing" in text
+
+
+def test_a_template_mistake_names_the_method_and_its_file(glshade_gl, scratch_method, tmp_path):
+    bad = PHONGISH.replace("vec3 method_shade", "$$ if N_LIGHTS\nvec3 method_shade")
+    m = scratch_method("tpl", bad, tmp_path=tmp_path)
+    with pytest.raises(RenderError) as info:
+        glshade_gl.render(_scene("tpl"))
+    assert str(info.value).startswith(
+        f"method 'tpl' (register_method): {m.package}/tpl.glsl:5: unknown template statement"
+    )
