@@ -16,13 +16,16 @@ from functools import cache
 from importlib import resources
 
 from glshade.errors import RenderError
+from glshade.gpu import glsl_errors
 from glshade.gpu.layout import INTERFACE_INCLUDE, Interface
-from glshade.gpu.preprocess import LINE_STRIDE, ShaderSourceError, stage_source
+from glshade.gpu.preprocess import ShaderSourceError, stage_source
 from glshade.methods import registry
 
 #: the include name under which a program reads its method's GLSL
 METHOD_INCLUDE = "method.glsl"
-_LOCATION = re.compile(r"\b(\d+):(\d+)\((\d+)\)")
+#: the include name under which a program reads its method's lighting model
+#: (``shaders/model.glsl`` includes it)
+MODEL_INCLUDE = "lighting_model.glsl"
 
 
 @cache
@@ -45,15 +48,18 @@ def _reader(defines: dict, stage: str):
         nonlocal method
         if name == INTERFACE_INCLUDE:
             return Interface.of(defines).glsl(stage)
-        if name != METHOD_INCLUDE:
+        if name not in (METHOD_INCLUDE, MODEL_INCLUDE):
             return read_shader(name)
         method = registry.method_for_defines(defines)
+        own = name == METHOD_INCLUDE
         try:
-            return method.glsl_source()
+            return method.glsl_source() if own else method.lighting_source()
         except (FileNotFoundError, OSError, ModuleNotFoundError) as exc:
+            what = method.glsl_name if own else method.lighting_model.glsl_name
+            kind = "GLSL file" if own else "lighting model's GLSL file"
             raise ShaderSourceError(
-                f"method {method.name!r} ({method.origin}): its GLSL file "
-                f"{method.glsl_name} cannot be read ({exc})"
+                f"method {method.name!r} ({method.origin}): its {kind} {what} cannot be "
+                f"read ({exc})"
             ) from None
 
     return read
@@ -72,52 +78,78 @@ def program_sources(
     for key, stage in (("vertex_shader", "VERTEX_SHADER"), ("fragment_shader", "FRAGMENT_SHADER")):
         numbers: dict[str, int] = {}
         read = _reader(defines, stage)
-        out[key] = stage_source(name, stage, defines, read, numbers, encode_lines)
+        try:
+            out[key] = stage_source(name, stage, defines, read, numbers, encode_lines)
+        except ShaderSourceError as exc:
+            raise _placed(exc, defines) from None
         if ids is not None:
             ids[key] = numbers
     return out
 
 
-def _located(log: str, names: dict[int, str]) -> str:
-    """A compiler log of line-encoded sources with each ``N:LINE(COL)`` written as
-    ``file:line(col)``."""
+def _own_files(method) -> dict[str, str]:
+    """The include names of a method's own files -> how messages name them."""
+    return {METHOD_INCLUDE: method.glsl_name, MODEL_INCLUDE: method.lighting_model.glsl_name}
 
-    def sub(m: re.Match) -> str:
-        number, line = divmod(int(m.group(2)), LINE_STRIDE)
-        name = names.get(number)
-        return f"{name}:{line}({m.group(3)})" if name else m.group(0)
 
-    return _LOCATION.sub(sub, log)
+def _placed(exc: ShaderSourceError, defines: dict) -> ShaderSourceError:
+    """A preprocessing error (a template mistake) in a method's own file, naming the method
+    and the file instead of its include name."""
+    text = str(exc)
+    try:
+        method = registry.method_for_defines(defines)
+    except registry.MethodError:
+        return exc
+    if text.startswith(f"method {method.name!r}"):
+        return exc
+    for include, file in _own_files(method).items():
+        text = re.sub(rf"(?<![\w/.]){re.escape(include)}:", f"{file}:", text)
+    return ShaderSourceError(f"method {method.name!r} ({method.origin}): {text}")
 
 
 def compile_error(ctx, name: str, defines: dict) -> RenderError:
-    """A RenderError for a program that failed to compile: it names the method and, for
-    each compiler message, the file and line it points at (the method's own file for its
-    own lines). Compiles once more from line-encoded sources to place every message."""
+    """A RenderError for a program that failed to compile. Its first line names the
+    method and the problem: at the method's own file and line where the mistake is a
+    hook's signature or an input the method did not declare it needs, with what glshade
+    expects (:mod:`glshade.gpu.glsl_errors`), else the compiler's first error; the
+    compiler's messages follow on their own lines, each placed in its file (the method's
+    own files for their lines). Compiles once more from line-encoded sources to place
+    every message."""
+    own: dict[str, str] = {}
     try:
         method = registry.method_for_defines(defines)
         who = f"method {method.name!r} ({method.origin})"
-        own = method.glsl_name
+        files = _own_files(method)
+        try:
+            own[method.glsl_name] = method.glsl_source()
+            if not method.lighting_model.stock:
+                own[method.lighting_model.glsl_name] = method.lighting_source()
+        except (FileNotFoundError, OSError, ModuleNotFoundError):
+            pass  # it compiled far enough to fail: the reader had them
     except registry.MethodError:
-        who, own = "the program", METHOD_INCLUDE
+        who, files = "the program", {}
     ids: dict = {}
     src = program_sources(name, defines, ids, encode_lines=True)
     names: dict[int, str] = {}
     for numbers in ids.values():
         for file, number in numbers.items():
-            if file == METHOD_INCLUDE:
-                names[number] = own
+            if file in files:
+                names[number] = files[file]
             elif file == INTERFACE_INCLUDE:
                 names[number] = f"{file} (generated by glshade/gpu/layout.py)"
             else:
                 names[number] = f"shaders/{file}"
     try:
         ctx.program(**src).release()
-        log = "it compiles from the line-encoded sources; no location known"
+        log = ["it compiles from the line-encoded sources; no location known"]
     except Exception as exc:  # moderngl raises a bare Error with the GL log
-        text = str(exc).replace("GLSL Compiler failed", "").replace("=" * 15, "")
-        log = " ".join(text.split())
-    return RenderError(f"{who}: GLSL compile failed: {_located(log, names)}")
+        log = glsl_errors.log_lines(glsl_errors.located(str(exc), names))
+    hint = (
+        "declare needs = frozenset({{'{need}'}}) on the method: glshade then declares it "
+        "in every variant"
+    )
+    head, lines = glsl_errors.diagnose(who, log, own, hint)
+    return RenderError("\n".join([head, *("  " + ln for ln in lines)]))
 
 
 class ProgramCache:

@@ -70,11 +70,19 @@ class Variant:
     # the normal output of a method without a per-pixel normal: its vertex normals go up
     # per corner (in_normal) for the output alone (glshade/gpu/outputs.py)
     normal_output: bool = False
+    # the method needs the texture coordinates (in_uv), uploaded without a base texture too
+    uv: bool = False
+
+    @property
+    def texcoords(self) -> bool:
+        """The mesh's texture coordinates go up per corner (``in_uv``): for the base-colour
+        texture, or because the method needs them."""
+        return self.base_texture or self.uv
 
     @property
     def vertex_normals(self) -> bool:
         """Per-corner vertex normals are uploaded (``in_normal``)."""
-        return self.method.vertex_normal or self.normal_output
+        return self.method.uses("normal") or self.normal_output
 
     @property
     def tri_vec4s(self) -> int:
@@ -105,11 +113,12 @@ class Variant:
         """Whether the fragment stage gets the interpolated position (the method's
         ``position``: always, or where L or V vary over the surface)."""
         pos = self.method.position
-        varies = self.n_point > 0 or self.n_spot > 0 or (self.specular and self.finite_viewer)
+        eye = self.specular or self.method.uses("eye")  # V enters the lighting
+        varies = self.n_point > 0 or self.n_spot > 0 or (eye and self.finite_viewer)
         # a spot light's cone factor is formed at the pixel also for a method that lights
         # from its own per-triangle values (walia-singh)
         spot = self.n_spot > 0 and not self.method.lighting
-        return pos == "always" or (pos == "lighting" and varies) or spot
+        return self.method.uses("position") or (pos == "lighting" and varies) or spot
 
     @property
     def defines(self) -> dict[str, object]:
@@ -133,11 +142,14 @@ class Variant:
             "SHADE_NORMAL": impl.lighting,
             "VERTEX_NORMAL": self.vertex_normals,
             "NEEDS_POSITION": self.needs_position,
+            "VIEW_VECTOR": impl.uses("eye"),  # to_eye(p) in every variant (the method's needs)
+            "LIGHTING_MODEL": not impl.lighting_model.stock,
             "METHOD_DIFFUSE": "diffuse" in impl.replaces,
             "METHOD_SPECULAR": "specular" in impl.replaces,
             "MATERIAL_COLOR": self.vertex_color or self.base_texture,
             "VERTEX_COLOR": self.vertex_color,
             "BASE_TEXTURE": self.base_texture,
+            "TEXCOORDS": self.uv,  # surface_uv() for the method (material.glsl has its own)
             "ALPHA_MASK": self.alpha_mask,
             "EMISSIVE": self.emissive,
         }
@@ -151,7 +163,8 @@ class Variant:
                 d["SRC_PER_PIXEL"] = True
         if self.texture:
             d["TRI_TEX_WIDTH"] = self.texture_width
-        d.update(own_defines(impl, d, impl.defines(self), dict(self.draw_defines)))
+        model = dict(impl.lighting_model.defines)
+        d.update(own_defines(impl, d, model, impl.defines(self), dict(self.draw_defines)))
         return d
 
     @property
@@ -167,6 +180,8 @@ class Variant:
             else "orthographic viewer (constant V)",
             "screen-space barycentrics" if self.screen else "perspective-correct barycentrics",
         ]
+        if not self.method.lighting_model.stock:
+            out.append(f"lighting model {self.method.lighting_model.name} (the method's own)")
         if self.lut and self.specular:
             out.append("specular lookup table")
         if self.gpu_controls and self.per_pixel:
@@ -243,6 +258,7 @@ def choose_variant(
     surface: tuple[bool, ...] = (False, False, False),
     triangles: int = 0,
     method: Method | None = None,
+    uvs: bool = False,
 ) -> Variant:
     """The variant one mesh's draw needs, given the context's limits (None: Mesa
     llvmpipe's, :class:`~glshade.gpu.limits.GLLimits`).
@@ -250,7 +266,8 @@ def choose_variant(
     ``draw_defines`` are the method's per-mesh defines (:meth:`Method.draw_defines`).
     ``method`` is the method object of ``settings.method`` (looked up when None).
     ``triangles`` (the mesh's count) lets GPU controls form their values per pixel rather
-    than at every vertex where that is less work (:data:`PER_PIXEL_RULE`).
+    than at every vertex where that is less work (:data:`PER_PIXEL_RULE`). ``uvs``: the
+    mesh has texture coordinates (a method that needs them refuses a mesh without).
     ``overrides`` forces fields (``specular``, ``highlight_cull``, ``diffuse_cull``,
     ``lut``, ``screen``, ``finite_viewer``, ``texture``, ``vertex_fetch``, and with GPU
     controls ``per_pixel``) before the per-triangle size and
@@ -261,13 +278,21 @@ def choose_variant(
     limits = GLLimits() if limits is None else limits
     impl = method if method is not None else registry.get_method(settings.method, "render.method")
     culls = impl.culling
+    uv = impl.uses("uv")
+    if uv and not uvs:
+        raise RenderError(
+            f"method {impl.name!r} needs texture coordinates (needs 'uv'); this mesh has none"
+        )
+    uv_only = uv and not surface[1]  # the coordinates without a base-colour texture
     specular = material.has_specular and bool(lights)
     f = {
         "specular": specular,
         "finite_viewer": not frame.camera.orthographic,
         "screen": settings.barycentrics == "screen",
-        # a method that replaces the specular term has no x^n to tabulate
-        "lut": settings.specular_lut and "specular" not in impl.replaces,
+        # a method that replaces the specular term (or the whole model) has no x^n to tabulate
+        "lut": settings.specular_lut
+        and "specular" not in impl.replaces
+        and impl.lighting_model.stock,
         "highlight_cull": culls and specular and settings.highlight_culling,
         "diffuse_cull": culls and bool(lights) and settings.diffuse_culling,
     }
@@ -295,11 +320,11 @@ def choose_variant(
         fields = {"n_dir": n_dir, "n_point": n_point, "n_spot": n_spot, **f}
         src = impl.source_floats(fields)
     # attributes: position, barycentrics, optional normal/flags, then per-triangle vec4s
-    fixed = 2 + (impl.vertex_normal or normal_output) + uses_flags + sum(surface[:2])
+    fixed = 2 + (impl.uses("normal") or normal_output) + uses_flags + sum(surface[:2]) + uv_only
     vec4s = -(-floats // 4)
     # fragment inputs, a vec4 slot each: barycentrics, position, flags, per-triangle data,
     # and the vertex colour and texture coordinates when present
-    fragment = 4 * (3 + vec4s + sum(surface[:2]))
+    fragment = 4 * (3 + vec4s + sum(surface[:2]) + uv_only)
     top_varyings = limits.max_fragment_input_components
     fits_varyings = fragment <= top_varyings
     per_pixel = False
@@ -348,5 +373,6 @@ def choose_variant(
         src_floats=src,
         per_pixel=per_pixel,
         normal_output=normal_output,
+        uv=uv,
         **f,
     )
