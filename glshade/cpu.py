@@ -17,14 +17,17 @@ from functools import cached_property
 import numpy as np
 
 from glshade.errors import RenderError
-from glshade.geometry import keypoints, normals, orient, surface
+from glshade.geometry import keypoints, normals, orient, raycast, shadowing, surface
 from glshade.methods import registry
 from glshade.methods.reference import exact_normal
 from glshade.scene import camera as camera_mod
 from glshade.scene import spot
+from glshade.scene.ground import with_ground
 from glshade.scene.model import Light, Material, RenderSettings, Scene, SceneMesh
 
 HALF_EPS = 1e-6  # the shader's HALF_EPS
+#: A shadow ray ignores hits nearer than this many scene diagonals (its own surface).
+SHADOW_EPS = 1e-6
 
 
 @dataclass
@@ -68,6 +71,7 @@ def lighting(
     specular_term=None,
     diffuse_term=None,
     cm=None,
+    visibility=None,
 ):
     """I of SPEC §3 for normals N (..., 3) at points p (..., 3), float64.
 
@@ -76,7 +80,8 @@ def lighting(
     replaces ``x**n`` for x = clamp(N.H, 0, 1) in [0, 1] and ``diffuse_term(x)`` replaces
     d = x = clamp(N.L, 0, 1) (the gate then reads the replaced d), as the GLSL hooks
     ``method_specular`` and ``method_diffuse`` do; ``cm`` (..., 3) replaces the
-    material colour (a per-pixel Cm: vertex colours, texture).
+    material colour (a per-pixel Cm: vertex colours, texture); ``visibility`` (..., lights)
+    multiplies each light's diffuse and specular terms (its shadow, SPEC §8).
     """
     Cm = np.asarray(material.color) if cm is None else np.asarray(cm)
     Cs = np.asarray(material.specular_color)
@@ -86,7 +91,7 @@ def lighting(
         V = V / np.maximum(np.linalg.norm(V, axis=-1, keepdims=True), 1e-300)
     else:
         V = np.broadcast_to(view_dir, N.shape)
-    for light in lights:
+    for j, light in enumerate(lights):
         L = to_light(light, p)
         d = np.clip(np.einsum("...k,...k->...", N, L), 0.0, 1.0)
         if diffuse_term is not None:
@@ -102,6 +107,8 @@ def lighting(
             c = c + material.specular * s[..., None] * Cs
         if light.type == "spot":  # the cone (and falloff) scales both terms
             c = c * spot.light_factor(light, p)[..., None]
+        if visibility is not None:
+            c = c * visibility[..., j, None]
         out = out + light.radiance * c
     return out
 
@@ -193,6 +200,10 @@ class Pixels:
     settings : RenderSettings
     unnormalized_lee_jen : bool
         The render option of the same name.
+    shadowed : tuple of bool
+        Per light, whether it casts shadows here (it has a map on the GPU).
+    occluders : (k, 3, 3) float64
+        Every triangle of the scene, what the shadow rays are cast against.
     """
 
     item: SceneMesh
@@ -205,7 +216,30 @@ class Pixels:
     finite: bool
     settings: RenderSettings
     unnormalized_lee_jen: bool = False
+    shadowed: tuple[bool, ...] = ()
+    occluders: np.ndarray | None = None
     _cache: dict = field(default_factory=dict, repr=False)
+
+    def visibility_at(self, points: np.ndarray) -> np.ndarray | None:
+        """(..., lights) float64 each light's visibility at points (..., 3) by ray casting
+        against :attr:`occluders` (1 for a light that casts no shadow); None where no
+        light does."""
+        if not any(self.shadowed):
+            return None
+        assert self.occluders is not None, "render() gives the occluders with shadows"
+        lo, hi = self.occluders.min(axis=(0, 1)), self.occluders.max(axis=(0, 1))
+        t_min = SHADOW_EPS * float(np.linalg.norm(hi - lo))
+        out = np.ones((*np.shape(points)[:-1], len(self.lights)))
+        for j, light in enumerate(self.lights):
+            if self.shadowed[j]:
+                out[..., j] = raycast.visibility(light, points, self.occluders, t_min)
+        return out
+
+    @cached_property
+    def visibility(self) -> np.ndarray | None:
+        """(n, lights) float64 each light's visibility at each pixel's surface point (the
+        GPU looks shadows up at the pixel in every method but the vertex-lit ones)."""
+        return self.visibility_at(self.positions)
 
     @property
     def material(self) -> Material:
@@ -267,8 +301,11 @@ class Pixels:
         """SPEC §3's I for normals N (..., 3) at points p (..., 3) with this mesh's
         material, the scene's lights and eye (keywords: see :func:`lighting`). At the
         pixels (N of shape (n, 3)) Cm is the per-pixel :attr:`material_color`."""
-        if self.surface_color and "cm" not in terms and np.shape(N) == (len(self.idx), 3):
+        at_pixels = np.shape(N) == (len(self.idx), 3)
+        if self.surface_color and "cm" not in terms and at_pixels:
             terms["cm"] = self.material_color
+        if any(self.shadowed) and "visibility" not in terms:  # at the pixel, or at p
+            terms["visibility"] = self.visibility if at_pixels else self.visibility_at(p)
         return lighting(
             N, p, self.lights, self.material, self.eye, self.view_dir, self.finite, **terms
         )
@@ -285,6 +322,15 @@ def _alpha_mask(mesh, sel, tri, bary, first, color, background) -> None:
     tri[drop] = -1
 
 
+def cast_shadows(lights: tuple[Light, ...], items: list[SceneMesh]) -> tuple[bool, ...]:
+    """Per light, whether it casts shadows: it asks for them and the scene can occlude
+    (the GPU's rule, :func:`glshade.geometry.shadowing.can_occlude`)."""
+    if not any(li.shadows for li in lights):
+        return tuple(False for _ in lights)
+    occludes, _ = shadowing.can_occlude([(it.mesh.vertices, it.mesh.faces) for it in items])
+    return tuple(li.shadows and occludes for li in lights)
+
+
 def render(scene: Scene, edge_tol: float = 1e-3, unnormalized_lee_jen: bool = False) -> CpuImage:
     """Evaluate ``scene.render.method`` in float64 at every pixel centre.
 
@@ -293,6 +339,7 @@ def render(scene: Scene, edge_tol: float = 1e-3, unnormalized_lee_jen: bool = Fa
     RenderError
         The method has no numpy evaluation.
     """
+    scene = with_ground(scene)  # [render] ground = true: one more mesh, as on the GPU
     settings = scene.render
     method = registry.get_method(settings.method, "render.method")
     if method.evaluate is None:
@@ -308,6 +355,7 @@ def render(scene: Scene, edge_tol: float = 1e-3, unnormalized_lee_jen: bool = Fa
     items = [orient.oriented(item) for item in scene.meshes]  # as the renderer draws them
     tris = [item.mesh.vertices[item.mesh.faces] for item in items]
     all_tri = np.concatenate(tris)
+    shadowed = cast_shadows(lights, items)
     tri, bary, amb = rasterize(all_tri, frame, size, settings.barycentrics == "screen", edge_tol)
     h, w = size[1], size[0]
     color = np.zeros((h, w, 4))
@@ -327,6 +375,8 @@ def render(scene: Scene, edge_tol: float = 1e-3, unnormalized_lee_jen: bool = Fa
             finite,
             settings,
             unnormalized_lee_jen,
+            shadowed,
+            all_tri if any(shadowed) else None,
         )
         color[sel, :3] = method.evaluate(px) + np.asarray(item.mesh.emissive)
         color[sel, 3] = 1.0

@@ -4,7 +4,9 @@
 // the scene has spot lights: their cone factor light_factor() multiplies a light's diffuse
 // and specular terms together, in every method). Only what the variant defines is
 // declared: a matte variant has no specular uniform, an orthographic one no eye position
-// (NEEDS_EYE: the interface declares the eye for a specular term lit here).
+// (NEEDS_EYE: the interface declares the eye for a specular term lit here). With N_SHADOW
+// (defined only where a light's shadow map was made) shadow_factor() multiplies a light's
+// diffuse and specular terms together too.
 // Hooks a method or a material can fill (see docs/methods.md):
 //   material_color()   Cm; u_color unless MATERIAL_COLOR (per-pixel colour) is defined
 //   method_diffuse(x)  the diffuse term from x = clamp(N.L, 0, 1), with METHOD_DIFFUSE
@@ -122,6 +124,79 @@ float light_factor(int i, vec3 p) {
 }
 #endif
 
+#ifdef N_SHADOW
+// Shadow maps (glshade/geometry/shadowing.py plans them, glshade/gpu/shadows.py draws and
+// binds them): slot k is light u_shadow_slot[k].x's depth map, one face or a 3 x 2 atlas
+// of a cube's six; sampled with the hardware compare (linear: a 2 x 2 percentage-closer
+// filter per tap) over a 3 x 3 kernel of taps a texel apart. Bias: the shadow pass's
+// slope-scaled polygon offset, and the lookup point moved off the surface along its face
+// normal by SHADOW_NORMAL_OFFSET texels x sin(incidence) (normal offset), so no surface
+// shadows itself up to grazing light, while a surface resting on another leaves no gap.
+#define SHADOW_NORMAL_OFFSET 2.0
+uniform sampler2DShadow u_shadow_map[N_SHADOW];
+uniform mat4 u_shadow_mvp[N_SHADOW_VIEWS];  // each face's view-projection, the shader's frame
+uniform ivec3 u_shadow_slot[N_SHADOW];  // light index, first view, views (1, or 6 a cube)
+uniform vec4 u_shadow_from[N_SHADOW];   // (L, 0) directional, (position, 1) point or spot
+uniform float u_shadow_texel[N_SHADOW]; // a texel: frame units, or per unit of distance
+
+#if defined FRAGMENT_SHADER
+vec3 sh_p, sh_n;  // the pixel's position and face normal (shadow_begin, in main)
+// Called by main() in uniform control flow: the face normal from the derivatives of p.
+void shadow_begin(vec3 p) {
+    sh_p = p;
+    sh_n = safe_normalize(cross(dFdx(p), dFdy(p)));
+}
+#endif
+
+// The visibility of slot k's light at p (face normal n, either side), in [0, 1].
+float shadow_lookup(sampler2DShadow map, int k, vec3 p, vec3 n) {
+    vec4 src = u_shadow_from[k];
+    vec3 d = src.xyz - p;
+    vec3 L = src.w > 0.0 ? safe_normalize(d) : src.xyz;
+    float texel = u_shadow_texel[k] * (src.w > 0.0 ? length(d) : 1.0);
+    float c = dot(n, L);
+    n = c < 0.0 ? -n : n;
+    float s = sqrt(max(0.0, 1.0 - c * c));
+    vec3 q = p + n * (SHADOW_NORMAL_OFFSET * texel * s);
+    ivec3 slot = u_shadow_slot[k];
+    int face = 0;
+    if (slot.z == 6) {  // the cube face: the major axis of q - position
+        vec3 v = q - src.xyz;
+        vec3 a = abs(v);
+        if (a.x >= a.y && a.x >= a.z) face = v.x > 0.0 ? 0 : 1;
+        else if (a.y >= a.z) face = v.y > 0.0 ? 2 : 3;
+        else face = v.z > 0.0 ? 4 : 5;
+    }
+    vec4 clip = u_shadow_mvp[slot.y + face] * vec4(q, 1.0);
+    if (clip.w <= 0.0) return 1.0;  // behind a spot light: its cone leaves it dark anyway
+    vec3 uvz = clip.xyz / clip.w * 0.5 + 0.5;
+    if (slot.z == 6) uvz.xy = (uvz.xy + vec2(face % 3, face / 3)) / vec2(3.0, 2.0);
+    float ref = min(uvz.z, 1.0);
+    vec2 step = 1.0 / vec2(textureSize(map, 0));
+    float v = 0.0;
+    for (int y = -1; y <= 1; ++y) {
+        for (int x = -1; x <= 1; ++x) {
+            v += textureLod(map, vec3(uvz.xy + vec2(x, y) * step, ref), 0.0);
+        }
+    }
+    return v / 9.0;
+}
+
+// What light i's shadow leaves of its diffuse and specular terms: at the pixel in the
+// fragment stage (whatever point a method lights at: flat's centroid too), at the vertex
+// p with normal N in the vertex stage (gouraud, hybrid's diffuse term); 1 without a map.
+float shadow_factor(int i, vec3 p, vec3 N) {
+#if defined FRAGMENT_SHADER
+    p = sh_p;
+    N = sh_n;
+#endif
+$$ for k in range(N_SHADOW)
+    if (i == u_shadow_slot[{{ k }}].x) return shadow_lookup(u_shadow_map[{{ k }}], {{ k }}, p, N);
+$$ endfor
+    return 1.0;
+}
+#endif
+
 #if N_LIGHTS > 0 && defined(SHADE_NORMAL)
 vec3 to_light(int i, vec3 p) {
 #ifdef N_SPOT
@@ -166,6 +241,9 @@ vec3 shade_normal(vec3 N, vec3 p) {
 #ifdef N_SPOT
         c *= light_factor(i, p);
 #endif
+#ifdef N_SHADOW
+        c *= shadow_factor(i, p, N);
+#endif
         I += u_light_radiance[i] * c;
     }
 #endif
@@ -186,6 +264,9 @@ vec3 shade_diffuse(vec3 N, vec3 p) {
 #ifdef N_SPOT
         c *= light_factor(i, p);
 #endif
+#ifdef N_SHADOW
+        c *= shadow_factor(i, p, N);
+#endif
         I += u_light_radiance[i] * c;
     }
 #endif
@@ -203,11 +284,16 @@ vec3 shade_specular(vec3 N, vec3 p) {
         vec3 h = L + V;
         float hl = length(h);
         if (d > 0.0 && hl > HALF_EPS) {
+#ifdef N_SHADOW
+            float v = shadow_factor(i, p, N);
+#else
+            const float v = 1.0;
+#endif
 #ifdef N_SPOT
-            I += u_light_radiance[i] * light_factor(i, p)
+            I += u_light_radiance[i] * (light_factor(i, p) * v)
                * (u_specular * specular_term(clamp(dot(N, h / hl), 0.0, 1.0)) * u_specular_color);
 #else
-            I += u_light_radiance[i]
+            I += u_light_radiance[i] * v
                * (u_specular * specular_term(clamp(dot(N, h / hl), 0.0, 1.0)) * u_specular_color);
 #endif
         }

@@ -21,6 +21,7 @@
 // below and the shared files test:
 //   METHOD_<NAME>      which method (one; its file is the one included)
 //   N_DIR, N_POINT     number of directional / point lights (N_LIGHTS, their sum)
+//   N_SHADOW           lights with a shadow map (N_SHADOW_VIEWS their faces), lighting.glsl
 //   SPECULAR           any specular term at all (ks > 0)
 //   FINITE_VIEWER      perspective camera: V = normalize(eye - p)
 //   SCREEN_BARY        screen-space barycentrics (the paper's screen-space areas)
@@ -103,6 +104,9 @@ void main() {
 #endif
 #ifdef MATERIAL_COLOR
     material_fragment(v_bary.x + v_bary.y + v_bary.z);
+#endif
+#ifdef N_SHADOW
+    shadow_begin(p);  // the pixel and its face normal for the shadow lookups (lighting.glsl)
 #endif
     f_color = vec4(method_shade(b, p, inv_w), 1.0);
 #ifdef EMISSIVE

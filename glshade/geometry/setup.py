@@ -15,12 +15,12 @@ No OpenGL here: the renderer, the bench and the tests all call it.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 
 import numpy as np
 
-from glshade.geometry import keypoints, normals, orient, parallel, surface
+from glshade.geometry import keypoints, normals, orient, parallel, shadowing, surface
 from glshade.gpu.layout import Staging, corner_records
 from glshade.gpu.limits import GLLimits
 from glshade.methods import registry
@@ -28,6 +28,7 @@ from glshade.methods.base import Method, SetupArgs, Shading
 from glshade.methods.variant import Variant, choose_variant, ordered_lights
 from glshade.scene import camera as camera_mod
 from glshade.scene.camera import Frame
+from glshade.scene.ground import with_ground
 from glshade.scene.model import Light, Material, Scene, SceneMesh
 
 
@@ -245,6 +246,9 @@ class ScenePlan:
     lights : tuple of Light
         Directional first, then point (the shader's order).
     draws : tuple of DrawPlan
+    shadows : tuple of ShadowDecision
+        Per light (shader order), whether it gets a shadow map and why
+        (:mod:`glshade.geometry.shadowing`).
     """
 
     scene: Scene
@@ -253,6 +257,7 @@ class ScenePlan:
     mvp: np.ndarray
     lights: tuple[Light, ...]
     draws: tuple[DrawPlan, ...]
+    shadows: tuple[shadowing.ShadowDecision, ...] = ()
 
     @property
     def scale(self) -> float:
@@ -279,6 +284,7 @@ def plan_scene(
     variant_overrides : dict, optional
         Force fields of :class:`Variant` (see :func:`choose_variant`).
     """
+    scene = with_ground(scene)  # [render] ground = true: one more mesh
     settings = scene.render
     size = settings.size
     bounds = scene.bounds
@@ -290,9 +296,11 @@ def plan_scene(
     assert mvp is not None, "camera.resolve gives the matrix in the recentred frame"
     lights = ordered_lights(scene.lights)
     method = registry.get_method(settings.method, "render.method")
+    items = [orient.oriented(given) for given in scene.meshes]
+    shadows = shadow_plan(scene, items, lights, offset, frame.scale)
+    maps = [s.map for s in shadows if s.map is not None]
     draws = []
-    for given in scene.meshes:
-        item = orient.oriented(given)
+    for item in items:
         assert item.material is not None, "SceneMesh fills a missing material from the file"
         variant = choose_variant(
             settings,
@@ -307,8 +315,26 @@ def plan_scene(
             triangles=len(item.mesh.faces),
             method=method,
         )
+        if maps:  # N_SHADOW: only where a map is made
+            views = sum(len(m.views) for m in maps)
+            variant = replace(variant, n_shadow=len(maps), shadow_views=views)
         draws.append(DrawPlan(item, variant))
-    return ScenePlan(scene, frame, offset, mvp, lights, tuple(draws))
+    return ScenePlan(scene, frame, offset, mvp, lights, tuple(draws), shadows)
+
+
+def shadow_plan(
+    scene: Scene,
+    items: list[SceneMesh],
+    lights: tuple[Light, ...],
+    offset: np.ndarray,
+    scale: float,
+) -> tuple[shadowing.ShadowDecision, ...]:
+    """Per light (shader order), whether it gets a shadow map (:mod:`.shadowing`)."""
+    if not any(li.shadows for li in lights):
+        return shadowing.plan_shadows(lights, [], scene.bounds, offset, scale, 0)
+    meshes = [(it.mesh.vertices, it.mesh.faces) for it in items]
+    size = scene.render.shadow_map_size
+    return shadowing.plan_shadows(lights, meshes, scene.bounds, offset, scale, size)
 
 
 @dataclass(eq=False)

@@ -101,6 +101,8 @@ def bind_draw(
         set_uniform(prog, name, value)
     for name, value in d.method.light_uniforms(variant, lights, mat).items():
         set_uniform(prog, name, value)
+    if prepared.shadows is not None:  # the maps' units and matrices (gpu/shadows.py)
+        prepared.shadows.bind(prog)
     if prepared.outputs != ("color",):
         extra = outputs_mod.uniforms(frame, offset, d.index, prepared.normal_space)
         for name, value in extra.items():

@@ -149,6 +149,7 @@ class Prepared:
     owner: Owner | None = None  # the thread of the Renderer that made it
     outputs: tuple[str, ...] = ("color",)
     normal_space: str = "world"
+    shadows: Any = None  # glshade.gpu.shadows.ShadowMaps where a light has a map
 
     @classmethod
     def of_plan(
@@ -236,7 +237,7 @@ class Prepared:
         if not self.draws:
             return
         if self.ctx is None or _released(self.ctx):
-            self.draws = []  # the GL objects went with their context
+            self.draws, self.shadows = [], None  # the GL objects went with their context
             return
         if self.owner is not None:
             self.owner.check("a prepared scene (like its Renderer)")
@@ -244,6 +245,9 @@ class Prepared:
         for d in self.draws:
             d.release()
         self.draws = []
+        if self.shadows is not None:
+            self.shadows.release()
+            self.shadows = None
 
     def __enter__(self) -> Prepared:
         return self

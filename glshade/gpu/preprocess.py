@@ -137,7 +137,8 @@ def _arith(expr: str, names: Mapping[str, int], where: str) -> list[int]:
 
 def template_names(defines: Mapping[str, object]) -> dict[str, int]:
     """What a template may read: the variant's integer defines (a bare define is 1) and
-    ``N_LIGHTS`` = ``N_DIR + N_POINT + N_SPOT``."""
+    ``N_LIGHTS`` = ``N_DIR + N_POINT + N_SPOT`` (``N_SHADOW``, the shadow maps, 0 where
+    absent)."""
     names = {
         k: int(v)
         for k, v in defines.items()
@@ -146,6 +147,7 @@ def template_names(defines: Mapping[str, object]) -> dict[str, int]:
     names.setdefault("N_DIR", 0)
     names.setdefault("N_POINT", 0)
     names.setdefault("N_SPOT", 0)
+    names.setdefault("N_SHADOW", 0)
     names["N_LIGHTS"] = names["N_DIR"] + names["N_POINT"] + names["N_SPOT"]
     return names
 

@@ -18,11 +18,12 @@ from dataclasses import replace
 from typing import TYPE_CHECKING
 
 from glshade.errors import RenderError
-from glshade.geometry import setup
+from glshade.geometry import setup, shadowing
 from glshade.gpu import culling
 from glshade.gpu import limits as gl_limits
 from glshade.gpu import outputs as outputs_mod
 from glshade.gpu import readback as readback_mod
+from glshade.gpu import shadows as shadows_mod
 from glshade.gpu import upload as upload_mod
 from glshade.gpu.bind import PROGRAM, apply_state, bind_draw
 from glshade.gpu.context import GLContext, create_context
@@ -302,6 +303,9 @@ class Renderer:
                 prog = self.programs.get(PROGRAM, defines)  # compile errors first
                 d = upload_mod.make_draw(ctx, self.limits, plan, draw, prog, defines, index)
                 prepared.draws.append(d)
+            maps = [s.map for s in plan.shadows if s.map is not None]
+            if maps:  # only where a light's map was made
+                prepared.shadows = shadows_mod.ShadowMaps(ctx, self.programs, maps)
         except BaseException:
             prepared.release()
             raise
@@ -400,6 +404,15 @@ class Renderer:
         what moved (the prepared scene's lights and frame are already the new ones): all
         of it where the lights moved, the eye-dependent part only where the eye alone did.
         The attribute path uploads each block of records as it is done."""
+        if lights_moved and prepared.shadows is not None and prepared.plan is not None:
+            decisions = shadowing.replan(
+                prepared.plan.shadows,
+                prepared.lights,
+                prepared.scene.bounds,
+                prepared.offset,
+                prepared.frame.scale,
+            )
+            prepared.shadows.update(decisions)
         for d in prepared.draws:
             relit = lights_moved and d.method.depends_on_lights(d.variant)
             if not (relit or (eye_moved and d.method.depends_on_eye(d.variant))):
@@ -443,6 +456,8 @@ class Renderer:
         draw_fbo, resolve_fbo, data_fbo = self._targets.get(
             settings.size, settings.samples, prepared.outputs
         )
+        if prepared.shadows is not None:  # the depth pass, where the lights moved
+            prepared.shadows.render(prepared.draws)
         ctx.viewport = (0, 0, *settings.size)
         apply_state(ctx, settings.cull)
         # with MSAA and data outputs, a second single-sampled pass takes them at the pixel
@@ -510,6 +525,8 @@ class Renderer:
             "normal_space": prepared.normal_space,
             "readback": color,
         }
+        if prepared.plan is not None and any(li.shadows for li in prepared.lights):
+            info["shadows"] = shadows_mod.describe(prepared.plan.shadows, prepared.lights)
         result = RenderResult(colour, depth, prepared.frame, info, out, color8)
         if color8 is not None:
             result.color8_encoding = readback_mod.ENCODING[color]

@@ -67,6 +67,8 @@ class Variant:
     src_floats: int = 0
     per_pixel: bool = False
     n_spot: int = 0  # spot lights (after the point lights)
+    n_shadow: int = 0  # lights with a shadow map (glshade/geometry/shadowing.py)
+    shadow_views: int = 0  # their faces: 1 each, 6 a cube
     # the normal output of a method without a per-pixel normal: its vertex normals go up
     # per corner (in_normal) for the output alone (glshade/gpu/outputs.py)
     normal_output: bool = False
@@ -109,7 +111,8 @@ class Variant:
         # a spot light's cone factor is formed at the pixel also for a method that lights
         # from its own per-triangle values (walia-singh)
         spot = self.n_spot > 0 and not self.method.lighting
-        return pos == "always" or (pos == "lighting" and varies) or spot
+        # a shadow is looked up at the pixel in every method (lighting.glsl: shadow_begin)
+        return pos == "always" or (pos == "lighting" and varies) or spot or self.n_shadow > 0
 
     @property
     def defines(self) -> dict[str, object]:
@@ -121,6 +124,9 @@ class Variant:
         }
         if self.n_spot:  # absent, not 0, without spot lights: the same program as before
             d["N_SPOT"] = self.n_spot
+        if self.n_shadow:  # absent without a shadow map: no shadow code at all
+            d["N_SHADOW"] = self.n_shadow
+            d["N_SHADOW_VIEWS"] = self.shadow_views
         flags = {
             "SPECULAR": self.specular,
             "FINITE_VIEWER": self.finite_viewer,
@@ -167,6 +173,8 @@ class Variant:
             else "orthographic viewer (constant V)",
             "screen-space barycentrics" if self.screen else "perspective-correct barycentrics",
         ]
+        if self.n_shadow:
+            out.append(f"shadow maps for {self.n_shadow} light(s), percentage-closer filtered")
         if self.lut and self.specular:
             out.append("specular lookup table")
         if self.gpu_controls and self.per_pixel:

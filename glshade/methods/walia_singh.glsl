@@ -172,6 +172,9 @@ void walia_light(const int i, uint flags, vec3 sq, vec3 mix, inout vec3 I) {
 #ifdef N_SPOT  // the spot factor at the pixel multiplies the Bezier intensities
     c *= light_factor(i, w_pixel);
 #endif
+#ifdef N_SHADOW  // the light's visibility at the pixel multiplies them too
+    c *= shadow_factor(i, vec3(0.0), vec3(0.0));
+#endif
     I += u_light_radiance[i] * c;
 }
 #endif

@@ -232,7 +232,8 @@ class WaliaSingh(Method):
         if px.finite:
             V = V / np.linalg.norm(V, axis=-1, keepdims=True)
         idx, b = px.idx, px.b
-        for light in lights:
+        shadow = px.visibility  # (n, lights) or None: the pixel's visibility per light
+        for j, light in enumerate(lights):
             L = px.to_light(light, kp)
             cd = controls.control_values(np.einsum("mkc,mkc->mk", kn, L))
             d = np.clip(controls.evaluate(cd[idx], b), 0.0, 1.0)
@@ -254,6 +255,8 @@ class WaliaSingh(Method):
                 c = np.where(dark[idx][:, None], 0.0, c)
             if light.type == "spot":  # per pixel: the cone multiplies B_d and B_s's terms
                 c = c * spot.light_factor(light, px.positions)[:, None]
+            if shadow is not None:  # and the shadow at the pixel too
+                c = c * shadow[:, j, None]
             out = out + light.radiance * c
         return out
 

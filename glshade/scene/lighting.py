@@ -11,7 +11,7 @@ import glshade.scene.spot as spot
 from glshade.errors import SceneError
 from glshade.numeric import FLOAT32_MAX, scaled_norm, unit
 from glshade.scene.spot import ATTENUATIONS
-from glshade.scene.validate import _choice, _number, _vector
+from glshade.scene.validate import _choice, _flag, _number, _vector
 
 LIGHT_TYPES = ("directional", "point", "spot")
 
@@ -116,6 +116,10 @@ class Light:
         Linear RGB, each >= 0.
     intensity : float
         >= 0; ``Il = color × intensity`` (SPEC §3).
+    shadows : bool
+        Cast shadows (SPEC §8): the light's diffuse and specular terms are multiplied by
+        its visibility, from a shadow map made only where something in the scene can
+        occlude what it lights (:mod:`glshade.geometry.shadowing`). Default False.
 
     Raises
     ------
@@ -145,9 +149,11 @@ class Light:
     outer_angle: float = 45.0
     attenuation: str = "none"
     range: float | None = None
+    shadows: bool = False
 
     def __post_init__(self) -> None:
         s = object.__setattr__
+        s(self, "shadows", _flag("light.shadows", self.shadows))
         s(self, "type", _choice("light.type", self.type, LIGHT_TYPES))
         s(self, "inner_angle", _number("light.inner_angle", self.inner_angle))
         s(self, "outer_angle", _number("light.outer_angle", self.outer_angle))

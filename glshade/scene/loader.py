@@ -59,8 +59,8 @@ RENDER_KEYS = tuple(f.name for f in fields(RenderSettings))
 CAMERA_KEYS = tuple(f.name for f in fields(Camera))
 MATERIAL_KEYS = tuple(f.name for f in fields(Material))
 LIGHT_KEYS = {
-    "directional": ("type", "direction", "color", "intensity"),
-    "point": ("type", "position", "color", "intensity"),
+    "directional": ("type", "direction", "color", "intensity", "shadows"),
+    "point": ("type", "position", "color", "intensity", "shadows"),
     "spot": (
         "type",
         "position",
@@ -71,6 +71,7 @@ LIGHT_KEYS = {
         "intensity",
         "attenuation",
         "range",
+        "shadows",
     ),
 }
 MESH_KEYS = (
@@ -173,6 +174,8 @@ CHECKS: dict[str, dict[str, Callable[[str, object], Any]]] = {
         "diffuse_culling": _flag,
         "specular_lut": _flag,
         "lut_size": _whole,
+        "shadow_map_size": _whole,
+        "ground": _flag,
     },
     "camera": {
         "projection": _text,
@@ -198,6 +201,7 @@ CHECKS: dict[str, dict[str, Callable[[str, object], Any]]] = {
         "outer_angle": _number,
         "attenuation": _text,
         "range": _number,
+        "shadows": _flag,
     },
     "material": {
         "color": _vec3,

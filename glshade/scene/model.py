@@ -82,6 +82,12 @@ class RenderSettings:
         Take ``x^n`` from a linear-filtered table of ``lut_size`` entries instead of ``pow``.
     lut_size : int
         2 to 16384.
+    shadow_map_size : int
+        Texels along each side of a shadow map (a point light's six faces each), 16 to
+        8192; default 2048.
+    ground : bool
+        Add a plane under the scene's bounding box that receives shadows
+        (:mod:`glshade.scene.ground`).
 
     Raises
     ------
@@ -113,6 +119,8 @@ class RenderSettings:
     diffuse_culling: bool = True
     specular_lut: bool = False
     lut_size: int = 4096
+    shadow_map_size: int = 2048
+    ground: bool = False
 
     def __post_init__(self) -> None:
         s = object.__setattr__
@@ -142,7 +150,7 @@ class RenderSettings:
         s(self, "barycentrics", _choice("render.barycentrics", self.barycentrics, BARYCENTRICS))
         s(self, "cull", _choice("render.cull", self.cull, CULL_MODES))
         s(self, "controls", _choice("render.controls", self.controls, CONTROLS))
-        for name in ("highlight_culling", "diffuse_culling", "specular_lut"):
+        for name in ("highlight_culling", "diffuse_culling", "specular_lut", "ground"):
             if not isinstance(getattr(self, name), bool):
                 raise SceneError(f"render.{name} = {getattr(self, name)!r} must be true or false")
         if (
@@ -153,6 +161,16 @@ class RenderSettings:
             raise SceneError(
                 f"render.lut_size = {self.lut_size!r} must be a whole number from 2 to 16384"
             )
+        texels = self.shadow_map_size
+        if (
+            isinstance(texels, bool)
+            or not isinstance(texels, (int, np.integer))
+            or not 16 <= texels <= 8192
+        ):
+            raise SceneError(
+                f"render.shadow_map_size = {texels!r} must be a whole number from 16 to 8192"
+            )
+        s(self, "shadow_map_size", int(texels))
 
 
 class RenderChanges(TypedDict, total=False):
@@ -170,6 +188,8 @@ class RenderChanges(TypedDict, total=False):
     diffuse_culling: bool
     specular_lut: bool
     lut_size: int
+    shadow_map_size: int
+    ground: bool
 
 
 @dataclass(frozen=True, eq=False)

@@ -61,3 +61,9 @@ def _vector(
     if len(value) != n:
         raise SceneError(f"{where} = {list(value)!r} must have {n} numbers, not {len(value)}")
     return tuple(_number(f"{where}[{i}]", x, lo, hi, f32=f32) for i, x in enumerate(value))
+
+
+def _flag(where: str, value: object) -> bool:
+    if not isinstance(value, bool):
+        raise SceneError(f"{where} = {value!r} must be true or false")
+    return value
