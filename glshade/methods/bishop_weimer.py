@@ -270,7 +270,8 @@ class BishopWeimer(Method):
         V = px.eye - centroids if px.finite else np.broadcast_to(px.view_dir, centroids.shape)
         if px.finite:
             V = V / np.linalg.norm(V, axis=-1, keepdims=True)
-        for light in px.lights:
+        shadow = px.visibility  # (n, lights) or None: each light's visibility at the pixel
+        for j, light in enumerate(px.lights):
             L = px.to_light(light, centroids)
             d = np.clip(taylor_at(taylor_terms(n, L, f), px.b, idx), 0.0, 1.0)
             c = mat.diffuse * d[:, None] * Cm
@@ -280,6 +281,8 @@ class BishopWeimer(Method):
                 H = np.where(hl > controls.HALF_EPS, hh / np.where(hl > 0, hl, 1), 0.0)
                 s = np.clip(taylor_at(taylor_terms(n, H, f), px.b, idx), 0.0, 1.0)
                 c = c + mat.specular * np.where(d > 0, s**mat.shininess, 0.0)[:, None] * Cs
+            if shadow is not None:
+                c = c * shadow[:, j, None]
             out = out + light.radiance * c
         return out
 
