@@ -237,7 +237,7 @@ def plan_shadows(
             out.append(ShadowDecision(i, False, "shadows off"))
             continue
         if not occludes:
-            out.append(ShadowDecision(i, False, f"no map: {why}"))
+            out.append(ShadowDecision(i, False, why))
             continue
         if li.type == "directional":
             m = directional_map(i, li.to_light, fb, size)

@@ -19,6 +19,7 @@ from glshade.files import writable_folder
 from glshade.methods import registry
 from glshade.scene.model import BARYCENTRICS, CONTROLS, CULL_MODES, Scene, SceneMesh
 from glshade.tools.args import parse_light, parse_param, parse_size
+from glshade.tools.shadow_options import add_shadow_arguments, apply_shadow_options
 from glshade.tools.camera_options import add_camera_arguments, apply_camera_options
 from glshade.tools.mesh_options import MeshAction, add_placement_arguments, mesh_items
 from glshade.tools.output_options import add_output_arguments, output_specs
@@ -67,6 +68,7 @@ def _scene_arguments(p: argparse.ArgumentParser, methods_flag: bool = True) -> N
         help="replace the lights: directional:X,Y,Z[:I], point:X,Y,Z[:I] or "
         "spot:X,Y,Z:DX,DY,DZ:INNER,OUTER[:I] (cone half-angles in degrees; repeatable)",
     )
+    add_shadow_arguments(p)
     p.add_argument("--barycentrics", choices=BARYCENTRICS)
     p.add_argument("--cull", choices=CULL_MODES)
     p.add_argument(
@@ -161,6 +163,7 @@ def build_scene(args: argparse.Namespace) -> Scene:
         scene = replace(scene, render=replace(scene.render, **changes))
     if args.light:
         scene = replace(scene, lights=tuple(args.light))
+    scene = apply_shadow_options(args, scene)
     return apply_camera_options(args, scene)
 
 

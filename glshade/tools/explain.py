@@ -39,6 +39,9 @@ def explain_text(info: dict) -> str:
             if key in stats:
                 shares = ", ".join(f"light {i}: {100 * s:.1f}%" for i, s in enumerate(stats[key]))
                 lines.append(f"  triangles culled ({label}): {shares}")
+    for sh in info.get("shadows", ()):
+        said = "shadow map made" if sh["map"] else "no shadow map"
+        lines.append(f"light {sh['light']} ({sh['type']}): {said}: {sh['reason']}")
     readback = info.get("readback")
     if readback:
         lines.append("read-back: " + READBACK_TEXT.get(readback, readback))
