@@ -19,10 +19,10 @@ from glshade.files import writable_folder
 from glshade.methods import registry
 from glshade.scene.model import BARYCENTRICS, CONTROLS, CULL_MODES, Scene, SceneMesh
 from glshade.tools.args import parse_light, parse_param, parse_size
-from glshade.tools.shadow_options import add_shadow_arguments, apply_shadow_options
 from glshade.tools.camera_options import add_camera_arguments, apply_camera_options
 from glshade.tools.mesh_options import MeshAction, add_placement_arguments, mesh_items
 from glshade.tools.output_options import add_output_arguments, output_specs
+from glshade.tools.shadow_options import add_shadow_arguments, apply_shadow_options
 
 OUTPUT_EXTENSIONS = (".png", ".npy")
 
