@@ -77,7 +77,8 @@ def test_cube_faces_cover_every_direction_with_a_margin():
     rng = np.random.default_rng(1)
     d = rng.normal(size=(500, 3))
     pts = pos + d / np.linalg.norm(d, axis=1, keepdims=True) * 0.7
-    face = np.argmax(np.abs(d), axis=1) * 2 + (np.take_along_axis(d, np.argmax(np.abs(d), 1)[:, None], 1)[:, 0] < 0)  # fmt: skip
+    major = np.argmax(np.abs(d), axis=1)  # the shader's face: +x, -x, +y, -y, +z, -z
+    face = major * 2 + (d[np.arange(len(d)), major] < 0)
     for k in range(6):
         sel = face == k
         ndc = _clip(m.views[k], pts[sel])
