@@ -49,3 +49,23 @@ def test_compare_takes_shadows_too(tmp_path):
     )  # fmt: skip
     assert p.returncode == 0, p.stderr
     assert out.exists()
+
+
+def test_batch_renders_shadows_on_a_ground_and_records_them(tmp_path):
+    import json
+
+    scene = tmp_path / "ball.toml"
+    scene.write_text(
+        "[render]\nsize = [48, 48]\nsamples = 0\n[camera]\neye = [0, 4, 3]\n"
+        "target = [0, -0.5, 0]\n[[lights]]\ndirection = [0.6, -1, 0.2]\n"
+        '[[meshes]]\nbuiltin = "icosphere"\n'
+    )
+    for name, extra in (("on", ("--shadows", "--shadow-map-size", "1024")), ("off", ())):
+        p = cli("batch", scene, "-o", tmp_path / name, "--ground", "-q", *extra)
+        assert p.returncode == 0, p.stderr
+    (rec,) = [json.loads(x) for x in (tmp_path / "on" / "manifest.jsonl").read_text().splitlines()]
+    assert rec["params"]["shadows"] is True and rec["params"]["ground"] is True
+    assert rec["params"]["shadow_map_size"] == 1024
+    a = np.asarray(Image.open(tmp_path / "on" / "ball.png"))[..., :3].astype(int)
+    b = np.asarray(Image.open(tmp_path / "off" / "ball.png"))[..., :3].astype(int)
+    assert (a <= b).all() and ((b - a).sum(axis=-1) > 60).sum() > 20

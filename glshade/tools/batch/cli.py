@@ -14,6 +14,7 @@ from glshade.tools.batch.runner import run_jobs
 from glshade.tools.camera_options import add_intrinsics_argument
 from glshade.tools.console import say
 from glshade.tools.output_options import add_output_arguments
+from glshade.tools.shadow_options import add_shadow_arguments
 
 
 def configure_parser(parser: argparse.ArgumentParser) -> None:
@@ -91,6 +92,7 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
         help="png (8-bit colour; 16-bit depth and ids), npy, or npz (all outputs in one file)",
     )
     render.add_argument("--encoding", choices=("srgb", "linear"), default="srgb")
+    add_shadow_arguments(render)
     render.add_argument(
         "--png-compression",
         type=int,
@@ -191,6 +193,9 @@ def run(args: argparse.Namespace) -> int:
         normal_space=args.normal_space,
         depth_scale=args.depth_scale,
         intrinsics=args.intrinsics,
+        shadows=args.shadows,
+        shadow_map_size=args.shadow_map_size,
+        ground=args.ground,
     )
     if args.dry_run:
         for j in jobs:  # one line per file: state, input, file (or why it is invalid)

@@ -76,6 +76,9 @@ class Job:
     normal_space: str = "world"
     depth_scale: float | str = 1000.0  # "auto" until the runner settles it
     intrinsics: tuple[float, float, float, float] | None = None  # --intrinsics fx,fy,cx,cy
+    shadows: bool = False  # --shadows: every light casts shadows
+    shadow_map_size: int | None = None  # --shadow-map-size (None: the input's own)
+    ground: bool = False  # --ground: a plane under the scene that receives shadows
 
     @property
     def params(self) -> dict:
@@ -110,6 +113,12 @@ class Job:
             p["controls"] = self.controls
         if self.intrinsics is not None:
             p["intrinsics"] = list(self.intrinsics)
+        if self.shadows:
+            p["shadows"] = True
+        if self.shadow_map_size is not None:
+            p["shadow_map_size"] = self.shadow_map_size
+        if self.ground:
+            p["ground"] = True
         return p
 
     @property
@@ -298,6 +307,9 @@ def plan(
     normal_space: str = "world",
     depth_scale: float | str = 1000.0,
     intrinsics: Sequence[float] | None = None,
+    shadows: bool = False,
+    shadow_map_size: int | None = None,
+    ground: bool = False,
 ) -> list[Job]:
     """Every (source, method, light set, view) combination as a :class:`Job`.
 
@@ -392,6 +404,8 @@ def plan(
         pose_list = read_transforms(poses)
     if elevation is not None and not -90.0 < float(elevation) < 90.0:
         raise SceneError(f"--elevation {elevation!r} must be between -90 and 90 degrees")
+    if shadow_map_size is not None:  # validate once, here
+        RenderSettings(shadow_map_size=shadow_map_size)
     if size is not None or samples is not None or controls is not None:  # validate once, here
         RenderSettings(
             size=size or (1, 1),
@@ -457,6 +471,9 @@ def plan(
                             compression=compression,
                             outputs=specs,
                             normal_space=normal_space,
+                            shadows=shadows,
+                            shadow_map_size=shadow_map_size,
+                            ground=ground,
                             depth_scale=depth_scale
                             if depth_scale == "auto"
                             else float(depth_scale),

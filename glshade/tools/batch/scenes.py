@@ -49,15 +49,23 @@ def build_scene(job: Job, base: Scene | None = None) -> Scene:
         changes["controls"] = job.controls
     if job.size is not None:
         changes["size"] = (job.size[0], job.size[1])
+    if job.shadow_map_size is not None:
+        changes["shadow_map_size"] = job.shadow_map_size
+    if job.ground:
+        changes["ground"] = True
     if changes:
         scene = scene.with_render(**changes)
     if job.lights is not None:
         scene = replace(scene, lights=tuple(job.lights))
+    if job.shadows:  # every light, also those a pose or a light set brings
+        scene = replace(scene, lights=tuple(replace(li, shadows=True) for li in scene.lights))
     if job.view_mode == "poses":
         assert job.pose is not None, "a poses view has its pose"
         lights = scene.lights
         if job.lights is None and job.pose.lights is not None:
             lights = job.pose.lights
+            if job.shadows:
+                lights = tuple(replace(li, shadows=True) for li in lights)
         return replace(scene, camera=job.pose.camera, lights=lights)
     if job.intrinsics is not None:
         from glshade.tools.camera_options import with_intrinsics

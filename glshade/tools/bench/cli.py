@@ -11,6 +11,7 @@ from pathlib import Path
 from glshade.errors import GlshadeError
 from glshade.files import writable_folder
 from glshade.methods import registry
+from glshade.tools.bench.config import OPT_IN_SWEEPS
 from glshade.tools.bench.measure import (
     FULL,
     MESH_SWEEPS,
@@ -44,7 +45,7 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
         "--only",
         default=None,
         metavar="SWEEP[,SWEEP]",
-        help=f"run only these sweeps: {', '.join(SWEEPS + MESH_SWEEPS)}",
+        help=f"run only these sweeps: {', '.join(SWEEPS + MESH_SWEEPS + OPT_IN_SWEEPS)}",
     )
     parser.add_argument(
         "--methods",
@@ -86,7 +87,7 @@ def bench_config(args: argparse.Namespace) -> Config:
 def parse_sweeps(only: str | None, mesh: bool = False) -> tuple[str, ...]:
     """The sweeps ``--only`` names (default: every built-in sweep, or with ``--mesh`` the
     mesh sweeps)."""
-    allowed = SWEEPS + MESH_SWEEPS if mesh else SWEEPS
+    allowed = (SWEEPS + MESH_SWEEPS if mesh else SWEEPS) + OPT_IN_SWEEPS
     if not only:
         return MESH_SWEEPS if mesh else SWEEPS
     names = tuple(s.strip() for s in only.split(",") if s.strip())

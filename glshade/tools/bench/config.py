@@ -12,6 +12,8 @@ SWEEPS = ("tessellation", "lights", "options", "resolution", "setup", "highlight
 #: the sweeps of ``--mesh FILE``: that mesh's frame time, errors and relight per method, and
 #: its numpy setup throughput
 MESH_SWEEPS = ("mesh", "mesh-setup")
+#: sweeps run only when ``--only`` names them (the numpy oracle's ray casting is slow)
+OPT_IN_SWEEPS = ("shadows",)
 #: the methods the option pairs compare (the per-pixel ones of SPEC §3)
 PER_PIXEL = ("phong", "lee-jen", "walia-singh")
 #: the setup sweep's rows when ``--methods`` is not given: (method, camera)

@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+import glshade.tools.bench.shadows as shadows
 from glshade.imaging import metrics
 from glshade.tools.bench.config import (
     DEFAULT_SETUP_ROWS,
@@ -108,6 +109,10 @@ class Bench:
             "controls": len(c.controls_lights) if "walia-singh" in self.methods else 0,
             "mesh": 1,
             "mesh-setup": len(self._mesh_methods()),
+            "shadows": 3
+            * len(
+                shadows.QUICK_MAP_SIZES if c.rounds <= shadows.QUICK_ROUNDS else shadows.MAP_SIZES
+            ),
         }
         return 1 + sum(n[s] for s in sweeps)
 
@@ -530,6 +535,10 @@ class Bench:
             ("torus", builtin("torus"), "torus"),
             ("wave 32", _mesh("wave", 32), "wave"),
         ]
+
+    def sweep_shadows(self) -> list[dict]:
+        """See :mod:`glshade.tools.bench.shadows`."""
+        return shadows.sweep_shadows(self)
 
     def sweep_controls(self) -> list[dict]:
         """See :func:`sweep_controls`."""

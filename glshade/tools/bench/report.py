@@ -24,7 +24,7 @@ import numpy as np
 
 from glshade.errors import GlshadeError
 from glshade.tools.bench.analysis import add_analysis, crossover, headline
-from glshade.tools.bench.config import MESH_SWEEPS, SWEEPS
+from glshade.tools.bench.config import MESH_SWEEPS, OPT_IN_SWEEPS, SWEEPS
 from glshade.tools.bench.html import write_html
 from glshade.tools.bench.plots import write_heatmaps, write_plots
 from glshade.tools.bench.tables import summary_markdown
@@ -115,7 +115,7 @@ def write_outputs(results: dict, out: Path, plots: bool = True) -> None:
     out.mkdir(parents=True, exist_ok=True)
     (out / "bench.json").write_text(json.dumps(_clean(results), indent=1) + "\n")
     rows = []
-    for sweep in (*SWEEPS, *MESH_SWEEPS, "headline"):
+    for sweep in (*SWEEPS, *MESH_SWEEPS, *OPT_IN_SWEEPS, "headline"):
         for row in results.get(sweep, []):
             flat = {"sweep": sweep}
             for k, v in row.items():

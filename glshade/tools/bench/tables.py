@@ -94,6 +94,15 @@ def _setup_rate(r: dict) -> str:
 
 
 _METHOD: Column = ("method", _L, _field("method"))
+_SHADOWS: tuple[Column, ...] = (
+    ("light", _L, _field("light")),
+    ("map", _R, lambda r: f"{r['map_size']}²"),
+    ("off ms", _R, lambda r: _ms(r["frame_ms_off"])),
+    ("on ms", _R, lambda r: _ms(r["frame_ms_on"])),
+    ("moving ms", _R, lambda r: _ms(r["frame_ms_moving"])),
+    ("max error", _R, lambda r: _e(r["err_max"])),
+    ("edge", _R, lambda r: f"{100 * r['edge_share']:.2f} %"),
+)
 _FRAME_MS: Column = ("frame ms (range)", _R, _frame)
 _PHONG: Column = ("/ phong", _R, _ratio("ratio_phong"))
 _LEE_JEN: Column = ("/ lee-jen", _R, _ratio("ratio_lee_jen"))
@@ -370,6 +379,21 @@ def sections(results: dict, heatmaps: tuple[str, ...] = ()) -> list[Section]:
                     "Highlight work = covered pixels whose triangle's highlight was not culled "
                     "(an upper bound: pixels of diffuse-culled or unlit triangles skip it "
                     "too). The paper estimates 10 %."
+                ],
+            )
+        )
+    sh = results.get("shadows")
+    if sh:
+        out.append(
+            Section(
+                f"Shadow maps ({sh[0]['size']}², {sh[0]['method']}, a torus on a ground plane)",
+                sh,
+                _SHADOWS,
+                after=[
+                    "off: no shadows; on: the map looked up (lights still: the map stays); "
+                    "moving: the map drawn again each frame. Error against the ray-cast numpy "
+                    "oracle at 96², away from the filtered edge (3 pixels); edge: the share of "
+                    "covered pixels more than half an 8-bit step off, the filtered edge itself."
                 ],
             )
         )
