@@ -305,7 +305,8 @@ class Renderer:
                 prepared.draws.append(d)
             maps = [s.map for s in plan.shadows if s.map is not None]
             if maps:  # only where a light's map was made
-                prepared.shadows = shadows_mod.ShadowMaps(ctx, self.programs, maps)
+                top = self.limits.max_texture_size
+                prepared.shadows = shadows_mod.ShadowMaps(ctx, self.programs, maps, top)
         except BaseException:
             prepared.release()
             raise

@@ -46,11 +46,25 @@ class ShadowMaps:
     programs : ProgramCache
     maps : sequence of ShadowMap
         The planned maps, in slot order.
+    max_size : int, optional
+        The GL's largest texture side: a larger map is a RenderError naming the key.
     """
 
     def __init__(
-        self, ctx: moderngl.Context, programs: ProgramCache, maps: Sequence[ShadowMap]
+        self,
+        ctx: moderngl.Context,
+        programs: ProgramCache,
+        maps: Sequence[ShadowMap],
+        max_size: int | None = None,
     ) -> None:
+        for m in maps:  # before any GL object: a point light's atlas is 3 faces wide
+            if max_size is not None and max(m.atlas) > max_size:
+                w, h = m.atlas
+                raise RenderError(
+                    f"render.shadow_map_size = {m.size}: the {m.kind} map needs {w} x {h} "
+                    f"texels, beyond this GL's texture size {max_size}; use at most "
+                    f"{max_size // (3 if m.kind == 'cube' else 1)}"
+                )
         self.ctx = ctx
         self.maps = list(maps)
         self.program = programs.get(DEPTH_PROGRAM, {})

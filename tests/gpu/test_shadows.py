@@ -16,6 +16,7 @@ import pytest
 from helpers import assert_finite_and_bounded
 
 from glshade import Camera, Light, Material, RenderSettings, Scene, SceneMesh, builtin, cpu
+from glshade.errors import RenderError
 from glshade.geometry import raycast
 from glshade.meshes import hard
 from glshade.meshes.mesh import Mesh
@@ -258,3 +259,12 @@ def test_hard_cases_still_render_finite_and_bounded_with_shadows_on(glshade_gl, 
     assert [d["light"] for d in result.info["shadows"]] == list(range(len(s.lights)))
     # a shadow only takes light away: within the lighting model's bounds still
     assert_finite_and_bounded(s, result.color, result.mask)
+
+
+def test_a_map_beyond_the_texture_size_is_refused_naming_the_key(glshade_gl):
+    top = glshade_gl.limits.max_texture_size
+    size = min(8192, top // 3 + 1)  # a point light's six faces are three faces wide
+    s = scene([plane(), ball(level=1)], Light("point", position=(0, 3, 0), shadows=True),
+              size=16, shadow_map_size=size)  # fmt: skip
+    with pytest.raises(RenderError, match=rf"render\.shadow_map_size = {size}: .*{top // 3}"):
+        glshade_gl.render(s)
