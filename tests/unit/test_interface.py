@@ -85,7 +85,9 @@ def test_a_loop_in_an_included_file_keeps_the_line_mapping():
 
 def test_template_names_are_the_integer_defines_and_the_light_count():
     names = template_names({"N_DIR": 2, "N_POINT": 3, "SPECULAR": True, "OFF": False, "X": 1.5})
-    assert names == {"N_DIR": 2, "N_POINT": 3, "N_SPOT": 0, "N_LIGHTS": 5, "SPECULAR": 1}
+    assert names == {
+        "N_DIR": 2, "N_POINT": 3, "N_SPOT": 0, "N_SHADOW": 0, "N_LIGHTS": 5, "SPECULAR": 1
+    }  # fmt: skip
     files = {"s.glsl": "#version 330\n$$ for i in range(N_LIGHTS)\n{{ i }}\n$$ endfor\n"}
     src = stage_source("s.glsl", "VERTEX_SHADER", {"N_DIR": 2}, files.__getitem__)
     assert [ln for ln in src.splitlines() if not ln.startswith("#")] == ["0", "1"]
