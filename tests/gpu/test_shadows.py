@@ -268,3 +268,18 @@ def test_a_map_beyond_the_texture_size_is_refused_naming_the_key(glshade_gl):
               size=16, shadow_map_size=size)  # fmt: skip
     with pytest.raises(RenderError, match=rf"render\.shadow_map_size = {size}: .*{top // 3}"):
         glshade_gl.render(s)
+
+
+def test_a_relight_redraws_the_maps_as_a_fresh_render(glshade_gl):
+    a = Light(direction=(0.6, -1.0, 0.2), shadows=True)
+    b = Light(direction=(-0.8, -1.0, -0.4), shadows=True)
+    s = scene([plane(2.0, cells=4), ball(level=1)], a, size=48)
+    with glshade_gl.prepare(s) as p:
+        glshade_gl.draw(p)
+        first = glshade_gl.read(p).color.copy()
+        glshade_gl.relight(p, [b])
+        glshade_gl.draw(p)
+        moved = glshade_gl.read(p).color
+    np.testing.assert_array_equal(first, glshade_gl.render(s).color)
+    np.testing.assert_array_equal(moved, glshade_gl.render(replace(s, lights=(b,))).color)
+    assert not np.array_equal(first, moved)
