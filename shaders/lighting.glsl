@@ -128,11 +128,14 @@ float light_factor(int i, vec3 p) {
 // Shadow maps (glshade/geometry/shadowing.py plans them, glshade/gpu/shadows.py draws and
 // binds them): slot k is light u_shadow_slot[k].x's depth map, one face or a 3 x 2 atlas
 // of a cube's six; sampled with the hardware compare (linear: a 2 x 2 percentage-closer
-// filter per tap) over a 3 x 3 kernel of taps a texel apart. Bias: the shadow pass's
+// filter per tap) at four taps half a texel off the point: a 3 x 3-texel tent filter. Bias: the shadow pass's
 // slope-scaled polygon offset, and the lookup point moved off the surface along its face
-// normal by SHADOW_NORMAL_OFFSET texels x sin(incidence) (normal offset), so no surface
-// shadows itself up to grazing light, while a surface resting on another leaves no gap.
+// normal by SHADOW_NORMAL_OFFSET texels x max(sin(incidence), SHADOW_MIN_SLOPE) (normal
+// offset), so no surface shadows itself up to grazing light, while a surface resting on
+// another leaves no gap. The floor: a faceted saddle bends a neighbouring facet towards a
+// light it faces, which one texel clears.
 #define SHADOW_NORMAL_OFFSET 2.0
+#define SHADOW_MIN_SLOPE 0.5
 uniform sampler2DShadow u_shadow_map[N_SHADOW];
 uniform mat4 u_shadow_mvp[N_SHADOW_VIEWS];  // each face's view-projection, the shader's frame
 uniform ivec3 u_shadow_slot[N_SHADOW];  // light index, first view, views (1, or 6 a cube)
@@ -156,7 +159,7 @@ float shadow_lookup(sampler2DShadow map, int k, vec3 p, vec3 n) {
     float texel = u_shadow_texel[k] * (src.w > 0.0 ? length(d) : 1.0);
     float c = dot(n, L);
     n = c < 0.0 ? -n : n;
-    float s = sqrt(max(0.0, 1.0 - c * c));
+    float s = max(sqrt(max(0.0, 1.0 - c * c)), SHADOW_MIN_SLOPE);
     vec3 q = p + n * (SHADOW_NORMAL_OFFSET * texel * s);
     ivec3 slot = u_shadow_slot[k];
     int face = 0;
@@ -172,14 +175,13 @@ float shadow_lookup(sampler2DShadow map, int k, vec3 p, vec3 n) {
     vec3 uvz = clip.xyz / clip.w * 0.5 + 0.5;
     if (slot.z == 6) uvz.xy = (uvz.xy + vec2(face % 3, face / 3)) / vec2(3.0, 2.0);
     float ref = min(uvz.z, 1.0);
-    vec2 step = 1.0 / vec2(textureSize(map, 0));
-    float v = 0.0;
-    for (int y = -1; y <= 1; ++y) {
-        for (int x = -1; x <= 1; ++x) {
-            v += textureLod(map, vec3(uvz.xy + vec2(x, y) * step, ref), 0.0);
-        }
-    }
-    return v / 9.0;
+    // four linear-filtered compares half a texel off the centre: a 3 x 3-texel tent
+    vec2 h = 0.5 / vec2(textureSize(map, 0));
+    float v = textureLod(map, vec3(uvz.xy + vec2(-h.x, -h.y), ref), 0.0);
+    v += textureLod(map, vec3(uvz.xy + vec2(h.x, -h.y), ref), 0.0);
+    v += textureLod(map, vec3(uvz.xy + vec2(-h.x, h.y), ref), 0.0);
+    v += textureLod(map, vec3(uvz.xy + vec2(h.x, h.y), ref), 0.0);
+    return 0.25 * v;
 }
 
 // What light i's shadow leaves of its diffuse and specular terms: at the pixel in the

@@ -33,7 +33,7 @@ import numpy as np
 
 #: Widest spot cone (half-angle, degrees) drawn as one perspective map.
 MAX_SPOT_ANGLE = 60.0
-#: Texels of margin past each cube face's edge (the PCF kernel reaches 2).
+#: Texels of margin past each cube face's edge (the filter reaches 1.5).
 FACE_MARGIN = 3
 #: The six cube faces: (forward, up), in the shader's face order.
 FACES = (
