@@ -3,7 +3,7 @@
 //   vec3 lighting_model(vec3 N, vec3 L, vec3 V, int light, Material m)
 // (light `light`'s reflected radiance per unit of its radiance) and shade_normal,
 // shade_diffuse and shade_specular below light with it instead of lighting.glsl's SPEC §3
-// terms: I = Cm ka + sum_lights Il * factor * lighting_model(N, L, V, i, m). Without
+// terms: I = Cm ka + sum_lights Il * factor * shadow * lighting_model(N, L, V, i, m). Without
 // LIGHTING_MODEL none of that is compiled (the included file is then a comment). Last,
 // surface_uv() for a method that needs the texture coordinates (TEXCOORDS).
 #ifdef LIGHTING_MODEL
@@ -52,6 +52,9 @@ vec3 model_sum(vec3 N, vec3 p, Material m, float ambient) {
         vec3 c = lighting_model(N, to_light(i, p), V, i, m);
 #ifdef N_SPOT
         c *= light_factor(i, p);
+#endif
+#ifdef N_SHADOW
+        c *= shadow_factor(i, p, N);
 #endif
         I += u_light_radiance[i] * c;
     }
