@@ -275,3 +275,22 @@ def test_a_template_mistake_names_the_method_and_its_file(glshade_gl, scratch_me
     assert str(info.value).startswith(
         f"method 'tpl' (register_method): {m.package}/tpl.glsl:5: unknown template statement"
     )
+
+
+def test_a_lighting_model_of_its_own_takes_each_lights_shadow(glshade_gl, minnaert):
+    light = Light(direction=(0.6, -1.0, 0.3), shadows=True)
+    meshes = (  # a small ball over a big one, so the big one shows the small one's shadow
+        SceneMesh(builtin("icosphere", level=3), material=SHINY, translate=(0, -2, 0), scale=2.0),
+        SceneMesh(builtin("icosphere", level=1), material=SHINY, translate=(0, 0.9, 0), scale=0.6),
+    )
+    cam = Camera("perspective", eye=(0.5, 5.0, 4.0), target=(0.3, 0, 0), fov=45)
+    s = Scene(meshes, (light,), cam, RenderSettings(method="minn", size=(72, 72), samples=0))
+    gpu, oracle = glshade_gl.render(s), cpu.render(s)
+    lit = cpu.render(replace(s, lights=(replace(light, shadows=False),)))
+    both = gpu.mask & oracle.covered & ~oracle.ambiguous
+    # where the oracle's ray cast puts the shadow, the model's light is gone on the GPU too
+    shade = both & (lit.color[..., 0] - oracle.color[..., 0] > 0.05)
+    assert shade.sum() > 20
+    err = np.abs(gpu.color[..., :3] - oracle.color[..., :3])
+    assert float(np.median(err[shade])) < 2e-3
+    assert float(np.median(err[both])) < 1e-4
