@@ -107,13 +107,22 @@ def lighting(
 
 
 def rasterize(
-    triangles: np.ndarray, frame, size, screen: bool, edge_tol: float = 1e-3, chunk: int = 64
+    triangles: np.ndarray,
+    frame,
+    size,
+    screen: bool,
+    edge_tol: float = 1e-3,
+    chunk: int = 64,
+    cull: np.ndarray | None = None,
 ):
     """Nearest triangle and barycentrics at every pixel centre.
 
     Parameters
     ----------
     triangles : (m, 3, 3) float64 world positions.
+    cull : (m,) bool, optional
+        Triangles whose back face is culled: where one is clockwise on the screen (GL's
+        counter-clockwise front faces), it covers nothing.
 
     Returns
     -------
@@ -140,6 +149,8 @@ def rasterize(
         y0, y1, y2 = y[:, 0, None], y[:, 1, None], y[:, 2, None]
         area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
         ok = (np.abs(area[:, 0]) > 1e-12) & (cw > 0).all(axis=1)
+        if cull is not None:  # window y points down: counter-clockwise is area < 0
+            ok &= ~(cull[sl] & (area[:, 0] > 0))
         safe = np.where(np.abs(area) > 1e-12, area, 1.0)
         l0 = ((x1 - px) * (y2 - py) - (x2 - px) * (y1 - py)) / safe
         l1 = ((x2 - px) * (y0 - py) - (x0 - px) * (y2 - py)) / safe
@@ -308,7 +319,14 @@ def render(scene: Scene, edge_tol: float = 1e-3, unnormalized_lee_jen: bool = Fa
     items = [orient.oriented(item) for item in scene.meshes]  # as the renderer draws them
     tris = [item.mesh.vertices[item.mesh.faces] for item in items]
     all_tri = np.concatenate(tris)
-    tri, bary, amb = rasterize(all_tri, frame, size, settings.barycentrics == "screen", edge_tol)
+    cull = np.concatenate(
+        [
+            np.full(len(t), "back" in (settings.cull, item.mesh.cull))
+            for item, t in zip(items, tris, strict=True)
+        ]
+    )
+    screen = settings.barycentrics == "screen"
+    tri, bary, amb = rasterize(all_tri, frame, size, screen, edge_tol, cull=cull)
     h, w = size[1], size[0]
     color = np.zeros((h, w, 4))
     color[:] = settings.background

@@ -37,7 +37,13 @@ def apply_state(ctx: moderngl.Context, cull: str) -> None:
     ctx.disable(ctx.BLEND)
     # flat per-triangle values come from each triangle's first vertex (see layout.Staging)
     ctx.provoking_vertex = FIRST_VERTEX_CONVENTION
-    if cull == "back":
+    apply_cull(ctx, cull)
+
+
+def apply_cull(ctx: moderngl.Context, cull: str, mesh_cull: str = "none") -> None:
+    """Back-face culling (counter-clockwise front faces) where the scene's ``cull`` or the
+    mesh's own (:attr:`glshade.Mesh.cull`, glTF's one-sided materials) is ``"back"``."""
+    if "back" in (cull, mesh_cull):
         ctx.enable(ctx.CULL_FACE)
         ctx.front_face = "ccw"
         ctx.cull_face = "back"
@@ -64,6 +70,7 @@ def bind_draw(
         ``lut(shininess, n)``: the renderer's cached specular lookup texture.
     """
     item, variant, lights = d.item, d.variant, prepared.lights
+    apply_cull(prog.ctx, prepared.scene.render.cull, item.mesh.cull)
     offset, frame = prepared.offset, prepared.frame
     # positions in the shader's frame (p - offset) / scale; a point light or eye that
     # far is moved in along its own direction to 1e18 scene radii (see gl_limits)

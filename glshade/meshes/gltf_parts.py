@@ -4,6 +4,7 @@ cameras (the reader itself is :mod:`glshade.meshes.gltf`)."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -123,8 +124,11 @@ def _material(reader, prim: dict, attrs: dict, what: str) -> dict:
     if emissive.any():
         out["emissive"] = tuple(float(x) for x in emissive)
         used.append(f"emissiveFactor {out['emissive']}")
-    if mat.get("doubleSided"):
-        ignored.append("doubleSided (glshade lights one side, as computed)")
+    out["cull"] = "back"  # one-sided (glTF 3.9.5); a double-sided mesh adds its back part
+    if mat.get("doubleSided") is True:
+        used.append("doubleSided (back faces: a second part, winding and normals reversed)")
+    else:
+        used.append("doubleSided false (back faces culled)")
     for ext in sorted(set(mat.get("extensions") or {}) - {"KHR_materials_emissive_strength"}):
         ignored.append(f"material extension {printable(str(ext))}")
     mode = mat.get("alphaMode", "OPAQUE")
@@ -214,22 +218,51 @@ def node_parts(
         label = path.stem if labelled == 1 and len(prims) == 1 else f"{path.stem}:{name}"
         if len(prims) > 1:
             label += f"/{k}"
+        report = {"used": used, "ignored": ignored}
         try:
-            parts.append(
-                Mesh(
-                    v,
-                    faces,
-                    name=label,
-                    normals=normals,
-                    colors=colors,
-                    source=str(path),
-                    report={"used": used, "ignored": ignored},
-                    **m,
-                )
+            front = Mesh(
+                v,
+                faces,
+                name=label,
+                normals=normals,
+                colors=colors,
+                source=str(path),
+                report=report,
+                **m,
             )
         except MeshError as exc:
             raise MeshError(f"{path}: {exc}") from None
+        parts.append(front)
+        if _double_sided(reader.doc, prim):
+            parts.append(back_faces(front))
     return parts
+
+
+def _double_sided(doc: dict, prim: dict) -> bool:
+    index = prim.get("material")
+    mats = doc.get("materials", [])
+    return isinstance(index, int) and mats[index].get("doubleSided") is True
+
+
+def back_faces(mesh: Mesh) -> Mesh:
+    """The back of a double-sided mesh as a part of its own: the same triangles with
+    their winding and normals reversed, back-face culled like the front. Drawn beside
+    the front part, each pixel shows the side that faces the camera, lit by that side's
+    normal (glTF 2.0 3.9.5), for every method alike: the methods that light per vertex or
+    per triangle (gouraud, walia-singh's control values) compute with the reversed
+    normals as they do with any others."""
+    normals = None if mesh.normals is None else -mesh.normals
+    report = {
+        "used": [*mesh.report.get("used", ()), "the back faces of a double-sided material"],
+        "ignored": list(mesh.report.get("ignored", ())),
+    }
+    return replace(
+        mesh,
+        faces=mesh.faces[:, ::-1].copy(),
+        normals=normals,
+        name=f"{mesh.name} (back)",
+        report=report,
+    )
 
 
 def _unit(v: np.ndarray) -> tuple[float, ...]:

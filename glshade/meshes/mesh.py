@@ -12,7 +12,11 @@ from glshade.meshes.texture import Sampler
 
 ALPHA_MODES: tuple[str, ...] = ("OPAQUE", "MASK", "BLEND")
 """glTF's ``alphaMode`` values; MASK discards below :attr:`Mesh.alpha_cutoff`, BLEND is
-drawn opaque (``docs/files.md``)."""
+drawn translucent after the opaque meshes (``docs/files.md``)."""
+
+CULL_MODES: tuple[str, ...] = ("none", "back")
+"""A mesh's own face culling: ``back`` (glTF ``doubleSided: false``) culls its back faces
+whatever the scene's ``render.cull`` says; ``none`` leaves it to the scene."""
 
 
 def _require_finite(a: np.ndarray, what: str, values: str) -> None:
@@ -78,6 +82,15 @@ class Mesh:
     emissive : (3,) tuple of float
         Linear RGB light the surface emits (glTF ``emissiveFactor``), added to the
         intensity I of every method.
+    emissive_texture : (h, w, 3) float32 or None
+        Linear RGB emissive texture (glTF ``emissiveTexture``), sampled at :attr:`uvs`
+        with :attr:`emissive_sampler`; it multiplies :attr:`emissive`. Needs a
+        :attr:`texture` (a 1x1 white one where the file has no base-colour texture).
+    emissive_sampler : Sampler or None
+        How :attr:`emissive_texture` is sampled (None: glTF's defaults).
+    cull : str
+        One of :data:`CULL_MODES`: ``"back"`` draws only the faces whose winding is
+        counter-clockwise on the screen (glTF's one-sided materials).
     material : dict
         Material keys the file set (scene-file names: ``color``, ``specular_color``,
         ``shininess``); the scene's own ``[meshes.material]`` keys win over them.
@@ -123,6 +136,9 @@ class Mesh:
     alpha: float = 1.0
     alpha_cutoff: float = 0.5
     emissive: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    emissive_texture: np.ndarray | None = None
+    emissive_sampler: Sampler | None = None
+    cull: str = "none"
     material: dict = field(default_factory=dict)
     source: str | None = None
     report: dict = field(default_factory=dict)
@@ -197,6 +213,20 @@ class Mesh:
         if e.shape != (3,) or not np.isfinite(e).all() or (e < 0.0).any():
             raise MeshError(f"{self.name}: emissive = {self.emissive!r} must be 3 numbers >= 0")
         s(self, "emissive", tuple(float(x) for x in e))
+        if self.emissive_texture is not None:
+            t = np.asarray(self.emissive_texture, dtype=np.float32)
+            if t.ndim != 3 or t.shape[2] != 3 or not np.isfinite(t).all() or t.min() < 0.0:
+                raise MeshError(
+                    f"{self.name}: emissive_texture must be (h, w, 3) finite values >= 0, "
+                    f"got shape {t.shape}"
+                )
+            if self.texture is None:
+                raise MeshError(f"{self.name}: an emissive_texture needs a texture (and uvs)")
+            s(self, "emissive_texture", np.ascontiguousarray(t))
+        if self.emissive_sampler is not None and not isinstance(self.emissive_sampler, Sampler):
+            raise MeshError(f"{self.name}: emissive_sampler must be a Sampler")
+        if self.cull not in CULL_MODES:
+            raise MeshError(f"{self.name}: cull = {self.cull!r}: one of {CULL_MODES}")
         for key in ("alpha", "alpha_cutoff"):
             value = getattr(self, key)
             if not (isinstance(value, (int, float)) and 0.0 <= value <= 1.0):

@@ -1,0 +1,75 @@
+"""glTF materials drawn as the specification defines them: ``doubleSided`` (one-sided
+materials back-face culled, double-sided ones lit from behind with the normal reversed),
+``emissiveTexture`` and ``alphaMode BLEND`` (docs/files.md), against the numpy oracle and
+analytic values.
+"""
+
+import numpy as np
+import pytest
+from test_model_files import QUAD, QUAD_FACES, SHADED, _compare, gltf, write
+
+from glshade import Camera, Light, Material, RenderSettings, Scene, SceneMesh, cpu
+from glshade.meshes import load_meshes
+
+BEHIND = Camera("orthographic", eye=(0, 0, -4), target=(0, 0, 0), up=(0, 1, 0), height=2.2)
+FRONT = Camera("orthographic", eye=(0, 0, 4), target=(0, 0, 0), up=(0, 1, 0), height=2.2)
+MATTE = Material(color=(1.0, 1.0, 1.0), ambient=0.1, diffuse=0.8, specular=0.0)
+
+
+def _scene(items, method, camera, light_dir, size=(48, 48)):
+    lights = (Light(direction=light_dir),)
+    return Scene(tuple(items), lights, camera, RenderSettings(method=method, size=size, samples=0))
+
+
+# --- doubleSided ----------------------------------------------------------------------------
+
+
+def _quad(tmp_path, double_sided, normals=True):
+    """The quad z = 0, counter-clockwise seen from +z (its front), normals +z."""
+    mat = {"doubleSided": double_sided} if double_sided is not None else {"name": "m"}
+    doc = gltf(
+        QUAD,
+        QUAD_FACES,
+        normals=np.tile([0.0, 0.0, 1.0], (4, 1)) if normals else None,
+        material=mat,
+    )
+    return load_meshes(write(tmp_path / "q.gltf", doc))
+
+
+@pytest.mark.parametrize("method", SHADED)
+@pytest.mark.parametrize("double_sided", [False, None])
+def test_a_one_sided_quad_seen_from_behind_is_culled(glshade_gl, tmp_path, method, double_sided):
+    (part,) = _quad(tmp_path, double_sided)
+    assert part.cull == "back"
+    back = _scene([SceneMesh(part, material=MATTE)], method, BEHIND, (0.3, 0.4, 1.0))
+    got, oracle = glshade_gl.render(back), cpu.render(back)
+    assert not got.mask.any() and not oracle.covered.any()
+    front = _scene([SceneMesh(part, material=MATTE)], method, FRONT, (-0.3, -0.4, -1.0))
+    assert glshade_gl.render(front).mask[4:44, 4:44].all()
+
+
+@pytest.mark.parametrize("method", SHADED)
+@pytest.mark.parametrize("normals", [True, False])
+def test_a_double_sided_quad_is_lit_from_behind_by_the_reversed_normal(
+    glshade_gl, tmp_path, method, normals
+):
+    parts = _quad(tmp_path, True, normals)
+    assert [p.name for p in parts] == ["q", "q (back)"]
+    assert all(p.cull == "back" for p in parts)
+    light = np.array([0.3, 0.4, 1.0])  # travels towards +z: it lights the -z side
+    items = [SceneMesh(p, material=MATTE) for p in parts]
+    scene = _scene(items, method, BEHIND, tuple(light))
+    got, oracle = glshade_gl.render(scene), cpu.render(scene)
+    _compare(got, oracle, tol=2e-4)
+    # SPEC 3 with N = -z, L = -light: I = ka + kd N.L (one-sided lighting gave ka alone)
+    expect = 0.1 + 0.8 * light[2] / np.linalg.norm(light)
+    inner = got.mask.copy()
+    inner[[0, -1]] = inner[:, [0, -1]] = False
+    assert np.allclose(got.color[inner][:, :3], expect, atol=2e-4)
+    # only the back part covers a pixel (the front part is culled)
+    assert set(np.unique(oracle.tri[oracle.covered])) <= {2, 3}
+    # and from the front, the front part alone, lit by +z
+    lit = _scene(items, method, FRONT, tuple(-light))
+    seen = glshade_gl.render(lit)
+    assert np.allclose(seen.color[inner][:, :3], expect, atol=2e-4)
+    _compare(seen, cpu.render(lit), tol=2e-4)
