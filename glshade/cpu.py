@@ -346,7 +346,7 @@ def render(scene: Scene, edge_tol: float = 1e-3, unnormalized_lee_jen: bool = Fa
             settings,
             unnormalized_lee_jen,
         )
-        color[sel, :3] = method.evaluate(px) + np.asarray(item.mesh.emissive)
+        color[sel, :3] = method.evaluate(px) + surface.pixel_emissive(item.mesh, px.idx, px.b)
         color[sel, 3] = 1.0
         if item.mesh.alpha_mode == "MASK" and item.mesh.texture is not None:
             _alpha_mask(item.mesh, sel, tri, bary, first, color, settings.background)

@@ -13,9 +13,19 @@
 // sees Cm = 1 and takes the pixel's Cm in its fragment stage.
 #if defined(EMISSIVE) && defined(FRAGMENT_SHADER)
 // glTF emissiveFactor (EMISSIVE, compiled in only where it is not black): added to the
-// method's intensity, I = emissive + Cm ka + sum ...
+// method's intensity, I = emissive + Cm ka + sum ..., times the emissive texture where
+// the mesh has a base-colour texture (BASE_TEXTURE; a 1x1 white one stands in for a
+// mesh without an emissive texture), sampled at the same coordinates with its own
+// sampler.
 uniform vec3 u_emissive;
+#ifdef BASE_TEXTURE
+uniform sampler2D u_emissive_map;
+uniform vec2 u_emissive_mirror;  // as u_tex_mirror, for the emissive texture's sampler
+vec3 g_emissive;
+vec3 material_emissive() { return g_emissive; }
+#else
 vec3 material_emissive() { return u_emissive; }
+#endif
 #endif
 #ifdef MATERIAL_COLOR
 #if defined VERTEX_SHADER
@@ -64,8 +74,13 @@ void material_fragment(float bary_sum) {
     c *= v_vertex_color / bary_sum;
 #endif
 #ifdef BASE_TEXTURE
-    vec4 t = base_color_sample(v_uv / bary_sum);
+    vec2 uv = v_uv / bary_sum;
+    vec4 t = base_color_sample(uv);
     c *= t.rgb;
+#ifdef EMISSIVE
+    vec2 folded = mix(uv, 1.0 - abs(mod(uv, 2.0) - 1.0), u_emissive_mirror);
+    g_emissive = u_emissive * textureGrad(u_emissive_map, folded, dFdx(uv), dFdy(uv)).rgb;
+#endif
 #ifdef ALPHA_MASK
     if (u_alpha * t.a < u_alpha_cutoff) discard;
 #endif

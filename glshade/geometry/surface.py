@@ -75,3 +75,14 @@ def pixel_colors(mesh, base: np.ndarray, idx: np.ndarray, b: np.ndarray) -> np.n
         uv = np.einsum("nk,nkc->nc", b, mesh.uvs[corners])
         cm *= sample(mesh.texture, uv, mesh.sampler)[:, :3]
     return cm
+
+
+def pixel_emissive(mesh, idx: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(n, 3) float64 the light emitted at pixels of triangles ``idx`` with barycentrics
+    ``b`` (n, 3): ``mesh.emissive`` times the emissive texture sampled at the texture
+    coordinates (glTF ``emissiveTexture``), or ``mesh.emissive`` alone."""
+    out = np.broadcast_to(np.asarray(mesh.emissive, dtype=np.float64), (len(idx), 3))
+    if mesh.emissive_texture is None or not any(mesh.emissive):
+        return out
+    uv = np.einsum("nk,nkc->nc", b, mesh.uvs[mesh.faces[idx]])
+    return out * sample(mesh.emissive_texture, uv, mesh.emissive_sampler)

@@ -103,7 +103,14 @@ def bind_draw(
     if variant.texture:  # the chunks' textures are bound as each is drawn (Draw.render)
         set_uniform(prog, "u_tri", UNIT_TRI)
         set_uniform(prog, "u_flags", UNIT_FLAGS)
-    bind_material(prog, d.buffers.base_texture, item.mesh, UNIT_BASE_COLOR, set_uniform)
+    bind_material(
+        prog,
+        d.buffers.base_texture,
+        item.mesh,
+        UNIT_BASE_COLOR,
+        set_uniform,
+        d.buffers.emissive_texture,
+    )
     for name, value in d.uniforms.items():
         set_uniform(prog, name, value)
     for name, value in d.method.light_uniforms(variant, lights, mat).items():

@@ -18,7 +18,7 @@ from glshade.geometry import setup
 from glshade.gpu import layout
 from glshade.gpu import limits as gl_limits
 from glshade.gpu.limits import GLLimits
-from glshade.gpu.textures import base_color_texture
+from glshade.gpu.textures import base_color_texture, emissive_texture
 from glshade.gpu.uniforms import UNIT_TRI, set_uniform
 from glshade.methods.variant import Variant
 
@@ -137,15 +137,18 @@ class DrawBuffers:
         Texture path: the RGBA32F (and R32UI flags) textures of triangles [first, stop).
     base_texture : moderngl.Texture or None
         The mesh's base-colour texture (``shaders/material.glsl``).
+    emissive_texture : moderngl.Texture or None
+        Its emissive texture, where it has a base-colour texture and an emissive colour.
     """
 
     vertices: VertexArray
     chunks: list[Chunk] = field(default_factory=list)
     base_texture: moderngl.Texture | None = None
+    emissive_texture: moderngl.Texture | None = None
 
     def objects(self) -> list[Any]:
         """Every GL object held (released with :meth:`release`)."""
-        objs = [*self.vertices.objects(), self.base_texture]
+        objs = [*self.vertices.objects(), self.base_texture, self.emissive_texture]
         objs += [tex for _, _, texs in self.chunks for tex in texs]
         return [obj for obj in objs if obj is not None]
 
@@ -155,9 +158,10 @@ class DrawBuffers:
         for _, _, texs in self.chunks:
             for tex in texs:
                 tex.release()
-        if self.base_texture is not None:
-            self.base_texture.release()
-        self.chunks, self.base_texture = [], None
+        for own in (self.base_texture, self.emissive_texture):
+            if own is not None:
+                own.release()
+        self.chunks, self.base_texture, self.emissive_texture = [], None, None
 
 
 @dataclass(frozen=True, eq=False)
@@ -326,6 +330,8 @@ def upload_draw(
                 out.vertices.per_triangle(ctx.buffer(staging.records), staging)
         if variant.base_texture:
             out.base_texture = base_color_texture(ctx, plan.item.mesh, limits)
+            if variant.emissive:
+                out.emissive_texture = emissive_texture(ctx, plan.item.mesh, limits)
         out.vertices.instance(prog)
     except BaseException:  # nothing made so far outlives a failed upload
         out.release()

@@ -14,8 +14,10 @@ What is read, and how (``docs/files.md`` has the whole list):
   that exists and still a direction where a scale is 0.
 - **Materials**: glTF's defaults (``baseColorFactor`` 1, metallic 1, roughness 1); the
   base colour's texture with its sampler, ``texCoord`` and ``KHR_texture_transform``;
-  ``alphaMode`` / ``alphaCutoff``. Whatever glshade does not model is listed as ignored
-  (metallic-roughness, normal, occlusion and emissive maps, ``doubleSided``).
+  ``alphaMode`` / ``alphaCutoff``; ``emissiveFactor`` and ``emissiveTexture``;
+  ``doubleSided`` (one-sided parts are back-face culled, a double-sided one gets a second
+  part for its back). Whatever glshade does not model is listed as ignored
+  (metallic-roughness, normal and occlusion maps).
 - **Lights and cameras**: ``KHR_lights_punctual`` lights and the nodes' cameras, placed by
   their nodes, for a scene that sets none.
 - **Memory**: every accessor's and image's *declared* size (an image's from its header) is

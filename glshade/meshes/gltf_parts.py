@@ -36,9 +36,18 @@ def _faces(mode: int, idx: np.ndarray) -> np.ndarray:
     return np.column_stack([np.full(len(k), idx[0] if len(idx) else 0), idx[k + 1], idx[k + 2]])
 
 
-def _texture(reader, info: dict, attrs: dict, used: list, ignored: list, what: str):
+def _texture(
+    reader,
+    info: dict,
+    attrs: dict,
+    used: list,
+    ignored: list,
+    what: str,
+    role: str = "baseColorTexture",
+):
     """(texture (h, w, 4), sampler, uv (n, 2) in glshade's frame or None) of a material's
-    ``baseColorTexture``; texture None where it was dropped."""
+    texture ``role`` (``baseColorTexture``, ``emissiveTexture``); texture None where it
+    was dropped."""
     doc, path = reader.doc, reader.path
     textures = doc.get("textures", [])
     index = info.get("index")
@@ -51,7 +60,7 @@ def _texture(reader, info: dict, attrs: dict, used: list, ignored: list, what: s
         coord = int(transform["texCoord"])
     key = f"TEXCOORD_{coord}"
     if key not in attrs:
-        ignored.append(f"baseColorTexture (no {key})")
+        ignored.append(f"{role} (no {key})")
         return None, None, None
     uv = reader.accessor(attrs[key])[:, :2].astype(np.float64)
     if isinstance(transform, dict):
@@ -72,10 +81,36 @@ def _texture(reader, info: dict, attrs: dict, used: list, ignored: list, what: s
                 source = ext["source"]
     image = None if source is None else reader.image(source, f"{what}: image {source}")
     if image is None:
-        ignored.append("baseColorTexture (image unusable: the material's colour is used)")
+        ignored.append(f"{role} (image unusable: the material's colour is used)")
         return None, None, uv
-    used += ["baseColorTexture", "texture coordinates", f"sampler ({sampler.describe()}, {key})"]
+    used += [role, "texture coordinates", f"sampler ({sampler.describe()}, {key})"]
     return image, sampler, uv
+
+
+def _emissive_texture(reader, mat: dict, attrs: dict, used: list, ignored: list, what, out):
+    """``emissiveTexture`` into ``out`` (Mesh keywords): its image (RGB) and sampler,
+    sampled at the base colour's texture coordinates, which it shares or, where the
+    material has no base-colour texture, provides (the base colour is then a 1x1 white
+    texture, which changes nothing)."""
+    info = mat["emissiveTexture"]
+    if not isinstance(info, dict):
+        return
+    if not any(out.get("emissive", ())):
+        ignored.append("emissiveTexture (emissiveFactor is black: nothing is emitted)")
+        return
+    image, sampler, uv = _texture(reader, info, attrs, used, ignored, what, "emissiveTexture")
+    if image is None:
+        return
+    if out["texture"] is None:
+        out.update(texture=np.ones((1, 1, 3), np.float32), sampler=tex.Sampler(), uvs=uv)
+    elif not np.array_equal(uv, out["uvs"]):
+        used.remove("emissiveTexture")
+        ignored.append(
+            "emissiveTexture (its texture coordinates differ from the base colour's, which "
+            "glshade's one set of coordinates carries)"
+        )
+        return
+    out.update(emissive_texture=image[..., :3], emissive_sampler=sampler)
 
 
 def _material(reader, prim: dict, attrs: dict, what: str) -> dict:
@@ -111,7 +146,7 @@ def _material(reader, prim: dict, attrs: dict, what: str) -> dict:
     for key in ("metallicRoughnessTexture",):
         if key in pbr:
             ignored.append(key)
-    for key in ("normalTexture", "occlusionTexture", "emissiveTexture"):
+    for key in ("normalTexture", "occlusionTexture"):
         if key in mat:
             ignored.append(key)
     emissive = np.asarray(mat.get("emissiveFactor", (0.0, 0.0, 0.0)), dtype=np.float64)
@@ -146,6 +181,8 @@ def _material(reader, prim: dict, attrs: dict, what: str) -> dict:
     if image is not None and mode != "MASK":
         image = image[..., :3]
     out.update(texture=image, sampler=sampler, uvs=uv, used=used, ignored=ignored)
+    if "emissiveTexture" in mat:
+        _emissive_texture(reader, mat, attrs, used, ignored, what, out)
     return out
 
 

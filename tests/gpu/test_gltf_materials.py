@@ -6,7 +6,7 @@ analytic values.
 
 import numpy as np
 import pytest
-from test_model_files import QUAD, QUAD_FACES, SHADED, _compare, gltf, write
+from test_model_files import QUAD, QUAD_FACES, SHADED, _compare, gltf, png, write
 
 from glshade import Camera, Light, Material, RenderSettings, Scene, SceneMesh, cpu
 from glshade.meshes import load_meshes
@@ -73,3 +73,64 @@ def test_a_double_sided_quad_is_lit_from_behind_by_the_reversed_normal(
     seen = glshade_gl.render(lit)
     assert np.allclose(seen.color[inner][:, :3], expect, atol=2e-4)
     _compare(seen, cpu.render(lit), tol=2e-4)
+
+
+# --- emissiveTexture --------------------------------------------------------------------------
+
+NEAREST = {"magFilter": 9728, "minFilter": 9728, "wrapS": 33071, "wrapT": 33071}
+FILE_UV = np.array([[0, 1], [1, 1], [1, 0], [0, 0]], dtype=float)  # glTF's v points down
+BLACK = Material(color=(1.0, 1.0, 1.0), ambient=0.0, diffuse=0.0, specular=0.0)
+
+
+def _emissive_doc(base: bool, factor=(0.5, 0.4, 0.3)):
+    """A quad with a 4x4 emissive texture (texture 1, or 0 without a base colour)."""
+    rng = np.random.default_rng(7)
+    glow = rng.integers(30, 250, (4, 4, 3)).astype(np.uint8)
+    mat = {"emissiveFactor": list(factor)}
+    if base:
+        colour = rng.integers(30, 250, (4, 4, 3)).astype(np.uint8)
+        doc = gltf(QUAD, QUAD_FACES, uvs=FILE_UV, image=png(colour), material=mat, sampler=NEAREST)
+    else:
+        doc = gltf(QUAD, QUAD_FACES, uvs=FILE_UV, material=mat)
+        doc.update(images=[], textures=[], samplers=[NEAREST])
+    doc["images"].append({"uri": "data:image/png;base64," + _b64(png(glow))})
+    doc["textures"].append({"source": len(doc["images"]) - 1, "sampler": 0})
+    doc["materials"][0]["emissiveTexture"] = {"index": len(doc["textures"]) - 1}
+    return doc, glow
+
+
+def _b64(data: bytes) -> str:
+    import base64
+
+    return base64.b64encode(data).decode()
+
+
+@pytest.mark.parametrize("method", SHADED)
+@pytest.mark.parametrize("base", [True, False])
+def test_the_emissive_texture_multiplies_the_emissive_factor(glshade_gl, tmp_path, method, base):
+    from glshade.meshes.texture import srgb_to_linear
+
+    doc, glow = _emissive_doc(base)
+    (part,) = load_meshes(write(tmp_path / "e.gltf", doc))
+    assert part.emissive_texture is not None and "emissiveTexture" in part.report["used"]
+    assert part.texture.shape[:2] == ((4, 4) if base else (1, 1))
+    scene = _scene([SceneMesh(part)], method, FRONT, (-0.3, -0.4, -1.0))
+    got = glshade_gl.render(scene)
+    _compare(got, cpu.render(scene), tol=2e-4)
+    assert got.info["draws"][0]["defines"].get("EMISSIVE")
+    # unlit: the colour is the emitted light, factor x texel (sRGB-decoded), texel by texel
+    dark = _scene([SceneMesh(part, material=BLACK)], method, FRONT, (-0.3, -0.4, -1.0), (64, 64))
+    image = glshade_gl.render(dark).color[..., :3]
+    expect = np.array([0.5, 0.4, 0.3]) * srgb_to_linear(glow / 255.0)  # row 0 the top
+    centres = np.array([int(64 * (0.5 + (i + 0.5) / 4 * 2 / 2.2 - 1 / 2.2)) for i in range(4)])
+    seen = image[centres[:, None], centres[None, :]]
+    assert np.allclose(seen, expect, atol=1e-5)
+
+
+def test_an_emissive_texture_under_a_black_factor_is_listed_as_ignored(tmp_path):
+    doc, _ = _emissive_doc(True, factor=(0.0, 0.0, 0.0))
+    (part,) = load_meshes(write(tmp_path / "e.gltf", doc))
+    assert part.emissive_texture is None
+    assert any(
+        x.startswith("emissiveTexture (emissiveFactor is black") for x in part.report["ignored"]
+    )
