@@ -2,7 +2,10 @@
 
 It is the oracle the tests compare the GPU against: the same SPEC §3 formulas, written
 once more directly in numpy, at the centres of the same pixels, for small meshes
-(``samples = 0``, no face culling). Vectorized over pixels x triangles in chunks.
+(``samples = 0``; back faces culled where the scene or the mesh asks). Vectorized over
+pixels x triangles in chunks. Meshes of glTF ``alphaMode BLEND`` are composited as the
+renderer draws them: after the opaque ones, farthest centroid first, each over what
+lies behind it at the pixel, ``a c + (1 - a) dst``.
 
 This module rasterizes and lights; each method's own numpy (its ``evaluate``, see
 :class:`glshade.methods.Method`) turns the covered pixels of a mesh, given as a
@@ -318,39 +321,59 @@ def render(scene: Scene, edge_tol: float = 1e-3, unnormalized_lee_jen: bool = Fa
     lights = tuple(scene.lights)
     items = [orient.oriented(item) for item in scene.meshes]  # as the renderer draws them
     tris = [item.mesh.vertices[item.mesh.faces] for item in items]
-    all_tri = np.concatenate(tris)
-    cull = np.concatenate(
-        [
-            np.full(len(t), "back" in (settings.cull, item.mesh.cull))
-            for item, t in zip(items, tris, strict=True)
-        ]
-    )
+    culls = [
+        np.full(len(t), "back" in (settings.cull, it.mesh.cull))
+        for it, t in zip(items, tris, strict=True)
+    ]
+    base = np.cumsum([0] + [len(t) for t in tris])
     screen = settings.barycentrics == "screen"
-    tri, bary, amb = rasterize(all_tri, frame, size, screen, edge_tol, cull=cull)
     h, w = size[1], size[0]
     color = np.zeros((h, w, 4))
     color[:] = settings.background
-    first = 0
-    for item, t in zip(items, tris, strict=True):
-        m = len(t)
-        sel = (tri >= first) & (tri < first + m)
-        px = Pixels(
-            item,
-            t,
-            tri[sel] - first,
-            bary[sel],
-            lights,
-            eye,
-            vdir,
-            finite,
-            settings,
-            unnormalized_lee_jen,
+    view = (lights, eye, vdir, finite, settings, unnormalized_lee_jen)
+    evaluate = method.evaluate
+
+    def shade(k: int, idx: np.ndarray, b: np.ndarray) -> np.ndarray:
+        px = Pixels(items[k], tris[k], idx, b, *view)
+        return evaluate(px) + surface.pixel_emissive(items[k].mesh, idx, b)
+
+    # the opaque meshes (alphaMode OPAQUE and MASK), with the depth test
+    opaque = [k for k, it in enumerate(items) if it.mesh.alpha_mode != "BLEND"]
+    tri = np.full((h, w), -1, dtype=np.int64)
+    bary, amb = np.zeros((h, w, 3)), np.zeros((h, w), dtype=bool)
+    op_tris = np.concatenate([tris[k] for k in opaque]) if opaque else np.zeros((0, 3, 3))
+    op_cull = np.concatenate([culls[k] for k in opaque]) if opaque else np.zeros(0, bool)
+    if opaque:
+        local, bary, amb = rasterize(op_tris, frame, size, screen, edge_tol, cull=op_cull)
+        first = 0
+        for k in opaque:
+            m = len(tris[k])
+            sel = (local >= first) & (local < first + m)
+            tri[sel] = local[sel] - first + base[k]
+            color[sel, :3] = shade(k, local[sel] - first, bary[sel])
+            color[sel, 3] = 1.0
+            mesh = items[k].mesh
+            if mesh.alpha_mode == "MASK" and mesh.texture is not None:
+                _alpha_mask(mesh, sel, tri, bary, base[k], color, settings.background)
+            first += m
+    # alphaMode BLEND: each mesh, farthest centroid first, over the opaque ones where it is
+    # in front of them (depth test, no depth writes): a c + (1 - a) dst
+    blended = [k for k, it in enumerate(items) if it.mesh.alpha_mode == "BLEND"]
+    blended.sort(
+        key=lambda k: -float(np.dot(items[k].mesh.used_vertices.mean(0) - eye, frame.forward))
+    )
+    n = len(op_tris)
+    for k in blended:
+        both = np.concatenate([op_tris, tris[k]])
+        got, b2, amb2 = rasterize(
+            both, frame, size, screen, edge_tol, cull=np.concatenate([op_cull, culls[k]])
         )
-        color[sel, :3] = method.evaluate(px) + surface.pixel_emissive(item.mesh, px.idx, px.b)
-        color[sel, 3] = 1.0
-        if item.mesh.alpha_mode == "MASK" and item.mesh.texture is not None:
-            _alpha_mask(item.mesh, sel, tri, bary, first, color, settings.background)
-        first += m
+        sel = got >= n
+        idx, b = got[sel] - n, b2[sel]
+        a = surface.pixel_alpha(items[k].mesh, idx, b)[:, None]
+        color[sel, :3] = a * shade(k, idx, b) + (1.0 - a) * color[sel, :3]
+        color[sel, 3] = a[:, 0] + (1.0 - a[:, 0]) * color[sel, 3]
+        amb |= amb2
     return CpuImage(color, tri >= 0, amb, tri, bary)
 
 

@@ -27,6 +27,14 @@ vec3 material_emissive() { return g_emissive; }
 vec3 material_emissive() { return u_emissive; }
 #endif
 #endif
+#if defined(ALPHA_BLEND) && defined(FRAGMENT_SHADER)
+// glTF alphaMode BLEND (ALPHA_BLEND, compiled in only for such materials): the colour
+// output's alpha is u_alpha (the factor's) times the base-colour texture's; the renderer
+// blends it over what is drawn (glshade/gpu/bind.py, draw_order).
+uniform float u_alpha;
+float g_texture_alpha = 1.0;
+float material_alpha() { return u_alpha * g_texture_alpha; }
+#endif
 #ifdef MATERIAL_COLOR
 #if defined VERTEX_SHADER
 #ifdef VERTEX_COLOR
@@ -56,7 +64,9 @@ uniform sampler2D u_base_color;
 uniform vec2 u_tex_mirror;  // 1 on an axis whose wrap mode is MIRRORED_REPEAT, else 0
 #endif
 #ifdef ALPHA_MASK
+#ifndef ALPHA_BLEND
 uniform float u_alpha;
+#endif
 uniform float u_alpha_cutoff;
 #endif
 vec3 g_material_color;
@@ -83,6 +93,9 @@ void material_fragment(float bary_sum) {
 #endif
 #ifdef ALPHA_MASK
     if (u_alpha * t.a < u_alpha_cutoff) discard;
+#endif
+#ifdef ALPHA_BLEND
+    g_texture_alpha = t.a;
 #endif
 #endif
     g_material_color = c;

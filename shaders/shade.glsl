@@ -108,6 +108,9 @@ void main() {
 #ifdef EMISSIVE
     f_color.rgb += material_emissive();  // glTF emissiveFactor (material.glsl)
 #endif
+#ifdef ALPHA_BLEND
+    f_color.a = material_alpha();  // glTF alphaMode BLEND (material.glsl)
+#endif
 #ifdef OUT_POSITION
     vec3 q = v_out_position * inv_w;
 #endif

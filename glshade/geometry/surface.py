@@ -15,12 +15,13 @@ import numpy as np
 from glshade.meshes.texture import Sampler, sample
 
 
-def has_surface_color(mesh) -> tuple[bool, bool, bool, bool]:
-    """(vertex colours, base-colour texture, alpha mask, emissive colour) that a mesh's
-    draw compiles in."""
+def has_surface_color(mesh) -> tuple[bool, bool, bool, bool, bool]:
+    """(vertex colours, base-colour texture, alpha mask, emissive colour, alpha blending)
+    that a mesh's draw compiles in."""
     textured = mesh.texture is not None
     mask = textured and mesh.alpha_mode == "MASK"
-    return mesh.colors is not None, textured, mask, any(x > 0.0 for x in mesh.emissive)
+    emissive = any(x > 0.0 for x in mesh.emissive)
+    return mesh.colors is not None, textured, mask, emissive, mesh.alpha_mode == "BLEND"
 
 
 def corner_attributes(mesh, vertex_color: bool, base_texture: bool) -> tuple[np.ndarray, list]:

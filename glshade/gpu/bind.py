@@ -6,7 +6,7 @@ uniforms); :mod:`glshade.gpu.upload` made the buffers and textures these point a
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -51,6 +51,44 @@ def apply_cull(ctx: moderngl.Context, cull: str, mesh_cull: str = "none") -> Non
         ctx.disable(ctx.CULL_FACE)
 
 
+def blend_depth(mesh, eye: np.ndarray, forward: np.ndarray) -> float:
+    """The depth along the view of a mesh's centroid (the mean of its used vertices), by
+    which blended meshes are sorted."""
+    return float(np.dot(mesh.used_vertices.mean(axis=0) - eye, forward))
+
+
+def draw_order(prepared: Prepared) -> Iterator[Draw]:
+    """The draws in the order they are drawn: the opaque ones as prepared, then those of
+    glTF ``alphaMode BLEND`` from the farthest centroid to the nearest (triangles within
+    one mesh keep their own order: the approximation every rasterizer's blending makes
+    without per-pixel sorting). After the last, blending is off and depth writes on."""
+    draws = prepared.draws
+    blended = [d for d in draws if d.item.mesh.alpha_mode == "BLEND"]
+    yield from (d for d in draws if d.item.mesh.alpha_mode != "BLEND")
+    if not blended:
+        return
+    eye, forward = np.asarray(prepared.frame.eye), np.asarray(prepared.frame.forward)
+    blended.sort(key=lambda d: -blend_depth(d.item.mesh, eye, forward))
+    yield from blended
+    ctx = blended[0].prog.ctx
+    ctx.disable(ctx.BLEND)
+    if ctx.fbo is not None:
+        ctx.fbo.depth_mask = True
+
+
+def _blend_state(ctx: moderngl.Context, blend: bool) -> None:
+    """Blending over what is drawn, without depth writes, for a BLEND mesh: colour
+    ``a c + (1 - a) dst``, alpha ``a + (1 - a) dst``."""
+    if blend:
+        ctx.enable(ctx.BLEND)
+        # separate colour and alpha factors (moderngl takes 2 or 4; its stub says 2)
+        ctx.blend_func = ctx.SRC_ALPHA, ctx.ONE_MINUS_SRC_ALPHA, ctx.ONE, ctx.ONE_MINUS_SRC_ALPHA  # type: ignore[assignment]
+    else:
+        ctx.disable(ctx.BLEND)
+    if ctx.fbo is not None:
+        ctx.fbo.depth_mask = not blend
+
+
 def bind_draw(
     prog: moderngl.Program,
     d: Draw,
@@ -71,6 +109,7 @@ def bind_draw(
     """
     item, variant, lights = d.item, d.variant, prepared.lights
     apply_cull(prog.ctx, prepared.scene.render.cull, item.mesh.cull)
+    _blend_state(prog.ctx, item.mesh.alpha_mode == "BLEND")
     offset, frame = prepared.offset, prepared.frame
     # positions in the shader's frame (p - offset) / scale; a point light or eye that
     # far is moved in along its own direction to 1e18 scene radii (see gl_limits)

@@ -24,7 +24,7 @@ from glshade.gpu import limits as gl_limits
 from glshade.gpu import outputs as outputs_mod
 from glshade.gpu import readback as readback_mod
 from glshade.gpu import upload as upload_mod
-from glshade.gpu.bind import PROGRAM, apply_state, bind_draw
+from glshade.gpu.bind import PROGRAM, apply_state, bind_draw, draw_order
 from glshade.gpu.context import GLContext, create_context
 from glshade.gpu.prepared import Prepared, expect, light_list
 from glshade.gpu.readback import Encoder8, check_color_read
@@ -451,7 +451,7 @@ class Renderer:
             fbo.use()
             for _ in range(frames):
                 fbo.clear(*settings.background, depth=1.0)
-                for d in prepared.draws:
+                for d in draw_order(prepared):  # opaque, then blended back to front
                     bind_draw(d.prog, d, prepared, self._lut)
                     d.render()
             if fbo is draw_fbo and draw_fbo is not resolve_fbo:

@@ -61,6 +61,8 @@ def bind_material(prog, tex, mesh, unit: int, set_uniform, emissive=None) -> Non
     mask's and the emissive texture's (``emissive``, bound to :data:`UNIT_EMISSIVE`)
     (``set_uniform(prog, name, value)`` skips a uniform the program does not use)."""
     set_uniform(prog, "u_emissive", tuple(float(x) for x in mesh.emissive))
+    if mesh.alpha_mode == "BLEND":
+        set_uniform(prog, "u_alpha", float(mesh.alpha))
     if tex is None:
         return
     tex.use(unit)

@@ -177,8 +177,9 @@ def _material(reader, prim: dict, attrs: dict, what: str) -> dict:
         out["alpha_mode"], out["alpha_cutoff"] = "MASK", cutoff
         used.append(f"alphaMode MASK (cutoff {cutoff})")
     elif mode == "BLEND":
-        ignored.append("alphaMode BLEND (drawn opaque)")
-    if image is not None and mode != "MASK":
+        out["alpha_mode"] = "BLEND"
+        used.append("alphaMode BLEND (drawn after the opaque meshes, back to front)")
+    if image is not None and mode == "OPAQUE":
         image = image[..., :3]
     out.update(texture=image, sampler=sampler, uvs=uv, used=used, ignored=ignored)
     if "emissiveTexture" in mat:

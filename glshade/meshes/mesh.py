@@ -12,7 +12,7 @@ from glshade.meshes.texture import Sampler
 
 ALPHA_MODES: tuple[str, ...] = ("OPAQUE", "MASK", "BLEND")
 """glTF's ``alphaMode`` values; MASK discards below :attr:`Mesh.alpha_cutoff`, BLEND is
-drawn translucent after the opaque meshes (``docs/files.md``)."""
+drawn translucent after the opaque meshes, back to front (``docs/files.md``)."""
 
 CULL_MODES: tuple[str, ...] = ("none", "back")
 """A mesh's own face culling: ``back`` (glTF ``doubleSided: false``) culls its back faces

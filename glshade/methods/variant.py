@@ -60,6 +60,7 @@ class Variant:
     base_texture: bool = False  # a base-colour texture multiplies Cm
     alpha_mask: bool = False  # glTF alphaMode MASK: discard below the cutoff (material.glsl)
     emissive: bool = False  # glTF emissiveFactor added to the intensity (material.glsl)
+    alpha_blend: bool = False  # glTF alphaMode BLEND: alpha in the colour output
     # controls = "gpu": src_floats per triangle go up (the method's source_floats) and the
     # shader forms the tri_floats values from them, in the vertex stage or, when they do
     # not fit the varyings, per pixel
@@ -140,6 +141,7 @@ class Variant:
             "BASE_TEXTURE": self.base_texture,
             "ALPHA_MASK": self.alpha_mask,
             "EMISSIVE": self.emissive,
+            "ALPHA_BLEND": self.alpha_blend,
         }
         d.update({k: True for k, v in flags.items() if v})
         if self.tri_floats and not self.per_pixel:
@@ -192,6 +194,8 @@ class Variant:
             out.append("alpha mask (alphaMode MASK: discarded below the cutoff)")
         if self.emissive:
             out.append("emissive colour added to the intensity")
+        if self.alpha_blend:
+            out.append("alpha blending (alphaMode BLEND: drawn after the opaque meshes)")
         if self.texture and self.vertex_fetch:
             out.append(
                 "per-triangle data in a texture, fetched per vertex (too many for the attributes)"
@@ -320,6 +324,7 @@ def choose_variant(
         base_texture=surface[1],
         alpha_mask=len(surface) > 2 and surface[2],
         emissive=len(surface) > 3 and surface[3],
+        alpha_blend=len(surface) > 4 and surface[4],
         gpu_controls=gpu,
         src_floats=src,
         per_pixel=per_pixel,

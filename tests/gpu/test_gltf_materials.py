@@ -10,6 +10,7 @@ from test_model_files import QUAD, QUAD_FACES, SHADED, _compare, gltf, png, writ
 
 from glshade import Camera, Light, Material, RenderSettings, Scene, SceneMesh, cpu
 from glshade.meshes import load_meshes
+from glshade.meshes.mesh import Mesh
 
 BEHIND = Camera("orthographic", eye=(0, 0, -4), target=(0, 0, 0), up=(0, 1, 0), height=2.2)
 FRONT = Camera("orthographic", eye=(0, 0, 4), target=(0, 0, 0), up=(0, 1, 0), height=2.2)
@@ -134,3 +135,83 @@ def test_an_emissive_texture_under_a_black_factor_is_listed_as_ignored(tmp_path)
     assert any(
         x.startswith("emissiveTexture (emissiveFactor is black") for x in part.report["ignored"]
     )
+
+
+# --- alphaMode BLEND ------------------------------------------------------------------------
+
+
+def _blend_parts(tmp_path, alpha=0.4):
+    """An opaque quad at z = 0 (2 x 2) and a translucent one at z = 0.5 (1.2 x 1.2, half
+    beyond the first)."""
+    back = gltf(
+        QUAD,
+        QUAD_FACES,
+        material={"pbrMetallicRoughness": {"baseColorFactor": [0.2, 0.6, 0.9, 1.0]}},
+    )
+    small = QUAD * [0.6, 0.6, 0.0] + [0.6, 0.0, 0.5]  # x from 0 to 1.2: past the back one
+    front = gltf(
+        small,
+        QUAD_FACES,
+        material={
+            "alphaMode": "BLEND",
+            "pbrMetallicRoughness": {"baseColorFactor": [0.9, 0.3, 0.1, alpha]},
+        },
+    )
+    (b,) = load_meshes(write(tmp_path / "back.gltf", back))
+    (f,) = load_meshes(write(tmp_path / "front.gltf", front))
+    return b, f
+
+
+@pytest.mark.parametrize("method", SHADED)
+def test_a_translucent_quad_over_an_opaque_one_composites_by_its_alpha(
+    glshade_gl, tmp_path, method
+):
+    back, front = _blend_parts(tmp_path)
+    assert front.alpha_mode == "BLEND" and front.alpha == pytest.approx(0.4)
+    light = (-0.3, -0.4, -1.0)
+    cam = Camera("orthographic", eye=(0, 0, 4), target=(0, 0, 0), up=(0, 1, 0), height=2.6)
+    scene = _scene([SceneMesh(front), SceneMesh(back)], method, cam, light)  # front listed first
+    got, oracle = glshade_gl.render(scene), cpu.render(scene)
+    ok = ~oracle.ambiguous
+    assert np.abs(got.color - oracle.color)[ok].max() < 2e-4
+    defines = [d["defines"] for d in got.info["draws"]]
+    assert defines[0].get("ALPHA_BLEND") and "ALPHA_BLEND" not in defines[1]
+    # a c_front + (1 - a) c_back, the two rendered alone (the front one opaque)
+    alone_back = glshade_gl.render(_scene([SceneMesh(back)], method, cam, light))
+    solid = SceneMesh(Mesh(front.vertices, front.faces), material=SceneMesh(front).material)
+    alone_front = glshade_gl.render(_scene([solid], method, cam, light))
+    over = alone_front.mask & alone_back.mask & ok
+    assert over.sum() > 300
+    expect = 0.4 * alone_front.color[..., :3] + 0.6 * alone_back.color[..., :3]
+    assert np.abs(got.color[..., :3] - expect)[over].max() < 2e-4
+    assert np.allclose(got.color[over][:, 3], 1.0)
+    # over the background (0): a c_front and alpha a; depth and mask stay the opaque one's
+    bare = alone_front.mask & ~alone_back.mask & ok
+    assert bare.sum() > 20
+    assert np.abs(got.color[..., :3] - 0.4 * alone_front.color[..., :3])[bare].max() < 2e-4
+    assert np.allclose(got.color[bare][:, 3], 0.4) and not got.mask[bare].any()
+
+
+def test_blended_meshes_are_drawn_back_to_front_whatever_their_order(glshade_gl, tmp_path):
+    back, front = _blend_parts(tmp_path, alpha=0.5)
+    far = Mesh(back.vertices, back.faces, alpha_mode="BLEND", alpha=0.5, cull="back")
+    cam = Camera("orthographic", eye=(0, 0, 4), target=(0, 0, 0), up=(0, 1, 0), height=2.6)
+    light = (-0.3, -0.4, -1.0)
+    images = []
+    for items in ([front, far], [far, front]):
+        scene = _scene([SceneMesh(m) for m in items], "phong", cam, light)
+        got = glshade_gl.render(scene)
+        images.append(got.color)
+        ok = ~cpu.render(scene).ambiguous
+        assert np.abs(got.color - cpu.render(scene).color)[ok].max() < 2e-4
+    assert np.abs(images[0] - images[1]).max() < 1e-6
+
+
+def test_a_second_frame_with_blending_clears_the_depth_of_the_first(glshade_renderer, tmp_path):
+    back, front = _blend_parts(tmp_path)
+    scene = _scene([SceneMesh(front), SceneMesh(back)], "phong", FRONT, (-0.3, -0.4, -1.0))
+    prepared = glshade_renderer.prepare(scene)
+    glshade_renderer.draw(prepared)
+    once = glshade_renderer.read(prepared).color.copy()
+    glshade_renderer.draw(prepared, frames=3)  # depth writes back on before each clear
+    assert np.array_equal(glshade_renderer.read(prepared).color, once)
