@@ -207,6 +207,9 @@ class Pixels:
     settings : RenderSettings
     unnormalized_lee_jen : bool
         The render option of the same name.
+    uv_grad : (n, 2, 2) float64 or None
+        The texture coordinates' window derivatives at each pixel, as the GPU's
+        ``dFdx`` / ``dFdy`` take them (:func:`uv_gradients`), for textured meshes.
     """
 
     item: SceneMesh
@@ -219,6 +222,7 @@ class Pixels:
     finite: bool
     settings: RenderSettings
     unnormalized_lee_jen: bool = False
+    uv_grad: np.ndarray | None = None
     _cache: dict = field(default_factory=dict, repr=False)
 
     @property
@@ -275,7 +279,7 @@ class Pixels:
         """(n, 3) float64 Cm at each pixel: the material colour times the interpolated
         vertex colour and the bilinear texture sample (:mod:`glshade.geometry.surface`)."""
         color = np.asarray(self.material.color, dtype=np.float64)
-        return surface.pixel_colors(self.item.mesh, color, self.idx, self.b)
+        return surface.pixel_colors(self.item.mesh, color, self.idx, self.b, self.uv_grad)
 
     def lighting(self, N: np.ndarray, p: np.ndarray, **terms) -> np.ndarray:
         """SPEC §3's I for normals N (..., 3) at points p (..., 3) with this mesh's
@@ -286,6 +290,55 @@ class Pixels:
         return lighting(
             N, p, self.lights, self.material, self.eye, self.view_dir, self.finite, **terms
         )
+
+
+def window_bary(win: np.ndarray, x: np.ndarray, y: np.ndarray, screen: bool) -> np.ndarray:
+    """(n, 3) float64 barycentrics of window points (x, y) (n,) in triangles ``win``
+    (n, 3, 3) of window (x, y, clip w), inside or outside them: screen-linear, or
+    perspective-correct (each weight over its corner's w, renormalized)."""
+    x0, x1, x2 = win[:, 0, 0], win[:, 1, 0], win[:, 2, 0]
+    y0, y1, y2 = win[:, 0, 1], win[:, 1, 1], win[:, 2, 1]
+    area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
+    safe = np.where(np.abs(area) > 1e-300, area, 1.0)
+    l0 = ((x1 - x) * (y2 - y) - (x2 - x) * (y1 - y)) / safe
+    l1 = ((x2 - x) * (y0 - y) - (x0 - x) * (y2 - y)) / safe
+    lam = np.stack([l0, l1, 1.0 - l0 - l1], axis=-1)
+    if screen:
+        return lam
+    lw = lam / win[:, :, 2]
+    return lw / lw.sum(axis=-1, keepdims=True)
+
+
+def uv_gradients(
+    mesh,
+    triangles: np.ndarray,
+    idx: np.ndarray,
+    rows: np.ndarray,
+    cols: np.ndarray,
+    frame,
+    size,
+    screen: bool,
+) -> np.ndarray:
+    """(n, 2, 2) float64 the window derivatives of the texture coordinates at pixels
+    (rows, cols) of triangles ``idx``, as GLSL's fine ``dFdx`` / ``dFdy`` take them (what
+    Mesa llvmpipe computes): within the pixel's 2x2 quad (GL's, counted from the
+    bottom-left), the difference across the quad's two columns in the pixel's own row,
+    and across its two rows in the pixel's own column, of the coordinates interpolated
+    over the pixel's triangle (extended past its edges). ``[:, 0]`` is d/dx, ``[:, 1]``
+    d/dy (window y up)."""
+    h = size[1]
+    win = camera_mod.project(frame, triangles[idx], size)
+    corner_uv = mesh.uvs[mesh.faces[idx]]
+
+    def uv_at(x, y):
+        return np.einsum("nk,nkc->nc", window_bary(win, x, y, screen), corner_uv)
+
+    x, y = cols + 0.5, rows + 0.5  # the window frame of camera.project: y down
+    left = x - cols % 2
+    bottom = y + (h - 1 - rows) % 2
+    dx = uv_at(left + 1.0, y) - uv_at(left, y)
+    dy = uv_at(x, bottom - 1.0) - uv_at(x, bottom)
+    return np.stack([dx, dy], axis=1)
 
 
 def _alpha_mask(mesh, sel, tri, bary, first, color, background) -> None:
@@ -333,9 +386,13 @@ def render(scene: Scene, edge_tol: float = 1e-3, unnormalized_lee_jen: bool = Fa
     view = (lights, eye, vdir, finite, settings, unnormalized_lee_jen)
     evaluate = method.evaluate
 
-    def shade(k: int, idx: np.ndarray, b: np.ndarray) -> np.ndarray:
-        px = Pixels(items[k], tris[k], idx, b, *view)
-        return evaluate(px) + surface.pixel_emissive(items[k].mesh, idx, b)
+    def shade(k: int, sel: np.ndarray, idx: np.ndarray, b: np.ndarray) -> np.ndarray:
+        mesh, grad = items[k].mesh, None
+        if mesh.texture is not None:
+            rows, cols = np.nonzero(sel)
+            grad = uv_gradients(mesh, tris[k], idx, rows, cols, frame, size, screen)
+        px = Pixels(items[k], tris[k], idx, b, *view, uv_grad=grad)
+        return evaluate(px) + surface.pixel_emissive(mesh, idx, b, grad)
 
     # the opaque meshes (alphaMode OPAQUE and MASK), with the depth test
     opaque = [k for k, it in enumerate(items) if it.mesh.alpha_mode != "BLEND"]
@@ -350,7 +407,7 @@ def render(scene: Scene, edge_tol: float = 1e-3, unnormalized_lee_jen: bool = Fa
             m = len(tris[k])
             sel = (local >= first) & (local < first + m)
             tri[sel] = local[sel] - first + base[k]
-            color[sel, :3] = shade(k, local[sel] - first, bary[sel])
+            color[sel, :3] = shade(k, sel, local[sel] - first, bary[sel])
             color[sel, 3] = 1.0
             mesh = items[k].mesh
             if mesh.alpha_mode == "MASK" and mesh.texture is not None:
@@ -371,7 +428,7 @@ def render(scene: Scene, edge_tol: float = 1e-3, unnormalized_lee_jen: bool = Fa
         sel = got >= n
         idx, b = got[sel] - n, b2[sel]
         a = surface.pixel_alpha(items[k].mesh, idx, b)[:, None]
-        color[sel, :3] = a * shade(k, idx, b) + (1.0 - a) * color[sel, :3]
+        color[sel, :3] = a * shade(k, sel, idx, b) + (1.0 - a) * color[sel, :3]
         color[sel, 3] = a[:, 0] + (1.0 - a[:, 0]) * color[sel, 3]
         amb |= amb2
     return CpuImage(color, tri >= 0, amb, tri, bary)

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from glshade.meshes.texture import Sampler, sample
+from glshade.meshes.texture import Sampler, sample, sample_lod
 
 
 def has_surface_color(mesh) -> tuple[bool, bool, bool, bool, bool]:
@@ -65,20 +65,32 @@ def pixel_alpha(mesh, idx: np.ndarray, b: np.ndarray) -> np.ndarray:
     return alpha
 
 
-def pixel_colors(mesh, base: np.ndarray, idx: np.ndarray, b: np.ndarray) -> np.ndarray:
+def _sample(texture, uv, sampler, grad):
+    """The texture at ``uv``: with the derivatives ``grad`` (n, 2, 2) as the GPU
+    minifies (:func:`~glshade.meshes.texture.sample_lod`), else magnified."""
+    return sample(texture, uv, sampler) if grad is None else sample_lod(texture, uv, sampler, grad)
+
+
+def pixel_colors(
+    mesh, base: np.ndarray, idx: np.ndarray, b: np.ndarray, grad: np.ndarray | None = None
+) -> np.ndarray:
     """(n, 3) float64 Cm at pixels of triangles ``idx`` with barycentrics ``b`` (n, 3):
-    the material colour ``base`` (3,) times the vertex colours' and the texture's value."""
+    the material colour ``base`` (3,) times the vertex colours' and the texture's value
+    (sampled with the texture coordinates' window derivatives ``grad`` (n, 2, 2) where
+    given: mipmaps and the level of detail as the GPU takes them)."""
     cm = np.broadcast_to(np.asarray(base, dtype=np.float64), (len(idx), 3)).copy()
     corners = mesh.faces[idx]  # (n, 3) vertex indices
     if mesh.colors is not None:
         cm *= np.einsum("nk,nkc->nc", b, mesh.colors[corners])
     if mesh.texture is not None:
         uv = np.einsum("nk,nkc->nc", b, mesh.uvs[corners])
-        cm *= sample(mesh.texture, uv, mesh.sampler)[:, :3]
+        cm *= _sample(mesh.texture, uv, mesh.sampler, grad)[:, :3]
     return cm
 
 
-def pixel_emissive(mesh, idx: np.ndarray, b: np.ndarray) -> np.ndarray:
+def pixel_emissive(
+    mesh, idx: np.ndarray, b: np.ndarray, grad: np.ndarray | None = None
+) -> np.ndarray:
     """(n, 3) float64 the light emitted at pixels of triangles ``idx`` with barycentrics
     ``b`` (n, 3): ``mesh.emissive`` times the emissive texture sampled at the texture
     coordinates (glTF ``emissiveTexture``), or ``mesh.emissive`` alone."""
@@ -86,4 +98,4 @@ def pixel_emissive(mesh, idx: np.ndarray, b: np.ndarray) -> np.ndarray:
     if mesh.emissive_texture is None or not any(mesh.emissive):
         return out
     uv = np.einsum("nk,nkc->nc", b, mesh.uvs[mesh.faces[idx]])
-    return out * sample(mesh.emissive_texture, uv, mesh.emissive_sampler)
+    return out * _sample(mesh.emissive_texture, uv, mesh.emissive_sampler, grad)

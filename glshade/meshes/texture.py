@@ -9,10 +9,10 @@ The GPU side (``glshade/gpu/textures.py``, ``shaders/material.glsl``) samples wh
   coordinate is wrapped as OpenGL 3.3 §3.8.10 does: repeat ``i mod w``; mirrored repeat
   ``i mod 2w`` folded back (``2w - 1 - i`` on the second half); clamp ``0..w-1``.
 - **Filters**: ``NEAREST`` or ``LINEAR`` magnification; minification may ask for mipmaps
-  (``LINEAR_MIPMAP_LINEAR`` ...), which the GPU builds. The oracle samples the base level
-  with the magnification filter, which is what the GPU does wherever a texel covers at
-  least a pixel (level of detail <= 0); where a texture is minified they differ by the
-  mip filtering, and the tests compare magnified textures only.
+  (``LINEAR_MIPMAP_LINEAR`` ...), which the GPU builds. :func:`sample` is the
+  magnified case (the base level); :func:`sample_lod` takes the texture coordinates'
+  window derivatives and minifies as OpenGL 3.3 §3.8.11 does (:func:`mip_levels`,
+  :func:`level_of_detail`: the specification's exact log2, or llvmpipe's approximation).
 - Texel centres at ``(i + 0.5) / w``; ``v`` points up (``(0, 0)`` is the image's
   bottom-left; glTF's ``v`` is flipped on reading).
 """
@@ -282,3 +282,113 @@ def sample(texture: np.ndarray, uv: np.ndarray, sampler: Sampler | None = None) 
     top = (1 - fx) * tex[j0, i0] + fx * tex[j0, i1]
     bottom = (1 - fx) * tex[j1, i0] + fx * tex[j1, i1]
     return (1 - fy) * top + fy * bottom
+
+
+# --- minification: mipmaps and the level of detail (OpenGL 3.3 §3.8.11) ----------------------
+
+
+def mip_levels(texture: np.ndarray) -> list[np.ndarray]:
+    """The mipmap pyramid the GPU builds (``glGenerateMipmap``) of a (h, w, c) texture,
+    row 0 the top: each level the 2x2 box average of the one above (an odd size keeps
+    its last row or column, averaged with itself), down to 1x1; float64."""
+    out = [np.asarray(texture, dtype=np.float64)]
+    while max(out[-1].shape[:2]) > 1:
+        a = out[-1]
+        h, w = a.shape[:2]
+        if h > 1:
+            a = np.concatenate([a, a[-1:]]) if h % 2 else a
+            a = 0.5 * (a[0::2] + a[1::2])
+        if w > 1:
+            a = np.concatenate([a, a[:, -1:]], axis=1) if w % 2 else a
+            a = 0.5 * (a[:, 0::2] + a[:, 1::2])
+        out.append(a)
+    return out
+
+
+#: How :func:`level_of_detail` takes the logarithm: ``"spec"``, or ``"llvmpipe"``.
+LOD_RULES: tuple[str, ...] = ("spec", "llvmpipe")
+#: The rule the oracle samples with: the specification's (a test may set ``"llvmpipe"``
+#: to compare with that renderer to float precision).
+LOD_RULE = "spec"
+
+
+def level_of_detail(
+    texture_shape: tuple[int, ...], grad: np.ndarray, rule: str = "spec"
+) -> np.ndarray:
+    """(n,) float64 lambda = log2(rho) of OpenGL 3.3 §3.8.11, rho the larger of the
+    lengths of the window-x and window-y derivatives of the texel coordinates.
+
+    Parameters
+    ----------
+    texture_shape : (h, w, ...)
+    grad : (n, 2, 2) float64
+        ``grad[:, 0]`` = (du/dx, dv/dx), ``grad[:, 1]`` = (du/dy, dv/dy) of the texture
+        coordinates per pixel.
+    rule : {"spec", "llvmpipe"}
+        ``spec``: the exact logarithm. ``llvmpipe``: what Mesa llvmpipe computes (the
+        approximation the GL allows): ``0.5 * log2(rho^2)`` with log2 taken piecewise
+        linear between powers of two (the exponent plus the mantissa minus 1).
+    """
+    h, w = texture_shape[:2]
+    texels = grad * np.array([w, h], dtype=np.float64)
+    rho2 = np.maximum((texels[:, 0] ** 2).sum(axis=1), (texels[:, 1] ** 2).sum(axis=1))
+    if rule == "llvmpipe":
+        mantissa, exponent = np.frexp(rho2)  # rho2 = mantissa 2^exponent, mantissa in [0.5, 1)
+        return np.where(rho2 > 0, 0.5 * (exponent - 2.0 + 2.0 * mantissa), -np.inf)
+    with np.errstate(divide="ignore"):
+        return 0.5 * np.log2(rho2)
+
+
+def sample_lod(
+    texture: np.ndarray,
+    uv: np.ndarray,
+    sampler: Sampler | None,
+    grad: np.ndarray,
+    levels: list[np.ndarray] | None = None,
+    rule: str | None = None,
+) -> np.ndarray:
+    """Samples as the GPU takes them with the texture coordinates' derivatives ``grad``
+    (see :func:`level_of_detail`; ``rule`` None is :data:`LOD_RULE`): the magnification
+    filter on the base level where lambda <= c, else the minification filter, across
+    mipmap levels for the ``*_MIPMAP_*`` filters (nearest level: ``ceil(lambda + 0.5) -
+    1``; linear: the two levels around lambda, mixed by its fraction).
+
+    Returns
+    -------
+    (n, c) float64
+    """
+    sampler = sampler or Sampler()
+    lam = level_of_detail(texture.shape, grad, rule or LOD_RULE)
+    mip_nearest = sampler.min_filter in ("NEAREST_MIPMAP_NEAREST", "NEAREST_MIPMAP_LINEAR")
+    c = 0.5 if sampler.mag_filter == "LINEAR" and mip_nearest else 0.0
+    out = sample(texture, uv, sampler)  # magnified: the base level
+    minified = lam > c
+    if not minified.any():
+        return out
+    within = "NEAREST" if sampler.min_filter.startswith("NEAREST") else "LINEAR"
+    one = Sampler(sampler.wrap_s, sampler.wrap_t, within, within)
+    uvm, lm = uv[minified], lam[minified]
+    if not sampler.mipmaps:
+        out[minified] = sample(texture, uvm, one)
+        return out
+    levels = levels if levels is not None else mip_levels(texture)
+    top = len(levels) - 1
+    if sampler.min_filter.endswith("MIPMAP_NEAREST"):
+        d = np.clip(np.ceil(lm + 0.5) - 1, 0, top).astype(np.int64)
+        got = np.empty((len(lm), texture.shape[2]))
+        for k in np.unique(d):  # one pass per level, not per pixel
+            at = d == k
+            got[at] = sample(levels[k], uvm[at], one)
+        out[minified] = got
+        return out
+    lm = np.clip(lm, 0.0, float(top))
+    d0 = np.floor(lm).astype(np.int64)
+    frac = (lm - d0)[:, None]
+    got = np.empty((len(lm), texture.shape[2]))
+    for k in np.unique(d0):
+        at = d0 == k
+        lo = sample(levels[k], uvm[at], one)
+        hi = sample(levels[min(k + 1, top)], uvm[at], one)
+        got[at] = (1 - frac[at]) * lo + frac[at] * hi
+    out[minified] = got
+    return out

@@ -132,3 +132,70 @@ def test_box_vertex_colors_reach_the_pixels(glshade_gl, method):
                 expect = expect + l2 * part.colors[f[2]]
         assert np.allclose(got.color[row, col, :3], expect, atol=1e-4), (row, col)
     assert np.ptp(got.color[got.mask][:, :3], axis=0).max() > 0.5
+
+
+# --- BoxTextured minified: mipmaps and the level of detail -------------------------------------
+
+BOX_VIEWS = [
+    Camera("orthographic", eye=(1.5, 1.2, 2.0), target=(0, 0, 0), up=(0, 1, 0), height=2.0),
+    Camera("perspective", eye=(2.5, 0.4, 1.0), target=(0, 0, 0), up=(0, 1, 0), fov=40.0),
+]
+#: the largest difference measured with the specification's exact log2 (Mesa llvmpipe,
+#: whose level of detail is 0.5 * a piecewise-linear log2(rho^2)): 0.016 over the methods,
+#: the *_MIPMAP_LINEAR filters and these views at 32 and 64 pixels
+SPEC_LOD_BOUND = 0.03
+#: filters that take the nearest texel of a level: where a pixel centre's coordinate falls
+#: on a texel boundary of that level (to float rounding), GPU and oracle may take
+#: neighbouring texels; measured 1 to 18 of about 900 pixels in the orthographic view
+NEAREST_TIES = 0.03
+
+
+def _lod_errors(got, oracle, inner, nearest: bool, bound: float) -> None:
+    err = np.abs(got.color[..., :3] - oracle.color[..., :3]).max(axis=-1)[inner]
+    if nearest:
+        assert (err > 1e-4).mean() < NEAREST_TIES, (err > 1e-4).mean()
+    else:
+        assert err.max() < bound, err.max()
+
+
+@pytest.mark.parametrize("method", SHADED)
+@pytest.mark.parametrize(
+    "min_filter", ["LINEAR_MIPMAP_LINEAR", "LINEAR_MIPMAP_NEAREST", "NEAREST_MIPMAP_NEAREST"]
+)
+@pytest.mark.parametrize("view", [0, 1])
+def test_box_textured_minified_matches_the_oracle_per_pixel(
+    glshade_gl, monkeypatch, method, min_filter, view
+):
+    # BoxTextured (CC-BY 4.0, Cesium): a 256^2 texture on a box drawn 48 pixels wide, so
+    # the texture is minified (lambda about 2) and read from its mipmaps
+    from dataclasses import replace
+
+    from scipy import ndimage
+
+    from glshade.geometry import surface
+    from glshade.meshes import texture as tex
+
+    (part,) = load_meshes(DATA / "BoxTextured.gltf")
+    mesh = replace(part, sampler=replace(part.sampler, min_filter=min_filter))
+    scene = Scene(
+        (SceneMesh(mesh),),
+        (Light(direction=tuple(LIGHT)),),
+        BOX_VIEWS[view],
+        RenderSettings(method=method, size=(48, 48), samples=0),
+    )
+    got = glshade_gl.render(scene)
+    oracle = cpu.render(scene)
+    # away from the edges: one pixel in from the silhouette, off the triangle edges
+    inner = ndimage.binary_erosion(oracle.covered, iterations=1) & ~oracle.ambiguous & got.mask
+    assert inner.sum() > 300
+    nearest = min_filter.startswith("NEAREST")
+    _lod_errors(got, oracle, inner, nearest, SPEC_LOD_BOUND)
+    # the base level alone (an oracle without the level of detail) is far off
+    monkeypatch.setattr(surface, "_sample", lambda t, uv, sampler, grad: tex.sample(t, uv, sampler))
+    far = np.abs(got.color[..., :3] - cpu.render(scene).color[..., :3]).max(axis=-1)[inner]
+    assert far.max() > 0.1
+    monkeypatch.undo()
+    if "llvmpipe" in got.info["renderer"]:
+        # llvmpipe's own approximation of lambda: the oracle then agrees to float precision
+        monkeypatch.setattr(tex, "LOD_RULE", "llvmpipe")
+        _lod_errors(got, cpu.render(scene), inner, nearest, 1e-4)

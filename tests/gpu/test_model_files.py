@@ -590,9 +590,10 @@ def test_the_khronos_box_textured_renders_under_every_method(glshade_gl, method)
     ok = ~oracle.ambiguous
     assert np.array_equal(got.mask[ok], oracle.covered[ok])
     both = got.mask & oracle.covered & ok
-    # the 256² texture is minified at 64² (mipmaps on the GPU, the base level in the
-    # oracle): colours agree to the texture's local variation, not to float precision
-    assert np.median(np.abs(got.color[..., :3] - oracle.color[..., :3])[both]) < 0.02
+    # the 256² texture is minified at 64², read from its mipmaps by both; the oracle takes
+    # the specification's exact log2 for the level of detail, llvmpipe an approximation
+    # (tests/gpu/test_khronos_samples.py measures the bound)
+    assert np.abs(got.color[..., :3] - oracle.color[..., :3])[both].max() < 0.03
 
 
 def test_render_accepts_a_mesh_file_in_place_of_a_scene(tmp_path):
