@@ -215,3 +215,23 @@ def test_a_second_frame_with_blending_clears_the_depth_of_the_first(glshade_rend
     once = glshade_renderer.read(prepared).color.copy()
     glshade_renderer.draw(prepared, frames=3)  # depth writes back on before each clear
     assert np.array_equal(glshade_renderer.read(prepared).color, once)
+
+
+@pytest.mark.parametrize("method", ["phong", "walia-singh", "gouraud"])
+def test_a_blended_texture_takes_its_alpha_per_pixel(glshade_gl, tmp_path, method):
+    back, _ = _blend_parts(tmp_path)
+    rgba = np.zeros((4, 4, 4), dtype=np.uint8)
+    rgba[..., :3] = (200, 120, 40)
+    rgba[..., 3] = np.array([40, 100, 160, 255], dtype=np.uint8)[None, :]  # by column
+    small = QUAD * [0.6, 0.6, 0.0] + [0.0, 0.0, 0.5]
+    mat = {"alphaMode": "BLEND", "pbrMetallicRoughness": {"baseColorFactor": [1, 1, 1, 0.8]}}
+    doc = gltf(small, QUAD_FACES, uvs=FILE_UV, image=png(rgba), material=mat, sampler=NEAREST)
+    (front,) = load_meshes(write(tmp_path / "t.gltf", doc))
+    assert front.texture.shape[2] == 4
+    scene = _scene([SceneMesh(front), SceneMesh(back)], method, FRONT, (-0.3, -0.4, -1.0))
+    got, oracle = glshade_gl.render(scene), cpu.render(scene)
+    ok = ~oracle.ambiguous
+    assert np.abs(got.color - oracle.color)[ok].max() < 2e-4
+    # four alphas, 0.8 x (40, 100, 160, 255) / 255, give four blends along a row
+    row = got.color[24, 12:37, :3]
+    assert len(np.unique(np.round(row, 3), axis=0)) == 4
