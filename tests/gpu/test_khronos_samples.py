@@ -141,8 +141,8 @@ BOX_VIEWS = [
     Camera("perspective", eye=(2.5, 0.4, 1.0), target=(0, 0, 0), up=(0, 1, 0), fov=40.0),
 ]
 #: the largest difference measured with the specification's exact log2 (Mesa llvmpipe,
-#: whose level of detail is 0.5 * a piecewise-linear log2(rho^2)): 0.016 over the methods,
-#: the *_MIPMAP_LINEAR filters and these views at 32 and 64 pixels
+#: whose level of detail is 0.5 * a piecewise-linear log2(rho^2)): 0.019 over the methods,
+#: the *_MIPMAP_LINEAR filters, three views and three sizes (benchmarks/texture_lod.py)
 SPEC_LOD_BOUND = 0.03
 #: filters that take the nearest texel of a level: where a pixel centre's coordinate falls
 #: on a texel boundary of that level (to float rounding), GPU and oracle may take
