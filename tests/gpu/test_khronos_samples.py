@@ -199,3 +199,61 @@ def test_box_textured_minified_matches_the_oracle_per_pixel(
         # llvmpipe's own approximation of lambda: the oracle then agrees to float precision
         monkeypatch.setattr(tex, "LOD_RULE", "llvmpipe")
         _lod_errors(got, cpu.render(scene), inner, nearest, 1e-4)
+
+
+@pytest.mark.parametrize("method", SHADED)
+def test_texture_coordinate_test_puts_each_corner_where_its_name_says(
+    glshade_gl, monkeypatch, method
+):
+    # TextureCoordinateTest (CC-BY 4.0, Analytical Graphics / Ed Mackey): four textured
+    # quads facing -z, named by the corner of the image (and of the view from -z) they
+    # show, in front of a grey plane; every material double-sided
+    from glshade.meshes import texture as tex
+
+    parts = load_meshes(DATA / "TextureCoordinateTest.gltf")
+    assert len(parts) == 10 and all(p.cull == "back" for p in parts)
+    corners = {"TopLeft": (0, 1), "TopRight": (1, 1), "BottomLeft": (0, 0), "BottomRight": (1, 0)}
+    for p in parts:
+        key = p.name.split(":")[1].removesuffix("Node").removesuffix("Node (back)")
+        if key in corners:  # glTF's v points down: the image's top-left is v near 1 here
+            u, v = corners[key]
+            assert ((p.uvs[:, 0] > 0.5) == u).all() and ((p.uvs[:, 1] > 0.5) == v).all()
+    items = [
+        SceneMesh(
+            p,
+            material=Material(
+                color=SceneMesh(p).material.color, ambient=1.0, diffuse=0.0, specular=0.0
+            ),
+        )
+        for p in parts
+    ]
+    cam = _ortho((0.0, 0.0, -3.0), 2.8)  # from -z, the side the quads face: +x on the left
+    scene = Scene(
+        tuple(items),
+        (Light(direction=(0.0, 0.0, 1.0)),),
+        cam,
+        RenderSettings(method=method, size=(56, 56), samples=0),
+    )
+    got = glshade_gl.render(scene)
+    assert np.isfinite(got.color).all() and got.mask[9:47, 9:47].all()  # the plane: +-1
+    # the factors: top-left yellow (1, 1, 0), top-right red (1, 0.1, 0), bottom-left blue
+    # (0, 0.2, 1), bottom-right green (0, 1, 0), times the near-white texture
+    c = got.color[..., :3]
+    tl, tr, bl, br = c[12, 12], c[12, 43], c[43, 12], c[43, 43]
+    assert tl[2] == 0.0 and tl[0] > 0.5 and abs(tl[0] - tl[1]) < 1e-6
+    assert tr[2] == 0.0 and tr[0] > 0.5 and tr[1] == pytest.approx(0.1 * tr[0], abs=1e-5)
+    assert bl[0] == 0.0 and bl[2] > 0.5 and bl[1] == pytest.approx(0.2 * bl[2], abs=1e-5)
+    assert br[0] == 0.0 and br[2] == 0.0 and br[1] > 0.5
+    # the grey back plane (0.5, double-sided: its back faces us) between the quads
+    assert np.allclose(c[28, 28], 0.5, atol=1e-5)
+    # against the oracle (the 512^2 texture minified, NEAREST_MIPMAP_LINEAR)
+    from scipy import ndimage
+
+    # nearest texels within a level: the ties of NEAREST_TIES, here on the labels' edges
+    oracle = cpu.render(scene)
+    inner = ndimage.binary_erosion(oracle.covered, iterations=1) & ~oracle.ambiguous
+    err = np.abs(got.color[..., :3] - oracle.color[..., :3]).max(axis=-1)[inner]
+    assert (err > SPEC_LOD_BOUND).mean() < NEAREST_TIES
+    if "llvmpipe" in got.info["renderer"]:
+        monkeypatch.setattr(tex, "LOD_RULE", "llvmpipe")
+        _lod_errors(got, cpu.render(scene), inner, True, 1e-4)
