@@ -2,7 +2,10 @@
 
 It is the oracle the tests compare the GPU against: the same SPEC §3 formulas, written
 once more directly in numpy, at the centres of the same pixels, for small meshes
-(``samples = 0``, no face culling). Vectorized over pixels x triangles in chunks.
+(``samples = 0``; back faces culled where the scene or the mesh asks). Vectorized over
+pixels x triangles in chunks. Meshes of glTF ``alphaMode BLEND`` are composited as the
+renderer draws them: after the opaque ones, farthest centroid first, each over what
+lies behind it at the pixel, ``a c + (1 - a) dst``.
 
 This module rasterizes and lights; each method's own numpy (its ``evaluate``, see
 :class:`glshade.methods.Method`) turns the covered pixels of a mesh, given as a
@@ -151,13 +154,22 @@ def _model_lighting(N, p, lights, material, view_eye, view_dir, finite, model, *
 
 
 def rasterize(
-    triangles: np.ndarray, frame, size, screen: bool, edge_tol: float = 1e-3, chunk: int = 64
+    triangles: np.ndarray,
+    frame,
+    size,
+    screen: bool,
+    edge_tol: float = 1e-3,
+    chunk: int = 64,
+    cull: np.ndarray | None = None,
 ):
     """Nearest triangle and barycentrics at every pixel centre.
 
     Parameters
     ----------
     triangles : (m, 3, 3) float64 world positions.
+    cull : (m,) bool, optional
+        Triangles whose back face is culled: where one is clockwise on the screen (GL's
+        counter-clockwise front faces), it covers nothing.
 
     Returns
     -------
@@ -184,6 +196,8 @@ def rasterize(
         y0, y1, y2 = y[:, 0, None], y[:, 1, None], y[:, 2, None]
         area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
         ok = (np.abs(area[:, 0]) > 1e-12) & (cw > 0).all(axis=1)
+        if cull is not None:  # window y points down: counter-clockwise is area < 0
+            ok &= ~(cull[sl] & (area[:, 0] > 0))
         safe = np.where(np.abs(area) > 1e-12, area, 1.0)
         l0 = ((x1 - px) * (y2 - py) - (x2 - px) * (y1 - py)) / safe
         l1 = ((x2 - px) * (y0 - py) - (x0 - px) * (y2 - py)) / safe
@@ -241,6 +255,9 @@ class Pixels:
         Per light, whether it casts shadows here (it has a map on the GPU).
     occluders : (k, 3, 3) float64
         Every triangle of the scene, what the shadow rays are cast against.
+    uv_grad : (n, 2, 2) float64 or None
+        The texture coordinates' window derivatives at each pixel, as the GPU's
+        ``dFdx`` / ``dFdy`` take them (:func:`uv_gradients`), for textured meshes.
     """
 
     item: SceneMesh
@@ -255,6 +272,7 @@ class Pixels:
     unnormalized_lee_jen: bool = False
     shadowed: tuple[bool, ...] = ()
     occluders: np.ndarray | None = None
+    uv_grad: np.ndarray | None = None
     _cache: dict = field(default_factory=dict, repr=False)
 
     def visibility_at(self, points: np.ndarray) -> np.ndarray | None:
@@ -345,7 +363,7 @@ class Pixels:
         """(n, 3) float64 Cm at each pixel: the material colour times the interpolated
         vertex colour and the bilinear texture sample (:mod:`glshade.geometry.surface`)."""
         color = np.asarray(self.material.color, dtype=np.float64)
-        return surface.pixel_colors(self.item.mesh, color, self.idx, self.b)
+        return surface.pixel_colors(self.item.mesh, color, self.idx, self.b, self.uv_grad)
 
     def lighting(self, N: np.ndarray, p: np.ndarray, **terms) -> np.ndarray:
         """SPEC §3's I for normals N (..., 3) at points p (..., 3) with this mesh's
@@ -360,6 +378,55 @@ class Pixels:
         return lighting(
             N, p, self.lights, self.material, self.eye, self.view_dir, self.finite, **terms
         )
+
+
+def window_bary(win: np.ndarray, x: np.ndarray, y: np.ndarray, screen: bool) -> np.ndarray:
+    """(n, 3) float64 barycentrics of window points (x, y) (n,) in triangles ``win``
+    (n, 3, 3) of window (x, y, clip w), inside or outside them: screen-linear, or
+    perspective-correct (each weight over its corner's w, renormalized)."""
+    x0, x1, x2 = win[:, 0, 0], win[:, 1, 0], win[:, 2, 0]
+    y0, y1, y2 = win[:, 0, 1], win[:, 1, 1], win[:, 2, 1]
+    area = (x1 - x0) * (y2 - y0) - (x2 - x0) * (y1 - y0)
+    safe = np.where(np.abs(area) > 1e-300, area, 1.0)
+    l0 = ((x1 - x) * (y2 - y) - (x2 - x) * (y1 - y)) / safe
+    l1 = ((x2 - x) * (y0 - y) - (x0 - x) * (y2 - y)) / safe
+    lam = np.stack([l0, l1, 1.0 - l0 - l1], axis=-1)
+    if screen:
+        return lam
+    lw = lam / win[:, :, 2]
+    return lw / lw.sum(axis=-1, keepdims=True)
+
+
+def uv_gradients(
+    mesh,
+    triangles: np.ndarray,
+    idx: np.ndarray,
+    rows: np.ndarray,
+    cols: np.ndarray,
+    frame,
+    size,
+    screen: bool,
+) -> np.ndarray:
+    """(n, 2, 2) float64 the window derivatives of the texture coordinates at pixels
+    (rows, cols) of triangles ``idx``, as GLSL's fine ``dFdx`` / ``dFdy`` take them (what
+    Mesa llvmpipe computes): within the pixel's 2x2 quad (GL's, counted from the
+    bottom-left), the difference across the quad's two columns in the pixel's own row,
+    and across its two rows in the pixel's own column, of the coordinates interpolated
+    over the pixel's triangle (extended past its edges). ``[:, 0]`` is d/dx, ``[:, 1]``
+    d/dy (window y up)."""
+    h = size[1]
+    win = camera_mod.project(frame, triangles[idx], size)
+    corner_uv = mesh.uvs[mesh.faces[idx]]
+
+    def uv_at(x, y):
+        return np.einsum("nk,nkc->nc", window_bary(win, x, y, screen), corner_uv)
+
+    x, y = cols + 0.5, rows + 0.5  # the window frame of camera.project: y down
+    left = x - cols % 2
+    bottom = y + (h - 1 - rows) % 2
+    dx = uv_at(left + 1.0, y) - uv_at(left, y)
+    dy = uv_at(x, bottom - 1.0) - uv_at(x, bottom)
+    return np.stack([dx, dy], axis=1)
 
 
 def _alpha_mask(mesh, sel, tri, bary, first, color, background) -> None:
@@ -405,35 +472,66 @@ def render(scene: Scene, edge_tol: float = 1e-3, unnormalized_lee_jen: bool = Fa
     lights = tuple(scene.lights)
     items = [orient.oriented(item) for item in scene.meshes]  # as the renderer draws them
     tris = [item.mesh.vertices[item.mesh.faces] for item in items]
-    all_tri = np.concatenate(tris)
     shadowed = cast_shadows(lights, items)
-    tri, bary, amb = rasterize(all_tri, frame, size, settings.barycentrics == "screen", edge_tol)
+    occluders = np.concatenate(tris) if any(shadowed) else None
+    culls = [
+        np.full(len(t), "back" in (settings.cull, it.mesh.cull))
+        for it, t in zip(items, tris, strict=True)
+    ]
+    base = np.cumsum([0] + [len(t) for t in tris])
+    screen = settings.barycentrics == "screen"
     h, w = size[1], size[0]
     color = np.zeros((h, w, 4))
     color[:] = settings.background
-    first = 0
-    for item, t in zip(items, tris, strict=True):
-        m = len(t)
-        sel = (tri >= first) & (tri < first + m)
-        px = Pixels(
-            item,
-            t,
-            tri[sel] - first,
-            bary[sel],
-            lights,
-            eye,
-            vdir,
-            finite,
-            settings,
-            unnormalized_lee_jen,
-            shadowed,
-            all_tri if any(shadowed) else None,
+    view = (lights, eye, vdir, finite, settings, unnormalized_lee_jen)
+    evaluate = method.evaluate
+
+    def shade(k: int, sel: np.ndarray, idx: np.ndarray, b: np.ndarray) -> np.ndarray:
+        mesh, grad = items[k].mesh, None
+        if mesh.texture is not None:
+            rows, cols = np.nonzero(sel)
+            grad = uv_gradients(mesh, tris[k], idx, rows, cols, frame, size, screen)
+        px = Pixels(items[k], tris[k], idx, b, *view, shadowed=shadowed, occluders=occluders,
+                    uv_grad=grad)  # fmt: skip
+        return evaluate(px) + surface.pixel_emissive(mesh, idx, b, grad)
+
+    # the opaque meshes (alphaMode OPAQUE and MASK), with the depth test
+    opaque = [k for k, it in enumerate(items) if it.mesh.alpha_mode != "BLEND"]
+    tri = np.full((h, w), -1, dtype=np.int64)
+    bary, amb = np.zeros((h, w, 3)), np.zeros((h, w), dtype=bool)
+    op_tris = np.concatenate([tris[k] for k in opaque]) if opaque else np.zeros((0, 3, 3))
+    op_cull = np.concatenate([culls[k] for k in opaque]) if opaque else np.zeros(0, bool)
+    if opaque:
+        local, bary, amb = rasterize(op_tris, frame, size, screen, edge_tol, cull=op_cull)
+        first = 0
+        for k in opaque:
+            m = len(tris[k])
+            sel = (local >= first) & (local < first + m)
+            tri[sel] = local[sel] - first + base[k]
+            color[sel, :3] = shade(k, sel, local[sel] - first, bary[sel])
+            color[sel, 3] = 1.0
+            mesh = items[k].mesh
+            if mesh.alpha_mode == "MASK" and mesh.texture is not None:
+                _alpha_mask(mesh, sel, tri, bary, base[k], color, settings.background)
+            first += m
+    # alphaMode BLEND: each mesh, farthest centroid first, over the opaque ones where it is
+    # in front of them (depth test, no depth writes): a c + (1 - a) dst
+    blended = [k for k, it in enumerate(items) if it.mesh.alpha_mode == "BLEND"]
+    blended.sort(
+        key=lambda k: -float(np.dot(items[k].mesh.used_vertices.mean(0) - eye, frame.forward))
+    )
+    n = len(op_tris)
+    for k in blended:
+        both = np.concatenate([op_tris, tris[k]])
+        got, b2, amb2 = rasterize(
+            both, frame, size, screen, edge_tol, cull=np.concatenate([op_cull, culls[k]])
         )
-        color[sel, :3] = method.evaluate(px) + np.asarray(item.mesh.emissive)
-        color[sel, 3] = 1.0
-        if item.mesh.alpha_mode == "MASK" and item.mesh.texture is not None:
-            _alpha_mask(item.mesh, sel, tri, bary, first, color, settings.background)
-        first += m
+        sel = got >= n
+        idx, b = got[sel] - n, b2[sel]
+        a = surface.pixel_alpha(items[k].mesh, idx, b)[:, None]
+        color[sel, :3] = a * shade(k, sel, idx, b) + (1.0 - a) * color[sel, :3]
+        color[sel, 3] = a[:, 0] + (1.0 - a[:, 0]) * color[sel, 3]
+        amb |= amb2
     return CpuImage(color, tri >= 0, amb, tri, bary)
 
 

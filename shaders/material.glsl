@@ -13,9 +13,27 @@
 // sees Cm = 1 and takes the pixel's Cm in its fragment stage.
 #if defined(EMISSIVE) && defined(FRAGMENT_SHADER)
 // glTF emissiveFactor (EMISSIVE, compiled in only where it is not black): added to the
-// method's intensity, I = emissive + Cm ka + sum ...
+// method's intensity, I = emissive + Cm ka + sum ..., times the emissive texture where
+// the mesh has a base-colour texture (BASE_TEXTURE; a 1x1 white one stands in for a
+// mesh without an emissive texture), sampled at the same coordinates with its own
+// sampler.
 uniform vec3 u_emissive;
+#ifdef BASE_TEXTURE
+uniform sampler2D u_emissive_map;
+uniform vec2 u_emissive_mirror;  // as u_tex_mirror, for the emissive texture's sampler
+vec3 g_emissive;
+vec3 material_emissive() { return g_emissive; }
+#else
 vec3 material_emissive() { return u_emissive; }
+#endif
+#endif
+#if defined(ALPHA_BLEND) && defined(FRAGMENT_SHADER)
+// glTF alphaMode BLEND (ALPHA_BLEND, compiled in only for such materials): the colour
+// output's alpha is u_alpha (the factor's) times the base-colour texture's; the renderer
+// blends it over what is drawn (glshade/gpu/bind.py, draw_order).
+uniform float u_alpha;
+float g_texture_alpha = 1.0;
+float material_alpha() { return u_alpha * g_texture_alpha; }
 #endif
 #ifdef MATERIAL_COLOR
 #if defined VERTEX_SHADER
@@ -46,7 +64,9 @@ uniform sampler2D u_base_color;
 uniform vec2 u_tex_mirror;  // 1 on an axis whose wrap mode is MIRRORED_REPEAT, else 0
 #endif
 #ifdef ALPHA_MASK
+#ifndef ALPHA_BLEND
 uniform float u_alpha;
+#endif
 uniform float u_alpha_cutoff;
 #endif
 vec3 g_material_color;
@@ -64,10 +84,18 @@ void material_fragment(float bary_sum) {
     c *= v_vertex_color / bary_sum;
 #endif
 #ifdef BASE_TEXTURE
-    vec4 t = base_color_sample(v_uv / bary_sum);
+    vec2 uv = v_uv / bary_sum;
+    vec4 t = base_color_sample(uv);
     c *= t.rgb;
+#ifdef EMISSIVE
+    vec2 folded = mix(uv, 1.0 - abs(mod(uv, 2.0) - 1.0), u_emissive_mirror);
+    g_emissive = u_emissive * textureGrad(u_emissive_map, folded, dFdx(uv), dFdy(uv)).rgb;
+#endif
 #ifdef ALPHA_MASK
     if (u_alpha * t.a < u_alpha_cutoff) discard;
+#endif
+#ifdef ALPHA_BLEND
+    g_texture_alpha = t.a;
 #endif
 #endif
     g_material_color = c;

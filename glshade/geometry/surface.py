@@ -12,15 +12,16 @@ from __future__ import annotations
 
 import numpy as np
 
-from glshade.meshes.texture import Sampler, sample
+from glshade.meshes.texture import Sampler, sample, sample_lod
 
 
-def has_surface_color(mesh) -> tuple[bool, bool, bool, bool]:
-    """(vertex colours, base-colour texture, alpha mask, emissive colour) that a mesh's
-    draw compiles in."""
+def has_surface_color(mesh) -> tuple[bool, bool, bool, bool, bool]:
+    """(vertex colours, base-colour texture, alpha mask, emissive colour, alpha blending)
+    that a mesh's draw compiles in."""
     textured = mesh.texture is not None
     mask = textured and mesh.alpha_mode == "MASK"
-    return mesh.colors is not None, textured, mask, any(x > 0.0 for x in mesh.emissive)
+    emissive = any(x > 0.0 for x in mesh.emissive)
+    return mesh.colors is not None, textured, mask, emissive, mesh.alpha_mode == "BLEND"
 
 
 def corner_attributes(mesh, vertex_color: bool, base_texture: bool) -> tuple[np.ndarray, list]:
@@ -64,14 +65,37 @@ def pixel_alpha(mesh, idx: np.ndarray, b: np.ndarray) -> np.ndarray:
     return alpha
 
 
-def pixel_colors(mesh, base: np.ndarray, idx: np.ndarray, b: np.ndarray) -> np.ndarray:
+def _sample(texture, uv, sampler, grad):
+    """The texture at ``uv``: with the derivatives ``grad`` (n, 2, 2) as the GPU
+    minifies (:func:`~glshade.meshes.texture.sample_lod`), else magnified."""
+    return sample(texture, uv, sampler) if grad is None else sample_lod(texture, uv, sampler, grad)
+
+
+def pixel_colors(
+    mesh, base: np.ndarray, idx: np.ndarray, b: np.ndarray, grad: np.ndarray | None = None
+) -> np.ndarray:
     """(n, 3) float64 Cm at pixels of triangles ``idx`` with barycentrics ``b`` (n, 3):
-    the material colour ``base`` (3,) times the vertex colours' and the texture's value."""
+    the material colour ``base`` (3,) times the vertex colours' and the texture's value
+    (sampled with the texture coordinates' window derivatives ``grad`` (n, 2, 2) where
+    given: mipmaps and the level of detail as the GPU takes them)."""
     cm = np.broadcast_to(np.asarray(base, dtype=np.float64), (len(idx), 3)).copy()
     corners = mesh.faces[idx]  # (n, 3) vertex indices
     if mesh.colors is not None:
         cm *= np.einsum("nk,nkc->nc", b, mesh.colors[corners])
     if mesh.texture is not None:
         uv = np.einsum("nk,nkc->nc", b, mesh.uvs[corners])
-        cm *= sample(mesh.texture, uv, mesh.sampler)[:, :3]
+        cm *= _sample(mesh.texture, uv, mesh.sampler, grad)[:, :3]
     return cm
+
+
+def pixel_emissive(
+    mesh, idx: np.ndarray, b: np.ndarray, grad: np.ndarray | None = None
+) -> np.ndarray:
+    """(n, 3) float64 the light emitted at pixels of triangles ``idx`` with barycentrics
+    ``b`` (n, 3): ``mesh.emissive`` times the emissive texture sampled at the texture
+    coordinates (glTF ``emissiveTexture``), or ``mesh.emissive`` alone."""
+    out = np.broadcast_to(np.asarray(mesh.emissive, dtype=np.float64), (len(idx), 3))
+    if mesh.emissive_texture is None or not any(mesh.emissive):
+        return out
+    uv = np.einsum("nk,nkc->nc", b, mesh.uvs[mesh.faces[idx]])
+    return out * _sample(mesh.emissive_texture, uv, mesh.emissive_sampler, grad)

@@ -4,6 +4,7 @@ cameras (the reader itself is :mod:`glshade.meshes.gltf`)."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import numpy as np
 
@@ -35,9 +36,18 @@ def _faces(mode: int, idx: np.ndarray) -> np.ndarray:
     return np.column_stack([np.full(len(k), idx[0] if len(idx) else 0), idx[k + 1], idx[k + 2]])
 
 
-def _texture(reader, info: dict, attrs: dict, used: list, ignored: list, what: str):
+def _texture(
+    reader,
+    info: dict,
+    attrs: dict,
+    used: list,
+    ignored: list,
+    what: str,
+    role: str = "baseColorTexture",
+):
     """(texture (h, w, 4), sampler, uv (n, 2) in glshade's frame or None) of a material's
-    ``baseColorTexture``; texture None where it was dropped."""
+    texture ``role`` (``baseColorTexture``, ``emissiveTexture``); texture None where it
+    was dropped."""
     doc, path = reader.doc, reader.path
     textures = doc.get("textures", [])
     index = info.get("index")
@@ -50,7 +60,7 @@ def _texture(reader, info: dict, attrs: dict, used: list, ignored: list, what: s
         coord = int(transform["texCoord"])
     key = f"TEXCOORD_{coord}"
     if key not in attrs:
-        ignored.append(f"baseColorTexture (no {key})")
+        ignored.append(f"{role} (no {key})")
         return None, None, None
     uv = reader.accessor(attrs[key])[:, :2].astype(np.float64)
     if isinstance(transform, dict):
@@ -71,10 +81,36 @@ def _texture(reader, info: dict, attrs: dict, used: list, ignored: list, what: s
                 source = ext["source"]
     image = None if source is None else reader.image(source, f"{what}: image {source}")
     if image is None:
-        ignored.append("baseColorTexture (image unusable: the material's colour is used)")
+        ignored.append(f"{role} (image unusable: the material's colour is used)")
         return None, None, uv
-    used += ["baseColorTexture", "texture coordinates", f"sampler ({sampler.describe()}, {key})"]
+    used += [role, "texture coordinates", f"sampler ({sampler.describe()}, {key})"]
     return image, sampler, uv
+
+
+def _emissive_texture(reader, mat: dict, attrs: dict, used: list, ignored: list, what, out):
+    """``emissiveTexture`` into ``out`` (Mesh keywords): its image (RGB) and sampler,
+    sampled at the base colour's texture coordinates, which it shares or, where the
+    material has no base-colour texture, provides (the base colour is then a 1x1 white
+    texture, which changes nothing)."""
+    info = mat["emissiveTexture"]
+    if not isinstance(info, dict):
+        return
+    if not any(out.get("emissive", ())):
+        ignored.append("emissiveTexture (emissiveFactor is black: nothing is emitted)")
+        return
+    image, sampler, uv = _texture(reader, info, attrs, used, ignored, what, "emissiveTexture")
+    if image is None:
+        return
+    if out["texture"] is None:
+        out.update(texture=np.ones((1, 1, 3), np.float32), sampler=tex.Sampler(), uvs=uv)
+    elif not np.array_equal(uv, out["uvs"]):
+        used.remove("emissiveTexture")
+        ignored.append(
+            "emissiveTexture (its texture coordinates differ from the base colour's, which "
+            "glshade's one set of coordinates carries)"
+        )
+        return
+    out.update(emissive_texture=image[..., :3], emissive_sampler=sampler)
 
 
 def _material(reader, prim: dict, attrs: dict, what: str) -> dict:
@@ -110,7 +146,7 @@ def _material(reader, prim: dict, attrs: dict, what: str) -> dict:
     for key in ("metallicRoughnessTexture",):
         if key in pbr:
             ignored.append(key)
-    for key in ("normalTexture", "occlusionTexture", "emissiveTexture"):
+    for key in ("normalTexture", "occlusionTexture"):
         if key in mat:
             ignored.append(key)
     emissive = np.asarray(mat.get("emissiveFactor", (0.0, 0.0, 0.0)), dtype=np.float64)
@@ -123,8 +159,11 @@ def _material(reader, prim: dict, attrs: dict, what: str) -> dict:
     if emissive.any():
         out["emissive"] = tuple(float(x) for x in emissive)
         used.append(f"emissiveFactor {out['emissive']}")
-    if mat.get("doubleSided"):
-        ignored.append("doubleSided (glshade lights one side, as computed)")
+    out["cull"] = "back"  # one-sided (glTF 3.9.5); a double-sided mesh adds its back part
+    if mat.get("doubleSided") is True:
+        used.append("doubleSided (back faces: a second part, winding and normals reversed)")
+    else:
+        used.append("doubleSided false (back faces culled)")
     for ext in sorted(set(mat.get("extensions") or {}) - {"KHR_materials_emissive_strength"}):
         ignored.append(f"material extension {printable(str(ext))}")
     mode = mat.get("alphaMode", "OPAQUE")
@@ -138,10 +177,13 @@ def _material(reader, prim: dict, attrs: dict, what: str) -> dict:
         out["alpha_mode"], out["alpha_cutoff"] = "MASK", cutoff
         used.append(f"alphaMode MASK (cutoff {cutoff})")
     elif mode == "BLEND":
-        ignored.append("alphaMode BLEND (drawn opaque)")
-    if image is not None and mode != "MASK":
+        out["alpha_mode"] = "BLEND"
+        used.append("alphaMode BLEND (drawn after the opaque meshes, back to front)")
+    if image is not None and mode == "OPAQUE":
         image = image[..., :3]
     out.update(texture=image, sampler=sampler, uvs=uv, used=used, ignored=ignored)
+    if "emissiveTexture" in mat:
+        _emissive_texture(reader, mat, attrs, used, ignored, what, out)
     return out
 
 
@@ -214,22 +256,51 @@ def node_parts(
         label = path.stem if labelled == 1 and len(prims) == 1 else f"{path.stem}:{name}"
         if len(prims) > 1:
             label += f"/{k}"
+        report = {"used": used, "ignored": ignored}
         try:
-            parts.append(
-                Mesh(
-                    v,
-                    faces,
-                    name=label,
-                    normals=normals,
-                    colors=colors,
-                    source=str(path),
-                    report={"used": used, "ignored": ignored},
-                    **m,
-                )
+            front = Mesh(
+                v,
+                faces,
+                name=label,
+                normals=normals,
+                colors=colors,
+                source=str(path),
+                report=report,
+                **m,
             )
         except MeshError as exc:
             raise MeshError(f"{path}: {exc}") from None
+        parts.append(front)
+        if _double_sided(reader.doc, prim):
+            parts.append(back_faces(front))
     return parts
+
+
+def _double_sided(doc: dict, prim: dict) -> bool:
+    index = prim.get("material")
+    mats = doc.get("materials", [])
+    return isinstance(index, int) and mats[index].get("doubleSided") is True
+
+
+def back_faces(mesh: Mesh) -> Mesh:
+    """The back of a double-sided mesh as a part of its own: the same triangles with
+    their winding and normals reversed, back-face culled like the front. Drawn beside
+    the front part, each pixel shows the side that faces the camera, lit by that side's
+    normal (glTF 2.0 3.9.5), for every method alike: the methods that light per vertex or
+    per triangle (gouraud, walia-singh's control values) compute with the reversed
+    normals as they do with any others."""
+    normals = None if mesh.normals is None else -mesh.normals
+    report = {
+        "used": [*mesh.report.get("used", ()), "the back faces of a double-sided material"],
+        "ignored": list(mesh.report.get("ignored", ())),
+    }
+    return replace(
+        mesh,
+        faces=mesh.faces[:, ::-1].copy(),
+        normals=normals,
+        name=f"{mesh.name} (back)",
+        report=report,
+    )
 
 
 def _unit(v: np.ndarray) -> tuple[float, ...]:
