@@ -161,16 +161,20 @@ def _minnaert(N, L, V, light, m):
     return m.diffuse * (nl**K * nv ** (K - 1))[..., None] * m.color + spec
 
 
-@pytest.fixture
-def minnaert(scratch_method, tmp_path):
+def _minnaert_method(scratch_method, tmp_path, name="minn"):
     from glshade.methods import LightingModel  # (imported here: the needs tests above ran
     # without it before there were lighting models)
 
     model = LightingModel(name="minnaert-test", glsl="minnaert_model.glsl", evaluate=_minnaert,
                           defines={"MINNAERT_K": K})  # fmt: skip
-    m = scratch_method("minn", PHONGISH, tmp_path=tmp_path, lighting_model=model, normal=True)
+    m = scratch_method(name, PHONGISH, tmp_path=tmp_path, lighting_model=model, normal=True)
     (tmp_path / m.package / "minnaert_model.glsl").write_text(MINNAERT_GLSL)
     return m
+
+
+@pytest.fixture
+def minnaert(scratch_method, tmp_path):
+    return _minnaert_method(scratch_method, tmp_path)
 
 
 @pytest.mark.parametrize("material", [MATTE, SHINY], ids=["matte", "shiny"])
@@ -247,22 +251,27 @@ def test_a_mesh_without_texture_coordinates_is_refused_for_it(glshade_gl, scratc
         glshade_gl.render(_scene("uvless"))
 
 
-def test_a_mistake_in_the_lighting_models_file_is_placed_there(glshade_gl, minnaert, tmp_path):
+def test_a_mistake_in_the_lighting_models_file_is_placed_there(
+    glshade_gl, scratch_method, tmp_path
+):
+    # a name of its own: the renderer's program cache (by method and defines) holds the
+    # good program of the other tests' "minn"
+    minnaert = _minnaert_method(scratch_method, tmp_path, name="minnbad")
     model = tmp_path / minnaert.package / "minnaert_model.glsl"
     model.write_text(MINNAERT_GLSL.replace("int light, Material m", "Material m"))
     with pytest.raises(RenderError) as info:
-        glshade_gl.render(_scene("minn"))
+        glshade_gl.render(_scene("minnbad"))
     head = str(info.value).splitlines()[0]
     where = f"{minnaert.package}/minnaert_model.glsl:2"
     assert head.startswith(
-        f"method 'minn' (register_method): GLSL compile failed: {where}: vec3 lighting_model("
+        f"method 'minnbad' (register_method): GLSL compile failed: {where}: vec3 lighting_model("
     )
     assert head.endswith(
         "define vec3 lighting_model(vec3 N, vec3 L, vec3 V, int light, Material m)"
     )
     model.write_text(MINNAERT_GLSL.replace("float nv =", "float nv = undefined_thing +"))
     with pytest.raises(RenderError) as info:
-        glshade_gl.render(_scene("minn", MATTE))
+        glshade_gl.render(_scene("minnbad", MATTE))
     text = str(info.value)
     assert f"{minnaert.package}/minnaert_model.glsl:4(" in text and "undefined_thing" in text
 
