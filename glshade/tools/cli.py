@@ -7,26 +7,31 @@ and exit with status 2; argparse's own usage errors do the same.
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import warnings
-from dataclasses import replace
-from pathlib import Path
 
-from glshade import __version__, env
+from glshade import __version__
 from glshade.errors import GlshadeError, SceneError
-from glshade.files import writable_folder
-from glshade.methods import registry
-from glshade.scene.model import BARYCENTRICS, CONTROLS, CULL_MODES, Scene, SceneMesh
-from glshade.tools.args import parse_light, parse_param, parse_size
-from glshade.tools.camera_options import add_camera_arguments, apply_camera_options
-from glshade.tools.mesh_options import MeshAction, add_placement_arguments, mesh_items
 from glshade.tools.output_options import add_output_arguments, output_specs
+
+# ``glshade --help`` imports argparse and little else (no numpy, typing, pathlib, json):
+# each command imports what it needs when it runs
+TYPE_CHECKING = False
+if TYPE_CHECKING:
+    from collections.abc import Callable, Collection
+    from pathlib import Path
+
+    from glshade.scene.model import Scene
 
 OUTPUT_EXTENSIONS = (".png", ".npy")
 
 
 def _scene_arguments(p: argparse.ArgumentParser, methods_flag: bool = True) -> None:
+    from glshade.scene.model import BARYCENTRICS, CONTROLS, CULL_MODES
+    from glshade.tools.args import parse_light, parse_param, parse_size
+    from glshade.tools.camera_options import add_camera_arguments
+    from glshade.tools.mesh_options import MeshAction, add_placement_arguments
+
     p.add_argument(
         "scene", nargs="?", help="scene file (TOML, see the README); or use --mesh / --builtin"
     )
@@ -108,8 +113,11 @@ def _scene_arguments(p: argparse.ArgumentParser, methods_flag: bool = True) -> N
 def _source_scene(args: argparse.Namespace, load_scene) -> Scene | None:
     """The scene of a scene file or of mesh files (a mesh file given in the scene file's
     place is rendered as ``--mesh FILE``); None for a builtin."""
+    from pathlib import Path
+
     from glshade.meshes import SUPPORTED_EXTENSIONS
     from glshade.tools.file_scene import file_scene
+    from glshade.tools.mesh_options import mesh_items
 
     mesh = args.mesh
     if args.scene:
@@ -131,8 +139,13 @@ def _source_scene(args: argparse.Namespace, load_scene) -> Scene | None:
 
 def build_scene(args: argparse.Namespace) -> Scene:
     """The scene the command line describes: a file, a mesh or a builtin, then overrides."""
+    from dataclasses import replace
+
     from glshade.meshes import builtin
+    from glshade.methods import registry
     from glshade.scene.loader import load_scene
+    from glshade.scene.model import Scene, SceneMesh
+    from glshade.tools.camera_options import apply_camera_options
 
     given = [x for x in (args.scene, args.mesh, args.builtin) if x]
     if len(given) != 1:
@@ -165,6 +178,8 @@ def build_scene(args: argparse.Namespace) -> Scene:
 
 
 def _check_output(path: str, allowed=OUTPUT_EXTENSIONS) -> Path:
+    from pathlib import Path
+
     out = Path(path)
     if out.suffix.lower() not in allowed:
         raise SceneError(f"-o {path}: the output must end in {' or '.join(allowed)}")
@@ -172,6 +187,9 @@ def _check_output(path: str, allowed=OUTPUT_EXTENSIONS) -> Path:
 
 
 def cmd_render(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from glshade.files import writable_folder
     from glshade.gpu.renderer import Renderer
     from glshade.imaging.outputs_io import color_read, write_outputs
 
@@ -258,6 +276,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 
 def cmd_info(args: argparse.Namespace) -> int:
+    import json
+
     from glshade.gpu.context import create_context, egl_devices
     from glshade.tools.methods_info import methods_info, methods_text
 
@@ -279,6 +299,8 @@ def cmd_info(args: argparse.Namespace) -> int:
 
 
 def cmd_demo(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
     from glshade.gpu.renderer import Renderer
     from glshade.tools.demo import run_demo
 
@@ -289,21 +311,7 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
-        prog="glshade",
-        description="Headless OpenGL shading: bi-quadratic intensity (Walia-Singh), "
-        "Lee-Jen, Phong, Gouraud and flat, measured side by side.",
-    )
-    parser.add_argument("--version", action="version", version=f"glshade {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    sub.required = True
-
-    p = sub.add_parser(
-        "render",
-        help="render a scene file, a mesh file or a builtin",
-        description="Render to PNG (8-bit sRGB, or --linear) or .npy (float32 linear RGBA).",
-    )
+def _render_parser(p: argparse.ArgumentParser) -> None:
     _scene_arguments(p)
     p.add_argument("-o", "--output", required=True, metavar="OUT.png|OUT.npy|OUT.npz")
     add_output_arguments(p)
@@ -320,12 +328,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(func=cmd_render)
 
-    p = sub.add_parser(
-        "compare",
-        help="methods side by side with |difference| heat maps",
-        description="One scene in every method, labelled, with a row of "
-        "|difference| heat maps against --against.",
-    )
+
+def _compare_parser(p: argparse.ArgumentParser) -> None:
     _scene_arguments(p, methods_flag=False)
     p.add_argument(
         "--methods",
@@ -356,12 +360,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, metavar="GRID.png")
     p.set_defaults(func=cmd_compare)
 
-    p = sub.add_parser(
-        "demo",
-        help="the paper's Figures 3 and 4 (and the hard-case gallery) as comparison grids",
-        description="Render the built-in scenes: figure3.png (zigzag, 8 "
-        "triangles), figure4.png (sphere, 136 triangles), hard-cases.png.",
-    )
+
+def _demo_parser(p: argparse.ArgumentParser) -> None:
+    from glshade.tools.args import parse_size
+
     p.add_argument(
         "-o", "--output", default="demo", metavar="DIR", help="output directory (default: demo)"
     )
@@ -378,9 +380,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar (the default)")
     p.set_defaults(func=cmd_demo)
 
-    p = sub.add_parser(
-        "info", help="the GL backend, renderer, version and limits; every shading method"
-    )
+
+def _info_parser(p: argparse.ArgumentParser) -> None:
     p.add_argument("--backend", choices=("auto", "egl", "osmesa"), default="auto")
     p.add_argument(
         "--device",
@@ -391,23 +392,75 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=cmd_info)
 
-    from glshade.tools import batch, bench
 
-    p = sub.add_parser(
-        "bench",
-        help="error against the exact reference beside render cost",
-        description="Measure every method's error and time side by side.",
-    )
+def _bench_parser(p: argparse.ArgumentParser) -> None:
+    from glshade.tools import bench
+
     bench.configure_parser(p)
     p.set_defaults(func=bench.run)
 
-    p = sub.add_parser(
-        "batch",
-        help="render many meshes, scenes or views (local pool or Dask)",
-        description="Batch rendering with a manifest; resumable.",
-    )
+
+def _batch_parser(p: argparse.ArgumentParser) -> None:
+    from glshade.tools import batch
+
     batch.configure_parser(p)
     p.set_defaults(func=batch.run)
+
+
+#: The commands: name -> (help, description, the function that adds its options). A
+#: command's options are built only when it is the one run (or for the full parser), so
+#: that ``glshade --help`` imports neither numpy nor a command's modules.
+COMMANDS: dict[str, tuple[str, str | None, Callable[[argparse.ArgumentParser], None]]] = {
+    "render": (
+        "render a scene file, a mesh file or a builtin",
+        "Render to PNG (8-bit sRGB, or --linear) or .npy (float32 linear RGBA).",
+        _render_parser,
+    ),
+    "compare": (
+        "methods side by side with |difference| heat maps",
+        "One scene in every method, labelled, with a row of "
+        "|difference| heat maps against --against.",
+        _compare_parser,
+    ),
+    "demo": (
+        "the paper's Figures 3 and 4 (and the hard-case gallery) as comparison grids",
+        "Render the built-in scenes: figure3.png (zigzag, 8 "
+        "triangles), figure4.png (sphere, 136 triangles), hard-cases.png.",
+        _demo_parser,
+    ),
+    "info": (
+        "the GL backend, renderer, version and limits; every shading method",
+        None,
+        _info_parser,
+    ),
+    "bench": (
+        "error against the exact reference beside render cost",
+        "Measure every method's error and time side by side.",
+        _bench_parser,
+    ),
+    "batch": (
+        "render many meshes, scenes or views (local pool or Dask)",
+        "Batch rendering with a manifest; resumable.",
+        _batch_parser,
+    ),
+}
+
+
+def build_parser(commands: Collection[str] | None = None) -> argparse.ArgumentParser:
+    """The ``glshade`` parser: every command's options, or with ``commands`` only those
+    commands' (the others are listed with their help and take no options)."""
+    parser = argparse.ArgumentParser(
+        prog="glshade",
+        description="Headless OpenGL shading: bi-quadratic intensity (Walia-Singh), "
+        "Lee-Jen, Phong, Gouraud and flat, measured side by side.",
+    )
+    parser.add_argument("--version", action="version", version=f"glshade {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    sub.required = True
+    for name, (help_, description, configure) in COMMANDS.items():
+        p = sub.add_parser(name, help=help_, description=description)
+        if commands is None or name in commands:
+            configure(p)
     debug = "show the Python traceback of an error (also GLSHADE_DEBUG=1)"
     parser.add_argument("--debug", action="store_true", help=debug)
     for p in sub.choices.values():  # also after the command: glshade render --debug ...
@@ -415,13 +468,22 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _command(argv: list[str]) -> str | None:
+    """The command an argument list runs: its first word that is not an option (the
+    top-level options take no value), or None."""
+    return next((a for a in argv if not a.startswith("-")), None)
+
+
 def main(argv: list[str] | None = None) -> int:
     from glshade.tools.guard import run_guarded
 
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(commands=(_command(argv) or "",))
     args = parser.parse_args(argv)
 
     def command() -> int:
+        from glshade import env
+
         env.check()  # a typo'd GLSHADE_* variable or value stops here, naming the allowed ones
         with warnings.catch_warnings():
             warnings.showwarning = _show_warning
@@ -446,6 +508,8 @@ def _show_warning(message, category, filename, lineno, file=None, line=None) -> 
 
 
 def _env_debug() -> bool:
+    from glshade import env
+
     try:
         return bool(env.get("GLSHADE_DEBUG"))
     except GlshadeError:  # reported by env.check() inside the guard

@@ -204,3 +204,37 @@ def test_demo_writes_its_pictures_and_prints_nothing_else(tmp_path, capsys):
     # figure 3's grid: renders and heat maps of 32x32 tiles, wider and taller than two tiles
     w, h = Image.open(tmp_path / "figure3.png").size
     assert w > 2 * 32 and h > 2 * 32
+
+
+def test_help_imports_no_numpy_and_no_command_module():
+    """``glshade --help`` (and ``--version``) build the command list only: a command's
+    options, and numpy, moderngl, pillow and trimesh, are imported when it runs."""
+    heavy = ("numpy", "moderngl", "PIL", "trimesh", "glshade.tools.batch", "glshade.tools.bench")
+    code = (
+        "import sys\n"
+        "from glshade.tools.cli import main\n"
+        "for argv in (['--help'], ['--version']):\n"
+        "    try:\n"
+        "        main(argv)\n"
+        "    except SystemExit:\n"
+        "        pass\n"
+        f"print(sorted(m for m in {heavy!r} if m in sys.modules))\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip().splitlines()[-1] == "[]"
+    assert "batch" in out.stdout and "render a scene file" in out.stdout  # the command list
+
+
+def test_a_command_gets_its_own_options_and_the_others_are_listed():
+    from glshade.tools.cli import COMMANDS, build_parser
+
+    full = build_parser()
+    only = build_parser(commands=("render",))
+    args = only.parse_args(["render", "--builtin", "sphere", "--samples", "2", "-o", "x.png"])
+    assert (args.builtin, args.samples) == ("sphere", 2)
+    assert args == full.parse_args(
+        ["render", "--builtin", "sphere", "--samples", "2", "-o", "x.png"]
+    )
+    with pytest.raises(SystemExit):  # batch was not built: it takes no options here
+        only.parse_args(["batch", "x.obj", "-o", "out"])
+    assert set(full._subparsers._group_actions[0].choices) == set(COMMANDS)
