@@ -50,6 +50,26 @@ def test_a_view_job_makes_its_own_camera_only(tmp_path, monkeypatch):
     assert len(made) < 10  # a handful a job (auto-framing, the view), never 50
 
 
+def test_the_views_of_one_loaded_input_frame_it_once(tmp_path, monkeypatch):
+    """Auto-framing reads every vertex: the views of a loaded input (one base Scene, as
+    the worker keeps it) frame it once, and get the camera a fresh framing gives."""
+    from glshade.tools.batch import scenes
+
+    jobs = batch.plan(batch.expand_inputs([SPHERE]), tmp_path, views=6, size=(64, 48))
+    base = scenes.load_source(jobs[0].source)
+    fresh = cam_mod.auto_camera(base.bounds, 64 / 48, points=base.points)
+    want = [cam_mod.sphere_view(fresh, 6, (-90.0, 90.0), k) for k in range(6)]
+    framed = []
+    real = cam_mod.auto_camera
+    monkeypatch.setattr(cam_mod, "auto_camera", lambda *a, **k: framed.append(a) or real(*a, **k))
+    got = [batch.build_scene(j, base).camera for j in jobs]
+    assert got == want
+    assert len(framed) == 1
+    other = scenes.load_source(jobs[0].source)  # another load: framed anew, not by id
+    assert batch.build_scene(jobs[0], other).camera == want[0]
+    assert len(framed) == 2
+
+
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [

@@ -7,11 +7,17 @@ scenes without rendering, so they live here, apart from the workers.
 
 from __future__ import annotations
 
+import threading
+from collections import OrderedDict
 from dataclasses import replace
+from typing import TYPE_CHECKING
 
 from glshade.errors import SceneError
 from glshade.scene.model import RenderChanges, Scene, SceneMesh
 from glshade.tools.batch.planning import Job, Source
+
+if TYPE_CHECKING:
+    from glshade.scene.lens import Camera
 
 
 def load_source(src: Source) -> Scene:
@@ -62,16 +68,10 @@ def build_scene(job: Job, base: Scene | None = None) -> Scene:
     if job.intrinsics is not None:
         from glshade.tools.camera_options import with_intrinsics
 
-        cam = scene.camera
-        if cam is None:
-            w, h = scene.render.size
-            cam = camera_mod.auto_camera(scene.bounds, w / h, points=scene.points)
+        cam = scene.camera if scene.camera is not None else auto_camera(scene)
         scene = replace(scene, camera=with_intrinsics(cam, job.intrinsics))
     if job.view is not None or job.elevation is not None:
-        cam = scene.camera
-        if cam is None:
-            w, h = scene.render.size
-            cam = camera_mod.auto_camera(scene.bounds, w / h, points=scene.points)
+        cam = scene.camera if scene.camera is not None else auto_camera(scene)
         if job.view_mode == "sphere":
             assert job.views is not None and job.band is not None and job.view is not None, (
                 "a sphere view has its index, count and band"
@@ -89,3 +89,34 @@ def build_scene(job: Job, base: Scene | None = None) -> Scene:
             lights = camera_mod.orbit_lights(lights, rot, moved.target)
         scene = replace(scene, camera=moved, lights=lights)
     return scene
+
+
+#: The auto-framed cameras of the last few loaded scenes, by (meshes, aspect): framing
+#: reads every vertex (bounds, bounding sphere), which for a 235k-triangle mesh cost more
+#: than the PNG write of a 256x256 view, and every view of one input frames it the same.
+_AUTO_CAMERAS: OrderedDict[tuple, tuple[tuple, Camera]] = OrderedDict()
+_AUTO_LOCK = threading.Lock()
+
+
+def auto_camera(scene: Scene) -> Camera:
+    """:func:`glshade.scene.camera.auto_camera` of ``scene`` at its render aspect, found
+    once per set of placed meshes (a loaded input's views share it: the worker keeps the
+    input's Scene, and a sweep point replaces its settings, not its ``SceneMesh``
+    objects)."""
+    from glshade.scene import camera as camera_mod
+
+    w, h = scene.render.size
+    meshes = tuple(scene.meshes)
+    key = (*map(id, meshes), w / h)
+    with _AUTO_LOCK:
+        hit = _AUTO_CAMERAS.get(key)
+        # the same objects, not new ones at reused addresses
+        if hit is not None and all(a is b for a, b in zip(hit[0], meshes, strict=True)):
+            _AUTO_CAMERAS.move_to_end(key)
+            return hit[1]
+    cam = camera_mod.auto_camera(scene.bounds, w / h, points=scene.points)
+    with _AUTO_LOCK:
+        _AUTO_CAMERAS[key] = (meshes, cam)
+        while len(_AUTO_CAMERAS) > 4:
+            _AUTO_CAMERAS.popitem(last=False)
+    return cam
