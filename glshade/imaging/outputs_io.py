@@ -42,7 +42,7 @@ import numpy as np
 
 from glshade.errors import SceneError
 from glshade.files import atomic_write
-from glshade.imaging.save import check_compression, save_image, save_png, save_png8
+from glshade.imaging.save import compress_level, save_image, save_png, save_png8
 from glshade.imaging.srgb import check_encoding
 
 FORMATS = ("png8", "png16", "npy")
@@ -170,19 +170,20 @@ def _write_bytes(data: bytes, f: BinaryIO) -> None:
     f.write(data)
 
 
-def _png16(a: np.ndarray) -> bytes:
+def _png16(a: np.ndarray, level: int) -> bytes:
     from PIL import Image
 
     buf = io.BytesIO()
-    Image.fromarray(a.astype(np.uint16)).save(buf, format="PNG")
+    Image.fromarray(a.astype(np.uint16)).save(buf, format="PNG", compress_level=level)
     return buf.getvalue()
 
 
-def _png8_grey(a: np.ndarray) -> bytes:
+def _png8_grey(a: np.ndarray, level: int) -> bytes:
     from PIL import Image
 
     buf = io.BytesIO()
-    Image.fromarray(a.astype(np.uint8), mode="L" if a.ndim == 2 else "RGB").save(buf, "PNG")
+    image = Image.fromarray(a.astype(np.uint8), mode="L" if a.ndim == 2 else "RGB")
+    image.save(buf, "PNG", compress_level=level)
     return buf.getvalue()
 
 
@@ -235,7 +236,7 @@ def write_outputs(
     SceneError
         An output the format cannot hold; nothing is written then.
     """
-    check_compression(compression)
+    level = compress_level(compression)
     if not (isinstance(depth_scale, (int, float)) and depth_scale > 0):
         raise SceneError(f"--depth-scale {depth_scale!r} must be a positive number")
     plan = files(path, specs)
@@ -255,7 +256,7 @@ def write_outputs(
             encoded[name] = None
         else:
             v = _encode(name, fmt, arrays[name], depth_scale)
-            encoded[name] = _png16(v) if v.dtype == np.uint16 else _png8_grey(v)
+            encoded[name] = _png16(v, level) if v.dtype == np.uint16 else _png8_grey(v, level)
     written = {}
     # the colour file last: a batch that finds it takes the render as finished
     order = sorted(plan, key=lambda n: n == "color")

@@ -1,7 +1,8 @@
 """Images to files: 8-bit PNG (from linear float, or bytes already encoded) and ``.npy``,
 each written atomically (:func:`glshade.files.atomic_write`); PNG bytes for Jupyter.
 
-PNG encoding is pillow's (a core dependency); the pixels it is given come from
+PNG encoding is pillow's (a core dependency) at zlib level :data:`DEFAULT_COMPRESSION`
+unless a level is given; the pixels it is given come from
 :func:`~glshade.imaging.srgb.to_uint8` or the GPU's 8-bit read-back.
 """
 
@@ -17,9 +18,23 @@ from glshade.errors import SceneError
 from glshade.files import atomic_write
 from glshade.imaging.srgb import channels_last, check_encoding, to_uint8
 
-__all__ = ["check_compression", "png_bytes", "save_image", "save_npy", "save_png", "save_png8"]
+__all__ = [
+    "DEFAULT_COMPRESSION",
+    "check_compression",
+    "png_bytes",
+    "save_image",
+    "save_npy",
+    "save_png",
+    "save_png8",
+]
 
 IMAGE_EXTENSIONS = (".png", ".npy")
+
+#: The zlib level of a PNG written without one. Chosen by ``benchmarks/png_encode.py`` on
+#: rendered RGBA images (Mesa llvmpipe, 2 cores, loaded): level 1 encodes in about half
+#: the time of pillow's own default 6 (0.51-0.64 of it at 256x256 and 1024x1024) for
+#: files 10-45 % larger; pillow's encoder was as fast as imagecodecs' libpng at each level.
+DEFAULT_COMPRESSION = 1
 
 
 def _pil_image(rgba: np.ndarray, encoding: str) -> Any:
@@ -42,7 +57,7 @@ def _encoded_array(u8: object) -> np.ndarray:
 
 
 def check_compression(level: int | None) -> int | None:
-    """A PNG zlib level 0-9 (or None: pillow's default, 6); SceneError otherwise."""
+    """A PNG zlib level 0-9 (or None: :data:`DEFAULT_COMPRESSION`); SceneError otherwise."""
     if level is None:
         return None
     if isinstance(level, bool) or not isinstance(level, (int, np.integer)) or not 0 <= level <= 9:
@@ -50,6 +65,13 @@ def check_compression(level: int | None) -> int | None:
             f"PNG compression {level!r} must be a whole number from 0 (none, fastest) to 9"
         )
     return int(level)
+
+
+def compress_level(level: int | None) -> int:
+    """The zlib level a PNG is written at: ``level`` checked, :data:`DEFAULT_COMPRESSION`
+    for None."""
+    checked = check_compression(level)
+    return DEFAULT_COMPRESSION if checked is None else checked
 
 
 def save_png(
@@ -69,17 +91,18 @@ def save_png(
     encoding : {"srgb", "linear"}
         How the colour channels are encoded.
     compression : int, optional
-        zlib level 0-9 (default: pillow's 6); 1 writes several times faster than 6 for
-        files a few percent larger, 0 stores the pixels uncompressed.
+        zlib level 0-9 (default :data:`DEFAULT_COMPRESSION`, 1: about half the time of
+        6 for files 10-45 % larger; 9 the smallest, several times slower; 0 stores the
+        pixels uncompressed).
 
     Returns
     -------
     Path
         ``path``.
     """
-    kw = {} if check_compression(compression) is None else {"compress_level": compression}
+    level = compress_level(compression)
     image = _pil_image(rgba_float, encoding)
-    return atomic_write(path, lambda f: image.save(f, format="PNG", **kw))
+    return atomic_write(path, lambda f: image.save(f, format="PNG", compress_level=level))
 
 
 def save_png8(path: str | Path, u8: np.ndarray, compression: int | None = None) -> Path:
@@ -94,9 +117,9 @@ def save_png8(path: str | Path, u8: np.ndarray, compression: int | None = None) 
     compression : int, optional
         As :func:`save_png`.
     """
-    kw = {} if check_compression(compression) is None else {"compress_level": compression}
+    level = compress_level(compression)
     image = _pil_uint8(_encoded_array(u8))
-    return atomic_write(path, lambda f: image.save(f, format="PNG", **kw))
+    return atomic_write(path, lambda f: image.save(f, format="PNG", compress_level=level))
 
 
 def save_npy(path: str | Path, array: np.ndarray) -> Path:
@@ -152,5 +175,5 @@ def png_bytes(rgba: np.ndarray, encoding: str = "srgb", encoded: bool = False) -
     """
     buf = io.BytesIO()
     image = _pil_uint8(_encoded_array(rgba)) if encoded else _pil_image(rgba, encoding)
-    image.save(buf, format="PNG")
+    image.save(buf, format="PNG", compress_level=DEFAULT_COMPRESSION)
     return buf.getvalue()

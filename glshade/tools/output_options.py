@@ -51,7 +51,8 @@ def add_output_arguments(
             "--png-compression",
             type=int,
             metavar="0-9",
-            help="PNG zlib level (default 6; 1 is several times faster, files a little larger)",
+            help="zlib level of every PNG written (default 1: about half the time of 6, "
+            "files 10-45%% larger; 9: the smallest, several times slower)",
         )
 
 

@@ -124,6 +124,39 @@ def test_png_bytes_decode_to_to_uint8():
         assert np.array_equal(np.asarray(im), to_uint8(img))
 
 
+def _zlib_level(path) -> int:
+    """FLEVEL of a PNG's zlib stream (RFC 1950: 0 for zlib levels 0-1, 1 for 2-5, 2 for
+    6, 3 for 7-9), from the header of its first IDAT chunk."""
+    data = open(path, "rb").read()
+    i = data.index(b"IDAT") + 4
+    assert data[i] & 0x0F == 8  # deflate
+    return data[i + 1] >> 6
+
+
+def test_pngs_are_written_at_level_1_unless_told(tmp_path):
+    from glshade.imaging.outputs_io import write_outputs
+    from glshade.imaging.save import DEFAULT_COMPRESSION
+
+    assert DEFAULT_COMPRESSION == 1
+    img = _random_rgba(h=64, w=64)
+    assert _zlib_level(save_png(tmp_path / "a.png", img)) == 0
+    assert _zlib_level(save_png(tmp_path / "b.png", img, compression=9)) == 3
+    assert _zlib_level(save_png(tmp_path / "c.png", img, compression=6)) == 2
+
+    class Result:  # what write_outputs reads of a render
+        color8 = None
+
+        def output(self, name):
+            return img if name == "color" else np.linspace(1.0, 2.0, 64 * 64).reshape(64, 64)
+
+    specs = (("color", None), ("depth", None))
+    for level, flevel in ((None, 0), (9, 3)):
+        files = write_outputs(Result(), tmp_path / f"o{level}.png", specs, compression=level)
+        assert [_zlib_level(files[n]) for n in ("color", "depth")] == [flevel, flevel]
+        with Image.open(files["depth"]) as im:  # 16-bit depth, millimetres
+            assert np.asarray(im)[0, 0] == 1000 and np.asarray(im)[-1, -1] == 2000
+
+
 def test_save_image_by_extension(tmp_path):
     img = _random_rgba(seed=1)
     save_image(tmp_path / "a.npy", img)

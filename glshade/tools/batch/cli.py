@@ -95,7 +95,8 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
         "--png-compression",
         type=int,
         metavar="0-9",
-        help="PNG zlib level (default 6; 1 is several times faster, files a little larger)",
+        help="zlib level of every PNG written (default 1: about half the time of 6, "
+        "files 10-45%% larger; 9: the smallest, several times slower)",
     )
     add_output_arguments(parser, png_compression=False, auto_scale=True)
     run = parser.add_argument_group("execution")
