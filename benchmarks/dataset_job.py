@@ -3,6 +3,9 @@
     benchmarks/peers-setup.sh                        # once: pyrender in .venv-peers
     .venv/bin/python benchmarks/dataset_job.py       # 200 views, 3 interleaved rounds
     .venv/bin/python benchmarks/dataset_job.py --views 50 --rounds 1
+    .venv/bin/python benchmarks/dataset_job.py --base /work/main/.venv/bin/glshade \
+        --also-workers 2                              # before/after, and 2 workers
+    .venv/bin/python benchmarks/dataset_job.py --split --views 40   # where a view goes
 
 The job: N views around a mesh at 256x256 with MSAA 4 on both sides, each view's colour
 written as a PNG and its depth as a float ``.npy``. glshade runs as its command line does,
@@ -16,7 +19,15 @@ subdivided three times (235 136 triangles, written once as a PLY that both sides
 Every run is a fresh process timed wall-clock from the parent, start-up, imports, file
 reads and writes included; the engines alternate within each round (the order flips every
 round) and the report gives the median with the min-max of the rounds, and glshade's
-wall time as a share of pyrender's median.
+wall time as a share of pyrender's median. ``--base`` adds another glshade executable
+(the same job from another tree) and ``--also-workers N`` this glshade with ``--workers N``
+to the same rounds.
+
+``--split`` runs instead, in this process, the batch worker's own code on the large mesh
+one view at a time with a timer around each step (the scene for the view, the camera move,
+the draw with its data pass, the 8-bit colour pass and read, the depth read, the PNG and
+``.npy`` writes) and prints the mean per view, then the same views through the batch's
+own loop, whose writes overlap the next view's draw.
 """
 
 from __future__ import annotations
@@ -106,6 +117,128 @@ def large_mesh(folder: Path) -> Path:
     return path
 
 
+class _Phases:
+    """Seconds per named phase, from wrappers put around the functions of a view."""
+
+    def __init__(self) -> None:
+        self.seconds: dict[str, list[float]] = {}
+        self._undo: list = []
+
+    def wrap(self, owner, name: str, phase: str) -> None:
+        fn = getattr(owner, name)
+
+        def timed(*a, **k):
+            t0 = time.perf_counter()
+            try:
+                return fn(*a, **k)
+            finally:
+                self.seconds.setdefault(phase, []).append(time.perf_counter() - t0)
+
+        setattr(owner, name, timed)
+        self._undo.append((owner, name, fn))
+
+    def undo(self) -> None:
+        for owner, name, fn in reversed(self._undo):
+            setattr(owner, name, fn)
+        self._undo.clear()
+
+
+def split(mesh: Path, views: int, size: int, extra: list[str]) -> None:
+    """One process, the batch worker's own code, one view at a time (no overlap), each
+    phase timed: where a view's wall time goes (mean ms over the views after the first);
+    then the same views through ``Worker.run_many``, the batch's loop, whose writes
+    overlap the next view's draw."""
+    import numpy as np
+
+    import glshade.imaging.outputs_io as oio
+    from glshade.gpu import readback, renderer
+    from glshade.gpu.renderer import Renderer
+    from glshade.tools import batch
+    from glshade.tools.batch import workers
+
+    out = Path(tempfile.mkdtemp(prefix="glshade-split-"))
+    try:
+        args = batch_args(mesh, views, size, out, extra)
+        from glshade.tools.cli import build_parser
+
+        ns = build_parser().parse_args(args)
+        jobs = batch.plan(
+            batch.expand_inputs(ns.inputs),
+            ns.out,
+            views=ns.views,
+            size=ns.size,
+            samples=ns.samples,
+            outputs=ns.outputs,
+            compression=ns.png_compression,
+        )
+        ph = _Phases()
+        ph.wrap(workers, "build_scene", "scene for the view (Python)")
+        ph.wrap(Renderer, "prepare", "prepare (first view)")
+        ph.wrap(Renderer, "set_camera", "camera move")
+        ph.wrap(Renderer, "draw", "draw (+ data pass), glFinish")
+        ph.wrap(readback.Encoder8, "encode", "read: 8-bit colour pass + read")
+        ph.wrap(renderer, "read_planes", "read: depth")
+        ph.wrap(oio, "save_png8", "PNG encode + write (colour)")
+        ph.wrap(np, "save", ".npy write (depth)")
+        w = workers.Worker()
+        walls = []
+        try:
+            for job in jobs:
+                t0 = time.perf_counter()
+                rec = w.run(job)
+                walls.append(time.perf_counter() - t0)
+                if rec["status"] != "ok":
+                    raise SystemExit(f"dataset_job: {rec['error']}")
+            ph.undo()
+            t0 = time.perf_counter()  # the same views again as batch runs them: overlapped
+            recs = w.run_many(jobs[1:])
+            overlapped = (time.perf_counter() - t0) / len(recs)
+        finally:
+            w.release()
+            ph.undo()
+    finally:
+        shutil.rmtree(out, ignore_errors=True)
+    n = len(walls) - 1
+    mean = sum(walls[1:]) / n
+    print(f"{views} views of {mesh.name} at {size}x{size}, one at a time, mean ms per view")
+    print("| phase | ms per view | share of the view |")
+    print("| --- | ---: | ---: |")
+    print(f"| first view, whole (load, prepare, compile) | {walls[0] * 1e3:.1f} | |")
+    accounted = 0.0
+    for phase, secs in ph.seconds.items():
+        if "first" in phase:
+            continue
+        m = sum(secs[-n:]) / n
+        accounted += m
+        print(f"| {phase} | {m * 1e3:.2f} | {m / mean:.0%} |")
+    rest = mean - accounted
+    print(f"| the rest (records, Python) | {rest * 1e3:.2f} | {rest / mean:.0%} |")
+    print(f"| a view after the first, whole | {mean * 1e3:.2f} | 100% |")
+    print(
+        f"| the same views as batch runs them (writes overlapped) | {overlapped * 1e3:.2f} | "
+        f"{overlapped / mean:.0%} |"
+    )
+
+
+def batch_args(mesh: Path, views: int, size: int, out: Path, extra: list[str]) -> list[str]:
+    """``glshade batch``'s arguments for the job (without the program name)."""
+    return [
+        "batch",
+        str(mesh),
+        "--views",
+        str(views),
+        "--size",
+        f"{size}x{size}",
+        "--samples",
+        "4",
+        "--outputs",
+        "color,depth:npy",
+        "-o",
+        str(out),
+        *extra,
+    ]
+
+
 def _timed(cmd: list[str], env: dict) -> float:
     t0 = time.perf_counter()
     done = subprocess.run(cmd, env=env, capture_output=True, text=True)
@@ -124,6 +257,20 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--glshade", default=str(Path(sys.executable).parent / "glshade"))
     ap.add_argument("--peers-python", default=str(ROOT / ".venv-peers" / "bin" / "python"))
     ap.add_argument("--extra", default="", help="more glshade batch options, one string")
+    ap.add_argument("--base", help="another glshade executable (a tree before a change)")
+    ap.add_argument(
+        "--also-workers",
+        type=int,
+        action="append",
+        default=[],
+        metavar="N",
+        help="also time this glshade with --workers N (repeatable)",
+    )
+    ap.add_argument(
+        "--split",
+        action="store_true",
+        help="in this process: split a view of the large mesh into its phases",
+    )
     ap.add_argument(
         "--pyrender-job", nargs=3, metavar=("MESH", "VIEWS", "OUT"), help=argparse.SUPPRESS
     )
@@ -131,6 +278,13 @@ def main(argv: list[str] | None = None) -> int:
     if args.pyrender_job:
         mesh, views, out = args.pyrender_job
         pyrender_job(mesh, int(views), out, args.size)
+        return 0
+    if args.split:
+        work = Path(tempfile.mkdtemp(prefix="glshade-dataset-job-"))
+        try:
+            split(large_mesh(work), args.views, args.size, args.extra.split())
+        finally:
+            shutil.rmtree(work, ignore_errors=True)
         return 0
     if not Path(args.peers_python).exists():
         ap.error(f"{args.peers_python} not found: run benchmarks/peers-setup.sh first")
@@ -141,29 +295,22 @@ def main(argv: list[str] | None = None) -> int:
             "bunny (3 674 triangles)": BUNNY,
             "bunny x64 (235 136 triangles)": large_mesh(work),
         }
+        engines = {"glshade": (args.glshade, args.workers)}
+        if args.base:
+            engines["base glshade"] = (args.base, args.workers)
+        for n in args.also_workers:
+            engines[f"glshade --workers {n}"] = (args.glshade, n)
         times: dict[tuple[str, str], list[float]] = {}
         for r in range(args.rounds):
             for label, mesh in meshes.items():
-                out_g, out_p = work / f"g{r}", work / f"p{r}"
-                glshade_cmd = [
-                    args.glshade,
-                    "batch",
-                    str(mesh),
-                    "--views",
-                    str(args.views),
-                    "--size",
-                    f"{args.size}x{args.size}",
-                    "--samples",
-                    "4",
-                    "--outputs",
-                    "color,depth:npy",
-                    "-o",
-                    str(out_g),
-                    "--workers",
-                    str(args.workers),
-                    "-q",
-                    *args.extra.split(),
-                ]
+                outs = {}
+                order = []
+                for k, (engine, (exe, workers)) in enumerate(engines.items()):
+                    outs[engine] = work / f"g{k}-{r}"
+                    cmd = [exe, *batch_args(mesh, args.views, args.size, outs[engine], [])]
+                    cmd += ["--workers", str(workers), "-q", *args.extra.split()]
+                    order.append((engine, cmd))
+                outs["pyrender"] = work / f"p{r}"
                 pyrender_cmd = [
                     args.peers_python,
                     str(Path(__file__).resolve()),
@@ -172,33 +319,41 @@ def main(argv: list[str] | None = None) -> int:
                     "--pyrender-job",
                     str(mesh),
                     str(args.views),
-                    str(out_p),
+                    str(outs["pyrender"]),
                 ]
-                order = [("glshade", glshade_cmd), ("pyrender", pyrender_cmd)]
+                order.append(("pyrender", pyrender_cmd))
                 for engine, cmd in order if r % 2 == 0 else order[::-1]:
                     wall = _timed(cmd, env)
                     times.setdefault((label, engine), []).append(wall)
                     print(f"  round {r + 1} {label} {engine}: {wall:.2f} s", file=sys.stderr)
-                pngs = (len(list(out_g.rglob("*.png"))), len(list(out_p.glob("*.png"))))
-                if pngs != (args.views, args.views):
-                    raise SystemExit(
-                        f"dataset_job: PNGs written {pngs}, expected {args.views} each"
-                    )
-                shutil.rmtree(out_g)
-                shutil.rmtree(out_p)
+                for engine, folder in outs.items():
+                    pngs = len(list(folder.rglob("*.png")))
+                    if pngs != args.views:
+                        raise SystemExit(
+                            f"dataset_job: {engine} wrote {pngs} PNGs, expected {args.views}"
+                        )
+                    shutil.rmtree(folder)
         print(
             f"{args.views} views at {args.size}x{args.size}, MSAA 4, colour PNG + depth .npy, "
             f"wall s per whole process, median (min-max) of {args.rounds} rounds"
         )
-        print("| mesh | glshade batch | pyrender script | glshade / pyrender |")
-        print("| --- | ---: | ---: | ---: |")
+        names = [*engines, "pyrender"]
+        print(
+            "| mesh | "
+            + " | ".join(names)
+            + " | "
+            + " | ".join(f"{e} / pyrender" for e in engines)
+            + " |"
+        )
+        print("| --- |" + " ---: |" * (2 * len(names) - 1))
         for label in meshes:
-            g, p = times[(label, "glshade")], times[(label, "pyrender")]
-            mg, mp = statistics.median(g), statistics.median(p)
-            print(
-                f"| {label} | {mg:.2f} ({min(g):.2f}-{max(g):.2f}) | "
-                f"{mp:.2f} ({min(p):.2f}-{max(p):.2f}) | {mg / mp:.2f} |"
-            )
+            med = {e: statistics.median(times[(label, e)]) for e in names}
+            cells = [
+                f"{med[e]:.2f} ({min(times[(label, e)]):.2f}-{max(times[(label, e)]):.2f})"
+                for e in names
+            ]
+            ratios = [f"{med[e] / med['pyrender']:.2f}" for e in engines]
+            print(f"| {label} | " + " | ".join(cells + ratios) + " |")
     finally:
         shutil.rmtree(work, ignore_errors=True)
     return 0
