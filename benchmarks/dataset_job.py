@@ -257,6 +257,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--glshade", default=str(Path(sys.executable).parent / "glshade"))
     ap.add_argument("--peers-python", default=str(ROOT / ".venv-peers" / "bin" / "python"))
     ap.add_argument("--extra", default="", help="more glshade batch options, one string")
+    ap.add_argument("--meshes", choices=("both", "small", "large"), default="both")
     ap.add_argument("--base", help="another glshade executable (a tree before a change)")
     ap.add_argument(
         "--also-workers",
@@ -291,10 +292,11 @@ def main(argv: list[str] | None = None) -> int:
     env = dict(os.environ, PYOPENGL_PLATFORM="egl")
     work = Path(tempfile.mkdtemp(prefix="glshade-dataset-job-"))
     try:
-        meshes = {
-            "bunny (3 674 triangles)": BUNNY,
-            "bunny x64 (235 136 triangles)": large_mesh(work),
-        }
+        meshes = {}
+        if args.meshes in ("both", "small"):
+            meshes["bunny (3 674 triangles)"] = BUNNY
+        if args.meshes in ("both", "large"):
+            meshes["bunny x64 (235 136 triangles)"] = large_mesh(work)
         engines = {"glshade": (args.glshade, args.workers)}
         if args.base:
             engines["base glshade"] = (args.base, args.workers)

@@ -30,9 +30,7 @@ def render(size: int) -> np.ndarray:
     """(size, size, 4) uint8: the bunny as glshade batch writes it."""
     import glshade
 
-    scene = glshade.from_mesh(
-        glshade.load_mesh("examples/bunny.obj"), size=(size, size), samples=4
-    )
+    scene = glshade.from_mesh(glshade.load_mesh("examples/bunny.obj"), size=(size, size), samples=4)
     with glshade.Renderer() as r:
         return r.render(scene, color="srgb8").color8
 
@@ -62,8 +60,8 @@ def encoders() -> dict[str, Callable[[np.ndarray], bytes]]:
         print("(imagecodecs not importable: not measured)", file=sys.stderr)
         return out
     for level in (1, 3, 6):
-        out[f"imagecodecs {imagecodecs.__version__} png level {level}"] = (
-            lambda a, level=level: bytes(imagecodecs.png_encode(a, level=level))
+        out[f"imagecodecs {imagecodecs.__version__} png level {level}"] = lambda a, level=level: (
+            bytes(imagecodecs.png_encode(a, level=level))
         )
     return out
 
