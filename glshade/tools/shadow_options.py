@@ -4,9 +4,10 @@ commands share (``render``, ``compare``, ``batch``)."""
 from __future__ import annotations
 
 import argparse
-from dataclasses import replace
+from typing import TYPE_CHECKING
 
-from glshade.scene.model import Scene
+if TYPE_CHECKING:  # ``glshade --help`` builds these options without importing numpy
+    from glshade.scene.model import Scene
 
 
 def add_shadow_arguments(p: argparse.ArgumentParser | argparse._ArgumentGroup) -> None:
@@ -33,6 +34,8 @@ def add_shadow_arguments(p: argparse.ArgumentParser | argparse._ArgumentGroup) -
 def apply_shadow_options(args: argparse.Namespace, scene: Scene) -> Scene:
     """``scene`` with the shadow options of ``args`` applied (each checked by the scene's
     own dataclasses: a bad value is a SceneError naming the key)."""
+    from dataclasses import replace
+
     if getattr(args, "shadows", False):
         scene = replace(scene, lights=tuple(replace(li, shadows=True) for li in scene.lights))
     size = getattr(args, "shadow_map_size", None)
