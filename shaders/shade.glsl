@@ -31,6 +31,8 @@
 //   MATERIAL_COLOR     Cm per pixel (material.glsl): VERTEX_COLOR, BASE_TEXTURE
 //   HIGHLIGHT_CULL, DIFFUSE_CULL   per-triangle culling flags (walia-singh)
 //   OUTPUT_FLAGS       write each pixel's culling flags instead of colour (--explain)
+//   FLOOR_PASS         a constant colour, nothing shaded: the same geometry's floor
+//                      (Renderer.draw(floor=...), glshade bench --only floor)
 //   OUT_DEPTH, OUT_DISTANCE, OUT_NORMAL, OUT_ID, OUT_TRIANGLE   extra render targets
 //                      (glshade/gpu/outputs.py): z-depth and ray length as uint bits, the
 //                      unit shading normal, mesh id + 1, triangle + 1
@@ -83,6 +85,10 @@ void main() {
 #elif defined FRAGMENT_SHADER
 
 void main() {
+#ifdef FLOOR_PASS  // the floor a frame stands on (glshade bench --only floor)
+    f_color = vec4(1.0);
+    return;
+#endif
 #ifdef SCREEN_BARY
     float inv_w = 1.0 / v_bary.w;
 #else

@@ -40,6 +40,10 @@ if TYPE_CHECKING:
     import moderngl
 
 
+#: What :meth:`Renderer.draw` draws: the scene (None) or one of its floors.
+FLOORS = (None, "fragment", "raster")
+
+
 class Renderer:
     """A headless OpenGL context and everything cached on it.
 
@@ -421,7 +425,9 @@ class Renderer:
             if upload is None:
                 upload_mod.write_staging(d)
 
-    def draw(self, prepared: Prepared, frames: int = 1, finish: bool = True) -> None:
+    def draw(
+        self, prepared: Prepared, frames: int = 1, finish: bool = True, floor: str | None = None
+    ) -> None:
         """Clear and draw a prepared scene into the render target (MSAA resolved).
 
         Parameters
@@ -431,13 +437,21 @@ class Renderer:
             How many times to clear and draw (the bench times frames this way).
         finish : bool
             Wait for the GL to finish (``glFinish``) before returning.
+        floor : {None, "fragment", "raster"}
+            A measurement, not a picture: ``"fragment"`` draws the same geometry through
+            the same vertex arrays with a pass-through fragment stage (one constant
+            colour), ``"raster"`` the same with colour writes off (depth only). The data
+            outputs' pass is left out. What a frame costs above these is its shading
+            (``glshade bench --only floor``).
 
         Raises
         ------
         RenderError
-            The GL refused the render target.
+            The GL refused the render target, or ``floor`` is none of the three.
         """
         expect("prepared", prepared, Prepared, "what Renderer.prepare returned")
+        if floor not in FLOORS:
+            raise RenderError(f"floor = {floor!r}; use one of: None, 'fragment', 'raster'")
         ctx = self._use()
         settings = prepared.scene.render
         draw_fbo, resolve_fbo, data_fbo = self._targets.get(
@@ -447,13 +461,24 @@ class Renderer:
         apply_state(ctx, settings.cull)
         # with MSAA and data outputs, a second single-sampled pass takes them at the pixel
         # centres (glshade.gpu.outputs.build_targets)
-        for fbo in (draw_fbo, data_fbo) if data_fbo is not resolve_fbo else (draw_fbo,):
+        passes = (draw_fbo, data_fbo) if data_fbo is not resolve_fbo else (draw_fbo,)
+        for fbo in passes if floor is None else (draw_fbo,):
             fbo.use()
+            progs = [d.prog for d in prepared.draws]
+            if floor is not None:
+                floors = [{**d.defines, "FLOOR_PASS": True} for d in prepared.draws]
+                progs = [self.programs.get(PROGRAM, f) for f in floors]
             for _ in range(frames):
                 fbo.clear(*settings.background, depth=1.0)
-                for d in prepared.draws:
-                    bind_draw(d.prog, d, prepared, self._lut)
-                    d.render()
+                if floor == "raster":  # moderngl sets a mask on use() (and clear())
+                    fbo.color_mask = (False,) * 4  # type: ignore[assignment]
+                    fbo.use()
+                for d, prog in zip(prepared.draws, progs, strict=True):
+                    bind_draw(prog, d, prepared, self._lut)
+                    d.render(prog)
+                if floor == "raster":
+                    fbo.color_mask = (True,) * 4  # type: ignore[assignment]
+                    fbo.use()
             if fbo is draw_fbo and draw_fbo is not resolve_fbo:
                 ctx.copy_framebuffer(resolve_fbo, draw_fbo)
         if finish:

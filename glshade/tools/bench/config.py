@@ -8,7 +8,16 @@ from dataclasses import dataclass
 
 from glshade.methods import registry
 
-SWEEPS = ("tessellation", "lights", "options", "resolution", "setup", "highlights", "controls")
+SWEEPS = (
+    "tessellation",
+    "lights",
+    "options",
+    "resolution",
+    "setup",
+    "highlights",
+    "controls",
+    "floor",
+)
 #: the sweeps of ``--mesh FILE``: that mesh's frame time, errors and relight per method, and
 #: its numpy setup throughput
 MESH_SWEEPS = ("mesh", "mesh-setup")

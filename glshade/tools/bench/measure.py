@@ -34,6 +34,7 @@ from glshade.tools.bench.config import (
     default_methods,
     scene_for,
 )
+from glshade.tools.bench.floor import sweep_floor
 from glshade.tools.bench.throughput import setup_row, sweep_controls
 from glshade.tools.bench.timing import _turned, frame_times, relight_seconds
 
@@ -106,6 +107,7 @@ class Bench:
             "setup": len(self._setup_cases()),
             "highlights": len(self._highlight_cases()) if "walia-singh" in self.methods else 0,
             "controls": len(c.controls_lights) if "walia-singh" in self.methods else 0,
+            "floor": 1,
             "mesh": 1,
             "mesh-setup": len(self._mesh_methods()),
         }
@@ -534,6 +536,10 @@ class Bench:
     def sweep_controls(self) -> list[dict]:
         """See :func:`sweep_controls`."""
         return sweep_controls(self)
+
+    def sweep_floor(self) -> list[dict]:
+        """See :func:`sweep_floor`."""
+        return sweep_floor(self)
 
     def _setup_row(self, method: str, cam: str | None = "sphere", mesh=None) -> dict:
         return setup_row(self, method, cam, mesh)

@@ -12,6 +12,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
+from glshade.tools.bench import floor
 from glshade.tools.bench.analysis import crossover, fit_sentence, walia_vs_lee_jen
 
 Column = tuple[str, str, Callable[[dict], str]]
@@ -359,6 +360,10 @@ def sections(results: dict, heatmaps: tuple[str, ...] = ()) -> list[Section]:
                 ],
             )
         )
+    fl = results.get("floor")
+    if fl:
+        title, after = floor.words(fl)
+        out.append(Section(title, fl, floor.COLUMNS, after=after))
     hl = results.get("highlights")
     if hl:
         out.append(
