@@ -31,6 +31,8 @@
 //   MATERIAL_COLOR     Cm per pixel (material.glsl): VERTEX_COLOR, BASE_TEXTURE
 //   HIGHLIGHT_CULL, DIFFUSE_CULL   per-triangle culling flags (walia-singh)
 //   OUTPUT_FLAGS       write each pixel's culling flags instead of colour (--explain)
+//   DATA_PASS          the single-sampled pass of the data outputs under MSAA: the colour
+//                      is not shaded (the compiler drops what only it needed)
 //   FLOOR_PASS         a constant colour, nothing shaded: the same geometry's floor
 //                      (Renderer.draw(floor=...), glshade bench --only floor)
 //   OUT_DEPTH, OUT_DISTANCE, OUT_NORMAL, OUT_ID, OUT_TRIANGLE   extra render targets
@@ -108,11 +110,15 @@ void main() {
     vec3 p = vec3(0.0);
 #endif
 #ifdef MATERIAL_COLOR
-    material_fragment(v_bary.x + v_bary.y + v_bary.z);
+    material_fragment(v_bary.x + v_bary.y + v_bary.z);  // may discard (alpha cutoff)
 #endif
+#ifdef DATA_PASS  // the data outputs' own pass under MSAA (gpu/outputs.py): no colour
+    f_color = vec4(0.0);
+#else
     f_color = vec4(method_shade(b, p, inv_w), 1.0);
 #ifdef EMISSIVE
     f_color.rgb += material_emissive();  // glTF emissiveFactor (material.glsl)
+#endif
 #endif
 #ifdef OUT_POSITION
     vec3 q = v_out_position * inv_w;

@@ -25,7 +25,8 @@ is its attachment's location).
 Every output but colour is the exact value at the pixel centre, never blended across an
 edge: without MSAA the one pass draws colour and data together; with MSAA the colour is
 drawn multisampled (and resolved, anti-aliased) and the data targets are drawn in a second
-pass of the same program without multisampling (:func:`build_targets`). The mask, and
+pass without multisampling (:func:`build_targets`), by the same program less its colour
+shading (:func:`data_pass_defines`). The mask, and
 ``RenderResult.depth`` then, are that pass's depth buffer. depth, distance, id and triangle
 are unsigned-integer targets (the float32's bits for depth and distance): what the shader
 wrote, bit for bit.
@@ -136,6 +137,15 @@ def data_pass(samples: int, outputs: Sequence[str]) -> bool:
     """Whether the data outputs get a pass of their own: with MSAA, when any is asked for
     (the mask included), so that each is the value at the pixel centre."""
     return samples > 0 and any(o != "color" for o in outputs)
+
+
+def data_pass_defines(defines: dict[str, object]) -> dict[str, object]:
+    """The defines of a draw's program in the data pass (:func:`data_pass`): its own with
+    ``DATA_PASS``, which leaves the colour unshaded (shaders/shade.glsl). What only the
+    colour needs (the method's lighting, its per-corner varyings) is then dead code the
+    compiler drops; every data output is the same expression as in the colour program,
+    so it is the same value, bit for bit."""
+    return {**defines, "DATA_PASS": True}
 
 
 def build_targets(ctx, size: tuple[int, int], samples: int, outputs: Sequence[str]):

@@ -304,6 +304,8 @@ class Renderer:
             for index, draw in enumerate(plan.draws):
                 defines = {**draw.defines, **outputs_mod.defines(outputs, draw.method)}
                 prog = self.programs.get(PROGRAM, defines)  # compile errors first
+                if outputs_mod.data_pass(scene.render.samples, outputs):
+                    self.programs.get(PROGRAM, outputs_mod.data_pass_defines(defines))
                 d = upload_mod.make_draw(ctx, self.limits, plan, draw, prog, defines, index)
                 prepared.draws.append(d)
         except BaseException:
@@ -465,6 +467,9 @@ class Renderer:
         for fbo in passes if floor is None else (draw_fbo,):
             fbo.use()
             progs = [d.prog for d in prepared.draws]
+            if fbo is not draw_fbo:  # the data pass: the programs less their colour shading
+                data = outputs_mod.data_pass_defines
+                progs = [self.programs.get(PROGRAM, data(d.defines)) for d in prepared.draws]
             if floor is not None:
                 floors = [{**d.defines, "FLOOR_PASS": True} for d in prepared.draws]
                 progs = [self.programs.get(PROGRAM, f) for f in floors]
