@@ -29,7 +29,7 @@ Each layout is timed as the median of ``--rounds`` rounds of ``--frames`` frames
 ending in ``glFinish``), the layouts interleaved within a round; the figures are ms per
 frame and the ratio to ``corners+attr`` of the same case. Meshes: the shipped bunny
 subdivided three times (235 136 triangles; trimesh's ``subdivide``) and a UV sphere of
-1 000 x 501 (1 000 000 triangles), seen whole by a perspective camera.
+1 000 x 501 (1 000 000 triangles; ``--segments``), seen whole by a perspective camera.
 """
 
 from __future__ import annotations
@@ -109,11 +109,12 @@ def bunny_x64():
     return np.asarray(tm.vertices), np.asarray(tm.faces), "bunny x64"
 
 
-def sphere_1m():
+def sphere(segments: int = 1000):
+    """A UV sphere of ``segments`` x ``segments // 2 + 1`` (1 000: 1M triangles)."""
     from glshade.meshes import builtin
 
-    m = builtin("sphere", segments=1000, rings=501)
-    return np.asarray(m.vertices), np.asarray(m.faces), "sphere 1M"
+    m = builtin("sphere", segments=segments, rings=segments // 2 + 1)
+    return np.asarray(m.vertices), np.asarray(m.faces), f"sphere {len(m.faces) / 1e6:.2f}M"
 
 
 def vertex_normals(v: np.ndarray, f: np.ndarray) -> np.ndarray:
@@ -306,6 +307,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--sizes", default="256,1024")
     ap.add_argument("--samples", default="0,4")
     ap.add_argument("--meshes", default="bunny,sphere")
+    ap.add_argument("--segments", type=int, default=1000, help="the sphere's (default 1000)")
     ap.add_argument("--rounds", type=int, default=5)
     ap.add_argument("--frames", type=int, default=3)
     ap.add_argument(
@@ -320,7 +322,9 @@ def main(argv: list[str] | None = None) -> int:
 
     from glshade.gpu.context import create_context
 
-    meshes = [bunny_x64() if name == "bunny" else sphere_1m() for name in args.meshes.split(",")]
+    meshes = [
+        bunny_x64() if name == "bunny" else sphere(args.segments) for name in args.meshes.split(",")
+    ]
     if args.part == "glshade":
         glshade_part(args, meshes)
         return 0

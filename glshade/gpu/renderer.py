@@ -476,13 +476,13 @@ class Renderer:
             for _ in range(frames):
                 fbo.clear(*settings.background, depth=1.0)
                 if floor == "raster":  # moderngl sets a mask on use() (and clear())
-                    fbo.color_mask = (False,) * 4  # type: ignore[assignment]
+                    fbo.color_mask = (False,) * 4
                     fbo.use()
                 for d, prog in zip(prepared.draws, progs, strict=True):
                     bind_draw(prog, d, prepared, self._lut)
                     d.render(prog)
                 if floor == "raster":
-                    fbo.color_mask = (True,) * 4  # type: ignore[assignment]
+                    fbo.color_mask = (True,) * 4
                     fbo.use()
             if fbo is draw_fbo and draw_fbo is not resolve_fbo:
                 ctx.copy_framebuffer(resolve_fbo, draw_fbo)

@@ -198,8 +198,8 @@ class Variant:
             )
         elif self.texture:
             out.append(
-                "per-triangle data in a texture, fetched per pixel (too many for the attributes "
-                "and the varyings)"
+                "per-triangle data in a texture, fetched per pixel (too many for the varyings, "
+                "or a large mesh)"
             )
         return out
 
@@ -211,6 +211,20 @@ class Variant:
 #: pixel 213 ms with 1 light, 318 / 267 with 4; at 256² 135 / 146 and 261 / 137; a
 #: 4k-triangle sphere at 1024²: 11 / 17 and 17 / 31; the bunny at 256²: 1.7 / 2.1, 2.6 / 2.7.
 PER_PIXEL_RULE = (2, 1.0)
+
+#: The per-triangle data are fetched per pixel at ``gl_PrimitiveID`` (the texture path)
+#: rather than passed as flat varyings from this many per-triangle vec4s in one draw
+#: (triangles x (data vec4s + the flags)), and :data:`PIXEL_FETCH_PER_SAMPLE` of them per
+#: sample of the image (pixels x MSAA samples): llvmpipe keeps every triangle's inputs
+#: until it rasterizes them, so past a few million vec4s the varyings cost more than a
+#: fetch in every fragment, unless the fragments are as many. From ``python
+#: benchmarks/draw_layout.py --part glshade`` (llvmpipe, 2 cores, loaded; fetched / flat
+#: frame time): a 0.49M-triangle sphere at 256², 0.59 walia-singh (4 vec4s, 1.96M in all)
+#: and 0.43 lee-jen (5, 2.45M); a 1M sphere 0.40-0.83 at 256² (MSAA 0 and 4) and 0.56-0.58
+#: at 1024², but 1.03-1.36 at 1024² MSAA 4; the 235k-triangle bunny 1.07-1.37 (lee-jen
+#: 1.18M), where the attributes stay.
+PIXEL_FETCH_VEC4S = 1_500_000
+PIXEL_FETCH_PER_SAMPLE = 2
 
 
 def choose_variant(
@@ -233,7 +247,9 @@ def choose_variant(
     ``draw_defines`` are the method's per-mesh defines (:meth:`Method.draw_defines`).
     ``method`` is the method object of ``settings.method`` (looked up when None).
     ``triangles`` (the mesh's count) lets GPU controls form their values per pixel rather
-    than at every vertex where that is less work (:data:`PER_PIXEL_RULE`).
+    than at every vertex where that is less work (:data:`PER_PIXEL_RULE`), and a large
+    mesh's per-triangle data be fetched per pixel (:data:`PIXEL_FETCH_VEC4S`, given the
+    image's size and samples).
     ``overrides`` forces fields (``specular``, ``highlight_cull``, ``diffuse_cull``,
     ``lut``, ``screen``, ``finite_viewer``, ``texture``, ``vertex_fetch``, and with GPU
     controls ``per_pixel``) before the per-triangle size and
@@ -302,6 +318,12 @@ def choose_variant(
             )
     if texture is None:
         texture = bool(floats) and fixed + vec4s > limits.max_vertex_attribs
+        w, h = settings.size
+        volume = triangles * (vec4s + uses_flags)
+        samples = w * h * max(1, settings.samples)
+        large = volume >= max(PIXEL_FETCH_VEC4S, PIXEL_FETCH_PER_SAMPLE * samples)
+        if floats and large and vertex_fetch is None:
+            texture, vertex_fetch = True, False  # a large mesh: fetched per pixel
     if vertex_fetch is None:  # from the texture once per vertex, then flat like attributes
         vertex_fetch = fits_varyings
     return Variant(
