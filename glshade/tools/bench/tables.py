@@ -12,8 +12,9 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
-from glshade.tools.bench import floor
 from glshade.tools.bench.analysis import crossover, fit_sentence, walia_vs_lee_jen
+from glshade.tools.bench.floor import COLUMNS as FLOOR_COLUMNS
+from glshade.tools.bench.floor import words as floor_words
 
 Column = tuple[str, str, Callable[[dict], str]]
 """A table column: header, alignment (``---`` left or ``---:`` right) and the cell of a
@@ -362,8 +363,8 @@ def sections(results: dict, heatmaps: tuple[str, ...] = ()) -> list[Section]:
         )
     fl = results.get("floor")
     if fl:
-        title, after = floor.words(fl)
-        out.append(Section(title, fl, floor.COLUMNS, after=after))
+        title, after = floor_words(fl)
+        out.append(Section(title, fl, FLOOR_COLUMNS, after=after))
     hl = results.get("highlights")
     if hl:
         out.append(
