@@ -35,6 +35,10 @@
 //   MATERIAL_COLOR     Cm per pixel (material.glsl): VERTEX_COLOR, BASE_TEXTURE
 //   HIGHLIGHT_CULL, DIFFUSE_CULL   per-triangle culling flags (walia-singh)
 //   OUTPUT_FLAGS       write each pixel's culling flags instead of colour (--explain)
+//   DATA_PASS          the single-sampled pass of the data outputs under MSAA: the colour
+//                      is not shaded (the compiler drops what only it needed)
+//   FLOOR_PASS         a constant colour, nothing shaded: the same geometry's floor
+//                      (Renderer.draw(floor=...), glshade bench --only floor)
 //   OUT_DEPTH, OUT_DISTANCE, OUT_NORMAL, OUT_ID, OUT_TRIANGLE   extra render targets
 //                      (glshade/gpu/outputs.py): z-depth and ray length as uint bits, the
 //                      unit shading normal, mesh id + 1, triangle + 1
@@ -88,6 +92,10 @@ void main() {
 #elif defined FRAGMENT_SHADER
 
 void main() {
+#ifdef FLOOR_PASS  // the floor a frame stands on (glshade bench --only floor)
+    f_color = vec4(1.0);
+    return;
+#endif
 #ifdef SCREEN_BARY
     float inv_w = 1.0 / v_bary.w;
 #else
@@ -107,8 +115,11 @@ void main() {
     vec3 p = vec3(0.0);
 #endif
 #ifdef MATERIAL_COLOR
-    material_fragment(v_bary.x + v_bary.y + v_bary.z);
+    material_fragment(v_bary.x + v_bary.y + v_bary.z);  // may discard (alpha cutoff)
 #endif
+#ifdef DATA_PASS  // the data outputs' own pass under MSAA (gpu/outputs.py): no colour
+    f_color = vec4(0.0);
+#else
 #ifdef N_SHADOW
     shadow_begin(p);  // the pixel and its face normal for the shadow lookups (lighting.glsl)
 #endif
@@ -119,6 +130,7 @@ void main() {
 #ifdef ALPHA_BLEND
     f_color.a = material_alpha();  // glTF alphaMode BLEND (material.glsl)
 #endif
+#endif  // DATA_PASS
 #ifdef OUT_POSITION
     vec3 q = v_out_position * inv_w;
 #endif

@@ -41,6 +41,10 @@ if TYPE_CHECKING:
     import moderngl
 
 
+#: What :meth:`Renderer.draw` draws: the scene (None) or one of its floors.
+FLOORS = (None, "fragment", "raster")
+
+
 class Renderer:
     """A headless OpenGL context and everything cached on it.
 
@@ -303,6 +307,8 @@ class Renderer:
             for index, draw in enumerate(plan.draws):
                 defines = {**draw.defines, **outputs_mod.defines(outputs, draw.method)}
                 prog = self.programs.get(PROGRAM, defines)  # compile errors first
+                if outputs_mod.data_pass(scene.render.samples, outputs):
+                    self.programs.get(PROGRAM, outputs_mod.data_pass_defines(defines))
                 d = upload_mod.make_draw(ctx, self.limits, plan, draw, prog, defines, index)
                 prepared.draws.append(d)
             maps = [s.map for s in plan.shadows if s.map is not None]
@@ -437,7 +443,9 @@ class Renderer:
             if upload is None:
                 upload_mod.write_staging(d)
 
-    def draw(self, prepared: Prepared, frames: int = 1, finish: bool = True) -> None:
+    def draw(
+        self, prepared: Prepared, frames: int = 1, finish: bool = True, floor: str | None = None
+    ) -> None:
         """Clear and draw a prepared scene into the render target (MSAA resolved).
 
         Parameters
@@ -447,13 +455,21 @@ class Renderer:
             How many times to clear and draw (the bench times frames this way).
         finish : bool
             Wait for the GL to finish (``glFinish``) before returning.
+        floor : {None, "fragment", "raster"}
+            A measurement, not a picture: ``"fragment"`` draws the same geometry through
+            the same vertex arrays with a pass-through fragment stage (one constant
+            colour), ``"raster"`` the same with colour writes off (depth only). The data
+            outputs' pass is left out. What a frame costs above these is its shading
+            (``glshade bench --only floor``).
 
         Raises
         ------
         RenderError
-            The GL refused the render target.
+            The GL refused the render target, or ``floor`` is none of the three.
         """
         expect("prepared", prepared, Prepared, "what Renderer.prepare returned")
+        if floor not in FLOORS:
+            raise RenderError(f"floor = {floor!r}; use one of: None, 'fragment', 'raster'")
         ctx = self._use()
         settings = prepared.scene.render
         draw_fbo, resolve_fbo, data_fbo = self._targets.get(
@@ -465,13 +481,29 @@ class Renderer:
         apply_state(ctx, settings.cull)
         # with MSAA and data outputs, a second single-sampled pass takes them at the pixel
         # centres (glshade.gpu.outputs.build_targets)
-        for fbo in (draw_fbo, data_fbo) if data_fbo is not resolve_fbo else (draw_fbo,):
+        passes = (draw_fbo, data_fbo) if data_fbo is not resolve_fbo else (draw_fbo,)
+        for fbo in passes if floor is None else (draw_fbo,):
             fbo.use()
+            progs = [d.prog for d in prepared.draws]
+            if fbo is not draw_fbo:  # the data pass: the programs less their colour shading
+                data = outputs_mod.data_pass_defines
+                progs = [self.programs.get(PROGRAM, data(d.defines)) for d in prepared.draws]
+            if floor is not None:
+                floors = [{**d.defines, "FLOOR_PASS": True} for d in prepared.draws]
+                progs = [self.programs.get(PROGRAM, f) for f in floors]
             for _ in range(frames):
                 fbo.clear(*settings.background, depth=1.0)
+                if floor == "raster":  # moderngl sets a mask on use() (and clear())
+                    fbo.color_mask = (False,) * 4
+                    fbo.use()
+                prog_of = dict(zip(map(id, prepared.draws), progs, strict=True))
                 for d in draw_order(prepared):  # opaque, then blended back to front
-                    bind_draw(d.prog, d, prepared, self._lut)
-                    d.render()
+                    prog = prog_of[id(d)]
+                    bind_draw(prog, d, prepared, self._lut)
+                    d.render(prog)
+                if floor == "raster":
+                    fbo.color_mask = (True,) * 4
+                    fbo.use()
             if fbo is draw_fbo and draw_fbo is not resolve_fbo:
                 ctx.copy_framebuffer(resolve_fbo, draw_fbo)
         if finish:
