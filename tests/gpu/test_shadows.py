@@ -22,6 +22,7 @@ from glshade.meshes import hard
 from glshade.meshes.mesh import Mesh
 from glshade.methods import all_methods
 from glshade.scene.ground import ground_mesh
+from glshade.scene.model import METHODS
 from glshade.tools.gallery import hard_case_scene
 
 PLANE_MATERIAL = Material(color=(1.0, 1.0, 1.0), ambient=0.2, diffuse=0.8, specular=0.0)
@@ -237,28 +238,22 @@ def test_every_method_renders_shadows_as_the_ray_cast_oracle(glshade_gl, method,
     assert float(err.max()) < (1e-2 if method in VERTEX_LIT else 2e-3)
 
 
-HARD = [
-    "zero-area",
-    "sliver",
-    "non-manifold",
-    "inconsistent-winding",
-    "offset-1e6",
-    "scaled-1e-6",
-    "grazing-light",
-    "point-light-on-vertex",
-    "single-triangle",
-]
+#: every case of the hard-case catalogue that renders (the others are refused as before)
+HARD = [c.name for c in hard.catalogue() if c.expect == "render"]
 
 
-@pytest.mark.parametrize("method", ["phong", "walia-singh", "gouraud", "flat"])
+@pytest.mark.parametrize("method", METHODS)
 @pytest.mark.parametrize("name", HARD)
 def test_hard_cases_still_render_finite_and_bounded_with_shadows_on(glshade_gl, name, method):
     base = hard_case_scene(hard.CASES[name](), method, (32, 32))
     s = replace(base, lights=tuple(replace(li, shadows=True) for li in base.lights))
     result = glshade_gl.render(s)
+    assert result.mask.any(), "the case must be visible"
     assert [d["light"] for d in result.info["shadows"]] == list(range(len(s.lights)))
     # a shadow only takes light away: within the lighting model's bounds still
     assert_finite_and_bounded(s, result.color, result.mask)
+    if not any(d["map"] for d in result.info["shadows"]):  # no map: the image without
+        np.testing.assert_array_equal(result.color, glshade_gl.render(base).color)
 
 
 def test_a_map_beyond_the_texture_size_is_refused_naming_the_key(glshade_gl):
