@@ -49,10 +49,12 @@ def add_output_arguments(
     if png_compression:
         g.add_argument(
             "--png-compression",
+            "--png-level",
             type=int,
             metavar="0-9",
-            help="zlib level of every PNG written (default 1: about half the time of 6, "
-            "files 10-45%% larger; 9: the smallest, several times slower)",
+            help="zlib level of every PNG written (--png-level is the same option; default 1: "
+            "about half the time of 6, files 10-45%% larger; 9: the smallest, several times "
+            "slower)",
         )
 
 

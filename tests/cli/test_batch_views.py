@@ -144,9 +144,9 @@ def test_png_compression_level(glshade_gl, tmp_path):
     from PIL import Image
 
     sizes = {}
-    for level in (0, 9):
+    for level, flag in ((0, "--png-compression"), (9, "--png-level")):  # the same option
         out = tmp_path / str(level)
-        assert _cli(out, "--views", "1", "--png-compression", str(level)) == 0
+        assert _cli(out, "--views", "1", flag, str(level)) == 0
         path = out / "sphere_segments24_rings8_v000.png"
         sizes[level] = path.stat().st_size
         sizes[f"px{level}"] = np.asarray(Image.open(path))

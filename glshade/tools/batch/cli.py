@@ -95,10 +95,12 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
     add_shadow_arguments(render)
     render.add_argument(
         "--png-compression",
+        "--png-level",
         type=int,
         metavar="0-9",
-        help="zlib level of every PNG written (default 1: about half the time of 6, "
-        "files 10-45%% larger; 9: the smallest, several times slower)",
+        help="zlib level of every PNG written (--png-level is the same option; default 1: "
+        "about half the time of 6, files 10-45%% larger; 9: the smallest, several times "
+        "slower)",
     )
     add_output_arguments(parser, png_compression=False, auto_scale=True)
     run = parser.add_argument_group("execution")
