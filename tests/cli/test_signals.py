@@ -30,6 +30,13 @@ MESH = "builtin:sphere:segments=200,rings=100"
 ARGS = [MESH, "--turntable", str(VIEWS), "--size", "48x48", "--samples", "0"]
 
 
+def _as_from_a_terminal() -> None:
+    """In the child before exec: SIGINT at its default, as a command typed at a terminal
+    gets it. A test run started in the background by a non-interactive shell inherits
+    SIGINT ignored, and Python (so glshade) rightly keeps an inherited ignore."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def start(*args, out: Path, pipes: bool = True) -> subprocess.Popen:
     stream = subprocess.PIPE if pipes else subprocess.DEVNULL
     return subprocess.Popen(
@@ -39,6 +46,7 @@ def start(*args, out: Path, pipes: bool = True) -> subprocess.Popen:
         text=True,
         start_new_session=True,  # its session id is its pid: how its processes are found
         cwd=out.parent,
+        preexec_fn=_as_from_a_terminal,
     )
 
 
