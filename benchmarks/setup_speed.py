@@ -120,6 +120,49 @@ def peak_rss(method: str, segments: int = 1150) -> dict:
     return {"method": method, "triangles": len(mesh.faces), "mesh_mib": before, "peak_mib": peak}
 
 
+def write_sphere(path: str, segments: int = 1150) -> int:
+    """The :func:`peak_rss` sphere's vertices and faces as ``.npz`` (for pyrender's run)."""
+    import numpy as np
+
+    from glshade.meshes import builtin
+
+    mesh = builtin("sphere", segments=segments, rings=segments // 2 + 1)
+    np.savez(path, vertices=mesh.vertices, faces=mesh.faces)
+    return len(mesh.faces)
+
+
+PYRENDER_PEAK = """
+import json, math, resource, sys
+import numpy as np, pyrender, trimesh
+data = np.load(sys.argv[1])
+tm = trimesh.Trimesh(data["vertices"], data["faces"], process=False)
+before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+scene = pyrender.Scene(ambient_light=np.full(3, 0.1))
+scene.add(pyrender.Mesh.from_trimesh(tm, smooth=True))
+scene.add(pyrender.DirectionalLight(color=np.ones(3), intensity=3.0), pose=np.eye(4))
+cam = np.eye(4)
+cam[2, 3] = 3.0
+scene.add(pyrender.PerspectiveCamera(yfov=math.radians(40.0)), pose=cam)
+r = pyrender.OffscreenRenderer(1024, 1024)  # MSAA 4, pyrender's default
+color, depth = r.render(scene)
+peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+print(json.dumps({"method": "pyrender", "triangles": len(data["faces"]), "mesh_mib": before,
+                  "peak_mib": peak}))
+"""
+
+
+def pyrender_peak(peers_python: str, npz: str) -> dict:
+    """:data:`PYRENDER_PEAK` in the peers' interpreter (``benchmarks/peers-setup.sh``)."""
+    import os
+
+    env = {**os.environ, "PYOPENGL_PLATFORM": "egl"}
+    out = subprocess.run(
+        [peers_python, "-c", PYRENDER_PEAK, npz], check=True, capture_output=True, text=True,
+        env=env,
+    )  # fmt: skip
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
 def controls_case(segments: int, n_lights: int, size: int, rounds: int) -> list[dict]:
     """walia-singh with ``controls`` "cpu" and "gpu", interleaved: the first image (prepare
     and one draw, MSAA 4, at ``size``²) and a camera move with its draw, medians of
@@ -194,7 +237,12 @@ def main(argv: list[str] | None = None) -> int:
         "--memory",
         action="store_true",
         help="instead: peak RSS of one 1024² MSAA-4 render of a 1.32M-triangle sphere, "
-        "a fresh process per tree and method",
+        "a fresh process per tree and method (and pyrender's, with --peers-python)",
+    )
+    ap.add_argument(
+        "--peers-python",
+        help="with --memory: the peers' interpreter (benchmarks/peers-setup.sh makes "
+        ".venv-peers), to render the same sphere with pyrender in the same rounds",
     )
     ap.add_argument(
         "--controls",
@@ -223,12 +271,22 @@ def main(argv: list[str] | None = None) -> int:
         print("| tree | method | triangles | RSS with the mesh MiB | peak RSS MiB |")
         print("| --- | --- | ---: | ---: | ---: |")
         got: dict = {}
+        npz = None
+        if args.peers_python:
+            import tempfile
+
+            npz = str(Path(tempfile.mkdtemp()) / "sphere.npz")
+            _child(trees[0], "write_sphere(sys.argv[2])", npz)
         for _ in range(args.rounds):
             for method in METHODS:
                 for t in trees:
                     got.setdefault((t, method), []).append(
                         _child(t, "peak_rss(sys.argv[2])", method)
                     )
+            if npz is not None:
+                got.setdefault(("pyrender 0.1.45", "pyrender"), []).append(
+                    pyrender_peak(args.peers_python, npz)
+                )
         for (t, method), runs in got.items():
             base = statistics.median(r["mesh_mib"] for r in runs)
             peak = statistics.median(r["peak_mib"] for r in runs)
