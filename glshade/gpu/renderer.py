@@ -491,12 +491,12 @@ class Renderer:
             if floor is not None:
                 floors = [{**d.defines, "FLOOR_PASS": True} for d in prepared.draws]
                 progs = [self.programs.get(PROGRAM, f) for f in floors]
+            prog_of = dict(zip(map(id, prepared.draws), progs, strict=True))
             for _ in range(frames):
                 fbo.clear(*settings.background, depth=1.0)
                 if floor == "raster":  # moderngl sets a mask on use() (and clear())
                     fbo.color_mask = (False,) * 4
                     fbo.use()
-                prog_of = dict(zip(map(id, prepared.draws), progs, strict=True))
                 for d in draw_order(prepared):  # opaque, then blended back to front
                     prog = prog_of[id(d)]
                     bind_draw(prog, d, prepared, self._lut)
