@@ -3,16 +3,12 @@ template loop rendered and its errors mapped to the method's file and line."""
 
 from __future__ import annotations
 
-import textwrap
-
 import numpy as np
 import pytest
 
-import glshade
 from glshade import Light, Material, RenderSettings, Scene, SceneMesh, builtin
 from glshade.errors import RenderError
 from glshade.gpu.limits import GLLimits
-from glshade.methods import registry
 
 
 def test_a_context_reports_its_limits_as_gl_limits(glshade_gl):
@@ -46,33 +42,6 @@ $$ endfor
 """
 
 
-@pytest.fixture
-def looped_method(tmp_path):
-    import sys
-
-    made = []
-
-    def make(name, text):
-        pkg = tmp_path / f"pkg_{name.replace('-', '_')}"  # a package per method
-        pkg.mkdir()
-        (pkg / "__init__.py").write_text("")
-        (pkg / f"{name}.glsl").write_text(textwrap.dedent(text))
-
-        class Looped(glshade.Method):
-            vertex_normal = True
-            position = "lighting"
-
-        Looped.name, Looped.glsl, Looped.package = name, f"{name}.glsl", pkg.name
-        made.append(glshade.register_method(Looped()))
-        return made[-1]
-
-    sys.path.insert(0, str(tmp_path))
-    yield make
-    for m in made:
-        registry.unregister_method(m.name)
-    sys.path.remove(str(tmp_path))
-
-
 def _lit_scene(method):
     lights = (
         Light(direction=(-1.0, -1.0, -1.0), intensity=0.5),
@@ -83,17 +52,19 @@ def _lit_scene(method):
     return Scene((mesh,), lights, render=RenderSettings(method=method, size=(40, 40), samples=0))
 
 
-def test_a_method_s_template_loop_renders_as_the_shared_loop(glshade_gl, looped_method):
-    looped_method("looped-sum", LOOPED)
+def test_a_method_s_template_loop_renders_as_the_shared_loop(glshade_gl, scratch_method, tmp_path):
+    scratch_method("looped-sum", LOOPED, evaluate=False, tmp_path=tmp_path)
     got = glshade_gl.render(_lit_scene("looped-sum"))
     want = glshade_gl.render(_lit_scene("phong"))
     assert want.mask.mean() > 0.3
     np.testing.assert_array_equal(got.color, want.color)
 
 
-def test_an_error_in_a_loop_body_names_the_line_of_the_method_s_file(glshade_gl, looped_method):
+def test_an_error_in_a_loop_body_names_the_line_of_the_method_s_file(
+    glshade_gl, scratch_method, tmp_path
+):
     bad = LOOPED.replace("* material_color());", "* material_colour());")
-    m = looped_method("looped-bad", bad)
+    m = scratch_method("looped-bad", bad, evaluate=False, tmp_path=tmp_path)
     with pytest.raises(RenderError) as info:
         glshade_gl.render(_lit_scene("looped-bad"))
     line = next(i for i, t in enumerate(bad.splitlines(), 1) if "material_colour" in t)
