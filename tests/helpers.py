@@ -142,3 +142,17 @@ render = { method = "gouraud", size = [24, 16], samples = 0 }
 camera = { projection = "orthographic", eye = [0, 0, 5], height = 3 }
 meshes = [{ builtin = "torus", segments = 12, rings = 6 }]
 """  # inline tables: the same tables as [render], [camera] and [[meshes]] written out
+
+
+# -- the camera, lights and material the methods' GPU tests share --------------------------
+
+from glshade import Camera, Light, Material  # noqa: E402  (numpy only: no GL)
+
+ORTHO = Camera("orthographic", eye=(0.4, 0.3, 4.0), height=2.4)
+PERSP = Camera("perspective", eye=(0.4, 0.3, 4.0), fov=38)
+#: a directional light and a coloured point light
+LIGHTS = (
+    Light(direction=(-1, -0.8, -2)),
+    Light("point", position=(2, 2, 3), color=(0.6, 0.5, 0.4), intensity=0.9),
+)
+SHINY = Material(color=(0.8, 0.5, 0.3), ambient=0.1, diffuse=0.7, specular=0.5, shininess=16)

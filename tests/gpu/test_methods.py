@@ -5,21 +5,13 @@ import json
 
 import numpy as np
 import pytest
-from helpers import PHONG_GLSL, vertex_coloured_ball
+from helpers import LIGHTS, ORTHO, PERSP, PHONG_GLSL, SHINY, vertex_coloured_ball
 
 import glshade
-from glshade import Camera, Light, Material, RenderSettings, Scene, SceneMesh, builtin, cpu
+from glshade import Material, RenderSettings, Scene, SceneMesh, builtin, cpu
 from glshade.errors import RenderError
 from glshade.methods import get_method
 from glshade.tools.cli import main
-
-ORTHO = Camera("orthographic", eye=(0.4, 0.3, 4.0), height=2.4)
-PERSP = Camera("perspective", eye=(0.4, 0.3, 4.0), fov=38)
-LIGHTS = (
-    Light(direction=(-1, -0.8, -2)),
-    Light("point", position=(2, 2, 3), color=(0.6, 0.5, 0.4), intensity=0.9),
-)
-SHINY = Material(color=(0.8, 0.5, 0.3), ambient=0.1, diffuse=0.7, specular=0.5, shininess=16)
 
 
 def _scene(method, material=SHINY, camera=PERSP, mesh=None, **render):

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from helpers import LIGHTS, ORTHO, PERSP, SHINY
 
 from glshade import Camera, Light, Material, RenderSettings, Scene, SceneMesh, builtin, cpu
 from glshade.meshes.mesh import Mesh
@@ -26,13 +27,6 @@ from glshade.methods.bishop_weimer import (
 from glshade.methods.pn_triangles import edge_normal_rows, edge_normals
 from glshade.tools.cli import main
 
-ORTHO = Camera("orthographic", eye=(0.4, 0.3, 4.0), height=2.4)
-PERSP = Camera("perspective", eye=(0.4, 0.3, 4.0), fov=38)
-LIGHTS = (
-    Light(direction=(-1, -0.8, -2)),
-    Light("point", position=(2, 2, 3), color=(0.6, 0.5, 0.4), intensity=0.9),
-)
-SHINY = Material(color=(0.8, 0.5, 0.3), ambient=0.1, diffuse=0.7, specular=0.5, shininess=16)
 MATTE = Material(color=(0.8, 0.5, 0.3), ambient=0.1, diffuse=0.9, specular=0.0)
 
 
