@@ -15,7 +15,8 @@ from __future__ import annotations
 import ctypes
 import ctypes.util
 import re
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
 from glshade.errors import BackendError
@@ -148,6 +149,22 @@ class GLContext:
     ctx: moderngl.Context
     backend: str
     device: int | None = None  # the EGL device index asked for (None: the driver's first)
+    #: glFinish through ctypes, which waits without the GIL (:mod:`glshade.gpu.nogil`)
+    _finish: Callable[[], None] | None = field(default=None, repr=False)
+
+    def __post_init__(self) -> None:
+        if self._finish is None:
+            from glshade.gpu.nogil import finisher
+
+            self._finish = finisher(self.backend)
+
+    def finish(self) -> None:
+        """Wait until the GL has done every command given to this (current) context, with
+        the GIL released for the wait, so that the process's other threads run meanwhile
+        (:mod:`glshade.gpu.nogil`)."""
+        if self._finish is not None:
+            self._finish()
+        self.ctx.finish()
 
     @property
     def limits(self) -> GLLimits:

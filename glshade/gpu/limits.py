@@ -74,6 +74,12 @@ class GLLimits:
         return asdict(self)
 
     @property
+    def software(self) -> bool:
+        """A CPU rasterizer (Mesa llvmpipe, softpipe, swrast): it draws on the host's
+        threads, and waits for a draw inside the next command that reads its target."""
+        return any(n in self.renderer.lower() for n in ("llvmpipe", "softpipe", "swrast"))
+
+    @property
     def gl_name(self) -> str:
         """The renderer's name for messages (``"this GL"`` when unknown)."""
         return self.renderer or "this GL"

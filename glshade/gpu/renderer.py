@@ -505,9 +505,13 @@ class Renderer:
                     fbo.color_mask = (True,) * 4
                     fbo.use()
             if fbo is draw_fbo and draw_fbo is not resolve_fbo:
+                if finish and self.limits.software:
+                    # llvmpipe waits for the draw inside the resolve, with the GIL held:
+                    # wait here instead, without it (glshade.gpu.nogil)
+                    self.gl.finish()
                 ctx.copy_framebuffer(resolve_fbo, draw_fbo)
         if finish:
-            ctx.finish()
+            self.gl.finish()  # the GIL released while the GL works (glshade.gpu.nogil)
 
     def read(self, prepared: Prepared, color: str = "float") -> RenderResult:
         """The last :meth:`draw` as a :class:`RenderResult`.

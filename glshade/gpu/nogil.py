@@ -1,0 +1,56 @@
+"""``glFinish`` without holding Python's GIL.
+
+moderngl keeps the GIL through every GL call, ``Context.finish`` included, so while the
+driver rasterizes (Mesa llvmpipe does it on its own threads; a GPU does it on the card) no
+other Python thread of the process runs: the batch's writer thread, encoding the last
+view's PNG, waited for the draw of the next. A ``glFinish`` called through :mod:`ctypes`
+releases the GIL for the wait (ctypes does so for every foreign call). :func:`finisher`
+finds the function of the context's backend — EGL's ``eglGetProcAddress("glFinish")``,
+OSMesa's own export — and :meth:`glshade.gpu.context.GLContext.finish` calls it, then
+moderngl's ``finish`` (nothing is left to wait for by then: it only keeps moderngl's view
+of the context in step).
+
+Where the function cannot be found (no ``libEGL.so.1`` to ask), the finish is moderngl's
+alone: the same result, with the GIL held.
+"""
+
+from __future__ import annotations
+
+import ctypes
+from collections.abc import Callable
+
+_EGL_NAMES = ("libEGL.so.1", "libEGL.so")
+_OSMESA_NAMES = ("libOSMesa.so.8", "libOSMesa.so.6", "libOSMesa.so")
+_VOID = ctypes.CFUNCTYPE(None)  # CFUNCTYPE, not PYFUNCTYPE: the call releases the GIL
+
+
+def _egl_finish() -> int:
+    for name in _EGL_NAMES:
+        try:
+            egl = ctypes.CDLL(name)
+        except OSError:
+            continue
+        egl.eglGetProcAddress.restype = ctypes.c_void_p
+        egl.eglGetProcAddress.argtypes = [ctypes.c_char_p]
+        return egl.eglGetProcAddress(b"glFinish") or 0
+    return 0
+
+
+def _osmesa_finish() -> int:
+    for name in _OSMESA_NAMES:
+        try:
+            lib = ctypes.CDLL(name)
+        except OSError:
+            continue
+        lib.OSMesaGetProcAddress.restype = ctypes.c_void_p
+        lib.OSMesaGetProcAddress.argtypes = [ctypes.c_char_p]
+        return lib.OSMesaGetProcAddress(b"glFinish") or 0
+    return 0
+
+
+def finisher(backend: str) -> Callable[[], None] | None:
+    """The ``glFinish`` of ``backend`` (``"egl"`` or ``"osmesa"``) as a callable that
+    releases the GIL while it waits, or None where it cannot be found. It acts on the
+    context current on the calling thread, as every GL call does."""
+    address = _egl_finish() if backend == "egl" else _osmesa_finish()
+    return _VOID(address) if address else None
