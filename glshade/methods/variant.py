@@ -259,20 +259,25 @@ PIXEL_FETCH_PER_SAMPLE = 2
 
 
 #: ``controls = "auto"`` forms the control values on the GPU for a mesh of at least this
-#: many triangles, or with at least this many lights, where the method can, the source fits
-#: the context and the values are formed at the corners (not per pixel); numpy otherwise.
+#: many triangles, or with at least this many lights, or for an image of at most this many
+#: pixels, where the method can, the source fits the context and the values are formed at
+#: the corners (not per pixel); numpy otherwise.
 #: From ``python benchmarks/setup_speed.py --controls`` on llvmpipe (2 cores, loaded; MSAA
 #: 4; GPU time over numpy's for the first image / a camera move with its draw): a
 #: 62.5k-triangle sphere at 1024² 0.75 / 0.75 with 1 light, 0.85 / 0.89 with 4; 1M
 #: triangles 0.93 / 0.72 with 1 light, but 0.80 / 1.54 with 4 (formed per pixel); a
 #: 4k-triangle sphere at 1024² 1.15 / 1.23 with 1 light, 0.86 / 1.02 with 4, at 256²
-#: 0.90 / 0.89 and 0.90 / 0.73.
-AUTO_GPU_RULE = (50_000, 4)
+#: 0.90 / 0.89 and 0.90 / 0.73. The batch's views of the 3.7k-triangle bunny at 256² (MSAA
+#: 4, colour and depth; in one process, interleaved, CPU time per view): the camera move
+#: 1.55 ms against numpy's 2.38, the draw the same (17.96 / 18.03 ms).
+AUTO_GPU_RULE = (50_000, 4, 256 * 256)
 
 
-def auto_gpu(triangles: int, n_lights: int) -> bool:
-    """Whether ``controls = "auto"`` asks for GPU control values (:data:`AUTO_GPU_RULE`)."""
-    return triangles >= AUTO_GPU_RULE[0] or n_lights >= AUTO_GPU_RULE[1]
+def auto_gpu(triangles: int, n_lights: int, pixels: int | None = None) -> bool:
+    """Whether ``controls = "auto"`` asks for GPU control values (:data:`AUTO_GPU_RULE`;
+    ``pixels``, the image's, None for a size not known)."""
+    many, lights, small = AUTO_GPU_RULE
+    return triangles >= many or n_lights >= lights or (pixels is not None and pixels <= small)
 
 
 def choose_variant(
@@ -345,7 +350,9 @@ def choose_variant(
     floats = impl.tri_floats(len(lights), f["specular"])
     uses_flags = f["highlight_cull"] or f["diffuse_cull"]
     auto = settings.controls == "auto"
-    wanted = settings.controls == "gpu" or (auto and auto_gpu(triangles, len(lights)))
+    wanted = settings.controls == "gpu" or (
+        auto and auto_gpu(triangles, len(lights), settings.size[0] * settings.size[1])
+    )
     gpu = wanted and impl.gpu_controls and bool(floats)
     src = 0
     if gpu:

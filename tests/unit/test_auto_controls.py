@@ -46,6 +46,16 @@ def test_auto_follows_the_rule(n_lights, triangles, gpu):
     assert replace(v, method=named.method) == named
 
 
+@pytest.mark.parametrize(("side", "gpu"), [(256, True), (257, False), (64, True), (1024, False)])
+def test_auto_takes_the_gpu_for_a_small_image(side, gpu):
+    # a small mesh and one light: the GPU up to 256x256 pixels, numpy above
+    assert variant_mod.AUTO_GPU_RULE[2] == 256 * 256
+    v = _variant("auto", 1, 3_000, size=side)
+    assert v.gpu_controls is gpu
+    assert variant_mod.auto_gpu(3_000, 1, side * side) is gpu
+    assert variant_mod.auto_gpu(3_000, 1) is False  # no size known: the mesh and lights
+
+
 def test_auto_takes_numpy_where_the_gpu_would_form_the_values_per_pixel():
     # 4 lights on more corners than pixels: "gpu" forms them per pixel, "auto" takes numpy
     assert _variant("gpu", 4, 1_000_000, size=256).per_pixel

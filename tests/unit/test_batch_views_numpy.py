@@ -14,6 +14,7 @@ from glshade.scene import camera as cam_mod
 from glshade.scene.model import Camera
 from glshade.scene.poses import PosesError
 from glshade.tools import batch
+from glshade.tools.batch import scenes
 
 SPHERE = "builtin:sphere:segments=24,rings=8"
 
@@ -53,7 +54,6 @@ def test_a_view_job_makes_its_own_camera_only(tmp_path, monkeypatch):
 def test_the_views_of_one_loaded_input_frame_it_once(tmp_path, monkeypatch):
     """Auto-framing reads every vertex: the views of a loaded input (one base Scene, as
     the worker keeps it) frame it once, and get the camera a fresh framing gives."""
-    from glshade.tools.batch import scenes
 
     jobs = batch.plan(batch.expand_inputs([SPHERE]), tmp_path, views=6, size=(64, 48))
     base = scenes.load_source(jobs[0].source)
@@ -111,3 +111,19 @@ def test_sphere_views_can_keep_the_lights_fixed_to_the_camera(tmp_path):
         batch.expand_inputs([SPHERE]), tmp_path, views=3, light_frame="world", light_sets=lights
     )
     assert batch.build_scene(world[2]).lights == batch.parse_light_set(lights[0])
+
+
+def test_a_mesh_input_takes_auto_controls_and_a_scene_file_its_own(tmp_path):
+    # a dataset's views of a mesh file or builtin: controls = "auto"; --controls and a
+    # scene file's own setting win
+    mesh_file = tmp_path / "tri.obj"
+    mesh_file.write_text("v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n")
+    scene_file = tmp_path / "s.toml"
+    scene_file.write_text('[[meshes]]\nbuiltin = "sphere"\n[render]\ncontrols = "gpu"\n')
+    got = {}
+    for name, spec in (("builtin", SPHERE), ("file", str(mesh_file)), ("scene", str(scene_file))):
+        (job,) = batch.plan(batch.expand_inputs([spec]), tmp_path / name)
+        got[name] = scenes.build_scene(job).render.controls
+    assert got == {"builtin": "auto", "file": "auto", "scene": "gpu"}
+    (job,) = batch.plan(batch.expand_inputs([SPHERE]), tmp_path / "cpu", controls="cpu")
+    assert scenes.build_scene(job).render.controls == "cpu"

@@ -83,7 +83,8 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
         "--controls",
         choices=CONTROLS,
         help="walia-singh's control values in numpy (cpu) or the vertex stage (gpu: a new "
-        "view or light set is uniforms only); auto: gpu for a big mesh or many lights",
+        "view or light set is uniforms only); auto (a mesh file's default): gpu for a big "
+        "mesh, many lights or an image of at most 256x256",
     )
     render.add_argument(
         "--format",

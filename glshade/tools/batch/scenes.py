@@ -20,8 +20,15 @@ if TYPE_CHECKING:
     from glshade.scene.lens import Camera
 
 
+#: The render settings a batch gives a mesh file or builtin (a scene file keeps its own):
+#: walia-singh's control values where they measured faster for a dataset's many views
+#: (:data:`glshade.methods.variant.AUTO_GPU_RULE`), since a view is then uniforms only.
+MESH_CONTROLS = "auto"
+
+
 def load_source(src: Source) -> Scene:
-    """The Scene an input describes, before the job's overrides."""
+    """The Scene an input describes, before the job's overrides (a mesh file or builtin
+    with ``controls`` :data:`MESH_CONTROLS`)."""
     from glshade.meshes import builtin, load_mesh
     from glshade.scene.loader import load_scene
 
@@ -30,12 +37,12 @@ def load_source(src: Source) -> Scene:
     if src.kind == "builtin":
         assert src.builtin is not None, "a builtin source has its name"
         mesh = builtin(src.builtin, **dict(src.params))
-        return Scene(meshes=(SceneMesh(mesh),))
+        return Scene(meshes=(SceneMesh(mesh),)).with_render(controls=MESH_CONTROLS)
     assert src.path is not None, f"a {src.kind} source has its path"
     if src.kind == "scene":
         return load_scene(src.path)
     mesh = load_mesh(src.path)
-    return Scene(meshes=(SceneMesh(mesh),))
+    return Scene(meshes=(SceneMesh(mesh),)).with_render(controls=MESH_CONTROLS)
 
 
 def build_scene(job: Job, base: Scene | None = None) -> Scene:
