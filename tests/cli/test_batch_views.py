@@ -16,6 +16,7 @@ from glshade.scene.model import Camera, Light
 from glshade.scene.poses import read_transforms
 from glshade.testing import image_uint8
 from glshade.tools import batch
+from glshade.tools.batch.scenes import MESH_CONTROLS
 from glshade.tools.cli import main
 
 SPHERE = "builtin:sphere:segments=24,rings=8"
@@ -39,7 +40,8 @@ def test_views_write_transforms_json_and_poses_re_render_bit_for_bit(glshade_gl,
     poses = read_transforms(first / "transforms.json")
     mesh = glshade.builtin("sphere", segments=24, rings=8)
     for frame, pose in zip(doc["frames"], poses, strict=True):
-        # the matrix is the camera's, and the image is what the API renders from it
+        # the matrix is the camera's, and the image is what the API renders from it (with
+        # the controls a batch gives a mesh input)
         np.testing.assert_allclose(
             frame["transform_matrix"], cam_mod.camera_to_world(pose.camera), atol=0
         )
@@ -47,7 +49,7 @@ def test_views_write_transforms_json_and_poses_re_render_bit_for_bit(glshade_gl,
             (glshade.SceneMesh(mesh),),
             lights=pose.lights,
             camera=pose.camera,
-            render=glshade.RenderSettings(size=(40, 30), samples=0),
+            render=glshade.RenderSettings(size=(40, 30), samples=0, controls=MESH_CONTROLS),
         )
         np.testing.assert_array_equal(
             np.load(first / frame["file_path"]), glshade_gl.render(scene).color
@@ -94,7 +96,7 @@ def test_a_foreign_poses_file_uses_the_input_lights(glshade_gl, tmp_path):
         (glshade.SceneMesh(glshade.builtin("sphere", segments=24, rings=8)),),
         lights=(Light(),),
         camera=pose.camera,
-        render=glshade.RenderSettings(size=(40, 30), samples=0),
+        render=glshade.RenderSettings(size=(40, 30), samples=0, controls=MESH_CONTROLS),
     )
     got = np.load(out / "sphere_segments24_rings8_v000.npy")
     np.testing.assert_array_equal(got, glshade_gl.render(scene).color)
