@@ -6,6 +6,7 @@
     .venv/bin/python benchmarks/dataset_job.py --base /work/main/.venv/bin/glshade \
         --also-workers 2                              # before/after, and 2 workers
     .venv/bin/python benchmarks/dataset_job.py --split --views 40   # where a view goes
+    .venv/bin/python benchmarks/dataset_job.py --floor --views 40   # how near half it can be
 
 The job: N views around a mesh at 256x256 with MSAA 4 on both sides, each view's colour
 written as a PNG and its depth as a float ``.npy``. glshade runs as its command line does,
@@ -22,6 +23,12 @@ round) and the report gives the median with the min-max of the rounds, and glsha
 wall time as a share of pyrender's median. ``--base`` adds another glshade executable
 (the same job from another tree) and ``--also-workers N`` this glshade with ``--workers N``
 to the same rounds.
+
+``--floor`` runs instead, in this process, per mesh: the batch's views (``Worker.run_many``),
+then the same prepared scene drawn with the raster floor (the MSAA-4 geometry with colour
+writes off, no data pass) and the fragment floor (a constant colour), each per view, and
+pyrender's job, whose loop times its views after the first inside its process: how near
+half of pyrender's view glshade's floors are.
 
 ``--split`` runs instead, in this process, the batch worker's own code on the large mesh
 one view at a time with a timer around each step (the scene for the view, the camera move,
@@ -96,11 +103,16 @@ def pyrender_job(mesh_path: str, views: int, out: str, size: int) -> None:
     cam = scene.add(pyrender.PerspectiveCamera(yfov=math.radians(FOV)))
     renderer = pyrender.OffscreenRenderer(size, size)  # MSAA 4 by default
     Path(out).mkdir(parents=True, exist_ok=True)
+    t0 = None
     for k, eye in enumerate(fibonacci_eyes(centre, radius, views)):
         scene.set_pose(cam, look_at_c2w(eye, centre))
         color, depth = renderer.render(scene)
         Image.fromarray(color).save(Path(out) / f"{k:04d}.png")
         np.save(Path(out) / f"{k:04d}.depth.npy", depth)
+        if k == 0:
+            t0 = time.perf_counter()  # the views after the first: the loop's own pace
+    if t0 is not None and views > 1:
+        print(f"pyrender-view-seconds {(time.perf_counter() - t0) / (views - 1)}", file=sys.stderr)
     renderer.delete()
 
 
@@ -220,6 +232,71 @@ def split(mesh: Path, views: int, size: int, extra: list[str]) -> None:
     )
 
 
+def floors(mesh: Path, views: int, size: int, peers_python: str, rounds: int) -> None:
+    """How near the job can come to half of pyrender's time: per view, in-process, glshade's
+    views as the batch runs them, its raster floor (the same MSAA-4 geometry with colour
+    writes off, no data pass) and fragment floor (a constant colour), against pyrender's
+    own loop (the views after its first, timed inside its process)."""
+    from glshade.tools import batch
+    from glshade.tools.batch import workers
+    from glshade.tools.cli import build_parser
+
+    out = Path(tempfile.mkdtemp(prefix="glshade-floor-"))
+    env = dict(os.environ, PYOPENGL_PLATFORM="egl")
+    try:
+        ns = build_parser().parse_args(batch_args(mesh, views, size, out / "g", []))
+        jobs = batch.plan(
+            batch.expand_inputs(ns.inputs),
+            ns.out,
+            views=ns.views,
+            size=ns.size,
+            samples=ns.samples,
+            outputs=ns.outputs,
+            compression=ns.png_compression,
+        )
+        w = workers.Worker()
+        w.run_many(jobs[:1])
+        r, prepared = w.renderer, w._prepared[1]
+        got: dict[str, list[float]] = {}
+        for _ in range(rounds):
+            t0 = time.perf_counter()
+            w.run_many(jobs[1:])
+            got.setdefault("glshade batch, a view", []).append(
+                (time.perf_counter() - t0) / (len(jobs) - 1)
+            )
+            for floor in ("raster", "fragment"):
+                t0 = time.perf_counter()
+                for _ in jobs[1:]:
+                    r.draw(prepared, floor=floor)
+                got.setdefault(f"glshade {floor} floor", []).append(
+                    (time.perf_counter() - t0) / (len(jobs) - 1)
+                )
+            cmd = [peers_python, str(Path(__file__).resolve()), "--size", str(size)]
+            cmd += ["--pyrender-job", str(mesh), str(views), str(out / "p")]
+            done = subprocess.run(cmd, env=env, capture_output=True, text=True)
+            line = [x for x in done.stderr.splitlines() if x.startswith("pyrender-view-seconds")]
+            if done.returncode != 0 or not line:
+                raise SystemExit(f"dataset_job: the pyrender job failed:\n{done.stderr[-2000:]}")
+            got.setdefault("pyrender, a view", []).append(float(line[0].split()[1]))
+        w.release()
+    finally:
+        shutil.rmtree(out, ignore_errors=True)
+    med = {k: statistics.median(v) for k, v in got.items()}
+    half = 0.5 * med["pyrender, a view"]
+    print(f"{mesh.name}: {views} views at {size}x{size}, MSAA 4, ms per view after the first,")
+    print(
+        f"median (min-max) of {rounds} rounds; the target, half of pyrender's view: "
+        f"{half * 1e3:.1f}"
+    )
+    print("| per view | ms | / pyrender's |")
+    print("| --- | ---: | ---: |")
+    for k, v in got.items():
+        print(
+            f"| {k} | {med[k] * 1e3:.1f} ({min(v) * 1e3:.1f}-{max(v) * 1e3:.1f}) | "
+            f"{med[k] / med['pyrender, a view']:.2f} |"
+        )
+
+
 def batch_args(mesh: Path, views: int, size: int, out: Path, extra: list[str]) -> list[str]:
     """``glshade batch``'s arguments for the job (without the program name)."""
     return [
@@ -273,6 +350,11 @@ def main(argv: list[str] | None = None) -> int:
         help="in this process: split a view of the large mesh into its phases",
     )
     ap.add_argument(
+        "--floor",
+        action="store_true",
+        help="in this process: glshade's view and draw floors against pyrender's own loop",
+    )
+    ap.add_argument(
         "--pyrender-job", nargs=3, metavar=("MESH", "VIEWS", "OUT"), help=argparse.SUPPRESS
     )
     args = ap.parse_args(argv)
@@ -289,6 +371,16 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     if not Path(args.peers_python).exists():
         ap.error(f"{args.peers_python} not found: run benchmarks/peers-setup.sh first")
+    if args.floor:
+        work = Path(tempfile.mkdtemp(prefix="glshade-dataset-job-"))
+        try:
+            if args.meshes in ("both", "small"):
+                floors(BUNNY, args.views, args.size, args.peers_python, args.rounds)
+            if args.meshes in ("both", "large"):
+                floors(large_mesh(work), args.views, args.size, args.peers_python, args.rounds)
+        finally:
+            shutil.rmtree(work, ignore_errors=True)
+        return 0
     env = dict(os.environ, PYOPENGL_PLATFORM="egl")
     work = Path(tempfile.mkdtemp(prefix="glshade-dataset-job-"))
     try:
