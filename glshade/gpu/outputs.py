@@ -175,8 +175,8 @@ def build_targets(ctx, size: tuple[int, int], samples: int, outputs: Sequence[st
         ]
         resolve = add(ctx.framebuffer(cols, add(ctx.depth_renderbuffer(size))))
         draw = data = resolve
-        if samples > 0:
-            colour = add(ctx.renderbuffer(size, 4, samples=samples, dtype="f4"))
+        if samples > 0:  # a texture: the 8-bit pass may resolve it itself (gpu/readback.py)
+            colour = add(ctx.texture(size, 4, samples=samples, dtype="f4"))
             depth = add(ctx.depth_renderbuffer(size, samples=samples))
             draw = add(ctx.framebuffer([colour], depth))
         if data_pass(samples, outputs):

@@ -13,6 +13,12 @@ where the pixel lies at or past the next threshold. Every step is exact in float
 multiplication by 4096 is a power of two, the comparisons are of the same floats), so the
 bytes equal :func:`glshade.imaging.srgb.to_uint8` of the float read bit for bit: the
 colour channels through the sRGB curve (or linear), alpha linear, NaN as 0 and +inf as 1.
+On a software rasterizer the pass can also take the multisampled colour itself
+(:meth:`Encoder8.encode` with ``samples``): it averages each pixel's samples in the order
+and by the operations of Mesa llvmpipe's MSAA resolve (the same floats, bit for bit, which
+``tests/gpu/test_readback.py`` checks), so the resolve's blit and its float target are
+skipped for a render read only as 8 bits. A GPU resolves in its own hardware order, so
+there the blit stays.
 (A blit into an ``SRGB8_ALPHA8`` target with ``GL_FRAMEBUFFER_SRGB`` is faster on Mesa
 llvmpipe but rounds through Mesa's approximate conversion: about 18 % of the pixels of a
 random image come out one step off, so glshade does not use it.)
@@ -46,7 +52,11 @@ void main() {
 """
 
 _FRAGMENT = """#version 330
+#ifdef SAMPLES
+uniform sampler2DMS u_color;  // the multisampled linear float RGBA, resolved here
+#else
 uniform sampler2D u_color;   // the resolved linear float RGBA
+#endif
 uniform sampler2D u_thr;     // (256, 2) R32F thresholds: row 0 colour, row 1 alpha
 uniform usampler2D u_start;  // (4096, 2) R8UI value at each bin's start
 uniform int u_height;
@@ -63,7 +73,14 @@ uint q(float x, int row) {
 
 void main() {
     ivec2 p = ivec2(gl_FragCoord.xy);
-    vec4 c = texelFetch(u_color, ivec2(p.x, u_height - 1 - p.y), 0);  // row 0 on top
+    ivec2 t = ivec2(p.x, u_height - 1 - p.y);  // row 0 on top
+    vec4 c = texelFetch(u_color, t, 0);
+#ifdef SAMPLES
+    // the resolve, as Mesa llvmpipe's blit does it: the samples summed in order, then
+    // times 1/N (exact: N is a power of two)
+    for (int s = 1; s < SAMPLES; ++s) c += texelFetch(u_color, t, s);
+    c *= 1.0 / float(SAMPLES);
+#endif
     o_color = uvec4(q(c.r, 0), q(c.g, 0), q(c.b, 0), q(c.a, 1));
 }
 """
@@ -97,29 +114,41 @@ class Encoder8:
     def __init__(self, ctx: moderngl.Context, limits: gl_limits.GLLimits) -> None:
         self.ctx = ctx
         self.limits = limits
-        self._prog: moderngl.Program | None = None
-        self._vao: moderngl.VertexArray | None = None
+        #: the pass's (program, vertex array) per sample count (0: the resolved texture)
+        self._progs: dict[int, tuple[moderngl.Program, moderngl.VertexArray]] = {}
         self._tables: dict[str, tuple[moderngl.Texture, moderngl.Texture]] = {}
         self._target: tuple[moderngl.Renderbuffer, moderngl.Framebuffer] | None = None
         self._size: tuple[int, int] | None = None
 
     def objects(self) -> list[Any]:
         """The GL objects it holds."""
-        out: list[Any] = [o for o in (self._prog, self._vao) if o is not None]
+        out: list[Any] = [o for pair in self._progs.values() for o in pair]
         for texs in self._tables.values():
             out += list(texs)
         return out + list(self._target or ())
 
-    def _program(self) -> tuple[moderngl.Program, moderngl.VertexArray]:
-        """The pass's program and its (attribute-less) vertex array, made on first use."""
-        if self._prog is None or self._vao is None:
+    def _program(self, samples: int = 0) -> tuple[moderngl.Program, moderngl.VertexArray]:
+        """The pass's program for a colour of ``samples`` (0: resolved) and its
+        (attribute-less) vertex array, made on first use."""
+        got = self._progs.get(samples)
+        if got is None:
             ctx = self.ctx
-            self._prog = prog = ctx.program(vertex_shader=_VERTEX, fragment_shader=_FRAGMENT)
-            self._vao = ctx.vertex_array(prog, [])
+            source = _FRAGMENT
+            if samples:
+                source = source.replace(
+                    "#version 330\n", f"#version 330\n#define SAMPLES {samples}\n"
+                )
+            prog = ctx.program(vertex_shader=_VERTEX, fragment_shader=source)
+            try:
+                vao = ctx.vertex_array(prog, [])
+            except BaseException:
+                prog.release()
+                raise
             uniform(prog, "u_color").value = 0
             uniform(prog, "u_thr").value = 1
             uniform(prog, "u_start").value = 2
-        return self._prog, self._vao
+            got = self._progs[samples] = (prog, vao)
+        return got
 
     def _table_textures(self, encoding: str) -> tuple[moderngl.Texture, moderngl.Texture]:
         texs = self._tables.get(encoding)
@@ -153,11 +182,14 @@ class Encoder8:
         assert self._target is not None  # made above for this size, or kept from the last
         return self._target[1]
 
-    def encode(self, color_texture, size: tuple[int, int], color: str) -> np.ndarray:
-        """(h, w, 4) uint8, row 0 on top: ``color_texture`` (the resolved float RGBA of
-        ``size``) encoded as ``color`` (``"srgb8"`` or ``"linear8"``)."""
+    def encode(
+        self, color_texture, size: tuple[int, int], color: str, samples: int = 0
+    ) -> np.ndarray:
+        """(h, w, 4) uint8, row 0 on top: ``color_texture`` (the float RGBA of ``size``:
+        resolved, or with ``samples`` a multisampled texture of that many samples, resolved
+        in the pass) encoded as ``color`` (``"srgb8"`` or ``"linear8"``)."""
         ctx = self.ctx
-        prog, vao = self._program()
+        prog, vao = self._program(samples)
         thr, start = self._table_textures(ENCODING[color])
         try:
             fbo = self._framebuffer(size)
@@ -190,7 +222,7 @@ class Encoder8:
             for tex in texs:
                 tex.release()
         self._tables.clear()
-        for obj in (self._vao, self._prog):
-            if obj is not None:
-                obj.release()
-        self._vao = self._prog = None
+        for prog, vao in self._progs.values():
+            vao.release()
+            prog.release()
+        self._progs.clear()

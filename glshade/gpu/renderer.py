@@ -106,6 +106,8 @@ class Renderer:
         self._luts: dict[tuple[float, int], moderngl.Texture] = {}
         self._targets = RenderTargets(context.ctx, self.limits)
         self._readback = Encoder8(context.ctx, self.limits)
+        #: (resolve, draw) framebuffers of a draw(resolve=False) not resolved yet
+        self._unresolved: tuple | None = None
 
     # -- lifetime --------------------------------------------------------------------------
     def __enter__(self) -> Renderer:
@@ -127,6 +129,7 @@ class Renderer:
             tex.release()
         self._luts.clear()
         self._targets.release()
+        self._unresolved = None
         self._readback.release()
         if self._owns:
             self.gl.release()
@@ -444,7 +447,12 @@ class Renderer:
                 upload_mod.write_staging(d)
 
     def draw(
-        self, prepared: Prepared, frames: int = 1, finish: bool = True, floor: str | None = None
+        self,
+        prepared: Prepared,
+        frames: int = 1,
+        finish: bool = True,
+        floor: str | None = None,
+        resolve: bool = True,
     ) -> None:
         """Clear and draw a prepared scene into the render target (MSAA resolved).
 
@@ -461,6 +469,12 @@ class Renderer:
             colour), ``"raster"`` the same with colour writes off (depth only). The data
             outputs' pass is left out. What a frame costs above these is its shading
             (``glshade bench --only floor``).
+        resolve : bool
+            ``False`` when only an 8-bit read (``read(color="srgb8")``) follows: on a
+            software rasterizer, with MSAA and data outputs, the colour is then left
+            multisampled and the 8-bit pass resolves it (the same bytes, one pass less;
+            :mod:`glshade.gpu.readback`); a float read resolves it first. Elsewhere the
+            draw resolves as with ``True``.
 
         Raises
         ------
@@ -482,6 +496,10 @@ class Renderer:
         # with MSAA and data outputs, a second single-sampled pass takes them at the pixel
         # centres (glshade.gpu.outputs.build_targets)
         passes = (draw_fbo, data_fbo) if data_fbo is not resolve_fbo else (draw_fbo,)
+        self._unresolved = None
+        # the 8-bit pass resolves the samples itself (only with a data pass: without one
+        # the depth is read from the resolve target, which only the blit fills)
+        leave = not resolve and self.limits.software and len(passes) == 2 and floor is None
         for fbo in passes if floor is None else (draw_fbo,):
             fbo.use()
             progs = [d.prog for d in prepared.draws]
@@ -504,7 +522,9 @@ class Renderer:
                 if floor == "raster":
                     fbo.color_mask = (True,) * 4
                     fbo.use()
-            if fbo is draw_fbo and draw_fbo is not resolve_fbo:
+            if fbo is draw_fbo and draw_fbo is not resolve_fbo and leave:
+                self._unresolved = (resolve_fbo, draw_fbo)
+            elif fbo is draw_fbo and draw_fbo is not resolve_fbo:
                 if finish and self.limits.software:
                     # llvmpipe waits for the draw inside the resolve, with the GIL held:
                     # wait here instead, without it (glshade.gpu.nogil)
@@ -541,14 +561,24 @@ class Renderer:
         """
         expect("prepared", prepared, Prepared, "what Renderer.prepare returned")
         check_color_read(color)
-        self._use()
+        ctx = self._use()
         settings = prepared.scene.render
         size = settings.size
         extra = outputs_mod.targets(prepared.outputs)
-        _, resolve_fbo, data_fbo = self._targets.get(size, settings.samples, prepared.outputs)
+        draw_fbo, resolve_fbo, data_fbo = self._targets.get(
+            size, settings.samples, prepared.outputs
+        )
         color8 = None
-        if color != "float":
-            color8 = self._readback.encode(self._targets.resolved_color, size, color)
+        pending = self._unresolved if self._unresolved and self._unresolved[1] is draw_fbo else None
+        if color != "float" and pending is not None:  # resolved in the 8-bit pass
+            samples = settings.samples
+            color8 = self._readback.encode(draw_fbo.color_attachments[0], size, color, samples)
+        else:
+            if pending is not None:  # draw(resolve=False), read as floats after all
+                ctx.copy_framebuffer(*pending)
+                self._unresolved = None
+            if color != "float":
+                color8 = self._readback.encode(self._targets.resolved_color, size, color)
         colour, depth, out = read_planes(resolve_fbo, data_fbo, size, extra, color == "float")
         if "mask" in prepared.outputs:
             out["mask"] = depth < 1.0

@@ -102,6 +102,58 @@ def test_8bit_read_equals_the_float_read_encoded(glshade_gl, samples, method, ba
     assert repr(s8) == repr(f)
 
 
+@pytest.mark.parametrize("method", ["phong", "walia-singh"])
+@pytest.mark.parametrize("outputs", ["color,depth", "color,depth,id,normal"])
+def test_the_8bit_pass_resolving_the_samples_equals_the_blit(glshade_gl, method, outputs):
+    # draw(resolve=False) with MSAA and a data pass: the 8-bit pass averages the samples
+    # itself on llvmpipe; the bytes are those of the blit's resolve, and a float read
+    # after it still resolves first
+    r = glshade_gl
+    lights = (
+        Light(direction=(-1, -0.4, -1), color=(3.0, 2.5, 2.0)),
+        Light(type="point", position=(2.0, 3.0, 4.0), color=(0.5, 0.5, 0.6)),
+    )
+    base = glshade.from_mesh(glshade.builtin("torus"), size=(101, 67), samples=4, method=method)
+    base = base.with_render(background=(0.3, 0.02, 0.9, 0.4))
+    scene = glshade.Scene(base.meshes, lights=lights, render=base.render)
+    with r.prepare(scene, outputs=outputs) as p:
+        r.draw(p)
+        f = r.read(p)
+        blit = [r.read(p, color=c) for c in ("srgb8", "linear8")]
+        r.draw(p, resolve=False)
+        assert r._unresolved is not None  # software rasterizer: left to the 8-bit pass
+        fused = [r.read(p, color=c) for c in ("srgb8", "linear8")]
+        assert r._unresolved is not None  # 8-bit reads leave the samples as they are
+        after = r.read(p)  # a float read resolves
+        assert r._unresolved is None
+        again = r.read(p, color="srgb8")
+    for a, b in zip(blit, fused, strict=True):
+        np.testing.assert_array_equal(b.color8, a.color8)
+        np.testing.assert_array_equal(b.depth, a.depth)
+        for name in a.outputs:
+            np.testing.assert_array_equal(b.outputs[name], a.outputs[name])
+    np.testing.assert_array_equal(fused[0].color8, to_uint8(f.color))
+    np.testing.assert_array_equal(after.color, f.color)
+    np.testing.assert_array_equal(again.color8, blit[0].color8)
+    # edges were averaged: alpha between the background's and 1
+    assert np.unique(fused[0].color8[..., 3]).size > 2
+
+
+def test_draw_resolves_where_the_8bit_pass_cannot(glshade_gl):
+    # colour alone under MSAA: the depth comes from the resolve target, so the blit runs
+    r = glshade_gl
+    scene = glshade.from_mesh(glshade.builtin("torus"), size=(48, 40), samples=4)
+    with r.prepare(scene) as p:
+        r.draw(p)
+        want = r.read(p, color="srgb8")
+        r.draw(p, resolve=False)
+        assert r._unresolved is None
+        got = r.read(p, color="srgb8")
+    np.testing.assert_array_equal(got.color8, want.color8)
+    np.testing.assert_array_equal(got.depth, want.depth)
+    assert 0 < got.mask.mean() < 1
+
+
 def test_8bit_result_refuses_the_float_colour_and_writes_its_bytes(glshade_gl, tmp_path):
     r = glshade_gl
     scene = glshade.from_mesh(glshade.builtin("sphere"), size=(40, 30), samples=4)
@@ -167,7 +219,10 @@ def test_8bit_renders_leave_no_gl_objects(glshade_gl):
     cached = {id(o) for o in renderer_cached_objects(r)}
     assert [type(o).__name__ for o in live if id(o) not in cached] == []
     assert renderer_cache_sizes(r) == caches
-    assert caches["readback"] == 2 + 4 + 2  # program + VAO, 2 tables x 2 encodings, target
+    # a program + VAO per sample count resolved (0: the resolved colour; an earlier test
+    # may have made the multisampled one), 2 tables x 2 encodings, the target
+    assert 0 in r._readback._progs
+    assert caches["readback"] == 2 * len(r._readback._progs) + 4 + 2
 
 
 def _png(path) -> np.ndarray:

@@ -185,9 +185,11 @@ class Worker:
             self._release_prepared()
             prepared = r.prepare(scene, outputs=names, normal_space=job.normal_space)
             self._prepared = (key, prepared)
-        r.draw(prepared)
-        # an 8-bit PNG colour alone is encoded on the GPU and read as 8 bits (4 B/px)
-        return r.read(prepared, color=color_read(job.output, job.outputs, job.encoding))
+        # an 8-bit PNG colour alone is encoded on the GPU and read as 8 bits (4 B/px); the
+        # draw may then leave the MSAA resolve to that pass (Renderer.draw)
+        color = color_read(job.output, job.outputs, job.encoding)
+        r.draw(prepared, resolve=color == "float")
+        return r.read(prepared, color=color)
 
     def _release_prepared(self) -> None:
         if self._prepared is not None:
