@@ -80,7 +80,7 @@ def test_finish_lets_another_thread_run_and_waits_for_the_draw(backend):
             loops *= 4
         assert waited > 0.05, f"the draw took only {waited:.3f} s at {loops} loops"
         # the other thread ran while this one waited, at a good part of its own pace (with
-        # the GIL held, moderngl's finish lets it run at about 1/60 of it on llvmpipe)
+        # the GIL held, moderngl's finish let it run at 1/20 to 1/60 of it on llvmpipe)
         assert during / waited > 0.1 * free_rate, (during / waited, free_rate)
         # and the draw is done: every pixel written
         assert np.all(pixels.reshape(-1, 4)[:, 1] == np.float32(0.25))
