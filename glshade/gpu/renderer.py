@@ -235,10 +235,9 @@ class Renderer:
             variant_overrides=variant_overrides,
             outputs=outputs,
             normal_space=normal_space,
+            _once=True,  # drawn once: the relights' arrays go before the upload
         )
         try:
-            for d in prepared.draws:  # drawn once: the relights' float64 arrays go now
-                setup.forget_reuse(d.arrays)
             self.draw(prepared)
             result = self.read(prepared, color=color)
             if explain:
@@ -258,6 +257,7 @@ class Renderer:
         variant_overrides: dict | None = None,
         outputs: str | tuple[str, ...] | None = None,
         normal_space: str = "world",
+        _once: bool = False,
     ) -> Prepared:
         """Numpy setup, programs and uploads of a scene, ready to :meth:`draw` many times.
 
@@ -309,7 +309,9 @@ class Renderer:
                 prog = self.programs.get(PROGRAM, defines)  # compile errors first
                 if outputs_mod.data_pass(scene.render.samples, outputs):
                     self.programs.get(PROGRAM, outputs_mod.data_pass_defines(defines))
-                d = upload_mod.make_draw(ctx, self.limits, plan, draw, prog, defines, index)
+                d = upload_mod.make_draw(
+                    ctx, self.limits, plan, draw, prog, defines, index, once=_once
+                )
                 prepared.draws.append(d)
             maps = [s.map for s in plan.shadows if s.map is not None]
             if maps:  # only where a light's map was made

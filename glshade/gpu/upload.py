@@ -32,6 +32,13 @@ Part = tuple[str, str, int]
 #: texture path: triangles [first, stop) and their (data, flags) textures
 Chunk = tuple[int, int, list["moderngl.Texture"]]
 
+#: Triangles per draw call on a software rasterizer (Mesa llvmpipe, softpipe), which waits
+#: for each call to finish before the next: llvmpipe bins every triangle it sets up (about
+#: 48 bytes per fragment input vec4, plus its edges) into scenes that its rasterizer
+#: threads work through behind the setup, and on a large mesh the setup runs ahead by
+#: hundreds of MiB (docs/performance.md, "Memory"). A GPU draws in one call.
+SOFTWARE_CALL_TRIANGLES = 1 << 18
+
 
 class VertexArray:
     """The vertex buffers of one draw and the moderngl vertex arrays over them, one per
@@ -95,6 +102,10 @@ class VertexArray:
         """Draw ``vertices`` vertices (as triangles) from ``first`` with ``prog``."""
         self.instance(prog).render(first=first, vertices=vertices)
 
+    def finish(self) -> None:
+        """Wait until every draw so far has finished (``glFinish``)."""
+        self._ctx.finish()
+
     def objects(self) -> list[Any]:
         """The GL objects held: the vertex arrays, then the buffers."""
         out: list[Any] = [*self._vaos.values(), *(vbo for vbo, _ in self.buffers)]
@@ -135,6 +146,9 @@ class DrawBuffers:
         path) with its vertex arrays.
     chunks : list of (first, stop, textures)
         Texture path: the RGBA32F (and R32UI flags) textures of triangles [first, stop).
+    call_triangles : int
+        Triangles per draw call, each finished before the next (a software rasterizer:
+        :data:`SOFTWARE_CALL_TRIANGLES`); 0 draws each chunk in one call.
     base_texture : moderngl.Texture or None
         The mesh's base-colour texture (``shaders/material.glsl``).
     emissive_texture : moderngl.Texture or None
@@ -145,6 +159,8 @@ class DrawBuffers:
     chunks: list[Chunk] = field(default_factory=list)
     base_texture: moderngl.Texture | None = None
     emissive_texture: moderngl.Texture | None = None
+    #: triangles per draw call, each waited for (0: the whole draw in one call)
+    call_triangles: int = 0
 
     def objects(self) -> list[Any]:
         """Every GL object held (released with :meth:`release`)."""
@@ -240,19 +256,40 @@ class Draw:
     def render(self, prog: moderngl.Program | None = None) -> None:
         """Draw the triangles with ``prog`` (default the draw's own): in one call, or chunk
         by chunk with each chunk's per-triangle textures bound (units 1 and 2, as
-        :func:`~glshade.gpu.bind.bind_draw` sets)."""
+        :func:`~glshade.gpu.bind.bind_draw` sets).
+
+        With :attr:`DrawBuffers.call_triangles` the triangles go in calls of that many,
+        each finished (``glFinish``) before the next, so that a software rasterizer holds
+        one call's binned triangles at a time; the pictures are the same (same order,
+        same depth tests). The texture path fetched per pixel stays one call a chunk: its
+        ``gl_PrimitiveID`` counts from the chunk's first triangle.
+        """
         prog = self.prog if prog is None else prog
         vertices = self.buffers.vertices
         if not self.chunks:
-            set_uniform(prog, "u_out_tri_base", 0)  # the triangle output (gpu.outputs)
-            vertices.render(prog, vertices=3 * self.geom.count)
+            self._calls(prog, 0, self.geom.count)
             return
+        split = not (self.variant.texture and not self.variant.vertex_fetch)
         for a, b, texs in self.chunks:
             for unit, tex in enumerate(texs, start=UNIT_TRI):
                 tex.use(unit)
             set_uniform(prog, "u_tri_base", a)
-            set_uniform(prog, "u_out_tri_base", a)
-            vertices.render(prog, first=3 * a, vertices=3 * (b - a))
+            if split:
+                self._calls(prog, a, b)
+            else:
+                set_uniform(prog, "u_out_tri_base", a)
+                vertices.render(prog, first=3 * a, vertices=3 * (b - a))
+
+    def _calls(self, prog: moderngl.Program, a: int, b: int) -> None:
+        """Triangles [a, b) in calls of :attr:`DrawBuffers.call_triangles` (or one)."""
+        vertices = self.buffers.vertices
+        step = self.buffers.call_triangles or max(1, b - a)
+        for first in range(a, b, step):
+            if first > a:
+                vertices.finish()
+            stop = min(b, first + step)
+            set_uniform(prog, "u_out_tri_base", first)  # the triangle output (gpu.outputs)
+            vertices.render(prog, first=3 * first, vertices=3 * (stop - first))
 
     def describe(self) -> dict[str, Any]:
         """What ``RenderResult.info["draws"]`` says of this draw."""
@@ -283,8 +320,16 @@ def make_draw(
     prog: moderngl.Program,
     defines: dict[str, object],
     index: int,
+    *,
+    once: bool = False,
 ) -> Draw:
     """Set up one mesh's draw in numpy and upload it for ``prog``.
+
+    ``once``: the draw is drawn as it is and never relit nor moved (a
+    :meth:`~glshade.Renderer.render`): the float64 geometry and the relight cache go
+    before the upload (:func:`~glshade.geometry.setup.forget_reuse`) and the host copy of
+    the per-triangle data after it, so that the upload and the draw find only the GL's
+    copies alive.
 
     Raises
     ------
@@ -292,9 +337,15 @@ def make_draw(
         The GL refused a buffer or texture (too large): nothing made stays.
     """
     arrays = setup.setup_draw(plan, draw)
+    if once:
+        setup.forget_reuse(arrays)
     uniforms = draw.method.uniforms(draw.item, plan.offset, plan.scale)
     buffers = upload_draw(ctx, limits, draw, arrays, prog)
-    return Draw(draw, _uploaded(arrays), prog, defines, index, uniforms, buffers)
+    arrays = _uploaded(arrays, once)
+    records = buffers.vertices.records
+    if records is not None:  # the vertex arrays read the layout only, not the values
+        buffers.vertices.records = (records[0], arrays.staging)
+    return Draw(draw, arrays, prog, defines, index, uniforms, buffers)
 
 
 def upload_draw(
@@ -315,7 +366,7 @@ def upload_draw(
     variant, staging = plan.variant, arrays.staging
     name = plan.item.mesh.name
     hint = "render fewer triangles (or fewer lights) at a time"
-    out = DrawBuffers(VertexArray(ctx))
+    out = DrawBuffers(VertexArray(ctx), call_triangles=call_triangles(limits))
     try:
         gv = arrays.corners
         what = f"the {gv.nbytes / 2**20:.0f} MiB vertex buffer of {name!r}"
@@ -339,10 +390,31 @@ def upload_draw(
     return out
 
 
-def _uploaded(arrays: setup.DrawArrays) -> setup.DrawArrays:
+def _uploaded(arrays: setup.DrawArrays, once: bool = False) -> setup.DrawArrays:
     """``arrays`` without the host copy of the per-corner records once they are in their
-    vertex buffer (36 to 72 bytes a triangle, never read again)."""
-    return replace(arrays, corners=np.empty((0, *arrays.corners.shape[1:]), np.float32))
+    vertex buffer (36 to 72 bytes a triangle, never read again); with ``once`` without the
+    per-triangle upload arrays either (a relight would rewrite them), which keep their
+    widths, so that :attr:`Draw.layout` still tells the bytes per triangle."""
+    corners = np.empty((0, *arrays.corners.shape[1:]), np.float32)
+    if not once:
+        return replace(arrays, corners=corners)
+    st = arrays.staging
+
+    def empty(a: np.ndarray | None) -> np.ndarray | None:
+        return None if a is None else np.empty((0, *a.shape[1:]), a.dtype)
+
+    st = replace(
+        st, records=empty(st.records), texels=empty(st.texels), flag_texels=empty(st.flag_texels)
+    )
+    shade = replace(arrays.shade, tri=None, flags=None)  # views into the staging arrays
+    return replace(arrays, corners=corners, staging=st, shade=shade)
+
+
+def call_triangles(limits: GLLimits) -> int:
+    """Triangles per draw call for this GL: :data:`SOFTWARE_CALL_TRIANGLES` on Mesa's
+    software rasterizers (llvmpipe, softpipe), else 0 (one call)."""
+    name = limits.renderer.lower()
+    return SOFTWARE_CALL_TRIANGLES if "llvmpipe" in name or "softpipe" in name else 0
 
 
 def _attribute(prog: moderngl.Program, name: str) -> moderngl.Attribute:

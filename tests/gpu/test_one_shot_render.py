@@ -36,3 +36,42 @@ def test_render_drops_the_float64_geometry_before_its_draw(glshade_gl, monkeypat
         kept = glshade_gl.read(p).color
         assert p.draws[0].geom.keypoint_rows is not None
     np.testing.assert_array_equal(image, kept)
+
+
+def test_render_uploads_with_no_float64_geometry_and_draws_with_no_host_copies(
+    glshade_gl, monkeypatch
+):
+    from glshade.gpu import upload
+
+    scene = _scene().with_render(samples=4)  # the data pass: a second program's vertex array
+    outs = "depth,triangle"
+    seen = {}
+    real_upload, real_draw = upload.upload_draw, type(glshade_gl).draw
+
+    def upload_draw(ctx, limits, plan, arrays, prog):
+        seen["upload"] = (arrays.geom.keypoint_rows, arrays.geom.corners.blocks, arrays.cache)
+        return real_upload(ctx, limits, plan, arrays, prog)
+
+    def draw(self, prepared, *a, **k):
+        (d,) = prepared.draws
+        records = d.buffers.vertices.records
+        assert records is not None
+        seen["draw"] = (d.staging.nbytes, d.arrays.corners.nbytes, d.shade.tri, records[1])
+        seen["layout"] = d.layout
+        return real_draw(self, prepared, *a, **k)
+
+    monkeypatch.setattr(upload, "upload_draw", upload_draw)
+    monkeypatch.setattr(type(glshade_gl), "draw", draw)
+    once = glshade_gl.render(scene, outputs=outs)
+    assert seen["upload"] == (None, {}, {})
+    staging_bytes, corner_bytes, tri, staging = seen["draw"]
+    assert staging_bytes == corner_bytes == 0 and tri is None
+    assert staging.nbytes == 0  # the vertex arrays keep the layout, not the values
+    with glshade_gl.prepare(scene, outputs=outs) as p:  # a prepared scene keeps its copies
+        assert p.draws[0].staging.nbytes > 0
+        assert seen["layout"] == p.draws[0].layout  # the widths stay: the bytes a triangle
+        glshade_gl.draw(p)
+        kept = glshade_gl.read(p)
+    assert once.color.tobytes() == kept.color.tobytes()
+    for name in outs.split(","):
+        assert once.outputs[name].tobytes() == kept.outputs[name].tobytes(), name
