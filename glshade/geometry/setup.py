@@ -129,7 +129,7 @@ def geometry(
         kn = rows.blocks[(sl.start, sl.stop)]
         if corner is None:
             for k in range(3):  # corners and components, never triangles
-                index = vn.welded[sl, k]
+                index = np.ascontiguousarray(vn.welded[sl, k])  # one copy for three takes
                 for c in range(3):
                     np.take(vn.rows[c], index, out=kn[c, k])
         else:
@@ -368,10 +368,14 @@ class DrawArrays:
         return self.corners.nbytes + self.staging.nbytes
 
 
-def setup_draw(plan: ScenePlan, draw: DrawPlan) -> DrawArrays:
+def setup_draw(plan: ScenePlan, draw: DrawPlan, *, once: bool = False) -> DrawArrays:
     """Everything a draw uploads, in numpy: normals (and keypoints when the method asks),
     the method's per-triangle data written into the float32 upload arrays, and the
-    per-corner records."""
+    per-corner records.
+
+    ``once``: the draw is never relit nor moved: the keypoint normals (144 bytes a
+    triangle) go as soon as the method has read them, before the per-corner records are
+    made, unless those take the vertex normals from them."""
     geom = geometry(draw.item, plan.offset, draw.method.keypoints, plan.scale)
     staging = Staging.of(draw.variant, geom.count)
     assert draw.item.material is not None, "SceneMesh fills a missing material from the file"
@@ -387,6 +391,8 @@ def setup_draw(plan: ScenePlan, draw: DrawPlan) -> DrawArrays:
         cache=cache,
         scale=plan.scale,
     )
+    if once and not draw.variant.vertex_normals:
+        geom = replace(geom, keypoint_rows=None)
     gv, parts = corner_records(draw.variant, geom)
     if draw.variant.vertex_color or draw.variant.texcoords:
         extra, more = surface.corner_attributes(

@@ -336,7 +336,7 @@ def make_draw(
     RenderError
         The GL refused a buffer or texture (too large): nothing made stays.
     """
-    arrays = setup.setup_draw(plan, draw)
+    arrays = setup.setup_draw(plan, draw, once=once)
     if once:
         setup.forget_reuse(arrays)
     uniforms = draw.method.uniforms(draw.item, plan.offset, plan.scale)

@@ -75,3 +75,23 @@ def test_render_uploads_with_no_float64_geometry_and_draws_with_no_host_copies(
     assert once.color.tobytes() == kept.color.tobytes()
     for name in outs.split(","):
         assert once.outputs[name].tobytes() == kept.outputs[name].tobytes(), name
+
+
+def test_render_drops_the_keypoint_normals_before_the_corner_records(glshade_gl, monkeypatch):
+    from glshade.geometry import setup
+
+    scene = _scene()
+    seen = []
+    real = setup.corner_records
+
+    def corner_records(variant, geom):
+        seen.append(geom.keypoint_rows)
+        return real(variant, geom)
+
+    monkeypatch.setattr(setup, "corner_records", corner_records)
+    once = glshade_gl.render(scene).color
+    with glshade_gl.prepare(scene) as p:
+        glshade_gl.draw(p)
+        kept = glshade_gl.read(p).color
+    assert seen[0] is None and seen[1] is not None  # render, then prepare
+    np.testing.assert_array_equal(once, kept)
