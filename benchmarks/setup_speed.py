@@ -16,6 +16,15 @@ per tree.
 With several ``--tree``, every round runs one subprocess per tree in turn (each with
 that tree's ``.venv/bin/python``), so the load of a shared machine falls on all of them
 alike: compare the trees' figures as ratios within one run.
+
+``--memory`` prints the peak RSS of one 1024² MSAA-4 render of a 1.32M-triangle sphere
+(and pyrender's with ``--peers-python``); ``--phases`` prints, for the same render in this
+tree, the RSS and its high-water mark (``VmRSS``, ``VmHWM`` of ``/proc/self/status``) at
+each step's start and end: where the peak is reached. ``--calls`` times the draw of a
+prepared 1.32M-triangle sphere in one call and in the software rasterizer's calls of
+:data:`glshade.gpu.upload.SOFTWARE_CALL_TRIANGLES`, interleaved. ``--breakdown`` runs the
+1M-triangle setups on one thread (``GLSHADE_THREADS=1``, ``OPENBLAS_NUM_THREADS=1``) and
+prints the CPU seconds of each step, summed over its calls (medians of ``--repeats``).
 """
 
 from __future__ import annotations
@@ -118,6 +127,158 @@ def peak_rss(method: str, segments: int = 1150) -> dict:
     glshade.Renderer().render(scene)
     peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     return {"method": method, "triangles": len(mesh.faces), "mesh_mib": before, "peak_mib": peak}
+
+
+def _status() -> tuple[int, int]:
+    """(VmRSS, VmHWM) of this process in MiB."""
+    got = {}
+    with open("/proc/self/status") as f:
+        for line in f:
+            key, _, value = line.partition(":")
+            if key in ("VmRSS", "VmHWM"):
+                got[key] = int(value.split()[0]) // 1024
+    return got["VmRSS"], got["VmHWM"]
+
+
+def peak_phases(method: str, segments: int = 1150) -> list:
+    """:func:`peak_rss`'s render with (step, RSS MiB, high-water MiB) at the start and end
+    of every step: the numpy geometry, the shading, the corner records, the release of the
+    float64 arrays, the upload, the draw (to ``glFinish``) and the read."""
+    import functools
+
+    import glshade
+    from glshade.geometry import setup
+    from glshade.gpu import renderer, upload
+    from glshade.meshes import builtin
+
+    marks = [("start", *_status())]
+
+    def timed(owner, name: str, finish: bool = False) -> None:
+        real = getattr(owner, name)
+
+        @functools.wraps(real)
+        def step(*a, **k):
+            marks.append((f"> {name}", *_status()))
+            out = real(*a, **k)
+            if finish:
+                a[0].ctx.finish()
+            marks.append((f"< {name}", *_status()))
+            return out
+
+        setattr(owner, name, step)
+
+    for name in ("geometry", "shading", "corner_records", "forget_reuse"):
+        timed(setup, name)
+    timed(upload, "upload_draw")
+    timed(renderer.Renderer, "draw", finish=True)
+    timed(renderer.Renderer, "read")
+    mesh = builtin("sphere", segments=segments, rings=segments // 2 + 1)
+    scene = glshade.from_mesh(mesh, size=(1024, 1024), samples=4, method=method)
+    marks.append(("mesh built", *_status()))
+    glshade.Renderer().render(scene)
+    marks.append(("end", *_status()))
+    return marks
+
+
+#: (module, function) of the setup's steps that --breakdown times
+STEPS = (
+    ("glshade.geometry.setup", "geometry"),
+    ("glshade.geometry.normals.CornerRows", "gather"),
+    ("glshade.geometry.normals", "vertex_normals"),
+    ("glshade.geometry.normals", "face_normals"),
+    ("glshade.geometry.normals", "_position_groups"),
+    ("glshade.geometry.keypoints", "midpoint_rows"),
+    ("glshade.geometry.setup", "shading"),
+    ("glshade.geometry.controls", "eye_terms"),
+    ("glshade.geometry.controls", "directional_controls"),
+    ("glshade.geometry.controls", "light_cull_bits"),
+    ("glshade.geometry.setup", "corner_records"),
+    ("glshade.geometry.setup", "setup_draw"),
+)
+
+
+def breakdown(repeats: int) -> list[dict]:
+    """CPU seconds of each of :data:`STEPS` in one setup of the 1M-triangle sphere (this
+    process; the caller sets one thread), per method, medians of ``repeats``."""
+    import functools
+    import importlib
+
+    from glshade.geometry import setup
+    from glshade.meshes import builtin
+    from glshade.scene.model import Camera
+    from glshade.tools.bench.config import _lights, scene_for
+
+    spent: dict[str, float] = {}
+    for where, name in STEPS:
+        if where.endswith(".CornerRows"):
+            owner = importlib.import_module(where.removesuffix(".CornerRows")).CornerRows
+        else:
+            owner = importlib.import_module(where)
+        real = getattr(owner, name)
+
+        def step(*a, _real=real, _name=name, **k):
+            c = time.process_time()
+            try:
+                return _real(*a, **k)
+            finally:
+                spent[_name] = spent.get(_name, 0.0) + time.process_time() - c
+
+        setattr(owner, name, functools.wraps(real)(step))
+    mesh = builtin("sphere", segments=SIZES["1M"], rings=SIZES["1M"] // 2 + 1)
+    rows = []
+    for method in METHODS:
+        scene = scene_for(mesh, method, 64, Camera(eye=(0.0, 0.3, 3.2)), _lights(1))
+        plan = setup.plan_scene(scene)
+        setup.setup_draw(plan, plan.draws[0])  # warm-up
+        runs = []
+        for _ in range(repeats):
+            spent.clear()
+            arrays = setup.setup_draw(plan, plan.draws[0])
+            runs.append(dict(spent))
+            del arrays
+        steps = {n: statistics.median(r.get(n, 0.0) for r in runs) for _, n in STEPS}
+        rows.append({"method": method, "triangles": len(mesh.faces), "steps": steps})
+    return rows
+
+
+def draw_calls(segments: int, rounds: int) -> list[dict]:
+    """Draw time (to ``glFinish``) of a prepared sphere at 1024², MSAA 4, in one call and in
+    calls of :data:`~glshade.gpu.upload.SOFTWARE_CALL_TRIANGLES`, interleaved; medians of
+    ``rounds`` (ms), and whether the two images are the same bytes."""
+    import glshade
+    from glshade.gpu import upload
+    from glshade.meshes import builtin
+
+    mesh = builtin("sphere", segments=segments, rings=segments // 2 + 1)
+    r = glshade.Renderer()
+    rows = []
+    for method in METHODS:
+        scene = glshade.from_mesh(mesh, size=(1024, 1024), samples=4, method=method)
+        with r.prepare(scene) as p:
+            (d,) = p.draws
+            got: dict[int, list[float]] = {0: [], upload.SOFTWARE_CALL_TRIANGLES: []}
+            images = {}
+            for k in range(rounds + 1):
+                for n, times in got.items():
+                    d.buffers.call_triangles = n
+                    t = time.perf_counter()
+                    r.draw(p)
+                    r.ctx.finish()
+                    if k:  # the first round compiles
+                        times.append(time.perf_counter() - t)
+                    else:
+                        images[n] = r.read(p).color.tobytes()
+            one, calls = (statistics.median(v) for v in got.values())
+            rows.append(
+                {
+                    "method": method,
+                    "triangles": len(mesh.faces),
+                    "one_ms": 1e3 * one,
+                    "calls_ms": 1e3 * calls,
+                    "same": len(set(images.values())) == 1,
+                }
+            )
+    return rows
 
 
 def write_sphere(path: str, segments: int = 1150) -> int:
@@ -245,6 +406,23 @@ def main(argv: list[str] | None = None) -> int:
         ".venv-peers), to render the same sphere with pyrender in the same rounds",
     )
     ap.add_argument(
+        "--phases",
+        action="store_true",
+        help="instead: RSS and its high-water mark at each step of --memory's render "
+        "(this tree, a fresh process per method)",
+    )
+    ap.add_argument(
+        "--breakdown",
+        action="store_true",
+        help="instead: CPU seconds of each setup step at 1M triangles on one thread",
+    )
+    ap.add_argument(
+        "--calls",
+        action="store_true",
+        help="instead: the draw of a 1.32M-triangle sphere in one call and in the software "
+        "rasterizer's calls, interleaved (medians of --rounds)",
+    )
+    ap.add_argument(
         "--controls",
         action="store_true",
         help="instead: walia-singh's first image and camera move with numpy and GPU control "
@@ -252,6 +430,32 @@ def main(argv: list[str] | None = None) -> int:
     )
     args = ap.parse_args(argv)
     sizes = args.sizes.split(",")
+    tree0 = (args.tree or [str(Path(__file__).resolve().parent.parent)])[0]
+    if args.phases:
+        for method in METHODS:
+            print(f"{method}: step, RSS MiB, high-water MiB")
+            for step, rss, hwm in _child(tree0, "peak_phases(sys.argv[2])", method):
+                print(f"  {step:18s} {rss:6d} {hwm:6d}")
+        return 0
+    if args.breakdown:
+        import os
+
+        os.environ.update(GLSHADE_THREADS="1", OPENBLAS_NUM_THREADS="1")  # for the child
+        rows = _child(tree0, "breakdown(int(sys.argv[2]))", str(args.repeats))
+        print("| step | " + " | ".join(f"{r['method']} CPU ms" for r in rows) + " |")
+        print("| --- |" + " ---: |" * len(rows))
+        for _, name in STEPS:
+            print(f"| {name} | " + " | ".join(f"{1e3 * r['steps'][name]:.0f}" for r in rows) + " |")
+        return 0
+    if args.calls:
+        print("| method | triangles | one call ms | calls ms | same image |")
+        print("| --- | ---: | ---: | ---: | --- |")
+        for row in _child(tree0, "draw_calls(1150, int(sys.argv[2]))", str(args.rounds)):
+            print(
+                f"| {row['method']} | {row['triangles']} | {row['one_ms']:.0f} "
+                f"| {row['calls_ms']:.0f} | {row['same']} |"
+            )
+        return 0
     if args.controls:
         tree = (args.tree or [str(Path(__file__).resolve().parent.parent)])[0]
         print("| triangles | lights | size | controls | first image s | camera move + draw s |")
