@@ -34,7 +34,8 @@ class DrawStats:
     texture_path : bool
         The per-triangle data go up as textures (too many lights for the attributes).
     draw_calls : int
-        Draw calls a frame (texture path: one per chunk of rows).
+        Draw calls a frame (texture path: one per chunk of rows; a software rasterizer
+        draws a large mesh in several, :data:`~glshade.gpu.upload.SOFTWARE_CALL_TRIANGLES`).
     bytes_per_triangle : dict of str to int
         ``geometry`` and ``shading`` or ``texture`` (as ``info["draws"]``).
     geometry_bytes, staging_bytes : int
@@ -70,7 +71,7 @@ class DrawStats:
             effects=v.effects,
             controls=where,
             texture_path=bool(v.texture),
-            draw_calls=max(1, len(d.chunks)),
+            draw_calls=d.calls,
             bytes_per_triangle=dict(d.layout),
             geometry_bytes=d.geometry_bytes,
             staging_bytes=int(d.staging.nbytes),

@@ -265,31 +265,42 @@ class Draw:
         ``gl_PrimitiveID`` counts from the chunk's first triangle.
         """
         prog = self.prog if prog is None else prog
-        vertices = self.buffers.vertices
         if not self.chunks:
             self._calls(prog, 0, self.geom.count)
             return
-        split = not (self.variant.texture and not self.variant.vertex_fetch)
         for a, b, texs in self.chunks:
             for unit, tex in enumerate(texs, start=UNIT_TRI):
                 tex.use(unit)
             set_uniform(prog, "u_tri_base", a)
-            if split:
-                self._calls(prog, a, b)
-            else:
-                set_uniform(prog, "u_out_tri_base", a)
-                vertices.render(prog, first=3 * a, vertices=3 * (b - a))
+            self._calls(prog, a, b)
+
+    @property
+    def _split(self) -> bool:
+        """Whether the calls may split a chunk (not where ``gl_PrimitiveID`` indexes the
+        chunk's texture per pixel)."""
+        return not (self.variant.texture and not self.variant.vertex_fetch)
+
+    def _spans(self, a: int, b: int) -> list[tuple[int, int]]:
+        """The triangle ranges of the calls that draw [a, b)."""
+        step = self.buffers.call_triangles if self._split else 0
+        step = step or max(1, b - a)
+        return [(first, min(b, first + step)) for first in range(a, b, step)]
 
     def _calls(self, prog: moderngl.Program, a: int, b: int) -> None:
-        """Triangles [a, b) in calls of :attr:`DrawBuffers.call_triangles` (or one)."""
+        """Triangles [a, b) in the calls of :meth:`_spans`, each finished before the next."""
         vertices = self.buffers.vertices
-        step = self.buffers.call_triangles or max(1, b - a)
-        for first in range(a, b, step):
+        for first, stop in self._spans(a, b):
             if first > a:
                 vertices.finish()
-            stop = min(b, first + step)
             set_uniform(prog, "u_out_tri_base", first)  # the triangle output (gpu.outputs)
             vertices.render(prog, first=3 * first, vertices=3 * (stop - first))
+
+    @property
+    def calls(self) -> int:
+        """Draw calls a frame (at least one): one a texture chunk, more on a software
+        rasterizer (:attr:`DrawBuffers.call_triangles`)."""
+        ranges = [(a, b) for a, b, _ in self.chunks] or [(0, self.geom.count)]
+        return max(1, sum(len(self._spans(a, b)) for a, b in ranges))
 
     def describe(self) -> dict[str, Any]:
         """What ``RenderResult.info["draws"]`` says of this draw."""

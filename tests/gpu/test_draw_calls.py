@@ -30,7 +30,8 @@ def _scene(method: str, samples: int) -> Scene:
 
 def _frames(r, scene, overrides, step, monkeypatch):
     """The colour and outputs of one call, then of calls of ``step`` triangles, from one
-    prepared scene; and how many calls a frame made."""
+    prepared scene; the calls of that last frame, the triangles, and the calls a frame
+    that :meth:`Prepared.stats` tells."""
     calls = []
     real = upload.VertexArray.render
 
@@ -48,7 +49,7 @@ def _frames(r, scene, overrides, step, monkeypatch):
             r.draw(p)
             res = r.read(p)
             got.append((res.color.tobytes(), {k: v.tobytes() for k, v in res.outputs.items()}))
-        return got, list(calls), d.geom.count
+        return got, list(calls), d.geom.count, p.stats().draws[0].draw_calls
 
 
 @pytest.mark.parametrize("samples", [0, 4])
@@ -63,12 +64,13 @@ def _frames(r, scene, overrides, step, monkeypatch):
 )
 def test_calls_give_the_pictures_of_one_call(glshade_gl, monkeypatch, method, path, samples):
     scene = _scene(method, samples)
-    (one, split), calls, m = _frames(glshade_gl, scene, PATHS[path], 333, monkeypatch)
+    (one, split), calls, m, told = _frames(glshade_gl, scene, PATHS[path], 333, monkeypatch)
     assert split[0] == one[0]
     assert split[1].keys() == one[1].keys() == set(OUTS.split(","))
     for name in one[1]:
         assert split[1][name] == one[1][name], name
     passes = 2 if samples else 1  # the data pass draws again under MSAA
+    assert told * passes == len(calls)
     if path == "texture-pixel":  # gl_PrimitiveID counts per call: one call a texture chunk
         assert len(calls) == passes
     else:
