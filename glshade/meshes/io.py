@@ -1,6 +1,8 @@
 """Reading mesh files (OBJ, PLY, STL, OFF, GLB/glTF) into a :class:`~glshade.meshes.mesh.Mesh`.
 
-trimesh does the parsing. Files are read with ``process=False``: vertices are neither
+trimesh does the parsing, except for the plain OBJ and PLY files that
+:mod:`glshade.meshes.native` reads with numpy to the same result without importing
+trimesh (and scipy with it). Files are read with ``process=False``: vertices are neither
 welded nor reordered here (the normals code welds by position), so an OBJ split along UV
 seams, or an STL with three vertices per triangle, keeps its vertex count.
 :func:`load_meshes` keeps a scene's (glTF, multi-material OBJ) parts apart, each with its
@@ -333,6 +335,11 @@ def load_meshes(
         while len(_LAST_SCENE) > 16:
             _LAST_SCENE.pop(next(iter(_LAST_SCENE)))
         return got.parts
+    from glshade.meshes.native import read_native
+
+    native = read_native(path, ext, data, loader)
+    if native is not None:  # a plain OBJ or PLY, read without importing trimesh
+        return native
     import glshade.meshes.attributes as attributes
     from glshade.meshes.lazy import import_trimesh
 
