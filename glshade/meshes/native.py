@@ -9,20 +9,24 @@ it does not read exactly as trimesh would; that file is then read by trimesh as 
 
 Read here:
 
-- **OBJ** made only of ``v x y z`` lines (three numbers), ``f a b c`` triangles with
-  positive position indices, ``#`` comment lines, ``s`` lines and empty lines, in ASCII
-  with LF or CRLF line ends. As trimesh does with ``process=False``, the vertices no face
-  uses are dropped and the faces renumbered (the kept vertices stay in file order).
+- **OBJ** made only of ``v x y z`` lines (three numbers), ``f`` lines of positive
+  position indices (triangles, quads and larger polygons, triangulated in trimesh's
+  order), ``#`` comment lines, ``s``, ``o`` and ``g`` lines and empty lines, in ASCII with
+  LF or CRLF line ends (trimesh, not splitting objects or groups, reads such a file as one
+  part whatever its ``o`` and ``g`` lines say). As trimesh does with ``process=False``,
+  the vertices no face uses are dropped and the faces renumbered (the kept vertices stay
+  in file order).
 - **PLY** in ``ascii``, ``binary_little_endian`` or ``binary_big_endian``: a ``vertex``
   element with float or double ``x y z`` and optionally ``nx ny nz`` (float or double)
   and ``red green blue`` (``alpha``) as uchar, then a ``face`` element with one list
-  property ``vertex_indices`` (or ``vertex_index``) whose every count is 3.
+  property ``vertex_indices`` (or ``vertex_index``) of integers whose counts are all 3 or
+  all 4 (quads split as trimesh splits them).
 
-Anything else declines: OBJ texture coordinates, normals, vertex colours, polygons,
-objects, groups, materials, line continuations, non-ASCII bytes, comments after data on a
-line; PLY texture files and coordinates, other elements or properties, polygons, a body
-whose length or line count does not match the header, a face index outside the vertex
-list (trimesh's path names those errors as it always did).
+Anything else declines: OBJ texture coordinates, normals, vertex colours, faces all of
+one size above four, materials, line continuations, non-ASCII bytes, comments after data
+on a line; PLY texture files and coordinates, other elements or properties, mixed or
+larger polygons, a body whose length or line count does not match the header, a face
+index outside the vertex list (trimesh's path names those errors as it always did).
 
 ``GLSHADE_MESH_READER=trimesh`` turns this reader off (every file goes to trimesh).
 """
@@ -30,7 +34,6 @@ list (trimesh's path names those errors as it always did).
 from __future__ import annotations
 
 import os
-import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -164,12 +167,6 @@ def _floats(text: bytes, count: int) -> np.ndarray | None:
 
 # --- OBJ ---------------------------------------------------------------------------------
 
-_OBJ_V_REST = re.compile(rb"^v ([^\n]*)", re.MULTILINE)
-_OBJ_V3 = re.compile(
-    rb"^v [^ \t\n]+[ \t]+[^ \t\n]+[ \t]+[^ \t\n]+[ \t]*$", re.MULTILINE
-)  # exactly three fields
-_OBJ_F_REST = re.compile(rb"^f ([^\n]*)", re.MULTILINE)
-_OBJ_F3 = re.compile(rb"^f [0-9]+[ \t]+[0-9]+[ \t]+[0-9]+[ \t]*$", re.MULTILINE)
 # text trimesh reads in a way this reader does not follow (materials found anywhere in
 # the text, line continuations, its "+e"/"-e" rewrite of the vertex text)
 _OBJ_DECLINE = (b"mtllib", b"usemtl", b"\\")
@@ -199,37 +196,104 @@ def obj_arrays(data: bytes) -> Parsed | None:
     if ((buf < 32) & (buf != 10) & (buf != 9)).any() or (buf == 127).any():
         return None
     padded = np.concatenate([buf, np.frombuffer(b"\n\n", dtype=np.uint8)])
-    starts = np.concatenate([[0], np.flatnonzero(buf == 10) + 1])
-    starts = starts[starts < len(buf)]
+    ends = np.flatnonzero(padded[: len(buf) + 1] == 10)  # the newline ending each line
+    starts = np.concatenate([[0], ends[:-1] + 1])
     c0, c1 = padded[starts], padded[starts + 1]
-    keyword = (c1 == 32) & ((c0 == ord("v")) | (c0 == ord("f")) | (c0 == ord("s")))
+    keyword = (c1 == 32) & np.isin(c0, np.frombuffer(b"vfsog", dtype=np.uint8))
     if not (keyword | (c0 == 10) | (c0 == ord("#"))).all():
         return None
-    n_v = int(((c0 == ord("v")) & keyword).sum())
-    n_f = int(((c0 == ord("f")) & keyword).sum())
+    is_v, is_f = keyword & (c0 == ord("v")), keyword & (c0 == ord("f"))
+    n_v, n_f = int(is_v.sum()), int(is_f.sum())
     if n_v == 0 or n_f == 0:
         return None  # trimesh's path reports the missing triangles
-    if len(_OBJ_V3.findall(data)) != n_v or len(_OBJ_F3.findall(data)) != n_f:
+    line_kind = np.where(is_v, 1, 0) + np.where(is_f, 2, 0)
+    byte_kind = np.repeat(line_kind.astype(np.uint8), ends - starts + 1)[: len(buf)]
+    text = buf.copy()
+    text[starts[keyword]] = 32  # the keyword letters, now blanks between the fields
+    v_bytes = text[byte_kind == 1]
+    f_bytes = text[byte_kind == 2]
+    if _tokens_per_line(v_bytes).tolist() != [3] * n_v:
         return None
-    v_text = b" ".join(_OBJ_V_REST.findall(data))
+    sizes = _tokens_per_line(f_bytes)
+    if len(sizes) != n_f or sizes.min() < 3:
+        return None
+    v_text = v_bytes.tobytes()
     if b"+e" in v_text or b"-e" in v_text:
-        return None
+        return None  # trimesh rewrites those before parsing
     v = _floats(v_text, 3 * n_v)
-    if v is None:
+    corners = _whole_numbers(f_bytes, int(sizes.sum()))
+    if v is None or corners is None or (corners < 1).any() or (corners > n_v).any():
         return None
-    f_text = b" ".join(_OBJ_F_REST.findall(data))
-    try:
-        corners = np.fromstring(f_text.decode("ascii"), sep=" ", dtype=np.int64)
-    except ValueError:
+    faces = _obj_triangles(corners - 1, sizes)
+    if faces is None:
         return None
-    if corners.size != 3 * n_f or (corners < 1).any() or (corners > n_v).any():
-        return None
-    faces = corners.reshape(-1, 3) - 1
     used = np.zeros(n_v, dtype=bool)
     used[faces] = True
     renumber = np.zeros(n_v, dtype=np.int64)
     renumber[used] = np.arange(int(used.sum()))
     return Parsed(v.reshape(-1, 3)[used], renumber[faces])
+
+
+def _quads_split(quads: np.ndarray) -> np.ndarray:
+    """(2n, 3) int64: trimesh's triangles of (n, 4) quads, every quad's (0, 1, 2) first,
+    then every quad's (2, 3, 0) (``trimesh.geometry.triangulate_quads``)."""
+    return np.vstack((quads[:, [0, 1, 2]], quads[:, [2, 3, 0]])).astype(np.int64)
+
+
+def _obj_triangles(corners: np.ndarray, sizes: np.ndarray) -> np.ndarray | None:
+    """(m, 3) int64 triangles of OBJ faces, in trimesh's order, or None.
+
+    ``corners`` holds the faces' 0-based indices one after the other, ``sizes`` each
+    face's corner count (>= 3). All triangles or all quads are read by trimesh as one
+    array (quads split by :func:`_quads_split`); mixed sizes line by line, a quad as
+    (0, 1, 2), (2, 3, 0) and a larger polygon as the fan (0, i + 1, i + 2). Faces all of
+    one size above four (trimesh fans them elsewhere) decline."""
+    if (sizes == 3).all():
+        return corners.reshape(-1, 3)
+    if (sizes == 4).all():
+        return _quads_split(corners.reshape(-1, 4))
+    if (sizes == sizes[0]).all():
+        return None
+    count = sizes - 2  # triangles per face
+    face = np.repeat(np.arange(len(sizes)), count)
+    k = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)
+    first = np.repeat(np.cumsum(sizes) - sizes, count)
+    tri = np.stack([first, first + k + 1, first + k + 2], axis=1)
+    second_half = (sizes[face] == 4) & (k == 1)
+    tri[second_half] = first[second_half, None] + np.array([2, 3, 0])
+    return corners[tri]
+
+
+def _blank(buf: np.ndarray) -> np.ndarray:
+    """(n,) bool: which bytes of ``buf`` (uint8) are spaces, tabs, CR or LF."""
+    return (buf == 32) | (buf == 9) | (buf == 13) | (buf == 10)
+
+
+def _token_bounds(buf: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Start and end (exclusive) offsets of the blank-separated tokens of ``buf``."""
+    solid = np.concatenate([[False], ~_blank(buf), [False]]).view(np.int8)
+    edges = np.diff(solid)
+    return np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
+
+
+def _tokens_per_line(buf: np.ndarray) -> np.ndarray:
+    """(lines,) int64: how many tokens each LF-ended line of ``buf`` holds."""
+    newlines = np.flatnonzero(buf == 10)
+    first, _ = _token_bounds(buf)
+    return np.bincount(np.searchsorted(newlines, first), minlength=len(newlines))
+
+
+def _whole_numbers(buf: np.ndarray, count: int) -> np.ndarray | None:
+    """The ``count`` blank-separated decimal numbers of ``buf`` (uint8) as int64, or None
+    when a token is not made of digits alone or the count differs. Below 2**53 (every
+    index the callers keep) each equals the float64 ``np.fromstring`` parses from it."""
+    if (((buf < 48) | (buf > 57)) & ~_blank(buf)).any():
+        return None
+    try:
+        values = np.fromstring(buf.tobytes().decode("ascii"), sep=" ", dtype=np.int64)
+    except ValueError:
+        return None
+    return values if values.size == count else None
 
 
 # --- PLY ---------------------------------------------------------------------------------
@@ -377,6 +441,8 @@ def ply_arrays(data: bytes) -> Parsed | None:
     faces = faces.astype(np.int64)
     if faces.min() < 0 or faces.max() >= head.n_vertices:
         return None  # trimesh's path names the face
+    if faces.shape[1] == 4:
+        faces = _quads_split(faces)
     names = {name for name, _ in head.vertex}
 
     def stack(keys: tuple[str, ...]) -> np.ndarray:
@@ -391,43 +457,54 @@ def ply_arrays(data: bytes) -> Parsed | None:
 
 
 def _ply_binary_body(head: _Header, body: bytes) -> tuple[dict, np.ndarray] | None:
-    """The vertex columns and (m, 3) face indices of a binary body, or None when its
-    length does not match the header or a face is not a triangle."""
+    """The vertex columns and (m, 3) or (m, 4) face indices of a binary body, or None
+    when its length does not match the header or the faces are not all triangles or all
+    quads."""
     vertex = np.dtype(head.vertex)
     v_size = head.n_vertices * vertex.itemsize
     count = np.dtype(head.count_type)
-    face = np.dtype([("count", count), ("index", np.dtype(head.index_type), (3,))])
+    if len(body) < v_size + count.itemsize:
+        return None
+    width = int(np.frombuffer(body, dtype=count, count=1, offset=v_size)[0])
+    if width not in (3, 4):
+        return None
+    face = np.dtype([("count", count), ("index", np.dtype(head.index_type), (width,))])
     if len(body) != v_size + head.n_faces * face.itemsize:
         return None  # trimesh reports a file of unexpected length
     vertices = np.frombuffer(body, dtype=vertex, count=head.n_vertices)
     faces = np.frombuffer(body, dtype=face, count=head.n_faces, offset=v_size)
-    if (faces["count"] != 3).any():
-        return None
+    if (faces["count"] != width).any():
+        return None  # mixed sizes: trimesh reads them all as the first one's
     return {name: vertices[name] for name, _ in head.vertex}, faces["index"]
 
 
 def _ply_ascii_body(head: _Header, body: bytes) -> tuple[dict, np.ndarray] | None:
     """The vertex columns and (m, 3) face indices of an ASCII body, or None when its
     lines do not hold the declared rows (one per line, every field present, nothing else
-    but blank lines after them) or a face is not a triangle."""
-    if not body.isascii() or body.count(b"\r") != body.count(b"\r\n"):
+    but blank lines after them) or the faces are not all triangles or all quads of whole
+    numbers."""
+    if not body.isascii() or (b"\r" in body and body.count(b"\r") != body.count(b"\r\n")):
         return None
     buf = np.frombuffer(body, dtype=np.uint8)
-    space = (buf == 32) | (buf == 9) | (buf == 13) | (buf == 10)
-    if ((buf < 32) & ~space).any():
+    if ((buf < 32) & ~_blank(buf)).any():
         return None
-    token = np.flatnonzero(~space & np.concatenate([[True], space[:-1]]))
-    line_of = np.searchsorted(np.flatnonzero(buf == 10), token, side="right")
     width = len(head.vertex)
     n_v, n_f = head.n_vertices, head.n_faces
-    expect = np.concatenate([np.full(n_v, width, dtype=np.int64), np.full(n_f, 4, dtype=np.int64)])
-    per_line = np.bincount(line_of, minlength=len(expect))
-    if len(per_line) != len(expect) or not np.array_equal(per_line, expect):
+    per_line = _tokens_per_line(buf)
+    if len(per_line) <= n_v or per_line[n_v] not in (4, 5):
         return None
-    values = _floats(body, len(token))
-    if values is None:
+    corners = int(per_line[n_v]) - 1  # 3 or 4 on every face line
+    expect = np.concatenate([np.full(n_v, width), np.full(n_f, corners + 1)])
+    if len(per_line) < len(expect) or not np.array_equal(per_line[: len(expect)], expect):
         return None
-    rows = values[: n_v * width].reshape(n_v, width)
+    if per_line[len(expect) :].any():
+        return None  # more rows than declared
+    split = int(np.flatnonzero(buf == 10)[n_v - 1]) + 1  # the first face line
+    values = _floats(body[:split], n_v * width)
+    face_rows = _whole_numbers(buf[split:], (corners + 1) * n_f)
+    if values is None or face_rows is None:
+        return None
+    rows = values.reshape(n_v, width)
     columns = {}
     for k, (name, code) in enumerate(head.vertex):
         column = rows[:, k]
@@ -436,11 +513,10 @@ def _ply_ascii_body(head: _Header, body: bytes) -> tuple[dict, np.ndarray] | Non
         if code[1] == "u" and (column > 255).any():
             return None  # beyond uchar (trimesh wraps it)
         columns[name] = column.astype(code)
-    face_rows = values[n_v * width :].reshape(n_f, 4)
-    if (face_rows[:, 0] != 3).any():
+    face_rows = face_rows.reshape(n_f, corners + 1)
+    if (face_rows[:, 0] != corners).any():
         return None
     index = face_rows[:, 1:]
-    top = min(n_v - 1, np.iinfo(np.dtype(head.index_type)).max)
-    if not ((index == np.floor(index)) & (index >= 0) & (index <= top)).all():
-        return None  # not whole, out of range, or beyond the index type (trimesh wraps it)
+    if index.max() > min(n_v - 1, np.iinfo(np.dtype(head.index_type)).max):
+        return None  # out of range, or beyond the index type (trimesh wraps it)
     return columns, index.astype(head.index_type)

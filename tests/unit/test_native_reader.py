@@ -112,16 +112,16 @@ def write_ply(
             " ".join(repr(float(x)) if isinstance(x, float) else str(x) for x in row)
             for row in zip(*[c.tolist() for c in columns], strict=True)
         ]
-        lines += [f"3 {a} {b} {c}" for a, b, c in faces.tolist()]
+        lines += [" ".join(map(str, [len(row), *row])) for row in faces.tolist()]
         out += (newline.join(lines) + newline).encode()
     else:
         vdt = np.dtype([(k, end + types[t]) for k, t in props])
         v = np.empty(len(vertices), dtype=vdt)
         for (k, _), c in zip(props, columns, strict=True):
             v[k] = c
-        fdt = np.dtype([("n", end + types[count]), ("i", end + types[index], (3,))])
+        fdt = np.dtype([("n", end + types[count]), ("i", end + types[index], (faces.shape[1],))])
         f = np.empty(len(faces), dtype=fdt)
-        f["n"] = 3
+        f["n"] = faces.shape[1]
         f["i"] = faces
         out += v.tobytes() + f.tobytes()
     path.write_bytes(out)
@@ -238,7 +238,9 @@ PLY_TEXTS = {
     # name: (bytes, native takes it)
     "exponents-tabs": (_ply_text("0 0 0\n1e0\t0 -0.0\n0 1.5E-1 +2\n3 0 1 2\n"), True),
     "blank-lines-after": (_ply_text(TRI + "3 0 1 2\n\n\n"), True),
-    "quad": (_ply_text("0 0 0\n1 0 0\n0 1 0\n1 1 0\n4 0 1 2 3\n", nv=4), False),
+    "quads": (_ply_text("0 0 0\n1 0 0\n0 1 0\n1 1 0\n4 0 1 2 3\n4 3 2 1 0\n", nv=4, nf=2), True),
+    "mixed": (_ply_text("0 0 0\n1 0 0\n0 1 0\n1 1 0\n4 0 1 2 3\n3 3 2 1\n", nv=4, nf=2), False),
+    "quad-count-says-3": (_ply_text("0 0 0\n1 0 0\n0 1 0\n1 1 0\n3 0 1 2 3\n", nv=4), False),
     "blank-line-inside": (_ply_text("0 0 0\n\n1 0 0\n0 1 0\n3 0 1 2\n"), False),
     "two-rows-on-a-line": (_ply_text("0 0 0 1 0 0\n0 1 0\n3 0 1 2\n"), False),
     "junk-after": (_ply_text(TRI + "3 0 1 2\n7\n"), False),
@@ -328,13 +330,26 @@ OBJ_TEXTS = {
     "no-final-newline": (b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3", True),
     "faces-before-vertices-end": (b"v 0 0 0\nv 1 0 0\nf 1 2 3\nv 0 1 0\nf 3 2 1\n", True),
     "trailing-comment": (b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3 # c\n", False),
-    "quad": (b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 4 3\n", False),
+    "quads": (b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 4 3\nf 4 3 2 1\n", True),
+    "mixed-polygons": (
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nv 2 2 0\nv 3 1 0\n"
+        b"f 1 2 4 3\nf 1 2 3\nf 1 2 4 6 5 3\nf 2 4 6 5\nf 6 5 4 2 1\n",
+        True,
+    ),
+    "pentagons": (b"v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 2 0\nf 1 2 3 4 5\n", False),
+    "two-corner-face": (b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2\n", False),
     "texcoords": (b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1\n", False),
     "normals": (b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//1\n", False),
     "w": (b"v 0 0 0 1\nv 1 0 0 1\nv 0 1 0 1\nf 1 2 3\n", False),
     "colours": (b"v 0 0 0 1 0 0\nv 1 0 0 0 1 0\nv 0 1 0 0 0 1\nf 1 2 3\n", False),
-    "object": (b"o a\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", False),
-    "group": (b"v 0 0 0\nv 1 0 0\nv 0 1 0\ng a\nf 1 2 3\n", False),
+    "object": (b"o a\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", True),
+    "group": (b"v 0 0 0\nv 1 0 0\nv 0 1 0\ng a\nf 1 2 3\n", True),
+    "objects-and-groups": (
+        b"o a\nv 0 0 0\nv 1 0 0\nv 0 1 0\ng x y\nf 1 2 3\n"
+        b"o b\nv 5 0 0\nv 6 0 0\nv 5 1 0\ng z\nf 4 5 6\nf 1 5 6\n",
+        True,
+    ),
+    "points-and-lines": (b"v 0 0 0\nv 1 0 0\nv 0 1 0\nl 1 2\np 3\nf 1 2 3\n", False),
     "usemtl-in-comment": (b"# usemtl x\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", False),
     "continuation": (b"v 0 0 0\nv 1 0 \\\n0\nv 0 1 0\nf 1 2 3\n", False),
     "leading-blank": (b"v 0 0 0\nv 1 0 0\n  v 0 1 0\nf 1 2 3\n", False),
@@ -390,10 +405,13 @@ def obj_files(draw) -> bytes:
         if draw(st.integers(0, 5)) == 0:
             lines.append(draw(st.sampled_from(["# note", "", "s 1", "s off"])))
     m = draw(st.integers(1, 10))
-    corners = draw(st.lists(st.integers(1, n), min_size=3 * m, max_size=3 * m))
-    for k in range(m):
-        a, b, c = corners[3 * k : 3 * k + 3]
-        lines.append(f"f {a}{draw(sep)}{b}{draw(sep)}{c}")
+    sizes = draw(st.sampled_from([[3], [4], [3, 4], [3, 4, 5, 7]]))
+    drawn = [draw(st.sampled_from(sizes)) for _ in range(m)]
+    if min(drawn) > 4:
+        drawn.append(3)  # faces all of one size above four are left to trimesh
+    for size in drawn:
+        corners = [str(draw(st.integers(1, n))) for _ in range(size)]
+        lines.append("f " + "".join(c + draw(sep) for c in corners[:-1]) + corners[-1])
     newline = draw(st.sampled_from(["\n", "\r\n"]))
     return (newline.join(lines) + draw(st.sampled_from(["", newline]))).encode()
 
@@ -420,11 +438,14 @@ def test_random_obj_equal(tmp_path, monkeypatch, data):
     count=st.sampled_from(["uchar", "int", "ushort"]),
     index=st.sampled_from(["int", "uint"]),
     extras=st.sampled_from(["", "n", "c3", "c4", "nc4"]),
+    corners=st.sampled_from([3, 4]),
 )
-def test_random_ply_equal(tmp_path, monkeypatch, n, m, seed, fmt, coord, count, index, extras):
+def test_random_ply_equal(
+    tmp_path, monkeypatch, n, m, seed, fmt, coord, count, index, extras, corners
+):
     rng = np.random.default_rng(seed)
     v = rng.normal(scale=10.0 ** rng.integers(-3, 6), size=(n, 3))
-    f = rng.integers(0, n, (m, 3))
+    f = rng.integers(0, n, (m, corners))
     normals = rng.normal(size=(n, 3)) if "n" in extras else None
     width = 4 if "c4" in extras else 3
     rgba = rng.integers(0, 256, (n, width), dtype=np.uint8) if "c" in extras else None
