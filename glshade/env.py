@@ -228,6 +228,14 @@ declare(
     " a file whose declared contents need more is refused before anything is allocated.",
 )
 declare(
+    "GLSHADE_MESH_READER",
+    _choice("auto", "trimesh"),
+    "auto",
+    "one of: auto, trimesh",
+    "Who parses OBJ and PLY files: auto (glshade's numpy reader where it reads the file"
+    " exactly as trimesh would, else trimesh) or trimesh (always).",
+)
+declare(
     "GLSHADE_REQUIRE_GL",
     _flag,
     False,

@@ -33,12 +33,12 @@ index outside the vertex list (trimesh's path names those errors as it always di
 
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
+from glshade import env
 from glshade.errors import MeshError
 from glshade.meshes.mesh import Mesh
 from glshade.meshes.policy import Loader, printable
@@ -46,10 +46,8 @@ from glshade.meshes.policy import Loader, printable
 __all__ = ["READER_ENV", "Parsed", "obj_arrays", "ply_arrays", "read_native"]
 
 READER_ENV = "GLSHADE_MESH_READER"
-"""Environment variable: ``auto`` (the default: OBJ and PLY read here where possible) or
-``trimesh`` (every file read by trimesh)."""
-
-_READERS = ("auto", "trimesh")
+"""Environment variable (declared in :mod:`glshade.env`): ``auto`` (the default: OBJ and
+PLY read here where possible) or ``trimesh`` (every file read by trimesh)."""
 
 
 @dataclass(frozen=True)
@@ -70,21 +68,6 @@ class Parsed:
     faces: np.ndarray
     normals: np.ndarray | None = None
     rgb: np.ndarray | None = None
-
-
-def reader_choice() -> str:
-    """The value of :data:`READER_ENV` (``auto`` when unset).
-
-    Raises
-    ------
-    MeshError
-        The variable holds something else.
-    """
-    raw = os.environ.get(READER_ENV, "")
-    choice = raw.strip().lower() or "auto"
-    if choice not in _READERS:
-        raise MeshError(f"{READER_ENV} = {raw!r}: one of {', '.join(_READERS)}")
-    return choice
 
 
 def read_native(path: Path, ext: str, data: bytes, loader: Loader) -> list[Mesh] | None:
@@ -110,10 +93,11 @@ def read_native(path: Path, ext: str, data: bytes, loader: Loader) -> list[Mesh]
     Raises
     ------
     MeshError
-        NaN or Inf coordinates or normals (as the trimesh path words it), or a bad
-        :data:`READER_ENV`.
+        NaN or Inf coordinates or normals (as the trimesh path words it).
+    EnvError
+        :data:`READER_ENV` holds something else than ``auto`` or ``trimesh``.
     """
-    if reader_choice() == "trimesh":
+    if env.get(READER_ENV) == "trimesh":
         return None
     if ext == "obj":
         got = obj_arrays(data)

@@ -19,7 +19,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from glshade.errors import MeshError
+from glshade.errors import EnvError, MeshError
 from glshade.meshes.io import _checked, load_meshes
 from glshade.meshes.native import READER_ENV, read_native
 from glshade.meshes.policy import Loader, current
@@ -162,7 +162,9 @@ def test_trimesh_switch_imports_trimesh():
 
 def test_bad_switch_is_an_error(monkeypatch):
     monkeypatch.setenv(READER_ENV, "fast")
-    with pytest.raises(MeshError, match="GLSHADE_MESH_READER = 'fast': one of auto, trimesh"):
+    with pytest.raises(
+        EnvError, match="GLSHADE_MESH_READER='fast' is not allowed; use one of: auto, trimesh"
+    ):
         load_meshes(BUNNY)
 
 
