@@ -9,24 +9,29 @@ it does not read exactly as trimesh would; that file is then read by trimesh as 
 
 Read here:
 
-- **OBJ** made only of ``v x y z`` lines (three numbers), ``f`` lines of positive
-  position indices (triangles, quads and larger polygons, triangulated in trimesh's
-  order), ``#`` comment lines, ``s``, ``o`` and ``g`` lines and empty lines, in ASCII with
-  LF or CRLF line ends (trimesh, not splitting objects or groups, reads such a file as one
-  part whatever its ``o`` and ``g`` lines say). As trimesh does with ``process=False``,
-  the vertices no face uses are dropped and the faces renumbered (the kept vertices stay
-  in file order).
+- **OBJ** made only of ``v x y z`` lines (three numbers), ``vt`` (two or three numbers,
+  the same on every line) and ``vn`` lines, ``f`` lines whose corners all have one form
+  (``a``, ``a/b``, ``a//c`` or ``a/b/c``, positive indices within the records), as
+  triangles, quads or larger polygons (triangulated in trimesh's order), ``#`` comment
+  lines, ``s``, ``o`` and ``g`` lines and empty lines, in ASCII with LF or CRLF line ends
+  (trimesh, not splitting objects or groups, reads such a file as one part whatever its
+  ``o`` and ``g`` lines say). As trimesh does with ``process=False``: without texture or
+  normal indices, the vertices no face uses are dropped and the faces renumbered (the
+  kept vertices stay in file order); with them, a vertex is made per distinct (position,
+  texture, normal) corner, in the order trimesh's ``unmerge_faces`` gives them (its
+  algorithm followed step by step, with the same numpy calls).
 - **PLY** in ``ascii``, ``binary_little_endian`` or ``binary_big_endian``: a ``vertex``
   element with float or double ``x y z`` and optionally ``nx ny nz`` (float or double)
   and ``red green blue`` (``alpha``) as uchar, then a ``face`` element with one list
   property ``vertex_indices`` (or ``vertex_index``) of integers whose counts are all 3 or
   all 4 (quads split as trimesh splits them).
 
-Anything else declines: OBJ texture coordinates, normals, vertex colours, faces all of
-one size above four, materials, line continuations, non-ASCII bytes, comments after data
-on a line; PLY texture files and coordinates, other elements or properties, mixed or
-larger polygons, a body whose length or line count does not match the header, a face
-index outside the vertex list (trimesh's path names those errors as it always did).
+Anything else declines: OBJ vertex colours or a fourth coordinate, corners of mixed
+forms or referring to records the file lacks, faces all of one size above four,
+materials, line continuations, non-ASCII bytes, comments after data on a line; PLY
+texture files and coordinates, other elements or properties, mixed or larger polygons, a
+body whose length or line count does not match the header, a face index outside the
+vertex list (trimesh's path names those errors as it always did).
 
 ``GLSHADE_MESH_READER=trimesh`` turns this reader off (every file goes to trimesh).
 """
@@ -94,7 +99,8 @@ def read_native(path: Path, ext: str, data: bytes, loader: Loader) -> list[Mesh]
 
 def _mesh(path: Path, got: Parsed, loader: Loader) -> Mesh:
     """The :class:`Mesh` :func:`glshade.meshes.attributes.mesh_from_trimesh` makes of the
-    same arrays (identity transform, no texture, no material)."""
+    same arrays (identity transform, no texture, no material; texture coordinates are
+    carried, and not listed as used, as there)."""
     from glshade.meshes.attributes import _unit
     from glshade.meshes.texture import srgb_to_linear
 
@@ -113,6 +119,7 @@ def _mesh(path: Path, got: Parsed, loader: Loader) -> Mesh:
             name=printable(path.stem),
             normals=normals,
             colors=colors,
+            uvs=got.uvs,
             material={},
             source=str(path),
             report={"used": used, "ignored": list(loader.dropped)},

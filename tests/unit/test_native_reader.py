@@ -193,6 +193,42 @@ def test_trimesh_exported_ply(tmp_path, monkeypatch, encoding, normals, colours)
     assert mesh.report["used"] == ["vertex normals"] * normals + ["vertex colours"] * colours
 
 
+@pytest.mark.parametrize("normals", [False, True])
+def test_trimesh_exported_obj(tmp_path, monkeypatch, normals):
+    import trimesh
+
+    tm = trimesh.load(BUNNY, force="mesh", process=False)
+    if normals:
+        assert tm.vertex_normals.shape == (1839, 3)  # computed: the export writes them
+    text = trimesh.exchange.obj.export_obj(tm, include_normals=normals, include_texture=False)
+    assert ("vn " in text) is normals
+    path = tmp_path / "exported.obj"
+    path.write_text(text)
+    (mesh,) = check(path, monkeypatch, native=True)
+    assert (mesh.normals is not None) is normals
+
+
+def test_obj_with_texture_coordinates_and_normals(tmp_path, monkeypatch):
+    """The bunny with a vt per vertex and a vn per face corner: every corner's vertex is
+    split where its (position, texture, normal) tuple differs, as trimesh splits it."""
+    v, f = _bunny_arrays()
+    rng = np.random.default_rng(5)
+    vt = rng.random((len(v), 2))
+    vn = rng.normal(size=(len(f), 3))
+    lines = [f"v {x!r} {y!r} {z!r}" for x, y, z in v.tolist()]
+    lines += [f"vt {a!r} {b!r}" for a, b in vt.tolist()]
+    lines += [f"vn {a!r} {b!r} {c!r}" for a, b, c in vn.tolist()]
+    lines += [
+        "f " + " ".join(f"{i + 1}/{i + 1}/{k + 1}" for i in row) for k, row in enumerate(f.tolist())
+    ]
+    path = tmp_path / "uv.obj"
+    path.write_text("\n".join(lines) + "\n")
+    (mesh,) = check(path, monkeypatch, native=True)
+    assert mesh.uvs is not None and mesh.normals is not None
+    assert len(mesh.vertices) > len(v)  # split at the per-face normals
+    assert np.array_equal(mesh.vertices[mesh.faces], v[f])  # the same triangles
+
+
 def test_coloured_ball_of_the_tests(tmp_path, monkeypatch):
     path, rgb = vertex_coloured_ball(tmp_path)
     (mesh,) = check(path, monkeypatch, native=True)
@@ -340,8 +376,31 @@ OBJ_TEXTS = {
     ),
     "pentagons": (b"v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 0 2 0\nf 1 2 3 4 5\n", False),
     "two-corner-face": (b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\nf 1 2\n", False),
-    "texcoords": (b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1\n", False),
-    "normals": (b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//1\n", False),
+    "texcoords": (b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/1 3/1\n", True),
+    "normals": (b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//1 2//1 3//1\n", True),
+    "seam": (
+        b"v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nvt 0 0\nvt 1 0\nvt 0 1\nvt .5 .5\n"
+        b"vn 0 0 1\nvn 0 0 -1\nf 1/1/1 2/2/1 3/3/1\nf 2/4/2 4/1/2 3/3/1\nf 3/3/1 1/1/1 4/2/2\n",
+        True,
+    ),
+    "uvw-quads": (
+        b"v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nvt 0 0 0\nvt 1 0 0\nvt 1 1 0\n"
+        b"f 1/1 2/2 3/3 4/1\nf 4/3 3/2 2/1 1/1\n",
+        True,
+    ),
+    "mixed-sizes-normals": (
+        b"v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nv 2 2 0\nvn 0 0 1\nvn 1 0 0\n"
+        b"f 1//1 2//2 3//1 4//2\nf 1//2 2//1 5//2\nf 5//1 4//2 3//1 2//2 1//1\n",
+        True,
+    ),
+    "unreferenced-vt-vn": (b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\nf 1 2 3\n", True),
+    "mixed-forms": (b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvn 0 0 1\nf 1/1 2//1 3/1\n", False),
+    "no-vt-lines": (b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1/1 2/1 3/1\n", False),
+    "vt-out-of-range": (b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/1 2/2 3/1\n", False),
+    "vn-zero": (b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvn 0 0 1\nf 1//0 2//1 3//1\n", False),
+    "trailing-slash": (b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nf 1/ 2/ 3/\n", False),
+    "vt-widths-differ": (b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt 0 0\nvt 0 0 0\nf 1/1 2/2 3/1\n", False),
+    "nan-texcoord": (b"v 0 0 0\nv 1 0 0\nv 0 1 0\nvt nan 0\nf 1/1 2/1 3/1\n", None),
     "w": (b"v 0 0 0 1\nv 1 0 0 1\nv 0 1 0 1\nf 1 2 3\n", False),
     "colours": (b"v 0 0 0 1 0 0\nv 1 0 0 0 1 0\nv 0 1 0 0 0 1\nf 1 2 3\n", False),
     "object": (b"o a\nv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", True),
@@ -369,6 +428,9 @@ def test_obj_texts(tmp_path, monkeypatch, name):
     if name == "nan":
         with pytest.raises(MeshError, match=r"t\.obj: t: vertex 1 is not finite"):
             _native_takes(path)  # read natively; the Mesh check names the vertex
+    elif native is None:
+        with pytest.raises(MeshError, match=r"t\.obj: t: uvs of vertex \d is not finite"):
+            _native_takes(path)
     else:
         assert _native_takes(path) is native
     _same_outcome(path, monkeypatch)
@@ -406,20 +468,35 @@ def obj_files(draw) -> bytes:
         lines.append("v " + draw(sep).join(xyz) + draw(st.sampled_from(["", " ", "\t"])))
         if draw(st.integers(0, 5)) == 0:
             lines.append(draw(st.sampled_from(["# note", "", "s 1", "s off"])))
-    m = draw(st.integers(1, 10))
+    form = draw(st.sampled_from(["a", "a/b", "a//c", "a/b/c"]))
+    n_vt = draw(st.integers(1, 6)) if "/b" in form else draw(st.integers(0, 2))
+    n_vn = draw(st.integers(1, 6)) if "c" in form else draw(st.integers(0, 2))
+    vt_width = draw(st.sampled_from([2, 3]))
+    for _ in range(n_vt):
+        lines.append("vt " + " ".join(num(draw(_numbers)) for _ in range(vt_width)))
+    for _ in range(n_vn):
+        lines.append("vn " + " ".join(num(draw(_numbers)) for _ in range(3)))
+    m = draw(st.integers(1, 40))
     sizes = draw(st.sampled_from([[3], [4], [3, 4], [3, 4, 5, 7]]))
     drawn = [draw(st.sampled_from(sizes)) for _ in range(m)]
     if min(drawn) > 4:
         drawn.append(3)  # faces all of one size above four are left to trimesh
+
+    def corner() -> str:
+        a = draw(st.integers(1, n))
+        b = draw(st.integers(1, max(n_vt, 1)))
+        c = draw(st.integers(1, max(n_vn, 1)))
+        return {"a": f"{a}", "a/b": f"{a}/{b}", "a//c": f"{a}//{c}", "a/b/c": f"{a}/{b}/{c}"}[form]
+
     for size in drawn:
-        corners = [str(draw(st.integers(1, n))) for _ in range(size)]
+        corners = [corner() for _ in range(size)]
         lines.append("f " + "".join(c + draw(sep) for c in corners[:-1]) + corners[-1])
     newline = draw(st.sampled_from(["\n", "\r\n"]))
     return (newline.join(lines) + draw(st.sampled_from(["", newline]))).encode()
 
 
 @settings(
-    max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+    max_examples=80, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )
 @given(data=obj_files())
 def test_random_obj_equal(tmp_path, monkeypatch, data):
