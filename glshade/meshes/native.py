@@ -22,16 +22,18 @@ Read here:
   algorithm followed step by step, with the same numpy calls).
 - **PLY** in ``ascii``, ``binary_little_endian`` or ``binary_big_endian``: a ``vertex``
   element with float or double ``x y z`` and optionally ``nx ny nz`` (float or double)
-  and ``red green blue`` (``alpha``) as uchar, then a ``face`` element with one list
-  property ``vertex_indices`` (or ``vertex_index``) of integers whose counts are all 3 or
-  all 4 (quads split as trimesh splits them).
+  and ``red green blue`` (``alpha``) as uchar (other scalar properties, such as a
+  scanner's ``confidence``, are ignored, as trimesh ignores them), then a ``face``
+  element with one list property ``vertex_indices`` (or ``vertex_index``) of integers
+  whose counts are all 3 or all 4 (quads split as trimesh splits them).
 
 Anything else declines: OBJ vertex colours or a fourth coordinate, corners of mixed
 forms or referring to records the file lacks, faces all of one size above four,
 materials, line continuations, non-ASCII bytes, comments after data on a line; PLY
-texture files and coordinates, other elements or properties, mixed or larger polygons, a
-body whose length or line count does not match the header, a face index outside the
-vertex list (trimesh's path names those errors as it always did).
+texture files and coordinates, vertex list properties, other elements, face properties
+besides the index list, mixed or larger polygons, a body whose length or line count does
+not match the header, a face index outside the vertex list (trimesh's path names those
+errors as it always did).
 
 ``GLSHADE_MESH_READER=trimesh`` turns this reader off (every file goes to trimesh).
 """

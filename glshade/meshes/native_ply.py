@@ -54,6 +54,8 @@ _VERTEX_KINDS = {
     **dict.fromkeys((*_RGB, "alpha"), ("u1",)),
 }
 _INDEX_NAMES = ("vertex_indices", "vertex_index")
+# vertex properties trimesh reads as texture coordinates
+_TEXCOORD = ("texture_u", "texture_v", "u", "v", "s", "t")
 
 
 @dataclass(frozen=True)
@@ -120,8 +122,10 @@ def _ply_header(data: bytes) -> _Header | None:
         if len(words) != 2 or words[0] not in _PLY_TYPES:
             return None
         name, code = words[1].decode(), _PLY_TYPES[words[0]]
-        if code not in _VERTEX_KINDS.get(name, ()) or name in dict(vertex):
+        if name in _TEXCOORD or name in dict(vertex):
             return None
+        if name in _VERTEX_KINDS and code not in _VERTEX_KINDS[name]:
+            return None  # other properties (a scanner's confidence...) are ignored
         vertex.append((name, endian + code))
     names = {name for name, _ in vertex}
     if not names >= set(_POSITION):
@@ -232,6 +236,8 @@ def _ply_ascii_body(head: _Header, body: bytes) -> tuple[dict, np.ndarray] | Non
     rows = values.reshape(n_v, width)
     columns = {}
     for k, (name, code) in enumerate(head.vertex):
+        if name not in _VERTEX_KINDS:
+            continue  # ignored, as trimesh ignores it
         column = rows[:, k]
         if code[1] == "u" and not ((column == np.floor(column)) & (column >= 0)).all():
             return None  # a colour not whole or negative

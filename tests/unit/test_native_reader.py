@@ -262,18 +262,64 @@ def test_ply_variants(tmp_path, monkeypatch, name):
     assert np.abs(np.linalg.norm(mesh.normals, axis=1) - 1.0).max() < 1e-12
 
 
-def _ply_text(body: str, head_extra: str = "", nv: int = 3, nf: int = 1) -> bytes:
+def test_binary_ply_with_properties_trimesh_ignores(tmp_path, monkeypatch):
+    v, f = _bunny_arrays()
+    rng = np.random.default_rng(9)
+    vdt = np.dtype([("x", "<f4"), ("flags", "u1"), ("y", "<f4"), ("z", "<f4"), ("quality", "<f8")])
+    vert = np.zeros(len(v), dtype=vdt)
+    for k, name in enumerate("xyz"):
+        vert[name] = v[:, k]
+    vert["flags"] = rng.integers(0, 256, len(v))
+    vert["quality"] = rng.normal(size=len(v))
+    face = np.zeros(len(f), dtype=[("n", "u1"), ("i", "<i4", (3,))])
+    face["n"], face["i"] = 3, f
+    head = (
+        "ply\nformat binary_little_endian 1.0\nobj_info scanner 7\n"
+        f"element vertex {len(v)}\nproperty float x\nproperty uchar flags\n"
+        "property float y\nproperty float z\nproperty double quality\n"
+        f"element face {len(f)}\nproperty list uchar int vertex_indices\nend_header\n"
+    )
+    path = tmp_path / "scan.ply"
+    path.write_bytes(head.encode() + vert.tobytes() + face.tobytes())
+    (mesh,) = check(path, monkeypatch, native=True)
+    assert np.array_equal(mesh.vertices, v.astype(np.float32).astype(np.float64))
+
+
+def _ply_text(
+    body: str, head_extra: str = "", nv: int = 3, nf: int = 1, vertex_extra: str = ""
+) -> bytes:
     return (
         "ply\nformat ascii 1.0\n"
         f"element vertex {nv}\nproperty float x\nproperty float y\nproperty float z\n"
-        f"{head_extra}element face {nf}\nproperty list uchar int vertex_indices\nend_header\n"
-        + body
+        f"{vertex_extra}{head_extra}element face {nf}\n"
+        "property list uchar int vertex_indices\nend_header\n" + body
     ).encode()
+
+
+SCAN = "property float confidence\nproperty float intensity\n"
 
 
 TRI = "0 0 0\n1 0 0\n0 1 0\n"
 PLY_TEXTS = {
     # name: (bytes, native takes it)
+    # the Stanford repository's bun_zipper.ply header, trailing blanks on its face lines
+    "scanner-properties": (
+        _ply_text("0 0 0 1 .5\n1 0 0 .8 .25\n0 1 0 1e3 -7\n3 0 1 2 \n", vertex_extra=SCAN),
+        True,
+    ),
+    "texcoord-uv": (
+        _ply_text(
+            "0 0 0 0 0\n1 0 0 1 0\n0 1 0 0 1\n3 0 1 2\n",
+            vertex_extra="property float u\nproperty float v\n",
+        ),
+        False,
+    ),
+    "vertex-list-property": (
+        _ply_text(
+            "0 0 0 1 7\n1 0 0 1 7\n0 1 0 1 7\n3 0 1 2\n", vertex_extra="property list uchar int n\n"
+        ),
+        False,
+    ),
     "exponents-tabs": (_ply_text("0 0 0\n1e0\t0 -0.0\n0 1.5E-1 +2\n3 0 1 2\n"), True),
     "blank-lines-after": (_ply_text(TRI + "3 0 1 2\n\n\n"), True),
     "quads": (_ply_text("0 0 0\n1 0 0\n0 1 0\n1 1 0\n4 0 1 2 3\n4 3 2 1 0\n", nv=4, nf=2), True),
