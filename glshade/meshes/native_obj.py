@@ -8,7 +8,14 @@ from __future__ import annotations
 import numpy as np
 
 from glshade.meshes.native_ply import quads_split
-from glshade.meshes.native_text import Parsed, blank, floats, tokens_per_line, whole_numbers
+from glshade.meshes.native_text import (
+    Parsed,
+    blank,
+    floats,
+    token_bounds,
+    tokens_per_line,
+    whole_numbers,
+)
 
 __all__ = ["obj_arrays"]
 
@@ -108,8 +115,11 @@ def _corners(
         if (slash & (before | after)).any():
             return None  # "a/", "/b": trimesh reads those its own way
         double = int((slash[:-1] & slash[1:]).sum())
-        token = np.cumsum(~space & np.concatenate([[True], space[:-1]])) - 1
-        per_token = np.bincount(token[slash], minlength=count)
+        first, _ = token_bounds(buf)
+        if len(first) != count:
+            return None
+        owner = np.searchsorted(first, np.flatnonzero(slash), side="right") - 1
+        per_token = np.bincount(owner, minlength=count)  # slashes per corner
         per = int(per_token[0])
         if per not in (1, 2) or (per_token != per).any() or double not in (0, count):
             return None
