@@ -6,8 +6,8 @@ trimesh (and scipy with it). Files are read with ``process=False``: vertices are
 welded nor reordered here (the normals code welds by position), so an OBJ split along UV
 seams, or an STL with three vertices per triangle, keeps its vertex count.
 :func:`load_meshes` keeps a scene's (glTF, multi-material OBJ) parts apart, each with its
-node's transform applied; :func:`load_mesh` concatenates them. Polygons are triangulated by
-trimesh.
+node's transform applied; :func:`load_mesh` concatenates them. Polygons are triangulated as
+trimesh triangulates them.
 
 Everything that can go wrong with the file raises :class:`~glshade.errors.MeshError`
 naming the path: missing file, a directory, an unsupported extension, content trimesh
