@@ -5,9 +5,9 @@
 
 Files: the shipped bunny and teapot OBJ, and the bunny subdivided three times (235 136
 triangles) as ``benchmarks/dataset_job.py`` writes it (a binary PLY exported by trimesh),
-plus the same mesh as an ASCII PLY, an OBJ and an OBJ with a normal per vertex. Two
-measures per file, both readers alternating within every round (the order flips each
-round), medians reported:
+plus the same mesh as an ASCII PLY, an OBJ, an OBJ with a normal per vertex and a binary
+STL. Two measures per file, both readers alternating within every round (the order flips
+each round), medians reported:
 
 - **parse**: ``glshade.load_meshes(F)`` in this process, trimesh imported beforehand, so
   the trimesh column is its parse alone (``GLSHADE_MESH_READER=trimesh``) and the native
@@ -70,6 +70,8 @@ def corpus(folder: Path) -> dict[str, Path]:
     obj_n.write_text(
         trimesh.exchange.obj.export_obj(tm, include_normals=True, include_texture=False)
     )
+    stl = folder / "bunny-x64.stl"
+    stl.write_bytes(trimesh.exchange.stl.export_stl(tm))
     return {
         "bunny.obj": ROOT / "examples" / "bunny.obj",
         "teapot.obj": ROOT / "examples" / "teapot.obj",
@@ -77,6 +79,7 @@ def corpus(folder: Path) -> dict[str, Path]:
         "bunny x64, ASCII PLY": ascii_ply,
         "bunny x64, OBJ": obj,
         "bunny x64, OBJ with normals (f a//a)": obj_n,
+        "bunny x64, binary STL": stl,
     }
 
 

@@ -1,4 +1,4 @@
-"""Reading the common OBJ and PLY files with numpy alone, without importing trimesh.
+"""Reading the common OBJ, PLY and STL files with numpy alone, without importing trimesh.
 
 trimesh brings scipy and networkx, whose import costs a second or more of a short
 command's start-up; most mesh files are plain positions and triangles that numpy reads
@@ -26,6 +26,7 @@ Read here:
   scanner's ``confidence``, are ignored, as trimesh ignores them), then a ``face``
   element with one list property ``vertex_indices`` (or ``vertex_index``) of integers
   whose counts are all 3 or all 4 (quads split as trimesh splits them).
+- **STL** in binary form: three vertices per triangle, as trimesh reads it.
 
 Anything else declines: OBJ vertex colours or a fourth coordinate, corners of mixed
 forms or referring to records the file lacks, faces all of one size above four,
@@ -33,7 +34,7 @@ materials, line continuations, non-ASCII bytes, comments after data on a line; P
 texture files and coordinates, vertex list properties, other elements, face properties
 besides the index list, mixed or larger polygons, a body whose length or line count does
 not match the header, a face index outside the vertex list (trimesh's path names those
-errors as it always did).
+errors as it always did); ASCII STL.
 
 ``GLSHADE_MESH_READER=trimesh`` turns this reader off (every file goes to trimesh).
 """
@@ -52,7 +53,7 @@ from glshade.meshes.native_ply import ply_arrays
 from glshade.meshes.native_text import Parsed
 from glshade.meshes.policy import Loader, printable
 
-__all__ = ["READER_ENV", "Parsed", "obj_arrays", "ply_arrays", "read_native"]
+__all__ = ["READER_ENV", "Parsed", "obj_arrays", "ply_arrays", "read_native", "stl_arrays"]
 
 READER_ENV = "GLSHADE_MESH_READER"
 """Environment variable (declared in :mod:`glshade.env`): ``auto`` (the default: OBJ and
@@ -60,7 +61,8 @@ PLY read here where possible) or ``trimesh`` (every file read by trimesh)."""
 
 
 def read_native(path: Path, ext: str, data: bytes, loader: Loader) -> list[Mesh] | None:
-    """The meshes of an OBJ or PLY file read without trimesh, or None to let trimesh read it.
+    """The meshes of an OBJ, PLY or STL file read without trimesh, or None to let trimesh
+    read it.
 
     Parameters
     ----------
@@ -92,11 +94,42 @@ def read_native(path: Path, ext: str, data: bytes, loader: Loader) -> list[Mesh]
         got = obj_arrays(data)
     elif ext == "ply":
         got = ply_arrays(data)
+    elif ext == "stl":
+        got = stl_arrays(data)
     else:
         return None
     if got is None:
         return None
     return [_mesh(path, got, loader)]
+
+
+_STL_TRIANGLE = np.dtype([("normal", "<f4", (3,)), ("corners", "<f4", (3, 3)), ("attr", "<u2")])
+
+
+def stl_arrays(data: bytes) -> Parsed | None:
+    """Vertices and triangles of a binary STL, or None (an ASCII STL, or a length that
+    does not match the triangle count, goes to trimesh).
+
+    Parameters
+    ----------
+    data : bytes
+        The whole file.
+
+    Returns
+    -------
+    Parsed or None
+        Three vertices per triangle, in file order, and faces ``0 1 2``, ``3 4 5``...:
+        what trimesh's binary STL reader gives (the facet normals and attribute bytes are
+        not used by glshade).
+    """
+    if len(data) < 84:
+        return None
+    count = int(np.frombuffer(data, dtype="<u4", count=1, offset=80)[0])
+    if count == 0 or len(data) != 84 + count * _STL_TRIANGLE.itemsize:
+        return None
+    triangles = np.frombuffer(data, dtype=_STL_TRIANGLE, count=count, offset=84)
+    vertices = triangles["corners"].reshape(-1, 3).astype(np.float64)
+    return Parsed(vertices, np.arange(3 * count, dtype=np.int64).reshape(-1, 3))
 
 
 def _mesh(path: Path, got: Parsed, loader: Loader) -> Mesh:

@@ -139,9 +139,12 @@ def test_examples_read_natively_and_equal(path, monkeypatch):
 def test_reading_never_imports_trimesh(tmp_path):
     v, f = _bunny_arrays()
     ply = write_ply(tmp_path / "b.ply", v, f)
+    stl = tmp_path / "b.stl"
+    stl.write_bytes(_stl(v[f]))
     code = (
         "import sys, glshade\n"
         f"glshade.load_mesh({str(BUNNY)!r}); glshade.load_meshes({str(ply)!r})\n"
+        f"glshade.load_mesh({str(stl)!r})\n"
         "print('trimesh' in sys.modules, 'scipy' in sys.modules, 'networkx' in sys.modules)\n"
     )
     env = {k: x for k, x in os.environ.items() if k != READER_ENV}
@@ -576,3 +579,53 @@ def test_random_ply_equal(
     rgba = rng.integers(0, 256, (n, width), dtype=np.uint8) if "c" in extras else None
     path = write_ply(tmp_path / "r.ply", v, f, fmt, coord, count, index, normals, rgba)
     check(path, monkeypatch, native=True)
+
+
+# --- STL ----------------------------------------------------------------------------------
+
+
+def _stl(triangles: np.ndarray, header: bytes = b"binary stl", attributes: int = 0) -> bytes:
+    n = len(triangles)
+    rec = np.zeros(n, dtype=[("n", "<f4", (3,)), ("v", "<f4", (3, 3)), ("a", "<u2")])
+    rec["v"] = triangles
+    rec["n"] = np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
+    rec["a"] = attributes
+    return header.ljust(80, b"\0") + np.array([n], "<u4").tobytes() + rec.tobytes()
+
+
+def test_stl_exported_by_trimesh(tmp_path, monkeypatch):
+    import trimesh
+
+    tm = trimesh.load(BUNNY, force="mesh", process=False)
+    path = tmp_path / "bunny.stl"
+    path.write_bytes(trimesh.exchange.stl.export_stl(tm))
+    (mesh,) = check(path, monkeypatch, native=True)
+    assert mesh.faces.tolist() == np.arange(3 * 3674).reshape(-1, 3).tolist()
+
+
+STL_CASES = {
+    # name: (bytes, native takes it)
+    "solid-header-binary": (_stl(np.eye(3)[None] * [[[1], [2], [3]]], b"solid x", 7), True),
+    "two": (_stl(np.random.default_rng(2).normal(size=(2, 3, 3))), True),
+    "ascii": (
+        b"solid t\nfacet normal 0 0 1\nouter loop\nvertex 0 0 0\nvertex 1 0 0\n"
+        b"vertex 0 1 0\nendloop\nendfacet\nendsolid t\n",
+        False,
+    ),
+    "truncated": (_stl(np.random.default_rng(2).normal(size=(2, 3, 3)))[:-10], False),
+    "no-triangles": (_stl(np.zeros((0, 3, 3))), False),
+    "nan": (_stl(np.full((1, 3, 3), np.nan)), None),
+}
+
+
+@pytest.mark.parametrize("name", STL_CASES)
+def test_stl_cases(tmp_path, monkeypatch, name):
+    data, native = STL_CASES[name]
+    path = tmp_path / "t.stl"
+    path.write_bytes(data)
+    if native is None:
+        with pytest.raises(MeshError, match=r"t\.stl: t: vertex 0 is not finite"):
+            _native_takes(path)
+    else:
+        assert _native_takes(path) is native
+    _same_outcome(path, monkeypatch)
