@@ -125,8 +125,8 @@ def _corners(
             return None
         if double and per != 2:
             return None
-    forms = {0: (True, False, False), 1: (True, True, False)}
-    has = forms.get(n_slashes // count, (True, not double, True))
+    per = n_slashes // count  # every corner has this many slashes (checked above)
+    has = (True, per == 1 or (per == 2 and not double), per == 2)  # position, texture, normal
     text = np.where(slash, np.uint8(32), buf)
     width = sum(has)
     values = whole_numbers(text, count * width)

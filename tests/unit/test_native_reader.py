@@ -567,9 +567,10 @@ def test_random_obj_equal(tmp_path, monkeypatch, data):
     index=st.sampled_from(["int", "uint"]),
     extras=st.sampled_from(["", "n", "c3", "c4", "nc4"]),
     corners=st.sampled_from([3, 4]),
+    newline=st.sampled_from(["\n", "\r\n"]),
 )
 def test_random_ply_equal(
-    tmp_path, monkeypatch, n, m, seed, fmt, coord, count, index, extras, corners
+    tmp_path, monkeypatch, n, m, seed, fmt, coord, count, index, extras, corners, newline
 ):
     rng = np.random.default_rng(seed)
     v = rng.normal(scale=10.0 ** rng.integers(-3, 6), size=(n, 3))
@@ -577,7 +578,9 @@ def test_random_ply_equal(
     normals = rng.normal(size=(n, 3)) if "n" in extras else None
     width = 4 if "c4" in extras else 3
     rgba = rng.integers(0, 256, (n, width), dtype=np.uint8) if "c" in extras else None
-    path = write_ply(tmp_path / "r.ply", v, f, fmt, coord, count, index, normals, rgba)
+    path = write_ply(
+        tmp_path / "r.ply", v, f, fmt, coord, count, index, normals, rgba, newline=newline
+    )
     check(path, monkeypatch, native=True)
 
 
