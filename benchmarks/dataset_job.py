@@ -17,12 +17,13 @@ peers' interpreter (``--peers-python``, default ``.venv-peers/bin/python`` with
 ``PYOPENGL_PLATFORM=egl``). Two meshes: the shipped bunny (3 674 triangles) and the bunny
 subdivided three times (235 136 triangles, written once as a PLY that both sides read).
 
-Every run is a fresh process timed wall-clock from the parent, start-up, imports, file
-reads and writes included; the engines alternate within each round (the order flips every
-round) and the report gives the median with the min-max of the rounds, and glshade's
-wall time as a share of pyrender's median. ``--base`` adds another glshade executable
-(the same job from another tree) and ``--also-workers N`` this glshade with ``--workers N``
-to the same rounds.
+Every run is a fresh process (after one untimed warm-up run of each glshade, and without
+``PYTHONDONTWRITEBYTECODE``, see :func:`user_env`) timed wall-clock from the parent,
+start-up, imports, file reads and writes included; the engines alternate within each
+round (the order flips every round) and the report gives the median with the min-max of
+the rounds, and glshade's wall time as a share of pyrender's median. ``--base`` adds
+another glshade executable (the same job from another tree) and ``--also-workers N`` this
+glshade with ``--workers N`` to the same rounds.
 
 ``--floor`` runs instead, in this process, per mesh: the batch's views (``Worker.run_many``),
 then the same prepared scene drawn with the raster floor (the MSAA-4 geometry with colour
@@ -242,7 +243,7 @@ def floors(mesh: Path, views: int, size: int, peers_python: str, rounds: int) ->
     from glshade.tools.cli import build_parser
 
     out = Path(tempfile.mkdtemp(prefix="glshade-floor-"))
-    env = dict(os.environ, PYOPENGL_PLATFORM="egl")
+    env = user_env()
     try:
         ns = build_parser().parse_args(batch_args(mesh, views, size, out / "g", []))
         jobs = batch.plan(
@@ -316,6 +317,17 @@ def batch_args(mesh: Path, views: int, size: int, out: Path, extra: list[str]) -
     ]
 
 
+def user_env() -> dict:
+    """The environment the whole processes get: this one with ``PYOPENGL_PLATFORM=egl``,
+    less ``PYTHONDONTWRITEBYTECODE``: a user's Python keeps the bytecode of what it imports
+    (``__pycache__``), and a sandbox that forbids it makes every process compile every
+    module of an editable checkout from source again (the peers' site-packages have theirs
+    from the install). Each engine's warm-up run writes them."""
+    env = dict(os.environ, PYOPENGL_PLATFORM="egl")
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    return env
+
+
 def _timed(cmd: list[str], env: dict) -> float:
     t0 = time.perf_counter()
     done = subprocess.run(cmd, env=env, capture_output=True, text=True)
@@ -347,7 +359,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--split",
         action="store_true",
-        help="in this process: split a view of the large mesh into its phases",
+        help="in this process: split a view of the large mesh (--meshes small: the bunny) "
+        "into its phases",
     )
     ap.add_argument(
         "--floor",
@@ -365,7 +378,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.split:
         work = Path(tempfile.mkdtemp(prefix="glshade-dataset-job-"))
         try:
-            split(large_mesh(work), args.views, args.size, args.extra.split())
+            mesh = BUNNY if args.meshes == "small" else large_mesh(work)
+            split(mesh, args.views, args.size, args.extra.split())
         finally:
             shutil.rmtree(work, ignore_errors=True)
         return 0
@@ -381,7 +395,7 @@ def main(argv: list[str] | None = None) -> int:
         finally:
             shutil.rmtree(work, ignore_errors=True)
         return 0
-    env = dict(os.environ, PYOPENGL_PLATFORM="egl")
+    env = user_env()
     work = Path(tempfile.mkdtemp(prefix="glshade-dataset-job-"))
     try:
         meshes = {}
@@ -395,6 +409,10 @@ def main(argv: list[str] | None = None) -> int:
         for n in args.also_workers:
             engines[f"glshade --workers {n}"] = (args.glshade, n)
         times: dict[tuple[str, str], list[float]] = {}
+        for exe, workers in engines.values():  # warm-up: bytecode, Mesa's cache
+            cmd = [exe, *batch_args(BUNNY, 2, args.size, work / "warm", [])]
+            _timed([*cmd, "--workers", str(workers), "-q", *args.extra.split()], env)
+            shutil.rmtree(work / "warm")
         for r in range(args.rounds):
             for label, mesh in meshes.items():
                 outs = {}

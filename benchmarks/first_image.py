@@ -17,6 +17,8 @@ adds another glshade (e.g. a tree before a change) to the same rounds;
 ``--no-shader-cache`` adds glshade with Mesa's on-disk shader cache off
 (``MESA_SHADER_CACHE_DISABLE=true``), which tells what the cache across processes buys.
 
+The runs get this environment without ``PYTHONDONTWRITEBYTECODE`` (see :func:`user_env`).
+
 ``--phases`` instead runs the first image in fresh glshade processes with a timer per
 step (imports, GL context, mesh file, setup and program compile, draw, read, PNG write)
 and prints the medians.
@@ -62,7 +64,7 @@ print(" ".join(f"{{b - a:.6f}}" for a, b in zip(t, t[1:])))
 PHASE_NAMES = (
     "imports (glshade, numpy, moderngl)",
     "GL context",
-    "mesh file (trimesh)",
+    "mesh file",
     "setup + program compile",
     "first draw (shader JIT)",
     "8-bit read",
@@ -93,6 +95,17 @@ def pyrender_image(mesh_path: str, out: str, size: int) -> None:
     color, _ = renderer.render(scene)
     Image.fromarray(color).save(out)
     renderer.delete()
+
+
+def user_env() -> dict:
+    """The environment the runs get: this one with ``PYOPENGL_PLATFORM=egl``, less
+    ``PYTHONDONTWRITEBYTECODE``: a user's Python keeps the bytecode of what it imports
+    (``__pycache__``), and a sandbox that forbids it makes every process compile every
+    module of an editable checkout from source again (about 0.3 s for glshade's; the
+    peers' site-packages have theirs from the install). The warm-up run writes them."""
+    env = dict(os.environ, PYOPENGL_PLATFORM="egl")
+    env.pop("PYTHONDONTWRITEBYTECODE", None)
+    return env
 
 
 def _run(cmd: list[str], env: dict) -> tuple[float, str]:
@@ -146,7 +159,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.pyrender_image:
         pyrender_image(str(BUNNY), args.pyrender_image, SIZE)
         return 0
-    env = dict(os.environ, PYOPENGL_PLATFORM="egl")
+    env = user_env()
     with tempfile.TemporaryDirectory(prefix="glshade-first-image-") as tmp:
         work = Path(tmp)
         if args.phases:
