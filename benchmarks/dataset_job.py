@@ -166,24 +166,13 @@ def split(mesh: Path, views: int, size: int, extra: list[str]) -> None:
     import glshade.imaging.outputs_io as oio
     from glshade.gpu import readback, renderer
     from glshade.gpu.renderer import Renderer
-    from glshade.tools import batch
     from glshade.tools.batch import workers
 
     out = Path(tempfile.mkdtemp(prefix="glshade-split-"))
     try:
         args = batch_args(mesh, views, size, out, extra)
-        from glshade.tools.cli import build_parser
 
-        ns = build_parser().parse_args(args)
-        jobs = batch.plan(
-            batch.expand_inputs(ns.inputs),
-            ns.out,
-            views=ns.views,
-            size=ns.size,
-            samples=ns.samples,
-            outputs=ns.outputs,
-            compression=ns.png_compression,
-        )
+        jobs = plan_jobs(args)
         ph = _Phases()
         ph.wrap(workers, "build_scene", "scene for the view (Python)")
         ph.wrap(Renderer, "prepare", "prepare (first view)")
@@ -238,23 +227,12 @@ def floors(mesh: Path, views: int, size: int, peers_python: str, rounds: int) ->
     views as the batch runs them, its raster floor (the same MSAA-4 geometry with colour
     writes off, no data pass) and fragment floor (a constant colour), against pyrender's
     own loop (the views after its first, timed inside its process)."""
-    from glshade.tools import batch
     from glshade.tools.batch import workers
-    from glshade.tools.cli import build_parser
 
     out = Path(tempfile.mkdtemp(prefix="glshade-floor-"))
     env = user_env()
     try:
-        ns = build_parser().parse_args(batch_args(mesh, views, size, out / "g", []))
-        jobs = batch.plan(
-            batch.expand_inputs(ns.inputs),
-            ns.out,
-            views=ns.views,
-            size=ns.size,
-            samples=ns.samples,
-            outputs=ns.outputs,
-            compression=ns.png_compression,
-        )
+        jobs = plan_jobs(batch_args(mesh, views, size, out / "g", []))
         w = workers.Worker()
         w.run_many(jobs[:1])
         r, prepared = w.renderer, w._prepared[1]
@@ -296,6 +274,25 @@ def floors(mesh: Path, views: int, size: int, peers_python: str, rounds: int) ->
             f"| {k} | {med[k] * 1e3:.1f} ({min(v) * 1e3:.1f}-{max(v) * 1e3:.1f}) | "
             f"{med[k] / med['pyrender, a view']:.2f} |"
         )
+
+
+def plan_jobs(cli_args: list[str]) -> list:
+    """The jobs ``glshade batch`` plans for its arguments ``cli_args`` (:func:`batch_args`):
+    its views, size, samples, outputs, PNG level and controls."""
+    from glshade.tools import batch
+    from glshade.tools.cli import build_parser
+
+    ns = build_parser().parse_args(cli_args)
+    return batch.plan(
+        batch.expand_inputs(ns.inputs),
+        ns.out,
+        views=ns.views,
+        size=ns.size,
+        samples=ns.samples,
+        outputs=ns.outputs,
+        compression=ns.png_compression,
+        controls=ns.controls,
+    )
 
 
 def batch_args(mesh: Path, views: int, size: int, out: Path, extra: list[str]) -> list[str]:

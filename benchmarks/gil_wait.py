@@ -50,9 +50,7 @@ def main(argv: list[str] | None = None) -> int:
 
 
 def _run(args, work: Path) -> int:
-    from glshade.tools import batch
     from glshade.tools.batch import workers
-    from glshade.tools.cli import build_parser
 
     mesh = dataset_job.large_mesh(work) if args.large else dataset_job.BUNNY
     views = args.chunk * args.rounds + 2
@@ -65,16 +63,7 @@ def _run(args, work: Path) -> int:
     )
     for name in names:
         cli = dataset_job.batch_args(mesh, views, 256, work / str(len(runs)), [])
-        ns = build_parser().parse_args(cli)
-        jobs = batch.plan(
-            batch.expand_inputs(ns.inputs),
-            ns.out,
-            views=ns.views,
-            size=ns.size,
-            samples=ns.samples,
-            outputs=ns.outputs,
-            compression=ns.png_compression,
-        )
+        jobs = dataset_job.plan_jobs(cli)
         w = workers.Worker()
         w.run_many(jobs[:2])  # warm: the prepared scene, programs, targets
         r = w.renderer

@@ -24,27 +24,19 @@ _OSMESA_NAMES = ("libOSMesa.so.8", "libOSMesa.so.6", "libOSMesa.so")
 _VOID = ctypes.CFUNCTYPE(None)  # CFUNCTYPE, not PYFUNCTYPE: the call releases the GIL
 
 
-def _egl_finish() -> int:
-    for name in _EGL_NAMES:
-        try:
-            egl = ctypes.CDLL(name)
-        except OSError:
-            continue
-        egl.eglGetProcAddress.restype = ctypes.c_void_p
-        egl.eglGetProcAddress.argtypes = [ctypes.c_char_p]
-        return egl.eglGetProcAddress(b"glFinish") or 0
-    return 0
-
-
-def _osmesa_finish() -> int:
-    for name in _OSMESA_NAMES:
+def _address(names: tuple[str, ...], getter: str) -> int:
+    """``glFinish``'s address from the first of the libraries ``names`` that loads, asked
+    through its function ``getter`` (``eglGetProcAddress``, ``OSMesaGetProcAddress``); 0
+    when none loads or it does not know the function."""
+    for name in names:
         try:
             lib = ctypes.CDLL(name)
         except OSError:
             continue
-        lib.OSMesaGetProcAddress.restype = ctypes.c_void_p
-        lib.OSMesaGetProcAddress.argtypes = [ctypes.c_char_p]
-        return lib.OSMesaGetProcAddress(b"glFinish") or 0
+        get = getattr(lib, getter)
+        get.restype = ctypes.c_void_p
+        get.argtypes = [ctypes.c_char_p]
+        return get(b"glFinish") or 0
     return 0
 
 
@@ -52,5 +44,8 @@ def finisher(backend: str) -> Callable[[], None] | None:
     """The ``glFinish`` of ``backend`` (``"egl"`` or ``"osmesa"``) as a callable that
     releases the GIL while it waits, or None where it cannot be found. It acts on the
     context current on the calling thread, as every GL call does."""
-    address = _egl_finish() if backend == "egl" else _osmesa_finish()
+    if backend == "egl":
+        address = _address(_EGL_NAMES, "eglGetProcAddress")
+    else:
+        address = _address(_OSMESA_NAMES, "OSMesaGetProcAddress")
     return _VOID(address) if address else None
