@@ -33,4 +33,7 @@ if [ ! -x .venv/bin/python ]; then
 fi
 .venv/bin/python -m pip install -q --upgrade pip >/dev/null 2>&1 || true
 .venv/bin/python -m pip install -q -e ".[test]"
+# the editable checkout's bytecode, written now: where PYTHONDONTWRITEBYTECODE is set (CI
+# sandboxes) Python would otherwise compile every glshade module again in every process
+.venv/bin/python -m compileall -q glshade shaders >/dev/null || true
 echo "setup: ready ($(.venv/bin/python -c 'import glshade; print("glshade", glshade.__version__)'))" >&2
