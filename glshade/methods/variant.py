@@ -268,8 +268,9 @@ PIXEL_FETCH_PER_SAMPLE = 2
 #: triangles 0.93 / 0.72 with 1 light, but 0.80 / 1.54 with 4 (formed per pixel); a
 #: 4k-triangle sphere at 1024² 1.15 / 1.23 with 1 light, 0.86 / 1.02 with 4, at 256²
 #: 0.90 / 0.89 and 0.90 / 0.73. The batch's views of the 3.7k-triangle bunny at 256² (MSAA
-#: 4, colour and depth; in one process, interleaved, CPU time per view): the camera move
-#: 1.55 ms against numpy's 2.38, the draw the same (17.96 / 18.03 ms).
+#: 4, colour and depth; ``benchmarks/dataset_job.py --split --meshes small --views 60
+#: --extra "--controls cpu"``, then ``auto``, quiet): the camera move 1.16 ms against
+#: numpy's 2.48, the draw 9.98 / 9.68 ms, a view 19.67 / 21.21 ms.
 AUTO_GPU_RULE = (50_000, 4, 256 * 256)
 
 
