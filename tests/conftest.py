@@ -10,15 +10,27 @@ A test anywhere that asks for the plugin's GL fixtures (``glshade_gl``,
 tests/cli and tests/docs carry ``@pytest.mark.subprocess`` themselves, and the slowest
 ``@pytest.mark.slow``. The markers are registered in ``pyproject.toml`` (``--strict-markers``).
 
+The Hypothesis tests run derandomized, without an example database (the profile
+``glshade`` below): every run tries the same examples, so a run passes or fails by the
+code, not by a draw. ``HYPOTHESIS_PROFILE=explore`` searches afresh each run (random
+seeds, the local database), to look for new counterexamples; what such a search finds
+goes into the suite as an explicit case.
+
 This file also puts this folder on ``sys.path`` (pytest's "prepend" import mode, no
 ``__init__.py``), so that every layer imports the shared ``helpers`` and ``by_hand``.
 """
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
+
+settings.register_profile("glshade", derandomize=True, database=None)
+settings.register_profile("explore", derandomize=False)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "glshade"))
 
 TESTS = Path(__file__).resolve().parent
 LAYER_MARKS = {"gpu": ("gl",), "cli": ("subprocess",)}

@@ -294,6 +294,29 @@ def test_culling_changes_no_pixel_by_half_a_step(glshade_gl, scene, lights_, rep
     assert culling_error(glshade_gl, scene) < HALF_STEP
 
 
+@pytest.mark.xfail(
+    strict=True,
+    reason="known defect: the specular term is gated on d > 0, and rounding leaves d a "
+    "tiny positive at pixels of a triangle whose diffuse Bernstein points are all <= 0, so "
+    "the unculled render shows a full highlight there that diffuse culling (rightly) drops",
+)
+def test_culling_of_a_grazing_light_changes_no_pixel_by_half_a_step(glshade_gl):
+    # a counterexample the Hypothesis search above found (HYPOTHESIS_PROFILE=explore)
+    v = np.array([[-1.0, -1, 0], [0, -1, 0], [1, -1, 0.5], [-1, 0, 0], [0, 0, 0], [1, 0, 0]])
+    v = np.concatenate([v, [[-1.0, 1, 0], [0, 1, 0], [1, 1, 0]]])
+    f = np.array([[0, 1, 4], [1, 2, 5], [3, 4, 7], [4, 5, 8], [0, 4, 3], [1, 5, 4], [3, 7, 6]])
+    f = np.concatenate([f, [[4, 8, 7]]])
+    shiny = Material(
+        color=(0, 0, 0), ambient=0, diffuse=0, specular=1, shininess=1, specular_color=(0, 0, 1)
+    )
+    scene = Scene(
+        meshes=(SceneMesh(Mesh(v, f, name="heightfield"), material=shiny, weld="exact"),),
+        lights=(Light("directional", direction=(0, 1, 0), color=(0, 0, 1)),),
+        render=RenderSettings(size=(24, 24), samples=0, barycentrics="screen"),
+    )
+    assert culling_error(glshade_gl, scene) < HALF_STEP
+
+
 BUILTIN_LIGHTS = {
     "one": (Light(direction=(-1, -1, -1)),),
     "mixed": (

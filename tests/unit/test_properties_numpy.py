@@ -137,6 +137,26 @@ def continuity(scene: Scene) -> dict[str, float]:
     return out
 
 
+@pytest.mark.xfail(
+    strict=True,
+    reason="known defect: where the area-weighted face normals at an edge's two ends cancel "
+    "exactly (faces of opposite winding, one of them twice), the midpoint normal flips from "
+    "one face to the other",
+)
+def test_a_soup_whose_normals_cancel_at_a_shared_edge_stays_continuous():
+    # a counterexample the Hypothesis search below found (HYPOTHESIS_PROFILE=explore)
+    v = np.array([[0.0, 1, 0], [1, 0, 0], [0, 0, 0], [0, 0, 0], [-1, 0, 0]])
+    f = np.array([[2, 0, 4], [0, 1, 4], [4, 1, 4], [4, 4, 4], [4, 4, 4], [4, 4, 4], [2, 0, 4]])
+    scene = Scene(
+        meshes=(SceneMesh(Mesh(v, f, name="soup"), weld="exact"),),
+        lights=(),
+        render=RenderSettings(method="walia-singh", size=(24, 24)),
+    )
+    jumps = continuity(scene)
+    assert jumps["edges"] > 0
+    assert jumps["midpoint"] <= 1e-6 and jumps["lee-jen"] <= 1e-6, jumps
+
+
 # --- edges: the same from either end, continuous across ------------------------------------
 
 
