@@ -472,11 +472,9 @@ class Renderer:
             outputs' pass is left out. What a frame costs above these is its shading
             (``glshade bench --only floor``).
         resolve : bool
-            ``False`` when only an 8-bit read (``read(color="srgb8")``) follows: on a
-            software rasterizer, with MSAA and data outputs, the colour is then left
-            multisampled and the 8-bit pass resolves it (the same bytes, one pass less;
-            :mod:`glshade.gpu.readback`); a float read resolves it first. Elsewhere the
-            draw resolves as with ``True``.
+            ``False`` when only an 8-bit read follows: on a software rasterizer with MSAA
+            and data outputs the 8-bit pass then resolves the samples (the same bytes;
+            :mod:`glshade.gpu.readback`), a float read first; elsewhere as ``True``.
 
         Raises
         ------
@@ -499,8 +497,7 @@ class Renderer:
         # centres (glshade.gpu.outputs.build_targets)
         passes = (draw_fbo, data_fbo) if data_fbo is not resolve_fbo else (draw_fbo,)
         self._unresolved = None
-        # the 8-bit pass resolves the samples itself (only with a data pass: without one
-        # the depth is read from the resolve target, which only the blit fills)
+        # the 8-bit pass may resolve (with a data pass; else the depth needs the blit)
         leave = not resolve and self.limits.software and len(passes) == 2 and floor is None
         for fbo in passes if floor is None else (draw_fbo,):
             fbo.use()
@@ -527,10 +524,8 @@ class Renderer:
             if fbo is draw_fbo and draw_fbo is not resolve_fbo and leave:
                 self._unresolved = (resolve_fbo, draw_fbo)
             elif fbo is draw_fbo and draw_fbo is not resolve_fbo:
-                if finish and self.limits.software:
-                    # llvmpipe waits for the draw inside the resolve, with the GIL held:
-                    # wait here instead, without it (glshade.gpu.nogil)
-                    self.gl.finish()
+                if finish and self.limits.software:  # llvmpipe would wait in the blit,
+                    self.gl.finish()  # with the GIL held (glshade.gpu.nogil)
                 ctx.copy_framebuffer(resolve_fbo, draw_fbo)
         if finish:
             self.gl.finish()  # the GIL released while the GL works (glshade.gpu.nogil)
