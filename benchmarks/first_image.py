@@ -28,13 +28,14 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import statistics
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
+
+from dataset_job import user_env  # noqa: E402  (this folder is on sys.path: a script)
 
 ROOT = Path(__file__).resolve().parent.parent
 BUNNY = ROOT / "examples" / "bunny.obj"
@@ -95,17 +96,6 @@ def pyrender_image(mesh_path: str, out: str, size: int) -> None:
     color, _ = renderer.render(scene)
     Image.fromarray(color).save(out)
     renderer.delete()
-
-
-def user_env() -> dict:
-    """The environment the runs get: this one with ``PYOPENGL_PLATFORM=egl``, less
-    ``PYTHONDONTWRITEBYTECODE``: a user's Python keeps the bytecode of what it imports
-    (``__pycache__``), and a sandbox that forbids it makes every process compile every
-    module of an editable checkout from source again (about 0.3 s for glshade's; the
-    peers' site-packages have theirs from the install). The warm-up run writes them."""
-    env = dict(os.environ, PYOPENGL_PLATFORM="egl")
-    env.pop("PYTHONDONTWRITEBYTECODE", None)
-    return env
 
 
 def _run(cmd: list[str], env: dict) -> tuple[float, str]:
