@@ -422,10 +422,9 @@ def _uploaded(arrays: setup.DrawArrays, once: bool = False) -> setup.DrawArrays:
 
 
 def call_triangles(limits: GLLimits) -> int:
-    """Triangles per draw call for this GL: :data:`SOFTWARE_CALL_TRIANGLES` on Mesa's
-    software rasterizers (llvmpipe, softpipe), else 0 (one call)."""
-    name = limits.renderer.lower()
-    return SOFTWARE_CALL_TRIANGLES if "llvmpipe" in name or "softpipe" in name else 0
+    """Triangles per draw call for this GL: :data:`SOFTWARE_CALL_TRIANGLES` on a software
+    rasterizer (:attr:`~glshade.gpu.limits.GLLimits.software`), else 0 (one call)."""
+    return SOFTWARE_CALL_TRIANGLES if limits.software else 0
 
 
 def _attribute(prog: moderngl.Program, name: str) -> moderngl.Attribute:
