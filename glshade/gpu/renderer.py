@@ -106,8 +106,8 @@ class Renderer:
         self._luts: dict[tuple[float, int], moderngl.Texture] = {}
         self._targets = RenderTargets(context.ctx, self.limits)
         self._readback = Encoder8(context.ctx, self.limits)
-        #: (resolve, draw) framebuffers of a draw(resolve=False) not resolved yet
-        self._unresolved: tuple | None = None
+        #: the draw framebuffer of a draw(resolve=False) not resolved yet
+        self._unresolved: moderngl.Framebuffer | None = None
 
     # -- lifetime --------------------------------------------------------------------------
     def __enter__(self) -> Renderer:
@@ -521,12 +521,13 @@ class Renderer:
                 if floor == "raster":
                     fbo.color_mask = (True,) * 4
                     fbo.use()
-            if fbo is draw_fbo and draw_fbo is not resolve_fbo and leave:
-                self._unresolved = (resolve_fbo, draw_fbo)
-            elif fbo is draw_fbo and draw_fbo is not resolve_fbo:
-                if finish and self.limits.software:  # llvmpipe would wait in the blit,
-                    self.gl.finish()  # with the GIL held (glshade.gpu.nogil)
-                ctx.copy_framebuffer(resolve_fbo, draw_fbo)
+            if fbo is draw_fbo and draw_fbo is not resolve_fbo:
+                if leave:
+                    self._unresolved = draw_fbo
+                else:
+                    if finish and self.limits.software:  # llvmpipe would wait in the blit,
+                        self.gl.finish()  # with the GIL held (glshade.gpu.nogil)
+                    ctx.copy_framebuffer(resolve_fbo, draw_fbo)
         if finish:
             self.gl.finish()  # the GIL released while the GL works (glshade.gpu.nogil)
 
@@ -566,13 +567,13 @@ class Renderer:
             size, settings.samples, prepared.outputs
         )
         color8 = None
-        pending = self._unresolved if self._unresolved and self._unresolved[1] is draw_fbo else None
-        if color != "float" and pending is not None:  # resolved in the 8-bit pass
+        pending = self._unresolved is draw_fbo
+        if color != "float" and pending:  # resolved in the 8-bit pass
             samples = settings.samples
             color8 = self._readback.encode(draw_fbo.color_attachments[0], size, color, samples)
         else:
-            if pending is not None:  # draw(resolve=False), read as floats after all
-                ctx.copy_framebuffer(*pending)
+            if pending:  # draw(resolve=False), read as floats after all
+                ctx.copy_framebuffer(resolve_fbo, draw_fbo)
                 self._unresolved = None
             if color != "float":
                 color8 = self._readback.encode(self._targets.resolved_color, size, color)
