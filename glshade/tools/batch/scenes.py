@@ -37,11 +37,11 @@ def load_source(src: Source) -> Scene:
     if src.kind == "builtin":
         assert src.builtin is not None, "a builtin source has its name"
         mesh = builtin(src.builtin, **dict(src.params))
-        return Scene(meshes=(SceneMesh(mesh),)).with_render(controls=MESH_CONTROLS)
-    assert src.path is not None, f"a {src.kind} source has its path"
-    if src.kind == "scene":
-        return load_scene(src.path)
-    mesh = load_mesh(src.path)
+    else:
+        assert src.path is not None, f"a {src.kind} source has its path"
+        if src.kind == "scene":
+            return load_scene(src.path)
+        mesh = load_mesh(src.path)
     return Scene(meshes=(SceneMesh(mesh),)).with_render(controls=MESH_CONTROLS)
 
 
