@@ -22,12 +22,14 @@ Every run is a fresh process (after one untimed warm-up run of each glshade, and
 start-up, imports, file reads and writes included; the engines alternate within each
 round (the order flips every round) and the report gives the median with the min-max of
 the rounds, and glshade's wall time as a share of pyrender's median. ``--base`` adds
-another glshade executable (the same job from another tree) and ``--also-workers N`` this
-glshade with ``--workers N`` to the same rounds.
+another glshade executable (the same job from another tree), ``--also-workers N`` this
+glshade with ``--workers N`` and ``--also-extra OPTIONS`` this glshade with more batch
+options (``--also-extra='--cull none'``) to the same rounds.
 
 ``--floor`` runs instead, in this process, per mesh: the batch's views (``Worker.run_many``),
 then the same prepared scene drawn with the raster floor (the MSAA-4 geometry with colour
-writes off, no data pass) and the fragment floor (a constant colour), each per view, and
+writes off, no data pass) and the fragment floor (a constant colour), each per view — once
+as the batch renders a mesh file (``cull = "auto"``) and once with ``--cull none`` — and
 pyrender's job, whose loop times its views after the first inside its process: how near
 half of pyrender's view glshade's floors are.
 
@@ -232,24 +234,28 @@ def floors(mesh: Path, views: int, size: int, peers_python: str, rounds: int) ->
     out = Path(tempfile.mkdtemp(prefix="glshade-floor-"))
     env = user_env()
     try:
-        jobs = plan_jobs(batch_args(mesh, views, size, out / "g", []))
-        w = workers.Worker()
-        w.run_many(jobs[:1])
-        r, prepared = w.renderer, w._prepared[1]
+        runs = {}  # the batch's own culling (auto), and every face drawn
+        for label, extra in (("", []), (", --cull none", ["--cull", "none"])):
+            jobs = plan_jobs(batch_args(mesh, views, size, out / f"g{len(runs)}", extra))
+            w = workers.Worker()
+            w.run_many(jobs[:1])
+            runs[label] = (w, jobs)
         got: dict[str, list[float]] = {}
         for _ in range(rounds):
-            t0 = time.perf_counter()
-            w.run_many(jobs[1:])
-            got.setdefault("glshade batch, a view", []).append(
-                (time.perf_counter() - t0) / (len(jobs) - 1)
-            )
-            for floor in ("raster", "fragment"):
+            for label, (w, jobs) in runs.items():
+                r, prepared = w.renderer, w._prepared[1]
                 t0 = time.perf_counter()
-                for _ in jobs[1:]:
-                    r.draw(prepared, floor=floor)
-                got.setdefault(f"glshade {floor} floor", []).append(
+                w.run_many(jobs[1:])
+                got.setdefault(f"glshade batch, a view{label}", []).append(
                     (time.perf_counter() - t0) / (len(jobs) - 1)
                 )
+                for floor in ("raster", "fragment"):
+                    t0 = time.perf_counter()
+                    for _ in jobs[1:]:
+                        r.draw(prepared, floor=floor)
+                    got.setdefault(f"glshade {floor} floor{label}", []).append(
+                        (time.perf_counter() - t0) / (len(jobs) - 1)
+                    )
             cmd = [peers_python, str(Path(__file__).resolve()), "--size", str(size)]
             cmd += ["--pyrender-job", str(mesh), str(views), str(out / "p")]
             done = subprocess.run(cmd, env=env, capture_output=True, text=True)
@@ -257,7 +263,8 @@ def floors(mesh: Path, views: int, size: int, peers_python: str, rounds: int) ->
             if done.returncode != 0 or not line:
                 raise SystemExit(f"dataset_job: the pyrender job failed:\n{done.stderr[-2000:]}")
             got.setdefault("pyrender, a view", []).append(float(line[0].split()[1]))
-        w.release()
+        for w, _ in runs.values():
+            w.release()
     finally:
         shutil.rmtree(out, ignore_errors=True)
     med = {k: statistics.median(v) for k, v in got.items()}
@@ -278,7 +285,7 @@ def floors(mesh: Path, views: int, size: int, peers_python: str, rounds: int) ->
 
 def plan_jobs(cli_args: list[str]) -> list:
     """The jobs ``glshade batch`` plans for its arguments ``cli_args`` (:func:`batch_args`):
-    its views, size, samples, outputs, PNG level and controls."""
+    its views, size, samples, outputs, PNG level, controls and face culling."""
     from glshade.tools import batch
     from glshade.tools.cli import build_parser
 
@@ -292,6 +299,7 @@ def plan_jobs(cli_args: list[str]) -> list:
         outputs=ns.outputs,
         compression=ns.png_compression,
         controls=ns.controls,
+        cull=ns.cull,
     )
 
 
@@ -354,6 +362,14 @@ def main(argv: list[str] | None = None) -> int:
         help="also time this glshade with --workers N (repeatable)",
     )
     ap.add_argument(
+        "--also-extra",
+        action="append",
+        default=[],
+        metavar="OPTIONS",
+        help="also time this glshade with these batch options added, one string "
+        "(repeatable; e.g. --also-extra='--cull none')",
+    )
+    ap.add_argument(
         "--split",
         action="store_true",
         help="in this process: split a view of the large mesh (--meshes small: the bunny) "
@@ -400,13 +416,15 @@ def main(argv: list[str] | None = None) -> int:
             meshes["bunny (3 674 triangles)"] = BUNNY
         if args.meshes in ("both", "large"):
             meshes["bunny x64 (235 136 triangles)"] = large_mesh(work)
-        engines = {"glshade": (args.glshade, args.workers)}
+        engines = {"glshade": (args.glshade, args.workers, "")}
         if args.base:
-            engines["base glshade"] = (args.base, args.workers)
+            engines["base glshade"] = (args.base, args.workers, "")
         for n in args.also_workers:
-            engines[f"glshade --workers {n}"] = (args.glshade, n)
+            engines[f"glshade --workers {n}"] = (args.glshade, n, "")
+        for opts in args.also_extra:
+            engines[f"glshade {opts}"] = (args.glshade, args.workers, opts)
         times: dict[tuple[str, str], list[float]] = {}
-        for exe, workers in engines.values():  # warm-up: bytecode, Mesa's cache
+        for exe, workers, _ in engines.values():  # warm-up: bytecode, Mesa's cache
             cmd = [exe, *batch_args(BUNNY, 2, args.size, work / "warm", [])]
             _timed([*cmd, "--workers", str(workers), "-q", *args.extra.split()], env)
             shutil.rmtree(work / "warm")
@@ -414,10 +432,10 @@ def main(argv: list[str] | None = None) -> int:
             for label, mesh in meshes.items():
                 outs = {}
                 order = []
-                for k, (engine, (exe, workers)) in enumerate(engines.items()):
+                for k, (engine, (exe, workers, opts)) in enumerate(engines.items()):
                     outs[engine] = work / f"g{k}-{r}"
                     cmd = [exe, *batch_args(mesh, args.views, args.size, outs[engine], [])]
-                    cmd += ["--workers", str(workers), "-q", *args.extra.split()]
+                    cmd += ["--workers", str(workers), "-q", *args.extra.split(), *opts.split()]
                     order.append((engine, cmd))
                 outs["pyrender"] = work / f"p{r}"
                 pyrender_cmd = [

@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from glshade.geometry.closed import beyond_near, mesh_closed
 from glshade.gpu import limits as gl_limits
 from glshade.gpu import outputs as outputs_mod
 from glshade.gpu.textures import bind_material
@@ -22,6 +23,7 @@ if TYPE_CHECKING:
 
     from glshade.gpu.prepared import Prepared
     from glshade.gpu.upload import Draw
+    from glshade.meshes.mesh import Mesh
 
 #: The shading program (``shaders/shade.glsl``), compiled once per variant's defines.
 PROGRAM = "shade.glsl"
@@ -42,13 +44,58 @@ def apply_state(ctx: moderngl.Context, cull: str) -> None:
 
 def apply_cull(ctx: moderngl.Context, cull: str, mesh_cull: str = "none") -> None:
     """Back-face culling (counter-clockwise front faces) where the scene's ``cull`` or the
-    mesh's own (:attr:`glshade.Mesh.cull`, glTF's one-sided materials) is ``"back"``."""
+    mesh's own (:attr:`glshade.Mesh.cull`, glTF's one-sided materials) is ``"back"``
+    (``"auto"`` is decided per draw by :func:`draw_cull`; here it culls nothing)."""
     if "back" in (cull, mesh_cull):
         ctx.enable(ctx.CULL_FACE)
         ctx.front_face = "ccw"
         ctx.cull_face = "back"
     else:
         ctx.disable(ctx.CULL_FACE)
+
+
+def draw_cull(prepared: Prepared, mesh: Mesh) -> str:
+    """The face culling of one mesh's draw in the prepared view, ``"back"`` or ``"none"``
+    (:func:`face_cull`)."""
+    return face_cull(prepared, mesh)[0]
+
+
+def face_cull(prepared: Prepared, mesh: Mesh) -> tuple[str, str]:
+    """The face culling of one mesh's draw in the prepared view and why.
+
+    ``"back"`` where the scene's ``render.cull`` or the mesh's own is ``"back"``, and where
+    the scene's is ``"auto"`` and culling cannot change a pixel: the mesh is opaque (glTF
+    ``OPAQUE``: no pixel discarded, nothing seen through), closed and outward-wound
+    (:func:`glshade.geometry.closed.closed_outward`, computed once per mesh), and its
+    bounding box lies wholly beyond the view's near plane (so the eye is outside it and the
+    near plane opens no cut through which the inside shows). Else ``"none"``.
+
+    Returns
+    -------
+    (str, str)
+        The culling and the reason, as ``--explain`` prints them.
+    """
+    cull = prepared.scene.render.cull
+    if cull == "back":
+        return "back", "render.cull = back"
+    if mesh.cull == "back":
+        return "back", "the mesh's material is one-sided"
+    if cull != "auto":
+        return "none", "render.cull = none"
+    if mesh.alpha_mode != "OPAQUE":
+        return "none", f"auto: alpha mode {mesh.alpha_mode}, its inside may show"
+    f = prepared.frame
+    if not beyond_near(mesh, f.eye, f.forward, f.near):
+        return "none", "auto: the near plane meets the mesh's bounding box"
+    if not mesh_closed(mesh):
+        return "none", "auto: the mesh is not closed and outward-wound"
+    return "back", "auto: a closed, outward-wound, opaque mesh beyond the near plane"
+
+
+def describe_draw(prepared: Prepared, d: Draw) -> dict:
+    """``RenderResult.info["draws"]``'s entry of a draw: :meth:`Draw.describe` and its
+    face culling in this view (``"faces"``: :func:`face_cull`'s pair)."""
+    return {**d.describe(), "faces": list(face_cull(prepared, d.item.mesh))}
 
 
 def blend_depth(mesh, eye: np.ndarray, forward: np.ndarray) -> float:
@@ -108,7 +155,7 @@ def bind_draw(
         ``lut(shininess, n)``: the renderer's cached specular lookup texture.
     """
     item, variant, lights = d.item, d.variant, prepared.lights
-    apply_cull(prog.ctx, prepared.scene.render.cull, item.mesh.cull)
+    apply_cull(prog.ctx, draw_cull(prepared, item.mesh))
     _blend_state(prog.ctx, item.mesh.alpha_mode == "BLEND")
     offset, frame = prepared.offset, prepared.frame
     # positions in the shader's frame (p - offset) / scale; a point light or eye that

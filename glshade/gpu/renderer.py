@@ -25,7 +25,7 @@ from glshade.gpu import outputs as outputs_mod
 from glshade.gpu import readback as readback_mod
 from glshade.gpu import shadows as shadows_mod
 from glshade.gpu import upload as upload_mod
-from glshade.gpu.bind import PROGRAM, apply_state, bind_draw, draw_order
+from glshade.gpu.bind import PROGRAM, apply_state, bind_draw, describe_draw, draw_order
 from glshade.gpu.context import GLContext, create_context
 from glshade.gpu.prepared import Prepared, expect, light_list
 from glshade.gpu.readback import Encoder8, check_color_read
@@ -586,7 +586,7 @@ class Renderer:
             "method": settings.method,
             "size": list(size),
             "samples": settings.samples,
-            "draws": [d.describe() for d in prepared.draws],
+            "draws": [describe_draw(prepared, d) for d in prepared.draws],
             "setup_seconds": prepared.setup_seconds,
             "outputs": list(prepared.outputs),
             "normal_space": prepared.normal_space,

@@ -32,7 +32,7 @@ NORMAL_MODES = ("auto", "mean", "area", "angle", "file")
 WELD_DEFAULT = 1e-6
 MIDPOINT_MODES = ("adaptive", "linear", "quadratic")
 BARYCENTRICS = ("perspective", "screen")
-CULL_MODES = ("none", "back")
+CULL_MODES = ("none", "back", "auto")
 #: Where light- and eye-dependent per-triangle values are formed: numpy at setup (the
 #: default and the oracle) or the vertex stage from the six keypoint normals.
 CONTROLS = ("cpu", "gpu", "auto")
@@ -69,8 +69,11 @@ class RenderSettings:
     barycentrics : {"perspective", "screen"}
         Perspective-correct, or screen-linear over the original triangle (the paper's
         screen-space areas).
-    cull : {"none", "back"}
-        Face culling; lighting is one-sided either way.
+    cull : {"none", "back", "auto"}
+        Face culling; lighting is one-sided either way. ``auto`` culls back faces only
+        where that cannot change a pixel: per draw, a closed, outward-wound, opaque mesh
+        wholly beyond the near plane (:func:`glshade.gpu.bind.draw_cull`); a batch gives
+        mesh files and builtins ``auto``.
     controls : {"cpu", "gpu", "auto"}
         Where walia-singh's control values are formed: in float64 numpy (the default, the
         oracle's twin) or in the vertex stage from the keypoint normals (relights and

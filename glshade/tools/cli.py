@@ -75,7 +75,12 @@ def _scene_arguments(p: argparse.ArgumentParser, methods_flag: bool = True) -> N
     )
     add_shadow_arguments(p)
     p.add_argument("--barycentrics", choices=BARYCENTRICS)
-    p.add_argument("--cull", choices=CULL_MODES)
+    p.add_argument(
+        "--cull",
+        choices=CULL_MODES,
+        help="face culling (default none); auto: back faces only where that cannot change a "
+        "pixel (a closed, outward-wound, opaque mesh wholly beyond the near plane)",
+    )
     p.add_argument(
         "--controls",
         choices=CONTROLS,

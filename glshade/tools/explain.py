@@ -25,6 +25,9 @@ def explain_text(info: dict) -> str:
                 lines.append("  from the file, used: " + ", ".join(rep["used"]))
             if rep["ignored"]:
                 lines.append("  from the file, ignored: " + ", ".join(rep["ignored"]))
+        if "faces" in d:
+            said = "back faces culled" if d["faces"][0] == "back" else "all drawn"
+            lines.append(f"  faces: {said} ({d['faces'][1]})")
         defs = " ".join(k if v is True else f"{k}={v}" for k, v in sorted(d["defines"].items()))
         lines.append(f"  defines: {defs}")
         layout = d["bytes_per_triangle"]

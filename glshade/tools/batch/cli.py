@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import os
 
-from glshade.scene.model import CONTROLS
+from glshade.scene.model import CONTROLS, CULL_MODES
 from glshade.tools.args import parse_size
 from glshade.tools.batch.distributed import check_address
 from glshade.tools.batch.executors import START_METHODS
@@ -85,6 +85,13 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
         help="walia-singh's control values in numpy (cpu) or the vertex stage (gpu: a new "
         "view or light set is uniforms only); auto (a mesh file's default): gpu for a big "
         "mesh, many lights or an image of at most 256x256",
+    )
+    render.add_argument(
+        "--cull",
+        choices=CULL_MODES,
+        help="face culling: none, back, or auto (a mesh file's default): back faces only "
+        "where that cannot change a pixel (a closed, outward-wound, opaque mesh wholly "
+        "beyond the near plane)",
     )
     render.add_argument(
         "--format",
@@ -190,6 +197,7 @@ def run(args: argparse.Namespace) -> int:
         size=args.size,
         samples=args.samples,
         controls=args.controls,
+        cull=args.cull,
         fmt=args.format,
         encoding=args.encoding,
         compression=args.png_compression,

@@ -67,6 +67,7 @@ class Job:
     size: tuple[int, int] | None = None
     samples: int | None = None
     controls: str | None = None  # render.controls (None: the input's own)
+    cull: str | None = None  # render.cull (None: the input's own)
     encoding: str = "srgb"
     view_mode: str | None = None  # "turntable" | "sphere" | "poses" when ``view`` is set
     band: tuple[float, float] | None = None  # sphere views: elevations (degrees)
@@ -111,6 +112,8 @@ class Job:
             p["samples"] = self.samples
         if self.controls is not None:
             p["controls"] = self.controls
+        if self.cull is not None:
+            p["cull"] = self.cull
         if self.intrinsics is not None:
             p["intrinsics"] = list(self.intrinsics)
         if self.shadows:
@@ -297,6 +300,7 @@ def plan(
     size: tuple[int, int] | None = None,
     samples: int | None = None,
     controls: str | None = None,
+    cull: str | None = None,
     fmt: str = "png",
     encoding: str = "srgb",
     views: int | None = None,
@@ -406,11 +410,12 @@ def plan(
         raise SceneError(f"--elevation {elevation!r} must be between -90 and 90 degrees")
     if shadow_map_size is not None:  # validate once, here
         RenderSettings(shadow_map_size=shadow_map_size)
-    if size is not None or samples is not None or controls is not None:  # validate once, here
-        RenderSettings(
+    if size is not None or samples is not None or controls is not None or cull is not None:
+        RenderSettings(  # validate once, here
             size=size or (1, 1),
             samples=samples if samples is not None else 0,
             controls=controls if controls is not None else "cpu",
+            cull=cull if cull is not None else "none",
         )
     parsed = [parse_light_set(s) for s in light_sets] if light_sets else None
     if methods and len(set(methods)) < len(methods):
@@ -464,6 +469,7 @@ def plan(
                             if samples is not None or pose is None
                             else pose.samples,
                             controls=controls,
+                            cull=cull,
                             encoding=encoding,
                             view_mode=mode,
                             band=band if mode == "sphere" else None,

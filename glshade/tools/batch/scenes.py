@@ -25,10 +25,14 @@ if TYPE_CHECKING:
 #: (:data:`glshade.methods.variant.AUTO_GPU_RULE`), since a view is then uniforms only.
 MESH_CONTROLS = "auto"
 
+#: And its face culling: back faces only where that cannot change a pixel (a closed,
+#: outward-wound mesh seen from outside, :func:`glshade.gpu.bind.draw_cull`).
+MESH_CULL = "auto"
+
 
 def load_source(src: Source) -> Scene:
     """The Scene an input describes, before the job's overrides (a mesh file or builtin
-    with ``controls`` :data:`MESH_CONTROLS`)."""
+    with ``controls`` :data:`MESH_CONTROLS` and ``cull`` :data:`MESH_CULL`)."""
     from glshade.meshes import builtin, load_mesh
     from glshade.scene.loader import load_scene
 
@@ -42,7 +46,7 @@ def load_source(src: Source) -> Scene:
         if src.kind == "scene":
             return load_scene(src.path)
         mesh = load_mesh(src.path)
-    return Scene(meshes=(SceneMesh(mesh),)).with_render(controls=MESH_CONTROLS)
+    return Scene(meshes=(SceneMesh(mesh),)).with_render(controls=MESH_CONTROLS, cull=MESH_CULL)
 
 
 def build_scene(job: Job, base: Scene | None = None) -> Scene:
@@ -60,6 +64,8 @@ def build_scene(job: Job, base: Scene | None = None) -> Scene:
         changes["samples"] = job.samples
     if job.controls is not None:
         changes["controls"] = job.controls
+    if job.cull is not None:
+        changes["cull"] = job.cull
     if job.size is not None:
         changes["size"] = (job.size[0], job.size[1])
     if job.shadow_map_size is not None:
