@@ -18,6 +18,7 @@ checks that per view). This module answers the mesh's half of that question, in 
 
 from __future__ import annotations
 
+import math
 import weakref
 from typing import TYPE_CHECKING
 
@@ -55,19 +56,21 @@ def beyond_near(mesh: Mesh, eye: np.ndarray, forward: np.ndarray, near: float) -
     vertex, computed once per mesh: the sphere the automatic near plane is fitted to).
     Where both fail the answer is False, even if the vertices themselves would pass.
     """
-    lo, hi = mesh.bounds
-    with np.errstate(over="ignore", invalid="ignore"):
-        to_eye = float(np.dot(eye, forward))
-        corner = float(np.minimum(lo * forward, hi * forward).sum()) - to_eye
-        if bool(np.isfinite(corner)) and corner > near * (1.0 + 1e-9):
-            return True
-        radius = _RADIUS.get(mesh)
-        if radius is None:
-            radius = _RADIUS[mesh] = float(
-                np.sqrt(((mesh.used_vertices - 0.5 * (lo + hi)) ** 2).sum(axis=1).max())
-            )
-        sphere = float(np.dot(0.5 * (lo + hi), forward)) - to_eye - radius
-    return bool(np.isfinite(sphere)) and sphere > near * (1.0 + 1e-9)
+    (lo, hi), f = mesh.bounds.tolist(), [float(x) for x in forward]
+    e = [float(x) for x in eye]
+    # plain floats, per view and draw: a product past the range is inf, inf - inf NaN
+    to_eye = e[0] * f[0] + e[1] * f[1] + e[2] * f[2]
+    corner = sum(min(a * b, c * b) for a, b, c in zip(lo, f, hi, strict=True)) - to_eye
+    if math.isfinite(corner) and corner > near * (1.0 + 1e-9):
+        return True
+    radius = _RADIUS.get(mesh)
+    if radius is None:
+        box = np.asarray(mesh.bounds)
+        d = mesh.used_vertices - 0.5 * (box[0] + box[1])
+        radius = _RADIUS[mesh] = float(np.sqrt(np.einsum("ij,ij->i", d, d).max()))
+    centre = sum(0.5 * (a + c) * b for a, b, c in zip(lo, f, hi, strict=True))
+    sphere = centre - to_eye - radius
+    return math.isfinite(sphere) and sphere > near * (1.0 + 1e-9)
 
 
 def closed_outward(vertices: np.ndarray, faces: np.ndarray) -> bool:

@@ -244,11 +244,14 @@ class Mesh:
         used[self.faces.ravel()] = True
         return self.vertices[used]
 
-    @property
+    @cached_property
     def bounds(self) -> np.ndarray:
-        """(2, 3) float64 min and max corner of the used vertices."""
+        """(2, 3) float64 min and max corner of the used vertices (computed once,
+        read-only)."""
         used = self.used_vertices
-        return np.stack([used.min(axis=0), used.max(axis=0)])
+        box = np.stack([used.min(axis=0), used.max(axis=0)])
+        box.setflags(write=False)
+        return box
 
 
 def _real_array(name: str, what: str, value: object) -> np.ndarray:

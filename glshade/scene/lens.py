@@ -5,6 +5,7 @@ projections, poses) are in :mod:`glshade.scene.camera`."""
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -142,17 +143,17 @@ class Camera:
                 f"{fwd.tolist()}; choose an up vector across it"
             )
 
-    @property
+    @cached_property
     def forward(self) -> np.ndarray:
         """(3,) float64 unit viewing direction, eye towards target (0 when they are equal);
         formed after scaling both points by their max-abs, so that it has a direction at
-        any finite scale (1e200 and 1e-300 included)."""
+        any finite scale (1e200 and 1e-300 included). Computed once (read-only)."""
         e = np.asarray(self.eye, dtype=np.float64)
         t = np.asarray(self.target, dtype=np.float64)
         big = max(float(np.abs(e).max()), float(np.abs(t).max()))
-        if big == 0.0:
-            return np.zeros(3)
-        return unit(t / big - e / big)
+        f = np.zeros(3) if big == 0.0 else unit(t / big - e / big)
+        f.setflags(write=False)
+        return f
 
     @property
     def orthographic(self) -> bool:

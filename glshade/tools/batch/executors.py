@@ -126,8 +126,15 @@ def run_pool(
     workers: int,
     start_method: str,
     devices: Sequence[int] = (),
+    renderer=None,
 ) -> str:
     """Chunks over a spawn/forkserver process pool, at most 2 per worker in flight.
+
+    Without ``devices`` this process is one of the ``workers``: the pool has one process
+    fewer, and whenever its processes have their chunks in flight this one renders the
+    next chunk itself (with ``renderer`` when given), so no core waits for a process to
+    start and one process start, import and GL context is saved. With ``devices`` every
+    worker is a pool process, each on its device.
 
     A worker that dies breaks the pool: its other workers are stopped and waited for, the
     chunks in flight are reported as failed (the runner turns a job whose file is on disk
@@ -143,9 +150,11 @@ def run_pool(
     ctx = mp.get_context(start_method)
     started = ctx.Value("i", 0) if devices else None  # which device the next process takes
     pending = list(reversed(chunks))
+    here = None if devices else Worker(backend, renderer)  # this process, rendering too
+    procs = workers if devices else workers - 1
     while pending:
         pool = ProcessPoolExecutor(
-            max_workers=min(workers, len(pending)),
+            max_workers=min(procs, len(pending)),
             mp_context=ctx,
             initializer=_init_worker,
             initargs=(os.getpid(), tuple(devices), started),
@@ -154,12 +163,16 @@ def run_pool(
         broken = False
         try:
             while pending or inflight:
-                while pending and len(inflight) < 2 * workers and not broken:
+                while pending and len(inflight) < 2 * procs and not broken:
                     chunk = pending.pop()
                     inflight[_submit(pool, render_chunk, chunk, backend)] = chunk
-                if not inflight:
+                if here is not None and pending and not broken:
+                    take(here.run_many(pending.pop()))  # the pool is fed: one chunk here
+                    done = {f for f in inflight if f.done()}
+                elif not inflight:
                     break
-                done, _ = wait(inflight, return_when=FIRST_COMPLETED)
+                else:
+                    done, _ = wait(inflight, return_when=FIRST_COMPLETED)
                 for fut in done:
                     chunk = inflight.pop(fut)
                     try:
@@ -174,7 +187,11 @@ def run_pool(
                     take(records)
         except BaseException:  # every worker gone before the caller settles the manifest
             uninterrupted(partial(_stop, pool), reraise=False)
+            if here is not None:
+                here.release()
             raise
         pool.shutdown(wait=True)
-    on = f", EGL devices {','.join(map(str, devices))}" if devices else ""
-    return f"{workers} processes ({start_method}{on})"
+    if here is not None:
+        here.release()
+        return f"{workers} processes (this one and {procs} {start_method})"
+    return f"{workers} processes ({start_method}, EGL devices {','.join(map(str, devices))})"

@@ -113,7 +113,8 @@ def run_jobs(
     chunk_size : int, optional
         Jobs per task (default: enough for about 4 tasks per worker, at most 16).
     renderer : Renderer, optional
-        With ``workers = 1``: render with this one (not released) instead of a new one.
+        With ``workers = 1``, or as this process's own share of a local pool: render with
+        this one (not released) instead of a new one.
     on_record : callable, optional
         Called with every manifest record as it is written.
     devices : sequence of int, optional
@@ -275,7 +276,7 @@ def run_jobs(
                     summary.workers = run_in_process(chunks, take, backend, renderer, first)
                 else:
                     summary.workers = run_pool(
-                        chunks, take, backend, workers, start_method, devices
+                        chunks, take, backend, workers, start_method, devices, renderer
                     )
             except BaseException as exc:  # the workers are stopped: make the manifest true
                 if not mf.failed:  # to its end even if another Ctrl-C lands in it
