@@ -11,8 +11,9 @@
 The job: N views around a mesh at 256x256 with MSAA 4 on both sides, each view's colour
 written as a PNG and its depth as a float ``.npy``. glshade runs as its command line does,
 ``glshade batch MESH --views N --size 256x256 --samples 4 --outputs color,depth:npy -o DIR``
-(``--workers`` as given, default 1); pyrender as the loop its users write (load with trimesh,
-one ``OffscreenRenderer``, a pose per view, ``render`` -> PIL PNG + ``np.save``), run by the
+(``--workers`` only where given: batch's own default otherwise); pyrender as the loop its
+users write (load with trimesh, one ``OffscreenRenderer``, a pose per view, ``render`` ->
+PIL PNG + ``np.save``), run by the
 peers' interpreter (``--peers-python``, default ``.venv-peers/bin/python`` with
 ``PYOPENGL_PLATFORM=egl``). Two meshes: the shipped bunny (3 674 triangles) and the bunny
 subdivided three times (235 136 triangles, written once as a PLY that both sides read).
@@ -333,6 +334,11 @@ def user_env() -> dict:
     return env
 
 
+def _workers(n: int | None) -> list[str]:
+    """``--workers N``, or nothing: batch's own default."""
+    return [] if n is None else ["--workers", str(n)]
+
+
 def _timed(cmd: list[str], env: dict) -> float:
     t0 = time.perf_counter()
     done = subprocess.run(cmd, env=env, capture_output=True, text=True)
@@ -347,7 +353,9 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--views", type=int, default=200)
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--size", type=int, default=256)
-    ap.add_argument("--workers", type=int, default=1, help="glshade batch --workers")
+    ap.add_argument(
+        "--workers", type=int, help="glshade batch --workers (default: batch's own choice)"
+    )
     ap.add_argument("--glshade", default=str(Path(sys.executable).parent / "glshade"))
     ap.add_argument("--peers-python", default=str(ROOT / ".venv-peers" / "bin" / "python"))
     ap.add_argument("--extra", default="", help="more glshade batch options, one string")
@@ -426,7 +434,7 @@ def main(argv: list[str] | None = None) -> int:
         times: dict[tuple[str, str], list[float]] = {}
         for exe, workers, _ in engines.values():  # warm-up: bytecode, Mesa's cache
             cmd = [exe, *batch_args(BUNNY, 2, args.size, work / "warm", [])]
-            _timed([*cmd, "--workers", str(workers), "-q", *args.extra.split()], env)
+            _timed([*cmd, *_workers(workers), "-q", *args.extra.split()], env)
             shutil.rmtree(work / "warm")
         for r in range(args.rounds):
             for label, mesh in meshes.items():
@@ -435,7 +443,7 @@ def main(argv: list[str] | None = None) -> int:
                 for k, (engine, (exe, workers, opts)) in enumerate(engines.items()):
                     outs[engine] = work / f"g{k}-{r}"
                     cmd = [exe, *batch_args(mesh, args.views, args.size, outs[engine], [])]
-                    cmd += ["--workers", str(workers), "-q", *args.extra.split(), *opts.split()]
+                    cmd += [*_workers(workers), "-q", *args.extra.split(), *opts.split()]
                     order.append((engine, cmd))
                 outs["pyrender"] = work / f"p{r}"
                 pyrender_cmd = [

@@ -205,7 +205,7 @@ class Prepared:
             far = points[[int(np.einsum("ij,ij->i", d, d).argmax())]]
             self.framing = (bounds, far)
         bounds, far = self.framing
-        frame = camera_mod.resolve(camera, bounds, self.scene.render.size, far)
+        frame = camera_mod.resolve(camera, bounds, self.scene.render.size, far, normalized=False)
         if frame.camera.orthographic != self.frame.camera.orthographic:
             raise RenderError(
                 "set_camera keeps the projection (perspective or orthographic); prepare the "

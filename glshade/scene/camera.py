@@ -190,9 +190,13 @@ def resolve(
     bounds: np.ndarray,
     size: tuple[int, int],
     points: np.ndarray | None = None,
+    *,
+    normalized: bool = True,
 ) -> Frame:
     """The camera's matrices for an image of ``size`` = (width, height); ``points`` (the
-    used vertices) tighten the bounding sphere used for framing and clip planes."""
+    used vertices) tighten the bounding sphere used for framing and clip planes.
+    ``normalized=False`` leaves :attr:`Frame.normalized` None (for a caller that forms it
+    in another frame)."""
     aspect = size[0] / size[1]
     cam = camera if camera is not None else auto_camera(bounds, aspect, points=points)
     near, far = near_far(cam, bounds, points)
@@ -208,6 +212,8 @@ def resolve(
     frame = Frame(
         cam, view, proj, float(near), float(far), centre, scale, None, aspect, (size[0], size[1])
     )
+    if not normalized:
+        return frame
     return replace(frame, normalized=frame.normalized_in(centre, scale))
 
 

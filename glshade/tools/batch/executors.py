@@ -161,9 +161,10 @@ def run_pool(
         )
         inflight: dict = {}
         broken = False
-        try:
+        fed = here is None  # with this process rendering too: one chunk a pool process
+        try:  # until the first comes back, so that one starting slowly holds back little
             while pending or inflight:
-                while pending and len(inflight) < 2 * procs and not broken:
+                while pending and len(inflight) < (2 if fed else 1) * procs and not broken:
                     chunk = pending.pop()
                     inflight[_submit(pool, render_chunk, chunk, backend)] = chunk
                 if here is not None and pending and not broken:
@@ -173,6 +174,7 @@ def run_pool(
                     break
                 else:
                     done, _ = wait(inflight, return_when=FIRST_COMPLETED)
+                fed = fed or bool(done)
                 for fut in done:
                     chunk = inflight.pop(fut)
                     try:
