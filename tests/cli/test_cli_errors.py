@@ -147,7 +147,8 @@ def test_workers_beyond_the_cores_are_capped_and_said(glshade_gl, tmp_path):
     p = cli("batch", "builtin:zigzag", "-o", tmp_path, "--size", "8x8", "--workers", "1000")
     assert p.returncode == 0, p.stderr
     assert f"--workers 1000 capped at {cores}, the CPUs this process may use" in p.stderr
-    assert f"; {cores} processes (spawn)" in p.stderr or cores == 1
+    # this process and the rest spawned (a pool renders in its parent too)
+    assert f"; {cores} processes (this one and {cores - 1} spawn)" in p.stderr or cores == 1
 
 
 # --- --debug, GLSHADE_DEBUG, and how main ends -----------------------------------------------

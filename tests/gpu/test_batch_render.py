@@ -200,3 +200,33 @@ def test_300_renders_leave_no_gl_objects_and_little_memory(glshade_gl):
     assert renderer_cache_sizes(r) == caches
     # a 64x64 result is 80 KB (colour + depth): keeping one per render would be 24 MB
     assert growth < 8 * 2**20, f"RSS grew {growth / 2**20:.1f} MB over 300 renders"
+
+
+@pytest.mark.parametrize(
+    ("rule", "pool"),
+    [
+        ((10**9, 0.0), True),  # any scene light enough, any work left worth it
+        ((1, 0.0), False),  # no scene light enough
+        ((10**9, 1e9), False),  # never enough work left
+    ],
+)
+def test_default_run_starts_a_pool_where_the_rule_says(
+    glshade_gl, tmp_path, monkeypatch, rule, pool
+):
+    from glshade.tools.batch import executors
+
+    monkeypatch.setattr(executors, "POOL_RULE", rule)
+    jobs = batch.plan(
+        batch.expand_inputs(["builtin:sphere"]), tmp_path, turntable=12, size=(24, 24), samples=0
+    )
+    summary = batch.run_jobs(jobs, chunk_size=3, progress=False)  # workers: the default
+    assert summary.ok == 12
+    rows = manifest(tmp_path / "manifest.jsonl")
+    here = [r["worker"].endswith(f":{os.getpid()}") for r in rows]
+    assert all(here[:3])  # the first chunk, here, measures the pace
+    if pool and len(os.sched_getaffinity(0)) > 1:
+        assert summary.workers.endswith("spawn)") and not all(here)
+    else:
+        assert summary.workers == "1 (in process)" and all(here)
+    for job in jobs:
+        assert_image_close(job.output, expected_png(glshade_gl, job), tol_8bit=0)

@@ -119,6 +119,46 @@ def _submit(pool, fn, *args):
         signal.signal(signal.SIGINT, old)
 
 
+#: The default run (no ``--workers``) starts in this process and, after its first chunk,
+#: starts a pool beside it where the rest is worth it: a scene of fewer triangles than
+#: the first of these (a larger one keeps llvmpipe's own threads busy on every core) and
+#: at least the second's seconds of work left at the first chunk's pace (a pool process
+#: takes about a second to start). From ``python benchmarks/dataset_job.py --also-workers
+#: 2`` on Mesa llvmpipe (LLVM 15.0.6), 2 cores: see docs/performance.md.
+POOL_RULE = (50_000, 2.0)
+
+
+def run_adaptive(
+    chunks: Sequence[list[Job]],
+    take: Callable[[list[dict]], None],
+    backend: str,
+    cpus: int,
+    start_method: str,
+    renderer=None,
+) -> str:
+    """The default executor: the first chunk here, then the rest here alone or with a
+    pool of ``cpus - 1`` processes beside this one (:data:`POOL_RULE`)."""
+    here = Worker(backend, renderer)
+    try:
+        if not chunks:
+            return "1 (in process)"
+        records = here.run_many(chunks[0])
+        take(records)
+        rest = list(chunks[1:])
+        seconds = sorted(float(r.get("seconds", 0.0)) for r in records[1:] or records)
+        pace = seconds[len(seconds) // 2] if seconds else 0.0
+        left = pace * sum(len(c) for c in rest)
+        prepared = here._prepared[1] if here._prepared is not None else None
+        light = prepared is not None and prepared.triangles < POOL_RULE[0]
+        if cpus > 1 and rest and light and left >= POOL_RULE[1]:
+            return run_pool(rest, take, backend, cpus, start_method, here=here)
+        for chunk in rest:
+            take(here.run_many(chunk))
+    finally:
+        here.release()
+    return "1 (in process)"
+
+
 def run_pool(
     chunks: Sequence[list[Job]],
     take: Callable[[list[dict]], None],
@@ -127,14 +167,16 @@ def run_pool(
     start_method: str,
     devices: Sequence[int] = (),
     renderer=None,
+    here: Worker | None = None,
 ) -> str:
     """Chunks over a spawn/forkserver process pool, at most 2 per worker in flight.
 
     Without ``devices`` this process is one of the ``workers``: the pool has one process
     fewer, and whenever its processes have their chunks in flight this one renders the
-    next chunk itself (with ``renderer`` when given), so no core waits for a process to
-    start and one process start, import and GL context is saved. With ``devices`` every
-    worker is a pool process, each on its device.
+    next chunk itself (with the worker ``here`` when given, which its caller releases; else
+    one of its own, on ``renderer`` when given), so no core waits for a process to start
+    and one process start, import and GL context is saved. With ``devices`` every worker
+    is a pool process, each on its device.
 
     A worker that dies breaks the pool: its other workers are stopped and waited for, the
     chunks in flight are reported as failed (the runner turns a job whose file is on disk
@@ -150,7 +192,9 @@ def run_pool(
     ctx = mp.get_context(start_method)
     started = ctx.Value("i", 0) if devices else None  # which device the next process takes
     pending = list(reversed(chunks))
-    here = None if devices else Worker(backend, renderer)  # this process, rendering too
+    own = here is None and not devices  # this process renders too, with a worker of its own
+    if own:
+        here = Worker(backend, renderer)
     procs = workers if devices else workers - 1
     while pending:
         pool = ProcessPoolExecutor(
@@ -189,11 +233,12 @@ def run_pool(
                     take(records)
         except BaseException:  # every worker gone before the caller settles the manifest
             uninterrupted(partial(_stop, pool), reraise=False)
-            if here is not None:
+            if own and here is not None:
                 here.release()
             raise
         pool.shutdown(wait=True)
     if here is not None:
-        here.release()
+        if own:
+            here.release()
         return f"{workers} processes (this one and {procs} {start_method})"
     return f"{workers} processes ({start_method}, EGL devices {','.join(map(str, devices))})"

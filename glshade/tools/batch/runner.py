@@ -19,7 +19,7 @@ from glshade.errors import BackendError, GlshadeError, SceneError
 from glshade.files import writable_folder
 from glshade.tools.batch.dataset import Frames, write_poses
 from glshade.tools.batch.depthrange import settle_depth_scale
-from glshade.tools.batch.executors import START_METHODS, run_in_process, run_pool
+from glshade.tools.batch.executors import START_METHODS, run_adaptive, run_in_process, run_pool
 from glshade.tools.batch.manifest import Manifest, last_records
 from glshade.tools.batch.planning import MANIFEST, Job
 from glshade.tools.batch.workers import error_record, now_utc
@@ -92,9 +92,12 @@ def run_jobs(
     jobs : sequence of Job
         From :func:`plan`.
     workers : int, optional
-        Processes; ``1`` renders in this process. Default: from the work left
-        (:func:`default_workers`: one process unless each worker of a pool would have
-        :data:`JOBS_PER_WORKER` jobs, at most the usable CPUs). With ``dask`` and no
+        Processes; ``1`` renders in this process. Default: this process renders the first
+        chunk, then goes on alone or with a pool beside it of the usable CPUs less one,
+        where the scene and the work left measure worth it
+        (:data:`~glshade.tools.batch.executors.POOL_RULE`); with ``devices``, from the
+        work left (:func:`default_workers`: one process unless each worker of a pool would
+        have :data:`JOBS_PER_WORKER` jobs, at most the usable CPUs). With ``dask`` and no
         ``scheduler``: the number of ``LocalCluster`` workers (default the usable CPUs).
     scheduler : str, optional
         A Dask scheduler address (``tcp://HOST:PORT``): render on that cluster.
@@ -250,7 +253,8 @@ def run_jobs(
             summary.seconds = time.perf_counter() - t0
             summary.poses = write_poses(jobs, mpath, frames)
             return summary
-        if chosen and scheduler is None and not dask:
+        adaptive = chosen and scheduler is None and not dask and not devices
+        if chosen and not adaptive:
             workers = default_workers(len(todo), workers)
         size = chunk_size or _chunk_size(len(todo), workers)
         chunks = _chunks(todo, size)
@@ -270,6 +274,10 @@ def run_jobs(
 
                     summary.workers = run_chunks(
                         chunks, take, backend=backend, scheduler=scheduler, workers=workers
+                    )
+                elif adaptive:  # here, joined by a pool where the rest measures worth it
+                    summary.workers = run_adaptive(
+                        chunks, take, backend, workers, start_method, renderer
                     )
                 elif workers == 1:
                     first = devices[0] if devices else None
