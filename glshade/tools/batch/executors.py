@@ -148,8 +148,7 @@ def run_adaptive(
         seconds = sorted(float(r.get("seconds", 0.0)) for r in records[1:] or records)
         pace = seconds[len(seconds) // 2] if seconds else 0.0
         left = pace * sum(len(c) for c in rest)
-        prepared = here._prepared[1] if here._prepared is not None else None
-        light = prepared is not None and prepared.triangles < POOL_RULE[0]
+        light = 0 < here.triangles < POOL_RULE[0]
         if cpus > 1 and rest and light and left >= POOL_RULE[1]:
             return run_pool(rest, take, backend, cpus, start_method, here=here)
         for chunk in rest:

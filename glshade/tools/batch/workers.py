@@ -46,6 +46,11 @@ class Worker:
         self._prepared = None  # (key, Prepared) of the last render, for its next view
         self.name = f"{socket.gethostname()}:{os.getpid()}"
 
+    @property
+    def triangles(self) -> int:
+        """Triangles of the scene this worker last prepared (0 before its first)."""
+        return self._prepared[1].triangles if self._prepared is not None else 0
+
     def _renderer(self):
         if self.renderer is None:
             from glshade.gpu.renderer import Renderer
