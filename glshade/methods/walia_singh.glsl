@@ -161,7 +161,13 @@ void walia_light(const int i, uint flags, vec3 sq, vec3 mix, inout vec3 I) {
 #else
     const bool culled = false;
 #endif
-    if (d > 0.0 && !culled) {
+#ifdef DIFFUSE_CULL
+    const bool dark = false;  // such a triangle returned above
+#else  // d > 0 where B_d is, not where rounding leaves a tiny positive on a triangle whose
+    // Bernstein points are all <= 0 (B_d <= 0 all over it: the convex hull property)
+    bool dark = max(max(dc.x, max(dc.y, dc.z)), max(de.x, max(de.y, de.z))) <= 0.0;
+#endif
+    if (d > 0.0 && !dark && !culled) {
 #ifndef SRC_PER_PIXEL
         vec3 sc = tri_vec3(base + 6), se = tri_vec3(base + 9);
 #endif

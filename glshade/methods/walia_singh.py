@@ -268,7 +268,10 @@ class WaliaSingh(Method):
                     scale = mat.specular * float(np.max(light.radiance * Cs))
                     budget = controls.CULL_THRESHOLD / len(lights)  # as controls.cull_flags
                     s = np.where((scale * peak**mat.shininess < budget)[idx], 0.0, s)
-                c = c + mat.specular * np.where(d > 0, s, 0.0)[:, None] * Cs
+                # the (d > 0) gate where B_d is positive, not where rounding leaves a tiny
+                # positive d on a triangle whose Bernstein points are all <= 0
+                lit = (d > 0) & ~dark[idx]
+                c = c + mat.specular * np.where(lit, s, 0.0)[:, None] * Cs
             if settings.diffuse_culling:
                 c = np.where(dark[idx][:, None], 0.0, c)
             if light.type == "spot":  # per pixel: the cone multiplies B_d and B_s's terms

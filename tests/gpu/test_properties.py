@@ -294,12 +294,6 @@ def test_culling_changes_no_pixel_by_half_a_step(glshade_gl, scene, lights_, rep
     assert culling_error(glshade_gl, scene) < HALF_STEP
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="known defect: the specular term is gated on d > 0, and rounding leaves d a "
-    "tiny positive at pixels of a triangle whose diffuse Bernstein points are all <= 0, so "
-    "the unculled render shows a full highlight there that diffuse culling (rightly) drops",
-)
 def test_culling_of_a_grazing_light_changes_no_pixel_by_half_a_step(glshade_gl):
     # a counterexample the Hypothesis search above found (HYPOTHESIS_PROFILE=explore)
     v = np.array([[-1.0, -1, 0], [0, -1, 0], [1, -1, 0.5], [-1, 0, 0], [0, 0, 0], [1, 0, 0]])
