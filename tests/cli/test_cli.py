@@ -68,6 +68,24 @@ def test_render_a_scene_file_with_overrides_and_explain(glshade_gl, tmp_path, ca
     assert Image.open(out).size == (40, 30)
 
 
+@pytest.mark.parametrize(
+    ("argv", "said"),
+    [
+        (["--builtin", "sphere", "--cull", "auto"], "faces: back faces culled (auto: a closed"),
+        (["--builtin", "wave", "--cull", "auto"], "faces: all drawn (auto: the mesh is not closed"),
+        (["--builtin", "sphere"], "faces: all drawn (render.cull = none)"),
+        (
+            ["--builtin", "sphere", "--cull", "back"],
+            "faces: back faces culled (render.cull = back)",
+        ),
+    ],
+)
+def test_explain_says_how_faces_are_culled(glshade_gl, tmp_path, capsys, argv, said):
+    out = tmp_path / "s.png"
+    assert main(["render", *argv, "--size", "32x32", "--explain", "-o", str(out)]) == 0
+    assert said in capsys.readouterr().out
+
+
 def test_compare_writes_a_grid_and_prints_errors(glshade_gl, tmp_path, capsys):
     out = tmp_path / "grid.png"
     assert (

@@ -158,3 +158,19 @@ def test_no_gl_stops_the_run_with_the_reason(monkeypatch, tmp_path):
     with pytest.raises(BackendError, match="simulated: no EGL display"):
         batch.run_jobs(jobs, workers=1, progress=False)
     assert not any(os.path.exists(j.output) for j in jobs)
+
+
+@pytest.mark.parametrize("cull", [None, "none", "back", "auto"])
+def test_cull_reaches_the_jobs_their_scenes_and_the_manifest(tmp_path, cull):
+    from glshade.tools.batch.scenes import MESH_CULL, build_scene
+
+    jobs = batch.plan(batch.expand_inputs(["builtin:sphere"]), tmp_path, turntable=2, cull=cull)
+    assert all(j.cull == cull for j in jobs)
+    assert ("cull" in jobs[0].params) == (cull is not None)
+    # a builtin or mesh file renders with MESH_CULL unless the option says otherwise
+    assert build_scene(jobs[0]).render.cull == (cull or MESH_CULL) and MESH_CULL == "auto"
+
+
+def test_an_unknown_cull_is_refused_by_name(tmp_path):
+    with pytest.raises(SceneError, match="cull"):
+        batch.plan(batch.expand_inputs(["builtin:sphere"]), tmp_path, cull="front")
