@@ -19,7 +19,8 @@ where walia-singh's interpolation of six exact samples is exact. The lights and 
 are taken at the centroid (Bishop & Weimer's lights and viewer at infinity; a point light
 or a perspective eye gives each triangle its centroid's L and H). As in the paper, x^n
 is applied per pixel to the clamped expanded cosine: d = clamp(T_L, 0, 1),
-s = (d > 0) clamp(T_H, 0, 1)^n.
+s = (d > 0) clamp(T_H, 0, 1)^n, with ``d > 0`` read as walia-singh reads it (no highlight
+on a triangle whose Bernstein points of T_L are all <= 0).
 
 T is a quadratic in b, so its values at the six keypoints determine it exactly: the
 per-triangle data are those six samples turned into Equation 1's control values, in
@@ -273,14 +274,20 @@ class BishopWeimer(Method):
         shadow = px.visibility  # (n, lights) or None: each light's visibility at the pixel
         for j, light in enumerate(px.lights):
             L = px.to_light(light, centroids)
-            d = np.clip(taylor_at(taylor_terms(n, L, f), px.b, idx), 0.0, 1.0)
+            terms = taylor_terms(n, L, f)
+            d = np.clip(taylor_at(terms, px.b, idx), 0.0, 1.0)
+            # walia-singh's gate: no highlight on a triangle whose Bernstein points of T_L
+            # (from its six keypoint values) are all <= 0, whatever rounding leaves of d
+            points = controls.bernstein_points(controls.control_values(taylor_at(terms, KEYPOINTS)))
+            dark = points.max(axis=1) <= 0.0
             c = mat.diffuse * d[:, None] * Cm
             if mat.has_specular:
                 hh = L + V
                 hl = np.linalg.norm(hh, axis=-1, keepdims=True)
                 H = np.where(hl > controls.HALF_EPS, hh / np.where(hl > 0, hl, 1), 0.0)
                 s = np.clip(taylor_at(taylor_terms(n, H, f), px.b, idx), 0.0, 1.0)
-                c = c + mat.specular * np.where(d > 0, s**mat.shininess, 0.0)[:, None] * Cs
+                lit = (d > 0) & ~dark[idx]
+                c = c + mat.specular * np.where(lit, s**mat.shininess, 0.0)[:, None] * Cs
             if shadow is not None:
                 c = c * shadow[:, j, None]
             out = out + light.radiance * c

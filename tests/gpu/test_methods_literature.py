@@ -224,6 +224,22 @@ def test_bishop_weimer_equals_numpy_at_pixel_centres(glshade_gl, mesh, camera, m
     assert _gpu_vs_numpy(glshade_gl, scene) < 1e-4
 
 
+FOUR_LIGHTS = (
+    Light(direction=(-1.0, -1.0, -1.0), intensity=0.4),
+    Light(direction=(1.0, -0.3, -1.0), intensity=0.3),
+    Light("point", position=(0.0, 3.0, 2.0), intensity=0.3),
+    Light("point", position=(-2.0, -1.0, 3.0), color=(1.0, 0.5, 0.2)),
+)
+
+
+@pytest.mark.parametrize("mesh", ["torus", "icosphere"])
+def test_bishop_weimer_equals_numpy_under_four_lights(glshade_gl, mesh):
+    # lights grazing many triangles, where the (d > 0) gate reads a dark triangle (no
+    # positive Bernstein point of T_L) as having no highlight, in the shader and in numpy
+    scene = _scene("bishop-weimer", builtin(mesh), ORTHO, SHINY, FOUR_LIGHTS)
+    assert _gpu_vs_numpy(glshade_gl, scene) < 1e-4
+
+
 def test_bishop_weimer_screen_barycentrics_equal_numpy(glshade_gl):
     scene = _scene("bishop-weimer", builtin("wave"), PERSP, barycentrics="screen")
     assert _gpu_vs_numpy(glshade_gl, scene) < 1e-4
