@@ -39,9 +39,11 @@ class CornerRows(parallel.BlockRows):
         faces: np.ndarray,
         offset: np.ndarray | None = None,
         scale: float = 1.0,
+        index: np.ndarray | None = None,
     ) -> CornerRows:
         """``(vertices[faces] - offset) / scale``, gathered block by block on the setup's
-        threads (the same values as transforming after the gather: once per vertex)."""
+        threads (the same values as transforming after the gather: once per vertex).
+        ``index``: :func:`corner_index` of ``faces``, when the caller has it."""
         v = np.asarray(vertices, dtype=np.float64)
         if offset is not None:
             v = v - offset
@@ -49,13 +51,10 @@ class CornerRows(parallel.BlockRows):
             v = v / scale
         rows = np.ascontiguousarray(v.T)  # (3, n): a few MB for any mesh we draw
         out = cls(parallel.block_views(len(faces), (3, 3)), len(faces))  # BlockRows.empty
+        columns = corner_index(faces) if index is None else index
 
         def block(sl: slice) -> None:
-            got = out.blocks[(sl.start, sl.stop)]
-            for k in range(3):  # corners and components, never triangles
-                index = np.ascontiguousarray(faces[sl, k])
-                for c in range(3):
-                    np.take(rows[c], index, out=got[c, k])
+            take_rows(rows, columns, sl, out.blocks[(sl.start, sl.stop)])
 
         parallel.for_blocks(len(faces), block)
         return out
@@ -73,6 +72,24 @@ class CornerRows(parallel.BlockRows):
     def triangles(self) -> np.ndarray:
         """(m, 3, 3) float64 corner positions, triangle-major (a new array)."""
         return self.stacked()
+
+
+def corner_index(faces: np.ndarray) -> np.ndarray:
+    """(3, m) int64 ``faces.T``, C-contiguous: each corner's vertex indices in a row of
+    their own, which :func:`take_rows` and ``np.bincount`` read without a copy."""
+    return np.ascontiguousarray(faces.T, dtype=np.int64)
+
+
+def take_rows(rows: np.ndarray, index: np.ndarray, sl: slice, out: np.ndarray) -> None:
+    """``out[c, k] = rows[c, index[k, sl]]``: the (3, n) component-major values of the
+    corners of triangles ``sl`` into ``out`` (3, 3, len) float64 (``index``: the (3, m)
+    :func:`corner_index`). The indices are in range (the mesh checked its faces, and
+    labels index their own rows), so ``mode="clip"`` skips numpy's bounds check (about
+    half the time of a take) and clips nothing."""
+    for k in range(3):  # corners and components, never triangles
+        column = index[k, sl]
+        for c in range(3):
+            np.take(rows[c], column, out=out[c, k], mode="clip")
 
 
 def face_normals(
@@ -169,13 +186,13 @@ def weld(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     return inverse.reshape(-1)[faces]
 
 
-def _position_groups(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
-    """Faces re-indexed so that vertices at the same position share one index, like
-    :func:`weld` but faster (the labels differ; only the grouping is the same).
+def _position_labels(vertices: np.ndarray) -> np.ndarray | None:
+    """(n,) int64 labels of the vertices' positions (one per exact position), or None
+    when every vertex has a position of its own (each is its own label).
 
     Positions are hashed to one uint64 each and sorted: when every hash is distinct, so are
-    the positions and ``faces`` is returned as is; otherwise the hash groups are checked
-    against the exact coordinates and, on a (never seen) collision, :func:`weld` decides.
+    the positions; otherwise the hash groups are checked against the exact coordinates
+    and, on a (never seen) collision, :func:`weld`'s exact row comparison decides.
     """
     v = np.ascontiguousarray(vertices, dtype=np.float64) + 0.0  # -0.0 -> +0.0
     bits = v.view(np.uint64)
@@ -189,11 +206,12 @@ def _position_groups(vertices: np.ndarray, faces: np.ndarray) -> np.ndarray:
     h ^= h >> np.uint64(32)
     s = np.sort(h)
     if len(s) < 2 or bool((s[1:] != s[:-1]).all()):
-        return faces
+        return None
     _, first, inverse = np.unique(h, return_index=True, return_inverse=True)
     if not np.array_equal(v[first[inverse]], v):
-        return weld(vertices, faces)
-    return inverse.reshape(-1)[faces]
+        rows = v.view(np.dtype((np.void, v.dtype.itemsize * 3))).ravel()
+        _, inverse = np.unique(rows, return_inverse=True)  # as weld() groups them
+    return inverse.reshape(-1)
 
 
 def corner_angles(triangles: np.ndarray) -> np.ndarray:
@@ -221,6 +239,8 @@ class VertexNormals:
         False for zero-area faces.
     ok : (n,) bool
         False where no usable face or a cancelled sum left the vertex without a normal.
+    index : (3, m) int64 or None
+        ``welded.T``, C-contiguous (:func:`corner_index`), when it was formed.
     """
 
     rows: np.ndarray
@@ -228,6 +248,7 @@ class VertexNormals:
     face: np.ndarray
     valid: np.ndarray
     ok: np.ndarray
+    index: np.ndarray | None = None
 
     @property
     def plain(self) -> bool:
@@ -256,10 +277,22 @@ def weld_faces(vertices: np.ndarray, faces: np.ndarray, weld: float | str = "exa
     Returns
     -------
     (m, 3) int64
-        Labels of the groups (only the grouping is meaningful).
+        Labels of the groups (only the grouping is meaningful): ``faces`` itself when
+        every vertex is a group of its own, else ``weld_labels(...)[faces]``.
     """
+    labels = weld_labels(vertices, faces, weld)
+    return faces if labels is None else labels[faces]
+
+
+def weld_labels(
+    vertices: np.ndarray, faces: np.ndarray, weld: float | str = "exact"
+) -> np.ndarray | None:
+    """(n,) int64 group label of every vertex for :func:`weld_faces` (the same
+    parameters), or None when every vertex is a group of its own. ``faces`` only tells
+    which vertices are used (the tolerance's bounding box), so the labels hold for any
+    faces with the same vertices in their rows (re-wound ones, for instance)."""
     if isinstance(weld, str) or weld == 0.0:
-        return _position_groups(vertices, faces)
+        return _position_labels(vertices)
     v = np.ascontiguousarray(vertices, dtype=np.float64)
     used = np.zeros(len(v), dtype=bool)
     used[faces.ravel()] = True
@@ -272,11 +305,8 @@ def weld_faces(vertices: np.ndarray, faces: np.ndarray, weld: float | str = "exa
     diag = float(np.linalg.norm(pts.max(axis=0) - lo))
     eps = float(weld) * diag
     if not eps > 0.0:
-        return _position_groups(vertices, faces)
-    labels = _near_labels(v, lo, pts.max(axis=0), eps)
-    if labels is None:
-        return faces
-    return labels[faces]
+        return _position_labels(vertices)
+    return _near_labels(v, lo, pts.max(axis=0), eps)
 
 
 #: Grid cells of the tolerance weld are this many tolerances wide: only a vertex within
@@ -437,6 +467,8 @@ def vertex_normals(
     file_normals: np.ndarray | None = None,
     crease_angle: float | None = None,
     weld: float | str = "exact",
+    welded: np.ndarray | None = None,
+    index: np.ndarray | None = None,
 ) -> VertexNormals:
     """The normalized weighted mean of the unit normals of the valid faces around each
     (welded) vertex: weights 1 (``mean``, the paper's rule), area (``area``) or corner
@@ -447,7 +479,10 @@ def vertex_normals(
     more: each corner then sums only the faces around its vertex within that angle of its
     own face, and ``rows`` holds one normal per corner (``welded`` = corner index).
     ``weld`` groups vertices by position: ``"exact"`` (bit-identical coordinates) or a
-    tolerance relative to the diagonal of the mesh's bounding box (:func:`weld_faces`).
+    tolerance relative to the diagonal of the mesh's bounding box (:func:`weld_faces`);
+    ``welded``, when given, is :func:`weld_faces` of the same arguments, found already,
+    and ``index`` :func:`corner_index` of ``faces`` (reused for the welded faces when the
+    weld leaves them as they are).
     """
     if mode not in ("mean", "area", "angle", "file"):
         raise SceneError(f"normals = {mode!r} is not allowed; use one of: mean, area, angle, file")
@@ -470,14 +505,15 @@ def vertex_normals(
         if isinstance(triangles, CornerRows):
             triangles = triangles.triangles()
         w = np.where(valid[:, None], corner_angles(triangles), 0.0)
-    welded = weld_faces(vertices, faces, weld)
+    if welded is None:
+        welded = weld_faces(vertices, faces, weld)
     if crease_angle is not None:
         return _creased(welded, fn, valid, w, crease_angle)
     n_unique = int(welded.max()) + 1
     unit = mode == "mean" and bool(valid.all())  # every weight 1: no products to form
     # per component: the weights times that component of the face normal, summed at each
     # welded vertex corner column by corner column (no (3m,) repeats of the face normals)
-    cols = [np.ascontiguousarray(welded[:, k]) for k in range(3)]
+    cols = index if index is not None and welded is faces else corner_index(welded)
     fnc = np.ascontiguousarray(fn.T)  # a view: face_normals keeps them component-major
     wc = None if unit else np.ascontiguousarray(np.transpose(w))
     sums = np.empty((3, n_unique))
@@ -503,7 +539,7 @@ def vertex_normals(
         sums *= 1.0 / length
     else:
         sums = np.where(ok, sums / np.where(ok, length, 1.0), 0.0)
-    return VertexNormals(sums, welded, fn, valid, ok)
+    return VertexNormals(sums, welded, fn, valid, ok, cols)
 
 
 def corner_normals(

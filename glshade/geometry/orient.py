@@ -28,13 +28,16 @@ from weakref import WeakKeyDictionary
 
 import numpy as np
 
-from glshade.geometry.normals import weld_faces
+from glshade.geometry.normals import weld_labels
 from glshade.scene.model import SceneMesh
 
 _lock = threading.Lock()
 #: each scene mesh's oriented copy (or itself), so that a scene rendered many times
 #: welds and re-winds each mesh once
 _oriented: WeakKeyDictionary[SceneMesh, SceneMesh] = WeakKeyDictionary()
+#: the weld labels (:func:`~glshade.geometry.normals.weld_labels`) found while orienting,
+#: per oriented item: the vertex normals group its vertices the same way
+_labels: WeakKeyDictionary[SceneMesh, np.ndarray | None] = WeakKeyDictionary()
 
 
 def oriented(item: SceneMesh) -> SceneMesh:
@@ -54,16 +57,29 @@ def oriented(item: SceneMesh) -> SceneMesh:
         return got
     mesh = item.mesh
     assert item.weld is not None, "SceneMesh fills a missing weld (by the mesh's source)"
-    faces = orient_faces(
-        mesh.vertices, mesh.faces, weld_faces(mesh.vertices, mesh.faces, item.weld)
-    )
+    labels = weld_labels(mesh.vertices, mesh.faces, item.weld)
+    welded = mesh.faces if labels is None else labels[mesh.faces]
+    faces = orient_faces(mesh.vertices, mesh.faces, welded)
     out = item
     if faces is not mesh.faces:
         out = replace(item, mesh=replace(mesh, faces=faces), given=item.given)
         object.__setattr__(out, "_reoriented", True)
     with _lock:
         _oriented[item] = out
+        _labels[out] = labels
     return out
+
+
+def welded_faces(item: SceneMesh) -> np.ndarray | None:
+    """The faces of ``item`` as :func:`oriented` returned it, welded with its ``weld``
+    (:func:`~glshade.geometry.normals.weld_faces`) from the labels found while orienting;
+    None when it was not oriented here (nothing to reuse)."""
+    with _lock:
+        if item not in _labels:
+            return None
+        labels = _labels[item]
+    faces = item.mesh.faces
+    return faces if labels is None else labels[faces]
 
 
 def _components(n: int, a: np.ndarray, b: np.ndarray) -> np.ndarray:

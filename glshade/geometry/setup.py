@@ -111,9 +111,19 @@ def geometry(
     item = orient.oriented(item)
     mesh = item.mesh
     faces = mesh.faces
-    corners = normals.CornerRows.gather(mesh.vertices, faces, offset, scale)
+    index = normals.corner_index(faces)  # (3, m): the corners' gathers and sums read it
+    corners = normals.CornerRows.gather(mesh.vertices, faces, offset, scale, index)
     rule = item.normal_rule
-    vn = normals.vertex_normals(mesh.vertices, faces, rule, corners, **item.normal_options)
+    vn = normals.vertex_normals(
+        mesh.vertices,
+        faces,
+        rule,
+        corners,
+        welded=orient.welded_faces(item),
+        index=index,
+        **item.normal_options,
+    )
+    del index  # vn.index holds it when the weld left the faces as they are
     if not with_keypoints or not vn.plain:
         corner, face = normals.corner_normals(mesh.vertices, faces, rule, corners, vn)
     else:  # the corner normals go straight into the keypoint blocks, component-major
@@ -124,15 +134,16 @@ def geometry(
     m = corners.count
     serp = np.empty((m, 3), dtype=bool)
     rows = parallel.BlockRows.empty(m, 6)
+    welded = None
+    if corner is None:  # the welded vertex of every corner, corner-major
+        welded = vn.index if vn.index is not None else normals.corner_index(vn.welded)
 
     def block(sl: slice) -> None:
         kn = rows.blocks[(sl.start, sl.stop)]
-        if corner is None:
-            for k in range(3):  # corners and components, never triangles
-                index = np.ascontiguousarray(vn.welded[sl, k])  # one copy for three takes
-                for c in range(3):
-                    np.take(vn.rows[c], index, out=kn[c, k])
+        if welded is not None:  # no corner normals formed: gather the vertex normals
+            normals.take_rows(vn.rows, welded, sl, kn[:, :3])
         else:
+            assert corner is not None, "one or the other"
             kn[:, :3] = corner[sl].transpose(2, 1, 0)
         serp[sl].T[...] = keypoints.midpoint_rows(
             corners.block(sl), kn[:, :3], face[sl].T, item.midpoints, kn[:, 3:]
