@@ -4,14 +4,18 @@
     python benchmarks/setup_speed.py --tree /work/main --tree .   # trees interleaved
     python benchmarks/setup_speed.py --rounds 3 --repeats 5 --sizes 100k,1M
 
-For each mesh size (spheres of about 100k and 1M triangles) and method (phong, walia-singh
-with a perspective eye and one directional light, the bench's key light), it times
-:func:`glshade.geometry.setup.setup_draw` — everything ``Renderer.prepare`` does before its
-GL calls: normals, keypoints, per-triangle data written into the float32 upload arrays and
-the per-corner records — and, for walia-singh, the numpy camera move (``eye_only``
-relight after an orbit step). It prints M triangles/s of the median of ``--repeats`` runs
-(wall clock) and the median CPU seconds of the process (``time.process_time``: both cores),
-per tree.
+For each mesh size (spheres of about 100k and 1M triangles) and case (phong; walia-singh
+with numpy control values and with the GPU's, ``render.controls = "gpu"``, what mesh files
+and batch get from 50k triangles on; a perspective eye and one directional light, the
+bench's key light), it times :func:`glshade.geometry.setup.setup_draw` — everything
+``Renderer.prepare`` does before its GL calls, less the planning: normals, keypoints,
+per-triangle data written into the float32 upload arrays and the per-corner records — and,
+for walia-singh with numpy control values, the numpy camera move (``eye_only`` relight
+after an orbit step). It prints M triangles/s of the median of ``--repeats`` runs (wall
+clock) and the median CPU seconds of the process (``time.process_time``: both cores), per
+tree. ``--prepare`` times the whole ``Renderer.prepare`` instead (planning, numpy setup and
+GL upload, each shown apart) on a renderer that has compiled the programs already, and the
+first prepare, which compiles them, apart.
 
 With several ``--tree``, every round runs one subprocess per tree in turn (each with
 that tree's ``.venv/bin/python``), so the load of a shared machine falls on all of them
@@ -39,6 +43,23 @@ from pathlib import Path
 
 SIZES = {"100k": 316, "1M": 1000}  # sphere(s, s // 2 + 1): 2 s (s // 2) triangles
 METHODS = ("phong", "walia-singh")
+#: (method, render.controls) of the setup rows: walia-singh with numpy control values and
+#: with the GPU's (mesh files and batch pick "gpu" from 50k triangles on: "auto")
+CASES = (("phong", None), ("walia-singh", "cpu"), ("walia-singh", "gpu"))
+
+
+def _label(method: str, controls: str | None) -> str:
+    return method if controls is None else f"{method} ({controls} controls)"
+
+
+def _case_scene(mesh, method: str, controls: str | None):
+    """The bench's scene of ``mesh`` for one of :data:`CASES` (perspective eye, one
+    directional light)."""
+    from glshade.scene.model import Camera
+    from glshade.tools.bench.config import _lights, scene_for
+
+    scene = scene_for(mesh, method, 64, Camera(eye=(0.0, 0.3, 3.2)), _lights(1))
+    return scene if controls is None else scene.with_render(controls=controls)
 
 
 def measure(sizes: list[str], repeats: int) -> list[dict]:
@@ -49,15 +70,14 @@ def measure(sizes: list[str], repeats: int) -> list[dict]:
     from glshade.meshes import builtin
     from glshade.scene.camera import resolve
     from glshade.scene.model import Camera
-    from glshade.tools.bench.config import _lights, scene_for
 
     rows = []
     for size in sizes:
         s = SIZES[size]
         mesh = builtin("sphere", segments=s, rings=s // 2 + 1)
         m = len(mesh.faces)
-        for method in METHODS:
-            scene = scene_for(mesh, method, 64, Camera(eye=(0.0, 0.3, 3.2)), _lights(1))
+        for method, controls in CASES:
+            scene = _case_scene(mesh, method, controls)
             plan = setup.plan_scene(scene)
             draw = plan.draws[0]
             setup.setup_draw(plan, draw)  # warm-up
@@ -73,12 +93,12 @@ def measure(sizes: list[str], repeats: int) -> list[dict]:
             row = {
                 "size": size,
                 "triangles": m,
-                "method": method,
+                "method": _label(method, controls),
                 "setup_mtri_s": m / statistics.median(wall) / 1e6,
                 "setup_cpu_s": statistics.median(cpu),
                 "setup_faults": statistics.median(faults),
             }
-            if method == "walia-singh":
+            if controls == "cpu":  # with GPU control values a camera move is uniforms only
                 arrays = setup.setup_draw(plan, draw)
                 move = []
                 for k in range(repeats + 1):
@@ -180,18 +200,21 @@ def peak_phases(method: str, segments: int = 1150) -> list:
     return marks
 
 
-#: (module, function) of the setup's steps that --breakdown times
+#: (module[:class], function) of the setup's steps that --breakdown times (a step missing
+#: from a tree is left out of its figures)
 STEPS = (
     ("glshade.geometry.setup", "geometry"),
-    ("glshade.geometry.normals.CornerRows", "gather"),
+    ("glshade.geometry.normals:CornerRows", "gather"),
     ("glshade.geometry.normals", "vertex_normals"),
     ("glshade.geometry.normals", "face_normals"),
-    ("glshade.geometry.normals", "_position_groups"),
+    ("glshade.geometry.normals", "weld_faces"),
     ("glshade.geometry.keypoints", "midpoint_rows"),
     ("glshade.geometry.setup", "shading"),
     ("glshade.geometry.controls", "eye_terms"),
     ("glshade.geometry.controls", "directional_controls"),
     ("glshade.geometry.controls", "light_cull_bits"),
+    ("glshade.methods.walia_singh:WaliaSingh", "_gpu_source"),
+    ("glshade.gpu.layout:Staging", "of"),
     ("glshade.geometry.setup", "corner_records"),
     ("glshade.geometry.setup", "setup_draw"),
 )
@@ -205,16 +228,16 @@ def breakdown(repeats: int) -> list[dict]:
 
     from glshade.geometry import setup
     from glshade.meshes import builtin
-    from glshade.scene.model import Camera
-    from glshade.tools.bench.config import _lights, scene_for
 
     spent: dict[str, float] = {}
     for where, name in STEPS:
-        if where.endswith(".CornerRows"):
-            owner = importlib.import_module(where.removesuffix(".CornerRows")).CornerRows
-        else:
-            owner = importlib.import_module(where)
-        real = getattr(owner, name)
+        module, _, cls = where.partition(":")
+        owner = importlib.import_module(module)
+        if cls:
+            owner = getattr(owner, cls)
+        real = getattr(owner, name, None)
+        if real is None:  # a step another tree does not have
+            continue
 
         def step(*a, _real=real, _name=name, **k):
             c = time.process_time()
@@ -226,9 +249,8 @@ def breakdown(repeats: int) -> list[dict]:
         setattr(owner, name, functools.wraps(real)(step))
     mesh = builtin("sphere", segments=SIZES["1M"], rings=SIZES["1M"] // 2 + 1)
     rows = []
-    for method in METHODS:
-        scene = scene_for(mesh, method, 64, Camera(eye=(0.0, 0.3, 3.2)), _lights(1))
-        plan = setup.plan_scene(scene)
+    for method, controls in CASES:
+        plan = setup.plan_scene(_case_scene(mesh, method, controls))
         setup.setup_draw(plan, plan.draws[0])  # warm-up
         runs = []
         for _ in range(repeats):
@@ -237,7 +259,70 @@ def breakdown(repeats: int) -> list[dict]:
             runs.append(dict(spent))
             del arrays
         steps = {n: statistics.median(r.get(n, 0.0) for r in runs) for _, n in STEPS}
-        rows.append({"method": method, "triangles": len(mesh.faces), "steps": steps})
+        rows.append(
+            {"method": _label(method, controls), "triangles": len(mesh.faces), "steps": steps}
+        )
+    return rows
+
+
+def prepare_speed(sizes: list[str], repeats: int) -> list[dict]:
+    """The whole :meth:`glshade.Renderer.prepare` of each of :data:`CASES` (numpy setup and
+    GL upload) on one renderer: the first prepare (it compiles the programs) and the median
+    of ``repeats`` more (programs cached), with the numpy part (``setup_draw``) of those
+    timed apart; the prepared scene's release is not timed."""
+    import glshade
+    from glshade.geometry import setup
+    from glshade.meshes import builtin
+
+    spent: dict[str, float] = {}
+
+    def timed(name: str):
+        real = getattr(setup, name)
+
+        def step(*a, **k):
+            t = time.perf_counter()
+            try:
+                return real(*a, **k)
+            finally:
+                spent[name] = spent.get(name, 0.0) + time.perf_counter() - t
+
+        setattr(setup, name, step)
+
+    timed("plan_scene")
+    timed("setup_draw")
+    r = glshade.Renderer()
+    rows = []
+    for size in sizes:
+        s = SIZES[size]
+        mesh = builtin("sphere", segments=s, rings=s // 2 + 1)
+        m = len(mesh.faces)
+        for method, controls in CASES:
+            scene = _case_scene(mesh, method, controls)
+            t = time.perf_counter()
+            r.prepare(scene).release()
+            first = time.perf_counter() - t
+            wall, plan_part, numpy_part = [], [], []
+            for _ in range(repeats):
+                spent.clear()
+                t = time.perf_counter()
+                p = r.prepare(scene)
+                wall.append(time.perf_counter() - t)
+                plan_part.append(spent["plan_scene"])
+                numpy_part.append(spent["setup_draw"])
+                p.release()
+            w = statistics.median(wall)
+            rows.append(
+                {
+                    "size": size,
+                    "triangles": m,
+                    "method": _label(method, controls),
+                    "first_s": first,
+                    "prepare_mtri_s": m / w / 1e6,
+                    "prepare_ms": 1e3 * w,
+                    "plan_ms": 1e3 * statistics.median(plan_part),
+                    "numpy_ms": 1e3 * statistics.median(numpy_part),
+                }
+            )
     return rows
 
 
@@ -417,6 +502,12 @@ def main(argv: list[str] | None = None) -> int:
         help="instead: CPU seconds of each setup step at 1M triangles on one thread",
     )
     ap.add_argument(
+        "--prepare",
+        action="store_true",
+        help="instead: the whole Renderer.prepare (numpy setup and GL upload) on a warm "
+        "renderer, with the numpy part and the first prepare (program compile) shown apart",
+    )
+    ap.add_argument(
         "--calls",
         action="store_true",
         help="instead: the draw of a 1.32M-triangle sphere in one call and in the software "
@@ -495,6 +586,31 @@ def main(argv: list[str] | None = None) -> int:
             base = statistics.median(r["mesh_mib"] for r in runs)
             peak = statistics.median(r["peak_mib"] for r in runs)
             print(f"| {t} | {method} | {runs[0]['triangles']} | {base:.0f} | {peak:.0f} |")
+        return 0
+    if args.prepare:
+        trees = args.tree or [str(Path(__file__).resolve().parent.parent)]
+        got = {t: [] for t in trees}
+        for _ in range(args.rounds):
+            for t in trees:
+                call = "prepare_speed(sys.argv[2].split(','), int(sys.argv[3]))"
+                got[t].append(_child(t, call, args.sizes, str(args.repeats)))
+        print(
+            "| tree | triangles | method | prepare M tri/s | prepare ms | plan ms "
+            "| numpy setup ms | upload and the rest ms | first prepare s (compiles) |"
+        )
+        print("| --- | ---: | --- | ---: | ---: | ---: | ---: | ---: | ---: |")
+        for t, runs in got.items():
+            for i, row in enumerate(runs[0]):
+
+                def med(key: str, i: int = i, runs: list = runs) -> float:
+                    return statistics.median(r[i][key] for r in runs)
+
+                total, plan, part = med("prepare_ms"), med("plan_ms"), med("numpy_ms")
+                print(
+                    f"| {t} | {row['triangles']} | {row['method']} | {med('prepare_mtri_s'):.2f} "
+                    f"| {total:.0f} | {plan:.0f} | {part:.0f} | {total - plan - part:.0f} "
+                    f"| {med('first_s'):.2f} |"
+                )
         return 0
     if not args.tree:
         results = {"this tree": [measure(sizes, args.repeats)]}
