@@ -28,7 +28,8 @@ each step's start and end: where the peak is reached. ``--calls`` times the draw
 prepared 1.32M-triangle sphere in one call and in the software rasterizer's calls of
 :data:`glshade.gpu.upload.SOFTWARE_CALL_TRIANGLES`, interleaved. ``--breakdown`` runs the
 1M-triangle setups on one thread (``GLSHADE_THREADS=1``, ``OPENBLAS_NUM_THREADS=1``) and
-prints the CPU seconds of each step, summed over its calls (medians of ``--repeats``).
+prints the CPU seconds of each step, summed over its calls (medians of ``--repeats``; with
+several ``--tree``, the trees interleaved for ``--rounds`` and the medians of those).
 """
 
 from __future__ import annotations
@@ -532,11 +533,21 @@ def main(argv: list[str] | None = None) -> int:
         import os
 
         os.environ.update(GLSHADE_THREADS="1", OPENBLAS_NUM_THREADS="1")  # for the child
-        rows = _child(tree0, "breakdown(int(sys.argv[2]))", str(args.repeats))
-        print("| step | " + " | ".join(f"{r['method']} CPU ms" for r in rows) + " |")
-        print("| --- |" + " ---: |" * len(rows))
+        trees = args.tree or [tree0]
+        runs: dict[str, list] = {t: [] for t in trees}
+        for _ in range(args.rounds):  # with several trees, interleaved
+            for t in trees:
+                runs[t].append(_child(t, "breakdown(int(sys.argv[2]))", str(args.repeats)))
+        heads, cols = [], []
+        for t, got in runs.items():
+            for i, row in enumerate(got[0]):
+                name = row["method"] if len(trees) == 1 else f"{Path(t).name}: {row['method']}"
+                heads.append(f"{name} CPU ms")
+                cols.append({n: statistics.median(r[i]["steps"][n] for r in got) for _, n in STEPS})
+        print("| step | " + " | ".join(heads) + " |")
+        print("| --- |" + " ---: |" * len(heads))
         for _, name in STEPS:
-            print(f"| {name} | " + " | ".join(f"{1e3 * r['steps'][name]:.0f}" for r in rows) + " |")
+            print(f"| {name} | " + " | ".join(f"{1e3 * c[name]:.0f}" for c in cols) + " |")
         return 0
     if args.calls:
         print("| method | triangles | one call ms | calls ms | same image |")

@@ -158,6 +158,26 @@ def _serpentine_rows(ni: np.ndarray, nj: np.ndarray, edge: np.ndarray) -> np.nda
     return serp
 
 
+def _serpentine_into(
+    ni: np.ndarray, nj: np.ndarray, edge: np.ndarray, out: np.ndarray
+) -> np.ndarray:
+    """:func:`_serpentine_rows` into ``out`` (k,) bool, and the indices where it is True.
+
+    Tested in full only where ``(ni.E) (nj.E) >= 0``: a serpentine edge has both on the
+    same side of 0 (or a product that underflows to 0), so every other edge is an arch
+    without its tolerance formed (on a smooth mesh, most edges)."""
+    a = dot_rows(ni, edge)
+    c = dot_rows(nj, edge)
+    np.multiply(a, c, out=c)
+    maybe = np.flatnonzero(c >= 0.0)
+    out[...] = False
+    if not len(maybe):
+        return maybe
+    got = _serpentine_rows(ni[:, maybe], nj[:, maybe], edge[:, maybe])
+    out[maybe] = got
+    return maybe[got]
+
+
 def midpoint_rows(
     corners: np.ndarray,
     normals: np.ndarray,
@@ -203,9 +223,9 @@ def midpoint_rows(
         edge = corners[:, j] - corners[:, i]
         if mode == "quadratic":
             serp[e] = True
+            idx = np.arange(k)
         else:
-            serp[e] = _serpentine_rows(ni, nj, edge)
-        idx = np.flatnonzero(serp[e])
+            idx = _serpentine_into(ni, nj, edge, serp[e])
         if len(idx):  # only the serpentine edges (few on most meshes) need the Hermite rule
             quad, quad_ok = hermite_midpoint(ni[:, idx].T, nj[:, idx].T, edge[:, idx].T)
             mid[:, idx] = np.where(quad_ok, quad.T, mid[:, idx])

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
@@ -497,8 +498,10 @@ def vertex_normals(
         ok = length > 0.5  # unit on loading; 0 where the file's normal had no direction
         rows = np.where(ok, rows / np.where(ok, length, 1.0), 0.0)
         return VertexNormals(rows, np.asarray(faces, dtype=np.int64), fn, valid, ok)
+    unit = mode == "mean" and bool(valid.all())  # every weight 1: no products to form
     if mode == "mean":
-        w = np.broadcast_to(valid[:, None].astype(np.float64), faces.shape)
+        weight = np.float64(1.0) if unit else valid[:, None].astype(np.float64)
+        w = np.broadcast_to(weight, faces.shape)
     elif mode == "area":
         w = np.broadcast_to(area[:, None], faces.shape)
     else:
@@ -510,7 +513,6 @@ def vertex_normals(
     if crease_angle is not None:
         return _creased(welded, fn, valid, w, crease_angle)
     n_unique = int(welded.max()) + 1
-    unit = mode == "mean" and bool(valid.all())  # every weight 1: no products to form
     # per component: the weights times that component of the face normal, summed at each
     # welded vertex corner column by corner column (no (3m,) repeats of the face normals)
     cols = index if index is not None and welded is faces else corner_index(welded)
@@ -532,9 +534,18 @@ def vertex_normals(
             wsum[:] = np.bincount(welded.ravel(), np.ravel(w), minlength=n_unique)
 
     # np.bincount releases the GIL: the components and the weight sums run side by side
-    parallel.run_all([lambda c=c: component(c) for c in range(3)] + [weight_sums])
+    tasks: list[Callable[[], object]] = [partial(component, c) for c in range(3)]
+    parallel.run_all(tasks if unit else tasks + [weight_sums])
     length = np.sqrt(sums[0] * sums[0] + sums[1] * sums[1] + sums[2] * sums[2])
-    ok = length > NORMAL_EPS * np.maximum(wsum, np.finfo(float).tiny)
+    # unit weights: no vertex has more than the 3m corners, so a sum longer than
+    # NORMAL_EPS * 3m everywhere passes the test below at every vertex (rounding is
+    # monotonic) and the weight sums are not needed
+    if unit and bool((length > NORMAL_EPS * float(faces.size)).all()):
+        ok = np.ones(n_unique, dtype=bool)
+    else:
+        if unit:
+            weight_sums()
+        ok = length > NORMAL_EPS * np.maximum(wsum, np.finfo(float).tiny)
     if ok.all():
         sums *= 1.0 / length
     else:

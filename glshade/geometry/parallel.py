@@ -151,6 +151,43 @@ class BlockRows:
         return out
 
 
+#: Values a tile of :func:`columns_into` carries (36 bytes of float32: a keypoint triple).
+TILE = 9
+
+
+def columns_into(out: np.ndarray, columns: list[np.ndarray], width: int = TILE) -> None:
+    """``out[:, j] = columns[j]`` for every column, cast to ``out``'s dtype: the same values
+    as one strided write a column, written faster.
+
+    Parameters
+    ----------
+    out : (k, n) array whose rows are contiguous (``out.strides[1] == out.itemsize``)
+        A few columns of the upload records, for instance (float32).
+    columns : n arrays of shape (k,)
+        The values, float64 component-major rows as the setup keeps them.
+    width : int
+        Columns per tile.
+
+    A record is longer than a cache line, so a write of one value a record touches a line a
+    value; here ``width`` columns at a time are cast into a small C-contiguous (k, width)
+    tile (dense writes) that goes into the records as one ``width``-value item a row
+    (about 0.7 of the time, measured on the 2-core bench machine).
+    """
+    k, n = out.shape
+    groups = n // width if out.strides[1] == out.itemsize else 0
+    if groups:
+        item = np.dtype((np.void, width * out.itemsize))
+        tiles = out[:, : groups * width].view(item)  # (k, groups): a tile's values a row
+        tile = np.empty((k, width), dtype=out.dtype)
+        flat = tile.view(item)[:, 0]
+        for g in range(groups):  # tiles and columns, never rows
+            for i in range(width):
+                tile[:, i] = columns[g * width + i]
+            tiles[:, g] = flat
+    for j in range(groups * width, n):
+        out[:, j] = columns[j]
+
+
 def run_all(tasks: list[Callable[[], object]]) -> None:
     """Call every task, on the thread pool when there are several and several threads
     (for whole-array numpy calls that release the GIL, such as ``np.bincount``); each must

@@ -172,11 +172,10 @@ class WaliaSingh(Method):
                     if variant.specular:
                         rows[6:] = pairs[i][1]
                 cd, cs = pairs[i]
-                # into the light's columns of the records, one value a row: about twice as
-                # fast as one transposing copy of the rows (the same float32 casts)
-                dst = tri[sl, stride * i : stride * (i + 1)]
-                for j in range(first, stride):  # six or twelve values, never triangles
-                    dst[:, j] = rows[j]
+                # into the light's columns of the records, a tile at a time (the same
+                # float32 casts as one transposing copy of the rows, faster)
+                dst = tri[sl, stride * i + first : stride * (i + 1)]
+                parallel.columns_into(dst, list(rows[first:]), width=stride - first)
                 if flags is not None:
                     bits = controls.light_cull_bits(
                         cd,
@@ -224,15 +223,11 @@ class WaliaSingh(Method):
 
         def block(sl: slice) -> None:
             kn = geom.keypoint_block(sl)  # (3, 6, k)
-            out = tri[sl]
-            for k in range(6):  # keypoints and components, never triangles
-                for c in range(3):
-                    out[:, 3 * k + c] = kn[c, k]
+            columns = [kn[c, k] for k in range(6) for c in range(3)]  # keypoint-major
             if positions:
                 rows = geom.corners.block(sl)  # (3, 3, k): component, corner, triangle
-                for j in range(3):
-                    for c in range(3):
-                        out[:, KEYPOINT_FLOATS + 3 * j + c] = rows[c, j]
+                columns += [rows[c, j] for j in range(3) for c in range(3)]
+            parallel.columns_into(tri[sl], columns)
 
         parallel.for_blocks(geom.count, block, done=args.on_block)
         return Shading(tri, None, {})
