@@ -522,7 +522,7 @@ def vertex_normals(
     wsum = np.empty(n_unique)
 
     def component(c: int) -> None:  # one component's sums, corner column by corner column
-        sums[c] = 0.0
+        sums[c] = 0.0  # each sum added as soon as it is formed: its memory serves the next
         for k in range(3):
             weights = fnc[c] if wc is None else wc[k] * fnc[c]  # wc is None when unit
             sums[c] += np.bincount(cols[k], weights, minlength=n_unique)
@@ -536,7 +536,13 @@ def vertex_normals(
     # np.bincount releases the GIL: the components and the weight sums run side by side
     tasks: list[Callable[[], object]] = [partial(component, c) for c in range(3)]
     parallel.run_all(tasks if unit else tasks + [weight_sums])
-    length = np.sqrt(sums[0] * sums[0] + sums[1] * sums[1] + sums[2] * sums[2])
+    # sqrt((s0 s0 + s1 s1) + s2 s2) in two (n,) buffers: every fresh one costs page faults
+    length = sums[0] * sums[0]
+    part = sums[1] * sums[1]
+    length += part
+    np.multiply(sums[2], sums[2], out=part)
+    length += part
+    np.sqrt(length, out=length)
     # unit weights: no vertex has more than the 3m corners, so a sum longer than
     # NORMAL_EPS * 3m everywhere passes the test below at every vertex (rounding is
     # monotonic) and the weight sums are not needed
@@ -547,7 +553,7 @@ def vertex_normals(
             weight_sums()
         ok = length > NORMAL_EPS * np.maximum(wsum, np.finfo(float).tiny)
     if ok.all():
-        sums *= 1.0 / length
+        sums *= np.divide(1.0, length, out=part)
     else:
         sums = np.where(ok, sums / np.where(ok, length, 1.0), 0.0)
     return VertexNormals(sums, welded, fn, valid, ok, cols)

@@ -18,6 +18,7 @@ import os
 import threading
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
+from typing import TypeVar
 
 import numpy as np
 
@@ -28,6 +29,8 @@ from glshade import env
 BLOCK = 32768
 #: Below this many triangles the work runs in the calling thread, as one block.
 SERIAL_BELOW = 2 * BLOCK
+
+T = TypeVar("T")
 
 _lock = threading.Lock()
 _pool: ThreadPoolExecutor | None = None
@@ -186,6 +189,16 @@ def columns_into(out: np.ndarray, columns: list[np.ndarray], width: int = TILE) 
             tiles[:, g] = flat
     for j in range(groups * width, n):
         out[:, j] = columns[j]
+
+
+def start(fn: Callable[..., T], *args: object) -> Callable[[], T]:
+    """``fn(*args)`` on the thread pool, beside what the caller does next (the calling
+    thread would only wait in :func:`for_blocks`); returns the function that waits for the
+    result (and re-raises what ``fn`` raised). With one thread, ``fn`` runs here and now."""
+    if threads() == 1:
+        value = fn(*args)
+        return lambda: value
+    return _executor(threads()).submit(fn, *args).result
 
 
 def run_all(tasks: list[Callable[[], object]]) -> None:

@@ -14,16 +14,17 @@ No OpenGL here: the renderer, the bench and the tests all call it.
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable
 from dataclasses import dataclass, replace
-from functools import cached_property
+from functools import cached_property, partial
 
 import numpy as np
 
 from glshade.geometry import keypoints, normals, orient, parallel, shadowing, surface
 from glshade.gpu.layout import Staging, corner_records
 from glshade.gpu.limits import GLLimits
-from glshade.methods import registry
+from glshade.methods import registry, walia_singh
 from glshade.methods.base import Method, SetupArgs, Shading
 from glshade.methods.variant import Variant, choose_variant, ordered_lights
 from glshade.scene import camera as camera_mod
@@ -96,7 +97,11 @@ class Geometry:
 
 
 def geometry(
-    item: SceneMesh, offset: np.ndarray, with_keypoints: bool, scale: float = 1.0
+    item: SceneMesh,
+    offset: np.ndarray,
+    with_keypoints: bool,
+    scale: float = 1.0,
+    keypoint_sink: Callable[[slice, np.ndarray, np.ndarray], object] | None = None,
 ) -> Geometry:
     """Normals (and the six keypoint normals when asked) of one scene mesh (welded and
     re-wound first where it orients, :func:`glshade.geometry.orient.oriented`), in the frame
@@ -106,20 +111,28 @@ def geometry(
     The per-triangle steps run block by block on the setup's threads
     (:mod:`glshade.geometry.parallel`); the result is the same as one whole-array pass. The keypoint
     normals are computed and kept component-major, block by block
-    (:attr:`Geometry.keypoint_rows`).
+    (:attr:`Geometry.keypoint_rows`); or, with ``keypoint_sink``, handed to
+    ``keypoint_sink(slice, keypoints (3, 6, k), corners (3, 3, k))`` in the setup's threads
+    as each block is formed, and not kept (a block-sized buffer a thread instead of 144
+    bytes a triangle; :attr:`Geometry.keypoint_rows` is None).
     """
     item = orient.oriented(item)
     mesh = item.mesh
     faces = mesh.faces
+    rule = item.normal_rule
+    known = orient.welded_faces(item)  # the weld found while orienting, if it was
+    weld = None
+    if known is None and rule != "file":  # the weld (one thread) runs beside the gather
+        assert item.weld is not None, "SceneMesh fills a missing weld (by the mesh's source)"
+        weld = parallel.start(normals.weld_faces, mesh.vertices, faces, item.weld)
     index = normals.corner_index(faces)  # (3, m): the corners' gathers and sums read it
     corners = normals.CornerRows.gather(mesh.vertices, faces, offset, scale, index)
-    rule = item.normal_rule
     vn = normals.vertex_normals(
         mesh.vertices,
         faces,
         rule,
         corners,
-        welded=orient.welded_faces(item),
+        welded=known if weld is None else weld(),
         index=index,
         **item.normal_options,
     )
@@ -133,21 +146,34 @@ def geometry(
     keypoints.check_mode(item.midpoints)
     m = corners.count
     serp = np.empty((m, 3), dtype=bool)
-    rows = parallel.BlockRows.empty(m, 6)
-    welded = None
-    if corner is None:  # the welded vertex of every corner, corner-major
-        welded = vn.index if vn.index is not None else normals.corner_index(vn.welded)
+    rows = parallel.BlockRows.empty(m, 6) if keypoint_sink is None else None
+    scratch: dict[int, np.ndarray] = {}  # with a sink: each thread's block of keypoints
+
+    def keypoint_rows(sl: slice) -> np.ndarray:
+        if rows is not None:
+            return rows.blocks[(sl.start, sl.stop)]
+        got = scratch.get(threading.get_ident())
+        if got is None or got.shape[2] < sl.stop - sl.start:
+            got = scratch[threading.get_ident()] = np.empty((3, 6, sl.stop - sl.start))
+        return got[:, :, : sl.stop - sl.start]
+
+    columns = None  # the welded vertex of every corner, corner-major
+    if corner is None:
+        columns = vn.index if vn.index is not None else normals.corner_index(vn.welded)
 
     def block(sl: slice) -> None:
-        kn = rows.blocks[(sl.start, sl.stop)]
-        if welded is not None:  # no corner normals formed: gather the vertex normals
-            normals.take_rows(vn.rows, welded, sl, kn[:, :3])
+        kn = keypoint_rows(sl)
+        if columns is not None:  # no corner normals formed: gather the vertex normals
+            normals.take_rows(vn.rows, columns, sl, kn[:, :3])
         else:
             assert corner is not None, "one or the other"
             kn[:, :3] = corner[sl].transpose(2, 1, 0)
+        p = corners.block(sl)
         serp[sl].T[...] = keypoints.midpoint_rows(
-            corners.block(sl), kn[:, :3], face[sl].T, item.midpoints, kn[:, 3:]
+            p, kn[:, :3], face[sl].T, item.midpoints, kn[:, 3:]
         )
+        if keypoint_sink is not None:
+            keypoint_sink(sl, kn, p)
 
     parallel.for_blocks(m, block)
     return Geometry(corners, face, corner, serp, rows)
@@ -386,22 +412,30 @@ def setup_draw(plan: ScenePlan, draw: DrawPlan, *, once: bool = False) -> DrawAr
 
     ``once``: the draw is never relit nor moved: the keypoint normals (144 bytes a
     triangle) go as soon as the method has read them, before the per-corner records are
-    made, unless those take the vertex normals from them."""
-    geom = geometry(draw.item, plan.offset, draw.method.keypoints, plan.scale)
-    staging = Staging.of(draw.variant, geom.count)
+    made, unless those take the vertex normals from them.
+
+    A ``controls = "gpu"`` draw of walia-singh (its source: the keypoint normals and
+    corners, which no relight or camera move recomputes) takes them into the upload
+    records as the geometry forms them, and keeps no float64 keypoint normals."""
+    staging = Staging.of(draw.variant, len(draw.item.mesh.faces))
     assert draw.item.material is not None, "SceneMesh fills a missing material from the file"
+    sink = _keypoint_source(draw, staging, plan.lights)
+    geom = geometry(draw.item, plan.offset, draw.method.keypoints, plan.scale, sink)
     cache: dict = {}
-    shade = shading(
-        draw.variant,
-        geom,
-        plan.lights,
-        draw.item.material,
-        plan.frame,
-        plan.offset,
-        out=staging.views,
-        cache=cache,
-        scale=plan.scale,
-    )
+    if sink is not None:  # written as the geometry went: what the method's setup returns
+        shade = Shading(staging.views[0], None, {})
+    else:
+        shade = shading(
+            draw.variant,
+            geom,
+            plan.lights,
+            draw.item.material,
+            plan.frame,
+            plan.offset,
+            out=staging.views,
+            cache=cache,
+            scale=plan.scale,
+        )
     if once and not draw.variant.vertex_normals:
         geom = replace(geom, keypoint_rows=None)
     gv, parts = corner_records(draw.variant, geom)
@@ -411,6 +445,25 @@ def setup_draw(plan: ScenePlan, draw: DrawPlan, *, once: bool = False) -> DrawAr
         )
         gv, parts = np.concatenate([gv, extra], axis=2), parts + more
     return DrawArrays(geom, staging, shade, gv, parts, cache)
+
+
+def _keypoint_source(
+    draw: DrawPlan, staging: Staging, lights: tuple[Light, ...]
+) -> Callable[[slice, np.ndarray, np.ndarray], None] | None:
+    """The per-block writer of a draw's GPU-controls source straight from the geometry's
+    keypoint blocks (walia-singh with lights, where the corner records need no vertex
+    normals from the keypoints), or None."""
+    method, variant = draw.method, draw.variant
+    if not (
+        variant.gpu_controls
+        and lights
+        and not variant.vertex_normals
+        and isinstance(method, walia_singh.WaliaSingh)
+    ):
+        return None
+    tri = staging.views[0]
+    assert tri is not None, "the GPU-controls source is at least the six keypoint normals"
+    return partial(method.source_block, tri[:, : variant.upload_floats])
 
 
 def forget_reuse(arrays: DrawArrays) -> None:

@@ -219,18 +219,22 @@ class WaliaSingh(Method):
         block by block, keypoint-major as the shader reads them."""
         geom, tri = args.geom, args.tri
         assert tri is not None, "the GPU-controls source is at least the six keypoint normals"
-        positions = tri.shape[1] > KEYPOINT_FLOATS
 
         def block(sl: slice) -> None:
-            kn = geom.keypoint_block(sl)  # (3, 6, k)
-            columns = [kn[c, k] for k in range(6) for c in range(3)]  # keypoint-major
-            if positions:
-                rows = geom.corners.block(sl)  # (3, 3, k): component, corner, triangle
-                columns += [rows[c, j] for j in range(3) for c in range(3)]
-            parallel.columns_into(tri[sl], columns)
+            self.source_block(tri, sl, geom.keypoint_block(sl), geom.corners.block(sl))
 
         parallel.for_blocks(geom.count, block, done=args.on_block)
         return Shading(tri, None, {})
+
+    @staticmethod
+    def source_block(tri: np.ndarray, sl: slice, kn: np.ndarray, corners: np.ndarray) -> None:
+        """One block of the ``controls = "gpu"`` source: the keypoint normals ``kn`` (3, 6, k)
+        (and, where ``tri`` is wider than them, the corners (3, 3, k)), component-major
+        float64, into ``tri[sl]`` keypoint-major as the shader reads them (float32)."""
+        columns = [kn[c, k] for k in range(6) for c in range(3)]  # keypoint-major
+        if tri.shape[1] > KEYPOINT_FLOATS:
+            columns += [corners[c, j] for j in range(3) for c in range(3)]
+        parallel.columns_into(tri[sl], columns)
 
     def evaluate(self, px) -> np.ndarray:
         """Six cosines per keypoint, Equation 1, clamp after interpolating; the culling

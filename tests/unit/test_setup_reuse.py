@@ -1,5 +1,6 @@
 """What the geometry stage computes once and reads twice: the weld found while orienting,
-the corner-major face index, and the gathers that read it.
+the corner-major face index and the gathers that read it; and the GPU-controls source,
+written as the geometry forms it instead of from kept keypoint normals.
 
 Each shortcut is checked against the plain computation it replaces: the exact row
 grouping of ``np.unique``, numpy fancy indexing, and the setup of the same mesh with
@@ -104,3 +105,62 @@ def test_geometry_of_a_seamed_re_wound_mesh_equals_its_plain_setup(weld, monkeyp
     vn = normals.vertex_normals(mesh.vertices, mesh.faces, "mean", weld=weld)
     seam = len(builtin("wave", resolution=10).vertices)
     assert np.unique(vn.welded).size == seam
+
+
+def _gpu_scene(mesh, lights, camera, **render):
+    from glshade.scene.model import RenderSettings, Scene
+
+    settings = RenderSettings(
+        method="walia-singh", size=(32, 32), samples=0, controls="gpu", **render
+    )
+    item = SceneMesh(mesh, material=Material(shininess=20.0), orient=True, weld="exact")
+    return Scene((item,), tuple(lights), camera, settings)
+
+
+@pytest.mark.parametrize("point", [False, True], ids=["directional", "point"])
+def test_gpu_source_written_as_the_geometry_forms_it(point, monkeypatch):
+    # the keypoint normals (and corners) go into the upload records block by block, on
+    # the threads, and are not kept: the records are the keypoint normals and corners of
+    # the plain path, cast, and the same bytes as the method's own setup from kept blocks
+    from glshade.scene.model import Camera, Light
+
+    monkeypatch.setattr(parallel, "BLOCK", 60)
+    monkeypatch.setattr(parallel, "SERIAL_BELOW", 120)
+    monkeypatch.setenv("GLSHADE_THREADS", "2")
+    light = Light("point", position=(2.0, 1.0, 3.0)) if point else Light(direction=(-1, -1, -1))
+    scene = _gpu_scene(_seamed(), [light], Camera(eye=(0.3, 0.5, 3.0)))
+    plan = setup.plan_scene(scene)
+    (draw,) = plan.draws
+    assert draw.variant.gpu_controls
+    arrays = setup.setup_draw(plan, draw)
+    assert arrays.geom.keypoint_rows is None  # not kept
+    m = arrays.geom.count
+    floats = draw.variant.upload_floats
+    assert floats == 27  # a point light: the corners too; a perspective specular eye as well
+    got = arrays.staging.records[:m, :floats]
+    # the plain path: oriented, welded, corner normals, keypoint normals
+    mesh = orient.oriented(scene.meshes[0]).mesh
+    cn, face = normals.corner_normals(mesh.vertices, mesh.faces, "mean", weld="exact")
+    kn = keypoints.keypoint_normals(mesh.triangles, cn, face)
+    p = (mesh.triangles - plan.offset) / plan.scale
+    # (formed in the file's frame there, in the recentred one here: float32 rounding apart)
+    np.testing.assert_allclose(got[:, :18], kn.reshape(m, 18), rtol=0, atol=1e-7)
+    np.testing.assert_array_equal(got[:, 18:], p.reshape(m, 9).astype(np.float32))
+    np.testing.assert_array_equal(arrays.shade.tri, got)
+    # the method's setup from kept keypoint blocks writes the same bytes
+    kept = setup.geometry(draw.item, plan.offset, True, plan.scale)
+    assert kept.keypoint_rows is not None
+    staging = setup.Staging.of(draw.variant, m)
+    assert draw.item.material is not None
+    setup.shading(
+        draw.variant,
+        kept,
+        plan.lights,
+        draw.item.material,
+        plan.frame,
+        plan.offset,
+        out=staging.views,
+        scale=plan.scale,
+    )
+    assert staging.records.tobytes() == arrays.staging.records.tobytes()
+    np.testing.assert_array_equal(arrays.geom.serpentine, kept.serpentine)
