@@ -172,10 +172,11 @@ class WaliaSingh(Method):
                     if variant.specular:
                         rows[6:] = pairs[i][1]
                 cd, cs = pairs[i]
-                # into the light's columns of the records, a tile at a time (the same
-                # float32 casts as one transposing copy of the rows, faster)
-                dst = tri[sl, stride * i + first : stride * (i + 1)]
-                parallel.columns_into(dst, list(rows[first:]), width=stride - first)
+                # into the light's columns of the records, one value a row: about twice as
+                # fast as one transposing copy of the rows (the same float32 casts)
+                dst = tri[sl, stride * i : stride * (i + 1)]
+                for j in range(first, stride):  # six or twelve values, never triangles
+                    dst[:, j] = rows[j]
                 if flags is not None:
                     bits = controls.light_cull_bits(
                         cd,

@@ -79,3 +79,31 @@ def test_unit_weight_normals_still_find_a_cancelled_vertex():
         np.array([[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]]),
     )
     assert normals.vertex_normals(box.vertices, box.faces, "mean").plain
+
+
+@pytest.mark.parametrize("threads", ["1", "2"])
+def test_start_runs_beside_and_reraises(threads, monkeypatch):
+    import threading
+
+    monkeypatch.setenv("GLSHADE_THREADS", threads)
+    where = []
+
+    def work(x):
+        where.append(threading.get_ident())
+        return 2 * x
+
+    result = parallel.start(work, 21)
+    assert result() == 42 and result() == 42
+    # on the pool with two threads (the caller goes on meanwhile), here with one
+    assert (where[0] == threading.get_ident()) == (threads == "1")
+
+    def fails():
+        raise ValueError("in the pool")
+
+    wait = parallel.start(fails) if threads == "2" else None
+    if wait is not None:
+        with pytest.raises(ValueError, match="in the pool"):
+            wait()
+    else:
+        with pytest.raises(ValueError, match="in the pool"):
+            parallel.start(fails)
