@@ -235,10 +235,13 @@ def for_blocks(
     todo = slices(n, block)
     workers = threads()
     if len(todo) == 1 or workers == 1:
-        for sl in todo:
-            fn(sl)
-            if done is not None:
-                done(sl)
+        # one thread here too: BLAS's own threads on the kernels' small products spin
+        # beside the caller's numpy (about twice the CPU time of a 1M-triangle setup)
+        with _blas_serial():
+            for sl in todo:
+                fn(sl)
+                if done is not None:
+                    done(sl)
         return
     error: BaseException | None = None
     with _blas_serial():  # the threads are the parallelism: BLAS threads would oversubscribe

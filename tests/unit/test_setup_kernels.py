@@ -107,3 +107,24 @@ def test_start_runs_beside_and_reraises(threads, monkeypatch):
     else:
         with pytest.raises(ValueError, match="in the pool"):
             parallel.start(fails)
+
+
+@pytest.mark.parametrize("threads", ["1", "2"])
+def test_blocks_run_with_one_blas_thread(threads, monkeypatch):
+    # on the pool and in the calling thread alike: BLAS's own threads would spin beside
+    # the blocks' numpy
+    threadpoolctl = pytest.importorskip("threadpoolctl")
+    if not [i for i in threadpoolctl.threadpool_info() if i["user_api"] == "blas"]:
+        pytest.skip("numpy here has no BLAS that threadpoolctl controls")
+    monkeypatch.setenv("GLSHADE_THREADS", threads)
+    monkeypatch.setattr(parallel, "BLOCK", 10)
+    monkeypatch.setattr(parallel, "SERIAL_BELOW", 20)
+    seen = []
+
+    def block(sl):
+        info = threadpoolctl.threadpool_info()
+        seen.append({i["num_threads"] for i in info if i["user_api"] == "blas"})
+
+    parallel.for_blocks(5, block)  # one block: in the calling thread
+    parallel.for_blocks(50, block)  # five blocks
+    assert len(seen) == 6 and all(s == {1} for s in seen)
