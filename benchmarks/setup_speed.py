@@ -215,6 +215,7 @@ STEPS = (
     ("glshade.geometry.controls", "directional_controls"),
     ("glshade.geometry.controls", "light_cull_bits"),
     ("glshade.methods.walia_singh:WaliaSingh", "_gpu_source"),
+    ("glshade.methods.walia_singh:WaliaSingh", "source_block"),
     ("glshade.gpu.layout:Staging", "of"),
     ("glshade.geometry.setup", "corner_records"),
     ("glshade.geometry.setup", "setup_draw"),
@@ -226,6 +227,7 @@ def breakdown(repeats: int) -> list[dict]:
     process; the caller sets one thread), per method, medians of ``repeats``."""
     import functools
     import importlib
+    import inspect
 
     from glshade.geometry import setup
     from glshade.meshes import builtin
@@ -247,7 +249,10 @@ def breakdown(repeats: int) -> list[dict]:
             finally:
                 spent[_name] = spent.get(_name, 0.0) + time.process_time() - c
 
-        setattr(owner, name, functools.wraps(real)(step))
+        wrapped = functools.wraps(real)(step)
+        if isinstance(inspect.getattr_static(owner, name), staticmethod):
+            wrapped = staticmethod(wrapped)
+        setattr(owner, name, wrapped)
     mesh = builtin("sphere", segments=SIZES["1M"], rings=SIZES["1M"] // 2 + 1)
     rows = []
     for method, controls in CASES:
