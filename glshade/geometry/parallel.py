@@ -164,8 +164,10 @@ def columns_into(out: np.ndarray, columns: list[np.ndarray], width: int = TILE) 
 
     Parameters
     ----------
-    out : (k, n) array whose rows are contiguous (``out.strides[1] == out.itemsize``)
-        A few columns of the upload records, for instance (float32).
+    out : (k, n) array
+        A few columns of the upload records, for instance (float32). Rows whose values
+        are contiguous (``out.strides[1] == out.itemsize``) take the tiles; others are
+        written one column at a time.
     columns : n arrays of shape (k,)
         The values, float64 component-major rows as the setup keeps them.
     width : int
