@@ -46,11 +46,13 @@ class CornerRows(parallel.BlockRows):
         threads (the same values as transforming after the gather: once per vertex).
         ``index``: :func:`corner_index` of ``faces``, when the caller has it."""
         v = np.asarray(vertices, dtype=np.float64)
-        if offset is not None:
-            v = v - offset
+        rows = np.empty((3, len(v)))  # (3, n): a few MB for any mesh we draw
+        if offset is not None:  # into the rows directly: no (n, 3) temporaries
+            np.subtract(v.T, np.asarray(offset, dtype=np.float64)[:, None], out=rows)
+        else:
+            rows[...] = v.T
         if scale != 1.0:
-            v = v / scale
-        rows = np.ascontiguousarray(v.T)  # (3, n): a few MB for any mesh we draw
+            rows /= scale
         out = cls(parallel.block_views(len(faces), (3, 3)), len(faces))  # BlockRows.empty
         columns = corner_index(faces) if index is None else index
 
