@@ -18,6 +18,7 @@ import os
 import threading
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
+from typing import TypeVar
 
 import numpy as np
 
@@ -28,6 +29,8 @@ from glshade import env
 BLOCK = 32768
 #: Below this many triangles the work runs in the calling thread, as one block.
 SERIAL_BELOW = 2 * BLOCK
+
+T = TypeVar("T")
 
 _lock = threading.Lock()
 _pool: ThreadPoolExecutor | None = None
@@ -151,6 +154,55 @@ class BlockRows:
         return out
 
 
+#: Values a tile of :func:`columns_into` carries (36 bytes of float32: a keypoint triple).
+TILE = 9
+
+
+def columns_into(out: np.ndarray, columns: list[np.ndarray], width: int = TILE) -> None:
+    """``out[:, j] = columns[j]`` for every column, cast to ``out``'s dtype: the same values
+    as one strided write a column, written faster.
+
+    Parameters
+    ----------
+    out : (k, n) array
+        A few columns of the upload records, for instance (float32). Rows whose values
+        are contiguous (``out.strides[1] == out.itemsize``) take the tiles; others are
+        written one column at a time.
+    columns : n arrays of shape (k,)
+        The values, float64 component-major rows as the setup keeps them.
+    width : int
+        Columns per tile.
+
+    A record is longer than a cache line, so a write of one value a record touches a line a
+    value; here ``width`` columns at a time are cast into a small C-contiguous (k, width)
+    tile (dense writes) that goes into the records as one ``width``-value item a row
+    (about 0.7 of the time, measured on the 2-core bench machine).
+    """
+    k, n = out.shape
+    groups = n // width if out.strides[1] == out.itemsize else 0
+    if groups:
+        item = np.dtype((np.void, width * out.itemsize))
+        tiles = out[:, : groups * width].view(item)  # (k, groups): a tile's values a row
+        tile = np.empty((k, width), dtype=out.dtype)
+        flat = tile.view(item)[:, 0]
+        for g in range(groups):  # tiles and columns, never rows
+            for i in range(width):
+                tile[:, i] = columns[g * width + i]
+            tiles[:, g] = flat
+    for j in range(groups * width, n):
+        out[:, j] = columns[j]
+
+
+def start(fn: Callable[..., T], *args: object) -> Callable[[], T]:
+    """``fn(*args)`` on the thread pool, beside what the caller does next (the calling
+    thread would only wait in :func:`for_blocks`); returns the function that waits for the
+    result (and re-raises what ``fn`` raised). With one thread, ``fn`` runs here and now."""
+    if threads() == 1:
+        value = fn(*args)
+        return lambda: value
+    return _executor(threads()).submit(fn, *args).result
+
+
 def run_all(tasks: list[Callable[[], object]]) -> None:
     """Call every task, on the thread pool when there are several and several threads
     (for whole-array numpy calls that release the GIL, such as ``np.bincount``); each must
@@ -185,10 +237,13 @@ def for_blocks(
     todo = slices(n, block)
     workers = threads()
     if len(todo) == 1 or workers == 1:
-        for sl in todo:
-            fn(sl)
-            if done is not None:
-                done(sl)
+        # one thread here too: BLAS's own threads on the kernels' small products spin
+        # beside the caller's numpy (about twice the CPU time of a 1M-triangle setup)
+        with _blas_serial():
+            for sl in todo:
+                fn(sl)
+                if done is not None:
+                    done(sl)
         return
     error: BaseException | None = None
     with _blas_serial():  # the threads are the parallelism: BLAS threads would oversubscribe
