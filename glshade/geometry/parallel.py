@@ -14,6 +14,7 @@ up is an :class:`~glshade.errors.EnvError` (:mod:`glshade.env`).
 from __future__ import annotations
 
 import contextlib
+import functools
 import os
 import threading
 from collections.abc import Callable
@@ -259,3 +260,30 @@ def for_blocks(
                     error = e
     if error is not None:
         raise error
+
+
+def trim_heap() -> None:
+    """Hand the memory the setup's freed temporaries left in the C heap back to the system
+    (glibc's ``malloc_trim``; elsewhere nothing).
+
+    glibc raises its mmap threshold to the size of each large block freed (up to 32 MB), so
+    after one whole-mesh temporary of a large mesh is freed, the next ones of that size come
+    from the heap and stay resident when freed: a 1.32M-triangle walia-singh render kept
+    about 80 MB more at its peak than its live arrays needed. Trimming costs the next
+    allocations their page faults again, so only a render that draws once asks for it.
+    """
+    libc = _libc()
+    if libc is not None:
+        libc.malloc_trim(0)
+
+
+@functools.cache
+def _libc():
+    """The C library, where it is glibc (``malloc_trim``), else None."""
+    import ctypes
+
+    try:
+        libc = ctypes.CDLL(None)  # the symbols this process has loaded, libc's among them
+        return libc if hasattr(libc, "malloc_trim") else None
+    except OSError:  # pragma: no cover - a platform without dlopen(NULL)
+        return None

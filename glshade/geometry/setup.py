@@ -421,6 +421,8 @@ def setup_draw(plan: ScenePlan, draw: DrawPlan, *, once: bool = False) -> DrawAr
     assert draw.item.material is not None, "SceneMesh fills a missing material from the file"
     sink = _keypoint_source(draw, staging, plan.lights)
     geom = geometry(draw.item, plan.offset, draw.method.keypoints, plan.scale, sink)
+    if once:  # one render of a large mesh: its peak, not the next setup's page faults
+        parallel.trim_heap()
     cache: dict = {}
     if sink is not None:  # written as the geometry went: what the method's setup returns
         shade = Shading(staging.views[0], None, {})

@@ -119,13 +119,20 @@ def _submit(pool, fn, *args):
         signal.signal(signal.SIGINT, old)
 
 
-#: The default run (no ``--workers``) starts in this process and, after its first chunk,
-#: starts a pool beside it where the rest is worth it: a scene of fewer triangles than
-#: the first of these (a larger one keeps llvmpipe's own threads busy on every core) and
-#: at least the second's seconds of work left at the first chunk's pace (a pool process
-#: takes about a second to start). From ``python benchmarks/dataset_job.py --also-workers
-#: 2`` on Mesa llvmpipe (LLVM 15.0.6), 2 cores: see docs/performance.md.
-POOL_RULE = (50_000, 2.0)
+#: The default run (no ``--workers``): ``(jobs, seconds, triangles)``. A pool of the usable
+#: CPUs less one starts beside this process at once for at least ``jobs`` jobs; for fewer,
+#: after this process has rendered the first two, where the rest would take at least
+#: ``seconds`` at the second's pace (a pool process takes about half a second to start, a
+#: second on a large mesh); and never for a first input of more than ``triangles``
+#: triangles (each process holds its own copy). Even a 235k-triangle mesh, whose views
+#: keep llvmpipe's own rasterizer threads busy, renders faster with a second process on 2
+#: cores: ``python benchmarks/dataset_job.py --also-extra='--workers 1' --also-extra=
+#: '--workers 2'`` on Mesa llvmpipe (LLVM 15.0.6), see docs/performance.md.
+POOL_RULE = (200, 2.0, 2_000_000)
+
+#: Jobs this process renders before it decides, below ``POOL_RULE[0]`` jobs (the first
+#: pays the setup; the second gives the pace).
+PROBE_JOBS = 2
 
 
 def run_adaptive(
@@ -136,26 +143,32 @@ def run_adaptive(
     start_method: str,
     renderer=None,
 ) -> str:
-    """The default executor: the first chunk here, then the rest here alone or with a
-    pool of ``cpus - 1`` processes beside this one (:data:`POOL_RULE`)."""
+    """The default executor: this process alone, or with a pool of ``cpus - 1`` processes
+    beside it, as :data:`POOL_RULE` says."""
+    many, seconds, most = POOL_RULE
     here = Worker(backend, renderer)
     try:
-        if not chunks:
+        rest = [list(c) for c in chunks if c]
+        jobs = sum(map(len, rest))
+        if not rest or cpus < 2 or not 0 < here.source_triangles(rest[0][0]) <= most:
+            for chunk in rest:
+                take(here.run_many(chunk))
             return "1 (in process)"
-        records = here.run_many(chunks[0])
-        take(records)
-        rest = list(chunks[1:])
-        seconds = sorted(float(r.get("seconds", 0.0)) for r in records[1:] or records)
-        pace = seconds[len(seconds) // 2] if seconds else 0.0
-        left = pace * sum(len(c) for c in rest)
-        light = 0 < here.triangles < POOL_RULE[0]
-        if cpus > 1 and rest and light and left >= POOL_RULE[1]:
-            return run_pool(rest, take, backend, cpus, start_method, here=here)
-        for chunk in rest:
-            take(here.run_many(chunk))
+        if jobs < many:  # a probe here first: the first job pays the setup, then the pace
+            probe, rest[0] = rest[0][:PROBE_JOBS], rest[0][PROBE_JOBS:]
+            records = here.run_many(probe)
+            take(records)
+            rest = [c for c in rest if c]
+            pace = float(records[-1].get("seconds", 0.0)) if len(records) > 1 else 0.0
+            if pace * sum(map(len, rest)) < seconds:
+                for chunk in rest:
+                    take(here.run_many(chunk))
+                return "1 (in process)"
+        if not rest:
+            return "1 (in process)"
+        return run_pool(rest, take, backend, cpus, start_method, here=here)
     finally:
         here.release()
-    return "1 (in process)"
 
 
 def run_pool(

@@ -46,10 +46,14 @@ class Worker:
         self._prepared = None  # (key, Prepared) of the last render, for its next view
         self.name = f"{socket.gethostname()}:{os.getpid()}"
 
-    @property
-    def triangles(self) -> int:
-        """Triangles of the scene this worker last prepared (0 before its first)."""
-        return self._prepared[1].triangles if self._prepared is not None else 0
+    def source_triangles(self, job: Job) -> int:
+        """Triangles of the input of ``job`` (loaded and kept, as its render would; 0 where
+        it does not load: its render then records the error)."""
+        try:
+            scene = self._base(job.source)
+        except GlshadeError:
+            return 0
+        return sum(len(m.mesh.faces) for m in scene.meshes)
 
     def _renderer(self):
         if self.renderer is None:
