@@ -203,15 +203,16 @@ def test_300_renders_leave_no_gl_objects_and_little_memory(glshade_gl):
 
 
 @pytest.mark.parametrize(
-    ("rule", "pool"),
+    ("rule", "pool", "probe"),
     [
-        ((10**9, 0.0), True),  # any scene light enough, any work left worth it
-        ((1, 0.0), False),  # no scene light enough
-        ((10**9, 1e9), False),  # never enough work left
+        ((1, 0.0, 10**9), True, False),  # enough jobs: a pool at once
+        ((10**6, 0.0, 10**9), True, True),  # fewer: a probe here, and the rest worth it
+        ((10**6, 1e9, 10**9), False, True),  # a probe here, and the rest not worth it
+        ((1, 0.0, 1), False, False),  # a first input of more triangles than a pool takes
     ],
 )
 def test_default_run_starts_a_pool_where_the_rule_says(
-    glshade_gl, tmp_path, monkeypatch, rule, pool
+    glshade_gl, tmp_path, monkeypatch, rule, pool, probe
 ):
     from glshade.tools.batch import executors
 
@@ -221,11 +222,12 @@ def test_default_run_starts_a_pool_where_the_rule_says(
     )
     summary = batch.run_jobs(jobs, chunk_size=3, progress=False)  # workers: the default
     assert summary.ok == 12
-    rows = manifest(tmp_path / "manifest.jsonl")
-    here = [r["worker"].endswith(f":{os.getpid()}") for r in rows]
-    assert all(here[:3])  # the first chunk, here, measures the pace
+    rows = {r["output"]: r for r in manifest(tmp_path / "manifest.jsonl")}
+    here = [rows[j.output]["worker"].endswith(f":{os.getpid()}") for j in jobs]
+    if probe:
+        assert all(here[: executors.PROBE_JOBS])  # rendered here, to measure the pace
     if pool and len(os.sched_getaffinity(0)) > 1:
-        assert summary.workers.endswith("spawn)") and not all(here)
+        assert summary.workers.endswith("spawn)") and any(here) and not all(here)
     else:
         assert summary.workers == "1 (in process)" and all(here)
     for job in jobs:

@@ -92,10 +92,9 @@ def run_jobs(
     jobs : sequence of Job
         From :func:`plan`.
     workers : int, optional
-        Processes; ``1`` renders in this process. Default: this process renders the first
-        chunk, then goes on alone or with a pool beside it of the usable CPUs less one,
-        where the scene and the work left measure worth it
-        (:data:`~glshade.tools.batch.executors.POOL_RULE`); with ``devices``, from the
+        Processes; ``1`` renders in this process. Default: this process, with a pool of
+        the usable CPUs less one beside it where the run is long enough to pay for its
+        start (:data:`~glshade.tools.batch.executors.POOL_RULE`); with ``devices``, from the
         work left (:func:`default_workers`: one process unless each worker of a pool would
         have :data:`JOBS_PER_WORKER` jobs, at most the usable CPUs). With ``dask`` and no
         ``scheduler``: the number of ``LocalCluster`` workers (default the usable CPUs).
