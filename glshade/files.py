@@ -17,9 +17,12 @@ gives) goes through :func:`read_regular_file` or :func:`regular_file`, so that:
 
 Writes (:func:`atomic_write`, which every image and report writer uses) are atomic: the
 bytes go to a hidden temporary file ``.NAME.XXXXXXXX.tmp`` in the destination directory,
-which then replaces the destination with :func:`os.replace`. On any failure the temporary
-file is removed and an existing destination is left untouched. A missing parent directory
-is created (``mkdir(parents=True)``); a path that cannot be written raises
+which then replaces the destination with :func:`os.replace`. On Linux the bytes first go
+to a file without a name (``O_TMPFILE``), which gets the temporary name only once they are
+all written: a process killed while writing (SIGKILL too) leaves no file behind. On any
+failure the temporary file is removed and an existing destination is left untouched. A
+missing parent directory is created (``mkdir(parents=True)``); a path that cannot be
+written raises
 :class:`~glshade.errors.GlshadeError` naming it. :func:`tempfile.mkstemp` is not used: it
 creates the file with mode 0600 (an output should get ``0o666`` minus the umask, as
 ``open(path, "wb")`` gives, and reading the umask is not thread-safe), and its names
@@ -290,6 +293,9 @@ def atomic_write(path: str | Path, write: Callable[[BinaryIO], object]) -> Path:
             f"cannot create the directory {path.parent} for {path}: "
             f"{getattr(e, 'strerror', None) or e}"
         ) from None
+    fd = _unnamed(path.parent)
+    if fd is not None:  # nothing of it is left on disk if this process dies while writing
+        return _write_unnamed(fd, path, write)
     flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_BINARY", 0)
     for _ in range(100):
         tmp = path.with_name(_temp_name(path.name))
@@ -320,6 +326,56 @@ def atomic_write(path: str | Path, write: Callable[[BinaryIO], object]) -> Path:
                 os.unlink(tmp)
             except OSError:
                 pass
+        _PENDING.discard(tmp)
+    return path
+
+
+def _unnamed(folder: Path) -> int | None:
+    """A file without a name in ``folder`` (Linux's ``O_TMPFILE``), open for writing with
+    mode 0o666 minus the umask; None where the system, the file system or ``/proc`` (which
+    gives it its name at the end) lacks it: the caller then writes a named temporary."""
+    flag = getattr(os, "O_TMPFILE", 0)
+    if not flag or not os.path.isdir("/proc/self/fd"):
+        return None
+    try:
+        return os.open(folder, os.O_WRONLY | flag, 0o666)
+    except OSError:  # not supported here, or not allowed: the named way says which
+        return None
+
+
+def _link(fd: int, name: Path) -> None:
+    """Give the unnamed file ``fd`` the name ``name``: ``linkat`` of its ``/proc/self/fd``
+    entry with ``AT_SYMLINK_FOLLOW`` (a directory descriptor makes :func:`os.link` call
+    ``linkat``; without one it calls ``link``, which does not follow the entry)."""
+    folder = os.open(name.parent, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+    try:
+        os.link(f"/proc/self/fd/{fd}", name.name, dst_dir_fd=folder, follow_symlinks=True)
+    finally:
+        os.close(folder)
+
+
+def _write_unnamed(fd: int, path: Path, write: Callable[[BinaryIO], object]) -> Path:
+    """:func:`atomic_write` through the unnamed file ``fd``: the bytes are written, then
+    the file is given its hidden temporary name (``linkat`` through ``/proc/self/fd``)
+    and moved into place, so a named temporary exists only between those two calls and a
+    process killed while writing (SIGKILL included) leaves nothing behind."""
+    tmp = path.with_name(_temp_name(path.name))
+    try:
+        with os.fdopen(fd, "wb") as f:
+            write(f)
+            f.flush()
+            with _PENDING_LOCK:  # a stopping process (discard_pending_writes) makes no more
+                _PENDING.add(tmp)
+                _link(f.fileno(), tmp)
+        os.replace(tmp, path)
+    except OSError as e:
+        if tmp in _PENDING:
+            try:
+                os.unlink(tmp)
+            except OSError:
+                pass
+        raise GlshadeError(f"cannot write {path}: {e.strerror or e}") from None
+    finally:
         _PENDING.discard(tmp)
     return path
 

@@ -393,3 +393,37 @@ def test_colormap_keys_are_matplotlibs_published_colours(name):
     table = np.asarray(mpl.colormaps[name].colors, dtype=np.float64)
     assert table.shape == (256, 3)
     np.testing.assert_array_equal(COLORMAPS[name], table[17 * np.arange(16)])
+
+
+@pytest.mark.subprocess
+@pytest.mark.skipif(not hasattr(os, "O_TMPFILE"), reason="no unnamed files on this system")
+def test_a_process_killed_while_writing_leaves_no_file(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    # the write puts its bytes in, says so, then waits to be killed (SIGKILL: no handler
+    # can remove a named temporary; an unnamed file goes with the process)
+    code = (
+        "import sys, time, pathlib\n"
+        "from glshade.files import atomic_write\n"
+        "def write(f):\n"
+        "    f.write(b'x' * 100000); f.flush()\n"
+        "    pathlib.Path(sys.argv[2]).write_text('writing')\n"
+        "    time.sleep(60)\n"
+        "atomic_write(sys.argv[1], write)\n"
+    )
+    out, flag = tmp_path / "out" / "a.png", tmp_path / "flag"
+    p = subprocess.Popen([sys.executable, "-c", code, str(out), str(flag)])
+    try:
+        deadline = time.monotonic() + 60
+        while not flag.exists():
+            assert p.poll() is None and time.monotonic() < deadline, "the writer never started"
+            time.sleep(0.05)
+        os.kill(p.pid, signal.SIGKILL)
+        p.wait(timeout=30)
+    finally:
+        if p.poll() is None:
+            p.kill()
+    assert os.listdir(tmp_path / "out") == []  # neither the output nor a temporary
