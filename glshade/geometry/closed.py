@@ -24,7 +24,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from glshade.geometry.normals import weld_faces
+from glshade.geometry.weld import weld_faces
 
 if TYPE_CHECKING:
     from glshade.meshes.mesh import Mesh

@@ -28,14 +28,14 @@ from weakref import WeakKeyDictionary
 
 import numpy as np
 
-from glshade.geometry.normals import weld_labels
+from glshade.geometry.weld import weld_labels
 from glshade.scene.model import SceneMesh
 
 _lock = threading.Lock()
 #: each scene mesh's oriented copy (or itself), so that a scene rendered many times
 #: welds and re-winds each mesh once
 _oriented: WeakKeyDictionary[SceneMesh, SceneMesh] = WeakKeyDictionary()
-#: the weld labels (:func:`~glshade.geometry.normals.weld_labels`) found while orienting,
+#: the weld labels (:func:`~glshade.geometry.weld.weld_labels`) found while orienting,
 #: per oriented item: the vertex normals group its vertices the same way
 _labels: WeakKeyDictionary[SceneMesh, np.ndarray | None] = WeakKeyDictionary()
 
@@ -72,7 +72,7 @@ def oriented(item: SceneMesh) -> SceneMesh:
 
 def welded_faces(item: SceneMesh) -> np.ndarray | None:
     """The faces of ``item`` as :func:`oriented` returned it, welded with its ``weld``
-    (:func:`~glshade.geometry.normals.weld_faces`) from the labels found while orienting;
+    (:func:`~glshade.geometry.weld.weld_faces`) from the labels found while orienting;
     None when it was not oriented here (nothing to reuse)."""
     with _lock:
         if item not in _labels:

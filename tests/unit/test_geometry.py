@@ -14,7 +14,8 @@ from glshade.geometry.keypoints import (
     linear_midpoint,
     midpoint_normals,
 )
-from glshade.geometry.normals import corner_normals, face_normals, weld
+from glshade.geometry.normals import corner_normals, face_normals
+from glshade.geometry.weld import weld
 
 
 def _unit(v):

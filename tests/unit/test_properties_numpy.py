@@ -31,7 +31,7 @@ from strategies import (
 
 from glshade import builtin, load_mesh
 from glshade.geometry import controls, keypoints, setup
-from glshade.geometry.normals import weld
+from glshade.geometry.weld import weld
 from glshade.meshes.mesh import Mesh
 from glshade.methods import variant as variant_mod
 from glshade.scene import camera as camera_mod
