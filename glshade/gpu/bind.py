@@ -42,22 +42,16 @@ def apply_state(ctx: moderngl.Context, cull: str) -> None:
     apply_cull(ctx, cull)
 
 
-def apply_cull(ctx: moderngl.Context, cull: str, mesh_cull: str = "none") -> None:
-    """Back-face culling (counter-clockwise front faces) where the scene's ``cull`` or the
-    mesh's own (:attr:`glshade.Mesh.cull`, glTF's one-sided materials) is ``"back"``
-    (``"auto"`` is decided per draw by :func:`draw_cull`; here it culls nothing)."""
-    if "back" in (cull, mesh_cull):
+def apply_cull(ctx: moderngl.Context, cull: str) -> None:
+    """Back-face culling (counter-clockwise front faces) where ``cull`` is ``"back"``: a
+    draw's own, as :func:`face_cull` decides it (the scene's ``"auto"`` culls nothing
+    here)."""
+    if cull == "back":
         ctx.enable(ctx.CULL_FACE)
         ctx.front_face = "ccw"
         ctx.cull_face = "back"
     else:
         ctx.disable(ctx.CULL_FACE)
-
-
-def draw_cull(prepared: Prepared, mesh: Mesh) -> str:
-    """The face culling of one mesh's draw in the prepared view, ``"back"`` or ``"none"``
-    (:func:`face_cull`)."""
-    return face_cull(prepared, mesh)[0]
 
 
 def face_cull(prepared: Prepared, mesh: Mesh) -> tuple[str, str]:
@@ -155,7 +149,7 @@ def bind_draw(
         ``lut(shininess, n)``: the renderer's cached specular lookup texture.
     """
     item, variant, lights = d.item, d.variant, prepared.lights
-    apply_cull(prog.ctx, draw_cull(prepared, item.mesh))
+    apply_cull(prog.ctx, face_cull(prepared, item.mesh)[0])
     _blend_state(prog.ctx, item.mesh.alpha_mode == "BLEND")
     offset, frame = prepared.offset, prepared.frame
     # positions in the shader's frame (p - offset) / scale; a point light or eye that

@@ -72,7 +72,7 @@ class RenderSettings:
     cull : {"none", "back", "auto"}
         Face culling; lighting is one-sided either way. ``auto`` culls back faces only
         where that cannot change a pixel: per draw, a closed, outward-wound, opaque mesh
-        wholly beyond the near plane (:func:`glshade.gpu.bind.draw_cull`); a batch gives
+        wholly beyond the near plane (:func:`glshade.gpu.bind.face_cull`); a batch gives
         mesh files and builtins ``auto``.
     controls : {"cpu", "gpu", "auto"}
         Where walia-singh's control values are formed: in float64 numpy (the default, the

@@ -149,24 +149,19 @@ def run_adaptive(
     here = Worker(backend, renderer)
     try:
         rest = [list(c) for c in chunks if c]
-        jobs = sum(map(len, rest))
-        if not rest or cpus < 2 or not 0 < here.source_triangles(rest[0][0]) <= most:
-            for chunk in rest:
-                take(here.run_many(chunk))
-            return "1 (in process)"
-        if jobs < many:  # a probe here first: the first job pays the setup, then the pace
+        pool = bool(rest) and cpus > 1 and 0 < here.source_triangles(rest[0][0]) <= most
+        if pool and sum(map(len, rest)) < many:  # a probe here: the setup, then the pace
             probe, rest[0] = rest[0][:PROBE_JOBS], rest[0][PROBE_JOBS:]
             records = here.run_many(probe)
             take(records)
             rest = [c for c in rest if c]
             pace = float(records[-1].get("seconds", 0.0)) if len(records) > 1 else 0.0
-            if pace * sum(map(len, rest)) < seconds:
-                for chunk in rest:
-                    take(here.run_many(chunk))
-                return "1 (in process)"
-        if not rest:
-            return "1 (in process)"
-        return run_pool(rest, take, backend, cpus, start_method, here=here)
+            pool = pace * sum(map(len, rest)) >= seconds
+        if pool and rest:
+            return run_pool(rest, take, backend, cpus, start_method, here=here)
+        for chunk in rest:
+            take(here.run_many(chunk))
+        return "1 (in process)"
     finally:
         here.release()
 

@@ -26,7 +26,7 @@ if TYPE_CHECKING:
 MESH_CONTROLS = "auto"
 
 #: And its face culling: back faces only where that cannot change a pixel (a closed,
-#: outward-wound mesh seen from outside, :func:`glshade.gpu.bind.draw_cull`).
+#: outward-wound mesh seen from outside, :func:`glshade.gpu.bind.face_cull`).
 MESH_CULL = "auto"
 
 
