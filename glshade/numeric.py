@@ -13,6 +13,18 @@ import numpy as np
 FLOAT32_MAX = float(np.finfo(np.float32).max)
 
 
+def max_abs(v: np.ndarray) -> np.ndarray:
+    """``np.abs(v).max(axis=-1)`` of float64 vectors (..., k), a component at a time: the
+    same values (a maximum rounds nothing) in a tenth of the time for (n, 3), numpy's
+    slow case of a reduction over a short last axis."""
+    if v.ndim < 2 or v.shape[-1] == 0:  # one vector (a scalar), or numpy's own error
+        return np.abs(v).max(axis=-1)
+    big = np.abs(v[..., 0])
+    for k in range(1, v.shape[-1]):  # components, never vectors
+        np.maximum(big, np.abs(v[..., k]), out=big)
+    return big
+
+
 def scaled_norm(v: np.ndarray) -> np.ndarray:
     """Euclidean length of vectors (..., k) without overflow or underflow.
 
@@ -27,7 +39,7 @@ def scaled_norm(v: np.ndarray) -> np.ndarray:
         exceeds the float64 range).
     """
     v = np.asarray(v, dtype=np.float64)
-    big = np.abs(v).max(axis=-1)
+    big = max_abs(v)
     safe = np.where(big > 0, big, 1.0)
     w = v / safe[..., None]
     return big * np.sqrt(np.einsum("...k,...k->...", w, w))
@@ -40,7 +52,7 @@ def unit(v: np.ndarray) -> np.ndarray:
     normalise like 1 (no overflow to inf, no underflow to a zero length).
     """
     v = np.asarray(v, dtype=np.float64)
-    big = np.abs(v).max(axis=-1, keepdims=True)
+    big = max_abs(v)[..., None]
     w = v / np.where(big > 0, big, 1.0)
     length = np.sqrt(np.einsum("...k,...k->...", w, w))[..., None]
     return np.divide(w, length, out=np.zeros_like(w), where=length > 0)

@@ -15,6 +15,7 @@ import numpy as np
 from pyrr import matrix44
 
 from glshade.errors import SceneError
+from glshade.geometry import parallel
 from glshade.numeric import scaled_norm
 from glshade.scene.model import Camera
 
@@ -100,11 +101,25 @@ def bounding_sphere(
     ``points`` (n, 3) when given, else the box's half diagonal."""
     centre = 0.5 * (bounds[0] + bounds[1])
     if points is not None and len(points):
-        d = points - centre
-        radius = float(scaled_norm(d).max())
+        radius = farthest(points, centre)
     else:
         radius = 0.5 * float(scaled_norm(bounds[1] - bounds[0]))
     return centre, radius if radius > 0 else max(1.0, float(np.abs(centre).max()) * 1e-6)
+
+
+def farthest(points: np.ndarray, centre: np.ndarray) -> float:
+    """``max |p - centre|`` over ``points`` (n, 3) (:func:`~glshade.numeric.scaled_norm`:
+    no overflow at any scale), block by block on the setup's threads: the same value as
+    one whole-array pass (a maximum of maxima rounds nothing)."""
+    spans = parallel.slices(len(points))
+    far = np.empty(len(spans))
+    where = {sl.start: i for i, sl in enumerate(spans)}
+
+    def block(sl: slice) -> None:
+        far[where[sl.start]] = scaled_norm(points[sl] - centre).max()
+
+    parallel.for_blocks(len(points), block)
+    return float(far.max())
 
 
 def vec3(v: np.ndarray) -> tuple[float, float, float]:

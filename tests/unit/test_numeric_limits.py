@@ -24,7 +24,7 @@ from glshade import (
     SceneMesh,
     builtin,
 )
-from glshade.numeric import FLOAT32_MAX, scaled_norm, unit
+from glshade.numeric import FLOAT32_MAX, max_abs, scaled_norm, unit
 from glshade.scene import camera as camera_mod
 
 
@@ -123,6 +123,27 @@ def test_scaled_norm_and_unit():
     np.testing.assert_allclose(scaled_norm(v), [5e200, 5e-300, 0.0], rtol=1e-15)
     np.testing.assert_allclose(unit(v), [[0.6, 0.8, 0], [0.6, 0.8, 0], [0, 0, 0]], rtol=1e-15)
     assert FLOAT32_MAX == float(np.finfo(np.float32).max)
+
+
+@pytest.mark.parametrize("shape", [(7, 3), (4, 5, 2), (3, 1), (0, 3), (3,)])
+def test_max_abs_is_numpys_reduction(shape):
+    v = np.random.default_rng(3).normal(size=shape) * np.logspace(-300, 300, shape[-1])
+    v.flat[::3] *= -1
+    np.testing.assert_array_equal(max_abs(v), np.abs(v).max(axis=-1))
+    assert max_abs(v).dtype == np.float64
+
+
+@pytest.mark.parametrize("scale", [1e-200, 1.0, 1e200])
+def test_the_farthest_point_by_blocks_is_the_whole_arrays(scale):
+    from glshade.geometry import parallel
+    from glshade.scene.camera import farthest
+
+    n = 3 * parallel.BLOCK + 17  # several blocks and a short last one, on the threads
+    points = np.random.default_rng(5).normal(size=(n, 3)) * scale
+    points[n - 3] *= 9.0  # the farthest in the last block
+    centre = np.array([0.5, -0.25, 2.0]) * scale
+    assert farthest(points, centre) == float(scaled_norm(points - centre).max())
+    assert np.isfinite(farthest(points, centre))
 
 
 # --- 6. wrong types at the public calls ------------------------------------------------------
