@@ -156,6 +156,11 @@ class Interface:
         the method's ``method_triangle()`` writes ``v_tri`` / ``v_flags`` per vertex;
     ``gpu-pixel``
         the source passed flat as ``v_src`` and the values formed per pixel;
+
+    and, with :attr:`src_corners`, the triangle's corners as ``src_corner(j)``: the
+    provoking vertex's ``in_position`` and ``in_corner1``, ``in_corner2``, the next two
+    records of the same position buffer (:meth:`VertexArray <glshade.gpu.upload.VertexArray>`
+    binds them there), passed flat as ``v_corner`` where the source is read per pixel;
     ``none``
         nothing per triangle.
 
@@ -171,6 +176,8 @@ class Interface:
     passing: str = "none"
     tri_vec4s: int = 0
     src_vec4s: int = 0
+    #: the source reads the triangle's corners, ``src_corner(j)`` (SRC_CORNERS)
+    src_corners: bool = False
     #: per-triangle culling flags reach the fragment stage (computed or uploaded)
     flags: bool = False
     #: the variant culls at all (the --explain pass reads the flags a way or another)
@@ -227,6 +234,7 @@ class Interface:
             passing=passing,
             tri_vec4s=tri,
             src_vec4s=int(d.get("SRC_VEC4S", 0) or 0) if gpu else 0,
+            src_corners=gpu and bool(d.get("SRC_CORNERS")),
             flags=culls and not per_pixel,
             culls=culls,
             texture_width=int(d.get("TRI_TEX_WIDTH", 4096)),
@@ -355,6 +363,8 @@ class Interface:
         if way in ("gpu-vertex", "gpu-pixel"):
             out.append(f"in vec4 in_src[{s}];  // the provoking vertex's: this triangle's source")
             out += _SRC_ACCESSORS.format(array="in_src").splitlines()
+        if self.src_corners:  # the provoking vertex's next two positions: its triangle's
+            out += ["in vec3 in_corner1;", "in vec3 in_corner2;", *_CORNERS_VERTEX.splitlines()]
         elif way == "attributes":
             if n:
                 out.append(f"in vec4 in_tri[{n}];")
@@ -374,6 +384,9 @@ class Interface:
         if way == "gpu-pixel":
             out.append(f"flat out vec4 v_src[{s}];")
             body.append(f"    for (int k = 0; k < {s}; ++k) v_src[k] = in_src[k];")
+            if self.src_corners:
+                out.append("flat out vec3 v_corner[3];")
+                body.append("    for (int j = 0; j < 3; ++j) v_corner[j] = src_corner(j);")
         elif way == "gpu-vertex":
             out.append("void method_triangle();  // the method's: writes v_tri and v_flags")
             body.append("    method_triangle();  // every vertex; the provoking one counts")
@@ -426,6 +439,11 @@ class Interface:
         if way == "gpu-pixel":
             out.append(f"flat in vec4 v_src[{s}];")
             out += _SRC_ACCESSORS.format(array="v_src").splitlines()
+            if self.src_corners:
+                out += [
+                    "flat in vec3 v_corner[3];",
+                    "vec3 src_corner(int j) { return v_corner[j]; }",
+                ]
         if self.flags and way == "texture-pixel":
             out += [
                 "uniform usampler2D u_flags;",
@@ -451,6 +469,11 @@ class Interface:
 
 _SRC_ACCESSORS = """float src_float(int k) {{ return {array}[k >> 2][k & 3]; }}
 vec3 src_vec3(int k) {{ return vec3(src_float(k), src_float(k + 1), src_float(k + 2)); }}"""
+
+#: the vertex stage's corners of its triangle (the provoking vertex's are the triangle's)
+_CORNERS_VERTEX = """vec3 src_corner(int j) {
+    return j == 0 ? in_position : (j == 1 ? in_corner1 : in_corner2);
+}"""
 
 #: the uniforms of the depth and distance outputs
 _EYE_UNIFORMS = """uniform vec3 u_out_eye;      // the shader's frame: (p - offset) / scale

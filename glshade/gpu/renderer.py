@@ -27,6 +27,7 @@ from glshade.gpu import shadows as shadows_mod
 from glshade.gpu import upload as upload_mod
 from glshade.gpu.bind import PROGRAM, apply_state, bind_draw, describe_draw, draw_order
 from glshade.gpu.context import GLContext, create_context
+from glshade.gpu.pool import BufferPool
 from glshade.gpu.prepared import Prepared, expect, light_list
 from glshade.gpu.readback import Encoder8, check_color_read
 from glshade.gpu.result import RenderResult, read_planes
@@ -106,6 +107,8 @@ class Renderer:
         self._luts: dict[tuple[float, int], moderngl.Texture] = {}
         self._targets = RenderTargets(context.ctx, self.limits)
         self._readback = Encoder8(context.ctx, self.limits)
+        #: a released scene's vertex buffers, kept for the next prepare to write into
+        self._pool = BufferPool(context.ctx)
         #: the draw framebuffer of a draw(resolve=False) not resolved yet
         self._unresolved: moderngl.Framebuffer | None = None
 
@@ -124,6 +127,7 @@ class Renderer:
         if self.ctx is None:
             return
         self._use()
+        self._pool.close()
         self.programs.release()
         for tex in self._luts.values():
             tex.release()
@@ -313,7 +317,7 @@ class Renderer:
                 if outputs_mod.data_pass(scene.render.samples, outputs):
                     self.programs.get(PROGRAM, outputs_mod.data_pass_defines(defines))
                 d = upload_mod.make_draw(
-                    ctx, self.limits, plan, draw, prog, defines, index, once=_once
+                    ctx, self.limits, plan, draw, prog, defines, index, once=_once, pool=self._pool
                 )
                 prepared.draws.append(d)
             maps = [s.map for s in plan.shadows if s.map is not None]
@@ -323,6 +327,8 @@ class Renderer:
         except BaseException:
             prepared.release()
             raise
+        finally:  # what the last scene left and this one did not take
+            self._pool.clear()
         prepared.setup_seconds = time.perf_counter() - t0
         return prepared
 

@@ -18,6 +18,7 @@ from glshade.geometry import setup
 from glshade.gpu import layout
 from glshade.gpu import limits as gl_limits
 from glshade.gpu.limits import GLLimits
+from glshade.gpu.pool import BufferPool
 from glshade.gpu.textures import base_color_texture, emissive_texture
 from glshade.gpu.uniforms import UNIT_TRI, set_uniform
 from glshade.methods.variant import Variant
@@ -32,6 +33,8 @@ Part = tuple[str, str, int]
 #: texture path: triangles [first, stop) and their (data, flags) textures
 Chunk = tuple[int, int, list["moderngl.Texture"]]
 
+#: What a refused buffer's error suggests.
+HINT = "render fewer triangles (or fewer lights) at a time"
 #: Triangles per draw call on a software rasterizer (Mesa llvmpipe, softpipe), which waits
 #: for each call to finish before the next: llvmpipe bins every triangle it sets up (about
 #: 48 bytes per fragment input vec4, plus its edges) into scenes that its rasterizer
@@ -49,8 +52,10 @@ class VertexArray:
     (provoking) vertex. Attributes a program does not have are skipped (padding).
     """
 
-    def __init__(self, ctx: moderngl.Context) -> None:
+    def __init__(self, ctx: moderngl.Context, pool: BufferPool | None = None) -> None:
         self._ctx = ctx
+        #: where the buffers go on release (kept for the next prepare), if anywhere
+        self.pool = pool
         self.buffers: list[tuple[moderngl.Buffer, list[Part]]] = []
         self.records: tuple[moderngl.Buffer, layout.Staging] | None = None
         self._vaos: dict[int, moderngl.VertexArray] = {}
@@ -85,6 +90,13 @@ class VertexArray:
             if names:
                 content.append((vbo, fmt, *names))
         vao = self._ctx.vertex_array(prog, content)
+        if "in_corner1" in prog:  # the next two positions: the provoking vertex's triangle's
+            vbo, parts = self.buffers[0]
+            stride = sum(nbytes for _, _, nbytes in parts)
+            assert parts[0][0] == "in_position", "positions lead every per-corner record"
+            for j in (1, 2):
+                loc = _attribute(prog, f"in_corner{j}").location
+                vao.bind(loc, "f", vbo, "3f", offset=j * stride, stride=stride)
         if self.records is None:
             return vao
         vbo, st = self.records
@@ -114,9 +126,15 @@ class VertexArray:
         return out
 
     def release(self) -> None:
-        """Release the vertex arrays and the buffers."""
-        for obj in self.objects():
-            obj.release()
+        """Release the vertex arrays and the buffers (the buffers back to the pool, where
+        there is one)."""
+        for vao in self._vaos.values():
+            vao.release()
+        for obj in self.objects()[len(self._vaos) :]:
+            if self.pool is not None:
+                self.pool.give(obj)
+            else:
+                obj.release()
         self._vaos.clear()
         self.buffers = []
         self.records = None
@@ -333,9 +351,11 @@ def make_draw(
     index: int,
     *,
     once: bool = False,
+    pool: BufferPool | None = None,
 ) -> Draw:
     """Set up one mesh's draw in numpy and upload it for ``prog``.
 
+    ``pool``: where the vertex buffers come from and go back to (:mod:`glshade.gpu.pool`).
     ``once``: the draw is drawn as it is and never relit nor moved (a
     :meth:`~glshade.Renderer.render`): the float64 geometry and the relight cache go
     before the upload (:func:`~glshade.geometry.setup.forget_reuse`) and the host copy of
@@ -347,11 +367,31 @@ def make_draw(
     RenderError
         The GL refused a buffer or texture (too large): nothing made stays.
     """
-    arrays = setup.setup_draw(plan, draw, once=once)
+    early: list[moderngl.Buffer] = []  # the records' buffer, where the setup writes it
+
+    def writer(staging: layout.Staging) -> Callable[[slice], None] | None:
+        records = staging.records
+        if records is None:  # the texture path: whole textures after the setup
+            return None
+        n, name = records.nbytes, draw.item.mesh.name
+        with gl_limits.refused(
+            f"the {n / 2**20:.0f} MiB per-triangle buffer of {name!r}", limits, HINT
+        ):
+            early.append(ctx.buffer(reserve=n) if pool is None else pool.reserve(n))
+        return _block_upload(early[0], records)
+
+    try:
+        # (a render drawn once uploads after its setup: the GL's copy is then not alive
+        # beside the setup's float64 arrays, which go first)
+        arrays = setup.setup_draw(plan, draw, once=once, records_writer=None if once else writer)
+    except BaseException:
+        for vbo in early:
+            vbo.release()
+        raise
     if once:
         setup.forget_reuse(arrays)
     uniforms = draw.method.uniforms(draw.item, plan.offset, plan.scale)
-    buffers = upload_draw(ctx, limits, draw, arrays, prog)
+    buffers = upload_draw(ctx, limits, draw, arrays, prog, pool, early[0] if early else None)
     arrays = _uploaded(arrays, once)
     records = buffers.vertices.records
     if records is not None:  # the vertex arrays read the layout only, not the values
@@ -365,9 +405,14 @@ def upload_draw(
     plan: setup.DrawPlan,
     arrays: setup.DrawArrays,
     prog: moderngl.Program,
+    pool: BufferPool | None = None,
+    records_vbo: moderngl.Buffer | None = None,
 ) -> DrawBuffers:
     """The buffers (or textures) of one mesh's draw, its base-colour texture and its
-    vertex array for ``prog``.
+    vertex array for ``prog`` (the vertex buffers from ``pool``, where given).
+    ``records_vbo``: the per-triangle records' buffer, which the setup wrote a triangle
+    block at a time already (:func:`~glshade.geometry.setup.setup_draw`'s
+    ``records_writer``): only the spare record past the last triangle is written here.
 
     Raises
     ------
@@ -376,20 +421,28 @@ def upload_draw(
     """
     variant, staging = plan.variant, arrays.staging
     name = plan.item.mesh.name
-    hint = "render fewer triangles (or fewer lights) at a time"
-    out = DrawBuffers(VertexArray(ctx), call_triangles=call_triangles(limits))
+    out = DrawBuffers(VertexArray(ctx, pool), call_triangles=call_triangles(limits))
+    new = ctx.buffer if pool is None else pool.buffer
     try:
+        if records_vbo is not None:  # held by the draw from here on, whatever fails
+            assert staging.records is not None, "made for the records the setup wrote"
+            out.vertices.per_triangle(records_vbo, staging)
+            done = plan.item.mesh.faces.shape[0]
+            _block_upload(records_vbo, staging.records)(slice(done, len(staging.records)))
         gv = arrays.corners
         what = f"the {gv.nbytes / 2**20:.0f} MiB vertex buffer of {name!r}"
-        with gl_limits.refused(what, limits, hint):
-            out.vertices.buffer(ctx.buffer(gv), arrays.parts)
+        with gl_limits.refused(what, limits, HINT):
+            if variant.src_corners:  # two spare records: the last vertices read two ahead
+                out.vertices.buffer(_padded(ctx, pool, gv, 2), arrays.parts)
+            else:
+                out.vertices.buffer(new(gv), arrays.parts)
         if variant.texture:
             out.chunks = texture_chunks(staging, ctx, limits)
-        elif staging.records is not None:
+        elif staging.records is not None and records_vbo is None:
             mib = staging.records.nbytes / 2**20
             what = f"the {mib:.0f} MiB per-triangle buffer of {name!r}"
-            with gl_limits.refused(what, limits, hint):
-                out.vertices.per_triangle(ctx.buffer(staging.records), staging)
+            with gl_limits.refused(what, limits, HINT):
+                out.vertices.per_triangle(new(staging.records), staging)
         if variant.base_texture:
             out.base_texture = base_color_texture(ctx, plan.item.mesh, limits)
             if variant.emissive:
@@ -484,6 +537,24 @@ def block_writer(d: Draw) -> Callable[[slice], None] | None:
     records, vbo = d.staging.records, d.buffers.vertices.records_buffer
     if records is None or vbo is None:
         return None
+    return _block_upload(vbo, records)
+
+
+def _padded(
+    ctx: moderngl.Context, pool: BufferPool | None, gv: np.ndarray, spare: int
+) -> moderngl.Buffer:
+    """A buffer of the (m, 3, k) per-corner records ``gv`` and ``spare`` zero records after
+    them (read by the last vertices' ``in_corner1``, ``in_corner2``, never drawn)."""
+    record = gv.shape[2] * gv.itemsize
+    n = gv.nbytes + spare * record
+    vbo = ctx.buffer(reserve=n) if pool is None else pool.reserve(n)
+    vbo.write(gv)
+    vbo.write(np.zeros(spare * record, np.uint8), offset=gv.nbytes)
+    return vbo
+
+
+def _block_upload(vbo: moderngl.Buffer, records: np.ndarray) -> Callable[[slice], None]:
+    """``upload(slice)``: write those rows of ``records`` into ``vbo`` at their place."""
     size = records.shape[1] * records.itemsize
 
     def upload(sl: slice) -> None:

@@ -455,6 +455,12 @@ class Method:
         ``finite_viewer``)."""
         return 0
 
+    def source_corners(self, variant_fields: dict) -> bool:
+        """Whether the ``controls = "gpu"`` source also needs the triangle's three corners,
+        which the shader then reads as ``src_corner(j)`` (the provoking vertex reads them
+        from the position buffer: they are not uploaded again)."""
+        return False
+
     def tri_floats(self, n_lights: int, specular: bool) -> int:
         """Per-triangle float count (0: nothing per triangle)."""
         return 0

@@ -66,6 +66,9 @@ class Variant:
     # not fit the varyings, per pixel
     gpu_controls: bool = False
     src_floats: int = 0
+    #: the source reads the triangle's corners too (SRC_CORNERS: two more attributes over
+    #: the position buffer, and three flat vec3 varyings per pixel)
+    src_corners: bool = False
     per_pixel: bool = False
     n_spot: int = 0  # spot lights (after the point lights)
     n_shadow: int = 0  # lights with a shadow map (glshade/geometry/shadowing.py)
@@ -171,6 +174,8 @@ class Variant:
         if self.gpu_controls:
             d["GPU_CONTROLS"] = True
             d["SRC_VEC4S"] = self.src_vec4s
+            if self.src_corners:
+                d["SRC_CORNERS"] = True
             if self.per_pixel:
                 d["SRC_PER_PIXEL"] = True
         if self.texture:
@@ -355,10 +360,10 @@ def choose_variant(
         auto and auto_gpu(triangles, len(lights), settings.size[0] * settings.size[1])
     )
     gpu = wanted and impl.gpu_controls and bool(floats)
-    src = 0
+    src, corners = 0, False
     if gpu:
         fields = {"n_dir": n_dir, "n_point": n_point, "n_spot": n_spot, **f}
-        src = impl.source_floats(fields)
+        src, corners = impl.source_floats(fields), impl.source_corners(fields)
     # attributes: position, barycentrics, optional normal/flags, then per-triangle vec4s
     fixed = 2 + (impl.uses("normal") or normal_output) + uses_flags + sum(surface[:2]) + uv_only
     vec4s = -(-floats // 4)
@@ -378,11 +383,12 @@ def choose_variant(
         if force_per_pixel is not None:
             per_pixel = bool(force_per_pixel)
         src_vec4s = -(-src // 4)
-        unfit = fixed - uses_flags + src_vec4s > limits.max_vertex_attribs or (
-            per_pixel and 4 * (3 + src_vec4s + sum(surface[:2])) > top_varyings
+        # the corners: two attributes (the next two positions), three flat vec3 per pixel
+        unfit = fixed - uses_flags + src_vec4s + 2 * corners > limits.max_vertex_attribs or (
+            per_pixel and 4 * (3 + src_vec4s + 3 * corners + sum(surface[:2])) > top_varyings
         )
         if auto and (unfit or per_pixel):  # "auto": numpy where the source does not fit,
-            gpu, src, per_pixel = False, 0, False  # and where values would be per pixel
+            gpu, src, corners, per_pixel = False, 0, False, False  # and values per pixel
             texture, vertex_fetch = given
         elif unfit:
             raise RenderError(
@@ -418,6 +424,7 @@ def choose_variant(
         alpha_blend=len(surface) > 4 and surface[4],
         gpu_controls=gpu,
         src_floats=src,
+        src_corners=corners,
         per_pixel=per_pixel,
         normal_output=normal_output,
         uv=uv,

@@ -8,9 +8,10 @@
 #endif
 
 #ifdef GPU_CONTROLS
-// controls = "gpu": the six keypoint normals n0..n5 (floats 0-17 of the source) and, with
-// WALIA_POSITIONS (point or spot lights, or a specular term with a perspective eye), the corners
-// P0, P1, P2 (floats 18-26) go up once; the cosines and Equation 1 are formed here from
+// controls = "gpu": the six keypoint normals n0..n5 (floats 0-17 of the source) go up once
+// and, with WALIA_POSITIONS (point or spot lights, or a specular term with a perspective
+// eye), the corners P0, P1, P2 are read as src_corner(j) (the provoking vertex's position
+// and the next two of the position buffer; SRC_CORNERS); the cosines and Equation 1 are formed here from
 // the light and eye uniforms (declared by the generated interface), as
 // glshade/geometry/controls.py forms them in float64.
 #ifdef HIGHLIGHT_CULL
@@ -24,7 +25,7 @@ uniform float u_cull_root[N_LIGHTS];
 void walia_source(out vec3 n[6], out vec3 p[6]) {
     for (int k = 0; k < 6; ++k) n[k] = src_vec3(3 * k);
 #ifdef WALIA_POSITIONS
-    vec3 P0 = src_vec3(18), P1 = src_vec3(21), P2 = src_vec3(24);
+    vec3 P0 = src_corner(0), P1 = src_corner(1), P2 = src_corner(2);
     p[0] = P0; p[1] = P1; p[2] = P2;
     p[3] = 0.5 * (P1 + P2); p[4] = 0.5 * (P2 + P0); p[5] = 0.5 * (P0 + P1);
 #else

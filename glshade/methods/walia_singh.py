@@ -70,7 +70,8 @@ def eye_blocks(geom, view: controls.View, cache: dict | None) -> EyeBlocks:
     return kept
 
 
-#: Floats of the six keypoint normals (controls = "gpu" uploads them, then the corners).
+#: Floats of the six keypoint normals (what controls = "gpu" uploads; the corners, where
+#: needed, come from the position buffer: WaliaSingh.source_corners).
 KEYPOINT_FLOATS = 18
 
 
@@ -89,7 +90,7 @@ class WaliaSingh(Method):
 
     def defines(self, variant) -> dict[str, object]:
         d: dict[str, object] = {"WALIA_STRIDE": 12 if variant.specular else 6}
-        if variant.gpu_controls and variant.src_floats > KEYPOINT_FLOATS:
+        if variant.gpu_controls and variant.src_corners:
             d["WALIA_POSITIONS"] = True
         return d
 
@@ -98,12 +99,15 @@ class WaliaSingh(Method):
         return variant.specular and not variant.gpu_controls
 
     def source_floats(self, variant_fields: dict) -> int:
-        """The six keypoint normals, and the three corners where L or V varies over the
-        triangle (point or spot lights, or a specular term with a perspective eye)."""
+        """The six keypoint normals."""
+        return KEYPOINT_FLOATS
+
+    def source_corners(self, variant_fields: dict) -> bool:
+        """The three corners too where L or V varies over the triangle (point or spot
+        lights, or a specular term with a perspective eye)."""
         f = variant_fields
         lit = f["n_point"] > 0 or f.get("n_spot", 0) > 0
-        positions = lit or (f["specular"] and f["finite_viewer"])
-        return KEYPOINT_FLOATS + 9 * positions
+        return bool(lit or (f["specular"] and f["finite_viewer"]))
 
     def light_uniforms(self, variant, lights: tuple, material) -> dict[str, object]:
         if not (variant.gpu_controls and variant.highlight_cull):
@@ -216,8 +220,8 @@ class WaliaSingh(Method):
         return Shading(tri, flags, stats)
 
     def _gpu_source(self, args: SetupArgs) -> Shading:
-        """Keypoint normals n0..n5 (and the corners P0, P1, P2) into the upload records,
-        block by block, keypoint-major as the shader reads them."""
+        """Keypoint normals n0..n5 into the upload records, block by block, keypoint-major
+        as the shader reads them."""
         geom, tri = args.geom, args.tri
         assert tri is not None, "the GPU-controls source is at least the six keypoint normals"
 
@@ -229,12 +233,11 @@ class WaliaSingh(Method):
 
     @staticmethod
     def source_block(tri: np.ndarray, sl: slice, kn: np.ndarray, corners: np.ndarray) -> None:
-        """One block of the ``controls = "gpu"`` source: the keypoint normals ``kn`` (3, 6, k)
-        (and, where ``tri`` is wider than them, the corners (3, 3, k)), component-major
-        float64, into ``tri[sl]`` keypoint-major as the shader reads them (float32)."""
+        """One block of the ``controls = "gpu"`` source: the keypoint normals ``kn`` (3, 6, k),
+        component-major float64, into ``tri[sl]`` keypoint-major as the shader reads them
+        (float32). The corners (3, 3, k) are not written: the shader reads them from the
+        position buffer, where they are the same float32 values."""
         columns = [kn[c, k] for k in range(6) for c in range(3)]  # keypoint-major
-        if tri.shape[1] > KEYPOINT_FLOATS:
-            columns += [corners[c, j] for j in range(3) for c in range(3)]
         parallel.columns_into(tri[sl], columns)
 
     def evaluate(self, px) -> np.ndarray:

@@ -164,9 +164,11 @@ class GLObjectTracker:
 
 def renderer_cached_objects(renderer) -> list:
     """The GL objects a Renderer keeps on purpose: compiled programs, lookup-table
-    textures, the current render target's renderbuffers and framebuffers, and the 8-bit
-    read-back's program, tables and target (:mod:`glshade.gpu.readback`)."""
+    textures, the current render target's renderbuffers and framebuffers, the 8-bit
+    read-back's program, tables and target (:mod:`glshade.gpu.readback`), and the last
+    released scene's large vertex buffers (:mod:`glshade.gpu.pool`)."""
     return [
+        *renderer._pool.objects(),
         *renderer.programs._programs.values(),
         *renderer._luts.values(),
         *renderer._targets.objects(),
@@ -182,6 +184,7 @@ def renderer_cache_sizes(renderer) -> dict[str, int]:
         "luts": len(renderer._luts),
         "target": len(renderer._targets.objects()),
         "readback": len(renderer._readback.objects()),
+        "pool": len(renderer._pool),
     }
 
 

@@ -113,9 +113,12 @@ def test_only_what_the_scene_needs_goes_up_and_is_compiled(glshade_gl):
     d = draw((DIR,), ORTHO)
     assert d["defines"]["SRC_VEC4S"] == 5 and "WALIA_POSITIONS" not in d["defines"]
     assert d["bytes_per_triangle"]["shading"] == 84  # 20 floats in a 21-word record
-    # a perspective eye with a highlight needs the keypoint positions: 27 floats
+    # a perspective eye with a highlight needs the keypoint positions: the corners come
+    # from the position buffer (SRC_CORNERS), so the records stay the six normals
     d = draw((DIR,), PERSP)
-    assert d["defines"]["SRC_VEC4S"] == 7 and d["defines"]["WALIA_POSITIONS"]
+    assert d["defines"]["SRC_VEC4S"] == 5 and d["defines"]["WALIA_POSITIONS"]
+    assert d["defines"]["SRC_CORNERS"] and d["bytes_per_triangle"]["shading"] == 84
+    assert d["bytes_per_triangle"]["geometry"] == 36  # three 12-byte positions, as before
     # ... a matte one does not, and compiles no specular path
     d = draw((DIR,), PERSP, specular=0.0)
     assert "WALIA_POSITIONS" not in d["defines"] and "SPECULAR" not in d["defines"]
