@@ -102,7 +102,6 @@ def geometry(
     with_keypoints: bool,
     scale: float = 1.0,
     keypoint_sink: Callable[[slice, np.ndarray, np.ndarray], object] | None = None,
-    keypoint_done: Callable[[slice], object] | None = None,
 ) -> Geometry:
     """Normals (and the six keypoint normals when asked) of one scene mesh (welded and
     re-wound first where it orients, :func:`glshade.geometry.orient.oriented`), in the frame
@@ -115,9 +114,7 @@ def geometry(
     (:attr:`Geometry.keypoint_rows`); or, with ``keypoint_sink``, handed to
     ``keypoint_sink(slice, keypoints (3, 6, k), corners (3, 3, k))`` in the setup's threads
     as each block is formed, and not kept (a block-sized buffer a thread instead of 144
-    bytes a triangle; :attr:`Geometry.keypoint_rows` is None). ``keypoint_done(slice)``
-    is called in the calling thread as each keypoint block is done, in block order
-    (:func:`~glshade.geometry.parallel.for_blocks`' ``done``).
+    bytes a triangle; :attr:`Geometry.keypoint_rows` is None).
     """
     item = orient.oriented(item)
     mesh = item.mesh
@@ -178,7 +175,7 @@ def geometry(
         if keypoint_sink is not None:
             keypoint_sink(sl, kn, p)
 
-    parallel.for_blocks(m, block, done=keypoint_done)
+    parallel.for_blocks(m, block)
     return Geometry(corners, face, corner, serp, rows)
 
 
@@ -408,13 +405,7 @@ class DrawArrays:
         return self.corners.nbytes + self.staging.nbytes
 
 
-def setup_draw(
-    plan: ScenePlan,
-    draw: DrawPlan,
-    *,
-    once: bool = False,
-    records_writer: Callable[[Staging], Callable[[slice], object] | None] | None = None,
-) -> DrawArrays:
+def setup_draw(plan: ScenePlan, draw: DrawPlan, *, once: bool = False) -> DrawArrays:
     """Everything a draw uploads, in numpy: normals (and keypoints when the method asks),
     the method's per-triangle data written into the float32 upload arrays, and the
     per-corner records.

@@ -367,31 +367,11 @@ def make_draw(
     RenderError
         The GL refused a buffer or texture (too large): nothing made stays.
     """
-    early: list[moderngl.Buffer] = []  # the records' buffer, where the setup writes it
-
-    def writer(staging: layout.Staging) -> Callable[[slice], None] | None:
-        records = staging.records
-        if records is None:  # the texture path: whole textures after the setup
-            return None
-        n, name = records.nbytes, draw.item.mesh.name
-        with gl_limits.refused(
-            f"the {n / 2**20:.0f} MiB per-triangle buffer of {name!r}", limits, HINT
-        ):
-            early.append(ctx.buffer(reserve=n) if pool is None else pool.reserve(n))
-        return _block_upload(early[0], records)
-
-    try:
-        # (a render drawn once uploads after its setup: the GL's copy is then not alive
-        # beside the setup's float64 arrays, which go first)
-        arrays = setup.setup_draw(plan, draw, once=once, records_writer=None if once else writer)
-    except BaseException:
-        for vbo in early:
-            vbo.release()
-        raise
+    arrays = setup.setup_draw(plan, draw, once=once)
     if once:
         setup.forget_reuse(arrays)
     uniforms = draw.method.uniforms(draw.item, plan.offset, plan.scale)
-    buffers = upload_draw(ctx, limits, draw, arrays, prog, pool, early[0] if early else None)
+    buffers = upload_draw(ctx, limits, draw, arrays, prog, pool)
     arrays = _uploaded(arrays, once)
     records = buffers.vertices.records
     if records is not None:  # the vertex arrays read the layout only, not the values
@@ -406,13 +386,9 @@ def upload_draw(
     arrays: setup.DrawArrays,
     prog: moderngl.Program,
     pool: BufferPool | None = None,
-    records_vbo: moderngl.Buffer | None = None,
 ) -> DrawBuffers:
     """The buffers (or textures) of one mesh's draw, its base-colour texture and its
     vertex array for ``prog`` (the vertex buffers from ``pool``, where given).
-    ``records_vbo``: the per-triangle records' buffer, which the setup wrote a triangle
-    block at a time already (:func:`~glshade.geometry.setup.setup_draw`'s
-    ``records_writer``): only the spare record past the last triangle is written here.
 
     Raises
     ------
@@ -424,11 +400,6 @@ def upload_draw(
     out = DrawBuffers(VertexArray(ctx, pool), call_triangles=call_triangles(limits))
     new = ctx.buffer if pool is None else pool.buffer
     try:
-        if records_vbo is not None:  # held by the draw from here on, whatever fails
-            assert staging.records is not None, "made for the records the setup wrote"
-            out.vertices.per_triangle(records_vbo, staging)
-            done = plan.item.mesh.faces.shape[0]
-            _block_upload(records_vbo, staging.records)(slice(done, len(staging.records)))
         gv = arrays.corners
         what = f"the {gv.nbytes / 2**20:.0f} MiB vertex buffer of {name!r}"
         with gl_limits.refused(what, limits, HINT):
@@ -438,7 +409,7 @@ def upload_draw(
                 out.vertices.buffer(new(gv), arrays.parts)
         if variant.texture:
             out.chunks = texture_chunks(staging, ctx, limits)
-        elif staging.records is not None and records_vbo is None:
+        elif staging.records is not None:
             mib = staging.records.nbytes / 2**20
             what = f"the {mib:.0f} MiB per-triangle buffer of {name!r}"
             with gl_limits.refused(what, limits, HINT):

@@ -87,12 +87,12 @@ def test_small_buffers_are_never_kept():
 
 
 def test_large_buffers_are_kept_at_the_default_threshold():
-    scene = _scene(200).with_render(controls="gpu")  # 40 000 triangles
+    scene = _scene(260).with_render(controls="gpu")  # 67 600 triangles
     with glshade.Renderer() as r:
         with r.prepare(scene) as p:
             sizes = sorted(b.size for b in _buffers(p))
         kept = sorted(b.size for b in r._pool.objects())
-    # the 120-byte records (4.8 MB) are kept, the 36-byte corner records (1.4 MB) are not
+    # the 84-byte records (5.7 MB) are kept, the 36-byte corner records (2.4 MB) are not
     assert kept == [s for s in sizes if s >= pool_mod.MIN_BYTES]
     assert len(kept) == 1 and len(sizes) == 2
 
