@@ -57,12 +57,18 @@ class VertexArray:
         #: where the buffers go on release (kept for the next prepare), if anywhere
         self.pool = pool
         self.buffers: list[tuple[moderngl.Buffer, list[Part]]] = []
+        #: bytes uploaded into each of :attr:`buffers`
+        self.uploaded: list[int] = []
         self.records: tuple[moderngl.Buffer, layout.Staging] | None = None
         self._vaos: dict[int, moderngl.VertexArray] = {}
 
-    def buffer(self, vbo: moderngl.Buffer, parts: list[Part]) -> moderngl.Buffer:
-        """Add a per-vertex buffer whose records are ``parts``."""
+    def buffer(
+        self, vbo: moderngl.Buffer, parts: list[Part], nbytes: int | None = None
+    ) -> moderngl.Buffer:
+        """Add a per-vertex buffer whose records are ``parts``, ``nbytes`` of it uploaded
+        (default its size; a buffer from the pool may be longer than its data)."""
         self.buffers.append((vbo, parts))
+        self.uploaded.append(vbo.size if nbytes is None else nbytes)
         return vbo
 
     def per_triangle(self, vbo: moderngl.Buffer, staging: layout.Staging) -> moderngl.Buffer:
@@ -136,7 +142,7 @@ class VertexArray:
             else:
                 obj.release()
         self._vaos.clear()
-        self.buffers = []
+        self.buffers, self.uploaded = [], []
         self.records = None
 
 
@@ -268,8 +274,8 @@ class Draw:
 
     @property
     def geometry_bytes(self) -> int:
-        """Bytes of the per-corner geometry buffer."""
-        return int(self.buffers.vertices.buffers[0][0].size)
+        """Bytes uploaded into the per-corner geometry buffer (its spare records too)."""
+        return int(self.buffers.vertices.uploaded[0])
 
     def render(self, prog: moderngl.Program | None = None) -> None:
         """Draw the triangles with ``prog`` (default the draw's own): in one call, or chunk
@@ -404,9 +410,10 @@ def upload_draw(
         what = f"the {gv.nbytes / 2**20:.0f} MiB vertex buffer of {name!r}"
         with gl_limits.refused(what, limits, HINT):
             if variant.src_corners:  # two spare records: the last vertices read two ahead
-                out.vertices.buffer(_padded(ctx, pool, gv, 2), arrays.parts)
+                spare = 2 * gv.shape[2] * gv.itemsize
+                out.vertices.buffer(_padded(ctx, pool, gv, 2), arrays.parts, gv.nbytes + spare)
             else:
-                out.vertices.buffer(new(gv), arrays.parts)
+                out.vertices.buffer(new(gv), arrays.parts, gv.nbytes)
         if variant.texture:
             out.chunks = texture_chunks(staging, ctx, limits)
         elif staging.records is not None:

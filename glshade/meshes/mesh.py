@@ -239,10 +239,12 @@ class Mesh:
 
     @cached_property
     def used_vertices(self) -> np.ndarray:
-        """(k, 3) float64 the vertices some face uses (computed once)."""
+        """(k, 3) float64 the vertices some face uses (computed once, read-only)."""
         used = np.zeros(len(self.vertices), dtype=bool)
         used[self.faces.ravel()] = True
-        return self.vertices[used]
+        out = self.vertices[used]
+        out.setflags(write=False)
+        return out
 
     @cached_property
     def bounds(self) -> np.ndarray:

@@ -431,7 +431,10 @@ class Scene:
 
     @property
     def points(self) -> np.ndarray:
-        """(n, 3) float64 every vertex a face uses, of all meshes."""
+        """(n, 3) float64 every vertex a face uses, of all meshes (a single mesh's own
+        array, not a copy: read it, do not write it)."""
+        if len(self.meshes) == 1:
+            return self.meshes[0].mesh.used_vertices
         return np.concatenate([m.mesh.used_vertices for m in self.meshes])
 
     @property

@@ -102,10 +102,11 @@ def test_quick_bench_writes_every_method_and_sweep(quick_run):
         cpu, gpu = ct[(n, "cpu")], ct[(n, "gpu")]
         # 36 bytes a triangle of corner positions, then m + 1 records (a spare one at
         # the end) of 12 values a light + the flags word in whole 3-word groups, or of
-        # 27 source floats in 30 words
+        # the 18 source floats in 21 words; the GPU's corners are read from the positions,
+        # which carry two spare 12-byte records for it
         m = cpu["triangles"]
         assert cpu["upload_bytes"] == 36 * m + 4 * 3 * -(-(12 * n + 1) // 3) * (m + 1)
-        assert gpu["upload_bytes"] == 36 * m + 120 * (m + 1)
+        assert gpu["upload_bytes"] == 36 * m + 24 + 84 * (m + 1)
         # per pixel from two lights where the corners outnumber the pixels (PER_PIXEL_RULE)
         per_pixel = n >= 2 and 3 * m > gpu["size"] ** 2
         assert gpu["where"] == ("per pixel" if per_pixel else "vertex stage")

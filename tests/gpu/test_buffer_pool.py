@@ -60,8 +60,11 @@ def test_a_longer_buffer_draws_only_the_new_scene(small_pool, method):
             assert reused and all(b.size == kept[b.glo] for b in reused)
             r.draw(p)
             got = r.read(p).color
+            uploaded = p.stats().upload_bytes
     # the stale tail of the big sphere's records is never drawn: the fresh picture exactly
     np.testing.assert_array_equal(got, _fresh(small))
+    with glshade.Renderer() as fresh, fresh.prepare(small) as q:  # the data, not the buffers
+        assert uploaded == q.stats().upload_bytes
 
 
 def _released(buf) -> bool:
