@@ -48,9 +48,9 @@ def test_render_uploads_with_no_float64_geometry_and_draws_with_no_host_copies(
     seen = {}
     real_upload, real_draw = upload.upload_draw, type(glshade_gl).draw
 
-    def upload_draw(ctx, limits, plan, arrays, prog):
+    def upload_draw(ctx, limits, plan, arrays, prog, pool=None):
         seen["upload"] = (arrays.geom.keypoint_rows, arrays.geom.corners.blocks, arrays.cache)
-        return real_upload(ctx, limits, plan, arrays, prog)
+        return real_upload(ctx, limits, plan, arrays, prog, pool)
 
     def draw(self, prepared, *a, **k):
         (d,) = prepared.draws
