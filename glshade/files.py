@@ -366,7 +366,16 @@ def _write_unnamed(fd: int, path: Path, write: Callable[[BinaryIO], object]) -> 
             f.flush()
             with _PENDING_LOCK:  # a stopping process (discard_pending_writes) makes no more
                 _PENDING.add(tmp)
-                _link(f.fileno(), tmp)
+                for attempt in range(3):
+                    try:
+                        _link(f.fileno(), tmp)
+                        break
+                    except FileNotFoundError:
+                        # an unnamed file leaves its folder empty, so another process
+                        # may remove the folder while this one writes: make it again
+                        if attempt == 2:
+                            raise
+                        path.parent.mkdir(parents=True, exist_ok=True)
         os.replace(tmp, path)
     except OSError as e:
         if tmp in _PENDING:

@@ -427,3 +427,19 @@ def test_a_process_killed_while_writing_leaves_no_file(tmp_path):
         if p.poll() is None:
             p.kill()
     assert os.listdir(tmp_path / "out") == []  # neither the output nor a temporary
+
+
+def test_a_folder_removed_while_a_file_is_written_into_it_is_made_again(tmp_path):
+    from glshade.files import atomic_write
+
+    # an unnamed temporary leaves its folder empty while the bytes go in: another process
+    # tidying empty folders (the test plugin's failure folder, under xdist) may remove it
+    folder = tmp_path / "failures"
+
+    def write(f):
+        f.write(b"png bytes")
+        if folder.is_dir() and not any(folder.iterdir()):
+            folder.rmdir()  # as the other process would
+
+    out = atomic_write(folder / "a.png", write)
+    assert out.read_bytes() == b"png bytes" and os.listdir(folder) == ["a.png"]

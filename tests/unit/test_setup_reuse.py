@@ -119,9 +119,10 @@ def _gpu_scene(mesh, lights, camera, **render):
 
 @pytest.mark.parametrize("point", [False, True], ids=["directional", "point"])
 def test_gpu_source_written_as_the_geometry_forms_it(point, monkeypatch):
-    # the keypoint normals (and corners) go into the upload records block by block, on
-    # the threads, and are not kept: the records are the keypoint normals and corners of
-    # the plain path, cast, and the same bytes as the method's own setup from kept blocks
+    # the keypoint normals go into the upload records block by block, on the threads, and
+    # are not kept: the records are the keypoint normals of the plain path, cast, and the
+    # same bytes as the method's own setup from kept blocks; the corners the shader reads
+    # (SRC_CORNERS) are the position records', the plain path's corners cast
     from glshade.scene.model import Camera, Light
 
     monkeypatch.setattr(parallel, "BLOCK", 60)
@@ -136,8 +137,11 @@ def test_gpu_source_written_as_the_geometry_forms_it(point, monkeypatch):
     assert arrays.geom.keypoint_rows is None  # not kept
     m = arrays.geom.count
     floats = draw.variant.upload_floats
-    assert floats == 27  # a point light: the corners too; a perspective specular eye as well
+    assert floats == 18  # the six keypoint normals
+    # a point light needs the corners, and so does a perspective specular eye
+    assert draw.variant.src_corners and draw.variant.defines["SRC_CORNERS"]
     got = arrays.staging.records[:m, :floats]
+    assert not arrays.staging.records[:, floats:].any()  # the record's padding
     # the plain path: oriented, welded, corner normals, keypoint normals
     mesh = orient.oriented(scene.meshes[0]).mesh
     cn, face = normals.corner_normals(mesh.vertices, mesh.faces, "mean", weld="exact")
@@ -145,7 +149,7 @@ def test_gpu_source_written_as_the_geometry_forms_it(point, monkeypatch):
     p = (mesh.triangles - plan.offset) / plan.scale
     # (formed in the file's frame there, in the recentred one here: float32 rounding apart)
     np.testing.assert_allclose(got[:, :18], kn.reshape(m, 18), rtol=0, atol=1e-7)
-    np.testing.assert_array_equal(got[:, 18:], p.reshape(m, 9).astype(np.float32))
+    np.testing.assert_array_equal(arrays.corners[..., :3], p.astype(np.float32))
     np.testing.assert_array_equal(arrays.shade.tri, got)
     # the method's setup from kept keypoint blocks writes the same bytes
     kept = setup.geometry(draw.item, plan.offset, True, plan.scale)
