@@ -1,5 +1,5 @@
-"""Buffers kept for the next prepare: a released scene's large vertex buffers, written
-into again instead of allocated anew.
+"""GL objects kept for the next prepare: a released scene's large vertex buffers (and
+the per-triangle textures of the texture path), written into again instead of made anew.
 
 A fresh buffer costs the driver's allocation and the first touch of every page of it:
 about 1 ms a MiB on a virtual machine where a page fault is slow (``docs/performance.md``,
@@ -8,11 +8,12 @@ A renderer that prepares scene after scene of a similar size (a dataset loop, a 
 methods over one mesh, :meth:`~glshade.Renderer.render` called in turn) writes each into
 the buffers of the one before, as PyTorch's caching allocator keeps freed device memory.
 
-What is kept is bounded: only buffers of at least :data:`MIN_BYTES` (smaller ones cost
-little to make), reused only for data of at least half their size, and held from a
-scene's release until the end of the next prepare, which releases what it did not take
-(and a prepare that finds none that fits releases them all before it allocates, so that
-two scenes' buffers are never alive at once where one would do).
+What is kept is bounded: only buffers and textures of at least :data:`MIN_BYTES`
+(smaller ones cost little to make), a buffer reused only for data of at least half its
+size and a texture only for one of its own size and format, and held from a scene's
+release until the end of the next prepare, which releases what it did not take (and a
+prepare that finds none of a kind that fits releases all of that kind before it
+allocates, so that two scenes' copies are never alive at once where one would do).
 """
 
 from __future__ import annotations
@@ -28,24 +29,53 @@ MIN_BYTES = 4 << 20
 
 
 class BufferPool:
-    """Released vertex buffers of one context, kept for the next prepare to write into."""
+    """Released vertex buffers and textures of one context, kept for the next prepare to
+    write into."""
 
     def __init__(self, ctx: moderngl.Context) -> None:
         self._ctx = ctx
         self._free: list[moderngl.Buffer] = []
+        self._textures: list[moderngl.Texture] = []
         self._closed = False
 
     def __len__(self) -> int:
-        return len(self._free)
+        return len(self._free) + len(self._textures)
 
     @property
     def nbytes(self) -> int:
         """Bytes held."""
-        return sum(b.size for b in self._free)
+        return sum(b.size for b in self._free) + sum(map(_texture_bytes, self._textures))
 
-    def objects(self) -> list[moderngl.Buffer]:
-        """The buffers held."""
-        return list(self._free)
+    def objects(self) -> list[moderngl.Buffer | moderngl.Texture]:
+        """The buffers and textures held."""
+        return [*self._free, *self._textures]
+
+    def texture(
+        self, size: tuple[int, int], components: int, data: np.ndarray, dtype: str
+    ) -> moderngl.Texture:
+        """A texture of ``size``, ``components`` and ``dtype`` holding ``data``: a kept one
+        of the same, written into; else a new one, after every kept texture was released."""
+        n = size[0] * size[1] * components * int(data.itemsize)
+        if n >= MIN_BYTES:
+            for tex in self._textures:
+                if (tex.size, tex.components, tex.dtype) == (tuple(size), components, dtype):
+                    self._textures.remove(tex)
+                    tex.write(data)
+                    return tex
+            self._release_textures()
+        return self._ctx.texture(size, components, data, dtype=dtype)
+
+    def give_texture(self, tex: moderngl.Texture) -> None:
+        """Take back a texture its draw no longer needs (as :meth:`give`)."""
+        if _texture_bytes(tex) >= MIN_BYTES and not self._closed:
+            self._textures.append(tex)
+        else:
+            tex.release()
+
+    def _release_textures(self) -> None:
+        free, self._textures = self._textures, []
+        for tex in free:
+            tex.release()
 
     def buffer(self, data: np.ndarray) -> moderngl.Buffer:
         """A buffer holding ``data`` at its start: a kept one of at least its size and at
@@ -70,7 +100,9 @@ class BufferPool:
             return None
         fits = [b for b in self._free if n <= b.size <= 2 * n]
         if not fits:
-            self.clear()
+            free, self._free = self._free, []
+            for b in free:
+                b.release()
             return None
         buf = min(fits, key=lambda b: b.size)
         self._free.remove(buf)
@@ -85,13 +117,20 @@ class BufferPool:
             buf.release()
 
     def clear(self) -> None:
-        """Release every buffer held."""
+        """Release every buffer and texture held."""
         free, self._free = self._free, []
         for buf in free:
             buf.release()
+        self._release_textures()
 
     def close(self) -> None:
         """Release every buffer held, and every one given back from now on (the renderer
         was released; its prepared scenes may outlive it on a shared context)."""
         self._closed = True
         self.clear()
+
+
+def _texture_bytes(tex: moderngl.Texture) -> int:
+    """Bytes of a texture's level 0."""
+    width, height = tex.size
+    return width * height * tex.components * int(tex.dtype[-1])

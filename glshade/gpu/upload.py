@@ -193,11 +193,16 @@ class DrawBuffers:
         return [obj for obj in objs if obj is not None]
 
     def release(self) -> None:
-        """Release every GL object (safe to call twice)."""
+        """Release every GL object (safe to call twice; the vertex buffers and per-triangle
+        textures back to the pool, where there is one)."""
+        pool = self.vertices.pool
         self.vertices.release()
         for _, _, texs in self.chunks:
             for tex in texs:
-                tex.release()
+                if pool is not None:
+                    pool.give_texture(tex)
+                else:
+                    tex.release()
         for own in (self.base_texture, self.emissive_texture):
             if own is not None:
                 own.release()
@@ -415,7 +420,7 @@ def upload_draw(
             else:
                 out.vertices.buffer(new(gv), arrays.parts, gv.nbytes)
         if variant.texture:
-            out.chunks = texture_chunks(staging, ctx, limits)
+            out.chunks = texture_chunks(staging, ctx, limits, pool)
         elif staging.records is not None:
             mib = staging.records.nbytes / 2**20
             what = f"the {mib:.0f} MiB per-triangle buffer of {name!r}"
@@ -482,10 +487,17 @@ def _rows(data: np.ndarray, w: int) -> np.ndarray:
     return out
 
 
-def texture_chunks(staging: layout.Staging, ctx: moderngl.Context, limits: GLLimits) -> list[Chunk]:
+def texture_chunks(
+    staging: layout.Staging,
+    ctx: moderngl.Context,
+    limits: GLLimits,
+    pool: BufferPool | None = None,
+) -> list[Chunk]:
     """RGBA32F (and R32UI flags) textures of the texture path: one set per chunk of
     triangles [a, b) whose texture fits GL_MAX_TEXTURE_SIZE rows (one chunk unless the
-    mesh is very large; :func:`~glshade.gpu.limits.texture_chunks`)."""
+    mesh is very large; :func:`~glshade.gpu.limits.texture_chunks`), from ``pool`` where
+    given."""
+    make = ctx.texture if pool is None else pool.texture
     w = staging.width
     top = limits.max_texture_size
     out: list[Chunk] = []
@@ -495,9 +507,9 @@ def texture_chunks(staging: layout.Staging, ctx: moderngl.Context, limits: GLLim
             texs: list[moderngl.Texture] = []
             out.append((a, b, texs))
             with gl_limits.refused(f"a {w}x{len(texels) // w} RGBA32F texture", limits):
-                texs.append(ctx.texture((w, len(texels) // w), 4, texels, dtype="f4"))
+                texs.append(make((w, len(texels) // w), 4, texels, dtype="f4"))
                 if flags is not None:
-                    texs.append(ctx.texture((w, len(flags) // w), 1, flags, dtype="u4"))
+                    texs.append(make((w, len(flags) // w), 1, flags, dtype="u4"))
             for tex in texs:
                 tex.filter = (ctx.NEAREST, ctx.NEAREST)
     except BaseException:

@@ -5,6 +5,8 @@ released, and nothing is kept past the renderer."""
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -111,3 +113,23 @@ def test_nothing_is_kept_once_the_renderer_is_released(small_pool):
         assert mine and all(map(_released, mine)) and len(inner._pool) == 0
     finally:
         outer.release()
+
+
+def test_the_texture_path_reuses_its_textures_and_draws_the_fresh_picture(small_pool):
+    from glshade import Light
+
+    lights = tuple(
+        Light(direction=(-1.0, -0.2 * i, -1.0)) for i in range(10)
+    )  # past the attributes
+    a = replace(_scene(24), lights=lights)
+    b = replace(_scene(24), lights=lights[::-1])  # the same sizes, other values
+    with glshade.Renderer() as r:
+        with r.prepare(a) as p:
+            assert p.draws[0].variant.texture
+            kept = {t.glo for _, _, texs in p.draws[0].chunks for t in texs}
+        assert kept and kept <= {o.glo for o in r._pool.objects()}
+        with r.prepare(b) as p:
+            assert {t.glo for _, _, texs in p.draws[0].chunks for t in texs} == kept
+            r.draw(p)
+            got = r.read(p).color
+    np.testing.assert_array_equal(got, _fresh(b))
