@@ -62,20 +62,12 @@ class BufferPool:
                     self._textures.remove(tex)
                     tex.write(data)
                     return tex
-            self._release_textures()
+            _release(self._textures)
         return self._ctx.texture(size, components, data, dtype=dtype)
 
     def give_texture(self, tex: moderngl.Texture) -> None:
         """Take back a texture its draw no longer needs (as :meth:`give`)."""
-        if _texture_bytes(tex) >= MIN_BYTES and not self._closed:
-            self._textures.append(tex)
-        else:
-            tex.release()
-
-    def _release_textures(self) -> None:
-        free, self._textures = self._textures, []
-        for tex in free:
-            tex.release()
+        self._keep(tex, _texture_bytes(tex), self._textures)
 
     def buffer(self, data: np.ndarray) -> moderngl.Buffer:
         """A buffer holding ``data`` at its start: a kept one of at least its size and at
@@ -100,9 +92,7 @@ class BufferPool:
             return None
         fits = [b for b in self._free if n <= b.size <= 2 * n]
         if not fits:
-            free, self._free = self._free, []
-            for b in free:
-                b.release()
+            _release(self._free)
             return None
         buf = min(fits, key=lambda b: b.size)
         self._free.remove(buf)
@@ -111,23 +101,31 @@ class BufferPool:
     def give(self, buf: moderngl.Buffer) -> None:
         """Take back a buffer its draw no longer needs (kept when it is large enough, else
         released; always released once the pool is closed)."""
-        if buf.size >= MIN_BYTES and not self._closed:
-            self._free.append(buf)
+        self._keep(buf, buf.size, self._free)
+
+    def _keep(self, obj: moderngl.Buffer | moderngl.Texture, nbytes: int, kept: list) -> None:
+        if nbytes >= MIN_BYTES and not self._closed:
+            kept.append(obj)
         else:
-            buf.release()
+            obj.release()
 
     def clear(self) -> None:
         """Release every buffer and texture held."""
-        free, self._free = self._free, []
-        for buf in free:
-            buf.release()
-        self._release_textures()
+        _release(self._free)
+        _release(self._textures)
 
     def close(self) -> None:
         """Release every buffer held, and every one given back from now on (the renderer
         was released; its prepared scenes may outlive it on a shared context)."""
         self._closed = True
         self.clear()
+
+
+def _release(kept: list) -> None:
+    """Release every object of ``kept`` and empty it."""
+    for obj in kept:
+        obj.release()
+    kept.clear()
 
 
 def _texture_bytes(tex: moderngl.Texture) -> int:
