@@ -136,11 +136,14 @@ class VertexArray:
         there is one)."""
         for vao in self._vaos.values():
             vao.release()
-        for obj in self.objects()[len(self._vaos) :]:
+        vbos = [vbo for vbo, _ in self.buffers] + (
+            [] if self.records is None else [self.records[0]]
+        )
+        for vbo in vbos:
             if self.pool is not None:
-                self.pool.give(obj)
+                self.pool.give(vbo)
             else:
-                obj.release()
+                vbo.release()
         self._vaos.clear()
         self.buffers, self.uploaded = [], []
         self.records = None
@@ -527,7 +530,12 @@ def block_writer(d: Draw) -> Callable[[slice], None] | None:
     records, vbo = d.staging.records, d.buffers.vertices.records_buffer
     if records is None or vbo is None:
         return None
-    return _block_upload(vbo, records)
+    size = records.shape[1] * records.itemsize
+
+    def upload(sl: slice) -> None:
+        vbo.write(records[sl], offset=sl.start * size)
+
+    return upload
 
 
 def _padded(
@@ -541,16 +549,6 @@ def _padded(
     vbo.write(gv)
     vbo.write(np.zeros(spare * record, np.uint8), offset=gv.nbytes)
     return vbo
-
-
-def _block_upload(vbo: moderngl.Buffer, records: np.ndarray) -> Callable[[slice], None]:
-    """``upload(slice)``: write those rows of ``records`` into ``vbo`` at their place."""
-    size = records.shape[1] * records.itemsize
-
-    def upload(sl: slice) -> None:
-        vbo.write(records[sl], offset=sl.start * size)
-
-    return upload
 
 
 def write_staging(d: Draw) -> None:
