@@ -227,16 +227,22 @@ def split(mesh: Path, views: int, size: int, extra: list[str]) -> None:
 
 def floors(mesh: Path, views: int, size: int, peers_python: str, rounds: int) -> None:
     """How near the job can come to half of pyrender's time: per view, in-process, glshade's
-    views as the batch runs them, its raster floor (the same MSAA-4 geometry with colour
-    writes off, no data pass) and fragment floor (a constant colour), against pyrender's
-    own loop (the views after its first, timed inside its process)."""
+    views as the batch runs them (also with every face drawn, and with colour only: no
+    depth, so no single-sampled data pass), its raster floor (the same MSAA-4 geometry with
+    colour writes off, no data pass) and fragment floor (a constant colour), against
+    pyrender's own loop (the views after its first, timed inside its process)."""
     from glshade.tools.batch import workers
 
     out = Path(tempfile.mkdtemp(prefix="glshade-floor-"))
     env = user_env()
     try:
-        runs = {}  # the batch's own culling (auto), and every face drawn
-        for label, extra in (("", []), (", --cull none", ["--cull", "none"])):
+        runs = {}  # the batch's own culling (auto), every face drawn, and no data outputs
+        colour_only = ", colour only (no depth: no data pass)"
+        for label, extra in (
+            ("", []),
+            (", --cull none", ["--cull", "none"]),
+            (colour_only, ["--outputs", "color"]),
+        ):
             jobs = plan_jobs(batch_args(mesh, views, size, out / f"g{len(runs)}", extra))
             w = workers.Worker()
             w.run_many(jobs[:1])
@@ -250,7 +256,7 @@ def floors(mesh: Path, views: int, size: int, peers_python: str, rounds: int) ->
                 got.setdefault(f"glshade batch, a view{label}", []).append(
                     (time.perf_counter() - t0) / (len(jobs) - 1)
                 )
-                for floor in ("raster", "fragment"):
+                for floor in ("raster", "fragment") if label != colour_only else ():
                     t0 = time.perf_counter()
                     for _ in jobs[1:]:
                         r.draw(prepared, floor=floor)
