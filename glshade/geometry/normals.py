@@ -18,6 +18,7 @@ from glshade.geometry import parallel
 from glshade.geometry.weld import (  # noqa: F401 - WELD_DEFAULT and weld_labels re-exported
     WELD_DEFAULT,
     expand_ranges,
+    sorted_runs,
     weld_faces,
     weld_labels,
 )
@@ -227,13 +228,7 @@ def _creased(
     corner_vertex = welded.ravel()
     corner_face = np.repeat(np.arange(m), 3)
     weight = np.ascontiguousarray(np.broadcast_to(w, welded.shape)).ravel()
-    order = np.argsort(corner_vertex, kind="stable")
-    sv = corner_vertex[order]
-    new = np.empty(len(sv), dtype=bool)
-    new[0] = True
-    np.not_equal(sv[1:], sv[:-1], out=new[1:])
-    starts = np.flatnonzero(new)
-    counts = np.diff(np.append(starts, len(sv)))
+    order, _, new, starts, counts = sorted_runs(corner_vertex)
     group = np.cumsum(new) - 1  # group of each sorted corner
     cos_limit = np.cos(np.radians(crease_angle)) - 1e-12
     sums = np.zeros((3 * m, 3))

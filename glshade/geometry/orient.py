@@ -28,7 +28,7 @@ from weakref import WeakKeyDictionary
 
 import numpy as np
 
-from glshade.geometry.weld import weld_labels
+from glshade.geometry.weld import sorted_runs, weld_labels
 from glshade.scene.model import SceneMesh
 
 _lock = threading.Lock()
@@ -126,14 +126,7 @@ def orient_faces(vertices: np.ndarray, faces: np.ndarray, welded: np.ndarray) ->
     key = lo[keep] * (int(welded.max()) + 1) + hi[keep]
     forward = (a < b)[keep]
     face = face[keep]
-    order = np.argsort(key, kind="stable")
-    sk = key[order]
-    new = np.empty(len(sk), dtype=bool)
-    if len(sk):
-        new[0] = True
-    np.not_equal(sk[1:], sk[:-1], out=new[1:])
-    starts = np.flatnonzero(new)
-    counts = np.diff(np.append(starts, len(sk)))
+    order, _, _, starts, counts = sorted_runs(key)
     pair = starts[counts == 2]
     f, g = face[order[pair]], face[order[pair + 1]]
     # the faces agree when they run along the edge in opposite directions

@@ -133,13 +133,7 @@ def _near_labels(v: np.ndarray, lo: np.ndarray, hi: np.ndarray, eps: float) -> n
     np.clip(cell, 0, 2**20, out=cell)  # unused vertices outside the bounds
     radix = np.int64(2**21)
     key = (cell[:, 0] * radix + cell[:, 1]) * radix + cell[:, 2]
-    order = np.argsort(key, kind="stable")
-    sk = key[order]
-    new = np.empty(len(sk), dtype=bool)
-    new[0] = True
-    np.not_equal(sk[1:], sk[:-1], out=new[1:])
-    starts = np.flatnonzero(new)
-    counts = np.diff(np.append(starts, len(sk)))
+    order, sk, _, starts, counts = sorted_runs(key)
     firsts, seconds = [], []
     # same cell: every pair of a cell with several vertices
     multi = np.flatnonzero(counts > 1)
@@ -205,6 +199,32 @@ def _near_labels(v: np.ndarray, lo: np.ndarray, hi: np.ndarray, eps: float) -> n
             break
         labels = nxt
     return labels
+
+
+def sorted_runs(
+    keys: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``keys`` (k,) sorted stably, and its runs of equal keys.
+
+    Returns
+    -------
+    order : (k,) int64
+        The stable sort's permutation (``keys[order]`` is sorted).
+    sorted_keys : (k,)
+        ``keys[order]``.
+    first : (k,) bool
+        Where a run starts in the sorted keys.
+    starts, counts : (r,) int64
+        Each run's first position in the sorted keys and its length.
+    """
+    order = np.argsort(keys, kind="stable")
+    sk = keys[order]
+    first = np.empty(len(sk), dtype=bool)
+    if len(sk):
+        first[0] = True
+    np.not_equal(sk[1:], sk[:-1], out=first[1:])
+    starts = np.flatnonzero(first)
+    return order, sk, first, starts, np.diff(np.append(starts, len(sk)))
 
 
 def expand_ranges(starts: np.ndarray, counts: np.ndarray) -> np.ndarray:

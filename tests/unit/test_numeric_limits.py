@@ -201,3 +201,17 @@ def test_bad_scene_types_are_scene_errors(make, fragment):
         make(mesh)
     assert fragment in str(info.value)
     assert isinstance(info.value, GlshadeError)
+
+
+def test_sorted_runs_group_equal_keys_in_a_stable_order():
+    from glshade.geometry.weld import sorted_runs
+
+    keys = np.array([5, 2, 5, 9, 2, 2])
+    order, sk, first, starts, counts = sorted_runs(keys)
+    np.testing.assert_array_equal(order, [1, 4, 5, 0, 2, 3])  # ties keep their order
+    np.testing.assert_array_equal(sk, [2, 2, 2, 5, 5, 9])
+    np.testing.assert_array_equal(first, [True, False, False, True, False, True])
+    np.testing.assert_array_equal(starts, [0, 3, 5])
+    np.testing.assert_array_equal(counts, [3, 2, 1])
+    empty = sorted_runs(np.array([], dtype=np.int64))
+    assert [len(a) for a in empty] == [0, 0, 0, 0, 0]
