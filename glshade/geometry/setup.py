@@ -22,7 +22,7 @@ from functools import cached_property, partial
 import numpy as np
 
 from glshade.geometry import keypoints, normals, orient, parallel, shadowing, surface
-from glshade.gpu.layout import Staging, corner_records
+from glshade.gpu.layout import Alloc, Staging, corner_records
 from glshade.gpu.limits import GLLimits
 from glshade.methods import registry, walia_singh
 from glshade.methods.base import Method, SetupArgs, Shading
@@ -405,10 +405,14 @@ class DrawArrays:
         return self.corners.nbytes + self.staging.nbytes
 
 
-def setup_draw(plan: ScenePlan, draw: DrawPlan, *, once: bool = False) -> DrawArrays:
+def setup_draw(
+    plan: ScenePlan, draw: DrawPlan, *, once: bool = False, alloc: Alloc | None = None
+) -> DrawArrays:
     """Everything a draw uploads, in numpy: normals (and keypoints when the method asks),
     the method's per-triangle data written into the float32 upload arrays, and the
-    per-corner records.
+    per-corner records; those two formed where ``alloc`` says
+    (:data:`~glshade.gpu.layout.Alloc`: in the GL buffers themselves, where the renderer
+    maps them).
 
     ``once``: the draw is never relit nor moved: the keypoint normals (144 bytes a
     triangle) go as soon as the method has read them, before the per-corner records are
@@ -417,7 +421,7 @@ def setup_draw(plan: ScenePlan, draw: DrawPlan, *, once: bool = False) -> DrawAr
     A ``controls = "gpu"`` draw of walia-singh (its source: the keypoint normals and
     corners, which no relight or camera move recomputes) takes them into the upload
     records as the geometry forms them, and keeps no float64 keypoint normals."""
-    staging = Staging.of(draw.variant, len(draw.item.mesh.faces))
+    staging = Staging.of(draw.variant, len(draw.item.mesh.faces), alloc)
     assert draw.item.material is not None, "SceneMesh fills a missing material from the file"
     sink = _keypoint_source(draw, staging, plan.lights)
     geom = geometry(draw.item, plan.offset, draw.method.keypoints, plan.scale, sink)
@@ -440,8 +444,9 @@ def setup_draw(plan: ScenePlan, draw: DrawPlan, *, once: bool = False) -> DrawAr
         )
     if once and not draw.variant.vertex_normals:
         geom = replace(geom, keypoint_rows=None)
-    gv, parts = corner_records(draw.variant, geom)
-    if draw.variant.vertex_color or draw.variant.texcoords:
+    extra_attributes = draw.variant.vertex_color or draw.variant.texcoords
+    gv, parts = corner_records(draw.variant, geom, None if extra_attributes else alloc)
+    if extra_attributes:  # joined to the records after: a host array
         extra, more = surface.corner_attributes(
             draw.item.mesh, draw.variant.vertex_color, draw.variant.texcoords
         )

@@ -9,12 +9,19 @@ turns these arrays into buffers, textures and vertex arrays.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
 
 from glshade.geometry import parallel
 from glshade.methods.variant import Variant
+
+#: Where an upload array goes: ``alloc(name, shape)`` -> an uninitialized float32 array of
+#: that shape to form it in (in the GL buffer itself: :mod:`glshade.gpu.mapping`), or None
+#: for a host array of its own. Names: ``"records"`` (:class:`Staging`), ``"corners"``
+#: (:func:`corner_records`).
+Alloc = Callable[[str, tuple[int, ...]], "np.ndarray | None"]
 
 
 @dataclass(eq=False)
@@ -47,7 +54,10 @@ class Staging:
     attribute: str = "in_tri"  # the shader's name of the per-triangle vec4 array
 
     @classmethod
-    def of(cls, variant: Variant, m: int) -> Staging:
+    def of(cls, variant: Variant, m: int, alloc: Alloc | None = None) -> Staging:
+        """The upload arrays of ``m`` triangles of ``variant``, zeros. With ``alloc`` the
+        records may go where it says (:data:`Alloc`): then only the words past the floats
+        and the spare record are zeroed, the floats being the setup's to write."""
         floats = variant.upload_floats
         n4 = -(-floats // 4)
         st = cls(n4, floats, None, m=m, width=variant.texture_width)
@@ -65,7 +75,13 @@ class Staging:
         if variant.upload_flags:
             st.flags_word = 4 * n4
         record = 3 * -(-words // 3)
-        st.records = np.zeros((m + 1, record), dtype=np.float32)
+        given = None if alloc is None else alloc("records", (m + 1, record))
+        if given is None:
+            st.records = np.zeros((m + 1, record), dtype=np.float32)
+        else:
+            given[:m, floats:] = 0.0
+            given[m] = 0.0
+            st.records = given
         return st
 
     @property
@@ -105,13 +121,16 @@ class Staging:
         return sum(a.nbytes for a in arrays if a is not None)
 
 
-def corner_records(variant: Variant, geom) -> tuple[np.ndarray, list]:
+def corner_records(variant: Variant, geom, alloc: Alloc | None = None) -> tuple[np.ndarray, list]:
     """(m, 3, k) float32 per-corner records of ``geom`` (a
     :class:`glshade.geometry.setup.Geometry`) — the position, and the vertex normal for
-    methods that take it — and their attribute parts [(name, format, bytes)]. The
-    barycentric corner is not uploaded: the vertex shader takes it from ``gl_VertexID % 3``."""
+    methods that take it — and their attribute parts [(name, format, bytes)], formed where
+    ``alloc`` says (:data:`Alloc`). The barycentric corner is not uploaded: the vertex
+    shader takes it from ``gl_VertexID % 3``."""
     with_normal = variant.vertex_normals
-    gv = np.empty((geom.count, 3, 6 if with_normal else 3), dtype=np.float32)
+    shape = (geom.count, 3, 6 if with_normal else 3)
+    given = None if alloc is None else alloc("corners", shape)
+    gv = np.empty(shape, dtype=np.float32) if given is None else given
 
     def block(sl: slice) -> None:  # positions from the setup's component-major rows
         rows = geom.corners.block(sl)

@@ -24,8 +24,8 @@ _OSMESA_NAMES = ("libOSMesa.so.8", "libOSMesa.so.6", "libOSMesa.so")
 _VOID = ctypes.CFUNCTYPE(None)  # CFUNCTYPE, not PYFUNCTYPE: the call releases the GIL
 
 
-def _address(names: tuple[str, ...], getter: str) -> int:
-    """``glFinish``'s address from the first of the libraries ``names`` that loads, asked
+def _address(names: tuple[str, ...], getter: str, function: str) -> int:
+    """``function``'s address from the first of the libraries ``names`` that loads, asked
     through its function ``getter`` (``eglGetProcAddress``, ``OSMesaGetProcAddress``); 0
     when none loads or it does not know the function."""
     for name in names:
@@ -36,16 +36,21 @@ def _address(names: tuple[str, ...], getter: str) -> int:
         get = getattr(lib, getter)
         get.restype = ctypes.c_void_p
         get.argtypes = [ctypes.c_char_p]
-        return get(b"glFinish") or 0
+        return get(function.encode()) or 0
     return 0
+
+
+def proc_address(backend: str, function: str) -> int:
+    """The address of the GL ``function`` (``"glFinish"``) for ``backend`` (``"egl"`` or
+    ``"osmesa"``), 0 where it cannot be found. Called through :mod:`ctypes`, it acts on the
+    context current on the calling thread, as every GL call does."""
+    if backend == "egl":
+        return _address(_EGL_NAMES, "eglGetProcAddress", function)
+    return _address(_OSMESA_NAMES, "OSMesaGetProcAddress", function)
 
 
 def finisher(backend: str) -> Callable[[], None] | None:
     """The ``glFinish`` of ``backend`` (``"egl"`` or ``"osmesa"``) as a callable that
-    releases the GIL while it waits, or None where it cannot be found. It acts on the
-    context current on the calling thread, as every GL call does."""
-    if backend == "egl":
-        address = _address(_EGL_NAMES, "eglGetProcAddress")
-    else:
-        address = _address(_OSMESA_NAMES, "OSMesaGetProcAddress")
+    releases the GIL while it waits, or None where it cannot be found."""
+    address = proc_address(backend, "glFinish")
     return _VOID(address) if address else None

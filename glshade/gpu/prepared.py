@@ -39,8 +39,8 @@ class DrawStats:
     bytes_per_triangle : dict of str to int
         ``geometry`` and ``shading`` or ``texture`` (as ``info["draws"]``).
     geometry_bytes, staging_bytes : int
-        Bytes of the per-corner vertex buffer, and of the per-triangle upload arrays
-        (buffer or textures) that a relight writes again.
+        Bytes of the per-corner vertex buffer, and of the per-triangle data (buffer or
+        textures; a relight writes them again where they depend on the lights).
     culled : dict
         Shares of triangles culled per light (``diffuse_culled``, ``highlight_culled``).
     """
@@ -74,7 +74,7 @@ class DrawStats:
             draw_calls=d.calls,
             bytes_per_triangle=dict(d.layout),
             geometry_bytes=d.geometry_bytes,
-            staging_bytes=int(d.staging.nbytes),
+            staging_bytes=d.staging_bytes,
             culled=dict(d.shade.stats),
         )
 

@@ -48,9 +48,9 @@ def test_render_uploads_with_no_float64_geometry_and_draws_with_no_host_copies(
     seen = {}
     real_upload, real_draw = upload.upload_draw, type(glshade_gl).draw
 
-    def upload_draw(ctx, limits, plan, arrays, prog, pool=None):
+    def upload_draw(ctx, limits, plan, arrays, prog, *rest):
         seen["upload"] = (arrays.geom.keypoint_rows, arrays.geom.corners.blocks, arrays.cache)
-        return real_upload(ctx, limits, plan, arrays, prog, pool)
+        return real_upload(ctx, limits, plan, arrays, prog, *rest)
 
     def draw(self, prepared, *a, **k):
         (d,) = prepared.draws
@@ -84,9 +84,9 @@ def test_render_drops_the_keypoint_normals_before_the_corner_records(glshade_gl,
     seen = []
     real = setup.corner_records
 
-    def corner_records(variant, geom):
+    def corner_records(variant, geom, alloc=None):
         seen.append(geom.keypoint_rows)
-        return real(variant, geom)
+        return real(variant, geom, alloc)
 
     monkeypatch.setattr(setup, "corner_records", corner_records)
     once = glshade_gl.render(scene).color

@@ -1,0 +1,123 @@
+"""Upload arrays formed in place: numpy writes straight into a GL buffer's storage.
+
+moderngl writes a buffer by copying a host array into it, with Python's GIL held; the
+setup has formed that array first (a fresh or zeroed host allocation). On a software
+rasterizer (Mesa llvmpipe, softpipe) a buffer's storage is ordinary host memory, and
+``glMapBufferRange`` hands out a pointer to it: the setup's threads can write the records
+there directly, with the GIL released, and the copy and the host array go. That is what
+:class:`BufferMapper` does (``glBindBuffer``, ``glMapBufferRange``, ``glUnmapBuffer``
+through :mod:`ctypes`, found as :mod:`glshade.gpu.nogil` finds ``glFinish``).
+
+It is for software rasterizers only (:func:`glshade.gpu.upload.make_draw` decides): a
+GPU driver may hand out uncached or write-combined memory, where numpy's scattered writes
+and reads would be slow, and it uploads a host array by DMA anyway.
+
+An array from :meth:`BufferMapper.map` is valid until :meth:`BufferMapper.unmap`; the
+caller drops every view of it then (nothing may read the GL's memory afterwards).
+"""
+
+from __future__ import annotations
+
+import ctypes
+from collections.abc import Callable
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from glshade.errors import RenderError
+from glshade.gpu.nogil import proc_address
+
+if TYPE_CHECKING:
+    import moderngl
+
+GL_ARRAY_BUFFER = 0x8892
+GL_MAP_WRITE_BIT = 0x0002
+
+_BIND = ctypes.CFUNCTYPE(None, ctypes.c_uint, ctypes.c_uint)
+_MAP = ctypes.CFUNCTYPE(
+    ctypes.c_void_p, ctypes.c_uint, ctypes.c_ssize_t, ctypes.c_ssize_t, ctypes.c_uint
+)
+_UNMAP = ctypes.CFUNCTYPE(ctypes.c_ubyte, ctypes.c_uint)
+_ERROR = ctypes.CFUNCTYPE(ctypes.c_uint)
+
+_mappers: dict[str, BufferMapper | None] = {}
+
+
+class BufferMapper:
+    """``glMapBufferRange`` for writing, and its unmap, on the current context."""
+
+    def __init__(self, bind, map_range, unmap, get_error) -> None:
+        self._bind, self._map, self._unmap, self._error = bind, map_range, unmap, get_error
+
+    def map(self, buf: moderngl.Buffer, nbytes: int) -> np.ndarray | None:
+        """The first ``nbytes`` of ``buf`` as a writable uint8 array (their values as the
+        buffer held them), or None where the GL refuses the mapping (its error is
+        cleared: the caller uploads a host array instead)."""
+        if nbytes <= 0 or nbytes > buf.size:
+            return None
+        self._bind(GL_ARRAY_BUFFER, buf.glo)
+        ptr = self._map(GL_ARRAY_BUFFER, 0, nbytes, GL_MAP_WRITE_BIT)
+        self._bind(GL_ARRAY_BUFFER, 0)
+        if not ptr:
+            self._error()  # GL_INVALID_OPERATION or GL_OUT_OF_MEMORY, not left for moderngl
+            return None
+        _huge_pages(ptr, nbytes)
+        return np.ctypeslib.as_array((ctypes.c_ubyte * nbytes).from_address(ptr))
+
+    def unmap(self, buf: moderngl.Buffer) -> None:
+        """Unmap ``buf`` (mapped by :meth:`map`).
+
+        Raises
+        ------
+        RenderError
+            The GL reports that the buffer's contents were lost while mapped.
+        """
+        self._bind(GL_ARRAY_BUFFER, buf.glo)
+        ok = self._unmap(GL_ARRAY_BUFFER)
+        self._bind(GL_ARRAY_BUFFER, 0)
+        if not ok:
+            raise RenderError("the GL lost a vertex buffer's contents while it was written")
+
+
+def mapper(backend: str) -> BufferMapper | None:
+    """The :class:`BufferMapper` of ``backend`` (``"egl"`` or ``"osmesa"``), or None where
+    its functions cannot be found (the uploads then copy host arrays)."""
+    if backend not in _mappers:
+        names = ("glBindBuffer", "glMapBufferRange", "glUnmapBuffer", "glGetError")
+        addresses = [proc_address(backend, n) for n in names]
+        if all(addresses):
+            kinds = (_BIND, _MAP, _UNMAP, _ERROR)
+            _mappers[backend] = BufferMapper(*(k(a) for k, a in zip(kinds, addresses, strict=True)))
+        else:
+            _mappers[backend] = None
+    return _mappers[backend]
+
+
+_MADV_HUGEPAGE = 14
+_HUGE = 2 << 20
+#: libc's madvise, once looked up; False where there is none
+_madvise: Callable[[int, int, int], int] | bool | None = None
+
+
+def _huge_pages(ptr: int, nbytes: int) -> None:
+    """Ask the kernel for transparent huge pages over the 2 MiB-aligned inside of a mapped
+    range (``madvise(MADV_HUGEPAGE)``, as numpy asks for its own large arrays): the setup
+    writes the records there a row at a time, and with 4 KiB pages its TLB misses cost it
+    more than the copy it replaces. Pages already present keep their size until the kernel
+    merges them; where the call fails (not Linux, THP off) nothing changes."""
+    global _madvise
+    start = -(-ptr // _HUGE) * _HUGE
+    stop = (ptr + nbytes) // _HUGE * _HUGE
+    if stop <= start:
+        return
+    if _madvise is None:
+        try:
+            found = ctypes.CDLL(None, use_errno=True).madvise
+        except (OSError, AttributeError):
+            _madvise = False
+        else:
+            found.argtypes = [ctypes.c_void_p, ctypes.c_size_t, ctypes.c_int]
+            found.restype = ctypes.c_int
+            _madvise = found
+    if callable(_madvise):
+        _madvise(start, stop - start, _MADV_HUGEPAGE)
