@@ -8,9 +8,10 @@ there directly, with the GIL released, and the copy and the host array go. That 
 :class:`BufferMapper` does (``glBindBuffer``, ``glMapBufferRange``, ``glUnmapBuffer``
 through :mod:`ctypes`, found as :mod:`glshade.gpu.nogil` finds ``glFinish``).
 
-It is for software rasterizers only (:func:`glshade.gpu.upload.make_draw` decides): a
-GPU driver may hand out uncached or write-combined memory, where numpy's scattered writes
-and reads would be slow, and it uploads a host array by DMA anyway.
+It is for software rasterizers only (:class:`InPlace` decides which arrays, for
+:func:`glshade.gpu.upload.make_draw`): a GPU driver may hand out uncached or
+write-combined memory, where numpy's scattered writes and reads would be slow, and it
+uploads a host array by DMA anyway.
 
 An array from :meth:`BufferMapper.map` is valid until :meth:`BufferMapper.unmap`; the
 caller drops every view of it then (nothing may read the GL's memory afterwards).
@@ -18,6 +19,7 @@ caller drops every view of it then (nothing may read the GL's memory afterwards)
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 from collections.abc import Callable
 from typing import TYPE_CHECKING
@@ -26,9 +28,17 @@ import numpy as np
 
 from glshade.errors import RenderError
 from glshade.gpu.nogil import proc_address
+from glshade.gpu.pool import MIN_BYTES
 
 if TYPE_CHECKING:
     import moderngl
+
+    from glshade.geometry.setup import DrawPlan
+    from glshade.gpu.limits import GLLimits
+
+#: Form the upload arrays in the GL buffers on a software rasterizer (:class:`InPlace`);
+#: False copies host arrays everywhere (the same pictures, bit for bit).
+IN_PLACE = True
 
 GL_ARRAY_BUFFER = 0x8892
 GL_MAP_WRITE_BIT = 0x0002
@@ -121,3 +131,89 @@ def _huge_pages(ptr: int, nbytes: int) -> None:
             _madvise = found
     if callable(_madvise):
         _madvise(start, stop - start, _MADV_HUGEPAGE)
+
+
+class InPlace:
+    """Where a draw's setup forms its upload arrays on a software rasterizer: in the GL
+    buffers themselves, mapped (:mod:`glshade.gpu.mapping`), an :data:`~glshade.gpu.layout.Alloc`.
+
+    The per-corner records (never read again once drawn) always, and the per-triangle
+    records where nothing rewrites them (``controls = "gpu"``: a camera move or relight is
+    uniforms only), each where it is at least the pool's :data:`~glshade.gpu.pool.MIN_BYTES`
+    (below that the copy costs nothing worth saving). Anything else, or a mapping the GL
+    refuses, is a host array uploaded as before. The buffers come from ``pool``.
+    """
+
+    def __init__(self, ctx, mapper: BufferMapper | None, draw: DrawPlan, pool) -> None:
+        self._ctx, self._mapper, self._draw, self._pool = ctx, mapper, draw, pool
+        #: name -> (buffer, bytes of it the records fill, spare bytes after them)
+        self.buffers: dict[str, tuple[moderngl.Buffer, int, int]] = {}
+        #: the names of the arrays formed in place
+        self.formed: set[str] = set()
+        self._mapped: list[moderngl.Buffer] = []
+
+    @classmethod
+    def of(cls, ctx, limits: GLLimits, draw: DrawPlan, pool) -> InPlace:
+        """The in-place allocator of ``draw``: one that forms nothing in place where the
+        uploads copy (a GPU, no mapping functions, :data:`IN_PLACE` off)."""
+        found = mapper(limits.backend) if IN_PLACE and limits.software else None
+        return cls(ctx, found, draw, pool)
+
+    def _wanted(self, name: str) -> bool:
+        v, method = self._draw.variant, self._draw.method
+        if self._mapper is None:
+            return False
+        if name == "corners":
+            return True
+        rewritten = method.depends_on_eye(v) or method.depends_on_lights(v)
+        return name == "records" and v.gpu_controls and not v.texture and not rewritten
+
+    def __call__(self, name: str, shape: tuple[int, ...]) -> np.ndarray | None:
+        if not self._wanted(name):
+            return None
+        nbytes = int(np.prod(shape, dtype=np.int64)) * 4
+        spare = 0
+        if name == "corners" and self._draw.variant.src_corners:  # two records past the last
+            spare = 2 * shape[-1] * 4
+        if nbytes + spare < MIN_BYTES:
+            return None
+        total = nbytes + spare
+        vbo = self._ctx.buffer(reserve=total) if self._pool is None else self._pool.reserve(total)
+        assert self._mapper is not None, "_wanted: only with a mapper"
+        raw = self._mapper.map(vbo, total)
+        if raw is None:  # refused: this array is a host one after all
+            vbo.release()
+            return None
+        self._mapped.append(vbo)
+        self.buffers[name] = (vbo, nbytes, spare)
+        self.formed.add(name)
+        raw[nbytes:] = 0
+        return raw[:nbytes].view(np.float32).reshape(shape)
+
+    def unmap(self) -> None:
+        """Unmap every buffer: the arrays formed in them are invalid from here.
+
+        Raises
+        ------
+        RenderError
+            The GL lost a buffer's contents (every buffer is unmapped all the same).
+        """
+        mapped, self._mapped = self._mapped, []
+        failed: RenderError | None = None
+        for vbo in mapped:
+            assert self._mapper is not None, "mapped by it"
+            try:
+                self._mapper.unmap(vbo)
+            except RenderError as exc:
+                failed = failed or exc
+        if failed is not None:
+            raise failed
+
+    def discard(self) -> None:
+        """After a failure: unmap what is still mapped and release the buffers not taken
+        by the upload."""
+        with contextlib.suppress(RenderError):
+            self.unmap()
+        for vbo, _, _ in self.buffers.values():
+            vbo.release()
+        self.buffers.clear()

@@ -9,18 +9,16 @@ vertex buffers and their vertex arrays are one :class:`VertexArray`, as moderngl
 
 from __future__ import annotations
 
-import contextlib
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
-from glshade.errors import RenderError
 from glshade.geometry import setup
 from glshade.gpu import layout, mapping
 from glshade.gpu import limits as gl_limits
 from glshade.gpu.limits import GLLimits
-from glshade.gpu.pool import MIN_BYTES, BufferPool
+from glshade.gpu.pool import BufferPool
 from glshade.gpu.textures import base_color_texture, emissive_texture
 from glshade.gpu.uniforms import UNIT_TRI, set_uniform
 from glshade.methods.variant import Variant
@@ -43,9 +41,6 @@ HINT = "render fewer triangles (or fewer lights) at a time"
 #: threads work through behind the setup, and on a large mesh the setup runs ahead by
 #: hundreds of MiB (docs/performance.md, "Memory"). A GPU draws in one call.
 SOFTWARE_CALL_TRIANGLES = 1 << 18
-#: Form the upload arrays in the GL buffers on a software rasterizer (:class:`InPlace`);
-#: False copies host arrays everywhere (the same pictures, bit for bit).
-IN_PLACE = True
 
 
 class VertexArray:
@@ -388,110 +383,24 @@ def make_draw(
     RenderError
         The GL refused a buffer or texture (too large): nothing made stays.
     """
-    in_place = InPlace.of(ctx, limits, draw, pool)
+    in_place = mapping.InPlace.of(ctx, limits, draw, pool)
     try:
         arrays = setup.setup_draw(plan, draw, once=once, alloc=in_place)
-        if in_place is not None:
-            in_place.unmap()  # before anything else reaches the GL
+        in_place.unmap()  # before anything else reaches the GL
         if once:
             setup.forget_reuse(arrays)
         uniforms = draw.method.uniforms(draw.item, plan.offset, plan.scale)
         staging_bytes = int(arrays.staging.nbytes)
         buffers = upload_draw(ctx, limits, draw, arrays, prog, pool, in_place)
     except BaseException:
-        if in_place is not None:
-            in_place.discard()
+        in_place.discard()
         raise
     # records formed in their buffer: the host views of them go, as after a one-shot upload
-    arrays = _uploaded(arrays, once or (in_place is not None and "records" in in_place.formed))
+    arrays = _uploaded(arrays, once or "records" in in_place.formed)
     records = buffers.vertices.records
     if records is not None:  # the vertex arrays read the layout only, not the values
         buffers.vertices.records = (records[0], arrays.staging)
     return Draw(draw, arrays, prog, defines, index, uniforms, buffers, staging_bytes)
-
-
-class InPlace:
-    """Where a draw's setup forms its upload arrays on a software rasterizer: in the GL
-    buffers themselves, mapped (:mod:`glshade.gpu.mapping`), an :data:`~glshade.gpu.layout.Alloc`.
-
-    The per-corner records (never read again once drawn) always, and the per-triangle
-    records where nothing rewrites them (``controls = "gpu"``: a camera move or relight is
-    uniforms only), each where it is at least the pool's :data:`~glshade.gpu.pool.MIN_BYTES`
-    (below that the copy costs nothing worth saving). Anything else, or a mapping the GL
-    refuses, is a host array uploaded as before. The buffers come from ``pool``.
-    """
-
-    def __init__(self, ctx, mapper: mapping.BufferMapper, draw: setup.DrawPlan, pool) -> None:
-        self._ctx, self._mapper, self._draw, self._pool = ctx, mapper, draw, pool
-        #: name -> (buffer, bytes of it the records fill, spare bytes after them)
-        self.buffers: dict[str, tuple[moderngl.Buffer, int, int]] = {}
-        #: the names of the arrays formed in place
-        self.formed: set[str] = set()
-        self._mapped: list[moderngl.Buffer] = []
-
-    @classmethod
-    def of(cls, ctx, limits: GLLimits, draw: setup.DrawPlan, pool) -> InPlace | None:
-        """The in-place allocator of ``draw``, or None where the uploads copy (a GPU, no
-        mapping functions, ``IN_PLACE`` off)."""
-        if not (IN_PLACE and limits.software):
-            return None
-        found = mapping.mapper(limits.backend)
-        return None if found is None else cls(ctx, found, draw, pool)
-
-    def _wanted(self, name: str) -> bool:
-        v, method = self._draw.variant, self._draw.method
-        if name == "corners":
-            return True
-        rewritten = method.depends_on_eye(v) or method.depends_on_lights(v)
-        return name == "records" and v.gpu_controls and not v.texture and not rewritten
-
-    def __call__(self, name: str, shape: tuple[int, ...]) -> np.ndarray | None:
-        if not self._wanted(name):
-            return None
-        nbytes = int(np.prod(shape, dtype=np.int64)) * 4
-        spare = 0
-        if name == "corners" and self._draw.variant.src_corners:  # two records past the last
-            spare = 2 * shape[-1] * 4
-        if nbytes + spare < MIN_BYTES:
-            return None
-        total = nbytes + spare
-        vbo = self._ctx.buffer(reserve=total) if self._pool is None else self._pool.reserve(total)
-        raw = self._mapper.map(vbo, total)
-        if raw is None:  # refused: this array is a host one after all
-            vbo.release()
-            return None
-        self._mapped.append(vbo)
-        self.buffers[name] = (vbo, nbytes, spare)
-        self.formed.add(name)
-        raw[nbytes:] = 0
-        return raw[:nbytes].view(np.float32).reshape(shape)
-
-    def unmap(self) -> None:
-        """Unmap every buffer: the arrays formed in them are invalid from here.
-
-        Raises
-        ------
-        RenderError
-            The GL lost a buffer's contents (every buffer is unmapped all the same).
-        """
-        mapped, self._mapped = self._mapped, []
-        failed: RenderError | None = None
-        for vbo in mapped:
-            try:
-                self._mapper.unmap(vbo)
-            except RenderError as exc:
-                failed = failed or exc
-        if failed is not None:
-            raise failed
-
-    def discard(self) -> None:
-        """After a failure: unmap what is still mapped and release the buffers not taken
-        by the upload."""
-        with contextlib.suppress(RenderError):
-            self.unmap()
-        for vbo, _, _ in self.buffers.values():
-            vbo.release()
-        self.buffers.clear()
 
 
 def upload_draw(
@@ -501,7 +410,7 @@ def upload_draw(
     arrays: setup.DrawArrays,
     prog: moderngl.Program,
     pool: BufferPool | None = None,
-    in_place: InPlace | None = None,
+    in_place: mapping.InPlace | None = None,
 ) -> DrawBuffers:
     """The buffers (or textures) of one mesh's draw, its base-colour texture and its
     vertex array for ``prog`` (the vertex buffers from ``pool``, where given; those
@@ -516,9 +425,9 @@ def upload_draw(
     name = plan.item.mesh.name
     out = DrawBuffers(VertexArray(ctx, pool), call_triangles=call_triangles(limits))
     new = ctx.buffer if pool is None else pool.buffer
-    formed = {} if in_place is None else dict(in_place.buffers)
-    if in_place is not None:
-        in_place.buffers.clear()  # from here this function's to release
+    # each buffer formed in place is taken out of in_place as the draw takes it: what a
+    # failure leaves there, the caller's in_place.discard() releases
+    formed = {} if in_place is None else in_place.buffers
     try:
         gv = arrays.corners
         what = f"the {gv.nbytes / 2**20:.0f} MiB vertex buffer of {name!r}"
@@ -548,8 +457,6 @@ def upload_draw(
         out.vertices.instance(prog)
     except BaseException:  # nothing made so far outlives a failed upload
         out.release()
-        for vbo, _, _ in formed.values():
-            vbo.release()
         raise
     return out
 

@@ -1,8 +1,8 @@
-"""Upload arrays formed in the GL buffers themselves (glshade.gpu.upload.InPlace, through
-glshade.gpu.mapping) on a software rasterizer: the pictures, outputs and stats are those of
-the copying upload bit for bit, the host keeps no alias of the GL's memory, a camera move
-still rewrites what it must, and a failure part-way (a refused mapping, lost contents, an
-exception in the setup) leaves no buffer mapped or alive."""
+"""Upload arrays formed in the GL buffers themselves (glshade.gpu.mapping.InPlace) on a
+software rasterizer: the pictures, outputs and stats are those of the copying upload bit
+for bit, the host keeps no alias of the GL's memory, a camera move still rewrites what it
+must, and a failure part-way (a refused mapping, lost contents, an exception in the
+setup) leaves no buffer mapped or alive."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ import pytest
 import glshade
 from glshade.errors import RenderError
 from glshade.geometry import setup
-from glshade.gpu import mapping, upload
+from glshade.gpu import mapping
 from glshade.scene.model import Camera
 from glshade.testing.gl import GLObjectTracker
 
@@ -68,7 +68,7 @@ def _picture(r, scene, outputs="depth,triangle"):
 def _copied(scene, monkeypatch, outputs="depth,triangle"):
     """The picture, outputs and stats of the copying upload (a fresh renderer)."""
     with monkeypatch.context() as m:
-        m.setattr(upload, "IN_PLACE", False)
+        m.setattr(mapping, "IN_PLACE", False)
         with glshade.Renderer() as r:
             return _picture(r, scene, outputs)
 
