@@ -4,6 +4,7 @@ One :class:`Renderer` holds one headless context and serves many renders; each r
 creates and releases its buffers, so nothing grows per frame (programs, lookup tables and
 the last render target are cached). The stages live beside it, split by job as pygfx
 splits its engine: :mod:`~glshade.gpu.targets` (framebuffers, the MSAA resolve),
+:mod:`~glshade.gpu.passes` (a frame's passes and their programs),
 :mod:`~glshade.gpu.upload` (buffers, textures, vertex arrays, :class:`~glshade.gpu.upload.Draw`),
 :mod:`~glshade.gpu.bind` (GL state and uniforms) and :mod:`~glshade.gpu.result`
 (:class:`~glshade.gpu.result.RenderResult` and the read-back). Besides those and
@@ -22,10 +23,11 @@ from glshade.geometry import setup, shadowing
 from glshade.gpu import culling
 from glshade.gpu import limits as gl_limits
 from glshade.gpu import outputs as outputs_mod
+from glshade.gpu import passes as passes_mod
 from glshade.gpu import readback as readback_mod
 from glshade.gpu import shadows as shadows_mod
 from glshade.gpu import upload as upload_mod
-from glshade.gpu.bind import PROGRAM, apply_state, bind_draw, describe_draw, draw_order
+from glshade.gpu.bind import PROGRAM, apply_state, describe_draw
 from glshade.gpu.context import GLContext, create_context
 from glshade.gpu.pool import BufferPool
 from glshade.gpu.prepared import Prepared, expect, light_list
@@ -506,27 +508,8 @@ class Renderer:
         # the 8-bit pass may resolve (with a data pass; else the depth needs the blit)
         leave = not resolve and self.limits.software and len(passes) == 2 and floor is None
         for fbo in passes if floor is None else (draw_fbo,):
-            fbo.use()
-            progs = [d.prog for d in prepared.draws]
-            if fbo is not draw_fbo:  # the data pass: the programs less their colour shading
-                data = outputs_mod.data_pass_defines
-                progs = [self.programs.get(PROGRAM, data(d.defines)) for d in prepared.draws]
-            if floor is not None:
-                floors = [{**d.defines, "FLOOR_PASS": True} for d in prepared.draws]
-                progs = [self.programs.get(PROGRAM, f) for f in floors]
-            prog_of = dict(zip(map(id, prepared.draws), progs, strict=True))
-            for _ in range(frames):
-                fbo.clear(*settings.background, depth=1.0)
-                if floor == "raster":  # moderngl sets a mask on use() (and clear())
-                    fbo.color_mask = (False,) * 4
-                    fbo.use()
-                for d in draw_order(prepared):  # opaque, then blended back to front
-                    prog = prog_of[id(d)]
-                    bind_draw(prog, d, prepared, self._lut)
-                    d.render(prog)
-                if floor == "raster":
-                    fbo.color_mask = (True,) * 4
-                    fbo.use()
+            prog_of = passes_mod.programs_of(self.programs, prepared, fbo is not draw_fbo, floor)
+            passes_mod.draw_pass(fbo, prepared, prog_of, self._lut, frames, floor)
             if fbo is draw_fbo and draw_fbo is not resolve_fbo:
                 if leave:
                     self._unresolved = draw_fbo
