@@ -121,6 +121,13 @@ class Staging:
         return sum(a.nbytes for a in arrays if a is not None)
 
 
+def spare_corner_bytes(variant: Variant, floats: int) -> int:
+    """Bytes of zero records after the per-corner records of ``floats`` float32 each: two
+    where the source reads the triangle's corners (:attr:`Interface.src_corners`: the
+    last vertices read the two records after their own), else none."""
+    return 2 * floats * 4 if variant.src_corners else 0
+
+
 def corner_records(variant: Variant, geom, alloc: Alloc | None = None) -> tuple[np.ndarray, list]:
     """(m, 3, k) float32 per-corner records of ``geom`` (a
     :class:`glshade.geometry.setup.Geometry`) — the position, and the vertex normal for

@@ -27,6 +27,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from glshade.errors import RenderError
+from glshade.gpu.layout import spare_corner_bytes
 from glshade.gpu.nogil import proc_address
 from glshade.gpu.pool import MIN_BYTES
 
@@ -150,7 +151,8 @@ class InPlace:
         self.buffers: dict[str, tuple[moderngl.Buffer, int, int]] = {}
         #: the names of the arrays formed in place
         self.formed: set[str] = set()
-        self._mapped: list[moderngl.Buffer] = []
+        #: the buffers are mapped (from the first array formed until :meth:`unmap`)
+        self._mapped = False
 
     @classmethod
     def of(cls, ctx, limits: GLLimits, draw: DrawPlan, pool) -> InPlace:
@@ -160,9 +162,9 @@ class InPlace:
         return cls(ctx, found, draw, pool)
 
     def _wanted(self, name: str) -> bool:
-        v, method = self._draw.variant, self._draw.method
         if self._mapper is None:
             return False
+        v, method = self._draw.variant, self._draw.method
         if name == "corners":
             return True
         rewritten = method.depends_on_eye(v) or method.depends_on_lights(v)
@@ -172,9 +174,7 @@ class InPlace:
         if not self._wanted(name):
             return None
         nbytes = int(np.prod(shape, dtype=np.int64)) * 4
-        spare = 0
-        if name == "corners" and self._draw.variant.src_corners:  # two records past the last
-            spare = 2 * shape[-1] * 4
+        spare = spare_corner_bytes(self._draw.variant, shape[-1]) if name == "corners" else 0
         if nbytes + spare < MIN_BYTES:
             return None
         total = nbytes + spare
@@ -184,7 +184,7 @@ class InPlace:
         if raw is None:  # refused: this array is a host one after all
             vbo.release()
             return None
-        self._mapped.append(vbo)
+        self._mapped = True
         self.buffers[name] = (vbo, nbytes, spare)
         self.formed.add(name)
         raw[nbytes:] = 0
@@ -198,9 +198,11 @@ class InPlace:
         RenderError
             The GL lost a buffer's contents (every buffer is unmapped all the same).
         """
-        mapped, self._mapped = self._mapped, []
+        if not self._mapped:
+            return
+        self._mapped = False  # the buffers are all still here: none is taken while mapped
         failed: RenderError | None = None
-        for vbo in mapped:
+        for vbo, _, _ in self.buffers.values():
             assert self._mapper is not None, "mapped by it"
             try:
                 self._mapper.unmap(vbo)

@@ -435,9 +435,8 @@ def upload_draw(
             if "corners" in formed:
                 vbo, nbytes, spare = formed.pop("corners")
                 out.vertices.buffer(vbo, arrays.parts, nbytes + spare)
-            elif variant.src_corners:  # two spare records: the last vertices read two ahead
-                spare = 2 * gv.shape[2] * gv.itemsize
-                out.vertices.buffer(_padded(ctx, pool, gv, 2), arrays.parts, gv.nbytes + spare)
+            elif spare := layout.spare_corner_bytes(variant, gv.shape[2]):
+                out.vertices.buffer(_padded(ctx, pool, gv, spare), arrays.parts, gv.nbytes + spare)
             else:
                 out.vertices.buffer(new(gv), arrays.parts, gv.nbytes)
         if variant.texture:
@@ -562,13 +561,13 @@ def block_writer(d: Draw) -> Callable[[slice], None] | None:
 def _padded(
     ctx: moderngl.Context, pool: BufferPool | None, gv: np.ndarray, spare: int
 ) -> moderngl.Buffer:
-    """A buffer of the (m, 3, k) per-corner records ``gv`` and ``spare`` zero records after
-    them (read by the last vertices' ``in_corner1``, ``in_corner2``, never drawn)."""
-    record = gv.shape[2] * gv.itemsize
-    n = gv.nbytes + spare * record
+    """A buffer of the (m, 3, k) per-corner records ``gv`` and ``spare`` zero bytes after
+    them (:func:`~glshade.gpu.layout.spare_corner_bytes`: read by the last vertices'
+    ``in_corner1``, ``in_corner2``, never drawn)."""
+    n = gv.nbytes + spare
     vbo = ctx.buffer(reserve=n) if pool is None else pool.reserve(n)
     vbo.write(gv)
-    vbo.write(np.zeros(spare * record, np.uint8), offset=gv.nbytes)
+    vbo.write(np.zeros(spare, np.uint8), offset=gv.nbytes)
     return vbo
 
 
