@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any, cast
 import numpy as np
 
 from glshade.geometry import setup
+from glshade.gpu import facing as facing_mod
 from glshade.gpu import layout, mapping
 from glshade.gpu import limits as gl_limits
 from glshade.gpu.limits import GLLimits
@@ -60,7 +61,7 @@ class VertexArray:
         #: bytes uploaded into each of :attr:`buffers`
         self.uploaded: list[int] = []
         self.records: tuple[moderngl.Buffer, layout.Staging] | None = None
-        self._vaos: dict[int, moderngl.VertexArray] = {}
+        self._vaos: dict[tuple[int, int | None], moderngl.VertexArray] = {}
 
     def buffer(
         self, vbo: moderngl.Buffer, parts: list[Part], nbytes: int | None = None
@@ -81,21 +82,27 @@ class VertexArray:
         """The per-triangle records' buffer (None on the texture path or without any)."""
         return None if self.records is None else self.records[0]
 
-    def instance(self, prog: moderngl.Program) -> moderngl.VertexArray:
-        """The vertex array of these buffers for ``prog`` (cached per program)."""
-        vao = self._vaos.get(prog.glo)
+    def instance(
+        self, prog: moderngl.Program, index: moderngl.Buffer | None = None
+    ) -> moderngl.VertexArray:
+        """The vertex array of these buffers for ``prog`` (cached per program), drawn
+        through the uint32 ``index`` buffer where given."""
+        key = (prog.glo, None if index is None else index.glo)
+        vao = self._vaos.get(key)
         if vao is None:
-            vao = self._make(prog)
-            self._vaos[prog.glo] = vao
+            vao = self._make(prog, index)
+            self._vaos[key] = vao
         return vao
 
-    def _make(self, prog: moderngl.Program) -> moderngl.VertexArray:
+    def _make(
+        self, prog: moderngl.Program, index: moderngl.Buffer | None = None
+    ) -> moderngl.VertexArray:
         content = []
         for vbo, parts in self.buffers:
             fmt, names = _attributes(prog, parts)
             if names:
                 content.append((vbo, fmt, *names))
-        vao = self._ctx.vertex_array(prog, content)
+        vao = self._ctx.vertex_array(prog, content, index_buffer=index, index_element_size=4)
         if "in_corner1" in prog:  # the next two positions: the provoking vertex's triangle's
             vbo, parts = self.buffers[0]
             stride = sum(nbytes for _, _, nbytes in parts)
@@ -116,9 +123,16 @@ class VertexArray:
             vao.bind(loc, "i", vbo, "1u", offset=4 * st.flags_word, stride=stride)
         return vao
 
-    def render(self, prog: moderngl.Program, first: int = 0, vertices: int = -1) -> None:
-        """Draw ``vertices`` vertices (as triangles) from ``first`` with ``prog``."""
-        self.instance(prog).render(first=first, vertices=vertices)
+    def render(
+        self,
+        prog: moderngl.Program,
+        first: int = 0,
+        vertices: int = -1,
+        index: moderngl.Buffer | None = None,
+    ) -> None:
+        """Draw ``vertices`` vertices (as triangles) from ``first`` with ``prog``: the
+        vertex records themselves, or with ``index`` the indices from ``first`` on."""
+        self.instance(prog, index).render(first=first, vertices=vertices)
 
     def finish(self) -> None:
         """Wait until every draw so far has finished (``glFinish``)."""
@@ -180,6 +194,9 @@ class DrawBuffers:
         The mesh's base-colour texture (``shaders/material.glsl``).
     emissive_texture : moderngl.Texture or None
         Its emissive texture, where it has a base-colour texture and an emissive colour.
+    facing : Facing or None
+        The triangles that may face the eye, for a culled draw
+        (:mod:`glshade.gpu.facing`; made by its first culled pass).
     """
 
     vertices: VertexArray
@@ -188,10 +205,12 @@ class DrawBuffers:
     emissive_texture: moderngl.Texture | None = None
     #: triangles per draw call, each waited for (0: the whole draw in one call)
     call_triangles: int = 0
+    facing: facing_mod.Facing | None = None
 
     def objects(self) -> list[Any]:
         """Every GL object held (released with :meth:`release`)."""
         objs = [*self.vertices.objects(), self.base_texture, self.emissive_texture]
+        objs += [] if self.facing is None else [self.facing.ibo]
         objs += [tex for _, _, texs in self.chunks for tex in texs]
         return [obj for obj in objs if obj is not None]
 
@@ -200,6 +219,9 @@ class DrawBuffers:
         textures back to the pool, where there is one)."""
         pool = self.vertices.pool
         self.vertices.release()
+        if self.facing is not None:
+            self.facing.release(pool)
+            self.facing = None
         for _, _, texs in self.chunks:
             for tex in texs:
                 if pool is not None:
@@ -287,10 +309,14 @@ class Draw:
         """Bytes uploaded into the per-corner geometry buffer (its spare records too)."""
         return int(self.buffers.vertices.uploaded[0])
 
-    def render(self, prog: moderngl.Program | None = None) -> None:
+    def render(self, prog: moderngl.Program | None = None, mvp: np.ndarray | None = None) -> None:
         """Draw the triangles with ``prog`` (default the draw's own): in one call, or chunk
         by chunk with each chunk's per-triangle textures bound (units 1 and 2, as
         :func:`~glshade.gpu.bind.bind_draw` sets).
+
+        With ``mvp`` (a pass that culls back faces, seen through that view-projection) a
+        draw that can leaves out the triangles that surely face away
+        (:mod:`glshade.gpu.facing`): the same picture.
 
         With :attr:`DrawBuffers.call_triangles` the triangles go in calls of that many,
         each finished (``glFinish``) before the next, so that a software rasterizer holds
@@ -299,6 +325,9 @@ class Draw:
         ``gl_PrimitiveID`` counts from the chunk's first triangle.
         """
         prog = self.prog if prog is None else prog
+        if mvp is not None and self.faces_on_host:
+            facing_mod.draw(self.buffers, self.geom, prog, mvp)
+            return
         if not self.chunks:
             self._calls(prog, 0, self.geom.count)
             return
@@ -307,6 +336,20 @@ class Draw:
                 tex.use(unit)
             set_uniform(prog, "u_tri_base", a)
             self._calls(prog, a, b)
+
+    @property
+    def faces_on_host(self) -> bool:
+        """Whether a culled pass of this draw leaves its back faces out on the host
+        (:mod:`glshade.gpu.facing`): a mesh of :data:`~glshade.gpu.facing.MIN_TRIANGLES`
+        or more whose corner rows stay (not drawn once), with no per-triangle texture and
+        no shader counting triangles by ``gl_PrimitiveID`` (the ``triangle`` output)."""
+        return (
+            facing_mod.ENABLED
+            and self.geom.count >= facing_mod.MIN_TRIANGLES
+            and bool(self.geom.corners.blocks)
+            and not self.variant.texture
+            and "OUT_TRIANGLE" not in self.defines
+        )
 
     @property
     def _split(self) -> bool:
