@@ -7,6 +7,7 @@
         --also-workers 2                              # before/after, and 2 workers
     .venv/bin/python benchmarks/dataset_job.py --split --views 40   # where a view goes
     .venv/bin/python benchmarks/dataset_job.py --floor --views 40   # how near half it can be
+    .venv/bin/python benchmarks/dataset_job.py --facing --views 30  # back faces on the host
 
 The job: N views around a mesh at 256x256 with MSAA 4 on both sides, each view's colour
 written as a PNG and its depth as a float ``.npy``. glshade runs as its command line does,
@@ -33,6 +34,13 @@ writes off, no data pass) and the fragment floor (a constant colour), each per v
 as the batch renders a mesh file (``cull = "auto"``) and once with ``--cull none`` — and
 pyrender's job, whose loop times its views after the first inside its process: how near
 half of pyrender's view glshade's floors are.
+
+``--facing`` runs instead, in this process, the batch worker's views of the large mesh
+(``--meshes small``: the bunny; the test's floor of triangles lowered to 0) in chunks that
+alternate between back faces left out on the host (:mod:`glshade.gpu.facing`) and every
+face sent to the GL, and prints per view the wall and the process's CPU time (both cores:
+what two batch processes share), median (min-max) of ``--rounds`` chunks each, and the
+main thread's CPU time (the vertex stage and the triangle setup run there).
 
 ``--split`` runs instead, in this process, the batch worker's own code on the large mesh
 one view at a time with a timer around each step (the scene for the view, the camera move,
@@ -354,6 +362,58 @@ def _timed(cmd: list[str], env: dict) -> float:
     return wall
 
 
+def facing_ab(mesh: Path, views: int, size: int, rounds: int) -> None:
+    """Per view, in this process: the batch's views with back faces left out on the host
+    and with every face sent to the GL, in chunks of ``views`` alternating ``rounds``
+    times; wall, process CPU and main-thread CPU ms."""
+    from glshade.gpu import facing
+    from glshade.tools.batch import workers
+
+    out = Path(tempfile.mkdtemp(prefix="glshade-facing-"))
+    got: dict[bool, list[tuple[float, float, float]]] = {True: [], False: []}
+    least = facing.MIN_TRIANGLES
+    facing.MIN_TRIANGLES = 0  # the test itself, on any mesh: the bunny too
+    try:
+        jobs = plan_jobs(batch_args(mesh, views + 1, size, out, []))
+        w = workers.Worker()
+        try:
+            w.run(jobs[0])
+            for _ in range(rounds):
+                for on in (True, False):
+                    facing.ENABLED = on
+                    t0, c0, m0 = time.perf_counter(), time.process_time(), time.thread_time()
+                    for job in jobs[1:]:
+                        if w.run(job)["status"] != "ok":
+                            raise SystemExit("dataset_job: a view failed")
+                    n = len(jobs) - 1
+                    got[on].append(
+                        (
+                            (time.perf_counter() - t0) / n,
+                            (time.process_time() - c0) / n,
+                            (time.thread_time() - m0) / n,
+                        )
+                    )
+        finally:
+            facing.ENABLED, facing.MIN_TRIANGLES = True, least
+            w.release()
+    finally:
+        shutil.rmtree(out, ignore_errors=True)
+    print(f"{mesh.name}: {views} views at {size}x{size}, MSAA 4, colour PNG + depth .npy,")
+    print(f"ms per view, median (min-max) of {rounds} alternating chunks")
+    print("| faces | wall | CPU, all threads | CPU, main thread |")
+    print("| --- | ---: | ---: | ---: |")
+    for on, label in ((True, "back faces left out on the host"), (False, "every face to the GL")):
+        cells = []
+        for k in range(3):
+            v = [x[k] * 1e3 for x in got[on]]
+            cells.append(f"{statistics.median(v):.1f} ({min(v):.1f}-{max(v):.1f})")
+        print(f"| {label} | {' | '.join(cells)} |")
+    for k, name in enumerate(("wall", "CPU")):
+        a = statistics.median(x[k] for x in got[True])
+        b = statistics.median(x[k] for x in got[False])
+        print(f"{name}: {a / b:.3f} of every face's")
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--views", type=int, default=200)
@@ -395,12 +455,26 @@ def main(argv: list[str] | None = None) -> int:
         help="in this process: glshade's view and draw floors against pyrender's own loop",
     )
     ap.add_argument(
+        "--facing",
+        action="store_true",
+        help="in this process: the batch's views with back faces left out on the host "
+        "against every face sent to the GL, alternating",
+    )
+    ap.add_argument(
         "--pyrender-job", nargs=3, metavar=("MESH", "VIEWS", "OUT"), help=argparse.SUPPRESS
     )
     args = ap.parse_args(argv)
     if args.pyrender_job:
         mesh, views, out = args.pyrender_job
         pyrender_job(mesh, int(views), out, args.size)
+        return 0
+    if args.facing:
+        work = Path(tempfile.mkdtemp(prefix="glshade-dataset-job-"))
+        try:
+            mesh = BUNNY if args.meshes == "small" else large_mesh(work)
+            facing_ab(mesh, args.views, args.size, args.rounds)
+        finally:
+            shutil.rmtree(work, ignore_errors=True)
         return 0
     if args.split:
         work = Path(tempfile.mkdtemp(prefix="glshade-dataset-job-"))

@@ -18,10 +18,12 @@ matrix of the homogeneous corners (per triangle, fixed: the face normal ``n = (p
 ``x, y, w`` of the view-projection (per view). That holds for every camera (perspective,
 orthographic, calibrated) and for triangles that cross the near plane, whose clipped part
 keeps the winding. A triangle is left out only where its determinant is below
-``-TOLERANCE`` times the sum of the terms' magnitudes (float32 rounding, and the
-rasterizer's own fixed-point snapping of nearly edge-on faces, stay far inside that): what
-the GL would have culled anyway, so the pictures are the same
-(``tests/gpu/test_facing.py``).
+``-TOLERANCE`` times the sum of the terms' magnitudes (float32 rounding stays far inside
+that): what the GL would have culled anyway, so the pictures are the same
+(``tests/gpu/test_facing.py``). One case is left open: the rasterizer snaps corners to
+its sub-pixel grid, and a back face a fraction of a pixel across, a few degrees from
+edge-on, could snap to the front; the GL would then draw a speck of a back face that the
+host leaves out. No picture of the tests or of ``benchmarks/bit_identical.py`` differed.
 
 Not used where a shader counts triangles by ``gl_PrimitiveID`` (the ``triangle`` output,
 per-triangle data fetched per pixel), for the per-triangle textures' chunks, for a draw
@@ -47,8 +49,9 @@ if TYPE_CHECKING:
 #: A triangle is left out where its winding determinant is below minus this share of the
 #: sum of its terms' magnitudes (a few degrees from edge-on at most).
 TOLERANCE = 1e-2
-#: Triangles from which a culled draw leaves its back faces out on the host (below, the
-#: per-view numpy and the index upload cost about what they save).
+#: Triangles from which a culled draw leaves its back faces out on the host (on the
+#: 3 674-triangle bunny it gained nothing measurable: ``python benchmarks/dataset_job.py
+#: --facing --meshes small``, docs/performance.md).
 MIN_TRIANGLES = 4096
 #: Whether culled draws leave their back faces out on the host at all (benchmarks flip it).
 ENABLED = True
