@@ -185,7 +185,7 @@ class Interface:
 
     and, with :attr:`src_corners`, the triangle's corners as ``src_corner(j)``: the
     provoking vertex's ``in_position`` and ``in_corner1``, ``in_corner2``, the next two
-    records of the same position buffer (:meth:`VertexArray <glshade.gpu.upload.VertexArray>`
+    records of the same position buffer (:meth:`VertexArray <glshade.gpu.vertex_array.VertexArray>`
     binds them there), passed flat as ``v_corner`` where the source is read per pixel;
     ``none``
         nothing per triangle.

@@ -195,3 +195,37 @@ def test_where_the_host_leaves_no_faces_out(glshade_gl):
     ) as p:
         glshade_gl.draw(p)
         assert p.draws[0].buffers.facing is None
+
+
+def test_a_split_draw_of_the_faces_left_is_the_same(glshade_gl, monkeypatch):
+    """On a software rasterizer the calls hold ``call_triangles`` each: the index buffer's
+    triangles go in calls of that many too, each finished before the next."""
+    from glshade.gpu import vertex_array
+
+    calls = []
+    real = vertex_array.VertexArray.render
+
+    def render(self, prog, first=0, vertices=-1, index=None):
+        calls.append((first, vertices, index is not None))
+        return real(self, prog, first, vertices, index)
+
+    monkeypatch.setattr(vertex_array.VertexArray, "render", render)
+    mesh = builtin("icosphere", level=4)
+    scene = _scene(mesh, None, "gpu", 4)
+    got = []
+    with glshade_gl.prepare(scene, outputs="color,depth") as p:
+        (d,) = p.draws
+        for step in (0, 700):
+            d.buffers.call_triangles = step
+            calls.clear()
+            glshade_gl.draw(p)
+            got.append(glshade_gl.read(p))
+        n = d.buffers.facing.count
+    assert np.array_equal(got[0].color, got[1].color)
+    assert np.array_equal(got[0].output("depth"), got[1].output("depth"))
+    # the last frame: both passes (colour, data) in calls of 700 triangles through the index
+    per_pass = -(-n // 700)
+    assert len(calls) == 2 * per_pass and all(indexed for _, _, indexed in calls)
+    firsts = [first for first, _, _ in calls[:per_pass]]
+    assert firsts == [3 * 700 * k for k in range(per_pass)]
+    assert sum(v for _, v, _ in calls[:per_pass]) == 3 * n
