@@ -135,9 +135,10 @@ def bind_draw(
     d: Draw,
     prepared: Prepared,
     lut: Callable[[float, int], moderngl.Texture],
-) -> None:
+) -> str:
     """Uniforms and textures of one draw for ``prog`` (the draw's own program, or the
-    explain pass's variant of it).
+    explain pass's variant of it), and its face culling; returns that culling
+    (:func:`face_cull`'s ``"back"`` or ``"none"``).
 
     Parameters
     ----------
@@ -149,7 +150,8 @@ def bind_draw(
         ``lut(shininess, n)``: the renderer's cached specular lookup texture.
     """
     item, variant, lights = d.item, d.variant, prepared.lights
-    apply_cull(prog.ctx, face_cull(prepared, item.mesh)[0])
+    cull = face_cull(prepared, item.mesh)[0]
+    apply_cull(prog.ctx, cull)
     _blend_state(prog.ctx, item.mesh.alpha_mode == "BLEND")
     offset, frame = prepared.offset, prepared.frame
     # positions in the shader's frame (p - offset) / scale; a point light or eye that
@@ -201,3 +203,4 @@ def bind_draw(
         extra = outputs_mod.uniforms(frame, offset, d.index, prepared.normal_space)
         for name, value in extra.items():
             set_uniform(prog, name, value)
+    return cull

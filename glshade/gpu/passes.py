@@ -9,7 +9,7 @@ from __future__ import annotations
 from typing import TYPE_CHECKING
 
 from glshade.gpu import outputs as outputs_mod
-from glshade.gpu.bind import PROGRAM, bind_draw, draw_order, face_cull
+from glshade.gpu.bind import PROGRAM, bind_draw, draw_order
 
 if TYPE_CHECKING:
     from collections.abc import Callable
@@ -56,8 +56,7 @@ def draw_pass(
             fbo.use()
         for d in draw_order(prepared):
             prog = prog_of[id(d)]
-            bind_draw(prog, d, prepared, lut)
-            culled = face_cull(prepared, d.item.mesh)[0] == "back"
+            culled = bind_draw(prog, d, prepared, lut) == "back"
             d.render(prog, prepared.mvp if culled else None)  # back faces left out first
         if floor == "raster":
             fbo.color_mask = (True,) * 4
