@@ -45,6 +45,16 @@ def scaled_norm(v: np.ndarray) -> np.ndarray:
     return big * np.sqrt(np.einsum("...k,...k->...", w, w))
 
 
+def cross3(a, b) -> np.ndarray:
+    """The cross product of two 3-vectors as float64: ``np.cross``'s values (the same
+    products and differences, in the same order) without its axis handling (28 us a call
+    against 4 here, ``python -m timeit``; the camera code of a batch view calls it ten
+    times)."""
+    a0, a1, a2 = (float(x) for x in np.asarray(a, dtype=np.float64))
+    b0, b1, b2 = (float(x) for x in np.asarray(b, dtype=np.float64))
+    return np.array((a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0))
+
+
 def unit(v: np.ndarray) -> np.ndarray:
     """``v / |v|`` for vectors (..., k) float64 of any finite scale; 0 where ``v`` is 0.
 

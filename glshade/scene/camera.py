@@ -16,7 +16,7 @@ from pyrr import matrix44
 
 from glshade.errors import SceneError
 from glshade.geometry import parallel
-from glshade.numeric import scaled_norm
+from glshade.numeric import cross3, scaled_norm
 from glshade.scene.model import Camera
 
 #: Auto-framing margin: the bounding sphere fills this share of the shorter image side.
@@ -336,9 +336,9 @@ def orbit(
     if elevation_deg is not None:
         horiz = v - np.dot(v, up) * up
         if np.linalg.norm(horiz) < 1e-12 * dist:  # looking straight along up
-            horiz = np.cross(up, [1.0, 0.0, 0.0])
+            horiz = cross3(up, [1.0, 0.0, 0.0])
             if np.linalg.norm(horiz) < 1e-6:
-                horiz = np.cross(up, [0.0, 0.0, 1.0])
+                horiz = cross3(up, [0.0, 0.0, 1.0])
         horiz = horiz / np.linalg.norm(horiz)
         e = math.radians(elevation_deg)
         v = dist * (math.cos(e) * horiz + math.sin(e) * up)
@@ -377,9 +377,9 @@ def camera_to_world(camera: Camera) -> np.ndarray:
     eye = np.asarray(camera.eye, dtype=np.float64)
     back = eye - np.asarray(camera.target, dtype=np.float64)
     back /= np.linalg.norm(back)
-    right = np.cross(np.asarray(camera.up, dtype=np.float64), back)
+    right = cross3(np.asarray(camera.up, dtype=np.float64), back)
     right /= np.linalg.norm(right)
-    up = np.cross(back, right)
+    up = cross3(back, right)
     m = np.eye(4)
     m[:3, 0], m[:3, 1], m[:3, 2], m[:3, 3] = right, up, back, eye
     return m
@@ -469,11 +469,11 @@ def sphere_eyes(
     dist = float(np.linalg.norm(v))
     x = v - np.dot(v, up) * up
     if np.linalg.norm(x) < 1e-9 * dist:  # looking along up: any horizontal direction
-        x = np.cross(up, [1.0, 0.0, 0.0])
+        x = cross3(up, [1.0, 0.0, 0.0])
         if np.linalg.norm(x) < 1e-6:
-            x = np.cross(up, [0.0, 0.0, 1.0])
+            x = cross3(up, [0.0, 0.0, 1.0])
     x /= np.linalg.norm(x)
-    y = np.cross(up, x)
+    y = cross3(up, x)
     # the views asked for (default all n); each eye depends on its own index only
     k = np.arange(n, dtype=np.float64) if views is None else np.asarray(views, np.float64)
     s0, s1 = math.sin(math.radians(lo)), math.sin(math.radians(hi))

@@ -10,7 +10,7 @@ from functools import cached_property
 import numpy as np
 
 from glshade.errors import SceneError
-from glshade.numeric import unit
+from glshade.numeric import cross3, unit
 from glshade.scene.validate import _choice, _number, _vector
 
 PROJECTIONS = ("perspective", "orthographic")
@@ -137,7 +137,7 @@ class Camera:
         if not np.any(up):
             raise SceneError(f"camera.up = {list(self.up)} has zero length; use e.g. [0, 1, 0]")
         # both unit: |f × u| is the sine of their angle, the same at every scale
-        if not np.linalg.norm(np.cross(fwd, up)) > 1e-12:
+        if not np.linalg.norm(cross3(fwd, up)) > 1e-12:
             raise SceneError(
                 f"camera.up = {list(self.up)} is parallel to the view direction "
                 f"{fwd.tolist()}; choose an up vector across it"

@@ -24,7 +24,7 @@ from glshade import (
     SceneMesh,
     builtin,
 )
-from glshade.numeric import FLOAT32_MAX, max_abs, scaled_norm, unit
+from glshade.numeric import FLOAT32_MAX, cross3, max_abs, scaled_norm, unit
 from glshade.scene import camera as camera_mod
 
 
@@ -215,3 +215,13 @@ def test_sorted_runs_group_equal_keys_in_a_stable_order():
     np.testing.assert_array_equal(counts, [3, 2, 1])
     empty = sorted_runs(np.array([], dtype=np.int64))
     assert [len(a) for a in empty] == [0, 0, 0, 0, 0]
+
+
+def test_cross3_has_np_cross_s_bits_at_every_scale():
+    rng = np.random.default_rng(7)
+    a = rng.normal(size=(2000, 3)) * 10.0 ** rng.uniform(-150, 150, (2000, 3))
+    b = rng.normal(size=(2000, 3)) * 10.0 ** rng.uniform(-150, 150, (2000, 3))
+    for x, y in zip(a, b, strict=True):
+        assert np.array_equal(cross3(x, y), np.cross(x, y), equal_nan=True)
+    assert cross3([0, 1, 0], (1.0, 0.0, 0.0)).tolist() == [0.0, 0.0, -1.0]
+    assert cross3(np.float32([1, 2, 3]), [4, 5, 6]).dtype == np.float64
