@@ -34,7 +34,7 @@ which draws both faces.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -138,19 +138,3 @@ class Facing:
             pool.give(self.ibo)
         else:
             self.ibo.release()
-
-
-def draw(buffers: Any, geom: Geometry, prog: moderngl.Program, mvp: np.ndarray) -> None:
-    """Draw the triangles of ``buffers`` (a :class:`~glshade.gpu.upload.DrawBuffers`, of
-    ``geom``; not imported: it imports this) that may face the eye
-    under ``mvp`` with ``prog``, through the index buffer (its :class:`Facing`, made on
-    the first call), in calls of ``buffers.call_triangles`` each finished before the next."""
-    if buffers.facing is None:
-        buffers.facing = Facing.of(prog.ctx, geom, buffers.vertices.pool)
-    n = buffers.facing.update(mvp)
-    step = buffers.call_triangles or max(1, n)
-    for first in range(0, n, step):
-        if first:
-            buffers.vertices.finish()
-        count = min(n, first + step) - first
-        buffers.vertices.render(prog, 3 * first, 3 * count, buffers.facing.ibo)

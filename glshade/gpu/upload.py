@@ -193,8 +193,12 @@ class Draw:
         ``gl_PrimitiveID`` counts from the chunk's first triangle.
         """
         prog = self.prog if prog is None else prog
-        if mvp is not None and self.faces_on_host:
-            facing_mod.draw(self.buffers, self.geom, prog, mvp)
+        if mvp is not None and self.faces_on_host:  # the index buffer's triangles
+            fs = self.buffers.facing
+            if fs is None:
+                pool = self.buffers.vertices.pool
+                fs = self.buffers.facing = facing_mod.Facing.of(prog.ctx, self.geom, pool)
+            self._calls(prog, 0, fs.update(mvp), fs.ibo)
             return
         if not self.chunks:
             self._calls(prog, 0, self.geom.count)
@@ -231,14 +235,17 @@ class Draw:
         step = step or max(1, b - a)
         return [(first, min(b, first + step)) for first in range(a, b, step)]
 
-    def _calls(self, prog: moderngl.Program, a: int, b: int) -> None:
-        """Triangles [a, b) in the calls of :meth:`_spans`, each finished before the next."""
+    def _calls(
+        self, prog: moderngl.Program, a: int, b: int, index: moderngl.Buffer | None = None
+    ) -> None:
+        """Triangles [a, b) in the calls of :meth:`_spans`, each finished before the next
+        (with ``index``, the triangles [a, b) of that index buffer)."""
         vertices = self.buffers.vertices
         for first, stop in self._spans(a, b):
             if first > a:
                 vertices.finish()
             set_uniform(prog, "u_out_tri_base", first)  # the triangle output (gpu.outputs)
-            vertices.render(prog, first=3 * first, vertices=3 * (stop - first))
+            vertices.render(prog, first=3 * first, vertices=3 * (stop - first), index=index)
 
     @property
     def calls(self) -> int:

@@ -35,9 +35,9 @@ def _frames(r, scene, overrides, step, monkeypatch):
     calls = []
     real = upload.VertexArray.render
 
-    def render(self, prog, first=0, vertices=-1):
+    def render(self, prog, first=0, vertices=-1, index=None):
         calls.append((first, vertices))
-        return real(self, prog, first, vertices)
+        return real(self, prog, first, vertices, index)
 
     monkeypatch.setattr(upload.VertexArray, "render", render)
     got = []
