@@ -174,3 +174,27 @@ def test_cull_reaches_the_jobs_their_scenes_and_the_manifest(tmp_path, cull):
 def test_an_unknown_cull_is_refused_by_name(tmp_path):
     with pytest.raises(SceneError, match="cull"):
         batch.plan(batch.expand_inputs(["builtin:sphere"]), tmp_path, cull="front")
+
+
+@pytest.mark.parametrize(("jobs", "workers"), [(200, 2), (1000, 4), (37, 2), (5, 3)])
+def test_default_chunks_shrink_at_the_tail(jobs, workers):
+    """The default chunking (guided): chunks of the default size while work is plentiful,
+    then none larger than the jobs left over twice the workers; every job once, in order."""
+    from glshade.tools.batch import runner
+
+    size = runner._chunk_size(jobs, workers)
+    chunks = runner._chunks(list(range(jobs)), size, workers)
+    assert [j for c in chunks for j in c] == list(range(jobs))
+    left = jobs
+    for c in chunks:
+        assert 1 <= len(c) == min(size, math.ceil(left / (2 * workers)))
+        left -= len(c)
+    assert len(chunks[-1]) == 1
+    sizes = [len(c) for c in chunks]
+    assert sizes == sorted(sizes, reverse=True)
+
+
+def test_a_chunk_size_given_is_kept_to_the_end():
+    from glshade.tools.batch import runner
+
+    assert [len(c) for c in runner._chunks(list(range(10)), 3)] == [3, 3, 3, 1]

@@ -144,7 +144,12 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
     run.add_argument("--manifest", metavar="PATH", help="default: DIR/manifest.jsonl")
     run.add_argument("--recursive", action="store_true", help="search directories recursively")
     run.add_argument("--start-method", choices=START_METHODS, default="spawn")
-    run.add_argument("--chunk-size", type=int, metavar="N", help="jobs per task (>= 1)")
+    run.add_argument(
+        "--chunk-size",
+        type=int,
+        metavar="N",
+        help="jobs per task (>= 1; default up to 16, shrinking toward the end of the run)",
+    )
     run.add_argument("--dry-run", action="store_true", help="list the outputs, render nothing")
     run.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
 

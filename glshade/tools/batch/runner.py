@@ -46,8 +46,19 @@ class Summary:
         return self.ok / self.seconds if self.seconds > 0 else 0.0
 
 
-def _chunks(jobs: Sequence[Job], size: int) -> list[list[Job]]:
-    return [list(jobs[i : i + size]) for i in range(0, len(jobs), size)]
+def _chunks(jobs: Sequence[Job], size: int, workers: int = 0) -> list[list[Job]]:
+    """``jobs`` in chunks of ``size``; with ``workers`` (the default chunking) the last ones
+    shrink, none holding more than the jobs left over ``2 workers`` (guided
+    self-scheduling), so that the workers run out of work together: with chunks of a
+    fixed size, one process could be left rendering its own chunk and a queued one (up to
+    32 views) while the others had finished."""
+    out: list[list[Job]] = []
+    i = 0
+    while i < len(jobs):
+        k = size if workers < 1 else max(1, min(size, math.ceil((len(jobs) - i) / (2 * workers))))
+        out.append(list(jobs[i : i + k]))
+        i += k
+    return out
 
 
 #: Jobs each worker of a local pool must have before a pool pays for its start: spawning a
@@ -113,7 +124,8 @@ def run_jobs(
     start_method : {"spawn", "forkserver"}
         How the local pool starts processes (never ``fork``).
     chunk_size : int, optional
-        Jobs per task (default: enough for about 4 tasks per worker, at most 16).
+        Jobs per task, every task (default: enough for about 4 tasks per worker, at most
+        16, the last ones shrinking so that the workers finish together: :func:`_chunks`).
     renderer : Renderer, optional
         With ``workers = 1``, or as this process's own share of a local pool: render with
         this one (not released) instead of a new one.
@@ -255,8 +267,10 @@ def run_jobs(
         adaptive = chosen and scheduler is None and not dask and not devices
         if chosen and not adaptive:
             workers = default_workers(len(todo), workers)
-        size = chunk_size or _chunk_size(len(todo), workers)
-        chunks = _chunks(todo, size)
+        if chunk_size:
+            chunks = _chunks(todo, chunk_size)
+        else:
+            chunks = _chunks(todo, _chunk_size(len(todo), workers), workers if workers > 1 else 0)
         with Progress(len(todo), "batch", enabled=progress) as bar:
 
             def take(records: list[dict]) -> None:
