@@ -225,3 +225,28 @@ def test_cross3_has_np_cross_s_bits_at_every_scale():
         assert np.array_equal(cross3(x, y), np.cross(x, y), equal_nan=True)
     assert cross3([0, 1, 0], (1.0, 0.0, 0.0)).tolist() == [0.0, 0.0, -1.0]
     assert cross3(np.float32([1, 2, 3]), [4, 5, 6]).dtype == np.float64
+
+
+def test_look_at_rotation_has_pyrr_s_bits():
+    """The view rotation is pyrr's ``create_look_at`` with the eye at the origin,
+    transposed, bit for bit: unit and scaled directions, integer up vectors, an up along
+    the view (a zero side: NaN, as pyrr's division by zero gives) and a zero direction."""
+    from pyrr import matrix44
+
+    from glshade.scene.camera import look_at_rotation
+
+    rng = np.random.default_rng(11)
+    fwd = rng.normal(size=(1500, 3)) * 10.0 ** rng.uniform(-100, 100, (1500, 1))
+    ups = rng.normal(size=(1500, 3))
+    cases = [*zip(fwd, ups, strict=True), ([0.0, 0.0, -1.0], (0, 1, 0)), ([0, 2, 0], (0, 1, 0))]
+    cases += [([0.0, 0.0, 0.0], (0.0, 1.0, 0.0)), ([1e-300, 0.0, 0.0], (0.0, 0.0, 1.0))]
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore", under="ignore"):
+        for f, up in cases:
+            want = np.asarray(
+                matrix44.create_look_at(np.zeros(3), np.asarray(f, float), np.array(up)),
+                dtype=np.float64,
+            ).T
+            want[:3, 3] = 0.0  # the translation: the caller's (an eye at the origin here)
+            got = look_at_rotation(np.asarray(f, float), up)
+            assert got.tobytes() == want.tobytes() or np.array_equal(got, want, equal_nan=True)
+    assert np.isnan(look_at_rotation(np.array([0.0, 1.0, 0.0]), (0, 1, 0))[0, :3]).all()
