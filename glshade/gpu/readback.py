@@ -9,7 +9,10 @@ is contiguous and needs no copy to be written).
 
 The pass encodes by the same tables as the CPU (:mod:`glshade.imaging.encode`): the value
 at the start of the pixel's bin (one of 4096 over [0, 1]) is looked up and raised by one
-where the pixel lies at or past the next threshold. Every step is exact in float32 (the
+where the pixel lies at or past the next threshold. Both are one texel of the bin (an
+RG32F table: the start value and its threshold), so a channel costs one texture fetch;
+the two dependent fetches of the value and then its threshold took about a quarter more
+of the pass's CPU time on Mesa llvmpipe. Every step is exact in float32 (the
 multiplication by 4096 is a power of two, the comparisons are of the same floats), so the
 bytes equal :func:`glshade.imaging.srgb.to_uint8` of the float read bit for bit: the
 colour channels through the sRGB curve (or linear), alpha linear, NaN as 0 and +inf as 1.
@@ -57,8 +60,9 @@ uniform sampler2DMS u_color;  // the multisampled linear float RGBA, resolved he
 #else
 uniform sampler2D u_color;   // the resolved linear float RGBA
 #endif
-uniform sampler2D u_thr;     // (256, 2) R32F thresholds: row 0 colour, row 1 alpha
-uniform usampler2D u_start;  // (4096, 2) R8UI value at each bin's start
+// (4096, 2) RG32F, per bin: the value at its start (an integer) and that value's threshold
+// to the next (+inf for 255); row 0 colour, row 1 alpha
+uniform sampler2D u_bins;
 uniform int u_height;
 out uvec4 o_color;
 
@@ -66,9 +70,8 @@ uint q(float x, int row) {
     if (isnan(x)) x = 0.0;
     x = clamp(x, 0.0, 1.0);
     int i = min(int(x * 4096.0), 4095);
-    uint v = texelFetch(u_start, ivec2(i, row), 0).r;
-    if (x >= texelFetch(u_thr, ivec2(int(v), row), 0).r) v += 1u;
-    return v;
+    vec2 bin = texelFetch(u_bins, ivec2(i, row), 0).rg;
+    return uint(bin.x) + uint(x >= bin.y);
 }
 
 void main() {
@@ -93,18 +96,21 @@ def check_color_read(value: object) -> str:
     return value
 
 
-def _tables(encoding: str) -> tuple[np.ndarray, np.ndarray]:
-    """(2, 256) float32 thresholds and (2, 4096) uint8 bin starts: row 0 the colour
-    channels' curve, row 1 alpha's (linear)."""
+def _bins(encoding: str) -> np.ndarray:
+    """(2, 4096, 2) float32: per bin of :func:`~glshade.imaging.encode.tables`, the value
+    at its start and that value's threshold (row 0 the colour channels' curve, row 1
+    alpha's, linear)."""
     from glshade.imaging.encode import tables
     from glshade.imaging.srgb import linear_to_srgb
 
     f32 = np.dtype(np.float32)
-    colour = tables(linear_to_srgb if encoding == "srgb" else None, f32)
-    alpha = tables(None, f32)
-    thr = np.stack([colour[0], alpha[0]]).astype(np.float32)
-    start = np.stack([colour[1], alpha[1]]).astype(np.uint8)
-    return np.ascontiguousarray(thr), np.ascontiguousarray(start)
+    out = np.empty((2, 4096, 2), dtype=np.float32)
+    for row, curve in enumerate((linear_to_srgb if encoding == "srgb" else None, None)):
+        thr, start = tables(curve, f32)
+        assert len(start) == out.shape[1], "one texel per bin of the CPU's tables"
+        out[row, :, 0] = start  # 0..255: exact in float32
+        out[row, :, 1] = thr[start]
+    return out
 
 
 class Encoder8:
@@ -116,16 +122,14 @@ class Encoder8:
         self.limits = limits
         #: the pass's (program, vertex array) per sample count (0: the resolved texture)
         self._progs: dict[int, tuple[moderngl.Program, moderngl.VertexArray]] = {}
-        self._tables: dict[str, tuple[moderngl.Texture, moderngl.Texture]] = {}
+        self._tables: dict[str, moderngl.Texture] = {}
         self._target: tuple[moderngl.Renderbuffer, moderngl.Framebuffer] | None = None
         self._size: tuple[int, int] | None = None
 
     def objects(self) -> list[Any]:
         """The GL objects it holds."""
         out: list[Any] = [o for pair in self._progs.values() for o in pair]
-        for texs in self._tables.values():
-            out += list(texs)
-        return out + list(self._target or ())
+        return out + list(self._tables.values()) + list(self._target or ())
 
     def _program(self, samples: int = 0) -> tuple[moderngl.Program, moderngl.VertexArray]:
         """The pass's program for a colour of ``samples`` (0: resolved) and its
@@ -145,26 +149,19 @@ class Encoder8:
                 prog.release()
                 raise
             uniform(prog, "u_color").value = 0
-            uniform(prog, "u_thr").value = 1
-            uniform(prog, "u_start").value = 2
+            uniform(prog, "u_bins").value = 1
             got = self._progs[samples] = (prog, vao)
         return got
 
-    def _table_textures(self, encoding: str) -> tuple[moderngl.Texture, moderngl.Texture]:
-        texs = self._tables.get(encoding)
-        if texs is None:
-            thr, start = _tables(encoding)
+    def _table_texture(self, encoding: str) -> moderngl.Texture:
+        tex = self._tables.get(encoding)
+        if tex is None:
+            bins = _bins(encoding)
             ctx = self.ctx
-            t = ctx.texture((thr.shape[1], 2), 1, thr.tobytes(), dtype="f4")
-            try:
-                s = ctx.texture((start.shape[1], 2), 1, start.tobytes(), dtype="u1")
-            except BaseException:
-                t.release()
-                raise
-            for tex in (t, s):
-                tex.filter = (ctx.NEAREST, ctx.NEAREST)
-            texs = self._tables[encoding] = (t, s)
-        return texs
+            tex = ctx.texture((bins.shape[1], 2), 2, bins.tobytes(), dtype="f4")
+            tex.filter = (ctx.NEAREST, ctx.NEAREST)
+            self._tables[encoding] = tex
+        return tex
 
     def _framebuffer(self, size: tuple[int, int]) -> moderngl.Framebuffer:
         if self._size != size:
@@ -190,7 +187,7 @@ class Encoder8:
         in the pass) encoded as ``color`` (``"srgb8"`` or ``"linear8"``)."""
         ctx = self.ctx
         prog, vao = self._program(samples)
-        thr, start = self._table_textures(ENCODING[color])
+        bins = self._table_texture(ENCODING[color])
         try:
             fbo = self._framebuffer(size)
         except RenderError:
@@ -201,8 +198,7 @@ class Encoder8:
         ctx.viewport = (0, 0, w, h)
         ctx.disable(ctx.DEPTH_TEST | ctx.CULL_FACE | ctx.BLEND)
         color_texture.use(0)
-        thr.use(1)
-        start.use(2)
+        bins.use(1)
         uniform(prog, "u_height").value = h
         vao.render(vertices=3)
         out = np.empty((h, w, 4), dtype=np.uint8)
@@ -218,9 +214,8 @@ class Encoder8:
 
     def release(self) -> None:
         self._release_target()
-        for texs in self._tables.values():
-            for tex in texs:
-                tex.release()
+        for tex in self._tables.values():
+            tex.release()
         self._tables.clear()
         for prog, vao in self._progs.values():
             vao.release()

@@ -220,9 +220,9 @@ def test_8bit_renders_leave_no_gl_objects(glshade_gl):
     assert [type(o).__name__ for o in live if id(o) not in cached] == []
     assert renderer_cache_sizes(r) == caches
     # a program + VAO per sample count resolved (0: the resolved colour; an earlier test
-    # may have made the multisampled one), 2 tables x 2 encodings, the target
+    # may have made the multisampled one), a table per encoding, the target
     assert 0 in r._readback._progs
-    assert caches["readback"] == 2 * len(r._readback._progs) + 4 + 2
+    assert caches["readback"] == 2 * len(r._readback._progs) + 2 + 2
 
 
 def _png(path) -> np.ndarray:
