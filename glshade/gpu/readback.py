@@ -100,14 +100,14 @@ def _bins(encoding: str) -> np.ndarray:
     """(2, 4096, 2) float32: per bin of :func:`~glshade.imaging.encode.tables`, the value
     at its start and that value's threshold (row 0 the colour channels' curve, row 1
     alpha's, linear)."""
-    from glshade.imaging.encode import tables
+    from glshade.imaging.encode import BINS, tables
     from glshade.imaging.srgb import linear_to_srgb
 
+    assert BINS == 4096, "the pass's q() indexes 4096 bins"
     f32 = np.dtype(np.float32)
-    out = np.empty((2, 4096, 2), dtype=np.float32)
+    out = np.empty((2, BINS, 2), dtype=np.float32)
     for row, curve in enumerate((linear_to_srgb if encoding == "srgb" else None, None)):
         thr, start = tables(curve, f32)
-        assert len(start) == out.shape[1], "one texel per bin of the CPU's tables"
         out[row, :, 0] = start  # 0..255: exact in float32
         out[row, :, 1] = thr[start]
     return out
