@@ -11,7 +11,9 @@ pillow's default (zlib level 6). Encoders: pillow (the core dependency) at
 ``compress_level`` 0..9 and with zlib's RLE strategy (``compress_type=3``); imagecodecs'
 ``png_encode`` at several levels when it can be imported (``--path`` adds a folder to
 ``sys.path``, e.g. one ``pip install --target`` filled). Each result is decoded again by
-pillow and compared with the pixels.
+pillow and compared with the pixels. glshade's own writer (:func:`glshade.imaging.png.encode`:
+every row filtered "Up", zlib) runs at the same levels, and beside it the other four PNG
+filters applied the same way (numpy, one filter on every row), the evidence for "Up".
 """
 
 from __future__ import annotations
@@ -50,8 +52,63 @@ def pillow(level: int, strategy: int | None = None) -> Callable[[np.ndarray], by
     return encode
 
 
+def one_filter(kind: str, level: int) -> Callable[[np.ndarray], bytes]:
+    """A PNG of RGBA bytes with one filter on every row (numpy), deflated by zlib at
+    ``level``: the choice :mod:`glshade.imaging.png` made ("up"), against the other four."""
+    import struct
+    import zlib
+
+    code = {"none": 0, "sub": 1, "up": 2, "average": 3, "paeth": 4}[kind]
+
+    def filt(a: np.ndarray) -> np.ndarray:
+        raw = a.reshape(a.shape[0], -1)
+        left = np.zeros(raw.shape, np.int16)  # the byte one pixel (4 bytes) to the left
+        left[:, 4:] = raw[:, :-4]
+        up = np.zeros(raw.shape, np.int16)
+        up[1:] = raw[:-1]
+        if kind == "none":
+            pred = np.zeros_like(left)
+        elif kind == "sub":
+            pred = left
+        elif kind == "up":
+            pred = up
+        elif kind == "average":
+            pred = (left + up) >> 1
+        else:
+            corner = np.zeros(raw.shape, np.int16)
+            corner[1:, 4:] = raw[:-1, :-4]
+            p = left + up - corner
+            pa, pb, pc = np.abs(p - left), np.abs(p - up), np.abs(p - corner)
+            pred = np.where((pa <= pb) & (pa <= pc), left, np.where(pb <= pc, up, corner))
+        rows = np.empty((raw.shape[0], raw.shape[1] + 1), np.uint8)
+        rows[:, 0] = code
+        rows[:, 1:] = (raw - pred).astype(np.uint8)  # modulo 256
+        return rows
+
+    def chunk(kind: bytes, data: bytes) -> bytes:
+        return (
+            struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+        )
+
+    def encode(a: np.ndarray) -> bytes:
+        head = struct.pack(">IIBBBBB", a.shape[1], a.shape[0], 8, 6, 0, 0, 0)
+        idat = zlib.compress(filt(a).tobytes(), level)
+        return (
+            b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", head) + chunk(b"IDAT", idat) + chunk(b"IEND", b"")
+        )
+
+    return encode
+
+
 def encoders() -> dict[str, Callable[[np.ndarray], bytes]]:
+    from glshade.imaging import png
+
     out = {f"pillow level {k}": pillow(k) for k in (0, 1, 2, 3, 4, 5, 6, 9)}
+    for k in (0, 1, 3, 6, 9):
+        out[f"glshade (png.encode) level {k}"] = lambda a, k=k: png.encode(a, k)
+    for level in (1, 6):
+        for kind in ("none", "sub", "up", "average", "paeth"):
+            out[f"numpy {kind} filter, zlib level {level}"] = one_filter(kind, level)
     out["pillow level 1, RLE"] = pillow(1, 3)
     out["pillow level 6, RLE"] = pillow(6, 3)
     try:

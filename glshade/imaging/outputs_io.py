@@ -26,13 +26,13 @@ it is when the PNG's encoding matches; :func:`color_read` says when a render sho
 so (the colour written only as ``png8``).
 
 Everything is checked before the first byte is written: an output a format cannot hold
-(depth in an 8-bit PNG, a depth or index past 16 bits, a 16-bit normal, which pillow cannot
-write) is a :class:`~glshade.errors.SceneError` and no file of the render is written.
+(depth in an 8-bit PNG, a depth or index past 16 bits, a 16-bit normal: glshade writes
+normals as 8-bit RGB) is a :class:`~glshade.errors.SceneError` and no file of the render is
+written.
 """
 
 from __future__ import annotations
 
-import io
 from collections.abc import Sequence
 from functools import partial
 from pathlib import Path
@@ -42,6 +42,7 @@ import numpy as np
 
 from glshade.errors import SceneError
 from glshade.files import atomic_write
+from glshade.imaging import png
 from glshade.imaging.save import compress_level, save_image, save_png, save_png8
 from glshade.imaging.srgb import check_encoding
 
@@ -101,7 +102,7 @@ def check_format(name: str, fmt: str) -> str:
         why = {
             "depth": "an 8-bit PNG cannot hold distances; use png16 (scaled) or npy",
             "distance": "an 8-bit PNG cannot hold distances; use png16 (scaled) or npy",
-            "normal": "pillow writes 16-bit PNGs in grey only; use png8 or npy",
+            "normal": "a normal PNG is 8-bit RGB (16-bit PNGs here are grey only); use png8 or npy",
             "color": "colour is 8-bit sRGB in a PNG; use png8, or npy for float",
             "mask": "a mask is one bit; use png8 or npy",
         }[name]
@@ -171,20 +172,12 @@ def _write_bytes(data: bytes, f: BinaryIO) -> None:
 
 
 def _png16(a: np.ndarray, level: int) -> bytes:
-    from PIL import Image
-
-    buf = io.BytesIO()
-    Image.fromarray(a.astype(np.uint16)).save(buf, format="PNG", compress_level=level)
-    return buf.getvalue()
+    return png.encode(a.astype(np.uint16), level)
 
 
 def _png8_grey(a: np.ndarray, level: int) -> bytes:
-    from PIL import Image
-
-    buf = io.BytesIO()
-    image = Image.fromarray(a.astype(np.uint8), mode="L" if a.ndim == 2 else "RGB")
-    image.save(buf, "PNG", compress_level=level)
-    return buf.getvalue()
+    """An 8-bit grey (h, w) or RGB (h, w, 3) PNG."""
+    return png.encode(a.astype(np.uint8), level)
 
 
 def _encode(name: str, fmt: str, a: np.ndarray, depth_scale: float) -> np.ndarray:

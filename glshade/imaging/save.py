@@ -1,21 +1,20 @@
 """Images to files: 8-bit PNG (from linear float, or bytes already encoded) and ``.npy``,
 each written atomically (:func:`glshade.files.atomic_write`); PNG bytes for Jupyter.
 
-PNG encoding is pillow's (a core dependency) at zlib level :data:`DEFAULT_COMPRESSION`
-unless a level is given; the pixels it is given come from
-:func:`~glshade.imaging.srgb.to_uint8` or the GPU's 8-bit read-back.
+PNG encoding is :func:`glshade.imaging.png.encode` (rows filtered "Up", the standard
+library's zlib) at level :data:`DEFAULT_COMPRESSION` unless a level is given; the pixels it
+is given come from :func:`~glshade.imaging.srgb.to_uint8` or the GPU's 8-bit read-back.
 """
 
 from __future__ import annotations
 
-import io
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from glshade.errors import SceneError
 from glshade.files import atomic_write
+from glshade.imaging import png
 from glshade.imaging.srgb import channels_last, check_encoding, to_uint8
 
 __all__ = [
@@ -31,21 +30,13 @@ __all__ = [
 IMAGE_EXTENSIONS = (".png", ".npy")
 
 #: The zlib level of a PNG written without one. Chosen by ``benchmarks/png_encode.py`` on
-#: rendered RGBA images (Mesa llvmpipe, 2 cores, loaded): level 1 encodes in about half
-#: the time of pillow's own default 6 (0.51-0.64 of it at 256x256 and 1024x1024) for
-#: files 10-45 % larger; pillow's encoder was as fast as imagecodecs' libpng at each level.
+#: rendered RGBA images (Mesa llvmpipe, 2 cores): level 1 encodes in about a quarter of
+#: level 6's time (0.24-0.26) for files 23-50 % larger (docs/performance.md).
 DEFAULT_COMPRESSION = 1
 
 
-def _pil_image(rgba: np.ndarray, encoding: str) -> Any:
-    return _pil_uint8(to_uint8(rgba, encoding))
-
-
-def _pil_uint8(u8: np.ndarray) -> Any:
-    from PIL import Image
-
-    mode = {1: "L", 2: "LA", 3: "RGB", 4: "RGBA"}[u8.shape[2]]
-    return Image.fromarray(u8[:, :, 0] if mode == "L" else u8, mode=mode)
+def _write_png(path: str | Path, u8: np.ndarray, level: int) -> Path:
+    return atomic_write(path, lambda f: f.write(png.encode(u8, level)))
 
 
 def _encoded_array(u8: object) -> np.ndarray:
@@ -101,8 +92,7 @@ def save_png(
         ``path``.
     """
     level = compress_level(compression)
-    image = _pil_image(rgba_float, encoding)
-    return atomic_write(path, lambda f: image.save(f, format="PNG", compress_level=level))
+    return _write_png(path, to_uint8(rgba_float, encoding), level)
 
 
 def save_png8(path: str | Path, u8: np.ndarray, compression: int | None = None) -> Path:
@@ -118,8 +108,7 @@ def save_png8(path: str | Path, u8: np.ndarray, compression: int | None = None) 
         As :func:`save_png`.
     """
     level = compress_level(compression)
-    image = _pil_uint8(_encoded_array(u8))
-    return atomic_write(path, lambda f: image.save(f, format="PNG", compress_level=level))
+    return _write_png(path, _encoded_array(u8), level)
 
 
 def save_npy(path: str | Path, array: np.ndarray) -> Path:
@@ -173,7 +162,5 @@ def png_bytes(rgba: np.ndarray, encoding: str = "srgb", encoded: bool = False) -
     encoded : bool
         ``rgba`` is already 8-bit (uint8, e.g. a render's ``color8``): written as given.
     """
-    buf = io.BytesIO()
-    image = _pil_uint8(_encoded_array(rgba)) if encoded else _pil_image(rgba, encoding)
-    image.save(buf, format="PNG", compress_level=DEFAULT_COMPRESSION)
-    return buf.getvalue()
+    u8 = _encoded_array(rgba) if encoded else to_uint8(rgba, encoding)
+    return png.encode(u8, DEFAULT_COMPRESSION)

@@ -170,13 +170,12 @@ def check_tolerances(tol_8bit: int, max_share: float, ssim: float | None = None)
 
 
 def write_png_u8(path: Path, u8: np.ndarray) -> Path:
-    """Write (h, w, 4) uint8 RGBA as a PNG, atomically."""
-    from PIL import Image
-
+    """Write (h, w, 4) uint8 RGBA as a PNG (zlib level 6: golden files are kept), atomically."""
     from glshade.files import atomic_write
+    from glshade.imaging import png
 
-    image = Image.fromarray(np.ascontiguousarray(u8), mode="RGBA")
-    return atomic_write(path, lambda f: image.save(f, format="PNG"))
+    data = png.encode(np.asarray(u8, dtype=np.uint8), 6)
+    return atomic_write(path, lambda f: f.write(data))
 
 
 def ssim_of(a: np.ndarray, e: np.ndarray) -> tuple[float, np.ndarray]:

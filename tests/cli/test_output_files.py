@@ -70,7 +70,7 @@ def test_npy_files(glshade_gl, tmp_path):
     [
         ("color,dpeth", [], "'dpeth' is not an output"),
         ("color,depth:png8", [], "an 8-bit PNG cannot hold distances"),
-        ("normal:png16", [], "16-bit PNGs in grey only"),
+        ("normal:png16", [], "16-bit PNGs here are grey only"),
         ("depth:tiff", [], "use one of the formats"),
         ("color,depth", ["--depth-scale", "100000"], "past a 16-bit PNG's 65535"),
         (

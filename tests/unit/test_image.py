@@ -10,6 +10,7 @@ import pytest
 from PIL import Image
 
 from glshade.errors import GlshadeError, SceneError
+from glshade.imaging import png
 from glshade.imaging.image import (
     COLORMAPS,
     colorbar,
@@ -192,11 +193,10 @@ def test_failed_write_leaves_nothing_and_keeps_the_old_file(tmp_path, monkeypatc
     target = tmp_path / "a.png"
     target.write_bytes(b"old")
 
-    def broken_save(self, fp, *args, **kwargs):
-        fp.write(b"\x89PNG partial")
+    def broken_encode(pixels, level):  # runs with the temporary file open
         raise RuntimeError("disk on fire")
 
-    monkeypatch.setattr(Image.Image, "save", broken_save)
+    monkeypatch.setattr(png, "encode", broken_encode)
     with pytest.raises(RuntimeError, match="disk on fire"):
         save_png(target, _random_rgba())
     with pytest.raises(RuntimeError, match="disk on fire"):
@@ -443,3 +443,79 @@ def test_a_folder_removed_while_a_file_is_written_into_it_is_made_again(tmp_path
 
     out = atomic_write(folder / "a.png", write)
     assert out.read_bytes() == b"png bytes" and os.listdir(folder) == ["a.png"]
+
+
+def _png_rows(data: bytes) -> tuple[bytes, np.ndarray]:
+    """The IHDR fields and the inflated rows (filter byte first) of a PNG."""
+    import zlib
+
+    chunks, i = {}, 8
+    while i < len(data):
+        n = int.from_bytes(data[i : i + 4], "big")
+        kind, body = data[i + 4 : i + 8], data[i + 8 : i + 8 + n]
+        crc = int.from_bytes(data[i + 8 + n : i + 12 + n], "big")
+        assert crc == zlib.crc32(kind + body)
+        chunks.setdefault(kind, []).append(body)
+        i += 12 + n
+    assert list(chunks) == [b"IHDR", b"IDAT", b"IEND"]
+    h = int.from_bytes(chunks[b"IHDR"][0][4:8], "big")
+    raw = np.frombuffer(zlib.decompress(b"".join(chunks[b"IDAT"])), np.uint8)
+    return chunks[b"IHDR"][0], raw.reshape(h, -1)
+
+
+@pytest.mark.parametrize(
+    "shape, dtype, mode",
+    [
+        ((1, 1), np.uint8, "L"),
+        ((7, 5, 1), np.uint8, "L"),
+        ((6, 9, 2), np.uint8, "LA"),
+        ((33, 17, 3), np.uint8, "RGB"),
+        ((40, 11, 4), np.uint8, "RGBA"),
+        ((13, 21), np.uint16, "I;16B"),
+    ],
+)
+@pytest.mark.parametrize("level", [0, 1, 9])
+def test_png_encode_round_trips_through_pillow(shape, dtype, mode, level):
+    rng = np.random.default_rng(level + len(shape))
+    a = rng.integers(0, np.iinfo(dtype).max + 1, size=shape, dtype=dtype)
+    a[0, 0] = np.iinfo(dtype).max  # both ends of the range
+    a[-1, -1] = 0
+    data = png.encode(a, level)
+    with Image.open(io.BytesIO(data)) as im:
+        im.load()
+        got = np.asarray(im)
+        assert im.mode in (mode, "I;16")
+    want = a[:, :, 0] if a.ndim == 3 and a.shape[2] == 1 else a
+    assert got.shape == want.shape and np.array_equal(got.astype(np.int64), want)
+    header, rows = _png_rows(data)
+    assert header[8] == 8 * np.dtype(dtype).itemsize
+    assert header[9] == {1: 0, 2: 4, 3: 2, 4: 6}[a.shape[2] if a.ndim == 3 else 1]
+    assert (rows[:, 0] == 2).all()  # every row "Up": its bytes less the row above's
+    flat = np.ascontiguousarray(want, dtype=np.dtype(dtype).newbyteorder(">"))
+    flat = flat.view(np.uint8).reshape(shape[0], -1)
+    above = np.vstack([np.zeros_like(flat[:1]), flat[:-1]])
+    assert np.array_equal(rows[:, 1:], flat - above)  # uint8: modulo 256, as PNG says
+
+
+def test_png_encode_in_blocks_is_the_same_image(monkeypatch):
+    a = np.random.default_rng(5).integers(0, 256, size=(50, 13, 3), dtype=np.uint8)
+    whole = png.encode(a, 1)
+    monkeypatch.setattr(png, "BLOCK_BYTES", 100)  # 2 rows of 40 bytes a block: 25 blocks
+    blocks = png.encode(a, 1)
+    assert _png_rows(blocks)[1].tobytes() == _png_rows(whole)[1].tobytes()
+    with Image.open(io.BytesIO(blocks)) as im:
+        assert np.array_equal(np.asarray(im), a)
+
+
+@pytest.mark.parametrize(
+    "bad",
+    [
+        np.zeros((4, 4), np.float32),
+        np.zeros((4, 4, 5), np.uint8),
+        np.zeros((0, 4), np.uint8),
+        np.zeros(4, np.uint8),
+    ],
+)
+def test_png_encode_refuses_what_a_png_cannot_hold(bad):
+    with pytest.raises(SceneError, match="PNG"):
+        png.encode(bad, 1)

@@ -72,7 +72,7 @@ class Job:
     view_mode: str | None = None  # "turntable" | "sphere" | "poses" when ``view`` is set
     band: tuple[float, float] | None = None  # sphere views: elevations (degrees)
     pose: Pose | None = None  # the frame of a --poses view
-    compression: int | None = None  # PNG zlib level (None: pillow's default)
+    compression: int | None = None  # PNG zlib level (None: save.DEFAULT_COMPRESSION)
     outputs: tuple = (("color", None),)  # (name, format) specs (glshade.imaging.outputs_io)
     normal_space: str = "world"
     depth_scale: float | str = 1000.0  # "auto" until the runner settles it
