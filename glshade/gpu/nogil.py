@@ -6,8 +6,9 @@ other Python thread of the process runs: the batch's writer thread, encoding the
 view's PNG, waited for the draw of the next. A ``glFinish`` called through :mod:`ctypes`
 releases the GIL for the wait (ctypes does so for every foreign call). :func:`finisher`
 finds the function of the context's backend — EGL's ``eglGetProcAddress("glFinish")``,
-OSMesa's own export — and :meth:`glshade.gpu.context.GLContext.finish` calls it, then
-moderngl's ``finish`` (nothing is left to wait for by then: it only keeps moderngl's view
+OSMesa's own export — and :meth:`glshade.gpu.context.GLContext.finish` calls it (after a
+draw, and after the 8-bit pass before its read, :class:`glshade.gpu.readback.Encoder8`,
+whose ``read_into`` would otherwise wait with the GIL held), then moderngl's ``finish`` (nothing is left to wait for by then: it only keeps moderngl's view
 of the context in step).
 
 Where the function cannot be found (no ``libEGL.so.1`` to ask), the finish is moderngl's

@@ -29,6 +29,7 @@ random image come out one step off, so glshade does not use it.)
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -117,9 +118,16 @@ class Encoder8:
     """The 8-bit pass of one context: its program, table textures (per encoding) and the
     last size's RGBA8UI target, made on first use and kept (like the renderer's target)."""
 
-    def __init__(self, ctx: moderngl.Context, limits: gl_limits.GLLimits) -> None:
+    def __init__(
+        self,
+        ctx: moderngl.Context,
+        limits: gl_limits.GLLimits,
+        finish: Callable[[], None] | None = None,
+    ) -> None:
         self.ctx = ctx
         self.limits = limits
+        #: waits for the pass before the read (GLContext.finish: without the GIL)
+        self._finish = finish
         #: the pass's (program, vertex array) per sample count (0: the resolved texture)
         self._progs: dict[int, tuple[moderngl.Program, moderngl.VertexArray]] = {}
         self._tables: dict[str, moderngl.Texture] = {}
@@ -201,6 +209,8 @@ class Encoder8:
         bins.use(1)
         uniform(prog, "u_height").value = h
         vao.render(vertices=3)
+        if self._finish is not None:  # the wait, GIL-free: the read that follows only copies
+            self._finish()
         out = np.empty((h, w, 4), dtype=np.uint8)
         fbo.read_into(out, components=4, dtype="u1")
         return out

@@ -108,7 +108,7 @@ class Renderer:
         self.programs = ProgramCache(context.ctx)
         self._luts: dict[tuple[float, int], moderngl.Texture] = {}
         self._targets = RenderTargets(context.ctx, self.limits)
-        self._readback = Encoder8(context.ctx, self.limits)
+        self._readback = Encoder8(context.ctx, self.limits, context.finish)
         #: a released scene's vertex buffers, kept for the next prepare to write into
         self._pool = BufferPool(context.ctx)
         #: the draw framebuffer of a draw(resolve=False) not resolved yet

@@ -62,6 +62,36 @@ def test_gpu_pass_equals_the_cpu_table_on_every_step_and_special_value(glshade_g
     assert len(np.unique(want[..., 0])) == 256 and len(np.unique(want[..., 3])) == 256
 
 
+def test_the_8bit_read_waits_through_the_gil_free_finish_first(glshade_gl, monkeypatch):
+    # moderngl's read holds the GIL while it waits for the pass; the encoder waits through
+    # GLContext.finish (glshade.gpu.nogil) between the pass and the read, so the read only
+    # copies, and the bytes are the same as a read that waited itself
+    r = glshade_gl
+    assert r._readback._finish == r.gl.finish
+    scene = glshade.from_mesh(glshade.builtin("torus"), size=(64, 48), samples=4)
+    calls: list[str] = []
+    fbo_read_into = type(r.ctx.detect_framebuffer()).read_into
+
+    def read_into(self, *a, **k):
+        calls.append("read")
+        return fbo_read_into(self, *a, **k)
+
+    with r.prepare(scene) as p:
+        r.draw(p)
+        waited = r.read(p, color="srgb8").color8
+        monkeypatch.setattr(r._readback, "_finish", lambda: calls.append("finish"))
+        monkeypatch.setattr(type(r.ctx.detect_framebuffer()), "read_into", read_into)
+        r.draw(p)
+        got = r.read(p, color="srgb8").color8
+        monkeypatch.setattr(r._readback, "_finish", None)  # the read waits itself
+        r.draw(p)
+        itself = r.read(p, color="srgb8").color8
+    assert calls[:2] == ["finish", "read"] and calls.count("finish") == 1
+    np.testing.assert_array_equal(got, waited)
+    np.testing.assert_array_equal(itself, waited)
+    assert 0 < (waited[..., 3] == 255).mean() < 1
+
+
 @pytest.mark.parametrize("samples", [0, 4])
 @pytest.mark.parametrize(
     ("method", "background"),
