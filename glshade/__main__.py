@@ -1,7 +1,5 @@
 """``python -m glshade`` runs the command line."""
 
-import sys
+from glshade.tools.cli import run
 
-from glshade.tools.cli import main
-
-sys.exit(main())
+run()

@@ -8,8 +8,9 @@ releases the GIL for the wait (ctypes does so for every foreign call). :func:`fi
 finds the function of the context's backend — EGL's ``eglGetProcAddress("glFinish")``,
 OSMesa's own export — and :meth:`glshade.gpu.context.GLContext.finish` calls it (after a
 draw, and after the 8-bit pass before its read, :class:`glshade.gpu.readback.Encoder8`,
-whose ``read_into`` would otherwise wait with the GIL held), then moderngl's ``finish`` (nothing is left to wait for by then: it only keeps moderngl's view
-of the context in step).
+whose ``read_into`` would otherwise wait with the GIL held), then moderngl's ``finish``
+(nothing is left to wait for by then: it only keeps moderngl's view of the context in
+step).
 
 Where the function cannot be found (no ``libEGL.so.1`` to ask), the finish is moderngl's
 alone: the same result, with the GIL held.

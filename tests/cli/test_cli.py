@@ -256,3 +256,52 @@ def test_a_command_gets_its_own_options_and_the_others_are_listed():
     with pytest.raises(SystemExit):  # batch was not built: it takes no options here
         only.parse_args(["batch", "x.obj", "-o", "out"])
     assert set(full._subparsers._group_actions[0].choices) == set(COMMANDS)
+
+
+def test_the_program_ends_with_main_s_status_its_output_flushed_and_exit_handlers_run(tmp_path):
+    """``run`` (the console script, ``python -m glshade``) ends the process with
+    ``os._exit``: the status is main's, everything written to stdout and stderr arrives
+    (a pipe, fully buffered), and exit handlers registered in the process still run."""
+    code = (
+        "import atexit, sys\n"
+        "from glshade.tools.cli import run\n"
+        "atexit.register(lambda: print('exit handler ran'))\n"
+        "sys.argv = ['glshade', *sys.argv[1:]]\n"
+        "run()\n"
+    )
+    mesh = str(EXAMPLES / "bunny.obj")
+    dry = ["batch", mesh, "--views", "3000", "--dry-run", "-o", "out"]  # ~150 kB of lines
+    ok = subprocess.run(
+        [sys.executable, "-c", code, *dry], capture_output=True, text=True, cwd=tmp_path
+    )
+    assert ok.returncode == 0, ok.stderr
+    listed = ok.stdout.splitlines()
+    assert len(listed) == 3001 and listed[-1] == "exit handler ran"
+    assert listed[0].startswith(f"todo\t{mesh}\t") and listed[0].endswith("/out/bunny_v000.png")
+    assert listed[-2].endswith("/out/bunny_v2999.png")
+    bad = subprocess.run(
+        [sys.executable, "-c", code, "render", "no-such-scene.toml", "-o", "x.png"],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
+    )
+    assert bad.returncode == 2
+    assert bad.stderr.strip().endswith("no-such-scene.toml: scene file not found")
+    assert bad.stdout == "exit handler ran\n"
+    assert run_cli("render", "no-such-scene.toml", "-o", "x.png")[0] == 2  # -m glshade too
+
+
+def test_a_pool_process_ends_now_after_flushing_its_streams():
+    """The pool's last exit handler (``executors._end_now``) flushes stdout and stderr and
+    ends the process with status 0, before the exit handlers registered ahead of it."""
+    code = (
+        "import atexit, sys\n"
+        "from glshade.tools.batch.executors import _end_now\n"
+        "atexit.register(print, 'registered first: skipped')\n"
+        "atexit.register(_end_now)\n"
+        "sys.stdout.write('buffered out')\n"
+        "sys.stderr.write('buffered err')\n"
+        "sys.exit(0)\n"
+    )
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert (p.returncode, p.stdout, p.stderr) == (0, "buffered out", "buffered err")
