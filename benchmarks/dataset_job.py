@@ -26,7 +26,8 @@ round (the order flips every round) and the report gives the median with the min
 the rounds, and glshade's wall time as a share of pyrender's median. ``--base`` adds
 another glshade executable (the same job from another tree), ``--also-workers N`` this
 glshade with ``--workers N`` and ``--also-extra OPTIONS`` this glshade with more batch
-options (``--also-extra='--cull none'``) to the same rounds.
+options (``--also-extra='--cull none'``) to the same rounds. A second table gives each
+glshade's time after its last view: from the manifest's last record to the process's end.
 
 ``--floor`` runs instead, in this process, per mesh: the batch's views (``Worker.run_many``),
 then the same prepared scene drawn with the raster floor (the MSAA-4 geometry with colour
@@ -362,6 +363,18 @@ def _timed(cmd: list[str], env: dict) -> float:
     return wall
 
 
+def _tail(folder: Path, ended: float) -> float:
+    """Seconds from the last ``finished`` time in a batch's manifest (its last view's
+    record) to ``ended``, the wall-clock time its process was seen to end: what the
+    process spent after its last view (pool shutdown, poses file, exit)."""
+    import datetime
+    import json
+
+    with open(folder / "manifest.jsonl", encoding="utf-8") as fh:
+        last = max(datetime.datetime.fromisoformat(json.loads(x)["finished"]) for x in fh)
+    return ended - last.timestamp()
+
+
 def facing_ab(mesh: Path, views: int, size: int, rounds: int) -> None:
     """Per view, in this process: the batch's views with back faces left out on the host
     and with every face sent to the GL, in chunks of ``views`` alternating ``rounds``
@@ -512,6 +525,7 @@ def main(argv: list[str] | None = None) -> int:
         for opts in args.also_extra:
             engines[f"glshade {opts}"] = (args.glshade, args.workers, opts)
         times: dict[tuple[str, str], list[float]] = {}
+        tails: dict[tuple[str, str], list[float]] = {}
         for exe, workers, _ in engines.values():  # warm-up: bytecode, Mesa's cache
             cmd = [exe, *batch_args(BUNNY, 2, args.size, work / "warm", [])]
             _timed([*cmd, *_workers(workers), "-q", *args.extra.split()], env)
@@ -540,6 +554,9 @@ def main(argv: list[str] | None = None) -> int:
                 for engine, cmd in order if r % 2 == 0 else order[::-1]:
                     wall = _timed(cmd, env)
                     times.setdefault((label, engine), []).append(wall)
+                    if engine != "pyrender":
+                        tail = _tail(outs[engine], time.time())
+                        tails.setdefault((label, engine), []).append(tail)
                     print(f"  round {r + 1} {label} {engine}: {wall:.2f} s", file=sys.stderr)
                 for engine, folder in outs.items():
                     pngs = len(list(folder.rglob("*.png")))
@@ -569,6 +586,16 @@ def main(argv: list[str] | None = None) -> int:
             ]
             ratios = [f"{med[e] / med['pyrender']:.2f}" for e in engines]
             print(f"| {label} | " + " | ".join(cells + ratios) + " |")
+        print("\nglshade after its last view: s from the manifest's last record to the end")
+        print("of the process (pool shutdown, poses file, exit), median (min-max)")
+        print("| mesh | " + " | ".join(engines) + " |")
+        print("| --- |" + " ---: |" * len(engines))
+        for label in meshes:
+            cells = []
+            for e in engines:
+                v = tails[(label, e)]
+                cells.append(f"{statistics.median(v):.3f} ({min(v):.3f}-{max(v):.3f})")
+            print(f"| {label} | " + " | ".join(cells) + " |")
     finally:
         shutil.rmtree(work, ignore_errors=True)
     return 0
