@@ -59,7 +59,8 @@ def encode(pixels: np.ndarray, level: int) -> bytes:
     a = np.asarray(pixels)
     if a.ndim == 2:
         a = a[:, :, None]
-    if a.dtype not in (np.uint8, np.uint16) or a.ndim != 3 or a.shape[2] not in COLOUR_TYPE:
+    unsigned = a.dtype.kind == "u" and a.dtype.itemsize in (1, 2)  # either byte order
+    if not unsigned or a.ndim != 3 or a.shape[2] not in COLOUR_TYPE:
         raise SceneError(f"a PNG holds (h, w[, 1-4]) uint8 or uint16, not {a.dtype} {a.shape}")
     h, w, c = a.shape
     if h < 1 or w < 1 or h >= 2**31 or w >= 2**31:

@@ -472,13 +472,15 @@ def _png_rows(data: bytes) -> tuple[bytes, np.ndarray]:
         ((33, 17, 3), np.uint8, "RGB"),
         ((40, 11, 4), np.uint8, "RGBA"),
         ((13, 21), np.uint16, "I;16B"),
+        ((5, 8), np.dtype(">u2"), "I;16B"),
     ],
 )
 @pytest.mark.parametrize("level", [0, 1, 9])
 def test_png_encode_round_trips_through_pillow(shape, dtype, mode, level):
     rng = np.random.default_rng(level + len(shape))
-    a = rng.integers(0, np.iinfo(dtype).max + 1, size=shape, dtype=dtype)
-    a[0, 0] = np.iinfo(dtype).max  # both ends of the range
+    top = np.iinfo(dtype).max
+    a = rng.integers(0, top + 1, size=shape, dtype=np.dtype(dtype).newbyteorder("=")).astype(dtype)
+    a[0, 0] = top  # both ends of the range
     a[-1, -1] = 0
     data = png.encode(a, level)
     with Image.open(io.BytesIO(data)) as im:
