@@ -506,9 +506,10 @@ def run() -> None:
     """The ``glshade`` program (the console script, ``python -m glshade``): :func:`main`,
     then the exit handlers (:mod:`atexit`) and a flush of both streams, and the process
     ends with ``os._exit`` instead of tearing the interpreter down. The teardown (freeing
-    every module, the GL driver's own exit handlers) took about 50 ms of a 2.5 s
+    every module, the GL driver's own exit handlers) took about 50 ms at the end of a
     ``glshade batch`` on Mesa llvmpipe, 2 cores, after every file and the manifest were
-    closed: nothing of glshade's is left for it to do. ``main`` itself returns the exit
+    closed: nothing of glshade's is left for it to do (``benchmarks/dataset_job.py``
+    reports a batch's time after its last view). ``main`` itself returns the exit
     status, for callers in Python."""
     import atexit
     import os

@@ -69,8 +69,9 @@ def _end_now() -> None:
     ``os._exit(0)``. It runs after the pool's loop returned (the parent asked it to stop),
     every result sent and multiprocessing's own finalizers run (``Process._bootstrap``
     calls them before the interpreter's exit); what it skips is tearing the interpreter
-    and the GL context down, which the parent waits for in ``shutdown``: about 60 ms of a
-    2.5 s ``glshade batch`` of the bunny on Mesa llvmpipe, 2 cores. A process stopped early
+    and the GL context down, which the parent waits for in ``shutdown``: about 50 ms at the
+    end of a ``glshade batch`` on Mesa llvmpipe, 2 cores (``benchmarks/dataset_job.py``
+    reports a batch's time after its last view). A process stopped early
     ends by :func:`_terminated`, a crash by the signal."""
     for stream in (sys.stdout, sys.stderr):
         try:
