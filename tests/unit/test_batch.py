@@ -93,6 +93,23 @@ def test_plan_every_combination_named_apart(tmp_path):
 
 
 @pytest.mark.parametrize(
+    ("views", "first", "last"),
+    [
+        (1, "v000", "v000"),
+        (1000, "v000", "v999"),
+        (1001, "v0000", "v1000"),
+        (12345, "v00000", "v12344"),
+    ],
+)
+def test_view_numbers_are_padded_so_the_names_sort_in_view_order(tmp_path, views, first, last):
+    jobs = batch.plan(batch.expand_inputs(["builtin:sphere"]), tmp_path, views=views, size=(8, 8))
+    names = [os.path.basename(j.output) for j in jobs]
+    assert names[0] == f"sphere_{first}.png" and names[-1] == f"sphere_{last}.png"
+    assert names == sorted(names) and len(set(map(len, names))) == 1
+    assert [j.view for j in jobs] == list(range(views))
+
+
+@pytest.mark.parametrize(
     "kwargs, message",
     [
         ({"methods": ["phong", "gooroud"]}, "'gooroud' is not a method"),

@@ -288,6 +288,12 @@ def parse_light_set(text: str) -> tuple:
     return tuple(lights)
 
 
+def view_digits(count: int) -> int:
+    """Digits of a view's number in its file name (``_v007``): three, or as many as the
+    last view's number needs, so that the names of every view of a run sort in order."""
+    return max(3, len(str(max(0, count - 1))))
+
+
 def plan(
     sources: Sequence[Source],
     out_dir: str | os.PathLike,
@@ -422,10 +428,11 @@ def plan(
         twice = next(m for m in methods if methods.count(m) > 1)
         raise SceneError(f"--methods lists {twice!r} twice (two jobs would write one file)")
     out = Path(out_dir).resolve()
+    digits = view_digits(turntable or views or (len(pose_list) if pose_list else 0))
     suffixes = [
         (f"_{method}" if method is not None else "")
         + (f"_l{k}" if k is not None else "")
-        + (f"_v{view:03d}" if view is not None else "")
+        + (f"_v{view:0{digits}d}" if view is not None else "")
         for method in methods or (None,)
         for k in (range(len(parsed)) if parsed else (None,))
         for view in (range(turntable) if turntable else (None,))
@@ -447,7 +454,7 @@ def plan(
                     if k is not None:
                         name += f"_l{k}"
                     if view is not None:
-                        name += f"_v{view:03d}"
+                        name += f"_v{view:0{digits}d}"
                     jobs.append(
                         Job(
                             src,
