@@ -82,7 +82,7 @@ def encode(pixels: np.ndarray, level: int) -> bytes:
         else:
             np.subtract(cur[:1], rows[top - 1 : top], out=out[:1, 1:])
             np.subtract(cur[1:], cur[:-1], out=out[1:, 1:])
-        parts.append(z.compress(out))
+        parts.append(z.compress(out.data))
     parts.append(z.flush())
     data = b"".join(parts)
     idat = [_chunk(b"IDAT", data[i : i + IDAT_MAX]) for i in range(0, len(data), IDAT_MAX)]
