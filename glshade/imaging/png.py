@@ -11,8 +11,8 @@ specification, section 9); "Up" (each byte less the byte above it) is one numpy
 subtraction and gave the smallest files of the five filters but one case (Paeth, 1 %
 smaller at 256² level 1, at twice the time).
 
-The rows are filtered and deflated in blocks of about :data:`BLOCK_BYTES`, so a large
-image never has a second whole copy in memory.
+The rows are converted, filtered and deflated in blocks of about :data:`BLOCK_BYTES`, so
+a large image never has a second whole copy in memory.
 """
 
 from __future__ import annotations
@@ -66,22 +66,24 @@ def encode(pixels: np.ndarray, level: int) -> bytes:
     if h < 1 or w < 1 or h >= 2**31 or w >= 2**31:
         raise SceneError(f"a PNG is 1 to 2**31 - 1 pixels a side, not {w}x{h}")
     bits = 8 * a.dtype.itemsize
-    rows = np.ascontiguousarray(a, dtype=a.dtype.newbyteorder(">")).view(np.uint8).reshape(h, -1)
+    big = a.dtype.newbyteorder(">")  # PNG's samples are big-endian
+    row_bytes = w * c * a.dtype.itemsize
     header = struct.pack(">IIBBBBB", w, h, bits, COLOUR_TYPE[c], 0, 0, 0)
     z = zlib.compressobj(level)
     parts = []
-    step = max(1, BLOCK_BYTES // (rows.shape[1] + 1))
-    block = np.empty((min(step, h), rows.shape[1] + 1), np.uint8)
+    step = max(1, BLOCK_BYTES // (row_bytes + 1))
+    block = np.empty((min(step, h), row_bytes + 1), np.uint8)
     block[:, 0] = UP
+    above = np.zeros((1, row_bytes), np.uint8)  # "Up" on the first row: all zero above it
     for top in range(0, h, step):  # blocks of rows, not rows: a few calls per image
-        cur = rows[top : top + step]
+        # the block's rows as big-endian bytes: a view of contiguous 8-bit pixels, else a
+        # copy of this block only
+        cur = np.ascontiguousarray(a[top : top + step], dtype=big).view(np.uint8)
+        cur = cur.reshape(len(cur), row_bytes)
         out = block[: len(cur)]
-        if top == 0:  # "Up" on the first row: the row above is all zero
-            out[0, 1:] = cur[0]
-            np.subtract(cur[1:], cur[:-1], out=out[1:, 1:])
-        else:
-            np.subtract(cur[:1], rows[top - 1 : top], out=out[:1, 1:])
-            np.subtract(cur[1:], cur[:-1], out=out[1:, 1:])
+        np.subtract(cur[:1], above, out=out[:1, 1:])
+        np.subtract(cur[1:], cur[:-1], out=out[1:, 1:])
+        above = cur[-1:].copy()
         parts.append(z.compress(out.data))
     parts.append(z.flush())
     data = b"".join(parts)

@@ -499,14 +499,21 @@ def test_png_encode_round_trips_through_pillow(shape, dtype, mode, level):
     assert np.array_equal(rows[:, 1:], flat - above)  # uint8: modulo 256, as PNG says
 
 
-def test_png_encode_in_blocks_is_the_same_image(monkeypatch):
-    a = np.random.default_rng(5).integers(0, 256, size=(50, 13, 3), dtype=np.uint8)
-    whole = png.encode(a, 1)
+@pytest.mark.parametrize("kind", ["rgb8", "grey16", "flipped view"])
+def test_png_encode_in_blocks_is_the_same_image(monkeypatch, kind):
+    rng = np.random.default_rng(5)
+    if kind == "grey16":  # 2 bytes a sample, byte-swapped block by block
+        a = rng.integers(0, 65536, size=(50, 20), dtype=np.uint16)
+    else:
+        a = rng.integers(0, 256, size=(50, 13, 3), dtype=np.uint8)
+        if kind == "flipped view":  # not contiguous: each block copied on its own
+            a = a[::-1, ::-1]
+    whole = png.encode(np.ascontiguousarray(a), 1)
     monkeypatch.setattr(png, "BLOCK_BYTES", 100)  # 2 rows of 40 bytes a block: 25 blocks
     blocks = png.encode(a, 1)
     assert _png_rows(blocks)[1].tobytes() == _png_rows(whole)[1].tobytes()
     with Image.open(io.BytesIO(blocks)) as im:
-        assert np.array_equal(np.asarray(im), a)
+        assert np.array_equal(np.asarray(im).astype(np.int64), a)
 
 
 @pytest.mark.parametrize(
