@@ -277,7 +277,7 @@ def test_the_program_ends_with_main_s_status_its_output_flushed_and_exit_handler
     assert ok.returncode == 0, ok.stderr
     listed = ok.stdout.splitlines()
     assert len(listed) == 3001 and listed[-1] == "exit handler ran"
-    assert listed[0].startswith(f"todo\t{mesh}\t") and listed[0].endswith("/out/bunny_v000.png")
+    assert listed[0].startswith(f"todo\t{mesh}\t") and listed[0].endswith("/out/bunny_v0000.png")
     assert listed[-2].endswith("/out/bunny_v2999.png")
     bad = subprocess.run(
         [sys.executable, "-c", code, "render", "no-such-scene.toml", "-o", "x.png"],
