@@ -103,7 +103,8 @@ def closed_outward(vertices: np.ndarray, faces: np.ndarray) -> bool:
         return False
     if not np.array_equal(key, np.sort(b * n + a)):  # an edge without its reverse: open
         return False
-    piece = _components(int(n), a, b)[f[:, 0]]
+    half = a < b  # closed: each edge is here in both directions; one of them joins as well
+    piece = _components(int(n), a[half], b[half])[f[:, 0]]
     return _pieces_outward(vertices, faces[keep], piece)
 
 
