@@ -82,8 +82,8 @@ def save_png(
     encoding : {"srgb", "linear"}
         How the colour channels are encoded.
     compression : int, optional
-        zlib level 0-9 (default :data:`DEFAULT_COMPRESSION`, 1: about half the time of
-        6 for files 10-45 % larger; 9 the smallest, several times slower; 0 stores the
+        zlib level 0-9 (default :data:`DEFAULT_COMPRESSION`, 1: about a quarter of
+        the time of 6 for files 23-50 % larger; 9 the smallest, several times slower; 0 stores the
         pixels uncompressed).
 
     Returns

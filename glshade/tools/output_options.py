@@ -53,8 +53,8 @@ def add_output_arguments(
             type=int,
             metavar="0-9",
             help="zlib level of every PNG written (--png-level is the same option; default 1: "
-            "about half the time of 6, files 10-45%% larger; 9: the smallest, several times "
-            "slower)",
+            "about a quarter of the time of 6, files 23-50%% larger; 9: the smallest, "
+            "several times slower)",
         )
 
 

@@ -107,8 +107,8 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
         type=int,
         metavar="0-9",
         help="zlib level of every PNG written (--png-level is the same option; default 1: "
-        "about half the time of 6, files 10-45%% larger; 9: the smallest, several times "
-        "slower)",
+        "about a quarter of the time of 6, files 23-50%% larger; 9: the smallest, "
+        "several times slower)",
     )
     add_output_arguments(parser, png_compression=False, auto_scale=True)
     run = parser.add_argument_group("execution")
