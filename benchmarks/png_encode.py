@@ -58,6 +58,8 @@ def one_filter(kind: str, level: int) -> Callable[[np.ndarray], bytes]:
     import struct
     import zlib
 
+    from glshade.imaging import png
+
     code = {"none": 0, "sub": 1, "up": 2, "average": 3, "paeth": 4}[kind]
 
     def filt(a: np.ndarray) -> np.ndarray:
@@ -85,16 +87,14 @@ def one_filter(kind: str, level: int) -> Callable[[np.ndarray], bytes]:
         rows[:, 1:] = (raw - pred).astype(np.uint8)  # modulo 256
         return rows
 
-    def chunk(kind: bytes, data: bytes) -> bytes:
-        return (
-            struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
-        )
-
     def encode(a: np.ndarray) -> bytes:
         head = struct.pack(">IIBBBBB", a.shape[1], a.shape[0], 8, 6, 0, 0, 0)
         idat = zlib.compress(filt(a).tobytes(), level)
         return (
-            b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", head) + chunk(b"IDAT", idat) + chunk(b"IEND", b"")
+            png.SIGNATURE
+            + png.chunk(b"IHDR", head)
+            + png.chunk(b"IDAT", idat)
+            + png.chunk(b"IEND", b"")
         )
 
     return encode

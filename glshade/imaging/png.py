@@ -24,7 +24,7 @@ import numpy as np
 
 from glshade.errors import SceneError
 
-__all__ = ["BLOCK_BYTES", "encode"]
+__all__ = ["BLOCK_BYTES", "SIGNATURE", "chunk", "encode"]
 
 SIGNATURE = b"\x89PNG\r\n\x1a\n"
 #: PNG colour type by channels: grey, grey + alpha, RGB, RGBA.
@@ -36,7 +36,8 @@ UP = 2  # the filter-type byte that starts every row
 IDAT_MAX = 1 << 30
 
 
-def _chunk(kind: bytes, data: bytes) -> bytes:
+def chunk(kind: bytes, data: bytes) -> bytes:
+    """A PNG chunk: length, type, data and the CRC of type and data."""
     body = kind + data
     return struct.pack(">I", len(data)) + body + struct.pack(">I", zlib.crc32(body))
 
@@ -87,5 +88,5 @@ def encode(pixels: np.ndarray, level: int) -> bytes:
         parts.append(z.compress(out.data))
     parts.append(z.flush())
     data = b"".join(parts)
-    idat = [_chunk(b"IDAT", data[i : i + IDAT_MAX]) for i in range(0, len(data), IDAT_MAX)]
-    return b"".join([SIGNATURE, _chunk(b"IHDR", header), *idat, _chunk(b"IEND", b"")])
+    idat = [chunk(b"IDAT", data[i : i + IDAT_MAX]) for i in range(0, len(data), IDAT_MAX)]
+    return b"".join([SIGNATURE, chunk(b"IHDR", header), *idat, chunk(b"IEND", b"")])

@@ -514,14 +514,12 @@ def run() -> None:
     import atexit
     import os
 
+    from glshade.tools.console import flush_streams
+
     code = main()
     atexit._run_exitfuncs()
-    for stream in (sys.stdout, sys.stderr):
-        try:
-            if stream is not None:
-                stream.flush()
-        except (OSError, ValueError):  # closed or gone: as Python's own exit would say
-            code = code or 120
+    if not flush_streams():  # as Python's own exit says of a stream it cannot flush
+        code = code or 120
     os._exit(code)
 
 

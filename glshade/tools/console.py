@@ -27,3 +27,17 @@ def say(line: str, stream=None) -> bool:
     except (OSError, ValueError, AttributeError):  # full, closed, or not a stream
         return False
     return True
+
+
+def flush_streams() -> bool:
+    """Flush ``sys.stdout`` and ``sys.stderr`` (before a process ends with ``os._exit``,
+    which flushes nothing); whether both were flushed (``False`` where one is closed or
+    its device full: what it still held is lost, as at any exit)."""
+    ok = True
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            if stream is not None:
+                stream.flush()
+        except (OSError, ValueError):  # full, or closed
+            ok = False
+    return ok

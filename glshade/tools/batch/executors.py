@@ -15,6 +15,7 @@ from functools import partial
 from glshade.files import remove_temporaries
 from glshade.tools.batch.planning import Job
 from glshade.tools.batch.workers import Worker, died_record, render_chunk
+from glshade.tools.console import flush_streams
 from glshade.tools.stopping import uninterrupted
 
 START_METHODS = ("spawn", "forkserver")
@@ -73,12 +74,7 @@ def _end_now() -> None:
     end of a ``glshade batch`` on Mesa llvmpipe, 2 cores (``benchmarks/dataset_job.py``
     reports a batch's time after its last view). A process stopped early
     ends by :func:`_terminated`, a crash by the signal."""
-    for stream in (sys.stdout, sys.stderr):
-        try:
-            if stream is not None:
-                stream.flush()
-        except (OSError, ValueError):
-            pass
+    flush_streams()
     os._exit(0)
 
 
