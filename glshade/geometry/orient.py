@@ -120,10 +120,17 @@ def orient_faces(vertices: np.ndarray, faces: np.ndarray, welded: np.ndarray) ->
     m = len(faces)
     a = welded.ravel()
     b = np.roll(welded, -1, axis=1).ravel()  # directed edges a -> b, three per face
+    n = int(welded.max()) + 1 if m else 1
+    keep = a != b  # an edge between one welded vertex and itself joins nothing
+    directed = np.sort(a[keep] * n + b[keep])
+    if not bool((directed[1:] == directed[:-1]).any()):
+        # no directed edge twice: the two faces of every manifold edge run along it in
+        # opposite directions, which is all the pairs below would find (one sort, not
+        # the stable argsort and the runs)
+        return faces
     face = np.repeat(np.arange(m), 3)
     lo, hi = np.minimum(a, b), np.maximum(a, b)
-    keep = lo != hi  # an edge between one welded vertex and itself joins nothing
-    key = lo[keep] * (int(welded.max()) + 1) + hi[keep]
+    key = lo[keep] * n + hi[keep]
     forward = (a < b)[keep]
     face = face[keep]
     order, _, _, starts, counts = sorted_runs(key)
