@@ -47,15 +47,20 @@ def add_output_arguments(
         ),
     )
     if png_compression:
-        g.add_argument(
-            "--png-compression",
-            "--png-level",
-            type=int,
-            metavar="0-9",
-            help="zlib level of every PNG written (--png-level is the same option; default 1: "
-            "about a quarter of the time of 6, files 23-50%% larger; 9: the smallest, "
-            "several times slower)",
-        )
+        add_png_compression_argument(g)
+
+
+def add_png_compression_argument(group) -> None:
+    """``--png-compression`` (``--png-level``): the zlib level of every PNG a command writes."""
+    group.add_argument(
+        "--png-compression",
+        "--png-level",
+        type=int,
+        metavar="0-9",
+        help="zlib level of every PNG written (--png-level is the same option; default 1: "
+        "about a quarter of the time of 6, files 23-50%% larger; 9: the smallest, "
+        "several times slower)",
+    )
 
 
 def output_specs(args: argparse.Namespace):

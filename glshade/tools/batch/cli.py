@@ -13,7 +13,7 @@ from glshade.tools.batch.planning import FORMATS, LIGHT_FRAMES, expand_inputs, p
 from glshade.tools.batch.runner import run_jobs
 from glshade.tools.camera_options import add_intrinsics_argument
 from glshade.tools.console import say
-from glshade.tools.output_options import add_output_arguments
+from glshade.tools.output_options import add_output_arguments, add_png_compression_argument
 from glshade.tools.shadow_options import add_shadow_arguments
 
 
@@ -101,15 +101,7 @@ def configure_parser(parser: argparse.ArgumentParser) -> None:
     )
     render.add_argument("--encoding", choices=("srgb", "linear"), default="srgb")
     add_shadow_arguments(render)
-    render.add_argument(
-        "--png-compression",
-        "--png-level",
-        type=int,
-        metavar="0-9",
-        help="zlib level of every PNG written (--png-level is the same option; default 1: "
-        "about a quarter of the time of 6, files 23-50%% larger; 9: the smallest, "
-        "several times slower)",
-    )
+    add_png_compression_argument(render)
     add_output_arguments(parser, png_compression=False, auto_scale=True)
     run = parser.add_argument_group("execution")
     run.add_argument(

@@ -428,7 +428,9 @@ def plan(
         twice = next(m for m in methods if methods.count(m) > 1)
         raise SceneError(f"--methods lists {twice!r} twice (two jobs would write one file)")
     out = Path(out_dir).resolve()
-    digits = view_digits(turntable or views or (len(pose_list) if pose_list else 0))
+    count = turntable or views or (len(pose_list) if pose_list else None)  # views a source
+    digits = view_digits(count or 0)
+    mode = "turntable" if turntable else "sphere" if views else "poses" if poses else None
     suffixes = [
         (f"_{method}" if method is not None else "")
         + (f"_l{k}" if k is not None else "")
@@ -442,10 +444,6 @@ def plan(
     for src, stem in zip(sources, stems, strict=True):
         for method in methods or (None,):
             for k, lights in enumerate(parsed) if parsed else ((None, None),):
-                count = turntable or views or (len(pose_list) if pose_list else None)
-                mode = (
-                    "turntable" if turntable else "sphere" if views else "poses" if poses else None
-                )
                 for view in range(count) if count else (None,):
                     pose = pose_list[view] if pose_list and view is not None else None
                     name = stem
